@@ -1,0 +1,388 @@
+//! The command line: `info`, `check`, `positions` and `convert` over the same library the
+//! program uses. Errors in the input print as `FILE:LINE:COL: error: MESSAGE` and exit 1;
+//! bad usage exits 2 (clap's convention).
+
+mod frames;
+
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use rayon::prelude::*;
+
+use crate::bvh::{self, FrameOrigin, LoadedBvh, Warning};
+use crate::motion::{Clip, ForwardKinematics, Pose, PositionChannels, operations};
+
+pub use frames::FrameSelection;
+
+/// bvh-studio: open, play, edit and save BVH motion capture.
+#[derive(Debug, Parser)]
+#[command(name = "bvh-studio", version, about, args_conflicts_with_subcommands = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    /// BVH files to open (with no file, the built-in demo clip).
+    files: Vec<PathBuf>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Summarise a file: skeleton, channels, frames, timing, warnings.
+    Info {
+        /// The BVH file.
+        file: PathBuf,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Load files and report their warnings and errors; exit 1 if any has an error.
+    Check {
+        /// The BVH files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// World positions of every joint (End Sites excluded), in file units and axes.
+    Positions {
+        /// The BVH file.
+        file: PathBuf,
+        /// Frames: a list `0,10,20` or a range `0..100` (end excluded), `0..=99`, `10..`.
+        #[arg(long, default_value = "..")]
+        frames: FrameSelection,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Format::Csv)]
+        format: Format,
+        /// Whether position channels replace or add to the joint's OFFSET.
+        #[arg(long, value_enum, default_value_t = PositionMode::Replace)]
+        position_channels: PositionMode,
+    },
+    /// Rewrite a file through the editor's writer; with no option the output is identical.
+    Convert {
+        /// The BVH file to read.
+        input: PathBuf,
+        /// Where to write.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Multiply every length (offsets and position channels) by this factor.
+        #[arg(long)]
+        scale: Option<f32>,
+        /// Keep only these frames: `A..B` (end excluded) or `A..=B`.
+        #[arg(long)]
+        trim: Option<FrameSelection>,
+        /// Resample to this many frames per second.
+        #[arg(long)]
+        fps: Option<f64>,
+    },
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum Format {
+    Csv,
+    Json,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum PositionMode {
+    Replace,
+    Add,
+}
+
+impl From<PositionMode> for PositionChannels {
+    fn from(mode: PositionMode) -> PositionChannels {
+        match mode {
+            PositionMode::Replace => PositionChannels::Replace,
+            PositionMode::Add => PositionChannels::Add,
+        }
+    }
+}
+
+/// A failure already reported to the user in the `FILE:LINE:COL: error:` form.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct InputError(String);
+
+/// Parses the command line and runs it.
+pub fn run() -> ExitCode {
+    let cli = Cli::parse();
+    match execute(cli) {
+        Ok(code) => code,
+        Err(error) => {
+            if error.downcast_ref::<InputError>().is_some() {
+                eprintln!("{error}");
+            } else {
+                eprintln!("error: {error:#}");
+            }
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
+    let stdout = std::io::stdout();
+    let mut out = BufWriter::new(stdout.lock());
+    match cli.command {
+        None => {
+            if cli.files.is_empty() {
+                // DEMO-PENDING
+                writeln!(out, "built-in demo clip")?;
+            }
+            for file in &cli.files {
+                let loaded = load(file)?;
+                writeln!(out, "{}", file.display())?;
+                write_summary(&mut out, &summarise(&loaded.clip, &loaded.warnings))?;
+                print_warnings(file, &loaded.warnings);
+            }
+        }
+        Some(Command::Info { file, json }) => {
+            let loaded = load(&file)?;
+            let summary = summarise(&loaded.clip, &loaded.warnings);
+            if json {
+                serde_json::to_writer_pretty(&mut out, &summary)?;
+                writeln!(out)?;
+            } else {
+                writeln!(out, "{}", file.display())?;
+                write_summary(&mut out, &summary)?;
+                print_warnings(&file, &loaded.warnings);
+            }
+        }
+        Some(Command::Check { files }) => {
+            let results: Vec<Result<Vec<Warning>, String>> = files
+                .par_iter()
+                .map(|file| match bvh::read_file(file) {
+                    Ok(loaded) => Ok(loaded.warnings),
+                    Err(error) => Err(error.to_string()),
+                })
+                .collect();
+            let mut failed = 0;
+            for (file, result) in files.iter().zip(results) {
+                match result {
+                    Ok(warnings) => print_warnings(file, &warnings),
+                    Err(error) => {
+                        failed += 1;
+                        eprintln!("{error}");
+                    }
+                }
+            }
+            writeln!(out, "{} files checked, {failed} with errors", files.len())?;
+            out.flush()?;
+            return Ok(if failed > 0 { ExitCode::from(1) } else { ExitCode::SUCCESS });
+        }
+        Some(Command::Positions {
+            file,
+            frames,
+            format,
+            position_channels,
+        }) => {
+            let loaded = load(&file)?;
+            print_warnings(&file, &loaded.warnings);
+            let frame_list = frames
+                .frames(loaded.clip.motion.frame_count())
+                .map_err(|message| InputError(format!("{}: error: {message}", file.display())))?;
+            write_positions(&mut out, &loaded.clip, &frame_list, format, position_channels.into())?;
+        }
+        Some(Command::Convert {
+            input,
+            output,
+            scale,
+            trim,
+            fps,
+        }) => {
+            let loaded = load(&input)?;
+            print_warnings(&input, &loaded.warnings);
+            let bytes = convert(&loaded, scale, trim, fps)
+                .map_err(|message| InputError(format!("{}: error: {message}", input.display())))?;
+            bvh::save_atomically(&output, &bytes).map_err(|error| {
+                InputError(format!("{}: error: cannot write the file: {error}", output.display()))
+            })?;
+        }
+    }
+    out.flush()?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn load(path: &Path) -> anyhow::Result<LoadedBvh> {
+    bvh::read_file(path).map_err(|error| InputError(error.to_string()).into())
+}
+
+fn print_warnings(path: &Path, warnings: &[Warning]) {
+    for warning in warnings {
+        eprintln!("{}:{warning}", path.display());
+    }
+}
+
+/// Applies `convert`'s options and writes the result through the faithful writer.
+fn convert(
+    loaded: &LoadedBvh,
+    scale: Option<f32>,
+    trim: Option<FrameSelection>,
+    fps: Option<f64>,
+) -> Result<Vec<u8>, String> {
+    let mut clip = loaded.clip.clone();
+    let mut origin = FrameOrigin::Same;
+    if let Some(trim) = trim {
+        let range = trim.range(clip.motion.frame_count())?;
+        origin = FrameOrigin::From(range.start);
+        clip = operations::trim(&clip, range);
+    }
+    if let Some(fps) = fps {
+        if !(fps.is_finite() && fps > 0.0) {
+            return Err(format!("--fps must be a positive number, not {fps}"));
+        }
+        clip = operations::resample(&clip, 1.0 / fps);
+        origin = FrameOrigin::New;
+    }
+    if let Some(scale) = scale {
+        if !(scale.is_finite() && scale > 0.0) {
+            return Err(format!("--scale must be a positive number, not {scale}"));
+        }
+        clip = operations::scale(&clip, scale);
+    }
+    Ok(bvh::write_bvh(&clip, Some(&loaded.source), origin))
+}
+
+/// What `info` reports.
+#[derive(Debug, serde::Serialize)]
+struct Summary {
+    roots: usize,
+    root_names: Vec<String>,
+    joints: usize,
+    end_sites: usize,
+    channels: usize,
+    frames: usize,
+    frame_time: f64,
+    fps: f64,
+    duration: f64,
+    rotation_orders: Vec<(String, usize)>,
+    height: f32,
+    names: Vec<String>,
+    warnings: Vec<WarningSummary>,
+}
+
+#[derive(Debug, serde::Serialize)]
+struct WarningSummary {
+    line: u32,
+    column: u32,
+    message: String,
+}
+
+fn summarise(clip: &Clip, warnings: &[Warning]) -> Summary {
+    let skeleton = &clip.skeleton;
+    let mut rotation_orders: Vec<(String, usize)> = Vec::new();
+    for id in skeleton.ids().filter(|&id| !skeleton.joint(id).is_end_site) {
+        let order = skeleton.rotation_order(id);
+        if order.is_empty() {
+            continue;
+        }
+        match rotation_orders.iter_mut().find(|(known, _)| *known == order) {
+            Some((_, count)) => *count += 1,
+            None => rotation_orders.push((order, 1)),
+        }
+    }
+    rotation_orders.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+    let joints: Vec<&crate::motion::Joint> =
+        skeleton.joints().iter().filter(|joint| !joint.is_end_site).collect();
+    Summary {
+        roots: skeleton.roots().count(),
+        root_names: skeleton.roots().map(|id| skeleton.joint(id).name.clone()).collect(),
+        joints: joints.len(),
+        end_sites: skeleton.joints().len() - joints.len(),
+        channels: skeleton.channel_count(),
+        frames: clip.motion.frame_count(),
+        frame_time: clip.motion.frame_time_secs(),
+        fps: 1.0 / clip.motion.frame_time_secs(),
+        duration: clip.motion.duration_secs(),
+        rotation_orders,
+        height: skeleton.rest_height(),
+        names: joints.iter().map(|joint| joint.name.clone()).collect(),
+        warnings: warnings
+            .iter()
+            .map(|warning| WarningSummary {
+                line: warning.location.line,
+                column: warning.location.column,
+                message: warning.message.clone(),
+            })
+            .collect(),
+    }
+}
+
+fn write_summary(out: &mut impl Write, summary: &Summary) -> std::io::Result<()> {
+    let orders: Vec<String> = summary
+        .rotation_orders
+        .iter()
+        .map(|(order, count)| format!("{order} x{count}"))
+        .collect();
+    writeln!(out, "  roots            {} ({})", summary.roots, summary.root_names.join(", "))?;
+    writeln!(out, "  joints           {}", summary.joints)?;
+    writeln!(out, "  end sites        {}", summary.end_sites)?;
+    writeln!(out, "  channels         {}", summary.channels)?;
+    writeln!(out, "  frames           {}", summary.frames)?;
+    writeln!(out, "  frame time       {} s ({:.3} fps)", summary.frame_time, summary.fps)?;
+    writeln!(out, "  duration         {:.3} s", summary.duration)?;
+    writeln!(out, "  rotation orders  {}", if orders.is_empty() { "none".to_owned() } else { orders.join(", ") })?;
+    writeln!(out, "  height           {:.3} (file units, rest pose)", summary.height)?;
+    writeln!(out, "  warnings         {}", summary.warnings.len())
+}
+
+fn csv_field(text: &str) -> String {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text.to_owned()
+    }
+}
+
+fn write_positions(
+    out: &mut impl Write,
+    clip: &Clip,
+    frames: &[usize],
+    format: Format,
+    position_channels: PositionChannels,
+) -> anyhow::Result<()> {
+    let skeleton = &clip.skeleton;
+    let joints: Vec<usize> = skeleton
+        .joints()
+        .iter()
+        .enumerate()
+        .filter(|(_, joint)| !joint.is_end_site)
+        .map(|(index, _)| index)
+        .collect();
+    let mut kinematics = ForwardKinematics::new(skeleton, position_channels);
+    let mut pose = Pose::default();
+    match format {
+        Format::Csv => {
+            writeln!(out, "frame,joint,x,y,z")?;
+            let names: Vec<String> = joints.iter().map(|&j| csv_field(&skeleton.joints()[j].name)).collect();
+            for &frame in frames {
+                kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
+                for (&joint, name) in joints.iter().zip(&names) {
+                    let p = pose.world_from_joint[joint].translation;
+                    writeln!(out, "{frame},{name},{},{},{}", p.x, p.y, p.z)?;
+                }
+            }
+        }
+        Format::Json => {
+            let names: Vec<&str> = joints.iter().map(|&j| skeleton.joints()[j].name.as_str()).collect();
+            write!(out, "{{\"joints\": {}, \"frames\": [", serde_json::to_string(&names)?)?;
+            for (index, &frame) in frames.iter().enumerate() {
+                kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
+                if index > 0 {
+                    write!(out, ",")?;
+                }
+                write!(out, "\n  {{\"frame\": {frame}, \"positions\": [")?;
+                for (k, &joint) in joints.iter().enumerate() {
+                    let p = pose.world_from_joint[joint].translation;
+                    let separator = if k > 0 { ", " } else { "" };
+                    write!(out, "{separator}[{}, {}, {}]", json_number(p.x), json_number(p.y), json_number(p.z))?;
+                }
+                write!(out, "]}}")?;
+            }
+            writeln!(out, "\n]}}")?;
+        }
+    }
+    Ok(())
+}
+
+/// A finite float as a JSON number (always with a digit before any point).
+fn json_number(value: f32) -> String {
+    if value.is_finite() { format!("{value}") } else { "null".to_owned() }
+}

@@ -1,0 +1,346 @@
+//! Joints, their channels and the checks that make a skeleton usable by forward kinematics.
+
+use glam::Vec3;
+
+/// Index of a joint in its [`Skeleton`]; parents always have smaller ids than their children.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct JointId(pub u32);
+
+impl JointId {
+    /// The id as an index into [`Skeleton::joints`].
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// One animated degree of freedom of a joint, as named in a BVH `CHANNELS` line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Channel {
+    /// `Xposition`: translation along x, in file units.
+    PositionX,
+    /// `Yposition`: translation along y, in file units.
+    PositionY,
+    /// `Zposition`: translation along z, in file units.
+    PositionZ,
+    /// `Xrotation`: rotation about x, in degrees.
+    RotationX,
+    /// `Yrotation`: rotation about y, in degrees.
+    RotationY,
+    /// `Zrotation`: rotation about z, in degrees.
+    RotationZ,
+}
+
+impl Channel {
+    /// All six channels, positions first.
+    pub const ALL: [Channel; 6] = [
+        Channel::PositionX,
+        Channel::PositionY,
+        Channel::PositionZ,
+        Channel::RotationX,
+        Channel::RotationY,
+        Channel::RotationZ,
+    ];
+
+    /// The name a BVH file uses for this channel.
+    pub fn bvh_name(self) -> &'static str {
+        match self {
+            Channel::PositionX => "Xposition",
+            Channel::PositionY => "Yposition",
+            Channel::PositionZ => "Zposition",
+            Channel::RotationX => "Xrotation",
+            Channel::RotationY => "Yrotation",
+            Channel::RotationZ => "Zrotation",
+        }
+    }
+
+    /// Parses a channel name in any letter case (`Xrotation`, `XROTATION`, `xrotation`).
+    pub fn from_bvh_name(name: &str) -> Option<Channel> {
+        Channel::ALL
+            .into_iter()
+            .find(|channel| channel.bvh_name().eq_ignore_ascii_case(name))
+    }
+
+    /// The axis this channel moves along or about: 0 for x, 1 for y, 2 for z.
+    pub fn axis(self) -> usize {
+        match self {
+            Channel::PositionX | Channel::RotationX => 0,
+            Channel::PositionY | Channel::RotationY => 1,
+            Channel::PositionZ | Channel::RotationZ => 2,
+        }
+    }
+
+    /// Whether this is a rotation (degrees) rather than a position (file units).
+    pub fn is_rotation(self) -> bool {
+        matches!(
+            self,
+            Channel::RotationX | Channel::RotationY | Channel::RotationZ
+        )
+    }
+}
+
+/// A joint or End Site of a skeleton.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    /// The name from the file (End Sites are named after their parent, e.g. `Head End`).
+    pub name: String,
+    /// The parent joint; `None` for a root.
+    pub parent: Option<JointId>,
+    /// Translation from the parent joint to this one at rest, in file units.
+    pub offset: Vec3,
+    /// Animated channels in file order; empty for End Sites.
+    pub channels: Vec<Channel>,
+    /// Whether this is an End Site (a leaf marker with no channels).
+    pub is_end_site: bool,
+}
+
+/// Why a list of joints does not form a skeleton.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum SkeletonError {
+    /// A joint's parent comes after it (or is itself).
+    #[error("joint {joint} is listed before its parent")]
+    ParentAfterChild {
+        /// The joint's name.
+        joint: String,
+    },
+    /// An End Site has channels or children.
+    #[error("End Site {joint} has channels or children")]
+    EndSiteNotALeaf {
+        /// The End Site's name.
+        joint: String,
+    },
+    /// A channel appears twice on one joint, or a joint has more than six.
+    #[error("joint {joint} lists channel {channel} twice")]
+    DuplicateChannel {
+        /// The joint's name.
+        joint: String,
+        /// The repeated channel's BVH name.
+        channel: &'static str,
+    },
+    /// A name that a BVH file cannot hold (empty, or with a line break or brace).
+    #[error("joint name {name:?} cannot be written to a BVH file")]
+    UnwritableName {
+        /// The offending name.
+        name: String,
+    },
+    /// A parent's index is past the end of the joint list.
+    #[error("joint {joint} names a parent that does not exist")]
+    MissingParent {
+        /// The joint's name.
+        joint: String,
+    },
+}
+
+/// Joints in parent-before-child order with their channel layout.
+///
+/// The channels of a frame are laid out joint by joint in this order, each joint's channels in
+/// the order they are listed, exactly as in a BVH motion row.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Skeleton {
+    joints: Vec<Joint>,
+    first_channel: Vec<usize>,
+    channel_count: usize,
+}
+
+impl Skeleton {
+    /// Checks the joints and computes the channel layout.
+    pub fn new(joints: Vec<Joint>) -> Result<Skeleton, SkeletonError> {
+        let mut first_channel = Vec::with_capacity(joints.len());
+        let mut channel_count = 0;
+        let mut has_child = vec![false; joints.len()];
+        for (index, joint) in joints.iter().enumerate() {
+            if !is_writable_name(&joint.name) {
+                return Err(SkeletonError::UnwritableName {
+                    name: joint.name.clone(),
+                });
+            }
+            if let Some(parent) = joint.parent {
+                if parent.index() >= joints.len() {
+                    return Err(SkeletonError::MissingParent {
+                        joint: joint.name.clone(),
+                    });
+                }
+                if parent.index() >= index {
+                    return Err(SkeletonError::ParentAfterChild {
+                        joint: joint.name.clone(),
+                    });
+                }
+                has_child[parent.index()] = true;
+            }
+            let mut seen = [false; 6];
+            for &channel in &joint.channels {
+                let slot = channel.axis() + if channel.is_rotation() { 3 } else { 0 };
+                if seen[slot] {
+                    return Err(SkeletonError::DuplicateChannel {
+                        joint: joint.name.clone(),
+                        channel: channel.bvh_name(),
+                    });
+                }
+                seen[slot] = true;
+            }
+            first_channel.push(channel_count);
+            channel_count += joint.channels.len();
+        }
+        for (joint, &has_child) in joints.iter().zip(&has_child) {
+            if joint.is_end_site && (has_child || !joint.channels.is_empty()) {
+                return Err(SkeletonError::EndSiteNotALeaf {
+                    joint: joint.name.clone(),
+                });
+            }
+        }
+        Ok(Skeleton {
+            joints,
+            first_channel,
+            channel_count,
+        })
+    }
+
+    /// All joints and End Sites, parents first.
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+
+    /// One joint.
+    pub fn joint(&self, id: JointId) -> &Joint {
+        &self.joints[id.index()]
+    }
+
+    /// Ids of all joints and End Sites.
+    pub fn ids(&self) -> impl Iterator<Item = JointId> + '_ {
+        (0..self.joints.len() as u32).map(JointId)
+    }
+
+    /// Number of channels in one frame row.
+    pub fn channel_count(&self) -> usize {
+        self.channel_count
+    }
+
+    /// Index in a frame row of the joint's first channel.
+    pub fn first_channel(&self, id: JointId) -> usize {
+        self.first_channel[id.index()]
+    }
+
+    /// The joints that have no parent (a file may hold several skeletons).
+    pub fn roots(&self) -> impl Iterator<Item = JointId> + '_ {
+        self.ids().filter(|&id| self.joint(id).parent.is_none())
+    }
+
+    /// The first joint with this name.
+    pub fn find(&self, name: &str) -> Option<JointId> {
+        self.ids().find(|&id| self.joint(id).name == name)
+    }
+
+    /// The row index of `channel` on the joint, if the joint has it.
+    pub fn channel_index(&self, id: JointId, channel: Channel) -> Option<usize> {
+        let joint = self.joint(id);
+        joint
+            .channels
+            .iter()
+            .position(|&c| c == channel)
+            .map(|position| self.first_channel(id) + position)
+    }
+
+    /// The joint's rotation channels as an order string such as `ZXY`; empty when it has none.
+    pub fn rotation_order(&self, id: JointId) -> String {
+        self.joint(id)
+            .channels
+            .iter()
+            .filter(|channel| channel.is_rotation())
+            .map(|channel| ['X', 'Y', 'Z'][channel.axis()])
+            .collect()
+    }
+
+    /// Rest-pose (all channels zero, offsets only) position of every joint, in file units.
+    pub fn rest_positions(&self) -> Vec<Vec3> {
+        let mut positions: Vec<Vec3> = Vec::with_capacity(self.joints.len());
+        for joint in &self.joints {
+            let parent_position = joint
+                .parent
+                .map_or(Vec3::ZERO, |parent| positions[parent.index()]);
+            positions.push(parent_position + joint.offset);
+        }
+        positions
+    }
+
+    /// Vertical (y) extent of the rest pose, in file units.
+    pub fn rest_height(&self) -> f32 {
+        let positions = self.rest_positions();
+        let (low, high) = positions
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(low, high), p| {
+                (low.min(p.y), high.max(p.y))
+            });
+        if positions.is_empty() { 0.0 } else { high - low }
+    }
+
+    /// Whether two skeletons have the same joints, parents, End Sites and channel lists
+    /// (names and offsets may differ).
+    pub fn same_structure(&self, other: &Skeleton) -> bool {
+        self.joints.len() == other.joints.len()
+            && self.joints.iter().zip(&other.joints).all(|(a, b)| {
+                a.parent == b.parent && a.is_end_site == b.is_end_site && a.channels == b.channels
+            })
+    }
+}
+
+/// Whether a BVH file can hold this joint name on its `JOINT` line.
+pub fn is_writable_name(name: &str) -> bool {
+    !name.is_empty()
+        && name.trim() == name
+        && !name.contains(['\n', '\r', '{', '}'])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn joint(name: &str, parent: Option<u32>, channels: Vec<Channel>) -> Joint {
+        Joint {
+            name: name.to_owned(),
+            parent: parent.map(JointId),
+            offset: Vec3::Y,
+            channels,
+            is_end_site: false,
+        }
+    }
+
+    #[test]
+    fn channel_layout_follows_joint_order() {
+        let skeleton = Skeleton::new(vec![
+            joint(
+                "Hips",
+                None,
+                vec![Channel::PositionX, Channel::RotationZ],
+            ),
+            joint("Spine", Some(0), vec![Channel::RotationX, Channel::RotationY]),
+        ])
+        .expect("valid skeleton");
+        assert_eq!(skeleton.channel_count(), 4);
+        assert_eq!(skeleton.first_channel(JointId(1)), 2);
+        assert_eq!(skeleton.channel_index(JointId(1), Channel::RotationY), Some(3));
+        assert_eq!(skeleton.rotation_order(JointId(1)), "XY");
+        assert_eq!(skeleton.rest_height(), 1.0);
+    }
+
+    #[test]
+    fn a_child_before_its_parent_is_rejected() {
+        let result = Skeleton::new(vec![joint("A", Some(1), vec![]), joint("B", None, vec![])]);
+        assert!(matches!(result, Err(SkeletonError::ParentAfterChild { .. })));
+    }
+
+    #[test]
+    fn a_repeated_channel_is_rejected() {
+        let result = Skeleton::new(vec![joint(
+            "A",
+            None,
+            vec![Channel::RotationX, Channel::RotationX],
+        )]);
+        assert!(matches!(result, Err(SkeletonError::DuplicateChannel { .. })));
+    }
+
+    #[test]
+    fn channel_names_parse_in_any_case() {
+        assert_eq!(Channel::from_bvh_name("XROTATION"), Some(Channel::RotationX));
+        assert_eq!(Channel::from_bvh_name("yposition"), Some(Channel::PositionY));
+        assert_eq!(Channel::from_bvh_name("Wrotation"), None);
+    }
+}

@@ -1,0 +1,141 @@
+//! Every real file in the shared corpus (`BVH_CORPUS`) loads, matches its MANIFEST.tsv counts,
+//! and is written back byte for byte by `convert` with no option.
+
+use std::path::PathBuf;
+
+use bvh_studio::bvh::{FrameOrigin, read_file, write_bvh};
+
+fn corpus_dir() -> PathBuf {
+    let dir = std::env::var_os("BVH_CORPUS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus"));
+    assert!(
+        dir.join("MANIFEST.tsv").is_file(),
+        "the BVH corpus was not found at {}; set BVH_CORPUS to the folder holding MANIFEST.tsv",
+        dir.display()
+    );
+    dir
+}
+
+struct Row {
+    relpath: String,
+    roots: usize,
+    joints: usize,
+    end_sites: usize,
+    channels: usize,
+    frame_lines: usize,
+    mismatch: String,
+}
+
+fn manifest() -> Vec<Row> {
+    let text = std::fs::read_to_string(corpus_dir().join("MANIFEST.tsv")).expect("MANIFEST.tsv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split('\t').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    let (relpath, roots, joints, end_sites, channels, frame_lines, mismatch) = (
+        column("relpath"),
+        column("roots"),
+        column("joints"),
+        column("end_sites"),
+        column("channels"),
+        column("frame_lines"),
+        column("mismatch"),
+    );
+    lines
+        .filter(|line| !line.trim().is_empty())
+        .map(|line| {
+            let fields: Vec<&str> = line.split('\t').collect();
+            let number = |index: usize| fields[index].parse::<usize>().expect("a count");
+            Row {
+                relpath: fields[relpath].to_owned(),
+                roots: number(roots),
+                joints: number(joints),
+                end_sites: number(end_sites),
+                channels: number(channels),
+                frame_lines: number(frame_lines),
+                mismatch: fields.get(mismatch).map_or("", |m| m.trim()).to_owned(),
+            }
+        })
+        .collect()
+}
+
+fn is_clean(row: &Row) -> bool {
+    row.mismatch.is_empty() || row.mismatch == "ok"
+}
+
+#[test]
+fn every_corpus_file_loads_with_the_manifest_counts() {
+    let rows = manifest();
+    assert!(rows.len() >= 50, "the manifest lists {} files", rows.len());
+    let mut checked = 0;
+    for row in rows.iter().filter(|row| is_clean(row)) {
+        let path = corpus_dir().join(&row.relpath);
+        let loaded = read_file(&path).unwrap_or_else(|error| panic!("{error}"));
+        let skeleton = &loaded.clip.skeleton;
+        let end_sites = skeleton.joints().iter().filter(|j| j.is_end_site).count();
+        let summary = (
+            skeleton.roots().count(),
+            skeleton.joints().len() - end_sites,
+            end_sites,
+            skeleton.channel_count(),
+            loaded.clip.motion.frame_count(),
+        );
+        let expected = (row.roots, row.joints, row.end_sites, row.channels, row.frame_lines);
+        assert_eq!(summary, expected, "{}: (roots, joints, end sites, channels, frames)", row.relpath);
+        assert!(
+            loaded.warnings.is_empty(),
+            "{} has no defect but warned: {:?}",
+            row.relpath,
+            loaded.warnings
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, rows.iter().filter(|row| is_clean(row)).count());
+}
+
+#[test]
+fn corpus_files_with_defects_load_with_warnings_or_fail_clearly() {
+    let defective: Vec<Row> = manifest().into_iter().filter(|row| !is_clean(row)).collect();
+    assert_eq!(defective.len(), 3, "the manifest names three defective files");
+    for row in defective {
+        let path = corpus_dir().join(&row.relpath);
+        match read_file(&path) {
+            Ok(loaded) => {
+                assert!(!loaded.warnings.is_empty(), "{} loaded without a warning", row.relpath);
+                assert!(loaded.clip.motion.frame_count() > 0, "{} lost its frames", row.relpath);
+            }
+            Err(error) => {
+                let message = error.to_string();
+                assert!(row.relpath.contains("kinect"), "{message}");
+                assert!(message.contains(":126:") && message.contains("nan"), "{message}");
+            }
+        }
+    }
+}
+
+#[test]
+fn convert_with_no_option_reproduces_every_corpus_file_byte_for_byte() {
+    let output_dir = tempfile::tempdir().expect("temporary folder");
+    for (index, row) in manifest().into_iter().enumerate() {
+        let path = corpus_dir().join(&row.relpath);
+        if read_file(&path).is_err() {
+            continue;
+        }
+        let output = output_dir.path().join(format!("{index}.bvh"));
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_bvh-studio"))
+            .arg("convert")
+            .arg(&path)
+            .arg("-o")
+            .arg(&output)
+            .stderr(std::process::Stdio::null())
+            .status()
+            .expect("the program runs");
+        assert!(status.success(), "convert failed on {}", row.relpath);
+        let original = std::fs::read(&path).expect("readable");
+        let written = std::fs::read(&output).expect("written");
+        assert!(written == original, "{} changed when converted", row.relpath);
+        // The library's writer gives the same bytes.
+        let loaded = read_file(&path).expect("loads");
+        assert!(write_bvh(&loaded.clip, Some(&loaded.source), FrameOrigin::Same) == original);
+    }
+}
