@@ -419,9 +419,8 @@ fn parse_header(bytes: &[u8], warnings: &mut Warnings) -> Result<Header, BvhErro
             warnings.push(
                 location,
                 format!(
-                    "Frame Time is {}; using {} s (30 frames per second)",
+                    "Frame Time is {}; using 1/30 s (30 frames per second)",
                     String::from_utf8_lossy(&bytes[text.clone()]),
-                    DEFAULT_FRAME_TIME_SECS
                 ),
             );
         }
@@ -437,7 +436,7 @@ fn parse_header(bytes: &[u8], warnings: &mut Warnings) -> Result<Header, BvhErro
     } else if declared_frames > 0 {
         warnings.push(
             cursor.location(),
-            format!("no `Frame Time:` line; using {DEFAULT_FRAME_TIME_SECS} s"),
+            "no `Frame Time:` line; using 1/30 s (30 frames per second)".to_owned(),
         );
     }
 
@@ -650,11 +649,20 @@ fn parse_joint_tree(
             });
         } else {
             cursor.position = word.start;
-            return Err(cursor.error(format!(
-                "expected OFFSET, CHANNELS, JOINT, End Site or `}}` in joint `{}`, found {}",
-                joints[current_index].name,
-                cursor.found()
-            )));
+            let closes_early = keyword.eq_ignore_ascii_case(b"MOTION")
+                || keyword.eq_ignore_ascii_case(b"ROOT");
+            let expected = if closes_early {
+                format!(
+                    "expected `}}` closing joint `{}` (opened at {})",
+                    joints[current_index].name, current.opened_at
+                )
+            } else {
+                format!(
+                    "expected OFFSET, CHANNELS, JOINT, End Site or `}}` in joint `{}`",
+                    joints[current_index].name
+                )
+            };
+            return Err(cursor.error(format!("{expected}, found {}", cursor.found())));
         }
     }
     Ok(())
@@ -718,6 +726,11 @@ fn read_channels(cursor: &mut Cursor) -> Result<Vec<Channel>, BvhError> {
     Ok(channels)
 }
 
+/// `1 frame`, `2 frames`.
+fn plural(count: u64, noun: &str) -> String {
+    if count == 1 { format!("1 {noun}") } else { format!("{count} {noun}s") }
+}
+
 /// The parsed frame rows.
 struct Rows {
     values: Vec<f32>,
@@ -757,8 +770,9 @@ fn parse_rows(
         warnings.push(
             header.frame_count_location,
             format!(
-                "the file declares {} frames but {frames} frame rows follow; reading {frames}",
-                header.declared_frames
+                "the file declares {} but holds {}; reading {frames}",
+                plural(header.declared_frames, "frame"),
+                plural(frames as u64, "frame row"),
             ),
         );
     }
@@ -1006,7 +1020,7 @@ fn parse_rows_tolerant(
             warnings.push(
                 line_location,
                 format!(
-                    "a frame row has {count} values, a frame has {channel_count}; the last {} are ignored",
+                    "a frame row has {count} values where a frame has {channel_count}; ignoring the last {}",
                     count - room
                 ),
             );
