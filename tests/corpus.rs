@@ -80,8 +80,18 @@ fn every_corpus_file_loads_with_the_manifest_counts() {
             skeleton.channel_count(),
             loaded.clip.motion.frame_count(),
         );
-        let expected = (row.roots, row.joints, row.end_sites, row.channels, row.frame_lines);
-        assert_eq!(summary, expected, "{}: (roots, joints, end sites, channels, frames)", row.relpath);
+        let expected = (
+            row.roots,
+            row.joints,
+            row.end_sites,
+            row.channels,
+            row.frame_lines,
+        );
+        assert_eq!(
+            summary, expected,
+            "{}: (roots, joints, end sites, channels, frames)",
+            row.relpath
+        );
         assert!(
             loaded.warnings.is_empty(),
             "{} has no defect but warned: {:?}",
@@ -95,19 +105,37 @@ fn every_corpus_file_loads_with_the_manifest_counts() {
 
 #[test]
 fn corpus_files_with_defects_load_with_warnings_or_fail_clearly() {
-    let defective: Vec<Row> = manifest().into_iter().filter(|row| !is_clean(row)).collect();
-    assert_eq!(defective.len(), 3, "the manifest names three defective files");
+    let defective: Vec<Row> = manifest()
+        .into_iter()
+        .filter(|row| !is_clean(row))
+        .collect();
+    assert_eq!(
+        defective.len(),
+        3,
+        "the manifest names three defective files"
+    );
     for row in defective {
         let path = corpus_dir().join(&row.relpath);
         match read_file(&path) {
             Ok(loaded) => {
-                assert!(!loaded.warnings.is_empty(), "{} loaded without a warning", row.relpath);
-                assert!(loaded.clip.motion.frame_count() > 0, "{} lost its frames", row.relpath);
+                assert!(
+                    !loaded.warnings.is_empty(),
+                    "{} loaded without a warning",
+                    row.relpath
+                );
+                assert!(
+                    loaded.clip.motion.frame_count() > 0,
+                    "{} lost its frames",
+                    row.relpath
+                );
             }
             Err(error) => {
                 let message = error.to_string();
                 assert!(row.relpath.contains("kinect"), "{message}");
-                assert!(message.contains(":126:") && message.contains("nan"), "{message}");
+                assert!(
+                    message.contains(":126:") && message.contains("nan"),
+                    "{message}"
+                );
             }
         }
     }
@@ -133,7 +161,11 @@ fn convert_with_no_option_reproduces_every_corpus_file_byte_for_byte() {
         assert!(status.success(), "convert failed on {}", row.relpath);
         let original = std::fs::read(&path).expect("readable");
         let written = std::fs::read(&output).expect("written");
-        assert!(written == original, "{} changed when converted", row.relpath);
+        assert!(
+            written == original,
+            "{} changed when converted",
+            row.relpath
+        );
         // The library's writer gives the same bytes.
         let loaded = read_file(&path).expect("loads");
         assert!(write_bvh(&loaded.clip, Some(&loaded.source), FrameOrigin::Same) == original);

@@ -9,7 +9,9 @@ use bvh_studio::motion::{ForwardKinematics, Pose, PositionChannels};
 use glam::Vec3;
 
 fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
 }
 
 fn load(name: &str) -> LoadedBvh {
@@ -24,7 +26,11 @@ fn load_clean(name: &str) -> LoadedBvh {
 
 /// `LINE:COL: warning: MESSAGE` lines of a fixture.
 fn warnings(name: &str) -> Vec<String> {
-    load(name).warnings.iter().map(ToString::to_string).collect()
+    load(name)
+        .warnings
+        .iter()
+        .map(ToString::to_string)
+        .collect()
 }
 
 fn error(name: &str) -> String {
@@ -35,7 +41,13 @@ fn error(name: &str) -> String {
 }
 
 fn names(loaded: &LoadedBvh) -> Vec<&str> {
-    loaded.clip.skeleton.joints().iter().map(|joint| joint.name.as_str()).collect()
+    loaded
+        .clip
+        .skeleton
+        .joints()
+        .iter()
+        .map(|joint| joint.name.as_str())
+        .collect()
 }
 
 fn positions(loaded: &LoadedBvh, frame: usize, mode: PositionChannels) -> Vec<Vec3> {
@@ -46,7 +58,10 @@ fn positions(loaded: &LoadedBvh, frame: usize, mode: PositionChannels) -> Vec<Ve
 }
 
 fn assert_near(actual: Vec3, expected: Vec3) {
-    assert!((actual - expected).length() < 1e-3, "{actual} is not {expected}");
+    assert!(
+        (actual - expected).length() < 1e-3,
+        "{actual} is not {expected}"
+    );
 }
 
 /// The standard two-frame fixture every line-ending and layout variant must equal.
@@ -56,7 +71,12 @@ fn reference() -> LoadedBvh {
 
 #[test]
 fn every_line_ending_style_reads_the_same_clip() {
-    for name in ["line_endings_mixed.bvh", "line_endings_cr.bvh", "bom.bvh", "blank_lines.bvh"] {
+    for name in [
+        "line_endings_mixed.bvh",
+        "line_endings_cr.bvh",
+        "bom.bvh",
+        "blank_lines.bvh",
+    ] {
         let loaded = load_clean(name);
         assert_eq!(loaded.clip, reference().clip, "{name}");
     }
@@ -71,7 +91,15 @@ fn keywords_in_any_case_and_free_layout_read_the_same_clip() {
 #[test]
 fn names_keep_spaces_colons_dots_and_dashes_and_text_after_end_site_is_ignored() {
     let loaded = load_clean("names_with_spaces.bvh");
-    assert_eq!(names(&loaded), ["Bip01", "Bip01 Neck", "mixamorig:Head.L-1", "mixamorig:Head.L-1 End"]);
+    assert_eq!(
+        names(&loaded),
+        [
+            "Bip01",
+            "Bip01 Neck",
+            "mixamorig:Head.L-1",
+            "mixamorig:Head.L-1 End"
+        ]
+    );
     assert!(loaded.clip.skeleton.joints()[3].is_end_site);
 }
 
@@ -79,9 +107,16 @@ fn names_keep_spaces_colons_dots_and_dashes_and_text_after_end_site_is_ignored()
 fn joints_may_have_zero_to_six_channels_in_any_order() {
     let loaded = load_clean("channel_orders.bvh");
     let skeleton = &loaded.clip.skeleton;
-    let counts: Vec<usize> = skeleton.joints().iter().map(|joint| joint.channels.len()).collect();
+    let counts: Vec<usize> = skeleton
+        .joints()
+        .iter()
+        .map(|joint| joint.channels.len())
+        .collect();
     assert_eq!(counts, [6, 0, 1, 3, 3, 0, 0]);
-    let orders: Vec<String> = skeleton.ids().map(|id| skeleton.rotation_order(id)).collect();
+    let orders: Vec<String> = skeleton
+        .ids()
+        .map(|id| skeleton.rotation_order(id))
+        .collect();
     assert_eq!(orders, ["ZYX", "", "X", "XYZ", "YZX", "", ""]);
     // Root: Zrotation 90, Xposition 1, Yrotation 0, Yposition 2, Xrotation 0, Zposition 3.
     let world = positions(&loaded, 0, PositionChannels::Replace);
@@ -96,15 +131,18 @@ fn forward_kinematics_matches_hand_computed_poses_in_every_rotation_order() {
     // order; its End Site at (1, 2, 3). Expected tips computed from explicit rotation matrices
     // R = R(first) * R(second) * R(third).
     let expected = [
-        ("XYZ", Vec3::new(11.25013, 20.11977, 33.52460)),
+        ("XYZ", Vec3::new(11.25013, 20.11977, 33.5246)),
         ("XZY", Vec3::new(10.77646, 22.80493, 32.35148)),
         ("YXZ", Vec3::new(10.65341, 19.19816, 33.59585)),
-        ("YZX", Vec3::new(13.20702, 19.57710, 31.88048)),
-        ("ZXY", Vec3::new(12.20005, 22.38555, 31.86250)),
-        ("ZYX", Vec3::new(13.39063, 20.11228, 31.57830)),
+        ("YZX", Vec3::new(13.20702, 19.5771, 31.88048)),
+        ("ZXY", Vec3::new(12.20005, 22.38555, 31.8625)),
+        ("ZYX", Vec3::new(13.39063, 20.11228, 31.5783)),
     ];
     for (order, tip) in expected {
-        let channels: Vec<String> = order.chars().map(|axis| format!("{axis}rotation")).collect();
+        let channels: Vec<String> = order
+            .chars()
+            .map(|axis| format!("{axis}rotation"))
+            .collect();
         let text = format!(
             "HIERARCHY\nROOT Root\n{{\n\tOFFSET 10 20 30\n\tCHANNELS 3 {}\n\tEnd Site\n\t{{\n\t\tOFFSET 1 2 3\n\t}}\n}}\nMOTION\nFrames: 1\nFrame Time: 0.1\n30 45 60\n",
             channels.join(" ")
@@ -133,12 +171,22 @@ fn position_channels_on_any_joint_replace_or_add_to_the_offset() {
 fn leaf_joints_need_no_end_site() {
     let loaded = load_clean("leaf_without_end_site.bvh");
     assert_eq!(names(&loaded), ["Hips", "Left", "Right"]);
-    assert!(loaded.clip.skeleton.joints().iter().all(|joint| !joint.is_end_site));
+    assert!(
+        loaded
+            .clip
+            .skeleton
+            .joints()
+            .iter()
+            .all(|joint| !joint.is_end_site)
+    );
 }
 
 #[test]
 fn joint_where_root_belongs_is_read_as_root_with_a_warning() {
-    assert_eq!(warnings("joint_as_root.bvh"), ["2:1: warning: JOINT where ROOT belongs; read as ROOT"]);
+    assert_eq!(
+        warnings("joint_as_root.bvh"),
+        ["2:1: warning: JOINT where ROOT belongs; read as ROOT"]
+    );
     let loaded = load("joint_as_root.bvh");
     assert_eq!(loaded.clip.skeleton.roots().count(), 1);
 }
@@ -147,7 +195,10 @@ fn joint_where_root_belongs_is_read_as_root_with_a_warning() {
 fn several_roots_make_a_forest() {
     let loaded = load_clean("two_roots.bvh");
     let skeleton = &loaded.clip.skeleton;
-    let roots: Vec<&str> = skeleton.roots().map(|id| skeleton.joint(id).name.as_str()).collect();
+    let roots: Vec<&str> = skeleton
+        .roots()
+        .map(|id| skeleton.joint(id).name.as_str())
+        .collect();
     assert_eq!(roots, ["Hips", "Partner"]);
     assert_eq!(skeleton.channel_count(), 12);
     let world = positions(&loaded, 1, PositionChannels::Replace);
@@ -169,7 +220,10 @@ fn a_file_with_zero_frames_loads() {
 fn numbers_with_exponents_signs_and_glued_negatives_read() {
     let loaded = load_clean("number_forms.bvh");
     let motion = &loaded.clip.motion;
-    assert_eq!(motion.frame(0), [15.0, -0.0, 0.5, -0.5, 2.0, 0.01, 0.0, -7.5, 3.0]);
+    assert_eq!(
+        motion.frame(0),
+        [15.0, -0.0, 0.5, -0.5, 2.0, 0.01, 0.0, -7.5, 3.0]
+    );
     assert!(motion.frame(0)[1].is_sign_negative());
     assert_eq!(motion.frame(1)[..3], [-0.0, 10.0, 7.0]);
     assert!((motion.frame_time_secs() - 0.0333).abs() < 1e-12);
@@ -178,7 +232,10 @@ fn numbers_with_exponents_signs_and_glued_negatives_read() {
 #[test]
 fn frames_wrapped_over_several_lines_read_whole() {
     let loaded = load_clean("wrapped_frames.bvh");
-    assert_eq!(loaded.clip.motion.values(), reference().clip.motion.values());
+    assert_eq!(
+        loaded.clip.motion.values(),
+        reference().clip.motion.values()
+    );
 }
 
 #[test]
@@ -187,7 +244,10 @@ fn a_wrong_frame_count_is_a_warning_and_the_rows_present_load() {
         warnings("frame_count_too_high.bvh"),
         ["17:1: warning: the file declares 5 frames but holds 2 frame rows; reading 2"]
     );
-    assert_eq!(load("frame_count_too_high.bvh").clip.motion.frame_count(), 2);
+    assert_eq!(
+        load("frame_count_too_high.bvh").clip.motion.frame_count(),
+        2
+    );
     assert_eq!(
         warnings("frame_count_too_low.bvh"),
         ["17:1: warning: the file declares 1 frame but holds 2 frame rows; reading 2"]
@@ -216,21 +276,29 @@ fn short_and_long_last_rows_are_warnings() {
         warnings("long_last_row.bvh"),
         ["20:1: warning: a frame row has 11 values where a frame has 9; ignoring the last 2"]
     );
-    assert_eq!(load("long_last_row.bvh").clip.motion.values(), reference().clip.motion.values());
+    assert_eq!(
+        load("long_last_row.bvh").clip.motion.values(),
+        reference().clip.motion.values()
+    );
 }
 
 #[test]
 fn junk_after_the_frames_is_a_warning() {
     assert_eq!(
         warnings("junk_after_frames.bvh"),
-        ["21:1: warning: text after the last frame is ignored (this line holds 3 values, a frame has 9 values)"]
+        [
+            "21:1: warning: text after the last frame is ignored (this line holds 3 values, a frame has 9 values)"
+        ]
     );
     assert_eq!(load("junk_after_frames.bvh").clip.motion.frame_count(), 2);
 }
 
 #[test]
 fn duplicate_joint_names_are_a_warning() {
-    assert_eq!(warnings("duplicate_names.bvh"), ["6:7: warning: joint name `Hips` is used twice"]);
+    assert_eq!(
+        warnings("duplicate_names.bvh"),
+        ["6:7: warning: joint name `Hips` is used twice"]
+    );
 }
 
 #[test]
@@ -246,18 +314,42 @@ fn a_frame_time_of_zero_is_a_warning_and_becomes_thirty_fps() {
 fn unrecoverable_input_names_the_file_line_column_and_what_was_expected() {
     let path = |name: &str| data(name).display().to_string();
     for (name, expected) in [
-        ("error_missing_brace.bvh", "15:1: error: expected `}` closing joint `Hips` (opened at 2:5), found `MOTION`"),
+        (
+            "error_missing_brace.bvh",
+            "15:1: error: expected `}` closing joint `Hips` (opened at 2:5), found `MOTION`",
+        ),
         (
             "error_bad_channel.bvh",
             "9:24: error: expected a channel name (Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation), found `Xrot`",
         ),
-        ("error_nan.bvh", "20:7: error: frame 2 holds `nan`; motion values must be finite numbers"),
-        ("error_infinity.bvh", "19:11: error: frame 1 holds `inf`; motion values must be finite numbers"),
-        ("error_not_a_number.bvh", "20:13: error: expected a number in frame 2, found `1,5`"),
-        ("error_truncated.bvh", "10:11: error: expected `{` after End Site, found the end of the file"),
-        ("error_offset.bvh", "8:12: error: expected the OFFSET's y, found `ten`"),
-        ("error_too_many_channels.bvh", "9:11: error: CHANNELS lists 7 channels; a joint has at most 6"),
-        ("error_no_hierarchy.bvh", "1:1: error: expected HIERARCHY, found `MOTION`"),
+        (
+            "error_nan.bvh",
+            "20:7: error: frame 2 holds `nan`; motion values must be finite numbers",
+        ),
+        (
+            "error_infinity.bvh",
+            "19:11: error: frame 1 holds `inf`; motion values must be finite numbers",
+        ),
+        (
+            "error_not_a_number.bvh",
+            "20:13: error: expected a number in frame 2, found `1,5`",
+        ),
+        (
+            "error_truncated.bvh",
+            "10:11: error: expected `{` after End Site, found the end of the file",
+        ),
+        (
+            "error_offset.bvh",
+            "8:12: error: expected the OFFSET's y, found `ten`",
+        ),
+        (
+            "error_too_many_channels.bvh",
+            "9:11: error: CHANNELS lists 7 channels; a joint has at most 6",
+        ),
+        (
+            "error_no_hierarchy.bvh",
+            "1:1: error: expected HIERARCHY, found `MOTION`",
+        ),
     ] {
         assert_eq!(error(name), format!("{}:{expected}", path(name)));
     }
@@ -268,7 +360,9 @@ fn two_hundred_thousand_nested_joints_neither_overflow_the_stack_nor_hang() {
     let depth = 200_000;
     let mut text = String::from("HIERARCHY\nROOT J0\n{\nOFFSET 0 0 0\nCHANNELS 1 Zrotation\n");
     for level in 1..depth {
-        text.push_str(&format!("JOINT J{level}\n{{\nOFFSET 0 1 0\nCHANNELS 1 Zrotation\n"));
+        text.push_str(&format!(
+            "JOINT J{level}\n{{\nOFFSET 0 1 0\nCHANNELS 1 Zrotation\n"
+        ));
     }
     text.push_str("End Site\n{\nOFFSET 0 1 0\n}\n");
     for _ in 0..depth {
@@ -282,7 +376,10 @@ fn two_hundred_thousand_nested_joints_neither_overflow_the_stack_nor_hang() {
     let world = positions(&loaded, 0, PositionChannels::Replace);
     assert_near(world[depth], Vec3::new(0.0, depth as f32, 0.0));
     let written = write_bvh(&loaded.clip, None, FrameOrigin::New);
-    assert!(written.len() < 100 * text.len(), "clean layout of a deep skeleton stays small");
+    assert!(
+        written.len() < 100 * text.len(),
+        "clean layout of a deep skeleton stays small"
+    );
     assert_eq!(read_bvh(written).expect("reads back").clip, loaded.clip);
     // Unclosed: an error, not a crash.
     let unclosed = text.split("End Site").next().expect("prefix").to_owned();
@@ -295,12 +392,20 @@ fn every_fixture_round_trips_through_both_writers() {
     for entry in std::fs::read_dir(data("")).expect("tests/data") {
         let path = entry.expect("entry").path();
         let Ok(loaded) = read_file(&path) else {
-            assert!(path.display().to_string().contains("error_"), "{}", path.display());
+            assert!(
+                path.display().to_string().contains("error_"),
+                "{}",
+                path.display()
+            );
             continue;
         };
         let original = std::fs::read(&path).expect("readable");
         let faithful = write_bvh(&loaded.clip, Some(&loaded.source), FrameOrigin::Same);
-        assert!(faithful == original, "{} is not reproduced byte for byte", path.display());
+        assert!(
+            faithful == original,
+            "{} is not reproduced byte for byte",
+            path.display()
+        );
         let clean = write_bvh(&loaded.clip, None, FrameOrigin::New);
         let again = read_bvh(clean).unwrap_or_else(|error| panic!("{}: {error}", path.display()));
         // The clean layout fixes every defect except those of the skeleton itself.

@@ -15,7 +15,10 @@ pub(crate) enum Scanned {
 /// starts the next number of a glued pair.
 #[inline(always)]
 fn ends_number(byte: u8) -> bool {
-    matches!(byte, b' ' | b'\t' | b'\r' | b'\n' | b'-' | b'+' | b'{' | b'}' | 0x0b | 0x0c)
+    matches!(
+        byte,
+        b' ' | b'\t' | b'\r' | b'\n' | b'-' | b'+' | b'{' | b'}' | 0x0b | 0x0c
+    )
 }
 
 /// Scans the number starting at `start` (which must not be whitespace) in `bytes[..end]`.
@@ -86,7 +89,10 @@ mod tests {
 
     #[test]
     fn glued_exponent_and_short_forms_scan() {
-        assert_eq!(scan_all("0.0-7.5 .5 -0 1e-3 2E+2 +4"), vec![0.0, -7.5, 0.5, -0.0, 0.001, 200.0, 4.0]);
+        assert_eq!(
+            scan_all("0.0-7.5 .5 -0 1e-3 2E+2 +4"),
+            vec![0.0, -7.5, 0.5, -0.0, 0.001, 200.0, 4.0]
+        );
         assert!(scan_all("-0")[0].is_sign_negative());
     }
 
@@ -95,16 +101,29 @@ mod tests {
         assert!(matches!(scan_number(b"nan 1", 0, 5), Scanned::NotFinite(3)));
         assert!(matches!(scan_number(b"-inf", 0, 4), Scanned::NotFinite(4)));
         assert!(matches!(scan_number(b"1e39", 0, 4), Scanned::NotFinite(4)));
-        assert!(matches!(scan_number(b"1.5x 2", 0, 6), Scanned::NotANumber(4)));
-        assert!(matches!(scan_number(b"1.#QNAN", 0, 7), Scanned::NotANumber(7)));
-        assert!(matches!(scan_number(b"Frames", 0, 6), Scanned::NotANumber(6)));
+        assert!(matches!(
+            scan_number(b"1.5x 2", 0, 6),
+            Scanned::NotANumber(4)
+        ));
+        assert!(matches!(
+            scan_number(b"1.#QNAN", 0, 7),
+            Scanned::NotANumber(7)
+        ));
+        assert!(matches!(
+            scan_number(b"Frames", 0, 6),
+            Scanned::NotANumber(6)
+        ));
     }
 
     #[test]
     fn formatted_values_read_back_exactly() {
         for value in [0.1f32, -0.0, 1e-7, 123456.79, f32::MAX, f32::MIN_POSITIVE] {
             let text = format_f32(value);
-            assert_eq!(text.parse::<f32>().ok().map(f32::to_bits), Some(value.to_bits()), "{text}");
+            assert_eq!(
+                text.parse::<f32>().ok().map(f32::to_bits),
+                Some(value.to_bits()),
+                "{text}"
+            );
         }
     }
 }

@@ -75,12 +75,13 @@ pub fn read_bvh_with(bytes: Vec<u8>, options: &ReadOptions) -> Result<LoadedBvh,
     let channel_count = header.skeleton.channel_count();
     let rows = parse_rows(&bytes, &header, options, &mut warnings)?;
     let frame_count = rows.frame_starts.len().saturating_sub(1);
-    let motion = Motion::new(header.frame_time_secs, channel_count, rows.values).map_err(|error| {
-        BvhError {
-            location: header.frame_count_location,
-            message: format!("motion does not fit the skeleton: {error}"),
-        }
-    })?;
+    let motion =
+        Motion::new(header.frame_time_secs, channel_count, rows.values).map_err(|error| {
+            BvhError {
+                location: header.frame_count_location,
+                message: format!("motion does not fit the skeleton: {error}"),
+            }
+        })?;
     let clip = Clip::new(header.skeleton.clone(), motion).map_err(|error| BvhError {
         location: header.frame_count_location,
         message: format!("motion does not fit the skeleton: {error}"),
@@ -122,7 +123,10 @@ impl Warnings {
     fn finish(mut self) -> Vec<Warning> {
         self.kept.sort_by_key(|warning| warning.location);
         if self.dropped > 0 {
-            let location = self.kept.last().map_or(Location { line: 1, column: 1 }, |w| w.location);
+            let location = self
+                .kept
+                .last()
+                .map_or(Location { line: 1, column: 1 }, |w| w.location);
             self.kept.push(Warning {
                 location,
                 message: format!("{} more warnings like the ones above", self.dropped),
@@ -142,7 +146,11 @@ struct Cursor<'a> {
 
 impl<'a> Cursor<'a> {
     fn new(bytes: &'a [u8]) -> Cursor<'a> {
-        let start = if bytes.starts_with(b"\xEF\xBB\xBF") { 3 } else { 0 };
+        let start = if bytes.starts_with(b"\xEF\xBB\xBF") {
+            3
+        } else {
+            0
+        };
         Cursor {
             bytes,
             position: start,
@@ -246,7 +254,10 @@ impl<'a> Cursor<'a> {
         }
         let end = word_end(self.bytes, self.position, self.bytes.len()).max(self.position + 1);
         let end = end.min(self.position + 40).min(self.bytes.len());
-        format!("`{}`", String::from_utf8_lossy(&self.bytes[self.position..end]))
+        format!(
+            "`{}`",
+            String::from_utf8_lossy(&self.bytes[self.position..end])
+        )
     }
 
     /// A finite number, possibly after line breaks.
@@ -278,7 +289,9 @@ impl<'a> Cursor<'a> {
         let location = self.location();
         let mut value: u64 = 0;
         while let Some(digit) = self.peek().filter(u8::is_ascii_digit) {
-            value = value.saturating_mul(10).saturating_add(u64::from(digit - b'0'));
+            value = value
+                .saturating_mul(10)
+                .saturating_add(u64::from(digit - b'0'));
             self.position += 1;
         }
         let followed_by_space = self.peek().is_none_or(|byte| byte.is_ascii_whitespace());
@@ -360,7 +373,10 @@ fn parse_header(bytes: &[u8], warnings: &mut Warnings) -> Result<Header, BvhErro
         if keyword.eq_ignore_ascii_case(b"ROOT") {
             parse_joint_tree(&mut cursor, &mut joints, &mut joint_texts, warnings)?;
         } else if keyword.eq_ignore_ascii_case(b"JOINT") {
-            warnings.push(location, "JOINT where ROOT belongs; read as ROOT".to_owned());
+            warnings.push(
+                location,
+                "JOINT where ROOT belongs; read as ROOT".to_owned(),
+            );
             parse_joint_tree(&mut cursor, &mut joints, &mut joint_texts, warnings)?;
         } else if keyword.eq_ignore_ascii_case(b"MOTION") {
             if joints.is_empty() {
@@ -483,7 +499,10 @@ fn read_joint_name(
     }
     if end == start {
         let name = format!("Joint{joint_index}");
-        warnings.push(cursor.location(), format!("a joint has no name; calling it {name}"));
+        warnings.push(
+            cursor.location(),
+            format!("a joint has no name; calling it {name}"),
+        );
         return (name, None);
     }
     let name = cursor.text(&(start..end));
@@ -497,7 +516,10 @@ fn expect_open_brace(cursor: &mut Cursor, after: &str) -> Result<(), BvhError> {
         cursor.position += 1;
         Ok(())
     } else {
-        Err(cursor.error(format!("expected `{{` after {after}, found {}", cursor.found())))
+        Err(cursor.error(format!(
+            "expected `{{` after {after}, found {}",
+            cursor.found()
+        )))
     }
 }
 
@@ -509,8 +531,11 @@ fn parse_joint_tree(
     warnings: &mut Warnings,
 ) -> Result<(), BvhError> {
     let mut open: Vec<OpenJoint> = Vec::new();
-    let mut names_seen: std::collections::HashSet<String> =
-        joints.iter().filter(|j| !j.is_end_site).map(|j| j.name.clone()).collect();
+    let mut names_seen: std::collections::HashSet<String> = joints
+        .iter()
+        .filter(|j| !j.is_end_site)
+        .map(|j| j.name.clone())
+        .collect();
 
     let mut start_joint = |cursor: &mut Cursor,
                            joints: &mut Vec<Joint>,
@@ -568,7 +593,10 @@ fn parse_joint_tree(
             if !closed.has_offset {
                 warnings.push(
                     closed.opened_at,
-                    format!("joint `{}` has no OFFSET; using 0 0 0", joints[closed.index].name),
+                    format!(
+                        "joint `{}` has no OFFSET; using 0 0 0",
+                        joints[closed.index].name
+                    ),
                 );
             }
         } else if keyword.eq_ignore_ascii_case(b"OFFSET") {
@@ -594,7 +622,10 @@ fn parse_joint_tree(
             if !joints[current_index].channels.is_empty() {
                 return Err(BvhError {
                     location,
-                    message: format!("joint `{}` has a second CHANNELS line", joints[current_index].name),
+                    message: format!(
+                        "joint `{}` has a second CHANNELS line",
+                        joints[current_index].name
+                    ),
                 });
             }
             joints[current_index].channels = read_channels(cursor)?;
@@ -629,11 +660,17 @@ fn parse_joint_tree(
                 offset = value;
                 spans = Some(text);
             } else {
-                warnings.push(location, format!("End Site of `{parent_name}` has no OFFSET; using 0 0 0"));
+                warnings.push(
+                    location,
+                    format!("End Site of `{parent_name}` has no OFFSET; using 0 0 0"),
+                );
             }
             cursor.skip_space();
             if cursor.peek() != Some(b'}') {
-                return Err(cursor.error(format!("expected `}}` closing End Site, found {}", cursor.found())));
+                return Err(cursor.error(format!(
+                    "expected `}}` closing End Site, found {}",
+                    cursor.found()
+                )));
             }
             cursor.position += 1;
             joints.push(Joint {
@@ -649,8 +686,8 @@ fn parse_joint_tree(
             });
         } else {
             cursor.position = word.start;
-            let closes_early = keyword.eq_ignore_ascii_case(b"MOTION")
-                || keyword.eq_ignore_ascii_case(b"ROOT");
+            let closes_early =
+                keyword.eq_ignore_ascii_case(b"MOTION") || keyword.eq_ignore_ascii_case(b"ROOT");
             let expected = if closes_early {
                 format!(
                     "expected `}}` closing joint `{}` (opened at {})",
@@ -675,10 +712,20 @@ fn sanitize_name(name: String) -> String {
     } else {
         let cleaned: String = name
             .chars()
-            .map(|c| if matches!(c, '{' | '}' | '\r' | '\n') { '_' } else { c })
+            .map(|c| {
+                if matches!(c, '{' | '}' | '\r' | '\n') {
+                    '_'
+                } else {
+                    c
+                }
+            })
             .collect();
         let cleaned = cleaned.trim().to_owned();
-        if cleaned.is_empty() { "Joint".to_owned() } else { cleaned }
+        if cleaned.is_empty() {
+            "Joint".to_owned()
+        } else {
+            cleaned
+        }
     }
 }
 
@@ -728,7 +775,11 @@ fn read_channels(cursor: &mut Cursor) -> Result<Vec<Channel>, BvhError> {
 
 /// `1 frame`, `2 frames`.
 fn plural(count: u64, noun: &str) -> String {
-    if count == 1 { format!("1 {noun}") } else { format!("{count} {noun}s") }
+    if count == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{count} {noun}s")
+    }
 }
 
 /// The parsed frame rows.
@@ -801,13 +852,17 @@ fn parse_rows_fast(
     bounds.dedup();
     let chunks: Vec<Range<usize>> = bounds.windows(2).map(|pair| pair[0]..pair[1]).collect();
     let line_counts: Vec<usize> = chunks
-        .iter()
+        .par_iter()
         .map(|chunk| {
             let text = &bytes[chunk.clone()];
-            memchr::memchr_iter(b'\n', text).count() + usize::from(text.last().is_some_and(|&b| b != b'\n'))
+            memchr::memchr_iter(b'\n', text).count()
+                + usize::from(text.last().is_some_and(|&b| b != b'\n'))
         })
         .collect();
-    let capacity = line_counts.iter().sum::<usize>().checked_mul(channel_count)?;
+    let capacity = line_counts
+        .iter()
+        .sum::<usize>()
+        .checked_mul(channel_count)?;
     let mut values = vec![0.0f32; capacity];
     let mut regions: Vec<&mut [f32]> = Vec::with_capacity(chunks.len());
     let mut rest: &mut [f32] = &mut values;
@@ -880,7 +935,10 @@ fn parse_chunk_fast(
                     _ => return None,
                 }
             }
-        } else if bytes[line_start..line_end].iter().any(|b| !b.is_ascii_whitespace()) {
+        } else if bytes[line_start..line_end]
+            .iter()
+            .any(|b| !b.is_ascii_whitespace())
+        {
             return None;
         }
         let next = (line_end + 1).min(chunk.end);
@@ -1004,7 +1062,9 @@ fn parse_rows_tolerant(
             if pending_count + count > channel_count {
                 warnings.push(
                     location,
-                    format!("a frame row has {pending_count} of {channel_count} values; it is ignored"),
+                    format!(
+                        "a frame row has {pending_count} of {channel_count} values; it is ignored"
+                    ),
                 );
                 values.truncate(frame_starts.len() * channel_count);
                 pending = None;
@@ -1039,7 +1099,9 @@ fn parse_rows_tolerant(
     if let Some((_, location)) = pending {
         warnings.push(
             location,
-            format!("the last frame row has {pending_count} of {channel_count} values; it is ignored"),
+            format!(
+                "the last frame row has {pending_count} of {channel_count} values; it is ignored"
+            ),
         );
         values.truncate(frame_starts.len() * channel_count);
     }
@@ -1081,12 +1143,13 @@ mod tests {
         }
         let fast = read_bvh(text.clone()).expect("valid");
         let header = parse_header(text.as_bytes(), &mut Warnings::default()).expect("header");
-        let tolerant = parse_rows_tolerant(text.as_bytes(), &header, &mut Warnings::default())
-            .expect("rows");
+        let tolerant =
+            parse_rows_tolerant(text.as_bytes(), &header, &mut Warnings::default()).expect("rows");
         assert_eq!(fast.clip.motion.values(), &tolerant.values[..]);
         assert_eq!(fast.source.frame_starts, tolerant.frame_starts);
         for chunks in [1, 2, 3, 7] {
-            let rows = parse_rows_fast(text.as_bytes(), header.rows_start, 9, chunks).expect("regular");
+            let rows =
+                parse_rows_fast(text.as_bytes(), header.rows_start, 9, chunks).expect("regular");
             assert_eq!(rows.values, tolerant.values, "{chunks} chunks");
             assert_eq!(rows.frame_starts, tolerant.frame_starts, "{chunks} chunks");
         }

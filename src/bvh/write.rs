@@ -47,14 +47,20 @@ pub fn save_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let file_name = path
         .file_name()
         .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file path"))?;
-    let permissions = std::fs::metadata(path).ok().map(|metadata| metadata.permissions());
+    let permissions = std::fs::metadata(path)
+        .ok()
+        .map(|metadata| metadata.permissions());
     let mut attempt = 0u32;
     let (temporary_path, mut file) = loop {
         let mut name = std::ffi::OsString::from(".");
         name.push(file_name);
         name.push(format!(".{}-{attempt}.tmp", std::process::id()));
         let candidate = directory.join(name);
-        match std::fs::OpenOptions::new().write(true).create_new(true).open(&candidate) {
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&candidate)
+        {
             Ok(file) => break (candidate, file),
             Err(error) if error.kind() == std::io::ErrorKind::AlreadyExists && attempt < 100 => {
                 attempt += 1;
@@ -194,7 +200,10 @@ fn rewrite_row(text: &[u8], values: &[f32], out: &mut Vec<u8>) {
         // Not a row this reader produced; write the values cleanly instead.
         out.truncate(start_length);
         write_row(values, out);
-        let line_break = text.iter().rposition(|&b| b != b'\n' && b != b'\r').map_or(0, |p| p + 1);
+        let line_break = text
+            .iter()
+            .rposition(|&b| b != b'\n' && b != b'\r')
+            .map_or(0, |p| p + 1);
         out.extend_from_slice(&text[line_break..]);
         return;
     }
@@ -285,7 +294,9 @@ fn write_clean(clip: &Clip, line_ending: LineEnding) -> Vec<u8> {
     out.extend_from_slice(newline);
     out.extend_from_slice(format!("Frames: {}", motion.frame_count()).as_bytes());
     out.extend_from_slice(newline);
-    out.extend_from_slice(format!("Frame Time: {}", format_f64(motion.frame_time_secs())).as_bytes());
+    out.extend_from_slice(
+        format!("Frame Time: {}", format_f64(motion.frame_time_secs())).as_bytes(),
+    );
     out.extend_from_slice(newline);
     for frame in 0..motion.frame_count() {
         write_row(motion.frame(frame), &mut out);
@@ -325,12 +336,16 @@ mod tests {
         let loaded = read_bvh(FILE).expect("valid");
         let clip = Clip::new(
             loaded.clip.skeleton.clone(),
-            crate::motion::Motion::new(0.5, 3, loaded.clip.motion.frame(1).to_vec()).expect("one frame"),
+            crate::motion::Motion::new(0.5, 3, loaded.clip.motion.frame(1).to_vec())
+                .expect("one frame"),
         )
         .expect("fits");
         let written = write_bvh(&clip, Some(&loaded.source), FrameOrigin::From(1));
         let text = String::from_utf8_lossy(&written);
-        assert!(text.ends_with("Frames: 1\r\nFrame Time: .5\r\n4.0\t5.0 6.0"), "{text}");
+        assert!(
+            text.ends_with("Frames: 1\r\nFrame Time: .5\r\n4.0\t5.0 6.0"),
+            "{text}"
+        );
     }
 
     #[test]
@@ -338,7 +353,10 @@ mod tests {
         let loaded = read_bvh(FILE).expect("valid");
         let written = write_bvh(&loaded.clip, None, FrameOrigin::New);
         let text = String::from_utf8_lossy(&written);
-        assert!(text.starts_with("HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 3 Xposition"), "{text}");
+        assert!(
+            text.starts_with("HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 3 Xposition"),
+            "{text}"
+        );
         assert!(text.contains("\tEnd Site\n\t{\n\t\tOFFSET 0 1.5 0\n\t}\n}\nMOTION\nFrames: 2\nFrame Time: 0.5\n1 2 -0\n"), "{text}");
         let again = read_bvh(written).expect("valid");
         assert_eq!(again.clip, loaded.clip);

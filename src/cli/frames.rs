@@ -28,7 +28,11 @@ impl FromStr for FrameSelection {
                 .map_err(|_| format!("`{part}` is not a frame number"))
         };
         if let Some((start, end)) = text.split_once("..") {
-            let start = if start.trim().is_empty() { 0 } else { number(start)? };
+            let start = if start.trim().is_empty() {
+                0
+            } else {
+                number(start)?
+            };
             let end = if let Some(inclusive) = end.strip_prefix('=') {
                 Some(number(inclusive)? + 1)
             } else if end.trim().is_empty() {
@@ -100,9 +104,27 @@ mod tests {
     #[test]
     fn lists_and_ranges_parse() {
         assert_eq!("0,10,20".parse(), Ok(FrameSelection::List(vec![0, 10, 20])));
-        assert_eq!("0..100".parse(), Ok(FrameSelection::Range { start: 0, end: Some(100) }));
-        assert_eq!("0..=99".parse(), Ok(FrameSelection::Range { start: 0, end: Some(100) }));
-        assert_eq!("10..".parse(), Ok(FrameSelection::Range { start: 10, end: None }));
+        assert_eq!(
+            "0..100".parse(),
+            Ok(FrameSelection::Range {
+                start: 0,
+                end: Some(100)
+            })
+        );
+        assert_eq!(
+            "0..=99".parse(),
+            Ok(FrameSelection::Range {
+                start: 0,
+                end: Some(100)
+            })
+        );
+        assert_eq!(
+            "10..".parse(),
+            Ok(FrameSelection::Range {
+                start: 10,
+                end: None
+            })
+        );
         assert!("5..2".parse::<FrameSelection>().is_err());
         assert!("a,b".parse::<FrameSelection>().is_err());
     }

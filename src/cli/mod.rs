@@ -18,7 +18,12 @@ pub use frames::FrameSelection;
 
 /// bvh-studio: open, play, edit and save BVH motion capture.
 #[derive(Debug, Parser)]
-#[command(name = "bvh-studio", version, about, args_conflicts_with_subcommands = true)]
+#[command(
+    name = "bvh-studio",
+    version,
+    about,
+    args_conflicts_with_subcommands = true
+)]
 pub struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -65,7 +70,7 @@ enum Command {
         output: PathBuf,
         /// Multiply every length (offsets and position channels) by this factor.
         #[arg(long)]
-        scale: Option<f32>,
+        scale: Option<f64>,
         /// Keep only these frames: `A..B` (end excluded) or `A..=B`.
         #[arg(long)]
         trim: Option<FrameSelection>,
@@ -123,8 +128,9 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         None => {
             if cli.files.is_empty() {
-                // DEMO-PENDING
+                let clip = crate::motion::demo::demo_clip();
                 writeln!(out, "built-in demo clip")?;
+                write_summary(&mut out, &summarise(&clip, &[]))?;
             }
             for file in &cli.files {
                 let loaded = load(file)?;
@@ -165,7 +171,11 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             writeln!(out, "{} files checked, {failed} with errors", files.len())?;
             out.flush()?;
-            return Ok(if failed > 0 { ExitCode::from(1) } else { ExitCode::SUCCESS });
+            return Ok(if failed > 0 {
+                ExitCode::from(1)
+            } else {
+                ExitCode::SUCCESS
+            });
         }
         Some(Command::Positions {
             file,
@@ -178,7 +188,13 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             let frame_list = frames
                 .frames(loaded.clip.motion.frame_count())
                 .map_err(|message| InputError(format!("{}: error: {message}", file.display())))?;
-            write_positions(&mut out, &loaded.clip, &frame_list, format, position_channels.into())?;
+            write_positions(
+                &mut out,
+                &loaded.clip,
+                &frame_list,
+                format,
+                position_channels.into(),
+            )?;
         }
         Some(Command::Convert {
             input,
@@ -192,7 +208,10 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             let bytes = convert(&loaded, scale, trim, fps)
                 .map_err(|message| InputError(format!("{}: error: {message}", input.display())))?;
             bvh::save_atomically(&output, &bytes).map_err(|error| {
-                InputError(format!("{}: error: cannot write the file: {error}", output.display()))
+                InputError(format!(
+                    "{}: error: cannot write the file: {error}",
+                    output.display()
+                ))
             })?;
         }
     }
@@ -213,7 +232,7 @@ fn print_warnings(path: &Path, warnings: &[Warning]) {
 /// Applies `convert`'s options and writes the result through the faithful writer.
 fn convert(
     loaded: &LoadedBvh,
-    scale: Option<f32>,
+    scale: Option<f64>,
     trim: Option<FrameSelection>,
     fps: Option<f64>,
 ) -> Result<Vec<u8>, String> {
@@ -273,17 +292,26 @@ fn summarise(clip: &Clip, warnings: &[Warning]) -> Summary {
         if order.is_empty() {
             continue;
         }
-        match rotation_orders.iter_mut().find(|(known, _)| *known == order) {
+        match rotation_orders
+            .iter_mut()
+            .find(|(known, _)| *known == order)
+        {
             Some((_, count)) => *count += 1,
             None => rotation_orders.push((order, 1)),
         }
     }
     rotation_orders.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
-    let joints: Vec<&crate::motion::Joint> =
-        skeleton.joints().iter().filter(|joint| !joint.is_end_site).collect();
+    let joints: Vec<&crate::motion::Joint> = skeleton
+        .joints()
+        .iter()
+        .filter(|joint| !joint.is_end_site)
+        .collect();
     Summary {
         roots: skeleton.roots().count(),
-        root_names: skeleton.roots().map(|id| skeleton.joint(id).name.clone()).collect(),
+        root_names: skeleton
+            .roots()
+            .map(|id| skeleton.joint(id).name.clone())
+            .collect(),
         joints: joints.len(),
         end_sites: skeleton.joints().len() - joints.len(),
         channels: skeleton.channel_count(),
@@ -311,15 +339,36 @@ fn write_summary(out: &mut impl Write, summary: &Summary) -> std::io::Result<()>
         .iter()
         .map(|(order, count)| format!("{order} x{count}"))
         .collect();
-    writeln!(out, "  roots            {} ({})", summary.roots, summary.root_names.join(", "))?;
+    writeln!(
+        out,
+        "  roots            {} ({})",
+        summary.roots,
+        summary.root_names.join(", ")
+    )?;
     writeln!(out, "  joints           {}", summary.joints)?;
     writeln!(out, "  end sites        {}", summary.end_sites)?;
     writeln!(out, "  channels         {}", summary.channels)?;
     writeln!(out, "  frames           {}", summary.frames)?;
-    writeln!(out, "  frame time       {} s ({:.3} fps)", summary.frame_time, summary.fps)?;
+    writeln!(
+        out,
+        "  frame time       {} s ({:.3} fps)",
+        summary.frame_time, summary.fps
+    )?;
     writeln!(out, "  duration         {:.3} s", summary.duration)?;
-    writeln!(out, "  rotation orders  {}", if orders.is_empty() { "none".to_owned() } else { orders.join(", ") })?;
-    writeln!(out, "  height           {:.3} (file units, rest pose)", summary.height)?;
+    writeln!(
+        out,
+        "  rotation orders  {}",
+        if orders.is_empty() {
+            "none".to_owned()
+        } else {
+            orders.join(", ")
+        }
+    )?;
+    writeln!(
+        out,
+        "  height           {:.3} (file units, rest pose)",
+        summary.height
+    )?;
     writeln!(out, "  warnings         {}", summary.warnings.len())
 }
 
@@ -351,7 +400,10 @@ fn write_positions(
     match format {
         Format::Csv => {
             writeln!(out, "frame,joint,x,y,z")?;
-            let names: Vec<String> = joints.iter().map(|&j| csv_field(&skeleton.joints()[j].name)).collect();
+            let names: Vec<String> = joints
+                .iter()
+                .map(|&j| csv_field(&skeleton.joints()[j].name))
+                .collect();
             for &frame in frames {
                 kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
                 for (&joint, name) in joints.iter().zip(&names) {
@@ -361,8 +413,15 @@ fn write_positions(
             }
         }
         Format::Json => {
-            let names: Vec<&str> = joints.iter().map(|&j| skeleton.joints()[j].name.as_str()).collect();
-            write!(out, "{{\"joints\": {}, \"frames\": [", serde_json::to_string(&names)?)?;
+            let names: Vec<&str> = joints
+                .iter()
+                .map(|&j| skeleton.joints()[j].name.as_str())
+                .collect();
+            write!(
+                out,
+                "{{\"joints\": {}, \"frames\": [",
+                serde_json::to_string(&names)?
+            )?;
             for (index, &frame) in frames.iter().enumerate() {
                 kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
                 if index > 0 {
@@ -372,7 +431,13 @@ fn write_positions(
                 for (k, &joint) in joints.iter().enumerate() {
                     let p = pose.world_from_joint[joint].translation;
                     let separator = if k > 0 { ", " } else { "" };
-                    write!(out, "{separator}[{}, {}, {}]", json_number(p.x), json_number(p.y), json_number(p.z))?;
+                    write!(
+                        out,
+                        "{separator}[{}, {}, {}]",
+                        json_number(p.x),
+                        json_number(p.y),
+                        json_number(p.z)
+                    )?;
                 }
                 write!(out, "]}}")?;
             }
@@ -384,5 +449,9 @@ fn write_positions(
 
 /// A finite float as a JSON number (always with a digit before any point).
 fn json_number(value: f32) -> String {
-    if value.is_finite() { format!("{value}") } else { "null".to_owned() }
+    if value.is_finite() {
+        format!("{value}")
+    } else {
+        "null".to_owned()
+    }
 }

@@ -93,7 +93,10 @@ impl Motion {
 
     /// Number of frames. A skeleton without channels has frames only in name, so this is 0.
     pub fn frame_count(&self) -> usize {
-        self.values.len().checked_div(self.channel_count).unwrap_or(0)
+        self.values
+            .len()
+            .checked_div(self.channel_count)
+            .unwrap_or(0)
     }
 
     /// Time covered by the frames: each frame lasts one frame time.
@@ -166,7 +169,10 @@ mod tests {
     fn non_finite_values_and_frame_times_are_refused() {
         assert!(matches!(
             Motion::new(0.1, 2, vec![0.0, f32::NAN]),
-            Err(MotionError::NotFinite { frame: 0, channel: 1 })
+            Err(MotionError::NotFinite {
+                frame: 0,
+                channel: 1
+            })
         ));
         assert!(Motion::new(0.0, 1, vec![]).is_err());
         assert!(Motion::new(f64::INFINITY, 1, vec![]).is_err());

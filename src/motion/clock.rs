@@ -221,7 +221,11 @@ mod tests {
         let elapsed = ticks as f64 * tick;
         let expected = (elapsed / frame_time).floor() as i64 % frames as i64;
         let difference = (clock.frame() as i64 - expected).rem_euclid(frames as i64);
-        assert!(difference <= 1 || difference >= frames as i64 - 1, "{} vs {expected}", clock.frame());
+        assert!(
+            difference <= 1 || difference >= frames as i64 - 1,
+            "{} vs {expected}",
+            clock.frame()
+        );
     }
 
     #[test]

@@ -20,10 +20,12 @@ pub fn trim(clip: &Clip, frames: Range<usize>) -> Clip {
 }
 
 /// The clip with every length (offsets and position channels) multiplied by `factor`.
-pub fn scale(clip: &Clip, factor: f32) -> Clip {
+pub fn scale(clip: &Clip, factor: f64) -> Clip {
+    // In f64, so that 10 * 0.01 is written as 0.1 and not 0.099999994.
+    let scaled = |value: f32| (f64::from(value) * factor) as f32;
     let mut skeleton_joints = clip.skeleton.joints().to_vec();
     for joint in &mut skeleton_joints {
-        joint.offset *= factor;
+        joint.offset = glam::Vec3::from(joint.offset.to_array().map(scaled));
     }
     let skeleton = crate::motion::Skeleton::new(skeleton_joints)
         .expect("scaling offsets keeps a valid skeleton valid");
@@ -45,7 +47,7 @@ pub fn scale(clip: &Clip, factor: f32) -> Clip {
     for frame in 0..motion.frame_count() {
         let row = motion.frame_mut(frame);
         for &index in &position_channels {
-            row[index] *= factor;
+            row[index] = scaled(row[index]);
         }
     }
     Clip { skeleton, motion }
@@ -145,7 +147,11 @@ mod tests {
             is_end_site: false,
         }])
         .expect("valid");
-        Clip::new(skeleton, Motion::new(frame_time, 4, values).expect("frames")).expect("fits")
+        Clip::new(
+            skeleton,
+            Motion::new(frame_time, 4, values).expect("frames"),
+        )
+        .expect("fits")
     }
 
     #[test]

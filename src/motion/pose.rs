@@ -4,7 +4,7 @@
 use glam::{Affine3A, Quat, Vec3, Vec3A};
 
 use crate::motion::clip::Motion;
-use crate::motion::rotation::{axis_quat, half_angle_sin_cos};
+use crate::motion::rotation::half_angle_sin_cos;
 use crate::motion::skeleton::Skeleton;
 
 /// How position channels combine with a joint's OFFSET.
@@ -87,12 +87,10 @@ impl Pose {
             .iter()
             .map(|transform| Vec3::from(transform.translation))
     }
-
-    /// `parent_from_joint[joint]` of the last evaluated frame (blended when sampled between).
-    pub fn parent_from_joint(&self) -> &[RigidTransform] {
-        &self.parent_from_joint
-    }
 }
+
+/// Joints processed together in the vectorised rotation loop.
+const LANES: usize = 8;
 
 #[derive(Clone, Debug)]
 struct JointRecipe {
@@ -100,58 +98,111 @@ struct JointRecipe {
     offset: Vec3A,
     /// Frame-row index of the x, y and z position channel, if present.
     position_channels: [Option<u32>; 3],
-    rotations: std::ops::Range<usize>,
+    has_position_channels: bool,
 }
 
 /// Precomputed forward kinematics for one skeleton: a flat loop over joints per frame.
+///
+/// Every joint is given three rotation slots `a, b, c` (its rotation channels in file order,
+/// then the unused axes at angle zero), so that its rotation `R(a) R(b) R(c)` has one
+/// closed form for all joints, computed for all joints at once in vectorisable loops.
 #[derive(Clone, Debug)]
 pub struct ForwardKinematics {
     recipes: Vec<JointRecipe>,
     position_channels: PositionChannels,
-    /// Frame-row index and axis of every rotation channel, joint after joint.
-    rotation_channel_index: Vec<usize>,
-    rotation_axis: Vec<usize>,
-    angle_scratch: Vec<f32>,
-    sine_scratch: Vec<f32>,
-    cosine_scratch: Vec<f32>,
+    /// `slot_channel[slot * stride + joint]`: index into the padded row of the slot's channel;
+    /// unused slots point at the zero after the row's end.
+    slot_channel: Vec<usize>,
+    /// Length of each slot's section of the scratch arrays: the joint count rounded up to a
+    /// whole number of vector lanes.
+    stride: usize,
+    /// +1 when the slots' axes `a, b, c` are a cyclic order of x, y, z, -1 otherwise.
+    slot_parity: Vec<f32>,
+    /// `slot_is_axis[slot][axis][joint]`: 1 when that slot of the joint turns about `axis`.
+    slot_is_axis: [[Vec<f32>; 3]; 3],
+    scratch: RotationScratch,
+}
+
+/// Per-frame working arrays: three slot sections of `stride` joints each.
+#[derive(Clone, Debug, Default)]
+struct RotationScratch {
+    /// The frame row followed by one zero.
+    padded_row: Vec<f32>,
+    angles: Vec<f32>,
+    sines: Vec<f32>,
+    cosines: Vec<f32>,
+    /// Local rotation quaternion components x, y, z, w of every joint.
+    quaternion: [Vec<f32>; 4],
 }
 
 impl ForwardKinematics {
     /// Prepares forward kinematics for `skeleton` with the given position-channel rule.
     pub fn new(skeleton: &Skeleton, position_channels: PositionChannels) -> ForwardKinematics {
-        let mut recipes = Vec::with_capacity(skeleton.joints().len());
-        let mut rotation_channel_index = Vec::new();
-        let mut rotation_axis = Vec::new();
+        let joint_count = skeleton.joints().len();
+        let mut recipes = Vec::with_capacity(joint_count);
+        let stride = joint_count.div_ceil(LANES) * LANES;
+        let zero_index = skeleton.channel_count();
+        let mut slot_channel = vec![zero_index; 3 * stride];
+        let mut slot_parity = Vec::with_capacity(joint_count);
+        let mut slot_is_axis: [[Vec<f32>; 3]; 3] = Default::default();
         for id in skeleton.ids() {
             let joint = skeleton.joint(id);
             let first = skeleton.first_channel(id);
             let mut positions = [None; 3];
-            let rotation_start = rotation_channel_index.len();
+            let mut slot_axes: Vec<usize> = Vec::with_capacity(3);
+            let mut slot_rows: Vec<Option<usize>> = Vec::with_capacity(3);
             for (offset_in_joint, channel) in joint.channels.iter().enumerate() {
                 let row_index = first + offset_in_joint;
                 if channel.is_rotation() {
-                    rotation_channel_index.push(row_index);
-                    rotation_axis.push(channel.axis());
+                    slot_axes.push(channel.axis());
+                    slot_rows.push(Some(row_index));
                 } else {
                     positions[channel.axis()] = Some(row_index as u32);
                 }
+            }
+            // The skeleton allows one channel per axis, so the unused axes fill the slots.
+            for axis in 0..3 {
+                if !slot_axes.contains(&axis) {
+                    slot_axes.push(axis);
+                    slot_rows.push(None);
+                }
+            }
+            for (slot, &axis) in slot_axes.iter().enumerate() {
+                for (candidate, weights) in slot_is_axis[slot].iter_mut().enumerate() {
+                    weights.push(if candidate == axis { 1.0 } else { 0.0 });
+                }
+            }
+            let cyclic = matches!(slot_axes[..], [0, 1, 2] | [1, 2, 0] | [2, 0, 1]);
+            slot_parity.push(if cyclic { 1.0 } else { -1.0 });
+            for (slot, row) in slot_rows.into_iter().enumerate() {
+                slot_channel[slot * stride + id.index()] = row.unwrap_or(zero_index);
             }
             recipes.push(JointRecipe {
                 parent: joint.parent.map(|parent| parent.index()),
                 offset: joint.offset.into(),
                 position_channels: positions,
-                rotations: rotation_start..rotation_channel_index.len(),
+                has_position_channels: positions.iter().any(Option::is_some),
             });
         }
-        let rotation_count = rotation_channel_index.len();
+        slot_parity.resize(stride, 1.0);
+        for weights in slot_is_axis.iter_mut().flatten() {
+            weights.resize(stride, 0.0);
+        }
+        let zeros = |length: usize| vec![0.0f32; length];
         ForwardKinematics {
             recipes,
             position_channels,
-            rotation_channel_index,
-            rotation_axis,
-            angle_scratch: vec![0.0; rotation_count],
-            sine_scratch: vec![0.0; rotation_count],
-            cosine_scratch: vec![0.0; rotation_count],
+            slot_channel,
+            stride,
+            slot_parity,
+            slot_is_axis,
+            scratch: RotationScratch {
+                padded_row: zeros(zero_index + 1),
+                angles: zeros(3 * stride),
+                sines: zeros(3 * stride),
+                cosines: zeros(3 * stride),
+                quaternion: [zeros(stride), zeros(stride), zeros(stride), zeros(stride)],
+            },
         }
     }
 
@@ -160,42 +211,110 @@ impl ForwardKinematics {
         self.position_channels
     }
 
-    /// Local transforms of every joint for one frame row.
-    fn fill_parent_from_joint(&mut self, row: &[f32], parent_from_joint: &mut Vec<RigidTransform>) {
-        for (angle, &index) in self.angle_scratch.iter_mut().zip(&self.rotation_channel_index) {
-            *angle = row[index];
+    /// Fills the scratch quaternion components of every joint's local rotation.
+    fn local_rotations(&mut self, row: &[f32]) {
+        let scratch = &mut self.scratch;
+        let channel_count = scratch.padded_row.len() - 1;
+        scratch.padded_row[..channel_count].copy_from_slice(&row[..channel_count]);
+        for (angle, &index) in scratch.angles.iter_mut().zip(&self.slot_channel) {
+            *angle = scratch.padded_row[index];
         }
-        half_angle_sin_cos(
-            &self.angle_scratch,
-            &mut self.sine_scratch,
-            &mut self.cosine_scratch,
-        );
-        parent_from_joint.clear();
-        let add = self.position_channels == PositionChannels::Add;
-        for recipe in &self.recipes {
-            let mut translation = recipe.offset;
-            for (axis, channel) in recipe.position_channels.iter().enumerate() {
-                if let Some(index) = channel {
-                    let value = row[*index as usize];
-                    translation[axis] = if add { translation[axis] + value } else { value };
-                }
+        half_angle_sin_cos(&scratch.angles, &mut scratch.sines, &mut scratch.cosines);
+        // (ca + sa ea)(cb + sb eb)(cc + sc ec) with ea x eb = sigma ec, expanded.
+        let stride = self.stride;
+        let (sa, rest) = scratch.sines.split_at(stride);
+        let (sb, sc) = rest.split_at(stride);
+        let (ca, rest) = scratch.cosines.split_at(stride);
+        let (cb, cc) = rest.split_at(stride);
+        let [qx, qy, qz, qw] = &mut scratch.quaternion;
+        let [weights_a, weights_b, weights_c] = &self.slot_is_axis;
+        // Eight joints at a time: fixed-size lanes compile to vector instructions.
+        for lane_start in (0..stride).step_by(LANES) {
+            let lanes = lane_start..lane_start + LANES;
+            let lane = |values: &[f32]| -> [f32; LANES] {
+                values[lanes.clone()]
+                    .try_into()
+                    .expect("arrays are padded to whole lanes")
+            };
+            let (sa, sb, sc, ca, cb, cc) =
+                (lane(sa), lane(sb), lane(sc), lane(ca), lane(cb), lane(cc));
+            let sigma = lane(&self.slot_parity);
+            let weights = |slot: &[Vec<f32>; 3], axis: usize| lane(&slot[axis]);
+            let (xa, xb, xc) = (
+                weights(weights_a, 0),
+                weights(weights_b, 0),
+                weights(weights_c, 0),
+            );
+            let (ya, yb, yc) = (
+                weights(weights_a, 1),
+                weights(weights_b, 1),
+                weights(weights_c, 1),
+            );
+            let (za, zb, zc) = (
+                weights(weights_a, 2),
+                weights(weights_b, 2),
+                weights(weights_c, 2),
+            );
+            let mut out = [[0.0f32; LANES]; 4];
+            for i in 0..LANES {
+                let w1 = ca[i] * cb[i];
+                let a1 = sa[i] * cb[i];
+                let b1 = ca[i] * sb[i];
+                let c1 = sigma[i] * sa[i] * sb[i];
+                let along_a = a1 * cc[i] + sigma[i] * b1 * sc[i];
+                let along_b = b1 * cc[i] - sigma[i] * a1 * sc[i];
+                let along_c = w1 * sc[i] + c1 * cc[i];
+                // Scatter the slot parts onto x, y and z without branches.
+                out[0][i] = along_a * xa[i] + along_b * xb[i] + along_c * xc[i];
+                out[1][i] = along_a * ya[i] + along_b * yb[i] + along_c * yc[i];
+                out[2][i] = along_a * za[i] + along_b * zb[i] + along_c * zc[i];
+                out[3][i] = w1 * cc[i] - c1 * sc[i];
             }
-            let mut rotation = Quat::IDENTITY;
-            for k in recipe.rotations.clone() {
-                rotation *= axis_quat(
-                    self.rotation_axis[k],
-                    self.sine_scratch[k],
-                    self.cosine_scratch[k],
-                );
-            }
-            parent_from_joint.push(RigidTransform {
-                rotation,
-                translation,
-            });
+            qx[lanes.clone()].copy_from_slice(&out[0]);
+            qy[lanes.clone()].copy_from_slice(&out[1]);
+            qz[lanes.clone()].copy_from_slice(&out[2]);
+            qw[lanes].copy_from_slice(&out[3]);
         }
     }
 
-    fn compose(&self, parent_from_joint: &[RigidTransform], world_from_joint: &mut Vec<RigidTransform>) {
+    /// The local transform of joint `j` from the row and the scratch rotations.
+    #[inline(always)]
+    fn local_transform(&self, j: usize, recipe: &JointRecipe, row: &[f32]) -> RigidTransform {
+        let mut translation = recipe.offset;
+        if recipe.has_position_channels {
+            let add = self.position_channels == PositionChannels::Add;
+            for (axis, channel) in recipe.position_channels.iter().enumerate() {
+                if let Some(index) = channel {
+                    let value = row[*index as usize];
+                    translation[axis] = if add {
+                        translation[axis] + value
+                    } else {
+                        value
+                    };
+                }
+            }
+        }
+        let [qx, qy, qz, qw] = &self.scratch.quaternion;
+        RigidTransform {
+            rotation: Quat::from_xyzw(qx[j], qy[j], qz[j], qw[j]),
+            translation,
+        }
+    }
+
+    /// Local transforms of every joint for one frame row.
+    fn fill_parent_from_joint(&mut self, row: &[f32], parent_from_joint: &mut Vec<RigidTransform>) {
+        self.local_rotations(row);
+        parent_from_joint.clear();
+        for (j, recipe) in self.recipes.iter().enumerate() {
+            parent_from_joint.push(self.local_transform(j, recipe, row));
+        }
+    }
+
+    fn compose(
+        &self,
+        parent_from_joint: &[RigidTransform],
+        world_from_joint: &mut Vec<RigidTransform>,
+    ) {
         world_from_joint.clear();
         for (recipe, local) in self.recipes.iter().zip(parent_from_joint) {
             let world = match recipe.parent {
@@ -208,10 +327,17 @@ impl ForwardKinematics {
 
     /// Evaluates one frame row (its length must be the skeleton's channel count).
     pub fn evaluate_row(&mut self, row: &[f32], pose: &mut Pose) {
-        let mut locals = std::mem::take(&mut pose.parent_from_joint);
-        self.fill_parent_from_joint(row, &mut locals);
-        self.compose(&locals, &mut pose.world_from_joint);
-        pose.parent_from_joint = locals;
+        self.local_rotations(row);
+        let world = &mut pose.world_from_joint;
+        world.resize(self.recipes.len(), RigidTransform::IDENTITY);
+        for (j, recipe) in self.recipes.iter().enumerate() {
+            let local = self.local_transform(j, recipe, row);
+            // Parents come first, so `world[parent]` is already this frame's.
+            world[j] = match recipe.parent {
+                Some(parent) => world[parent].then_child(&local),
+                None => local,
+            };
+        }
     }
 
     /// Evaluates a whole frame of `motion` (clamped to the last frame). A motion without
@@ -227,7 +353,13 @@ impl ForwardKinematics {
 
     /// Evaluates the pose at `time_secs` (clamped to the clip), frame `n` being at
     /// `n * frame_time_secs`.
-    pub fn evaluate_time(&mut self, motion: &Motion, time_secs: f64, sampling: Sampling, pose: &mut Pose) {
+    pub fn evaluate_time(
+        &mut self,
+        motion: &Motion,
+        time_secs: f64,
+        sampling: Sampling,
+        pose: &mut Pose,
+    ) {
         let last = motion.frame_count().saturating_sub(1);
         let position = (time_secs / motion.frame_time_secs()).clamp(0.0, last as f64);
         match sampling {
@@ -281,7 +413,10 @@ mod tests {
     }
 
     fn assert_close(actual: Vec3, expected: Vec3) {
-        assert!((actual - expected).length() < 1e-4, "{actual} != {expected}");
+        assert!(
+            (actual - expected).length() < 1e-4,
+            "{actual} != {expected}"
+        );
     }
 
     #[test]
@@ -289,10 +424,18 @@ mod tests {
         let skeleton = chain(vec![Channel::PositionX, Channel::PositionZ]);
         let motion = Motion::new(0.1, 2, vec![5.0, 7.0]).expect("one frame");
         let mut pose = Pose::default();
-        ForwardKinematics::new(&skeleton, PositionChannels::Replace).evaluate_frame(&motion, 0, &mut pose);
-        assert_close(pose.positions().next().expect("root"), Vec3::new(5.0, 2.0, 7.0));
-        ForwardKinematics::new(&skeleton, PositionChannels::Add).evaluate_frame(&motion, 0, &mut pose);
-        assert_close(pose.positions().next().expect("root"), Vec3::new(6.0, 2.0, 10.0));
+        ForwardKinematics::new(&skeleton, PositionChannels::Replace)
+            .evaluate_frame(&motion, 0, &mut pose);
+        assert_close(
+            pose.positions().next().expect("root"),
+            Vec3::new(5.0, 2.0, 7.0),
+        );
+        ForwardKinematics::new(&skeleton, PositionChannels::Add)
+            .evaluate_frame(&motion, 0, &mut pose);
+        assert_close(
+            pose.positions().next().expect("root"),
+            Vec3::new(6.0, 2.0, 10.0),
+        );
     }
 
     #[test]
@@ -305,10 +448,19 @@ mod tests {
         let positions: Vec<Vec3> = pose.positions().collect();
         assert_close(positions[0], Vec3::new(5.0, 2.0, 3.0));
         let angle = 45f32.to_radians();
-        assert_close(positions[1], Vec3::new(5.0 - 10.0 * angle.sin(), 2.0 + 10.0 * angle.cos(), 3.0));
+        assert_close(
+            positions[1],
+            Vec3::new(5.0 - 10.0 * angle.sin(), 2.0 + 10.0 * angle.cos(), 3.0),
+        );
         fk.evaluate_time(&motion, 0.3, Sampling::Nearest, &mut pose);
-        assert_close(pose.positions().next().expect("root"), Vec3::new(10.0, 2.0, 3.0));
+        assert_close(
+            pose.positions().next().expect("root"),
+            Vec3::new(10.0, 2.0, 3.0),
+        );
         fk.evaluate_time(&motion, 99.0, Sampling::Linear, &mut pose);
-        assert_close(pose.positions().next().expect("root"), Vec3::new(10.0, 2.0, 3.0));
+        assert_close(
+            pose.positions().next().expect("root"),
+            Vec3::new(10.0, 2.0, 3.0),
+        );
     }
 }

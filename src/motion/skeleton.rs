@@ -269,7 +269,11 @@ impl Skeleton {
             .fold((f32::INFINITY, f32::NEG_INFINITY), |(low, high), p| {
                 (low.min(p.y), high.max(p.y))
             });
-        if positions.is_empty() { 0.0 } else { high - low }
+        if positions.is_empty() {
+            0.0
+        } else {
+            high - low
+        }
     }
 
     /// Whether two skeletons have the same joints, parents, End Sites and channel lists
@@ -284,9 +288,7 @@ impl Skeleton {
 
 /// Whether a BVH file can hold this joint name on its `JOINT` line.
 pub fn is_writable_name(name: &str) -> bool {
-    !name.is_empty()
-        && name.trim() == name
-        && !name.contains(['\n', '\r', '{', '}'])
+    !name.is_empty() && name.trim() == name && !name.contains(['\n', '\r', '{', '}'])
 }
 
 #[cfg(test)]
@@ -306,17 +308,20 @@ mod tests {
     #[test]
     fn channel_layout_follows_joint_order() {
         let skeleton = Skeleton::new(vec![
+            joint("Hips", None, vec![Channel::PositionX, Channel::RotationZ]),
             joint(
-                "Hips",
-                None,
-                vec![Channel::PositionX, Channel::RotationZ],
+                "Spine",
+                Some(0),
+                vec![Channel::RotationX, Channel::RotationY],
             ),
-            joint("Spine", Some(0), vec![Channel::RotationX, Channel::RotationY]),
         ])
         .expect("valid skeleton");
         assert_eq!(skeleton.channel_count(), 4);
         assert_eq!(skeleton.first_channel(JointId(1)), 2);
-        assert_eq!(skeleton.channel_index(JointId(1), Channel::RotationY), Some(3));
+        assert_eq!(
+            skeleton.channel_index(JointId(1), Channel::RotationY),
+            Some(3)
+        );
         assert_eq!(skeleton.rotation_order(JointId(1)), "XY");
         assert_eq!(skeleton.rest_height(), 1.0);
     }
@@ -324,7 +329,10 @@ mod tests {
     #[test]
     fn a_child_before_its_parent_is_rejected() {
         let result = Skeleton::new(vec![joint("A", Some(1), vec![]), joint("B", None, vec![])]);
-        assert!(matches!(result, Err(SkeletonError::ParentAfterChild { .. })));
+        assert!(matches!(
+            result,
+            Err(SkeletonError::ParentAfterChild { .. })
+        ));
     }
 
     #[test]
@@ -334,13 +342,22 @@ mod tests {
             None,
             vec![Channel::RotationX, Channel::RotationX],
         )]);
-        assert!(matches!(result, Err(SkeletonError::DuplicateChannel { .. })));
+        assert!(matches!(
+            result,
+            Err(SkeletonError::DuplicateChannel { .. })
+        ));
     }
 
     #[test]
     fn channel_names_parse_in_any_case() {
-        assert_eq!(Channel::from_bvh_name("XROTATION"), Some(Channel::RotationX));
-        assert_eq!(Channel::from_bvh_name("yposition"), Some(Channel::PositionY));
+        assert_eq!(
+            Channel::from_bvh_name("XROTATION"),
+            Some(Channel::RotationX)
+        );
+        assert_eq!(
+            Channel::from_bvh_name("yposition"),
+            Some(Channel::PositionY)
+        );
         assert_eq!(Channel::from_bvh_name("Wrotation"), None);
     }
 }

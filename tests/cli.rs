@@ -1,0 +1,306 @@
+//! The command line as a user runs it: output formats, exit codes (0 success, 1 an error in
+//! the input, 2 bad usage) and `FILE:LINE:COL:` messages.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use bvh_studio::bvh::read_file;
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
+}
+
+fn run(arguments: &[&std::ffi::OsStr]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bvh-studio"))
+        .args(arguments)
+        .output()
+        .expect("the program runs")
+}
+
+fn run_str(arguments: &[&str]) -> Output {
+    let arguments: Vec<&std::ffi::OsStr> = arguments.iter().map(std::ffi::OsStr::new).collect();
+    run(&arguments)
+}
+
+fn stdout(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+fn stderr(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+fn path_str(path: &Path) -> &str {
+    path.to_str().expect("test paths are UTF-8")
+}
+
+#[test]
+fn info_json_reports_the_skeleton_and_timing() {
+    let file = data("two_roots.bvh");
+    let output = run_str(&["info", path_str(&file), "--json"]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let json: serde_json::Value = serde_json::from_slice(&output.stdout).expect("JSON");
+    assert_eq!(json["roots"], 2);
+    assert_eq!(json["joints"], 3);
+    assert_eq!(json["end_sites"], 2);
+    assert_eq!(json["channels"], 12);
+    assert_eq!(json["frames"], 2);
+    assert_eq!(json["frame_time"], 0.1);
+    assert_eq!(
+        json["names"],
+        serde_json::json!(["Hips", "Chest", "Partner"])
+    );
+    assert_eq!(json["warnings"], serde_json::json!([]));
+    assert_eq!(json["rotation_orders"], serde_json::json!([["ZXY", 2]]));
+    assert_eq!(json["height"], 50.0);
+}
+
+#[test]
+fn info_lists_warnings_with_their_location() {
+    let file = data("junk_after_frames.bvh");
+    let output = run_str(&["info", path_str(&file), "--json"]);
+    assert_eq!(output.status.code(), Some(0));
+    let json: serde_json::Value = serde_json::from_slice(&output.stdout).expect("JSON");
+    assert_eq!(json["warnings"][0]["line"], 21);
+    assert_eq!(json["warnings"][0]["column"], 1);
+    let text = run_str(&["info", path_str(&file)]);
+    assert!(
+        stdout(&text).contains("frames           2"),
+        "{}",
+        stdout(&text)
+    );
+    assert!(stderr(&text).contains(&format!("{}:21:1: warning:", file.display())));
+}
+
+#[test]
+fn check_reports_every_file_and_fails_if_any_has_an_error() {
+    let good = data("two_roots.bvh");
+    let warned = data("duplicate_names.bvh");
+    let bad = data("error_nan.bvh");
+    let output = run_str(&["check", path_str(&good), path_str(&warned)]);
+    assert_eq!(output.status.code(), Some(0));
+    assert!(stderr(&output).contains(&format!(
+        "{}:6:7: warning: joint name `Hips` is used twice",
+        warned.display()
+    )));
+    let output = run_str(&["check", path_str(&good), path_str(&bad), path_str(&warned)]);
+    assert_eq!(output.status.code(), Some(1));
+    assert!(stderr(&output).contains(&format!(
+        "{}:20:7: error: frame 2 holds `nan`",
+        bad.display()
+    )));
+    assert!(stdout(&output).contains("3 files checked, 1 with errors"));
+}
+
+#[test]
+fn an_input_error_exits_one_and_bad_usage_exits_two() {
+    let output = run_str(&["info", path_str(&data("error_bad_channel.bvh"))]);
+    assert_eq!(output.status.code(), Some(1));
+    assert!(stderr(&output).starts_with(&format!(
+        "{}:9:24: error: expected a channel name",
+        data("error_bad_channel.bvh").display()
+    )));
+    let missing = run_str(&["info", "no-such-file.bvh"]);
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(
+        stderr(&missing).starts_with("no-such-file.bvh: error: cannot read the file"),
+        "{}",
+        stderr(&missing)
+    );
+    assert_eq!(run_str(&["info"]).status.code(), Some(2));
+    assert_eq!(
+        run_str(&["positions", "x.bvh", "--format", "xml"])
+            .status
+            .code(),
+        Some(2)
+    );
+    assert_eq!(
+        run_str(&["positions", "x.bvh", "--frames", "5..2"])
+            .status
+            .code(),
+        Some(2)
+    );
+    assert_eq!(run_str(&["--no-such-flag"]).status.code(), Some(2));
+}
+
+#[test]
+fn positions_as_csv_and_json_in_both_position_modes() {
+    let file = data("nonroot_positions.bvh");
+    let csv = run_str(&["positions", path_str(&file)]);
+    assert_eq!(csv.status.code(), Some(0), "{}", stderr(&csv));
+    assert_eq!(
+        stdout(&csv),
+        "frame,joint,x,y,z\n0,Hips,0,100,0\n0,Chest,2,103,4\n"
+    );
+    let added = run_str(&[
+        "positions",
+        path_str(&file),
+        "--position-channels",
+        "add",
+        "--format",
+        "json",
+    ]);
+    let json: serde_json::Value = serde_json::from_slice(&added.stdout).expect("JSON");
+    assert_eq!(json["joints"], serde_json::json!(["Hips", "Chest"]));
+    assert_eq!(json["frames"][0]["frame"], 0);
+    let positions: Vec<Vec<f64>> =
+        serde_json::from_value(json["frames"][0]["positions"].clone()).expect("numbers");
+    assert_eq!(positions, [[0.0, 100.0, 0.0], [3.0, 113.0, 5.0]]);
+}
+
+#[test]
+fn positions_selects_frames_by_list_or_range() {
+    let file = data("two_roots.bvh");
+    let listed = run_str(&[
+        "positions",
+        path_str(&file),
+        "--frames",
+        "1",
+        "--format",
+        "json",
+    ]);
+    let json: serde_json::Value = serde_json::from_slice(&listed.stdout).expect("JSON");
+    assert_eq!(json["frames"].as_array().map(Vec::len), Some(1));
+    assert_eq!(json["frames"][0]["frame"], 1);
+    let ranged = run_str(&["positions", path_str(&file), "--frames", "0..100"]);
+    assert_eq!(stdout(&ranged).lines().count(), 1 + 2 * 3);
+    let past = run_str(&["positions", path_str(&file), "--frames", "0,7"]);
+    assert_eq!(past.status.code(), Some(1));
+    assert!(
+        stderr(&past).contains("frame 7 is past the last frame (1)"),
+        "{}",
+        stderr(&past)
+    );
+}
+
+#[test]
+fn convert_without_options_is_byte_identical() {
+    let directory = tempfile::tempdir().expect("temporary folder");
+    for name in [
+        "line_endings_mixed.bvh",
+        "no_final_newline.bvh",
+        "junk_after_frames.bvh",
+        "bom.bvh",
+    ] {
+        let output = directory.path().join(name);
+        let status = run(&[
+            "convert".as_ref(),
+            data(name).as_os_str(),
+            "-o".as_ref(),
+            output.as_os_str(),
+        ]);
+        assert_eq!(status.status.code(), Some(0), "{}", stderr(&status));
+        assert_eq!(
+            std::fs::read(&output).expect("written"),
+            std::fs::read(data(name)).expect("read"),
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn convert_scales_trims_and_resamples() {
+    let directory = tempfile::tempdir().expect("temporary folder");
+    let input = data("two_roots.bvh");
+    let scaled = directory.path().join("scaled.bvh");
+    let output = run(&[
+        "convert".as_ref(),
+        input.as_os_str(),
+        "-o".as_ref(),
+        scaled.as_os_str(),
+        "--scale".as_ref(),
+        "0.01".as_ref(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let original = read_file(&input).expect("reads");
+    let result = read_file(&scaled).expect("reads");
+    let chest = &result.clip.skeleton.joints()[1];
+    assert!((chest.offset.y - 0.1).abs() < 1e-6);
+    // Position channels scale, rotations do not.
+    assert!((result.clip.motion.frame(1)[0] - 0.1).abs() < 1e-6);
+    assert_eq!(
+        result.clip.motion.frame(1)[3],
+        original.clip.motion.frame(1)[3]
+    );
+    // Only numbers that changed were rewritten: the rotation text is the original.
+    let text = std::fs::read_to_string(&scaled).expect("text");
+    assert!(
+        text.contains("\n0.1 0.11 0.12 13 14 15 16 17 18 0.04 0.05 0.06\n"),
+        "{text}"
+    );
+
+    let trimmed = directory.path().join("trimmed.bvh");
+    let output = run(&[
+        "convert".as_ref(),
+        input.as_os_str(),
+        "-o".as_ref(),
+        trimmed.as_os_str(),
+        "--trim".as_ref(),
+        "1..2".as_ref(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let result = read_file(&trimmed).expect("reads");
+    assert!(result.warnings.is_empty());
+    assert_eq!(result.clip.motion.values(), original.clip.motion.frame(1));
+
+    let resampled = directory.path().join("resampled.bvh");
+    let output = run(&[
+        "convert".as_ref(),
+        input.as_os_str(),
+        "-o".as_ref(),
+        resampled.as_os_str(),
+        "--fps".as_ref(),
+        "20".as_ref(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let result = read_file(&resampled).expect("reads");
+    assert!(result.warnings.is_empty(), "{:?}", result.warnings);
+    assert_eq!(result.clip.motion.frame_count(), 3);
+    assert!((result.clip.motion.frame_time_secs() - 0.05).abs() < 1e-12);
+    assert!((result.clip.motion.frame(1)[0] - 5.5).abs() < 1e-5);
+}
+
+#[test]
+fn convert_reports_an_unwritable_output_and_leaves_nothing_behind() {
+    let directory = tempfile::tempdir().expect("temporary folder");
+    let target = directory.path().join("missing folder").join("out.bvh");
+    let output = run(&[
+        "convert".as_ref(),
+        data("two_roots.bvh").as_os_str(),
+        "-o".as_ref(),
+        target.as_os_str(),
+    ]);
+    assert_eq!(output.status.code(), Some(1));
+    assert!(
+        stderr(&output).starts_with(&format!(
+            "{}: error: cannot write the file",
+            target.display()
+        )),
+        "{}",
+        stderr(&output)
+    );
+    assert_eq!(
+        std::fs::read_dir(directory.path()).expect("list").count(),
+        0
+    );
+    let bad_scale = run(&[
+        "convert".as_ref(),
+        data("two_roots.bvh").as_os_str(),
+        "-o".as_ref(),
+        directory.path().join("x.bvh").as_os_str(),
+        "--scale=-2".as_ref(),
+    ]);
+    assert_eq!(bad_scale.status.code(), Some(1), "{}", stderr(&bad_scale));
+    assert!(stderr(&bad_scale).contains("--scale must be a positive number"));
+}
+
+#[test]
+fn with_no_file_the_program_describes_the_demo_clip() {
+    let output = run_str(&[]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let text = stdout(&output);
+    assert!(text.starts_with("built-in demo clip\n"), "{text}");
+    assert!(text.contains("fps"), "{text}");
+}
