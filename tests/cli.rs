@@ -294,6 +294,20 @@ fn convert_reports_an_unwritable_output_and_leaves_nothing_behind() {
     ]);
     assert_eq!(bad_scale.status.code(), Some(1), "{}", stderr(&bad_scale));
     assert!(stderr(&bad_scale).contains("--scale must be a positive number"));
+    let absurd_fps = run(&[
+        "convert".as_ref(),
+        data("two_roots.bvh").as_os_str(),
+        "-o".as_ref(),
+        directory.path().join("x.bvh").as_os_str(),
+        "--fps".as_ref(),
+        "1e15".as_ref(),
+    ]);
+    assert_eq!(absurd_fps.status.code(), Some(1), "{}", stderr(&absurd_fps));
+    assert!(
+        stderr(&absurd_fps).contains("that is too many"),
+        "{}",
+        stderr(&absurd_fps)
+    );
 }
 
 #[test]

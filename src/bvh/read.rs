@@ -505,9 +505,7 @@ fn read_joint_name(
         );
         return (name, None);
     }
-    let name = cursor.text(&(start..end));
-    // A name the writer could not reproduce safely (e.g. with a `}`) is kept as text anyway.
-    (name, Some(start..end))
+    (cursor.text(&(start..end)), Some(start..end))
 }
 
 fn expect_open_brace(cursor: &mut Cursor, after: &str) -> Result<(), BvhError> {
@@ -1058,7 +1056,7 @@ fn parse_rows_tolerant(
             break;
         }
         // A row that overflows an unfinished frame means that frame's row was short.
-        if let Some((start, location)) = pending {
+        if let Some((_, location)) = pending {
             if pending_count + count > channel_count {
                 warnings.push(
                     location,
@@ -1069,7 +1067,6 @@ fn parse_rows_tolerant(
                 values.truncate(frame_starts.len() * channel_count);
                 pending = None;
                 pending_count = 0;
-                let _ = start;
             }
         }
         if pending.is_none() {

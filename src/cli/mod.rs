@@ -229,6 +229,9 @@ fn print_warnings(path: &Path, warnings: &[Warning]) {
     }
 }
 
+/// Most channel values `convert --fps` may create (1 GiB of `f32`).
+const MAX_RESAMPLED_VALUES: f64 = (1u64 << 28) as f64;
+
 /// Applies `convert`'s options and writes the result through the faithful writer.
 fn convert(
     loaded: &LoadedBvh,
@@ -247,6 +250,12 @@ fn convert(
         if !(fps.is_finite() && fps > 0.0) {
             return Err(format!("--fps must be a positive number, not {fps}"));
         }
+        let frames = operations::resampled_frame_count(&clip.motion, 1.0 / fps);
+        if frames * clip.motion.channel_count() as f64 > MAX_RESAMPLED_VALUES {
+            return Err(format!(
+                "resampling to {fps} frames per second would make {frames} frames; that is too many"
+            ));
+        }
         clip = operations::resample(&clip, 1.0 / fps);
         origin = FrameOrigin::New;
     }
@@ -254,7 +263,7 @@ fn convert(
         if !(scale.is_finite() && scale > 0.0) {
             return Err(format!("--scale must be a positive number, not {scale}"));
         }
-        clip = operations::scale(&clip, scale);
+        clip = operations::scale(&clip, scale).map_err(|error| error.to_string())?;
     }
     Ok(bvh::write_bvh(&clip, Some(&loaded.source), origin))
 }

@@ -19,8 +19,19 @@ pub fn trim(clip: &Clip, frames: Range<usize>) -> Clip {
     }
 }
 
+/// Why a whole-clip operation cannot be done.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum OperationError {
+    /// Scaled lengths would not fit a 32-bit float.
+    #[error("scaling by {factor} makes lengths too large to store")]
+    ScaleOverflow {
+        /// The requested factor.
+        factor: f64,
+    },
+}
+
 /// The clip with every length (offsets and position channels) multiplied by `factor`.
-pub fn scale(clip: &Clip, factor: f64) -> Clip {
+pub fn scale(clip: &Clip, factor: f64) -> Result<Clip, OperationError> {
     // In f64, so that 10 * 0.01 is written as 0.1 and not 0.099999994.
     let scaled = |value: f32| (f64::from(value) * factor) as f32;
     let mut skeleton_joints = clip.skeleton.joints().to_vec();
@@ -50,7 +61,23 @@ pub fn scale(clip: &Clip, factor: f64) -> Clip {
             row[index] = scaled(row[index]);
         }
     }
-    Clip { skeleton, motion }
+    let offsets_finite = skeleton
+        .joints()
+        .iter()
+        .all(|joint| joint.offset.is_finite());
+    if !offsets_finite || motion.values().iter().any(|value| !value.is_finite()) {
+        return Err(OperationError::ScaleOverflow { factor });
+    }
+    Ok(Clip { skeleton, motion })
+}
+
+/// How many frames [`resample`] makes: the original span of time divided by the new frame
+/// time, plus the first frame.
+pub fn resampled_frame_count(motion: &Motion, frame_time_secs: f64) -> f64 {
+    match motion.frame_count() {
+        0 => 0.0,
+        count => ((count - 1) as f64 * motion.frame_time_secs() / frame_time_secs).round() + 1.0,
+    }
 }
 
 /// The clip sampled every `frame_time_secs`, covering the same time as the original.
@@ -63,11 +90,7 @@ pub fn resample(clip: &Clip, frame_time_secs: f64) -> Clip {
     let skeleton = &clip.skeleton;
     let channels = motion.channel_count();
     let old_count = motion.frame_count();
-    let new_count = if old_count == 0 {
-        0
-    } else {
-        ((old_count - 1) as f64 * motion.frame_time_secs() / frame_time_secs).round() as usize + 1
-    };
+    let new_count = resampled_frame_count(motion, frame_time_secs) as usize;
     // Joints whose three rotation channels are slerped: their channel indices and axes.
     let slerped: Vec<([usize; 3], [usize; 3])> = skeleton
         .ids()
@@ -163,9 +186,10 @@ mod tests {
 
     #[test]
     fn scaling_multiplies_offsets_and_positions_but_not_rotations() {
-        let scaled = scale(&clip(vec![10.0, 20.0, 30.0, 40.0], 0.1), 0.5);
+        let scaled = scale(&clip(vec![10.0, 20.0, 30.0, 40.0], 0.1), 0.5).expect("fits");
         assert_eq!(scaled.skeleton.joints()[0].offset, Vec3::new(0.5, 1.0, 1.5));
         assert_eq!(scaled.motion.values(), &[5.0, 20.0, 30.0, 40.0]);
+        assert!(scale(&scaled, 1e38).is_err());
     }
 
     #[test]

@@ -122,6 +122,13 @@ pub enum SkeletonError {
         /// The offending name.
         name: String,
     },
+    /// A joint does not directly follow its parent's earlier subtree (the order a BVH file
+    /// nests joints in).
+    #[error("joint {joint} is not in depth-first order after its parent")]
+    NotDepthFirst {
+        /// The joint's name.
+        joint: String,
+    },
     /// A parent's index is past the end of the joint list.
     #[error("joint {joint} names a parent that does not exist")]
     MissingParent {
@@ -130,7 +137,8 @@ pub enum SkeletonError {
     },
 }
 
-/// Joints in parent-before-child order with their channel layout.
+/// Joints in depth-first order (each joint's subtree follows it, as a BVH file nests them)
+/// with their channel layout.
 ///
 /// The channels of a frame are laid out joint by joint in this order, each joint's channels in
 /// the order they are listed, exactly as in a BVH motion row.
@@ -147,6 +155,8 @@ impl Skeleton {
         let mut first_channel = Vec::with_capacity(joints.len());
         let mut channel_count = 0;
         let mut has_child = vec![false; joints.len()];
+        // Ancestors of the joint being checked, innermost last.
+        let mut open: Vec<usize> = Vec::new();
         for (index, joint) in joints.iter().enumerate() {
             if !is_writable_name(&joint.name) {
                 return Err(SkeletonError::UnwritableName {
@@ -166,6 +176,15 @@ impl Skeleton {
                 }
                 has_child[parent.index()] = true;
             }
+            let parent = joint.parent.map(JointId::index);
+            while open.last().copied() != parent {
+                if open.pop().is_none() {
+                    return Err(SkeletonError::NotDepthFirst {
+                        joint: joint.name.clone(),
+                    });
+                }
+            }
+            open.push(index);
             let mut seen = [false; 6];
             for &channel in &joint.channels {
                 let slot = channel.axis() + if channel.is_rotation() { 3 } else { 0 };
@@ -333,6 +352,24 @@ mod tests {
             result,
             Err(SkeletonError::ParentAfterChild { .. })
         ));
+    }
+
+    #[test]
+    fn joints_must_be_in_depth_first_order() {
+        let result = Skeleton::new(vec![
+            joint("A", None, vec![]),
+            joint("B", Some(0), vec![]),
+            joint("C", Some(0), vec![]),
+            joint("D", Some(1), vec![]),
+        ]);
+        assert!(matches!(result, Err(SkeletonError::NotDepthFirst { .. })));
+        let forest = Skeleton::new(vec![
+            joint("A", None, vec![]),
+            joint("B", Some(0), vec![]),
+            joint("C", None, vec![]),
+            joint("D", Some(2), vec![]),
+        ]);
+        assert!(forest.is_ok());
     }
 
     #[test]
