@@ -881,7 +881,9 @@ fn parse_rows_fast(
     for (rows, &lines) in chunk_rows.into_iter().zip(&line_counts) {
         let (frames, starts, last_row_end) = rows?;
         if frames > 0 {
-            values.copy_within(region_start..region_start + frames * channel_count, written);
+            if region_start != written {
+                values.copy_within(region_start..region_start + frames * channel_count, written);
+            }
             written += frames * channel_count;
             end_of_last_row = last_row_end;
         }

@@ -52,6 +52,15 @@ impl RigidTransform {
         }
     }
 
+    /// `self * T(translation)`: a child that only moves, like an End Site.
+    #[inline(always)]
+    pub fn then_translation(&self, translation: Vec3A) -> RigidTransform {
+        RigidTransform {
+            rotation: self.rotation,
+            translation: self.translation + self.rotation.mul_vec3a(translation),
+        }
+    }
+
     /// Maps a point given in this transform's local space.
     pub fn transform_point(&self, point: Vec3) -> Vec3 {
         Vec3::from(self.translation + self.rotation.mul_vec3a(point.into()))
@@ -99,89 +108,92 @@ struct JointRecipe {
     /// Frame-row index of the x, y and z position channel, if present.
     position_channels: [Option<u32>; 3],
     has_position_channels: bool,
+    /// The joint's lane in the rotation arrays; `None` for joints without rotation channels
+    /// (End Sites), whose rotation is the identity.
+    lane: Option<usize>,
 }
 
 /// Precomputed forward kinematics for one skeleton: a flat loop over joints per frame.
 ///
-/// Every joint is given three rotation slots `a, b, c` (its rotation channels in file order,
-/// then the unused axes at angle zero), so that its rotation `R(a) R(b) R(c)` has one
-/// closed form for all joints, computed for all joints at once in vectorisable loops.
+/// Every joint with rotation channels gets a lane with three rotation slots `a, b, c` (its
+/// rotation channels in file order, then the unused axes at angle zero), so that its rotation
+/// `R(a) R(b) R(c)` has one closed form, computed for all lanes at once in vectorisable loops.
 #[derive(Clone, Debug)]
 pub struct ForwardKinematics {
     recipes: Vec<JointRecipe>,
     position_channels: PositionChannels,
-    /// `slot_channel[slot * stride + joint]`: index into the padded row of the slot's channel;
-    /// unused slots point at the zero after the row's end.
-    slot_channel: Vec<usize>,
-    /// Length of each slot's section of the scratch arrays: the joint count rounded up to a
+    /// `(slot * stride + lane, frame-row index)` of every rotation channel; unused slots
+    /// keep the angle zero.
+    slot_channel: Vec<(usize, usize)>,
+    /// Length of each slot's section of the scratch arrays: the lane count rounded up to a
     /// whole number of vector lanes.
     stride: usize,
-    /// +1 when the slots' axes `a, b, c` are a cyclic order of x, y, z, -1 otherwise.
+    /// +1 when a lane's slot axes `a, b, c` are a cyclic order of x, y, z, -1 otherwise.
     slot_parity: Vec<f32>,
-    /// `slot_is_axis[slot][axis][joint]`: 1 when that slot of the joint turns about `axis`.
+    /// `slot_is_axis[slot][axis][lane]`: 1 when that slot of the lane turns about `axis`.
     slot_is_axis: [[Vec<f32>; 3]; 3],
     scratch: RotationScratch,
 }
 
-/// Per-frame working arrays: three slot sections of `stride` joints each.
+/// Per-frame working arrays: three slot sections of `stride` lanes each.
 #[derive(Clone, Debug, Default)]
 struct RotationScratch {
-    /// The frame row followed by one zero.
-    padded_row: Vec<f32>,
     angles: Vec<f32>,
     sines: Vec<f32>,
     cosines: Vec<f32>,
-    /// Local rotation quaternion components x, y, z, w of every joint.
+    /// Local rotation quaternion components x, y, z, w of every lane.
     quaternion: [Vec<f32>; 4],
 }
 
 impl ForwardKinematics {
     /// Prepares forward kinematics for `skeleton` with the given position-channel rule.
     pub fn new(skeleton: &Skeleton, position_channels: PositionChannels) -> ForwardKinematics {
-        let joint_count = skeleton.joints().len();
-        let mut recipes = Vec::with_capacity(joint_count);
-        let stride = joint_count.div_ceil(LANES) * LANES;
-        let zero_index = skeleton.channel_count();
-        let mut slot_channel = vec![zero_index; 3 * stride];
-        let mut slot_parity = Vec::with_capacity(joint_count);
+        let lane_count = skeleton
+            .joints()
+            .iter()
+            .filter(|joint| joint.channels.iter().any(|channel| channel.is_rotation()))
+            .count();
+        let stride = lane_count.div_ceil(LANES) * LANES;
+        let mut recipes = Vec::with_capacity(skeleton.joints().len());
+        let mut slot_channel = Vec::new();
+        let mut slot_parity = Vec::with_capacity(stride);
         let mut slot_is_axis: [[Vec<f32>; 3]; 3] = Default::default();
         for id in skeleton.ids() {
             let joint = skeleton.joint(id);
             let first = skeleton.first_channel(id);
             let mut positions = [None; 3];
             let mut slot_axes: Vec<usize> = Vec::with_capacity(3);
-            let mut slot_rows: Vec<Option<usize>> = Vec::with_capacity(3);
             for (offset_in_joint, channel) in joint.channels.iter().enumerate() {
                 let row_index = first + offset_in_joint;
                 if channel.is_rotation() {
+                    slot_channel.push((slot_axes.len() * stride + slot_parity.len(), row_index));
                     slot_axes.push(channel.axis());
-                    slot_rows.push(Some(row_index));
                 } else {
                     positions[channel.axis()] = Some(row_index as u32);
                 }
             }
-            // The skeleton allows one channel per axis, so the unused axes fill the slots.
-            for axis in 0..3 {
-                if !slot_axes.contains(&axis) {
-                    slot_axes.push(axis);
-                    slot_rows.push(None);
+            let lane = (!slot_axes.is_empty()).then_some(slot_parity.len());
+            if lane.is_some() {
+                // One channel per axis (the skeleton checks it): the unused axes fill the slots.
+                for axis in 0..3 {
+                    if !slot_axes.contains(&axis) {
+                        slot_axes.push(axis);
+                    }
                 }
-            }
-            for (slot, &axis) in slot_axes.iter().enumerate() {
-                for (candidate, weights) in slot_is_axis[slot].iter_mut().enumerate() {
-                    weights.push(if candidate == axis { 1.0 } else { 0.0 });
+                for (slot, &axis) in slot_axes.iter().enumerate() {
+                    for (candidate, weights) in slot_is_axis[slot].iter_mut().enumerate() {
+                        weights.push(if candidate == axis { 1.0 } else { 0.0 });
+                    }
                 }
-            }
-            let cyclic = matches!(slot_axes[..], [0, 1, 2] | [1, 2, 0] | [2, 0, 1]);
-            slot_parity.push(if cyclic { 1.0 } else { -1.0 });
-            for (slot, row) in slot_rows.into_iter().enumerate() {
-                slot_channel[slot * stride + id.index()] = row.unwrap_or(zero_index);
+                let cyclic = matches!(slot_axes[..], [0, 1, 2] | [1, 2, 0] | [2, 0, 1]);
+                slot_parity.push(if cyclic { 1.0 } else { -1.0 });
             }
             recipes.push(JointRecipe {
                 parent: joint.parent.map(|parent| parent.index()),
                 offset: joint.offset.into(),
                 position_channels: positions,
                 has_position_channels: positions.iter().any(Option::is_some),
+                lane,
             });
         }
         slot_parity.resize(stride, 1.0);
@@ -197,7 +209,6 @@ impl ForwardKinematics {
             slot_parity,
             slot_is_axis,
             scratch: RotationScratch {
-                padded_row: zeros(zero_index + 1),
                 angles: zeros(3 * stride),
                 sines: zeros(3 * stride),
                 cosines: zeros(3 * stride),
@@ -210,14 +221,11 @@ impl ForwardKinematics {
     pub fn position_channels(&self) -> PositionChannels {
         self.position_channels
     }
-
-    /// Fills the scratch quaternion components of every joint's local rotation.
+    /// Fills the scratch quaternion components of every lane's local rotation.
     fn local_rotations(&mut self, row: &[f32]) {
         let scratch = &mut self.scratch;
-        let channel_count = scratch.padded_row.len() - 1;
-        scratch.padded_row[..channel_count].copy_from_slice(&row[..channel_count]);
-        for (angle, &index) in scratch.angles.iter_mut().zip(&self.slot_channel) {
-            *angle = scratch.padded_row[index];
+        for &(slot, index) in &self.slot_channel {
+            scratch.angles[slot] = row[index];
         }
         half_angle_sin_cos(&scratch.angles, &mut scratch.sines, &mut scratch.cosines);
         // (ca + sa ea)(cb + sb eb)(cc + sc ec) with ea x eb = sigma ec, expanded.
@@ -277,9 +285,9 @@ impl ForwardKinematics {
         }
     }
 
-    /// The local transform of joint `j` from the row and the scratch rotations.
+    /// A joint's local transform from the row and the scratch rotations.
     #[inline(always)]
-    fn local_transform(&self, j: usize, recipe: &JointRecipe, row: &[f32]) -> RigidTransform {
+    fn local_transform(&self, recipe: &JointRecipe, row: &[f32]) -> RigidTransform {
         let mut translation = recipe.offset;
         if recipe.has_position_channels {
             let add = self.position_channels == PositionChannels::Add;
@@ -295,8 +303,11 @@ impl ForwardKinematics {
             }
         }
         let [qx, qy, qz, qw] = &self.scratch.quaternion;
+        let rotation = recipe.lane.map_or(Quat::IDENTITY, |lane| {
+            Quat::from_xyzw(qx[lane], qy[lane], qz[lane], qw[lane])
+        });
         RigidTransform {
-            rotation: Quat::from_xyzw(qx[j], qy[j], qz[j], qw[j]),
+            rotation,
             translation,
         }
     }
@@ -305,8 +316,8 @@ impl ForwardKinematics {
     fn fill_parent_from_joint(&mut self, row: &[f32], parent_from_joint: &mut Vec<RigidTransform>) {
         self.local_rotations(row);
         parent_from_joint.clear();
-        for (j, recipe) in self.recipes.iter().enumerate() {
-            parent_from_joint.push(self.local_transform(j, recipe, row));
+        for recipe in &self.recipes {
+            parent_from_joint.push(self.local_transform(recipe, row));
         }
     }
 
@@ -331,11 +342,12 @@ impl ForwardKinematics {
         let world = &mut pose.world_from_joint;
         world.resize(self.recipes.len(), RigidTransform::IDENTITY);
         for (j, recipe) in self.recipes.iter().enumerate() {
-            let local = self.local_transform(j, recipe, row);
+            let local = self.local_transform(recipe, row);
             // Parents come first, so `world[parent]` is already this frame's.
-            world[j] = match recipe.parent {
-                Some(parent) => world[parent].then_child(&local),
-                None => local,
+            world[j] = match (recipe.parent, recipe.lane) {
+                (Some(parent), Some(_)) => world[parent].then_child(&local),
+                (Some(parent), None) => world[parent].then_translation(local.translation),
+                (None, _) => local,
             };
         }
     }
