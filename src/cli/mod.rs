@@ -112,6 +112,13 @@ pub fn run() -> ExitCode {
     match execute(cli) {
         Ok(code) => code,
         Err(error) => {
+            let closed_pipe = error
+                .downcast_ref::<std::io::Error>()
+                .is_some_and(|error| error.kind() == std::io::ErrorKind::BrokenPipe);
+            if closed_pipe {
+                // The reader of our output (`| head`) has seen enough.
+                return ExitCode::SUCCESS;
+            }
             if error.downcast_ref::<InputError>().is_some() {
                 eprintln!("{error}");
             } else {
@@ -256,7 +263,7 @@ fn convert(
                 "resampling to {fps} frames per second would make {frames} frames; that is too many"
             ));
         }
-        clip = operations::resample(&clip, 1.0 / fps);
+        clip = operations::resample(&clip, 1.0 / fps).map_err(|error| error.to_string())?;
         origin = FrameOrigin::New;
     }
     if let Some(scale) = scale {

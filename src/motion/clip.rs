@@ -68,19 +68,6 @@ impl Motion {
         })
     }
 
-    /// `frame_count` frames of zeros (the rest pose).
-    pub fn rest(frame_time_secs: f64, channel_count: usize, frame_count: usize) -> Motion {
-        Motion {
-            frame_time_secs: if frame_time_secs.is_finite() && frame_time_secs > 0.0 {
-                frame_time_secs
-            } else {
-                1.0 / 30.0
-            },
-            channel_count,
-            values: vec![0.0; channel_count * frame_count],
-        }
-    }
-
     /// Seconds between frames.
     pub fn frame_time_secs(&self) -> f64 {
         self.frame_time_secs

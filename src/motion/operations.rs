@@ -28,6 +28,9 @@ pub enum OperationError {
         /// The requested factor.
         factor: f64,
     },
+    /// Resampling gave no valid motion (a frame time that is not a positive number).
+    #[error("cannot resample: {0}")]
+    Resample(String),
 }
 
 /// The clip with every length (offsets and position channels) multiplied by `factor`.
@@ -85,7 +88,7 @@ pub fn resampled_frame_count(motion: &Motion, frame_time_secs: f64) -> f64 {
 /// Positions are interpolated linearly. Rotations of joints with all three rotation channels
 /// are slerped and converted back to the joint's order, choosing the angles nearest the
 /// original curves; joints with fewer rotation channels interpolate each channel linearly.
-pub fn resample(clip: &Clip, frame_time_secs: f64) -> Clip {
+pub fn resample(clip: &Clip, frame_time_secs: f64) -> Result<Clip, OperationError> {
     let motion = &clip.motion;
     let skeleton = &clip.skeleton;
     let channels = motion.channel_count();
@@ -143,11 +146,11 @@ pub fn resample(clip: &Clip, frame_time_secs: f64) -> Clip {
         }
     }
     let motion = Motion::new(frame_time_secs, channels, values)
-        .unwrap_or_else(|_| Motion::rest(frame_time_secs, channels, new_count));
-    Clip {
+        .map_err(|error| OperationError::Resample(error.to_string()))?;
+    Ok(Clip {
         skeleton: skeleton.clone(),
         motion,
-    }
+    })
 }
 
 #[cfg(test)]
@@ -195,7 +198,7 @@ mod tests {
     #[test]
     fn resampling_doubles_the_frames_and_blends_between_them() {
         let original = clip(vec![0.0, 0.0, 0.0, 0.0, 10.0, 40.0, 0.0, 0.0], 0.1);
-        let doubled = resample(&original, 0.05);
+        let doubled = resample(&original, 0.05).expect("valid frame time");
         assert_eq!(doubled.motion.frame_count(), 3);
         let middle = doubled.motion.frame(1);
         assert!((middle[0] - 5.0).abs() < 1e-5);
