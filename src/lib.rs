@@ -3,8 +3,12 @@
 //! Layers, each in its own folder, depending only downwards:
 //! - [`motion`]: the model (skeleton, motion, forward kinematics, playback clock);
 //! - [`bvh`]: the file format (tolerant reader, faithful writer), built on the model;
-//! - [`cli`]: the command line over both.
+//! - [`scene`]: pure maths between the model and the renderer (limb boxes, bounds, camera);
+//! - [`render`]: explicit Vulkan, the only place with `unsafe`;
+//! - [`cli`]: the command line over all of them.
 
 pub mod bvh;
 pub mod cli;
 pub mod motion;
+pub mod render;
+pub mod scene;

@@ -1,8 +1,11 @@
-//! The command line: `info`, `check`, `positions` and `convert` over the same library the
-//! program uses. Errors in the input print as `FILE:LINE:COL: error: MESSAGE` and exit 1;
+//! The command line: `info`, `check`, `positions`, `convert` and `render` over the same
+//! library the program uses. Errors in the input print as `FILE:LINE:COL: error: MESSAGE` and exit 1;
 //! bad usage exits 2 (clap's convention).
 
+#![forbid(unsafe_code)]
+
 mod frames;
+mod render;
 
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -77,6 +80,29 @@ enum Command {
         /// Resample to this many frames per second.
         #[arg(long)]
         fps: Option<f64>,
+    },
+    /// Render files (or the demo clip) headless to a PNG, or frames to a numbered sequence.
+    Render {
+        /// BVH files, one character each (none: the demo clip).
+        files: Vec<PathBuf>,
+        /// Frame of the first file to draw (default 0).
+        #[arg(long, conflicts_with_all = ["time", "frames"])]
+        frame: Option<usize>,
+        /// Time in seconds to draw.
+        #[arg(long, conflicts_with = "frames")]
+        time: Option<f64>,
+        /// Frames to draw as `frame_NNNNN.png` into the output folder, e.g. `0..300`.
+        #[arg(long)]
+        frames: Option<FrameSelection>,
+        /// Picture size.
+        #[arg(long, default_value = "1280x720")]
+        size: render::PictureSize,
+        /// Camera as AZIMUTH,ELEVATION,DISTANCE (degrees, degrees, file units).
+        #[arg(long, allow_hyphen_values = true)]
+        camera: Option<render::CameraPlacement>,
+        /// The PNG to write, or the folder for `--frames`.
+        #[arg(short, long)]
+        output: PathBuf,
     },
 }
 
@@ -221,12 +247,29 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                 ))
             })?;
         }
+        Some(Command::Render {
+            files,
+            frame,
+            time,
+            frames,
+            size,
+            camera,
+            output,
+        }) => render::run(&render::RenderRequest {
+            files,
+            frame,
+            time_secs: time,
+            frames,
+            size,
+            camera,
+            output,
+        })?,
     }
     out.flush()?;
     Ok(ExitCode::SUCCESS)
 }
 
-fn load(path: &Path) -> anyhow::Result<LoadedBvh> {
+pub(crate) fn load(path: &Path) -> anyhow::Result<LoadedBvh> {
     bvh::read_file(path).map_err(|error| InputError(error.to_string()).into())
 }
 

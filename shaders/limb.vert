@@ -1,0 +1,26 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+#include "frame.glsl"
+
+// A corner of the unit cube [-0.5, 0.5]^3 and its face normal.
+layout(location = 0) in vec3 box_position;
+layout(location = 1) in vec3 box_normal;
+// Per instance: the box's transform and colour.
+layout(location = 2) in vec4 world_from_box_0;
+layout(location = 3) in vec4 world_from_box_1;
+layout(location = 4) in vec4 world_from_box_2;
+layout(location = 5) in vec4 world_from_box_3;
+layout(location = 6) in vec4 color;
+
+layout(location = 0) out vec3 world_normal;
+layout(location = 1) out vec4 base_color;
+
+void main() {
+    mat4 world_from_box = mat4(world_from_box_0, world_from_box_1, world_from_box_2, world_from_box_3);
+    vec4 world_position = world_from_box * vec4(box_position, 1.0);
+    // Boxes are scaled unevenly, so normals go through the inverse transpose.
+    mat3 normal_from_box = transpose(inverse(mat3(world_from_box)));
+    world_normal = normalize(normal_from_box * box_normal);
+    base_color = color;
+    gl_Position = frame.clip_from_world * world_position;
+}

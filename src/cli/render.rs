@@ -1,0 +1,217 @@
+//! `bvh-studio render`: draws files (or the demo clip) headless to a PNG, or to a numbered
+//! image sequence, through the same renderer as the window.
+
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+use anyhow::Context;
+
+use crate::cli::{FrameSelection, InputError, load};
+use crate::motion::{Clip, ForwardKinematics, Pose, PositionChannels, Sampling};
+use crate::render::{ContextOptions, HeadlessRenderer};
+use crate::scene::{
+    Bounds, Character, LimbStyle, OrbitCamera, SceneView, UpAxis, character_color, clip_bounds,
+    skeleton_height,
+};
+
+/// A picture size `WIDTHxHEIGHT`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PictureSize {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+}
+
+impl FromStr for PictureSize {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<PictureSize, String> {
+        let (width, height) = text
+            .split_once(['x', 'X'])
+            .ok_or_else(|| format!("`{text}` is not a size like 1280x720"))?;
+        let parse = |part: &str| {
+            part.trim()
+                .parse::<u32>()
+                .ok()
+                .filter(|&pixels| (1..=16384).contains(&pixels))
+                .ok_or_else(|| format!("`{part}` is not a width or height from 1 to 16384"))
+        };
+        Ok(PictureSize {
+            width: parse(width)?,
+            height: parse(height)?,
+        })
+    }
+}
+
+/// A camera `AZIMUTH,ELEVATION,DISTANCE` (degrees, degrees, file units) around the scene.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraPlacement {
+    /// Degrees around the vertical axis; 0 looks from +Z towards -Z.
+    pub azimuth_degrees: f32,
+    /// Degrees above the horizon.
+    pub elevation_degrees: f32,
+    /// Distance from the scene's centre, in file units.
+    pub distance: f32,
+}
+
+impl FromStr for CameraPlacement {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<CameraPlacement, String> {
+        let parts: Vec<&str> = text.split(',').collect();
+        let numbers: Vec<f32> = parts
+            .iter()
+            .map(|part| part.trim().parse::<f32>().ok().filter(|n| n.is_finite()))
+            .collect::<Option<_>>()
+            .filter(|numbers: &Vec<f32>| numbers.len() == 3)
+            .ok_or_else(|| format!("`{text}` is not AZIMUTH,ELEVATION,DISTANCE"))?;
+        if numbers[2] <= 0.0 {
+            return Err("the camera distance must be positive".to_owned());
+        }
+        Ok(CameraPlacement {
+            azimuth_degrees: numbers[0],
+            elevation_degrees: numbers[1],
+            distance: numbers[2],
+        })
+    }
+}
+
+/// What to render.
+pub struct RenderRequest {
+    /// Files to draw as characters; none draws the demo clip.
+    pub files: Vec<PathBuf>,
+    /// Frame of the first file to draw.
+    pub frame: Option<usize>,
+    /// Time in seconds to draw.
+    pub time_secs: Option<f64>,
+    /// Frames to draw as an image sequence into the output folder.
+    pub frames: Option<FrameSelection>,
+    /// Picture size.
+    pub size: PictureSize,
+    /// Camera placement; framed automatically when absent.
+    pub camera: Option<CameraPlacement>,
+    /// The PNG to write, or the folder of the sequence.
+    pub output: PathBuf,
+}
+
+/// A loaded character and its per-frame state.
+struct Loaded {
+    clip: Clip,
+    kinematics: ForwardKinematics,
+    pose: Pose,
+    height: f32,
+}
+
+/// Runs `render`.
+pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
+    let mut characters: Vec<Loaded> = Vec::new();
+    if request.files.is_empty() {
+        characters.push(prepare(crate::motion::demo::demo_clip()));
+    }
+    for file in &request.files {
+        let loaded = load(file)?;
+        for warning in &loaded.warnings {
+            eprintln!("{}:{warning}", file.display());
+        }
+        characters.push(prepare(loaded.clip));
+    }
+    let bounds = characters
+        .iter()
+        .map(|character| clip_bounds(&character.clip, PositionChannels::Replace))
+        .fold(Bounds::empty(), Bounds::union);
+    let aspect = request.size.width as f32 / request.size.height as f32;
+    let mut camera = OrbitCamera::framing(&bounds, aspect, UpAxis::Y);
+    if let Some(placement) = request.camera {
+        camera.azimuth_degrees = placement.azimuth_degrees;
+        camera.elevation_degrees = placement.elevation_degrees;
+        camera.distance = placement.distance;
+    }
+    let frame_time_secs = characters[0].clip.motion.frame_time_secs();
+    // The timeline spans the longest clip, counted in the first clip's frames.
+    let frame_count = characters
+        .iter()
+        .map(|character| (character.clip.motion.duration_secs() / frame_time_secs).round() as usize)
+        .max()
+        .unwrap_or(0);
+    let options = ContextOptions {
+        validation: cfg!(debug_assertions),
+        preferred_device: std::env::var("BVH_STUDIO_GPU").ok(),
+    };
+    let mut renderer = HeadlessRenderer::new(&options, request.size.width, request.size.height)
+        .context("cannot start the renderer")?;
+    let mut draw = |time_secs: f64, path: &Path| -> anyhow::Result<()> {
+        for character in &mut characters {
+            character.kinematics.evaluate_time(
+                &character.clip.motion,
+                time_secs,
+                Sampling::Linear,
+                &mut character.pose,
+            );
+        }
+        let drawn: Vec<Character<'_>> = characters
+            .iter()
+            .enumerate()
+            .map(|(index, character)| Character {
+                skeleton: &character.clip.skeleton,
+                pose: &character.pose,
+                height: character.height,
+                color: character_color(index),
+            })
+            .collect();
+        let view = SceneView::new(&camera, aspect, &bounds, &drawn, &LimbStyle::default());
+        let picture = renderer.render(&view).context("rendering failed")?;
+        picture.write_png(path).map_err(|error| {
+            InputError(format!(
+                "{}: error: cannot write the picture: {error}",
+                path.display()
+            ))
+        })?;
+        Ok(())
+    };
+    match &request.frames {
+        Some(selection) => {
+            std::fs::create_dir_all(&request.output).map_err(|error| {
+                InputError(format!(
+                    "{}: error: cannot create the folder: {error}",
+                    request.output.display()
+                ))
+            })?;
+            let frames = selection
+                .frames(frame_count)
+                .map_err(|message| InputError(format!("error: {message}")))?;
+            for frame in frames {
+                let path = request.output.join(format!("frame_{frame:05}.png"));
+                draw(frame as f64 * frame_time_secs, &path)?;
+            }
+        }
+        None => {
+            let time_secs = request
+                .time_secs
+                .unwrap_or(request.frame.unwrap_or(0) as f64 * frame_time_secs);
+            draw(time_secs, &request.output)?;
+        }
+    }
+    let messages = renderer.validation_messages();
+    if !messages.is_empty() {
+        for message in &messages {
+            eprintln!("validation: {message}");
+        }
+        anyhow::bail!(
+            "the Vulkan validation layer reported {} problems",
+            messages.len()
+        );
+    }
+    Ok(())
+}
+
+fn prepare(clip: Clip) -> Loaded {
+    let kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
+    let height = skeleton_height(&clip.skeleton);
+    Loaded {
+        clip,
+        kinematics,
+        pose: Pose::default(),
+        height,
+    }
+}

@@ -1,0 +1,394 @@
+//! The Vulkan instance, the chosen device, its queue, a command pool and the memory allocator,
+//! owned together and destroyed together, with validation messages collected for tests.
+
+use std::ffi::{CStr, CString, c_void};
+use std::mem::ManuallyDrop;
+use std::sync::{Arc, Mutex};
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+
+use crate::render::RenderError;
+
+const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+
+/// How to create a [`GpuContext`].
+#[derive(Clone, Debug, Default)]
+pub struct ContextOptions {
+    /// Enable `VK_LAYER_KHRONOS_validation`; creating the context fails if it is missing.
+    pub validation: bool,
+    /// Pick the first device whose name contains this text (case-insensitive) instead of the
+    /// best one.
+    pub preferred_device: Option<String>,
+}
+
+/// Validation messages (warnings and errors) reported since the context was created.
+#[derive(Clone, Debug, Default)]
+pub struct ValidationLog(Arc<Mutex<Vec<String>>>);
+
+impl ValidationLog {
+    /// A copy of the messages so far.
+    pub fn messages(&self) -> Vec<String> {
+        self.0
+            .lock()
+            .map(|messages| messages.clone())
+            .unwrap_or_default()
+    }
+
+    fn push(&self, message: String) {
+        if let Ok(mut messages) = self.0.lock() {
+            messages.push(message);
+        }
+    }
+}
+
+/// The instance, device, queue, command pool and allocator of one renderer.
+pub struct GpuContext {
+    _entry: ash::Entry,
+    /// The Vulkan instance.
+    pub instance: ash::Instance,
+    debug_utils: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    // Boxed so its address stays fixed while the messenger points at it.
+    _log_for_callback: Box<ValidationLog>,
+    log: ValidationLog,
+    /// The chosen physical device.
+    pub physical_device: vk::PhysicalDevice,
+    /// Its name, as the driver reports it.
+    pub device_name: String,
+    /// The logical device.
+    pub device: ash::Device,
+    /// A queue that supports graphics and transfers.
+    pub queue: vk::Queue,
+    /// The family of [`GpuContext::queue`].
+    pub queue_family_index: u32,
+    /// Pool for short-lived command buffers (uploads, headless frames).
+    pub command_pool: vk::CommandPool,
+    /// Whether anisotropic filtering was enabled on the device.
+    pub anisotropy: bool,
+    allocator: ManuallyDrop<Mutex<Allocator>>,
+}
+
+unsafe extern "system" fn debug_callback(
+    severity: vk::DebugUtilsMessageSeverityFlagsEXT,
+    _types: vk::DebugUtilsMessageTypeFlagsEXT,
+    data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
+    user_data: *mut c_void,
+) -> vk::Bool32 {
+    let important = severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING)
+        || severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR);
+    if important && !data.is_null() && !user_data.is_null() {
+        // SAFETY: the layer passes a valid callback-data pointer for the duration of the call,
+        // and `user_data` is the boxed `ValidationLog` that outlives the messenger.
+        let (data, log) = unsafe { (&*data, &*(user_data as *const ValidationLog)) };
+        let message = if data.p_message.is_null() {
+            String::from("(no message)")
+        } else {
+            // SAFETY: a non-null `p_message` is a NUL-terminated string owned by the layer.
+            unsafe { CStr::from_ptr(data.p_message) }
+                .to_string_lossy()
+                .into_owned()
+        };
+        log.push(format!("{severity:?}: {message}"));
+    }
+    vk::FALSE
+}
+
+fn device_rank(kind: vk::PhysicalDeviceType) -> u32 {
+    match kind {
+        vk::PhysicalDeviceType::DISCRETE_GPU => 4,
+        vk::PhysicalDeviceType::INTEGRATED_GPU => 3,
+        vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+        vk::PhysicalDeviceType::CPU => 1,
+        _ => 0,
+    }
+}
+
+impl GpuContext {
+    /// Loads Vulkan, picks a device (discrete, then integrated, then virtual, then CPU, unless
+    /// one is preferred by name) and creates everything a renderer needs.
+    pub fn new(options: &ContextOptions) -> Result<GpuContext, RenderError> {
+        // SAFETY: loading the system's Vulkan loader; nothing else in this process unloads it.
+        let entry = unsafe { ash::Entry::load() }.map_err(|error| {
+            RenderError::NoVulkan(format!(
+                "the Vulkan loader could not be loaded ({error}); install libvulkan1 and a driver \
+                 (mesa-vulkan-drivers provides lavapipe)"
+            ))
+        })?;
+
+        let mut layers: Vec<*const i8> = Vec::new();
+        let mut extensions: Vec<*const i8> = Vec::new();
+        if options.validation {
+            // SAFETY: a plain query on a loaded entry.
+            let available = unsafe { entry.enumerate_instance_layer_properties() }
+                .map_err(|result| RenderError::vulkan(result, "listing instance layers"))?;
+            let found = available.iter().any(|layer| {
+                layer
+                    .layer_name_as_c_str()
+                    .is_ok_and(|name| name == VALIDATION_LAYER)
+            });
+            if !found {
+                return Err(RenderError::NoValidation);
+            }
+            layers.push(VALIDATION_LAYER.as_ptr());
+            extensions.push(ash::ext::debug_utils::NAME.as_ptr());
+        }
+
+        let application_name = CString::from(c"bvh-studio");
+        let application = vk::ApplicationInfo::default()
+            .application_name(&application_name)
+            .application_version(vk::make_api_version(0, 0, 1, 0))
+            .engine_name(&application_name)
+            .api_version(vk::API_VERSION_1_1);
+        let instance_info = vk::InstanceCreateInfo::default()
+            .application_info(&application)
+            .enabled_layer_names(&layers)
+            .enabled_extension_names(&extensions);
+        // SAFETY: the create info and everything it points at live until the call returns.
+        let instance = unsafe { entry.create_instance(&instance_info, None) }
+            .map_err(|result| RenderError::vulkan(result, "creating the Vulkan instance"))?;
+
+        let log = ValidationLog::default();
+        let log_for_callback = Box::new(log.clone());
+        let debug_utils = if options.validation {
+            let loader = ash::ext::debug_utils::Instance::new(&entry, &instance);
+            let messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
+                .message_severity(
+                    vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+                        | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+                )
+                .message_type(
+                    vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                        | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                        | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+                )
+                .pfn_user_callback(Some(debug_callback))
+                .user_data(&*log_for_callback as *const ValidationLog as *mut c_void);
+            // SAFETY: the user data is the boxed log, kept alive in the context until the
+            // messenger is destroyed in `Drop`.
+            let messenger = unsafe { loader.create_debug_utils_messenger(&messenger_info, None) }
+                .map_err(|result| {
+                RenderError::vulkan(result, "creating the debug messenger")
+            })?;
+            Some((loader, messenger))
+        } else {
+            None
+        };
+
+        // From here on, a failure must destroy what exists: build a partial context first.
+        let chosen = Self::choose_device(&instance, options);
+        let (physical_device, queue_family_index, device_name) = match chosen {
+            Ok(chosen) => chosen,
+            Err(error) => {
+                Self::destroy_instance(&instance, debug_utils);
+                return Err(error);
+            }
+        };
+
+        // SAFETY: a plain query on a valid physical device.
+        let features = unsafe { instance.get_physical_device_features(physical_device) };
+        let anisotropy = features.sampler_anisotropy == vk::TRUE;
+        let enabled_features = vk::PhysicalDeviceFeatures::default().sampler_anisotropy(anisotropy);
+        let priorities = [1.0f32];
+        let queue_info = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(queue_family_index)
+            .queue_priorities(&priorities)];
+        let device_info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_info)
+            .enabled_features(&enabled_features);
+        // SAFETY: the physical device belongs to this instance and the infos outlive the call.
+        let device = match unsafe { instance.create_device(physical_device, &device_info, None) } {
+            Ok(device) => device,
+            Err(result) => {
+                Self::destroy_instance(&instance, debug_utils);
+                return Err(RenderError::vulkan(result, "creating the logical device"));
+            }
+        };
+        // SAFETY: the queue family and index were requested at device creation.
+        let queue = unsafe { device.get_device_queue(queue_family_index, 0) };
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(queue_family_index)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // SAFETY: a valid device and create info.
+        let command_pool = match unsafe { device.create_command_pool(&pool_info, None) } {
+            Ok(pool) => pool,
+            Err(result) => {
+                // SAFETY: nothing was created from the device yet.
+                unsafe { device.destroy_device(None) };
+                Self::destroy_instance(&instance, debug_utils);
+                return Err(RenderError::vulkan(result, "creating a command pool"));
+            }
+        };
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: instance.clone(),
+            device: device.clone(),
+            physical_device,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        });
+        let allocator = match allocator {
+            Ok(allocator) => allocator,
+            Err(error) => {
+                // SAFETY: the pool and device are idle and unused.
+                unsafe {
+                    device.destroy_command_pool(command_pool, None);
+                    device.destroy_device(None);
+                }
+                Self::destroy_instance(&instance, debug_utils);
+                return Err(RenderError::Allocation(error.to_string()));
+            }
+        };
+        Ok(GpuContext {
+            _entry: entry,
+            instance,
+            debug_utils,
+            _log_for_callback: log_for_callback,
+            log,
+            physical_device,
+            device_name,
+            device,
+            queue,
+            queue_family_index,
+            command_pool,
+            anisotropy,
+            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+        })
+    }
+
+    fn destroy_instance(
+        instance: &ash::Instance,
+        debug_utils: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    ) {
+        // SAFETY: called only on failure paths, when nothing else uses the instance.
+        unsafe {
+            if let Some((loader, messenger)) = debug_utils {
+                loader.destroy_debug_utils_messenger(messenger, None);
+            }
+            instance.destroy_instance(None);
+        }
+    }
+
+    fn choose_device(
+        instance: &ash::Instance,
+        options: &ContextOptions,
+    ) -> Result<(vk::PhysicalDevice, u32, String), RenderError> {
+        // SAFETY: a plain query on a valid instance.
+        let devices = unsafe { instance.enumerate_physical_devices() }
+            .map_err(|result| RenderError::vulkan(result, "listing Vulkan devices"))?;
+        let mut candidates = Vec::new();
+        for device in devices {
+            // SAFETY: plain queries on a device of this instance.
+            let (properties, families) = unsafe {
+                (
+                    instance.get_physical_device_properties(device),
+                    instance.get_physical_device_queue_family_properties(device),
+                )
+            };
+            let name = properties
+                .device_name_as_c_str()
+                .map(|name| name.to_string_lossy().into_owned())
+                .unwrap_or_else(|_| String::from("unnamed device"));
+            let family = families
+                .iter()
+                .position(|family| family.queue_flags.contains(vk::QueueFlags::GRAPHICS));
+            if let Some(family) = family {
+                candidates.push((
+                    device,
+                    family as u32,
+                    name,
+                    device_rank(properties.device_type),
+                ));
+            }
+        }
+        if let Some(wanted) = &options.preferred_device {
+            let wanted = wanted.to_lowercase();
+            if let Some((device, family, name, _)) = candidates
+                .iter()
+                .find(|(_, _, name, _)| name.to_lowercase().contains(&wanted))
+            {
+                return Ok((*device, *family, name.clone()));
+            }
+        }
+        candidates
+            .into_iter()
+            .max_by_key(|(_, _, _, rank)| *rank)
+            .map(|(device, family, name, _)| (device, family, name))
+            .ok_or(RenderError::NoDevice)
+    }
+
+    /// The validation messages so far (empty without validation).
+    pub fn validation_log(&self) -> &ValidationLog {
+        &self.log
+    }
+
+    /// The memory allocator.
+    pub fn allocator(&self) -> Result<std::sync::MutexGuard<'_, Allocator>, RenderError> {
+        self.allocator
+            .lock()
+            .map_err(|_| RenderError::Allocation("the allocator lock was poisoned".into()))
+    }
+
+    /// Records commands with `record`, submits them and waits until the GPU has run them.
+    pub fn submit_and_wait(
+        &self,
+        record: impl FnOnce(&ash::Device, vk::CommandBuffer),
+    ) -> Result<(), RenderError> {
+        let allocate_info = vk::CommandBufferAllocateInfo::default()
+            .command_pool(self.command_pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        // SAFETY: the pool belongs to this device and is used from this thread only.
+        let command_buffer = unsafe { self.device.allocate_command_buffers(&allocate_info) }
+            .map_err(|result| RenderError::vulkan(result, "allocating a command buffer"))?[0];
+        let result = (|| {
+            let begin = vk::CommandBufferBeginInfo::default()
+                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+            // SAFETY: a freshly allocated command buffer in the initial state.
+            unsafe { self.device.begin_command_buffer(command_buffer, &begin) }
+                .map_err(|result| RenderError::vulkan(result, "beginning commands"))?;
+            record(&self.device, command_buffer);
+            // SAFETY: the buffer is recording; `record` only recorded commands into it.
+            unsafe { self.device.end_command_buffer(command_buffer) }
+                .map_err(|result| RenderError::vulkan(result, "ending commands"))?;
+            let fence_info = vk::FenceCreateInfo::default();
+            // SAFETY: a valid device.
+            let fence = unsafe { self.device.create_fence(&fence_info, None) }
+                .map_err(|result| RenderError::vulkan(result, "creating a fence"))?;
+            let buffers = [command_buffer];
+            let submit = [vk::SubmitInfo::default().command_buffers(&buffers)];
+            // SAFETY: the command buffer is executable and the fence unsignalled; we wait for
+            // the fence before touching either again.
+            let submitted = unsafe {
+                self.device
+                    .queue_submit(self.queue, &submit, fence)
+                    .and_then(|()| self.device.wait_for_fences(&[fence], true, u64::MAX))
+            };
+            // SAFETY: the fence has signalled (or the submit failed), so it is not in use.
+            unsafe { self.device.destroy_fence(fence, None) };
+            submitted.map_err(|result| match result {
+                vk::Result::ERROR_DEVICE_LOST => RenderError::DeviceLost,
+                result => RenderError::vulkan(result, "running commands"),
+            })
+        })();
+        // SAFETY: the GPU has finished with the command buffer (or never received it).
+        unsafe {
+            self.device
+                .free_command_buffers(self.command_pool, &[command_buffer])
+        };
+        result
+    }
+}
+
+impl Drop for GpuContext {
+    fn drop(&mut self) {
+        // SAFETY: the renderers that own objects made from this device destroy them before the
+        // context is dropped; waiting for idle makes destroying the device itself safe.
+        unsafe {
+            let _ = self.device.device_wait_idle();
+            ManuallyDrop::drop(&mut self.allocator);
+            self.device.destroy_command_pool(self.command_pool, None);
+            self.device.destroy_device(None);
+        }
+        Self::destroy_instance(&self.instance, self.debug_utils.take());
+    }
+}

@@ -1,0 +1,85 @@
+//! The renderer: explicit Vulkan through `ash`, shared by the window and the headless path.
+//! It owns every `unsafe` block of the program, each behind a safe type that destroys what it
+//! owns; it reads the scene (`crate::scene`) and never changes the document.
+#![allow(unsafe_code)]
+
+pub mod context;
+pub mod headless;
+pub mod memory;
+pub mod offscreen;
+pub mod picture;
+pub mod pipelines;
+
+use ash::vk;
+use glam::Vec3;
+
+pub use context::{ContextOptions, GpuContext, ValidationLog};
+pub use headless::HeadlessRenderer;
+pub use picture::Picture;
+
+use crate::scene::SceneView;
+
+/// Why rendering failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// No Vulkan loader or driver.
+    #[error("Vulkan is not available: {0}")]
+    NoVulkan(String),
+    /// Vulkan works but offers no device that can draw.
+    #[error(
+        "no Vulkan device with graphics support was found (install mesa-vulkan-drivers for lavapipe)"
+    )]
+    NoDevice,
+    /// Validation was asked for but the layer is not installed.
+    #[error("VK_LAYER_KHRONOS_validation is not installed (package vulkan-validationlayers)")]
+    NoValidation,
+    /// A Vulkan call failed.
+    #[error("Vulkan error {result:?} while {doing}")]
+    Vulkan {
+        /// The result code.
+        result: vk::Result,
+        /// What was being done.
+        doing: &'static str,
+    },
+    /// The device was lost (driver reset or crash).
+    #[error("the Vulkan device was lost")]
+    DeviceLost,
+    /// GPU memory could not be allocated.
+    #[error("GPU memory: {0}")]
+    Allocation(String),
+    /// The device lacks something the renderer needs.
+    #[error("the Vulkan device does not support {0}")]
+    Unsupported(&'static str),
+    /// Embedded SPIR-V could not be read.
+    #[error("shader: {0}")]
+    Shader(String),
+    /// An image size the renderer cannot make.
+    #[error("cannot render an image of {0} x {1} pixels")]
+    BadSize(u32, u32),
+}
+
+impl RenderError {
+    /// A failed call, with what was being done.
+    pub fn vulkan(result: vk::Result, doing: &'static str) -> RenderError {
+        match result {
+            vk::Result::ERROR_DEVICE_LOST => RenderError::DeviceLost,
+            result => RenderError::Vulkan { result, doing },
+        }
+    }
+}
+
+/// The push constants of a view.
+pub fn frame_constants(view: &SceneView) -> pipelines::FrameConstants {
+    let floor = &view.floor;
+    pipelines::FrameConstants {
+        clip_from_world: view.clip_from_world.to_cols_array(),
+        sun_direction: view
+            .sun_direction
+            .normalize_or(Vec3::Y)
+            .extend(1.0)
+            .to_array(),
+        camera_position: view.camera_position.extend(floor.fade_distance).to_array(),
+        floor_params: [floor.height, floor.square_size, floor.half_extent, 0.0],
+        floor_center: floor.center.extend(0.0).to_array(),
+    }
+}

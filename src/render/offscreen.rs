@@ -1,0 +1,333 @@
+//! The scene's render pass, and an offscreen target for it: a multisampled colour and depth
+//! image resolved into an image that is copied into a host-visible buffer for reading back.
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use crate::render::RenderError;
+use crate::render::context::GpuContext;
+use crate::render::memory::{Buffer, Image, ImageDescription};
+
+/// Samples per pixel the renderer asks for.
+pub const WANTED_SAMPLES: vk::SampleCountFlags = vk::SampleCountFlags::TYPE_4;
+
+/// The colour format of offscreen renders (sRGB, so shaders write linear values).
+pub const OFFSCREEN_COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
+
+/// The best supported sample count up to [`WANTED_SAMPLES`] for colour and depth together.
+pub fn choose_samples(context: &GpuContext) -> vk::SampleCountFlags {
+    // SAFETY: a plain query on the context's physical device.
+    let limits = unsafe {
+        context
+            .instance
+            .get_physical_device_properties(context.physical_device)
+    }
+    .limits;
+    let supported = limits.framebuffer_color_sample_counts & limits.framebuffer_depth_sample_counts;
+    [vk::SampleCountFlags::TYPE_4, vk::SampleCountFlags::TYPE_2]
+        .into_iter()
+        .find(|&count| count.as_raw() <= WANTED_SAMPLES.as_raw() && supported.contains(count))
+        .unwrap_or(vk::SampleCountFlags::TYPE_1)
+}
+
+/// The first depth format the device can use as a depth attachment.
+pub fn choose_depth_format(context: &GpuContext) -> Result<vk::Format, RenderError> {
+    [
+        vk::Format::D32_SFLOAT,
+        vk::Format::X8_D24_UNORM_PACK32,
+        vk::Format::D16_UNORM,
+    ]
+    .into_iter()
+    .find(|&format| {
+        // SAFETY: a plain query on the context's physical device.
+        let properties = unsafe {
+            context
+                .instance
+                .get_physical_device_format_properties(context.physical_device, format)
+        };
+        properties
+            .optimal_tiling_features
+            .contains(vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT)
+    })
+    .ok_or(RenderError::Unsupported("no depth attachment format"))
+}
+
+/// The scene's render pass: cleared colour and depth, multisampled when `samples` > 1 and then
+/// resolved; the output ends in `final_layout`.
+pub fn scene_render_pass(
+    context: &GpuContext,
+    color_format: vk::Format,
+    depth_format: vk::Format,
+    samples: vk::SampleCountFlags,
+    final_layout: vk::ImageLayout,
+) -> Result<vk::RenderPass, RenderError> {
+    let multisampled = samples != vk::SampleCountFlags::TYPE_1;
+    let color = vk::AttachmentDescription::default()
+        .format(color_format)
+        .samples(samples)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(if multisampled {
+            vk::AttachmentStoreOp::DONT_CARE
+        } else {
+            vk::AttachmentStoreOp::STORE
+        })
+        .initial_layout(vk::ImageLayout::UNDEFINED)
+        .final_layout(if multisampled {
+            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL
+        } else {
+            final_layout
+        });
+    let depth = vk::AttachmentDescription::default()
+        .format(depth_format)
+        .samples(samples)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .initial_layout(vk::ImageLayout::UNDEFINED)
+        .final_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL);
+    let resolve = vk::AttachmentDescription::default()
+        .format(color_format)
+        .samples(vk::SampleCountFlags::TYPE_1)
+        .load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .initial_layout(vk::ImageLayout::UNDEFINED)
+        .final_layout(final_layout);
+    let color_reference = [vk::AttachmentReference {
+        attachment: 0,
+        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+    }];
+    let depth_reference = vk::AttachmentReference {
+        attachment: 1,
+        layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+    };
+    let resolve_reference = [vk::AttachmentReference {
+        attachment: 2,
+        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+    }];
+    let mut subpass = vk::SubpassDescription::default()
+        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+        .color_attachments(&color_reference)
+        .depth_stencil_attachment(&depth_reference);
+    if multisampled {
+        subpass = subpass.resolve_attachments(&resolve_reference);
+    }
+    let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
+        | vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
+        | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
+    let dependencies = [
+        // Earlier frames' attachment writes and reads finish before this frame writes.
+        vk::SubpassDependency::default()
+            .src_subpass(vk::SUBPASS_EXTERNAL)
+            .dst_subpass(0)
+            .src_stage_mask(attachment_stages | vk::PipelineStageFlags::TRANSFER)
+            .dst_stage_mask(attachment_stages)
+            .src_access_mask(
+                vk::AccessFlags::COLOR_ATTACHMENT_WRITE
+                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE
+                    | vk::AccessFlags::TRANSFER_READ,
+            )
+            .dst_access_mask(
+                vk::AccessFlags::COLOR_ATTACHMENT_WRITE
+                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
+                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
+            ),
+        // The output is written before it is copied or presented.
+        vk::SubpassDependency::default()
+            .src_subpass(0)
+            .dst_subpass(vk::SUBPASS_EXTERNAL)
+            .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+            .dst_stage_mask(
+                vk::PipelineStageFlags::TRANSFER | vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+            )
+            .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+            .dst_access_mask(vk::AccessFlags::TRANSFER_READ),
+    ];
+    let attachments_all = [color, depth, resolve];
+    let attachments = if multisampled {
+        &attachments_all[..]
+    } else {
+        &attachments_all[..2]
+    };
+    let subpasses = [subpass];
+    let info = vk::RenderPassCreateInfo::default()
+        .attachments(attachments)
+        .subpasses(&subpasses)
+        .dependencies(&dependencies);
+    // SAFETY: a valid device; the infos and the arrays they point at outlive the call.
+    unsafe { context.device.create_render_pass(&info, None) }
+        .map_err(|result| RenderError::vulkan(result, "creating the scene render pass"))
+}
+
+/// Colour and depth images, render pass and framebuffer of an offscreen render, and the
+/// buffer its pixels are read back through.
+pub struct OffscreenTarget {
+    /// Size in pixels.
+    pub extent: vk::Extent2D,
+    /// Samples per pixel.
+    pub samples: vk::SampleCountFlags,
+    /// The scene render pass for this target.
+    pub render_pass: vk::RenderPass,
+    /// The framebuffer of the images below.
+    pub framebuffer: vk::Framebuffer,
+    multisampled_color: Option<Image>,
+    depth: Image,
+    output: Image,
+    readback: Buffer,
+}
+
+impl OffscreenTarget {
+    /// A target of `extent` pixels.
+    pub fn new(context: &GpuContext, extent: vk::Extent2D) -> Result<OffscreenTarget, RenderError> {
+        if extent.width == 0 || extent.height == 0 || extent.width > 16384 || extent.height > 16384
+        {
+            return Err(RenderError::BadSize(extent.width, extent.height));
+        }
+        let samples = choose_samples(context);
+        let depth_format = choose_depth_format(context)?;
+        let multisampled = samples != vk::SampleCountFlags::TYPE_1;
+        let color = |samples, usage| ImageDescription {
+            extent,
+            format: OFFSCREEN_COLOR_FORMAT,
+            usage,
+            samples,
+            mip_levels: 1,
+            aspect: vk::ImageAspectFlags::COLOR,
+        };
+        let output = Image::new(
+            context,
+            &color(
+                vk::SampleCountFlags::TYPE_1,
+                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            ),
+            "offscreen output",
+        )?;
+        let multisampled_color = if multisampled {
+            Some(Image::new(
+                context,
+                &color(
+                    samples,
+                    vk::ImageUsageFlags::COLOR_ATTACHMENT
+                        | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+                ),
+                "offscreen multisampled colour",
+            )?)
+        } else {
+            None
+        };
+        let depth = Image::new(
+            context,
+            &ImageDescription {
+                extent,
+                format: depth_format,
+                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+                    | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+                samples,
+                mip_levels: 1,
+                aspect: vk::ImageAspectFlags::DEPTH,
+            },
+            "offscreen depth",
+        )?;
+        let render_pass = scene_render_pass(
+            context,
+            OFFSCREEN_COLOR_FORMAT,
+            depth_format,
+            samples,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        )?;
+        let views: Vec<vk::ImageView> = match &multisampled_color {
+            Some(color) => vec![color.view, depth.view, output.view],
+            None => vec![output.view, depth.view],
+        };
+        let framebuffer_info = vk::FramebufferCreateInfo::default()
+            .render_pass(render_pass)
+            .attachments(&views)
+            .width(extent.width)
+            .height(extent.height)
+            .layers(1);
+        // SAFETY: the views match the render pass's attachments and outlive the framebuffer.
+        let framebuffer = unsafe { context.device.create_framebuffer(&framebuffer_info, None) }
+            .map_err(|result| RenderError::vulkan(result, "creating a framebuffer"))?;
+        let readback = Buffer::new(
+            context,
+            u64::from(extent.width) * u64::from(extent.height) * 4,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+            "offscreen readback",
+        )?;
+        Ok(OffscreenTarget {
+            extent,
+            samples,
+            render_pass,
+            framebuffer,
+            multisampled_color,
+            depth,
+            output,
+            readback,
+        })
+    }
+
+    /// Records the copy of the rendered image into the readback buffer (after the render pass).
+    pub fn cmd_copy_to_readback(&self, device: &ash::Device, command_buffer: vk::CommandBuffer) {
+        let region = vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D {
+                width: self.extent.width,
+                height: self.extent.height,
+                depth: 1,
+            });
+        let host_read = vk::BufferMemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+            .dst_access_mask(vk::AccessFlags::HOST_READ)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .buffer(self.readback.raw)
+            .size(vk::WHOLE_SIZE);
+        // SAFETY: recording into a command buffer in the recording state; the image is in
+        // TRANSFER_SRC_OPTIMAL after the render pass and the buffer is large enough.
+        unsafe {
+            device.cmd_copy_image_to_buffer(
+                command_buffer,
+                self.output.raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                self.readback.raw,
+                &[region],
+            );
+            device.cmd_pipeline_barrier(
+                command_buffer,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::HOST,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[host_read],
+                &[],
+            );
+        }
+    }
+
+    /// The pixels of the last render, as RGBA rows from the top (call after the GPU is done).
+    pub fn read_rgba(&self) -> Result<Vec<u8>, RenderError> {
+        let length = self.extent.width as usize * self.extent.height as usize * 4;
+        Ok(self.readback.bytes()?[..length].to_vec())
+    }
+
+    /// Destroys everything; the GPU must be done with the target.
+    pub fn destroy(self, context: &GpuContext) {
+        // SAFETY: the caller guarantees the GPU no longer uses the framebuffer or render pass.
+        unsafe {
+            context.device.destroy_framebuffer(self.framebuffer, None);
+            context.device.destroy_render_pass(self.render_pass, None);
+        }
+        if let Some(color) = self.multisampled_color {
+            color.destroy(context);
+        }
+        self.depth.destroy(context);
+        self.output.destroy(context);
+        self.readback.destroy(context);
+    }
+}

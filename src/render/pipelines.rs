@@ -1,0 +1,650 @@
+//! The scene's pipelines (sky, floor, instanced limb boxes), their shared layout and push
+//! constants, the unit-cube mesh and the mipmapped checker texture of the floor.
+
+use std::io::Cursor;
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use crate::render::RenderError;
+use crate::render::context::GpuContext;
+use crate::render::memory::{Buffer, Image, ImageDescription};
+
+/// Per-frame values every shader reads (`shaders/frame.glsl`), 128 bytes of push constants.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FrameConstants {
+    /// Column-major `clip_from_world`.
+    pub clip_from_world: [f32; 16],
+    /// Towards the sun (xyz) and its strength (w).
+    pub sun_direction: [f32; 4],
+    /// Camera position (xyz) and the distance at which the floor fades out (w).
+    pub camera_position: [f32; 4],
+    /// Floor height, checker square size, floor half extent, unused.
+    pub floor_params: [f32; 4],
+    /// Floor centre (xyz).
+    pub floor_center: [f32; 4],
+}
+
+/// One limb box as the vertex shader reads it: column-major `world_from_box`, then colour.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GpuLimb {
+    /// Column-major transform of the unit cube.
+    pub world_from_box: [f32; 16],
+    /// Linear RGBA.
+    pub color: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+struct CubeVertex {
+    position: [f32; 3],
+    normal: [f32; 3],
+}
+
+/// The unit cube [-0.5, 0.5]^3: four vertices per face so each face has its own normal.
+fn cube_mesh() -> (Vec<CubeVertex>, Vec<u16>) {
+    let mut vertices = Vec::with_capacity(24);
+    let mut indices = Vec::with_capacity(36);
+    for axis in 0..3 {
+        for sign in [-1.0f32, 1.0] {
+            let mut normal = [0.0; 3];
+            normal[axis] = sign;
+            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+            let base = vertices.len() as u16;
+            for (a, b) in [(-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5)] {
+                let mut position = [0.0; 3];
+                position[axis] = 0.5 * sign;
+                position[u] = a;
+                position[v] = b;
+                vertices.push(CubeVertex { position, normal });
+            }
+            indices.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+        }
+    }
+    (vertices, indices)
+}
+
+/// Size of the checker texture's top level (it holds 2 x 2 squares).
+const CHECKER_SIZE: u32 = 64;
+
+/// The checker's two colours in sRGB bytes.
+const CHECKER_LIGHT: u8 = 206;
+const CHECKER_DARK: u8 = 158;
+
+fn srgb_to_linear(value: u8) -> f32 {
+    let c = f32::from(value) / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+fn linear_to_srgb(value: f32) -> u8 {
+    let c = if value <= 0.003_130_8 {
+        value * 12.92
+    } else {
+        1.055 * value.powf(1.0 / 2.4) - 0.055
+    };
+    (c * 255.0).round().clamp(0.0, 255.0) as u8
+}
+
+/// Every mip level of the checker, largest first, each averaged in linear light.
+fn checker_mips() -> Vec<(u32, Vec<u8>)> {
+    let mut level: Vec<f32> = (0..CHECKER_SIZE * CHECKER_SIZE)
+        .map(|i| {
+            let (x, y) = (i % CHECKER_SIZE, i / CHECKER_SIZE);
+            let light = (x < CHECKER_SIZE / 2) == (y < CHECKER_SIZE / 2);
+            srgb_to_linear(if light { CHECKER_LIGHT } else { CHECKER_DARK })
+        })
+        .collect();
+    let mut size = CHECKER_SIZE;
+    let mut mips = Vec::new();
+    loop {
+        let bytes = level
+            .iter()
+            .flat_map(|&value| {
+                let byte = linear_to_srgb(value);
+                [byte, byte, byte, 255]
+            })
+            .collect();
+        mips.push((size, bytes));
+        if size == 1 {
+            return mips;
+        }
+        let half = size / 2;
+        level = (0..half * half)
+            .map(|i| {
+                let (x, y) = (2 * (i % half), 2 * (i / half));
+                let at = |x: u32, y: u32| level[(y * size + x) as usize];
+                0.25 * (at(x, y) + at(x + 1, y) + at(x, y + 1) + at(x + 1, y + 1))
+            })
+            .collect();
+        size = half;
+    }
+}
+
+fn shader_module(context: &GpuContext, spirv: &[u8]) -> Result<vk::ShaderModule, RenderError> {
+    let words = ash::util::read_spv(&mut Cursor::new(spirv))
+        .map_err(|error| RenderError::Shader(error.to_string()))?;
+    let info = vk::ShaderModuleCreateInfo::default().code(&words);
+    // SAFETY: the words are SPIR-V compiled by build.rs for this renderer.
+    unsafe { context.device.create_shader_module(&info, None) }
+        .map_err(|result| RenderError::vulkan(result, "creating a shader module"))
+}
+
+macro_rules! spirv {
+    ($name:literal) => {
+        include_bytes!(concat!(env!("OUT_DIR"), "/", $name, ".spv"))
+    };
+}
+
+/// Fixed-function choices that differ between the scene's pipelines.
+struct PipelineRecipe<'a> {
+    vertex: &'a [u8],
+    fragment: &'a [u8],
+    bindings: &'a [vk::VertexInputBindingDescription],
+    attributes: &'a [vk::VertexInputAttributeDescription],
+    depth_test: bool,
+}
+
+/// The sky, floor and limb pipelines, and the resources they draw with.
+pub struct ScenePipelines {
+    layout: vk::PipelineLayout,
+    set_layout: vk::DescriptorSetLayout,
+    descriptor_pool: vk::DescriptorPool,
+    floor_set: vk::DescriptorSet,
+    sky: vk::Pipeline,
+    floor: vk::Pipeline,
+    limbs: vk::Pipeline,
+    cube_vertices: Buffer,
+    cube_indices: Buffer,
+    cube_index_count: u32,
+    checker: Image,
+    sampler: vk::Sampler,
+}
+
+impl ScenePipelines {
+    /// Builds the pipelines for `render_pass` drawn with `samples` per pixel.
+    pub fn new(
+        context: &GpuContext,
+        render_pass: vk::RenderPass,
+        samples: vk::SampleCountFlags,
+    ) -> Result<ScenePipelines, RenderError> {
+        let device = &context.device;
+        let sampler_binding = [vk::DescriptorSetLayoutBinding::default()
+            .binding(0)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .descriptor_count(1)
+            .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
+        let set_layout_info =
+            vk::DescriptorSetLayoutCreateInfo::default().bindings(&sampler_binding);
+        // SAFETY: a valid device and create info.
+        let set_layout = unsafe { device.create_descriptor_set_layout(&set_layout_info, None) }
+            .map_err(|result| RenderError::vulkan(result, "creating a descriptor set layout"))?;
+        let push_range = [vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+            offset: 0,
+            size: std::mem::size_of::<FrameConstants>() as u32,
+        }];
+        let set_layouts = [set_layout];
+        let layout_info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(&set_layouts)
+            .push_constant_ranges(&push_range);
+        // SAFETY: a valid device; the set layout lives as long as the pipeline layout.
+        let layout = unsafe { device.create_pipeline_layout(&layout_info, None) }
+            .map_err(|result| RenderError::vulkan(result, "creating the pipeline layout"))?;
+
+        let per_vertex = vk::VertexInputBindingDescription {
+            binding: 0,
+            stride: std::mem::size_of::<CubeVertex>() as u32,
+            input_rate: vk::VertexInputRate::VERTEX,
+        };
+        let per_instance = vk::VertexInputBindingDescription {
+            binding: 1,
+            stride: std::mem::size_of::<GpuLimb>() as u32,
+            input_rate: vk::VertexInputRate::INSTANCE,
+        };
+        let vec3 = vk::Format::R32G32B32_SFLOAT;
+        let vec4 = vk::Format::R32G32B32A32_SFLOAT;
+        let attribute = |location, binding, format, offset| vk::VertexInputAttributeDescription {
+            location,
+            binding,
+            format,
+            offset,
+        };
+        let limb_attributes = [
+            attribute(0, 0, vec3, 0),
+            attribute(1, 0, vec3, 12),
+            attribute(2, 1, vec4, 0),
+            attribute(3, 1, vec4, 16),
+            attribute(4, 1, vec4, 32),
+            attribute(5, 1, vec4, 48),
+            attribute(6, 1, vec4, 64),
+        ];
+        let recipes = [
+            PipelineRecipe {
+                vertex: spirv!("sky.vert"),
+                fragment: spirv!("sky.frag"),
+                bindings: &[],
+                attributes: &[],
+                depth_test: false,
+            },
+            PipelineRecipe {
+                vertex: spirv!("floor.vert"),
+                fragment: spirv!("floor.frag"),
+                bindings: &[],
+                attributes: &[],
+                depth_test: true,
+            },
+            PipelineRecipe {
+                vertex: spirv!("limb.vert"),
+                fragment: spirv!("limb.frag"),
+                bindings: &[per_vertex, per_instance],
+                attributes: &limb_attributes,
+                depth_test: true,
+            },
+        ];
+        let mut pipelines = Vec::with_capacity(recipes.len());
+        for recipe in &recipes {
+            pipelines.push(Self::pipeline(
+                context,
+                render_pass,
+                samples,
+                layout,
+                recipe,
+            )?);
+        }
+
+        let (vertices, indices) = cube_mesh();
+        let mut cube_vertices = Buffer::new(
+            context,
+            std::mem::size_of_val(&vertices[..]) as u64,
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            MemoryLocation::CpuToGpu,
+            "cube vertices",
+        )?;
+        cube_vertices.write(&vertices)?;
+        let mut cube_indices = Buffer::new(
+            context,
+            std::mem::size_of_val(&indices[..]) as u64,
+            vk::BufferUsageFlags::INDEX_BUFFER,
+            MemoryLocation::CpuToGpu,
+            "cube indices",
+        )?;
+        cube_indices.write(&indices)?;
+
+        let checker = Self::upload_checker(context)?;
+        let mip_count = checker_mips().len() as f32;
+        let sampler_info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::LINEAR)
+            .min_filter(vk::Filter::LINEAR)
+            .mipmap_mode(vk::SamplerMipmapMode::LINEAR)
+            .address_mode_u(vk::SamplerAddressMode::REPEAT)
+            .address_mode_v(vk::SamplerAddressMode::REPEAT)
+            .address_mode_w(vk::SamplerAddressMode::REPEAT)
+            .anisotropy_enable(context.anisotropy)
+            .max_anisotropy(if context.anisotropy { 8.0 } else { 1.0 })
+            .max_lod(mip_count);
+        // SAFETY: a valid device; anisotropy is enabled only when the device feature is on.
+        let sampler = unsafe { device.create_sampler(&sampler_info, None) }
+            .map_err(|result| RenderError::vulkan(result, "creating a sampler"))?;
+        let pool_sizes = [vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            descriptor_count: 1,
+        }];
+        let pool_info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(1)
+            .pool_sizes(&pool_sizes);
+        // SAFETY: a valid device and create info.
+        let descriptor_pool = unsafe { device.create_descriptor_pool(&pool_info, None) }
+            .map_err(|result| RenderError::vulkan(result, "creating a descriptor pool"))?;
+        let allocate_info = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(descriptor_pool)
+            .set_layouts(&set_layouts);
+        // SAFETY: the pool has room for this one set of this layout.
+        let floor_set = unsafe { device.allocate_descriptor_sets(&allocate_info) }
+            .map_err(|result| RenderError::vulkan(result, "allocating a descriptor set"))?[0];
+        let image_info = [vk::DescriptorImageInfo {
+            sampler,
+            image_view: checker.view,
+            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        }];
+        let write = [vk::WriteDescriptorSet::default()
+            .dst_set(floor_set)
+            .dst_binding(0)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .image_info(&image_info)];
+        // SAFETY: the set is not in use by any command buffer yet.
+        unsafe { device.update_descriptor_sets(&write, &[]) };
+
+        Ok(ScenePipelines {
+            layout,
+            set_layout,
+            descriptor_pool,
+            floor_set,
+            sky: pipelines[0],
+            floor: pipelines[1],
+            limbs: pipelines[2],
+            cube_vertices,
+            cube_indices,
+            cube_index_count: indices.len() as u32,
+            checker,
+            sampler,
+        })
+    }
+
+    fn pipeline(
+        context: &GpuContext,
+        render_pass: vk::RenderPass,
+        samples: vk::SampleCountFlags,
+        layout: vk::PipelineLayout,
+        recipe: &PipelineRecipe<'_>,
+    ) -> Result<vk::Pipeline, RenderError> {
+        let device = &context.device;
+        let vertex = shader_module(context, recipe.vertex)?;
+        let fragment = match shader_module(context, recipe.fragment) {
+            Ok(module) => module,
+            Err(error) => {
+                // SAFETY: the module is not used by any pipeline.
+                unsafe { device.destroy_shader_module(vertex, None) };
+                return Err(error);
+            }
+        };
+        let stages = [
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::VERTEX)
+                .module(vertex)
+                .name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(fragment)
+                .name(c"main"),
+        ];
+        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+            .vertex_binding_descriptions(recipe.bindings)
+            .vertex_attribute_descriptions(recipe.attributes);
+        let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let viewport = vk::PipelineViewportStateCreateInfo::default()
+            .viewport_count(1)
+            .scissor_count(1);
+        let rasterization = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(vk::CullModeFlags::NONE)
+            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+            .line_width(1.0);
+        let multisample =
+            vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(samples);
+        let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+            .depth_test_enable(recipe.depth_test)
+            .depth_write_enable(recipe.depth_test)
+            .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
+        let blend_attachment = [vk::PipelineColorBlendAttachmentState::default()
+            .color_write_mask(vk::ColorComponentFlags::RGBA)];
+        let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachment);
+        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+        let info = [vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vertex_input)
+            .input_assembly_state(&input_assembly)
+            .viewport_state(&viewport)
+            .rasterization_state(&rasterization)
+            .multisample_state(&multisample)
+            .depth_stencil_state(&depth)
+            .color_blend_state(&blend)
+            .dynamic_state(&dynamic)
+            .layout(layout)
+            .render_pass(render_pass)
+            .subpass(0)];
+        // SAFETY: every state struct outlives the call; the layout and render pass are valid.
+        let created =
+            unsafe { device.create_graphics_pipelines(vk::PipelineCache::null(), &info, None) };
+        // SAFETY: modules may be destroyed once pipelines are created from them.
+        unsafe {
+            device.destroy_shader_module(vertex, None);
+            device.destroy_shader_module(fragment, None);
+        }
+        created
+            .map(|pipelines| pipelines[0])
+            .map_err(|(_, result)| RenderError::vulkan(result, "creating a pipeline"))
+    }
+
+    fn upload_checker(context: &GpuContext) -> Result<Image, RenderError> {
+        let mips = checker_mips();
+        let bytes: Vec<u8> = mips
+            .iter()
+            .flat_map(|(_, level)| level.iter().copied())
+            .collect();
+        let mut staging = Buffer::new(
+            context,
+            bytes.len() as u64,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::CpuToGpu,
+            "checker staging",
+        )?;
+        staging.write(&bytes)?;
+        let image = Image::new(
+            context,
+            &ImageDescription {
+                extent: vk::Extent2D {
+                    width: CHECKER_SIZE,
+                    height: CHECKER_SIZE,
+                },
+                format: vk::Format::R8G8B8A8_SRGB,
+                usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+                samples: vk::SampleCountFlags::TYPE_1,
+                mip_levels: mips.len() as u32,
+                aspect: vk::ImageAspectFlags::COLOR,
+            },
+            "floor checker",
+        )?;
+        let mut offset = 0u64;
+        let regions: Vec<vk::BufferImageCopy> = mips
+            .iter()
+            .enumerate()
+            .map(|(level, (size, data))| {
+                let region = vk::BufferImageCopy::default()
+                    .buffer_offset(offset)
+                    .image_subresource(vk::ImageSubresourceLayers {
+                        aspect_mask: vk::ImageAspectFlags::COLOR,
+                        mip_level: level as u32,
+                        base_array_layer: 0,
+                        layer_count: 1,
+                    })
+                    .image_extent(vk::Extent3D {
+                        width: *size,
+                        height: *size,
+                        depth: 1,
+                    });
+                offset += data.len() as u64;
+                region
+            })
+            .collect();
+        let range = vk::ImageSubresourceRange {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            base_mip_level: 0,
+            level_count: mips.len() as u32,
+            base_array_layer: 0,
+            layer_count: 1,
+        };
+        let result = context.submit_and_wait(|device, command_buffer| {
+            let to_transfer = vk::ImageMemoryBarrier::default()
+                .old_layout(vk::ImageLayout::UNDEFINED)
+                .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+                .dst_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .image(image.raw)
+                .subresource_range(range);
+            let to_shader = vk::ImageMemoryBarrier::default()
+                .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+                .new_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
+                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                .dst_access_mask(vk::AccessFlags::SHADER_READ)
+                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .image(image.raw)
+                .subresource_range(range);
+            // SAFETY: recording into the upload command buffer; the barriers cover the whole
+            // image and the regions lie inside the staging buffer and the mip levels.
+            unsafe {
+                device.cmd_pipeline_barrier(
+                    command_buffer,
+                    vk::PipelineStageFlags::TOP_OF_PIPE,
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::DependencyFlags::empty(),
+                    &[],
+                    &[],
+                    &[to_transfer],
+                );
+                device.cmd_copy_buffer_to_image(
+                    command_buffer,
+                    staging.raw,
+                    image.raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &regions,
+                );
+                device.cmd_pipeline_barrier(
+                    command_buffer,
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::PipelineStageFlags::FRAGMENT_SHADER,
+                    vk::DependencyFlags::empty(),
+                    &[],
+                    &[],
+                    &[to_shader],
+                );
+            }
+        });
+        staging.destroy(context);
+        match result {
+            Ok(()) => Ok(image),
+            Err(error) => {
+                image.destroy(context);
+                Err(error)
+            }
+        }
+    }
+
+    /// Records the sky, the floor and `limb_count` instanced boxes from `limbs`.
+    pub fn cmd_draw(
+        &self,
+        device: &ash::Device,
+        command_buffer: vk::CommandBuffer,
+        extent: vk::Extent2D,
+        frame: &FrameConstants,
+        limbs: &Buffer,
+        limb_count: u32,
+    ) {
+        let viewport = vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: extent.width as f32,
+            height: extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
+        let scissor = vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent,
+        };
+        // SAFETY: recording inside the scene render pass these pipelines were built for; the
+        // buffers and descriptor set stay alive until the frame's fence has signalled.
+        unsafe {
+            device.cmd_set_viewport(command_buffer, 0, &[viewport]);
+            device.cmd_set_scissor(command_buffer, 0, &[scissor]);
+            device.cmd_push_constants(
+                command_buffer,
+                self.layout,
+                vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                0,
+                bytemuck::bytes_of(frame),
+            );
+            device.cmd_bind_pipeline(command_buffer, vk::PipelineBindPoint::GRAPHICS, self.sky);
+            device.cmd_draw(command_buffer, 3, 1, 0, 0);
+            device.cmd_bind_pipeline(command_buffer, vk::PipelineBindPoint::GRAPHICS, self.floor);
+            device.cmd_bind_descriptor_sets(
+                command_buffer,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.layout,
+                0,
+                &[self.floor_set],
+                &[],
+            );
+            device.cmd_draw(command_buffer, 6, 1, 0, 0);
+            if limb_count > 0 {
+                device.cmd_bind_pipeline(
+                    command_buffer,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    self.limbs,
+                );
+                device.cmd_bind_vertex_buffers(
+                    command_buffer,
+                    0,
+                    &[self.cube_vertices.raw, limbs.raw],
+                    &[0, 0],
+                );
+                device.cmd_bind_index_buffer(
+                    command_buffer,
+                    self.cube_indices.raw,
+                    0,
+                    vk::IndexType::UINT16,
+                );
+                device.cmd_draw_indexed(command_buffer, self.cube_index_count, limb_count, 0, 0, 0);
+            }
+        }
+    }
+
+    /// Destroys the pipelines and their resources; the GPU must be done with them.
+    pub fn destroy(self, context: &GpuContext) {
+        let device = &context.device;
+        // SAFETY: the caller guarantees no command buffer using these objects is pending.
+        unsafe {
+            for pipeline in [self.sky, self.floor, self.limbs] {
+                device.destroy_pipeline(pipeline, None);
+            }
+            device.destroy_pipeline_layout(self.layout, None);
+            device.destroy_descriptor_pool(self.descriptor_pool, None);
+            device.destroy_descriptor_set_layout(self.set_layout, None);
+            device.destroy_sampler(self.sampler, None);
+        }
+        self.cube_vertices.destroy(context);
+        self.cube_indices.destroy(context);
+        self.checker.destroy(context);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_checker_has_a_mip_chain_down_to_one_pixel_of_the_average_colour() {
+        let mips = checker_mips();
+        assert_eq!(mips.len(), 7);
+        assert_eq!(mips[0].0, CHECKER_SIZE);
+        let (size, last) = mips.last().expect("levels");
+        assert_eq!(*size, 1);
+        let average = 0.5 * (srgb_to_linear(CHECKER_LIGHT) + srgb_to_linear(CHECKER_DARK));
+        assert_eq!(last[0], linear_to_srgb(average));
+    }
+
+    #[test]
+    fn the_cube_has_outward_normals_and_every_face() {
+        let (vertices, indices) = cube_mesh();
+        assert_eq!((vertices.len(), indices.len()), (24, 36));
+        for vertex in &vertices {
+            let along: f32 = (0..3).map(|i| vertex.position[i] * vertex.normal[i]).sum();
+            assert!((along - 0.5).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn frame_constants_fit_the_guaranteed_push_constant_space() {
+        assert_eq!(std::mem::size_of::<FrameConstants>(), 128);
+        assert_eq!(std::mem::size_of::<GpuLimb>(), 80);
+    }
+}

@@ -1,0 +1,464 @@
+//! One box per bone: instance transforms of the unit cube, scaled to the skeleton's size so
+//! that a figure in metres, centimetres or inches looks the same.
+
+use glam::{Mat4, Quat, Vec3, Vec4};
+
+use crate::motion::{Pose, RigidTransform, Skeleton};
+use crate::scene::bounds::Bounds;
+
+/// What [`skeleton_height`] returns, in file units, for a skeleton whose rest pose has no
+/// extent (a single joint, or every offset zero).
+pub const FALLBACK_HEIGHT: f32 = 1.0;
+
+/// Bones shorter than this fraction of the height are skipped as zero-length.
+pub const NEGLIGIBLE_BONE_FRACTION: f32 = 1e-5;
+
+/// One box to draw: the unit cube `[-0.5, 0.5]³` mapped onto a box around one bone.
+///
+/// The box's local y axis runs along the bone, from the parent joint (y = −0.5) to the child
+/// (y = +0.5); local x and z span its square cross-section. Laid out as 20 `f32`s (80 bytes,
+/// column-major matrix first), ready for an instance buffer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub struct LimbInstance {
+    /// Maps unit-cube coordinates to world space (file units).
+    pub world_from_box: Mat4,
+    /// Linear RGBA colour.
+    pub color: Vec4,
+}
+
+/// How thick limb boxes are.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LimbStyle {
+    /// Cross-section side of a long bone as a fraction of the skeleton height.
+    pub thickness_fraction: f32,
+    /// Cross-section side of a bone at most this fraction of its length, so that short bones
+    /// (fingers, toes) taper instead of becoming cubes.
+    pub max_thickness_per_length: f32,
+}
+
+impl Default for LimbStyle {
+    /// 3.5 % of the height, at most 60 % of the bone length.
+    fn default() -> LimbStyle {
+        LimbStyle {
+            thickness_fraction: 0.035,
+            max_thickness_per_length: 0.6,
+        }
+    }
+}
+
+/// A size measure of the skeleton in file units: the largest extent of its rest pose along
+/// any axis (for a T-pose that is about the standing height or the arm span). Falls back to
+/// [`FALLBACK_HEIGHT`] when the rest pose has no extent.
+pub fn skeleton_height(skeleton: &Skeleton) -> f32 {
+    let extent = Bounds::from_points(skeleton.rest_positions())
+        .size()
+        .max_element();
+    if extent.is_finite() && extent > f32::MIN_POSITIVE {
+        extent
+    } else {
+        FALLBACK_HEIGHT
+    }
+}
+
+/// Appends to `out` one box per bone of `pose`: from each joint to each of its children
+/// (joints and End Sites) that lies a non-negligible distance away.
+///
+/// A bone's box is centred on its midpoint and as long as the bone; its cross-section side is
+/// `min(height * style.thickness_fraction, length * style.max_thickness_per_length)`. The
+/// cross-section turns with the parent joint's world rotation, so the box twists with the
+/// joint: its x axis is the parent's local axis least aligned with the bone at rest, made
+/// perpendicular to the bone.
+///
+/// `height` is the skeleton's size in file units, usually [`skeleton_height`]; a height that
+/// is not positive and finite is replaced by it. Bones shorter than
+/// [`NEGLIGIBLE_BONE_FRACTION`] of the height, and joints that `pose` does not cover, give no
+/// box. Every matrix appended is finite when the pose is.
+pub fn limb_instances(
+    skeleton: &Skeleton,
+    pose: &Pose,
+    height: f32,
+    style: &LimbStyle,
+    color: Vec4,
+    out: &mut Vec<LimbInstance>,
+) {
+    let height = if height.is_finite() && height > 0.0 {
+        height
+    } else {
+        skeleton_height(skeleton)
+    };
+    // `f32::max` drops a NaN, so a broken style gives flat boxes rather than NaN.
+    let thickness = (height * style.thickness_fraction).max(0.0);
+    let per_length = style.max_thickness_per_length.max(0.0);
+    let negligible = height * NEGLIGIBLE_BONE_FRACTION;
+    let transforms = &pose.world_from_joint;
+    for (index, joint) in skeleton.joints().iter().enumerate() {
+        let Some(parent) = joint.parent else {
+            continue;
+        };
+        let (Some(parent_transform), Some(child_transform)) =
+            (transforms.get(parent.index()), transforms.get(index))
+        else {
+            continue;
+        };
+        let bone = BoneShape {
+            start: Vec3::from(parent_transform.translation),
+            end: Vec3::from(child_transform.translation),
+            rest_direction: joint.offset,
+        };
+        if let Some(world_from_box) =
+            bone.world_from_box(parent_transform, thickness, per_length, negligible)
+        {
+            out.push(LimbInstance {
+                world_from_box,
+                color,
+            });
+        }
+    }
+}
+
+/// A bone between two world positions, with its offset in the parent's space at rest.
+struct BoneShape {
+    start: Vec3,
+    end: Vec3,
+    rest_direction: Vec3,
+}
+
+impl BoneShape {
+    /// The box transform, or `None` for a bone no longer than `negligible` (or not finite).
+    fn world_from_box(
+        &self,
+        parent: &RigidTransform,
+        thickness: f32,
+        per_length: f32,
+        negligible: f32,
+    ) -> Option<Mat4> {
+        let bone = self.end - self.start;
+        let length = bone.length();
+        if !(length.is_finite() && length > negligible && length > 0.0) {
+            return None;
+        }
+        let along = bone / length;
+        let across = cross_section_axis(parent.rotation, along, self.rest_direction);
+        // Unit: `across` and `along` are perpendicular unit vectors. x × y = z keeps the box
+        // right-handed.
+        let across_other = across.cross(along);
+        let side = thickness.min(length * per_length);
+        Some(Mat4::from_cols(
+            (across * side).extend(0.0),
+            bone.extend(0.0),
+            (across_other * side).extend(0.0),
+            (self.start + bone * 0.5).extend(1.0),
+        ))
+    }
+}
+
+/// A unit vector perpendicular to the unit vector `along`, taken from the joint's world
+/// `rotation`: the rotated local axis least aligned with `rest_direction` (the bone in the
+/// joint's own space at rest, constant over the clip, so the choice never flickers between
+/// frames), projected perpendicular to `along`. Falls back to the other axes, then to any
+/// perpendicular, when the projection is too short to trust.
+fn cross_section_axis(rotation: Quat, along: Vec3, rest_direction: Vec3) -> Vec3 {
+    let rotation = if rotation.is_finite() && rotation.length_squared() > 1e-12 {
+        rotation.normalize()
+    } else {
+        Quat::IDENTITY
+    };
+    let alignment = rest_direction.abs();
+    let mut axes = [
+        (alignment.x, Vec3::X),
+        (alignment.y, Vec3::Y),
+        (alignment.z, Vec3::Z),
+    ];
+    // Stable, and total even for NaN, so ties always resolve to x, then y, then z.
+    axes.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (_, axis) in axes {
+        let reference = rotation * axis;
+        let perpendicular = reference - along * reference.dot(along);
+        // At least sqrt(2/3) long when the bone keeps its rest direction.
+        let long_enough = perpendicular.length_squared() > 0.25;
+        if let Some(unit) = perpendicular.try_normalize().filter(|_| long_enough) {
+            return unit;
+        }
+    }
+    along.any_orthonormal_vector()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::motion::demo::demo_clip;
+    use crate::motion::{Channel, ForwardKinematics, Joint, JointId, Motion, PositionChannels};
+
+    const WHITE: Vec4 = Vec4::ONE;
+
+    fn joint(name: &str, parent: Option<u32>, offset: Vec3, channels: Vec<Channel>) -> Joint {
+        Joint {
+            name: name.into(),
+            parent: parent.map(JointId),
+            offset,
+            channels,
+            is_end_site: false,
+        }
+    }
+
+    fn end_site(name: &str, parent: u32, offset: Vec3) -> Joint {
+        Joint {
+            is_end_site: true,
+            ..joint(name, Some(parent), offset, vec![])
+        }
+    }
+
+    fn rotations() -> Vec<Channel> {
+        vec![Channel::RotationZ, Channel::RotationX, Channel::RotationY]
+    }
+
+    /// Evaluates one row of channel values for `skeleton`.
+    fn pose_of(skeleton: &Skeleton, row: &[f32]) -> Pose {
+        let mut pose = Pose::default();
+        ForwardKinematics::new(skeleton, PositionChannels::Replace).evaluate_row(row, &mut pose);
+        pose
+    }
+
+    fn instances(skeleton: &Skeleton, pose: &Pose, height: f32) -> Vec<LimbInstance> {
+        let mut out = Vec::new();
+        limb_instances(
+            skeleton,
+            pose,
+            height,
+            &LimbStyle::default(),
+            WHITE,
+            &mut out,
+        );
+        out
+    }
+
+    fn unit_cube_corners() -> [Vec3; 8] {
+        std::array::from_fn(|index| {
+            Vec3::new(
+                if index & 1 == 0 { -0.5 } else { 0.5 },
+                if index & 2 == 0 { -0.5 } else { 0.5 },
+                if index & 4 == 0 { -0.5 } else { 0.5 },
+            )
+        })
+    }
+
+    fn assert_orthogonal_box(instance: &LimbInstance) {
+        let matrix = instance.world_from_box;
+        assert!(matrix.is_finite(), "{matrix}");
+        let (x, y, z) = (
+            matrix.x_axis.truncate(),
+            matrix.y_axis.truncate(),
+            matrix.z_axis.truncate(),
+        );
+        let scale = x.length().max(y.length()).max(z.length());
+        for (a, b) in [(x, y), (y, z), (z, x)] {
+            assert!(a.dot(b).abs() <= 1e-5 * scale * scale, "{matrix}");
+        }
+        assert!(x.cross(y).dot(z) > 0.0, "left-handed box {matrix}");
+    }
+
+    #[test]
+    fn a_straight_bone_spans_its_length_along_and_the_thickness_across() {
+        let skeleton = Skeleton::new(vec![
+            joint("Root", None, Vec3::new(1.0, 2.0, 3.0), rotations()),
+            end_site("Root End", 0, Vec3::new(3.0, 4.0, 12.0)),
+        ])
+        .expect("valid skeleton");
+        let pose = pose_of(&skeleton, &[20.0, -35.0, 70.0]);
+        let boxes = instances(&skeleton, &pose, 100.0);
+        assert_eq!(boxes.len(), 1);
+        assert_orthogonal_box(&boxes[0]);
+        let start = Vec3::from(pose.world_from_joint[0].translation);
+        let end = Vec3::from(pose.world_from_joint[1].translation);
+        let along = (end - start).normalize();
+        assert!(((end - start).length() - 13.0).abs() < 1e-4);
+        let thickness = 100.0 * LimbStyle::default().thickness_fraction;
+        let corners =
+            unit_cube_corners().map(|corner| boxes[0].world_from_box.transform_point3(corner));
+        let distances_along: Vec<f32> = corners.iter().map(|&c| (c - start).dot(along)).collect();
+        let lowest = distances_along
+            .iter()
+            .copied()
+            .fold(f32::INFINITY, f32::min);
+        let highest = distances_along
+            .iter()
+            .copied()
+            .fold(f32::NEG_INFINITY, f32::max);
+        assert!(
+            lowest.abs() < 1e-4 && (highest - 13.0).abs() < 1e-4,
+            "{lowest}..{highest}"
+        );
+        for corner in corners {
+            let across = (corner - start) - along * (corner - start).dot(along);
+            // Half the diagonal of a square of side `thickness`.
+            let expected = thickness * std::f32::consts::FRAC_1_SQRT_2;
+            assert!((across.length() - expected).abs() < 1e-4, "{across}");
+        }
+        let matrix = boxes[0].world_from_box;
+        assert!((matrix.x_axis.truncate().length() - thickness).abs() < 1e-5);
+        assert!((matrix.z_axis.truncate().length() - thickness).abs() < 1e-5);
+        assert!((matrix.w_axis.truncate() - (start + end) * 0.5).length() < 1e-5);
+    }
+
+    #[test]
+    fn short_bones_taper_with_their_length() {
+        let skeleton = Skeleton::new(vec![
+            joint("Root", None, Vec3::ZERO, vec![]),
+            end_site("Root End", 0, Vec3::new(0.0, 0.0, 1.0)),
+        ])
+        .expect("valid skeleton");
+        let boxes = instances(&skeleton, &pose_of(&skeleton, &[]), 100.0);
+        let side = boxes[0].world_from_box.x_axis.truncate().length();
+        assert!((side - 0.6).abs() < 1e-6, "{side}");
+    }
+
+    #[test]
+    fn the_cross_section_twists_with_the_parent_joint() {
+        let skeleton = Skeleton::new(vec![
+            joint("Root", None, Vec3::ZERO, vec![Channel::RotationY]),
+            end_site("Root End", 0, Vec3::new(0.0, 10.0, 0.0)),
+        ])
+        .expect("valid skeleton");
+        for degrees in [0.0f32, 30.0, 90.0, 135.0, -170.0] {
+            let boxes = instances(&skeleton, &pose_of(&skeleton, &[degrees]), 100.0);
+            let across = boxes[0].world_from_box.x_axis.truncate().normalize();
+            let expected = Quat::from_rotation_y(degrees.to_radians()) * Vec3::X;
+            assert!((across - expected).length() < 1e-5, "{degrees}°: {across}");
+        }
+    }
+
+    #[test]
+    fn bones_along_the_joint_axes_and_zero_length_bones_give_no_nan() {
+        let skeleton = Skeleton::new(vec![
+            joint("Hips", None, Vec3::ZERO, rotations()),
+            // Zero-length bone from Hips: skipped.
+            joint("Same", Some(0), Vec3::ZERO, rotations()),
+            end_site("Along X", 1, Vec3::new(5.0, 0.0, 0.0)),
+            joint("Along Y", Some(0), Vec3::new(0.0, 5.0, 0.0), rotations()),
+            end_site("Along -Z", 3, Vec3::new(0.0, 0.0, -5.0)),
+            joint("Diagonal", Some(0), Vec3::new(3.0, 3.0, 3.0), rotations()),
+            end_site("Tiny", 5, Vec3::new(1e-9, 0.0, 0.0)),
+        ])
+        .expect("valid skeleton");
+        let channel_count = skeleton.channel_count();
+        for angles in [
+            [0.0, 0.0, 0.0],
+            [90.0, 90.0, 90.0],
+            [180.0, -90.0, 45.0],
+            [0.0, 180.0, 0.0],
+        ] {
+            let row: Vec<f32> = angles.iter().copied().cycle().take(channel_count).collect();
+            let pose = pose_of(&skeleton, &row);
+            let boxes = instances(&skeleton, &pose, 10.0);
+            // Hips→Same and Diagonal→Tiny are negligible; the other four are drawn.
+            assert_eq!(boxes.len(), 4, "{angles:?}");
+            for instance in &boxes {
+                assert_orthogonal_box(instance);
+            }
+        }
+        // A pose that covers fewer joints than the skeleton draws what it can.
+        let mut pose = pose_of(&skeleton, &vec![0.0; channel_count]);
+        pose.world_from_joint.truncate(3);
+        assert_eq!(instances(&skeleton, &pose, 10.0).len(), 1);
+        // A bad height is replaced by the skeleton's own.
+        let pose = pose_of(&skeleton, &vec![0.0; channel_count]);
+        for height in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+            let boxes = instances(&skeleton, &pose, height);
+            assert!(
+                boxes.iter().all(|b| b.world_from_box.is_finite()),
+                "{height}"
+            );
+        }
+    }
+
+    #[test]
+    fn skeleton_height_is_the_largest_rest_extent_or_a_positive_fallback() {
+        let skeleton = demo_clip().skeleton;
+        let height = skeleton_height(&skeleton);
+        assert!((170.0..=185.0).contains(&height), "{height}");
+        let point = Skeleton::new(vec![joint("Root", None, Vec3::new(4.0, 5.0, 6.0), vec![])])
+            .expect("valid skeleton");
+        assert_eq!(skeleton_height(&point), FALLBACK_HEIGHT);
+        let lying = Skeleton::new(vec![
+            joint("Root", None, Vec3::ZERO, vec![]),
+            end_site("Root End", 0, Vec3::new(0.0, 0.5, -40.0)),
+        ])
+        .expect("valid skeleton");
+        assert_eq!(skeleton_height(&lying), 40.0);
+    }
+
+    /// The demo clip with every length multiplied by `scale`.
+    fn scaled_demo(scale: f32) -> crate::motion::Clip {
+        let clip = demo_clip();
+        let joints = clip
+            .skeleton
+            .joints()
+            .iter()
+            .map(|joint| Joint {
+                offset: joint.offset * scale,
+                ..joint.clone()
+            })
+            .collect();
+        let skeleton = Skeleton::new(joints).expect("same structure");
+        let mut motion = clip.motion.clone();
+        for frame in 0..motion.frame_count() {
+            let row = motion.frame_mut(frame);
+            for id in skeleton.ids() {
+                let first = skeleton.first_channel(id);
+                for (position, channel) in skeleton.joint(id).channels.iter().enumerate() {
+                    if !channel.is_rotation() {
+                        row[first + position] *= scale;
+                    }
+                }
+            }
+        }
+        let motion = Motion::new(
+            motion.frame_time_secs(),
+            motion.channel_count(),
+            motion.values().to_vec(),
+        )
+        .expect("finite values");
+        crate::motion::Clip::new(skeleton, motion).expect("same channels")
+    }
+
+    /// The box transform with every length divided by `height`.
+    fn relative_to(world_from_box: Mat4, height: f32) -> Mat4 {
+        Mat4::from_scale(Vec3::splat(1.0 / height)) * world_from_box
+    }
+
+    #[test]
+    fn metres_and_centimetres_give_the_same_proportions() {
+        let centimetres = demo_clip();
+        let metres = scaled_demo(0.01);
+        let cm_height = skeleton_height(&centimetres.skeleton);
+        let m_height = skeleton_height(&metres.skeleton);
+        assert!((cm_height / m_height - 100.0).abs() < 1e-3);
+        let mut cm_kinematics =
+            ForwardKinematics::new(&centimetres.skeleton, PositionChannels::Replace);
+        let mut m_kinematics = ForwardKinematics::new(&metres.skeleton, PositionChannels::Replace);
+        let (mut cm_pose, mut m_pose) = (Pose::default(), Pose::default());
+        for frame in [0, 17, 200] {
+            cm_kinematics.evaluate_frame(&centimetres.motion, frame, &mut cm_pose);
+            m_kinematics.evaluate_frame(&metres.motion, frame, &mut m_pose);
+            let cm_boxes = instances(&centimetres.skeleton, &cm_pose, cm_height);
+            let m_boxes = instances(&metres.skeleton, &m_pose, m_height);
+            assert_eq!(cm_boxes.len(), m_boxes.len());
+            assert_eq!(cm_boxes.len(), centimetres.skeleton.joints().len() - 1);
+            for (cm, m) in cm_boxes.iter().zip(&m_boxes) {
+                let cm_relative = relative_to(cm.world_from_box, cm_height);
+                let m_relative = relative_to(m.world_from_box, m_height);
+                assert!(
+                    cm_relative.abs_diff_eq(m_relative, 1e-4),
+                    "frame {frame}: {cm_relative} != {m_relative}"
+                );
+                assert_orthogonal_box(cm);
+            }
+        }
+    }
+
+    #[test]
+    fn an_instance_is_twenty_packed_floats() {
+        assert_eq!(std::mem::size_of::<LimbInstance>(), 80);
+    }
+}

@@ -1,0 +1,22 @@
+//! The scene: pure maths between the motion model and the renderer, with no Vulkan, egui or
+//! winit in it.
+//!
+//! - [`limbs`]: one box per bone, as instance transforms of the unit cube;
+//! - [`bounds`]: axis-aligned bounds of a pose or a whole clip;
+//! - [`camera`]: an orbit camera that frames bounds, with a right-handed view and a Vulkan
+//!   projection;
+//! - [`view`]: one frame's scene as the renderer draws it.
+//!
+//! Conventions are the motion model's (right-handed, lengths in the file's own units, angles
+//! in degrees outside the maths). Y is up unless a camera is told [`UpAxis::Z`].
+#![forbid(unsafe_code)]
+
+pub mod bounds;
+pub mod camera;
+pub mod limbs;
+pub mod view;
+
+pub use bounds::{Bounds, MAX_BOUNDS_FRAMES, clip_bounds};
+pub use camera::{OrbitCamera, UpAxis};
+pub use limbs::{LimbInstance, LimbStyle, limb_instances, skeleton_height};
+pub use view::{Character, FloorPlacement, SceneView, character_color};

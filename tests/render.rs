@@ -1,0 +1,228 @@
+//! The renderer on the machine's Vulkan device (lavapipe in CI) with validation on: golden
+//! images with a tolerance, and structural checks a stale golden cannot fool. Any validation
+//! message fails the test; so does a missing Vulkan device.
+
+use std::path::{Path, PathBuf};
+
+use bvh_studio::motion::{Clip, ForwardKinematics, Pose, PositionChannels, operations};
+use bvh_studio::render::{ContextOptions, HeadlessRenderer, Picture};
+use bvh_studio::scene::{
+    Bounds, Character, LimbStyle, OrbitCamera, SceneView, UpAxis, character_color, clip_bounds,
+    skeleton_height,
+};
+
+const WIDTH: u32 = 320;
+const HEIGHT: u32 = 240;
+
+fn renderer() -> HeadlessRenderer {
+    let options = ContextOptions {
+        validation: true,
+        preferred_device: None,
+    };
+    HeadlessRenderer::new(&options, WIDTH, HEIGHT)
+        .unwrap_or_else(|error| panic!("a Vulkan device with validation is required: {error}"))
+}
+
+fn assert_no_validation_messages(renderer: &HeadlessRenderer) {
+    let messages = renderer.validation_messages();
+    assert!(
+        messages.is_empty(),
+        "validation reported:\n{}",
+        messages.join("\n")
+    );
+}
+
+/// A frame of `clip` framed as the viewer frames it.
+fn view_of(clip: &Clip, frame: usize) -> SceneView {
+    let mut kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
+    let mut pose = Pose::default();
+    kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
+    let bounds = clip_bounds(clip, PositionChannels::Replace);
+    let aspect = WIDTH as f32 / HEIGHT as f32;
+    let camera = OrbitCamera::framing(&bounds, aspect, UpAxis::Y);
+    let characters = [Character {
+        skeleton: &clip.skeleton,
+        pose: &pose,
+        height: skeleton_height(&clip.skeleton),
+        color: character_color(0),
+    }];
+    SceneView::new(&camera, aspect, &bounds, &characters, &LimbStyle::default())
+}
+
+fn golden_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden")
+        .join(format!("{name}.png"))
+}
+
+/// Compares with the golden image (perceptual tolerance: a channel may differ by 24 levels,
+/// and at most 0.5% of pixels by more). On failure writes `NAME-actual.png` and
+/// `NAME-diff.png` beside the golden. `BVH_STUDIO_BLESS=1` writes the golden instead.
+fn assert_matches_golden(name: &str, picture: &Picture) {
+    let path = golden_path(name);
+    let sibling = |suffix: &str| path.with_file_name(format!("{name}-{suffix}.png"));
+    if std::env::var_os("BVH_STUDIO_BLESS").is_some() {
+        picture.write_png(&path).expect("write the golden image");
+        return;
+    }
+    let golden = match Picture::read_png(&path) {
+        Ok(golden) => golden,
+        Err(error) => {
+            picture
+                .write_png(&sibling("actual"))
+                .expect("write the actual image");
+            panic!(
+                "no golden image {} ({error}); look at {name}-actual.png and bless it",
+                path.display()
+            );
+        }
+    };
+    let (share, diff) = golden.difference(picture, 24);
+    if share > 0.005 {
+        picture
+            .write_png(&sibling("actual"))
+            .expect("write the actual image");
+        diff.write_png(&sibling("diff"))
+            .expect("write the diff image");
+        panic!(
+            "{name}: {:.2}% of pixels differ from the golden image",
+            share * 100.0
+        );
+    }
+}
+
+/// The smallest rectangle holding the pixels where two pictures differ.
+fn differing_rectangle(a: &Picture, b: &Picture) -> Option<(u32, u32, u32, u32)> {
+    let mut rectangle: Option<(u32, u32, u32, u32)> = None;
+    for y in 0..a.height {
+        for x in 0..a.width {
+            let (p, q) = (a.pixel(x, y), b.pixel(x, y));
+            if (0..3).any(|c| p[c].abs_diff(q[c]) > 8) {
+                rectangle = Some(match rectangle {
+                    None => (x, y, x, y),
+                    Some((x0, y0, x1, y1)) => (x0.min(x), y0.min(y), x1.max(x), y1.max(y)),
+                });
+            }
+        }
+    }
+    rectangle
+}
+
+#[test]
+fn the_demo_clip_renders_as_its_golden_image() {
+    let mut renderer = renderer();
+    let clip = bvh_studio::motion::demo::demo_clip();
+    let picture = renderer.render(&view_of(&clip, 0)).expect("renders");
+    assert_eq!((picture.width, picture.height), (WIDTH, HEIGHT));
+    assert_matches_golden("demo_boxes", &picture);
+    assert_no_validation_messages(&renderer);
+}
+
+#[test]
+fn two_renders_of_the_same_frame_are_identical() {
+    let mut renderer = renderer();
+    let clip = bvh_studio::motion::demo::demo_clip();
+    let first = renderer.render(&view_of(&clip, 30)).expect("renders");
+    let second = renderer.render(&view_of(&clip, 30)).expect("renders");
+    assert!(first == second, "the same frame rendered twice differs");
+    let later = renderer.render(&view_of(&clip, 60)).expect("renders");
+    assert!(
+        first != later,
+        "a different frame rendered the same picture"
+    );
+    assert_no_validation_messages(&renderer);
+}
+
+#[test]
+fn the_characters_pixels_fall_inside_its_projected_bounds() {
+    let mut renderer = renderer();
+    let clip = bvh_studio::motion::demo::demo_clip();
+    let frame = 90;
+    let with = renderer.render(&view_of(&clip, frame)).expect("renders");
+    let mut empty = view_of(&clip, frame);
+    empty.limbs.clear();
+    let without = renderer.render(&empty).expect("renders");
+    let (x0, y0, x1, y1) = differing_rectangle(&with, &without).expect("the character is visible");
+
+    // Project the pose's bounds, grown by the limb thickness, to pixels.
+    let mut kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
+    let mut pose = Pose::default();
+    kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
+    let thickness = skeleton_height(&clip.skeleton) * LimbStyle::default().thickness_fraction;
+    let pose_bounds = Bounds::from_points(pose.positions()).expanded(thickness);
+    let view = view_of(&clip, frame);
+    let (mut left, mut top, mut right, mut bottom) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
+    for corner in pose_bounds.corners() {
+        let clip_position = view.clip_from_world * corner.extend(1.0);
+        let ndc = clip_position.truncate() / clip_position.w;
+        let (px, py) = (
+            (ndc.x + 1.0) * 0.5 * WIDTH as f32,
+            (ndc.y + 1.0) * 0.5 * HEIGHT as f32,
+        );
+        (left, top, right, bottom) = (left.min(px), top.min(py), right.max(px), bottom.max(py));
+    }
+    let slack = 2.0;
+    assert!(
+        x0 as f32 >= left - slack
+            && x1 as f32 <= right + slack
+            && y0 as f32 >= top - slack
+            && y1 as f32 <= bottom + slack,
+        "character pixels ({x0},{y0})-({x1},{y1}) outside its projected bounds ({left},{top})-({right},{bottom})"
+    );
+    // And it covers a fair part of that rectangle's height (it is not a speck).
+    assert!(
+        (y1 - y0) as f32 > 0.6 * (bottom - top),
+        "{y0}..{y1} vs {top}..{bottom}"
+    );
+    assert_no_validation_messages(&renderer);
+}
+
+#[test]
+fn metres_centimetres_and_inches_render_the_same_picture() {
+    let mut renderer = renderer();
+    let centimetres = bvh_studio::motion::demo::demo_clip();
+    let reference = renderer
+        .render(&view_of(&centimetres, 45))
+        .expect("renders");
+    for (unit, factor) in [("metres", 0.01), ("inches", 1.0 / 2.54)] {
+        let scaled = operations::scale(&centimetres, factor).expect("scales");
+        let picture = renderer.render(&view_of(&scaled, 45)).expect("renders");
+        let (share, _) = reference.difference(&picture, 24);
+        assert!(
+            share < 0.002,
+            "{unit}: {:.2}% of pixels differ from centimetres",
+            share * 100.0
+        );
+    }
+    assert_no_validation_messages(&renderer);
+}
+
+/// Runs `bvh-studio render ARGUMENTS -o OUTPUT` and asserts it succeeds.
+fn run_render(arguments: &[&str], output: &Path) {
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_bvh-studio"))
+        .arg("render")
+        .args(arguments)
+        .arg("-o")
+        .arg(output)
+        .output()
+        .expect("the program runs");
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+}
+
+#[test]
+fn the_render_command_writes_a_png_of_the_asked_size() {
+    let directory = tempfile::tempdir().expect("temporary folder");
+    let output = directory.path().join("demo.png");
+    run_render(&["--size", "200x100", "--frame", "10"], &output);
+    let picture = Picture::read_png(&output).expect("a PNG");
+    assert_eq!((picture.width, picture.height), (200, 100));
+    let sequence = directory.path().join("frames");
+    run_render(&["--size", "64x48", "--frames", "0..3"], &sequence);
+    for frame in 0..3 {
+        assert!(sequence.join(format!("frame_{frame:05}.png")).is_file());
+    }
+}
