@@ -1,6 +1,8 @@
-// Per-frame values shared by every pipeline, as push constants (128 bytes).
-layout(push_constant) uniform Frame {
+// Per-frame values shared by every pipeline (a uniform buffer), the shadow map, and lighting.
+layout(set = 0, binding = 0) uniform Frame {
     mat4 clip_from_world;
+    // The sun's shadow-map clip space.
+    mat4 light_from_world;
     // xyz: unit vector towards the sun; w: sun strength.
     vec4 sun_direction;
     // xyz: camera position; w: distance at which the floor has faded into the horizon.
@@ -9,16 +11,49 @@ layout(push_constant) uniform Frame {
     vec4 floor_params;
     // xyz: floor centre; w: unused.
     vec4 floor_center;
+    // x: shadow map size in texels; y: depth bias in shadow-map depth units; zw: unused.
+    vec4 shadow_params;
 } frame;
+
+layout(set = 0, binding = 2) uniform sampler2D shadow_map;
 
 const vec3 SKY_ZENITH = vec3(0.20, 0.36, 0.66);
 const vec3 SKY_HORIZON = vec3(0.70, 0.78, 0.86);
 const vec3 GROUND_BOUNCE = vec3(0.30, 0.27, 0.23);
 const vec3 SUN_COLOR = vec3(1.00, 0.95, 0.86);
 
+// How much of the sun reaches this point: 1 lit, 0 in shadow, soft in between. Percentage-
+// closer filtering by hand (depth formats cannot be filtered linearly everywhere): three by
+// three bilinear taps, which weigh a four by four block of texels.
+float sun_visibility(vec3 world_position) {
+    vec4 light = frame.light_from_world * vec4(world_position, 1.0);
+    vec3 ndc = light.xyz / light.w;
+    vec2 uv = ndc.xy * 0.5 + 0.5;
+    if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || ndc.z >= 1.0) {
+        return 1.0;
+    }
+    float size = frame.shadow_params.x;
+    float depth = ndc.z - frame.shadow_params.y;
+    vec2 texel_position = uv * size - 0.5;
+    vec2 base = floor(texel_position);
+    vec2 f = texel_position - base;
+    vec4 weight_x = vec4(1.0 - f.x, 1.0, 1.0, f.x);
+    vec4 weight_y = vec4(1.0 - f.y, 1.0, 1.0, f.y);
+    ivec2 last = ivec2(int(size) - 1);
+    float lit = 0.0;
+    for (int j = 0; j < 4; j++) {
+        for (int i = 0; i < 4; i++) {
+            ivec2 texel = clamp(ivec2(base) + ivec2(i - 1, j - 1), ivec2(0), last);
+            float occluder = texelFetch(shadow_map, texel, 0).r;
+            lit += (depth <= occluder ? 1.0 : 0.0) * weight_x[i] * weight_y[j];
+        }
+    }
+    return lit / 9.0;
+}
+
 // Sun plus a sky/ground hemisphere ambient, for a surface of this colour and normal.
-vec3 shade(vec3 albedo, vec3 normal) {
+vec3 shade(vec3 albedo, vec3 normal, float visibility) {
     float sun = max(dot(normal, frame.sun_direction.xyz), 0.0) * frame.sun_direction.w;
     vec3 ambient = mix(GROUND_BOUNCE, SKY_HORIZON, 0.5 + 0.5 * normal.y) * 0.55;
-    return albedo * (ambient + SUN_COLOR * sun);
+    return albedo * (ambient + SUN_COLOR * sun * visibility);
 }

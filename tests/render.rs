@@ -6,6 +6,8 @@ use std::path::{Path, PathBuf};
 
 use bvh_studio::motion::{Clip, ForwardKinematics, Pose, PositionChannels, operations};
 use bvh_studio::render::{ContextOptions, HeadlessRenderer, Picture};
+use glam::Vec3;
+
 use bvh_studio::scene::{
     Bounds, Character, LimbStyle, OrbitCamera, SceneView, UpAxis, character_color, clip_bounds,
     skeleton_height,
@@ -34,6 +36,11 @@ fn assert_no_validation_messages(renderer: &HeadlessRenderer) {
 
 /// A frame of `clip` framed as the viewer frames it.
 fn view_of(clip: &Clip, frame: usize) -> SceneView {
+    view_with_sun(clip, frame, bvh_studio::scene::view::DEFAULT_SUN_DIRECTION)
+}
+
+/// [`view_of`] with the sun towards `towards_sun`.
+fn view_with_sun(clip: &Clip, frame: usize, towards_sun: Vec3) -> SceneView {
     let mut kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
     let mut pose = Pose::default();
     kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
@@ -46,7 +53,14 @@ fn view_of(clip: &Clip, frame: usize) -> SceneView {
         height: skeleton_height(&clip.skeleton),
         color: character_color(0),
     }];
-    SceneView::new(&camera, aspect, &bounds, &characters, &LimbStyle::default())
+    SceneView::with_sun(
+        &camera,
+        aspect,
+        &bounds,
+        &characters,
+        &LimbStyle::default(),
+        towards_sun,
+    )
 }
 
 fn golden_path(name: &str) -> PathBuf {
@@ -91,13 +105,15 @@ fn assert_matches_golden(name: &str, picture: &Picture) {
     }
 }
 
-/// The smallest rectangle holding the pixels where two pictures differ.
+/// The smallest rectangle holding the pixels where two pictures differ and `a` is coloured
+/// (not grey like the floor and the shadows on it).
 fn differing_rectangle(a: &Picture, b: &Picture) -> Option<(u32, u32, u32, u32)> {
     let mut rectangle: Option<(u32, u32, u32, u32)> = None;
     for y in 0..a.height {
         for x in 0..a.width {
             let (p, q) = (a.pixel(x, y), b.pixel(x, y));
-            if (0..3).any(|c| p[c].abs_diff(q[c]) > 8) {
+            let saturation = p[..3].iter().max().unwrap_or(&0) - p[..3].iter().min().unwrap_or(&0);
+            if saturation > 40 && (0..3).any(|c| p[c].abs_diff(q[c]) > 8) {
                 rectangle = Some(match rectangle {
                     None => (x, y, x, y),
                     Some((x0, y0, x1, y1)) => (x0.min(x), y0.min(y), x1.max(x), y1.max(y)),
@@ -225,4 +241,72 @@ fn the_render_command_writes_a_png_of_the_asked_size() {
     for frame in 0..3 {
         assert!(sequence.join(format!("frame_{frame:05}.png")).is_file());
     }
+}
+
+/// The pixel where the shadow of `joint` falls on the floor, for the sun towards `towards_sun`.
+fn shadow_pixel(
+    clip: &Clip,
+    frame: usize,
+    joint: &str,
+    view: &SceneView,
+    towards_sun: Vec3,
+) -> (u32, u32) {
+    let mut kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
+    let mut pose = Pose::default();
+    kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
+    let id = clip.skeleton.find(joint).expect("the demo has this joint");
+    let position = pose.world_from_joint[id.index()].transform_point(Vec3::ZERO);
+    let travel = -towards_sun.normalize();
+    let on_floor = position + travel * ((position.y - view.floor.height) / -travel.y);
+    let clip_position = view.clip_from_world * on_floor.extend(1.0);
+    let ndc = clip_position.truncate() / clip_position.w;
+    (
+        ((ndc.x + 1.0) * 0.5 * WIDTH as f32) as u32,
+        ((ndc.y + 1.0) * 0.5 * HEIGHT as f32) as u32,
+    )
+}
+
+fn brightness(picture: &Picture, (x, y): (u32, u32)) -> f32 {
+    // Average over a 3 x 3 block, so one texel of the checker does not decide.
+    let mut total = 0.0;
+    for dy in 0..3 {
+        for dx in 0..3 {
+            let pixel = picture.pixel((x + dx).saturating_sub(1), (y + dy).saturating_sub(1));
+            total += f32::from(pixel[0]) + f32::from(pixel[1]) + f32::from(pixel[2]);
+        }
+    }
+    total / 27.0
+}
+
+#[test]
+fn the_floor_is_darker_in_the_characters_shadow_and_the_shadow_follows_the_sun() {
+    let mut renderer = renderer();
+    let clip = bvh_studio::motion::demo::demo_clip();
+    let frame = 0;
+    let sun_a = bvh_studio::scene::view::DEFAULT_SUN_DIRECTION;
+    let sun_b = Vec3::new(0.6, 0.8, -0.3);
+    let view_a = view_with_sun(&clip, frame, sun_a);
+    let mut empty = view_a.clone();
+    empty.limbs.clear();
+    let with_a = renderer.render(&view_a).expect("renders");
+    let without = renderer.render(&empty).expect("renders");
+    let with_b = renderer
+        .render(&view_with_sun(&clip, frame, sun_b))
+        .expect("renders");
+    for joint in ["Chest", "Spine"] {
+        let shadow_a = shadow_pixel(&clip, frame, joint, &view_a, sun_a);
+        let lit = brightness(&without, shadow_a);
+        let shadowed = brightness(&with_a, shadow_a);
+        assert!(
+            shadowed < 0.85 * lit,
+            "{joint}: floor at {shadow_a:?} is {shadowed} in shadow, {lit} without the character"
+        );
+        // With the sun elsewhere, that spot of floor is lit again.
+        let moved = brightness(&with_b, shadow_a);
+        assert!(
+            moved > 0.95 * lit,
+            "{joint}: the shadow stayed at {shadow_a:?} when the sun moved ({moved} vs {lit})"
+        );
+    }
+    assert_no_validation_messages(&renderer);
 }

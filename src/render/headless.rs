@@ -9,7 +9,7 @@ use crate::render::memory::Buffer;
 use crate::render::offscreen::OffscreenTarget;
 use crate::render::picture::Picture;
 use crate::render::pipelines::{GpuLimb, ScenePipelines};
-use crate::render::{RenderError, frame_constants};
+use crate::render::{RenderError, frame_uniforms};
 use crate::scene::SceneView;
 
 /// The GPU objects of a headless renderer, destroyed before the context.
@@ -34,7 +34,7 @@ impl HeadlessRenderer {
     ) -> Result<HeadlessRenderer, RenderError> {
         let context = GpuContext::new(options)?;
         let target = OffscreenTarget::new(&context, vk::Extent2D { width, height })?;
-        let pipelines = match ScenePipelines::new(&context, target.render_pass, target.samples) {
+        let pipelines = match ScenePipelines::new(&context, target.render_pass, target.samples, 1) {
             Ok(pipelines) => pipelines,
             Err(error) => {
                 target.destroy(&context);
@@ -102,7 +102,7 @@ impl HeadlessRenderer {
             std::mem::replace(&mut resources.limbs, larger).destroy(context);
         }
         resources.limbs.write(&limbs)?;
-        let frame = frame_constants(view);
+        resources.pipelines.write_frame(0, &frame_uniforms(view))?;
         let target = &resources.target;
         let pipelines = &resources.pipelines;
         let limb_buffer = &resources.limbs;
@@ -130,6 +130,7 @@ impl HeadlessRenderer {
                     extent: target.extent,
                 })
                 .clear_values(&clear);
+            pipelines.cmd_draw_shadows(device, command_buffer, 0, limb_buffer, limb_count);
             // SAFETY: recording into the frame's command buffer; the render pass and
             // framebuffer belong to the same target.
             unsafe {
@@ -138,8 +139,8 @@ impl HeadlessRenderer {
             pipelines.cmd_draw(
                 device,
                 command_buffer,
+                0,
                 target.extent,
-                &frame,
                 limb_buffer,
                 limb_count,
             );

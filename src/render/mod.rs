@@ -9,6 +9,7 @@ pub mod memory;
 pub mod offscreen;
 pub mod picture;
 pub mod pipelines;
+pub mod shadow;
 
 use ash::vk;
 use glam::Vec3;
@@ -68,11 +69,12 @@ impl RenderError {
     }
 }
 
-/// The push constants of a view.
-pub fn frame_constants(view: &SceneView) -> pipelines::FrameConstants {
+/// The uniforms of a view.
+pub fn frame_uniforms(view: &SceneView) -> pipelines::FrameUniforms {
     let floor = &view.floor;
-    pipelines::FrameConstants {
+    pipelines::FrameUniforms {
         clip_from_world: view.clip_from_world.to_cols_array(),
+        light_from_world: view.light_from_world.to_cols_array(),
         sun_direction: view
             .sun_direction
             .normalize_or(Vec3::Y)
@@ -81,5 +83,11 @@ pub fn frame_constants(view: &SceneView) -> pipelines::FrameConstants {
         camera_position: view.camera_position.extend(floor.fade_distance).to_array(),
         floor_params: [floor.height, floor.square_size, floor.half_extent, 0.0],
         floor_center: floor.center.extend(0.0).to_array(),
+        shadow_params: [
+            shadow::SHADOW_MAP_SIZE as f32,
+            view.shadow_depth_bias,
+            0.0,
+            0.0,
+        ],
     }
 }

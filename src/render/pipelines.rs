@@ -9,13 +9,16 @@ use gpu_allocator::MemoryLocation;
 use crate::render::RenderError;
 use crate::render::context::GpuContext;
 use crate::render::memory::{Buffer, Image, ImageDescription};
+use crate::render::shadow::{SHADOW_MAP_SIZE, ShadowMap};
 
-/// Per-frame values every shader reads (`shaders/frame.glsl`), 128 bytes of push constants.
+/// Per-frame values every shader reads (`shaders/frame.glsl`), as a uniform buffer (std140).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct FrameConstants {
+pub struct FrameUniforms {
     /// Column-major `clip_from_world`.
     pub clip_from_world: [f32; 16],
+    /// Column-major transform into the shadow map's clip space.
+    pub light_from_world: [f32; 16],
     /// Towards the sun (xyz) and its strength (w).
     pub sun_direction: [f32; 4],
     /// Camera position (xyz) and the distance at which the floor fades out (w).
@@ -24,6 +27,8 @@ pub struct FrameConstants {
     pub floor_params: [f32; 4],
     /// Floor centre (xyz).
     pub floor_center: [f32; 4],
+    /// Shadow map size in texels, depth bias, unused, unused.
+    pub shadow_params: [f32; 4],
 }
 
 /// One limb box as the vertex shader reads it: column-major `world_from_box`, then colour.
@@ -148,17 +153,27 @@ struct PipelineRecipe<'a> {
     bindings: &'a [vk::VertexInputBindingDescription],
     attributes: &'a [vk::VertexInputAttributeDescription],
     depth_test: bool,
+    /// A depth-only pipeline for the shadow pass (no fragment shader, depth bias).
+    shadow_caster: bool,
 }
 
-/// The sky, floor and limb pipelines, and the resources they draw with.
+/// The uniform buffer and descriptor set of one frame in flight.
+struct FrameSlot {
+    uniforms: Buffer,
+    set: vk::DescriptorSet,
+}
+
+/// The sky, floor, limb and shadow pipelines, and the resources they draw with.
 pub struct ScenePipelines {
     layout: vk::PipelineLayout,
     set_layout: vk::DescriptorSetLayout,
     descriptor_pool: vk::DescriptorPool,
-    floor_set: vk::DescriptorSet,
+    slots: Vec<FrameSlot>,
     sky: vk::Pipeline,
     floor: vk::Pipeline,
     limbs: vk::Pipeline,
+    limb_shadows: vk::Pipeline,
+    shadow_map: ShadowMap,
     cube_vertices: Buffer,
     cube_indices: Buffer,
     cube_index_count: u32,
@@ -167,32 +182,45 @@ pub struct ScenePipelines {
 }
 
 impl ScenePipelines {
-    /// Builds the pipelines for `render_pass` drawn with `samples` per pixel.
+    /// Builds the pipelines for `render_pass` drawn with `samples` per pixel, with
+    /// `frame_slots` frames in flight (each has its own uniform buffer and descriptor set).
     pub fn new(
         context: &GpuContext,
         render_pass: vk::RenderPass,
         samples: vk::SampleCountFlags,
+        frame_slots: usize,
     ) -> Result<ScenePipelines, RenderError> {
         let device = &context.device;
-        let sampler_binding = [vk::DescriptorSetLayoutBinding::default()
-            .binding(0)
-            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
-        let set_layout_info =
-            vk::DescriptorSetLayoutCreateInfo::default().bindings(&sampler_binding);
+        let binding = |index, kind, stages| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(index)
+                .descriptor_type(kind)
+                .descriptor_count(1)
+                .stage_flags(stages)
+        };
+        let bindings = [
+            binding(
+                0,
+                vk::DescriptorType::UNIFORM_BUFFER,
+                vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+            ),
+            binding(
+                1,
+                vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                vk::ShaderStageFlags::FRAGMENT,
+            ),
+            binding(
+                2,
+                vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                vk::ShaderStageFlags::FRAGMENT,
+            ),
+        ];
+        let set_layout_info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
         // SAFETY: a valid device and create info.
         let set_layout = unsafe { device.create_descriptor_set_layout(&set_layout_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating a descriptor set layout"))?;
-        let push_range = [vk::PushConstantRange {
-            stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-            offset: 0,
-            size: std::mem::size_of::<FrameConstants>() as u32,
-        }];
         let set_layouts = [set_layout];
-        let layout_info = vk::PipelineLayoutCreateInfo::default()
-            .set_layouts(&set_layouts)
-            .push_constant_ranges(&push_range);
+        let layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
         // SAFETY: a valid device; the set layout lives as long as the pipeline layout.
         let layout = unsafe { device.create_pipeline_layout(&layout_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating the pipeline layout"))?;
@@ -224,6 +252,13 @@ impl ScenePipelines {
             attribute(5, 1, vec4, 48),
             attribute(6, 1, vec4, 64),
         ];
+        let shadow_attributes = [
+            limb_attributes[0],
+            limb_attributes[2],
+            limb_attributes[3],
+            limb_attributes[4],
+            limb_attributes[5],
+        ];
         let recipes = [
             PipelineRecipe {
                 vertex: spirv!("sky.vert"),
@@ -231,6 +266,7 @@ impl ScenePipelines {
                 bindings: &[],
                 attributes: &[],
                 depth_test: false,
+                shadow_caster: false,
             },
             PipelineRecipe {
                 vertex: spirv!("floor.vert"),
@@ -238,6 +274,7 @@ impl ScenePipelines {
                 bindings: &[],
                 attributes: &[],
                 depth_test: true,
+                shadow_caster: false,
             },
             PipelineRecipe {
                 vertex: spirv!("limb.vert"),
@@ -245,9 +282,11 @@ impl ScenePipelines {
                 bindings: &[per_vertex, per_instance],
                 attributes: &limb_attributes,
                 depth_test: true,
+                shadow_caster: false,
             },
         ];
-        let mut pipelines = Vec::with_capacity(recipes.len());
+        let shadow_map = ShadowMap::new(context)?;
+        let mut pipelines = Vec::with_capacity(recipes.len() + 1);
         for recipe in &recipes {
             pipelines.push(Self::pipeline(
                 context,
@@ -257,6 +296,20 @@ impl ScenePipelines {
                 recipe,
             )?);
         }
+        pipelines.push(Self::pipeline(
+            context,
+            shadow_map.render_pass,
+            vk::SampleCountFlags::TYPE_1,
+            layout,
+            &PipelineRecipe {
+                vertex: spirv!("limb_shadow.vert"),
+                fragment: &[],
+                bindings: &[per_vertex, per_instance],
+                attributes: &shadow_attributes,
+                depth_test: true,
+                shadow_caster: true,
+            },
+        )?);
 
         let (vertices, indices) = cube_mesh();
         let mut cube_vertices = Buffer::new(
@@ -291,43 +344,85 @@ impl ScenePipelines {
         // SAFETY: a valid device; anisotropy is enabled only when the device feature is on.
         let sampler = unsafe { device.create_sampler(&sampler_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating a sampler"))?;
-        let pool_sizes = [vk::DescriptorPoolSize {
-            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-            descriptor_count: 1,
-        }];
+        let slot_count = frame_slots.max(1) as u32;
+        let pool_sizes = [
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::UNIFORM_BUFFER,
+                descriptor_count: slot_count,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                descriptor_count: 2 * slot_count,
+            },
+        ];
         let pool_info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(1)
+            .max_sets(slot_count)
             .pool_sizes(&pool_sizes);
         // SAFETY: a valid device and create info.
         let descriptor_pool = unsafe { device.create_descriptor_pool(&pool_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating a descriptor pool"))?;
-        let allocate_info = vk::DescriptorSetAllocateInfo::default()
-            .descriptor_pool(descriptor_pool)
-            .set_layouts(&set_layouts);
-        // SAFETY: the pool has room for this one set of this layout.
-        let floor_set = unsafe { device.allocate_descriptor_sets(&allocate_info) }
-            .map_err(|result| RenderError::vulkan(result, "allocating a descriptor set"))?[0];
-        let image_info = [vk::DescriptorImageInfo {
-            sampler,
-            image_view: checker.view,
-            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-        }];
-        let write = [vk::WriteDescriptorSet::default()
-            .dst_set(floor_set)
-            .dst_binding(0)
-            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-            .image_info(&image_info)];
-        // SAFETY: the set is not in use by any command buffer yet.
-        unsafe { device.update_descriptor_sets(&write, &[]) };
+        let mut slots = Vec::with_capacity(slot_count as usize);
+        for _ in 0..slot_count {
+            let uniforms = Buffer::new(
+                context,
+                std::mem::size_of::<FrameUniforms>() as u64,
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+                MemoryLocation::CpuToGpu,
+                "frame uniforms",
+            )?;
+            let allocate_info = vk::DescriptorSetAllocateInfo::default()
+                .descriptor_pool(descriptor_pool)
+                .set_layouts(&set_layouts);
+            // SAFETY: the pool has room for one set per slot.
+            let set = unsafe { device.allocate_descriptor_sets(&allocate_info) }
+                .map_err(|result| RenderError::vulkan(result, "allocating a descriptor set"))?[0];
+            let buffer_info = [vk::DescriptorBufferInfo {
+                buffer: uniforms.raw,
+                offset: 0,
+                range: std::mem::size_of::<FrameUniforms>() as u64,
+            }];
+            let checker_info = [vk::DescriptorImageInfo {
+                sampler,
+                image_view: checker.view,
+                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            }];
+            let shadow_info = [vk::DescriptorImageInfo {
+                sampler: shadow_map.sampler,
+                image_view: shadow_map.image.view,
+                image_layout: vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL,
+            }];
+            let writes = [
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(0)
+                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                    .buffer_info(&buffer_info),
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(1)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .image_info(&checker_info),
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(2)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .image_info(&shadow_info),
+            ];
+            // SAFETY: the new set is not in use by any command buffer.
+            unsafe { device.update_descriptor_sets(&writes, &[]) };
+            slots.push(FrameSlot { uniforms, set });
+        }
 
         Ok(ScenePipelines {
             layout,
             set_layout,
             descriptor_pool,
-            floor_set,
+            slots,
             sky: pipelines[0],
             floor: pipelines[1],
             limbs: pipelines[2],
+            limb_shadows: pipelines[3],
+            shadow_map,
             cube_vertices,
             cube_indices,
             cube_index_count: indices.len() as u32,
@@ -345,15 +440,19 @@ impl ScenePipelines {
     ) -> Result<vk::Pipeline, RenderError> {
         let device = &context.device;
         let vertex = shader_module(context, recipe.vertex)?;
-        let fragment = match shader_module(context, recipe.fragment) {
-            Ok(module) => module,
-            Err(error) => {
-                // SAFETY: the module is not used by any pipeline.
-                unsafe { device.destroy_shader_module(vertex, None) };
-                return Err(error);
+        let fragment = if recipe.shadow_caster {
+            vk::ShaderModule::null()
+        } else {
+            match shader_module(context, recipe.fragment) {
+                Ok(module) => module,
+                Err(error) => {
+                    // SAFETY: the module is not used by any pipeline.
+                    unsafe { device.destroy_shader_module(vertex, None) };
+                    return Err(error);
+                }
             }
         };
-        let stages = [
+        let all_stages = [
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::VERTEX)
                 .module(vertex)
@@ -363,6 +462,11 @@ impl ScenePipelines {
                 .module(fragment)
                 .name(c"main"),
         ];
+        let stages = if recipe.shadow_caster {
+            &all_stages[..1]
+        } else {
+            &all_stages[..]
+        };
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(recipe.bindings)
             .vertex_attribute_descriptions(recipe.attributes);
@@ -375,7 +479,11 @@ impl ScenePipelines {
             .polygon_mode(vk::PolygonMode::FILL)
             .cull_mode(vk::CullModeFlags::NONE)
             .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
-            .line_width(1.0);
+            .line_width(1.0)
+            // Casters are pushed away from the sun so lit surfaces do not shadow themselves.
+            .depth_bias_enable(recipe.shadow_caster)
+            .depth_bias_constant_factor(1.5)
+            .depth_bias_slope_factor(2.0);
         let multisample =
             vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(samples);
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
@@ -388,7 +496,7 @@ impl ScenePipelines {
         let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
         let info = [vk::GraphicsPipelineCreateInfo::default()
-            .stages(&stages)
+            .stages(stages)
             .vertex_input_state(&vertex_input)
             .input_assembly_state(&input_assembly)
             .viewport_state(&viewport)
@@ -406,7 +514,9 @@ impl ScenePipelines {
         // SAFETY: modules may be destroyed once pipelines are created from them.
         unsafe {
             device.destroy_shader_module(vertex, None);
-            device.destroy_shader_module(fragment, None);
+            if !recipe.shadow_caster {
+                device.destroy_shader_module(fragment, None);
+            }
         }
         created
             .map(|pipelines| pipelines[0])
@@ -529,16 +639,41 @@ impl ScenePipelines {
         }
     }
 
-    /// Records the sky, the floor and `limb_count` instanced boxes from `limbs`.
-    pub fn cmd_draw(
-        &self,
-        device: &ash::Device,
-        command_buffer: vk::CommandBuffer,
-        extent: vk::Extent2D,
-        frame: &FrameConstants,
-        limbs: &Buffer,
-        limb_count: u32,
-    ) {
+    /// How many frames in flight the pipelines have uniform slots for.
+    pub fn frame_slots(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Writes the uniforms of frame slot `slot` (whose previous frame must have finished).
+    pub fn write_frame(
+        &mut self,
+        slot: usize,
+        uniforms: &FrameUniforms,
+    ) -> Result<(), RenderError> {
+        let slot = self
+            .slots
+            .get_mut(slot)
+            .ok_or(RenderError::Unsupported("a frame slot past the ring"))?;
+        slot.uniforms.write(std::slice::from_ref(uniforms))
+    }
+
+    fn cmd_bind_frame(&self, device: &ash::Device, command_buffer: vk::CommandBuffer, slot: usize) {
+        let set = self.slots[slot % self.slots.len()].set;
+        // SAFETY: recording into a command buffer in the recording state; the set matches the
+        // shared layout and lives as long as the pipelines.
+        unsafe {
+            device.cmd_bind_descriptor_sets(
+                command_buffer,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.layout,
+                0,
+                &[set],
+                &[],
+            )
+        };
+    }
+
+    fn cmd_viewport(device: &ash::Device, command_buffer: vk::CommandBuffer, extent: vk::Extent2D) {
         let viewport = vk::Viewport {
             x: 0.0,
             y: 0.0,
@@ -551,51 +686,90 @@ impl ScenePipelines {
             offset: vk::Offset2D { x: 0, y: 0 },
             extent,
         };
-        // SAFETY: recording inside the scene render pass these pipelines were built for; the
-        // buffers and descriptor set stay alive until the frame's fence has signalled.
+        // SAFETY: recording into a command buffer in the recording state.
         unsafe {
             device.cmd_set_viewport(command_buffer, 0, &[viewport]);
             device.cmd_set_scissor(command_buffer, 0, &[scissor]);
-            device.cmd_push_constants(
+        }
+    }
+
+    fn cmd_draw_limbs(
+        &self,
+        device: &ash::Device,
+        command_buffer: vk::CommandBuffer,
+        pipeline: vk::Pipeline,
+        limbs: &Buffer,
+        limb_count: u32,
+    ) {
+        if limb_count == 0 {
+            return;
+        }
+        // SAFETY: recording inside a render pass the pipeline was built for; the buffers live
+        // until the frame's fence has signalled.
+        unsafe {
+            device.cmd_bind_pipeline(command_buffer, vk::PipelineBindPoint::GRAPHICS, pipeline);
+            device.cmd_bind_vertex_buffers(
                 command_buffer,
-                self.layout,
-                vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
                 0,
-                bytemuck::bytes_of(frame),
+                &[self.cube_vertices.raw, limbs.raw],
+                &[0, 0],
             );
+            device.cmd_bind_index_buffer(
+                command_buffer,
+                self.cube_indices.raw,
+                0,
+                vk::IndexType::UINT16,
+            );
+            device.cmd_draw_indexed(command_buffer, self.cube_index_count, limb_count, 0, 0, 0);
+        }
+    }
+
+    /// Records the whole shadow pass: the limbs drawn from the sun into the shadow map. Must be
+    /// recorded outside a render pass, before [`ScenePipelines::cmd_draw`].
+    pub fn cmd_draw_shadows(
+        &self,
+        device: &ash::Device,
+        command_buffer: vk::CommandBuffer,
+        slot: usize,
+        limbs: &Buffer,
+        limb_count: u32,
+    ) {
+        self.shadow_map.cmd_begin(device, command_buffer);
+        Self::cmd_viewport(
+            device,
+            command_buffer,
+            vk::Extent2D {
+                width: SHADOW_MAP_SIZE,
+                height: SHADOW_MAP_SIZE,
+            },
+        );
+        self.cmd_bind_frame(device, command_buffer, slot);
+        self.cmd_draw_limbs(device, command_buffer, self.limb_shadows, limbs, limb_count);
+        // SAFETY: ends the shadow render pass begun above.
+        unsafe { device.cmd_end_render_pass(command_buffer) };
+    }
+
+    /// Records the sky, the floor and `limb_count` instanced boxes from `limbs`, inside the
+    /// scene render pass.
+    pub fn cmd_draw(
+        &self,
+        device: &ash::Device,
+        command_buffer: vk::CommandBuffer,
+        slot: usize,
+        extent: vk::Extent2D,
+        limbs: &Buffer,
+        limb_count: u32,
+    ) {
+        Self::cmd_viewport(device, command_buffer, extent);
+        self.cmd_bind_frame(device, command_buffer, slot);
+        // SAFETY: recording inside the scene render pass these pipelines were built for.
+        unsafe {
             device.cmd_bind_pipeline(command_buffer, vk::PipelineBindPoint::GRAPHICS, self.sky);
             device.cmd_draw(command_buffer, 3, 1, 0, 0);
             device.cmd_bind_pipeline(command_buffer, vk::PipelineBindPoint::GRAPHICS, self.floor);
-            device.cmd_bind_descriptor_sets(
-                command_buffer,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.layout,
-                0,
-                &[self.floor_set],
-                &[],
-            );
             device.cmd_draw(command_buffer, 6, 1, 0, 0);
-            if limb_count > 0 {
-                device.cmd_bind_pipeline(
-                    command_buffer,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    self.limbs,
-                );
-                device.cmd_bind_vertex_buffers(
-                    command_buffer,
-                    0,
-                    &[self.cube_vertices.raw, limbs.raw],
-                    &[0, 0],
-                );
-                device.cmd_bind_index_buffer(
-                    command_buffer,
-                    self.cube_indices.raw,
-                    0,
-                    vk::IndexType::UINT16,
-                );
-                device.cmd_draw_indexed(command_buffer, self.cube_index_count, limb_count, 0, 0, 0);
-            }
         }
+        self.cmd_draw_limbs(device, command_buffer, self.limbs, limbs, limb_count);
     }
 
     /// Destroys the pipelines and their resources; the GPU must be done with them.
@@ -603,7 +777,7 @@ impl ScenePipelines {
         let device = &context.device;
         // SAFETY: the caller guarantees no command buffer using these objects is pending.
         unsafe {
-            for pipeline in [self.sky, self.floor, self.limbs] {
+            for pipeline in [self.sky, self.floor, self.limbs, self.limb_shadows] {
                 device.destroy_pipeline(pipeline, None);
             }
             device.destroy_pipeline_layout(self.layout, None);
@@ -611,6 +785,10 @@ impl ScenePipelines {
             device.destroy_descriptor_set_layout(self.set_layout, None);
             device.destroy_sampler(self.sampler, None);
         }
+        for slot in self.slots {
+            slot.uniforms.destroy(context);
+        }
+        self.shadow_map.destroy(context);
         self.cube_vertices.destroy(context);
         self.cube_indices.destroy(context);
         self.checker.destroy(context);
@@ -643,8 +821,8 @@ mod tests {
     }
 
     #[test]
-    fn frame_constants_fit_the_guaranteed_push_constant_space() {
-        assert_eq!(std::mem::size_of::<FrameConstants>(), 128);
+    fn gpu_structs_have_the_shaders_layout() {
+        assert_eq!(std::mem::size_of::<FrameUniforms>(), 208);
         assert_eq!(std::mem::size_of::<GpuLimb>(), 80);
     }
 }

@@ -1,0 +1,197 @@
+//! The sun's shadow map: a depth image the limbs are drawn into from the sun, then sampled by
+//! the floor and limb shaders with hand-made percentage-closer filtering.
+
+use ash::vk;
+
+use crate::render::RenderError;
+use crate::render::context::GpuContext;
+use crate::render::memory::{Image, ImageDescription};
+
+/// Texels along each side of the shadow map.
+pub const SHADOW_MAP_SIZE: u32 = 2048;
+
+/// The shadow map image, its render pass, framebuffer and the sampler that reads it.
+pub struct ShadowMap {
+    /// The depth image (sampled after the shadow pass).
+    pub image: Image,
+    /// Depth format of the image.
+    pub format: vk::Format,
+    /// Clears depth, draws casters, leaves the image ready for sampling.
+    pub render_pass: vk::RenderPass,
+    /// The framebuffer of the image.
+    pub framebuffer: vk::Framebuffer,
+    /// Nearest-texel sampler (filtering happens in the shader).
+    pub sampler: vk::Sampler,
+}
+
+fn sampled_depth_format(context: &GpuContext) -> Result<vk::Format, RenderError> {
+    [vk::Format::D32_SFLOAT, vk::Format::D16_UNORM]
+        .into_iter()
+        .find(|&format| {
+            // SAFETY: a plain query on the context's physical device.
+            let features = unsafe {
+                context
+                    .instance
+                    .get_physical_device_format_properties(context.physical_device, format)
+            }
+            .optimal_tiling_features;
+            features.contains(
+                vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT
+                    | vk::FormatFeatureFlags::SAMPLED_IMAGE,
+            )
+        })
+        .ok_or(RenderError::Unsupported(
+            "a depth format that can be sampled",
+        ))
+}
+
+impl ShadowMap {
+    /// A square shadow map of [`SHADOW_MAP_SIZE`] texels.
+    pub fn new(context: &GpuContext) -> Result<ShadowMap, RenderError> {
+        let device = &context.device;
+        let format = sampled_depth_format(context)?;
+        let extent = vk::Extent2D {
+            width: SHADOW_MAP_SIZE,
+            height: SHADOW_MAP_SIZE,
+        };
+        let image = Image::new(
+            context,
+            &ImageDescription {
+                extent,
+                format,
+                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+                samples: vk::SampleCountFlags::TYPE_1,
+                mip_levels: 1,
+                aspect: vk::ImageAspectFlags::DEPTH,
+            },
+            "shadow map",
+        )?;
+        let attachment = [vk::AttachmentDescription::default()
+            .format(format)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .initial_layout(vk::ImageLayout::UNDEFINED)
+            .final_layout(vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL)];
+        let depth_reference = vk::AttachmentReference {
+            attachment: 0,
+            layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+        };
+        let subpass = [vk::SubpassDescription::default()
+            .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+            .depth_stencil_attachment(&depth_reference)];
+        let depth_stages = vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
+            | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
+        let dependencies = [
+            // The previous frame's sampling finishes before the map is drawn again.
+            vk::SubpassDependency::default()
+                .src_subpass(vk::SUBPASS_EXTERNAL)
+                .dst_subpass(0)
+                .src_stage_mask(vk::PipelineStageFlags::FRAGMENT_SHADER)
+                .dst_stage_mask(depth_stages)
+                .src_access_mask(vk::AccessFlags::SHADER_READ)
+                .dst_access_mask(vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE),
+            // The map is written before the scene pass samples it.
+            vk::SubpassDependency::default()
+                .src_subpass(0)
+                .dst_subpass(vk::SUBPASS_EXTERNAL)
+                .src_stage_mask(depth_stages)
+                .dst_stage_mask(vk::PipelineStageFlags::FRAGMENT_SHADER)
+                .src_access_mask(vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE)
+                .dst_access_mask(vk::AccessFlags::SHADER_READ),
+        ];
+        let pass_info = vk::RenderPassCreateInfo::default()
+            .attachments(&attachment)
+            .subpasses(&subpass)
+            .dependencies(&dependencies);
+        let sampler_info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::NEAREST)
+            .min_filter(vk::Filter::NEAREST)
+            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .max_lod(0.0);
+        // SAFETY: a valid device; the create infos and what they point at outlive the calls;
+        // the framebuffer's view matches the render pass attachment.
+        let created = unsafe {
+            device
+                .create_render_pass(&pass_info, None)
+                .and_then(|render_pass| {
+                    let views = [image.view];
+                    let framebuffer_info = vk::FramebufferCreateInfo::default()
+                        .render_pass(render_pass)
+                        .attachments(&views)
+                        .width(SHADOW_MAP_SIZE)
+                        .height(SHADOW_MAP_SIZE)
+                        .layers(1);
+                    let framebuffer = device.create_framebuffer(&framebuffer_info, None);
+                    let sampler = device.create_sampler(&sampler_info, None);
+                    match (framebuffer, sampler) {
+                        (Ok(framebuffer), Ok(sampler)) => Ok((render_pass, framebuffer, sampler)),
+                        (framebuffer, sampler) => {
+                            if let Ok(framebuffer) = framebuffer {
+                                device.destroy_framebuffer(framebuffer, None);
+                            }
+                            if let Ok(sampler) = sampler {
+                                device.destroy_sampler(sampler, None);
+                            }
+                            device.destroy_render_pass(render_pass, None);
+                            Err(vk::Result::ERROR_INITIALIZATION_FAILED)
+                        }
+                    }
+                })
+        };
+        match created {
+            Ok((render_pass, framebuffer, sampler)) => Ok(ShadowMap {
+                image,
+                format,
+                render_pass,
+                framebuffer,
+                sampler,
+            }),
+            Err(result) => {
+                image.destroy(context);
+                Err(RenderError::vulkan(result, "creating the shadow pass"))
+            }
+        }
+    }
+
+    /// Records the start of the shadow pass (depth cleared to the far plane).
+    pub fn cmd_begin(&self, device: &ash::Device, command_buffer: vk::CommandBuffer) {
+        let clear = [vk::ClearValue {
+            depth_stencil: vk::ClearDepthStencilValue {
+                depth: 1.0,
+                stencil: 0,
+            },
+        }];
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(self.render_pass)
+            .framebuffer(self.framebuffer)
+            .render_area(vk::Rect2D {
+                offset: vk::Offset2D { x: 0, y: 0 },
+                extent: vk::Extent2D {
+                    width: SHADOW_MAP_SIZE,
+                    height: SHADOW_MAP_SIZE,
+                },
+            })
+            .clear_values(&clear);
+        // SAFETY: recording outside any render pass into a command buffer in recording state.
+        unsafe {
+            device.cmd_begin_render_pass(command_buffer, &begin, vk::SubpassContents::INLINE)
+        };
+    }
+
+    /// Destroys the map; the GPU must be done with it.
+    pub fn destroy(self, context: &GpuContext) {
+        // SAFETY: the caller guarantees no pending command buffer uses these objects.
+        unsafe {
+            context.device.destroy_sampler(self.sampler, None);
+            context.device.destroy_framebuffer(self.framebuffer, None);
+            context.device.destroy_render_pass(self.render_pass, None);
+        }
+        self.image.destroy(context);
+    }
+}
