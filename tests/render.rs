@@ -9,8 +9,8 @@ use bvh_studio::render::{ContextOptions, HeadlessRenderer, Picture};
 use glam::Vec3;
 
 use bvh_studio::scene::{
-    Bounds, Character, LimbStyle, OrbitCamera, SceneView, UpAxis, character_color, clip_bounds,
-    skeleton_height,
+    Bounds, Character, DrawOptions, LimbStyle, OrbitCamera, SceneView, UpAxis, character_color,
+    clip_bounds, skeleton_height,
 };
 
 const WIDTH: u32 = 320;
@@ -58,7 +58,7 @@ fn view_with_sun(clip: &Clip, frame: usize, towards_sun: Vec3) -> SceneView {
         aspect,
         &bounds,
         &characters,
-        &LimbStyle::default(),
+        &DrawOptions::default(),
         towards_sun,
     )
 }
@@ -308,5 +308,122 @@ fn the_floor_is_darker_in_the_characters_shadow_and_the_shadow_follows_the_sun()
             "{joint}: the shadow stayed at {shadow_a:?} when the sun moved ({moved} vs {lit})"
         );
     }
+    assert_no_validation_messages(&renderer);
+}
+
+/// A view of several clips at one frame each, framed together, drawn with `options`.
+fn view_of_characters(clips: &[(&Clip, usize)], options: &DrawOptions) -> SceneView {
+    let mut poses = Vec::new();
+    for (clip, frame) in clips {
+        let mut kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
+        let mut pose = Pose::default();
+        kinematics.evaluate_frame(&clip.motion, *frame, &mut pose);
+        poses.push(pose);
+    }
+    let bounds = clips
+        .iter()
+        .map(|(clip, _)| clip_bounds(clip, PositionChannels::Replace))
+        .fold(Bounds::empty(), Bounds::union);
+    let aspect = WIDTH as f32 / HEIGHT as f32;
+    let camera = OrbitCamera::framing(&bounds, aspect, UpAxis::Y);
+    let characters: Vec<Character<'_>> = clips
+        .iter()
+        .zip(&poses)
+        .enumerate()
+        .map(|(index, ((clip, _), pose))| Character {
+            skeleton: &clip.skeleton,
+            pose,
+            height: skeleton_height(&clip.skeleton),
+            color: character_color(index),
+        })
+        .collect();
+    SceneView::new(&camera, aspect, &bounds, &characters, options)
+}
+
+#[test]
+fn the_stick_figure_renders_as_its_golden_image() {
+    let mut renderer = renderer();
+    let clip = bvh_studio::motion::demo::demo_clip();
+    let options = DrawOptions {
+        figure: bvh_studio::scene::FigureStyle::Stick,
+        ..DrawOptions::default()
+    };
+    let view = view_of_characters(&[(&clip, 0)], &options);
+    assert!(
+        !view.spheres.is_empty(),
+        "the stick figure has joint spheres"
+    );
+    let picture = renderer.render(&view).expect("renders");
+    assert_matches_golden("demo_stick", &picture);
+    assert_no_validation_messages(&renderer);
+}
+
+#[test]
+fn two_characters_render_in_their_own_colours() {
+    let mut renderer = renderer();
+    let first = bvh_studio::motion::demo::demo_clip();
+    let second = operations::scale(&first, 0.9).expect("scales");
+    let view = view_of_characters(&[(&first, 0), (&second, 180)], &DrawOptions::default());
+    let picture = renderer.render(&view).expect("renders");
+    assert_matches_golden("two_characters", &picture);
+    // Both characters' colours are on screen.
+    for index in 0..2 {
+        let color = character_color(index);
+        let wanted = [color.x, color.y, color.z];
+        let seen = picture.rgba.chunks_exact(4).any(|pixel| {
+            // The lit colour keeps the order of the channels of its base colour.
+            let order = |c: [f32; 3]| {
+                let mut channels = [0usize, 1, 2];
+                channels.sort_by(|&a, &b| c[b].total_cmp(&c[a]));
+                channels
+            };
+            let pixel = [
+                f32::from(pixel[0]),
+                f32::from(pixel[1]),
+                f32::from(pixel[2]),
+            ];
+            let spread = pixel.iter().copied().fold(f32::MIN, f32::max)
+                - pixel.iter().copied().fold(f32::MAX, f32::min);
+            spread > 60.0 && order(pixel) == order(wanted)
+        });
+        assert!(seen, "character {index} is not visible in its colour");
+    }
+    assert_no_validation_messages(&renderer);
+}
+
+#[test]
+fn a_selected_joint_is_highlighted() {
+    let mut renderer = renderer();
+    let clip = bvh_studio::motion::demo::demo_clip();
+    let joint = clip
+        .skeleton
+        .find("LeftForeArm")
+        .expect("the demo has a left forearm");
+    let plain = renderer
+        .render(&view_of_characters(&[(&clip, 0)], &DrawOptions::default()))
+        .expect("renders");
+    let options = DrawOptions {
+        selected: Some((0, joint)),
+        ..DrawOptions::default()
+    };
+    let picture = renderer
+        .render(&view_of_characters(&[(&clip, 0)], &options))
+        .expect("renders");
+    assert_matches_golden("selected_joint", &picture);
+    let yellow = |picture: &Picture| {
+        picture
+            .rgba
+            .chunks_exact(4)
+            .filter(|p| {
+                p[0] > 120 && p[1] > 80 && (p[2] as u16) * 3 < (p[1] as u16) && p[0] >= p[1]
+            })
+            .count()
+    };
+    assert_eq!(
+        yellow(&plain),
+        0,
+        "nothing is highlighted without a selection"
+    );
+    assert!(yellow(&picture) > 20, "the selected forearm is highlighted");
     assert_no_validation_messages(&renderer);
 }

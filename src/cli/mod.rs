@@ -16,6 +16,7 @@ use rayon::prelude::*;
 
 use crate::bvh::{self, FrameOrigin, LoadedBvh, Warning};
 use crate::motion::{Clip, ForwardKinematics, Pose, PositionChannels, operations};
+use crate::scene::{DrawOptions, FigureStyle};
 
 pub use frames::FrameSelection;
 
@@ -103,7 +104,30 @@ enum Command {
         /// The PNG to write, or the folder for `--frames`.
         #[arg(short, long)]
         output: PathBuf,
+        /// How characters are drawn.
+        #[arg(long, value_enum, default_value_t = Style::Boxes)]
+        style: Style,
+        /// Draw spheres at the joints.
+        #[arg(long)]
+        joints: bool,
+        /// Draw each joint's local axes (x red, y green, z blue).
+        #[arg(long)]
+        axes: bool,
+        /// Leave out the bones to End Sites.
+        #[arg(long = "no-end-sites", action = clap::ArgAction::SetFalse)]
+        end_sites: bool,
+        /// Highlight this joint of the first character.
+        #[arg(long, value_name = "JOINT")]
+        select: Option<String>,
     },
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum Style {
+    /// A shaded box along every bone.
+    Boxes,
+    /// Spheres at the joints with thin sticks between them.
+    Stick,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -255,6 +279,11 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             size,
             camera,
             output,
+            style,
+            joints,
+            axes,
+            end_sites,
+            select,
         }) => render::run(&render::RenderRequest {
             files,
             frame,
@@ -263,6 +292,17 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             size,
             camera,
             output,
+            options: DrawOptions {
+                figure: match style {
+                    Style::Boxes => FigureStyle::Boxes,
+                    Style::Stick => FigureStyle::Stick,
+                },
+                joints,
+                end_sites,
+                axes,
+                selected: None,
+            },
+            selected_joint: select,
         })?,
     }
     out.flush()?;

@@ -10,7 +10,7 @@ use crate::cli::{FrameSelection, InputError, load};
 use crate::motion::{Clip, ForwardKinematics, Pose, PositionChannels, Sampling};
 use crate::render::{ContextOptions, HeadlessRenderer};
 use crate::scene::{
-    Bounds, Character, LimbStyle, OrbitCamera, SceneView, UpAxis, character_color, clip_bounds,
+    Bounds, Character, DrawOptions, OrbitCamera, SceneView, UpAxis, character_color, clip_bounds,
     skeleton_height,
 };
 
@@ -93,6 +93,10 @@ pub struct RenderRequest {
     pub camera: Option<CameraPlacement>,
     /// The PNG to write, or the folder of the sequence.
     pub output: PathBuf,
+    /// What to draw of each character (the selection is resolved by name).
+    pub options: DrawOptions,
+    /// A joint of the first character to highlight.
+    pub selected_joint: Option<String>,
 }
 
 /// A loaded character and its per-frame state.
@@ -115,6 +119,15 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
             eprintln!("{}:{warning}", file.display());
         }
         characters.push(prepare(loaded.clip));
+    }
+    let mut draw_options = request.options;
+    if let Some(name) = &request.selected_joint {
+        let joint = characters[0].clip.skeleton.find(name).ok_or_else(|| {
+            InputError(format!(
+                "error: the first character has no joint named `{name}`"
+            ))
+        })?;
+        draw_options.selected = Some((0, joint));
     }
     let bounds = characters
         .iter()
@@ -159,7 +172,7 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
                 color: character_color(index),
             })
             .collect();
-        let view = SceneView::new(&camera, aspect, &bounds, &drawn, &LimbStyle::default());
+        let view = SceneView::new(&camera, aspect, &bounds, &drawn, &draw_options);
         let picture = renderer.render(&view).context("rendering failed")?;
         picture.write_png(path).map_err(|error| {
             InputError(format!(

@@ -8,8 +8,9 @@ use crate::render::context::{ContextOptions, GpuContext};
 use crate::render::memory::Buffer;
 use crate::render::offscreen::OffscreenTarget;
 use crate::render::picture::Picture;
-use crate::render::pipelines::{GpuLimb, ScenePipelines};
+use crate::render::pipelines::{GpuLimb, InstanceBatch, Mesh, ScenePipelines};
 use crate::render::{RenderError, frame_uniforms};
+use crate::scene::LimbInstance;
 use crate::scene::SceneView;
 
 /// The GPU objects of a headless renderer, destroyed before the context.
@@ -17,6 +18,7 @@ struct Resources {
     target: OffscreenTarget,
     pipelines: ScenePipelines,
     limbs: Buffer,
+    spheres: Buffer,
 }
 
 /// Renders [`SceneView`]s to pictures of a fixed size.
@@ -41,9 +43,10 @@ impl HeadlessRenderer {
                 return Err(error);
             }
         };
-        let limbs = Self::limb_buffer(&context, 256);
-        let limbs = match limbs {
-            Ok(limbs) => limbs,
+        let buffers = Self::limb_buffer(&context, 256)
+            .and_then(|limbs| Ok((limbs, Self::limb_buffer(&context, 256)?)));
+        let (limbs, spheres) = match buffers {
+            Ok(buffers) => buffers,
             Err(error) => {
                 pipelines.destroy(&context);
                 target.destroy(&context);
@@ -55,6 +58,7 @@ impl HeadlessRenderer {
                 target,
                 pipelines,
                 limbs,
+                spheres,
             }),
             context,
         })
@@ -87,26 +91,23 @@ impl HeadlessRenderer {
             .resources
             .as_mut()
             .ok_or(RenderError::Unsupported("rendering after a failed resize"))?;
-        let limbs: Vec<GpuLimb> = view
-            .limbs
-            .iter()
-            .map(|limb| GpuLimb {
-                world_from_box: limb.world_from_box.to_cols_array(),
-                color: limb.color.to_array(),
-            })
-            .collect();
-        let needed = (limbs.len() * std::mem::size_of::<GpuLimb>()) as u64;
-        if needed > resources.limbs.size {
-            // The previous frame has finished: headless frames wait for their fence.
-            let larger = Self::limb_buffer(context, limbs.len().next_power_of_two())?;
-            std::mem::replace(&mut resources.limbs, larger).destroy(context);
-        }
-        resources.limbs.write(&limbs)?;
+        let limb_count = upload_instances(context, &mut resources.limbs, &view.limbs)?;
+        let sphere_count = upload_instances(context, &mut resources.spheres, &view.spheres)?;
         resources.pipelines.write_frame(0, &frame_uniforms(view))?;
         let target = &resources.target;
         let pipelines = &resources.pipelines;
-        let limb_buffer = &resources.limbs;
-        let limb_count = limbs.len() as u32;
+        let batches = [
+            InstanceBatch {
+                mesh: Mesh::Cube,
+                instances: &resources.limbs,
+                count: limb_count,
+            },
+            InstanceBatch {
+                mesh: Mesh::Sphere,
+                instances: &resources.spheres,
+                count: sphere_count,
+            },
+        ];
         context.submit_and_wait(|device, command_buffer| {
             let clear = [
                 vk::ClearValue {
@@ -130,20 +131,13 @@ impl HeadlessRenderer {
                     extent: target.extent,
                 })
                 .clear_values(&clear);
-            pipelines.cmd_draw_shadows(device, command_buffer, 0, limb_buffer, limb_count);
+            pipelines.cmd_draw_shadows(device, command_buffer, 0, &batches);
             // SAFETY: recording into the frame's command buffer; the render pass and
             // framebuffer belong to the same target.
             unsafe {
                 device.cmd_begin_render_pass(command_buffer, &begin, vk::SubpassContents::INLINE)
             };
-            pipelines.cmd_draw(
-                device,
-                command_buffer,
-                0,
-                target.extent,
-                limb_buffer,
-                limb_count,
-            );
+            pipelines.cmd_draw(device, command_buffer, 0, target.extent, &batches);
             // SAFETY: closes the render pass begun above.
             unsafe { device.cmd_end_render_pass(command_buffer) };
             target.cmd_copy_to_readback(device, command_buffer);
@@ -156,6 +150,29 @@ impl HeadlessRenderer {
     }
 }
 
+/// Writes instances into `buffer`, growing it when needed (the GPU must be done with it);
+/// returns how many were written.
+fn upload_instances(
+    context: &GpuContext,
+    buffer: &mut Buffer,
+    instances: &[LimbInstance],
+) -> Result<u32, RenderError> {
+    let gpu: Vec<GpuLimb> = instances
+        .iter()
+        .map(|instance| GpuLimb {
+            world_from_box: instance.world_from_box.to_cols_array(),
+            color: instance.color.to_array(),
+        })
+        .collect();
+    let needed = std::mem::size_of_val(&gpu[..]) as u64;
+    if needed > buffer.size {
+        let larger = HeadlessRenderer::limb_buffer(context, gpu.len().next_power_of_two())?;
+        std::mem::replace(buffer, larger).destroy(context);
+    }
+    buffer.write(&gpu)?;
+    Ok(gpu.len() as u32)
+}
+
 impl Drop for HeadlessRenderer {
     fn drop(&mut self) {
         // SAFETY: waiting for the device makes destroying its objects safe.
@@ -164,6 +181,7 @@ impl Drop for HeadlessRenderer {
         }
         if let Some(resources) = self.resources.take() {
             resources.limbs.destroy(&self.context);
+            resources.spheres.destroy(&self.context);
             resources.pipelines.destroy(&self.context);
             resources.target.destroy(&self.context);
         }

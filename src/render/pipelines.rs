@@ -71,6 +71,97 @@ fn cube_mesh() -> (Vec<CubeVertex>, Vec<u16>) {
     (vertices, indices)
 }
 
+/// A sphere of diameter 1 around the origin: `rings` bands of `segments` quads.
+fn sphere_mesh(segments: u16, rings: u16) -> (Vec<CubeVertex>, Vec<u16>) {
+    let mut vertices = Vec::new();
+    for ring in 0..=rings {
+        let polar = std::f32::consts::PI * f32::from(ring) / f32::from(rings);
+        for segment in 0..=segments {
+            let azimuth = std::f32::consts::TAU * f32::from(segment) / f32::from(segments);
+            let normal = [
+                polar.sin() * azimuth.cos(),
+                polar.cos(),
+                polar.sin() * azimuth.sin(),
+            ];
+            vertices.push(CubeVertex {
+                position: normal.map(|component| component * 0.5),
+                normal,
+            });
+        }
+    }
+    let mut indices = Vec::new();
+    let row = segments + 1;
+    for ring in 0..rings {
+        for segment in 0..segments {
+            let a = ring * row + segment;
+            let b = a + row;
+            indices.extend_from_slice(&[a, b, a + 1, a + 1, b, b + 1]);
+        }
+    }
+    (vertices, indices)
+}
+
+/// The meshes limb and joint instances are drawn with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mesh {
+    /// The unit cube [-0.5, 0.5]^3.
+    Cube,
+    /// The sphere of diameter 1.
+    Sphere,
+}
+
+/// Vertex and index buffers of one mesh.
+struct MeshBuffers {
+    vertices: Buffer,
+    indices: Buffer,
+    index_count: u32,
+}
+
+impl MeshBuffers {
+    fn new(
+        context: &GpuContext,
+        (vertices, indices): (Vec<CubeVertex>, Vec<u16>),
+        name: &str,
+    ) -> Result<MeshBuffers, RenderError> {
+        let mut vertex_buffer = Buffer::new(
+            context,
+            std::mem::size_of_val(&vertices[..]) as u64,
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            MemoryLocation::CpuToGpu,
+            name,
+        )?;
+        vertex_buffer.write(&vertices)?;
+        let mut index_buffer = Buffer::new(
+            context,
+            std::mem::size_of_val(&indices[..]) as u64,
+            vk::BufferUsageFlags::INDEX_BUFFER,
+            MemoryLocation::CpuToGpu,
+            name,
+        )?;
+        index_buffer.write(&indices)?;
+        Ok(MeshBuffers {
+            vertices: vertex_buffer,
+            indices: index_buffer,
+            index_count: indices.len() as u32,
+        })
+    }
+
+    fn destroy(self, context: &GpuContext) {
+        self.vertices.destroy(context);
+        self.indices.destroy(context);
+    }
+}
+
+/// Instances of one mesh to draw: the mesh, the instance buffer and how many.
+pub struct InstanceBatch<'a> {
+    /// Which mesh.
+    pub mesh: Mesh,
+    /// `GpuLimb` instances.
+    pub instances: &'a Buffer,
+    /// How many instances.
+    pub count: u32,
+}
+
 /// Size of the checker texture's top level (it holds 2 x 2 squares).
 const CHECKER_SIZE: u32 = 64;
 
@@ -174,9 +265,8 @@ pub struct ScenePipelines {
     limbs: vk::Pipeline,
     limb_shadows: vk::Pipeline,
     shadow_map: ShadowMap,
-    cube_vertices: Buffer,
-    cube_indices: Buffer,
-    cube_index_count: u32,
+    cube: MeshBuffers,
+    sphere: MeshBuffers,
     checker: Image,
     sampler: vk::Sampler,
 }
@@ -311,23 +401,8 @@ impl ScenePipelines {
             },
         )?);
 
-        let (vertices, indices) = cube_mesh();
-        let mut cube_vertices = Buffer::new(
-            context,
-            std::mem::size_of_val(&vertices[..]) as u64,
-            vk::BufferUsageFlags::VERTEX_BUFFER,
-            MemoryLocation::CpuToGpu,
-            "cube vertices",
-        )?;
-        cube_vertices.write(&vertices)?;
-        let mut cube_indices = Buffer::new(
-            context,
-            std::mem::size_of_val(&indices[..]) as u64,
-            vk::BufferUsageFlags::INDEX_BUFFER,
-            MemoryLocation::CpuToGpu,
-            "cube indices",
-        )?;
-        cube_indices.write(&indices)?;
+        let cube = MeshBuffers::new(context, cube_mesh(), "cube")?;
+        let sphere = MeshBuffers::new(context, sphere_mesh(16, 10), "sphere")?;
 
         let checker = Self::upload_checker(context)?;
         let mip_count = checker_mips().len() as f32;
@@ -423,9 +498,8 @@ impl ScenePipelines {
             limbs: pipelines[2],
             limb_shadows: pipelines[3],
             shadow_map,
-            cube_vertices,
-            cube_indices,
-            cube_index_count: indices.len() as u32,
+            cube,
+            sphere,
             checker,
             sampler,
         })
@@ -693,34 +767,39 @@ impl ScenePipelines {
         }
     }
 
-    fn cmd_draw_limbs(
+    fn cmd_draw_instances(
         &self,
         device: &ash::Device,
         command_buffer: vk::CommandBuffer,
         pipeline: vk::Pipeline,
-        limbs: &Buffer,
-        limb_count: u32,
+        batches: &[InstanceBatch<'_>],
     ) {
-        if limb_count == 0 {
-            return;
-        }
-        // SAFETY: recording inside a render pass the pipeline was built for; the buffers live
-        // until the frame's fence has signalled.
+        // SAFETY: recording inside a render pass the pipeline was built for.
         unsafe {
-            device.cmd_bind_pipeline(command_buffer, vk::PipelineBindPoint::GRAPHICS, pipeline);
-            device.cmd_bind_vertex_buffers(
-                command_buffer,
-                0,
-                &[self.cube_vertices.raw, limbs.raw],
-                &[0, 0],
-            );
-            device.cmd_bind_index_buffer(
-                command_buffer,
-                self.cube_indices.raw,
-                0,
-                vk::IndexType::UINT16,
-            );
-            device.cmd_draw_indexed(command_buffer, self.cube_index_count, limb_count, 0, 0, 0);
+            device.cmd_bind_pipeline(command_buffer, vk::PipelineBindPoint::GRAPHICS, pipeline)
+        };
+        for batch in batches.iter().filter(|batch| batch.count > 0) {
+            let mesh = match batch.mesh {
+                Mesh::Cube => &self.cube,
+                Mesh::Sphere => &self.sphere,
+            };
+            // SAFETY: the buffers live until the frame's fence has signalled; the instance
+            // buffer holds `count` instances.
+            unsafe {
+                device.cmd_bind_vertex_buffers(
+                    command_buffer,
+                    0,
+                    &[mesh.vertices.raw, batch.instances.raw],
+                    &[0, 0],
+                );
+                device.cmd_bind_index_buffer(
+                    command_buffer,
+                    mesh.indices.raw,
+                    0,
+                    vk::IndexType::UINT16,
+                );
+                device.cmd_draw_indexed(command_buffer, mesh.index_count, batch.count, 0, 0, 0);
+            }
         }
     }
 
@@ -731,8 +810,7 @@ impl ScenePipelines {
         device: &ash::Device,
         command_buffer: vk::CommandBuffer,
         slot: usize,
-        limbs: &Buffer,
-        limb_count: u32,
+        batches: &[InstanceBatch<'_>],
     ) {
         self.shadow_map.cmd_begin(device, command_buffer);
         Self::cmd_viewport(
@@ -744,21 +822,19 @@ impl ScenePipelines {
             },
         );
         self.cmd_bind_frame(device, command_buffer, slot);
-        self.cmd_draw_limbs(device, command_buffer, self.limb_shadows, limbs, limb_count);
+        self.cmd_draw_instances(device, command_buffer, self.limb_shadows, batches);
         // SAFETY: ends the shadow render pass begun above.
         unsafe { device.cmd_end_render_pass(command_buffer) };
     }
 
-    /// Records the sky, the floor and `limb_count` instanced boxes from `limbs`, inside the
-    /// scene render pass.
+    /// Records the sky, the floor and the instance batches, inside the scene render pass.
     pub fn cmd_draw(
         &self,
         device: &ash::Device,
         command_buffer: vk::CommandBuffer,
         slot: usize,
         extent: vk::Extent2D,
-        limbs: &Buffer,
-        limb_count: u32,
+        batches: &[InstanceBatch<'_>],
     ) {
         Self::cmd_viewport(device, command_buffer, extent);
         self.cmd_bind_frame(device, command_buffer, slot);
@@ -769,7 +845,7 @@ impl ScenePipelines {
             device.cmd_bind_pipeline(command_buffer, vk::PipelineBindPoint::GRAPHICS, self.floor);
             device.cmd_draw(command_buffer, 6, 1, 0, 0);
         }
-        self.cmd_draw_limbs(device, command_buffer, self.limbs, limbs, limb_count);
+        self.cmd_draw_instances(device, command_buffer, self.limbs, batches);
     }
 
     /// Destroys the pipelines and their resources; the GPU must be done with them.
@@ -789,8 +865,8 @@ impl ScenePipelines {
             slot.uniforms.destroy(context);
         }
         self.shadow_map.destroy(context);
-        self.cube_vertices.destroy(context);
-        self.cube_indices.destroy(context);
+        self.cube.destroy(context);
+        self.sphere.destroy(context);
         self.checker.destroy(context);
     }
 }
@@ -817,6 +893,21 @@ mod tests {
         for vertex in &vertices {
             let along: f32 = (0..3).map(|i| vertex.position[i] * vertex.normal[i]).sum();
             assert!((along - 0.5).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn the_sphere_has_unit_diameter_and_outward_normals() {
+        let (vertices, indices) = sphere_mesh(16, 10);
+        assert_eq!(indices.len(), 16 * 10 * 6);
+        assert!(
+            indices
+                .iter()
+                .all(|&index| (index as usize) < vertices.len())
+        );
+        for vertex in &vertices {
+            let radius: f32 = vertex.position.iter().map(|c| c * c).sum::<f32>().sqrt();
+            assert!((radius - 0.5).abs() < 1e-5);
         }
     }
 

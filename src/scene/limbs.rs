@@ -3,7 +3,7 @@
 
 use glam::{Mat4, Quat, Vec3, Vec4};
 
-use crate::motion::{Pose, RigidTransform, Skeleton};
+use crate::motion::{JointId, Pose, RigidTransform, Skeleton};
 use crate::scene::bounds::Bounds;
 
 /// What [`skeleton_height`] returns, in file units, for a skeleton whose rest pose has no
@@ -35,6 +35,8 @@ pub struct LimbStyle {
     /// Cross-section side of a bone at most this fraction of its length, so that short bones
     /// (fingers, toes) taper instead of becoming cubes.
     pub max_thickness_per_length: f32,
+    /// Whether bones that end at an End Site are drawn.
+    pub end_sites: bool,
 }
 
 impl Default for LimbStyle {
@@ -43,6 +45,7 @@ impl Default for LimbStyle {
         LimbStyle {
             thickness_fraction: 0.035,
             max_thickness_per_length: 0.6,
+            end_sites: true,
         }
     }
 }
@@ -82,6 +85,19 @@ pub fn limb_instances(
     color: Vec4,
     out: &mut Vec<LimbInstance>,
 ) {
+    limb_instances_coloured(skeleton, pose, height, style, &|_| color, out);
+}
+
+/// [`limb_instances`] with each bone coloured by `color_of(parent joint)`, so that a selected
+/// joint's bones can stand out.
+pub fn limb_instances_coloured(
+    skeleton: &Skeleton,
+    pose: &Pose,
+    height: f32,
+    style: &LimbStyle,
+    color_of: &dyn Fn(JointId) -> Vec4,
+    out: &mut Vec<LimbInstance>,
+) {
     let height = if height.is_finite() && height > 0.0 {
         height
     } else {
@@ -96,6 +112,9 @@ pub fn limb_instances(
         let Some(parent) = joint.parent else {
             continue;
         };
+        if joint.is_end_site && !style.end_sites {
+            continue;
+        }
         let (Some(parent_transform), Some(child_transform)) =
             (transforms.get(parent.index()), transforms.get(index))
         else {
@@ -111,7 +130,7 @@ pub fn limb_instances(
         {
             out.push(LimbInstance {
                 world_from_box,
-                color,
+                color: color_of(parent),
             });
         }
     }

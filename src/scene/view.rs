@@ -3,10 +3,10 @@
 
 use glam::{Mat4, Vec3, Vec4};
 
-use crate::motion::{Pose, Skeleton};
+use crate::motion::{JointId, Pose, Skeleton};
 use crate::scene::bounds::Bounds;
 use crate::scene::camera::OrbitCamera;
-use crate::scene::limbs::{LimbInstance, LimbStyle, limb_instances};
+use crate::scene::limbs::{LimbInstance, LimbStyle, limb_instances_coloured};
 
 /// Towards the sun: high, from the front left, so shadows fall back and to the right.
 pub const DEFAULT_SUN_DIRECTION: Vec3 = Vec3::new(-0.35, 0.85, 0.4);
@@ -88,8 +88,10 @@ pub struct SceneView {
     /// How much nearer the sun a surface may be than the shadow map says and still be lit,
     /// in shadow-map depth units.
     pub shadow_depth_bias: f32,
-    /// One box per bone of every character.
+    /// One box per bone of every character (and joint axes, when drawn).
     pub limbs: Vec<LimbInstance>,
+    /// Joint spheres: transforms of the unit-diameter sphere.
+    pub spheres: Vec<LimbInstance>,
 }
 
 /// The sun's view of what casts and receives shadows: an orthographic box around the casters
@@ -132,6 +134,136 @@ pub fn fit_sun(sun_direction: Vec3, casters: &Bounds, floor_height: f32) -> (Mat
     (projection * light_from_world_view, far - near)
 }
 
+/// How characters are drawn.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FigureStyle {
+    /// A shaded box along every bone.
+    #[default]
+    Boxes,
+    /// Spheres at the joints with thin sticks between them.
+    Stick,
+}
+
+/// What to draw of each character.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DrawOptions {
+    /// Boxes or stick figure.
+    pub figure: FigureStyle,
+    /// Spheres at the joints (always on for the stick figure).
+    pub joints: bool,
+    /// Bones to End Sites.
+    pub end_sites: bool,
+    /// Each joint's local x, y and z axes as short red, green and blue sticks.
+    pub axes: bool,
+    /// The selected joint of one character (`(character index, joint)`), drawn highlighted.
+    pub selected: Option<(usize, JointId)>,
+}
+
+impl Default for DrawOptions {
+    fn default() -> DrawOptions {
+        DrawOptions {
+            figure: FigureStyle::Boxes,
+            joints: false,
+            end_sites: true,
+            axes: false,
+            selected: None,
+        }
+    }
+}
+
+/// Colour of a selected joint and its bones (linear RGB): a warm yellow.
+pub const SELECTION_COLOR: Vec4 = Vec4::new(1.0, 0.72, 0.05, 1.0);
+
+/// Stick thickness and joint sphere size, as fractions of the character's height.
+const STICK_THICKNESS_FRACTION: f32 = 0.009;
+const JOINT_DIAMETER_FRACTION: f32 = 0.03;
+const AXIS_LENGTH_FRACTION: f32 = 0.07;
+const AXIS_THICKNESS_FRACTION: f32 = 0.005;
+
+/// The limb boxes and joint spheres of one character.
+fn character_geometry(
+    character: &Character<'_>,
+    index: usize,
+    options: &DrawOptions,
+    style: &LimbStyle,
+    limbs: &mut Vec<LimbInstance>,
+    spheres: &mut Vec<LimbInstance>,
+) {
+    let selected = options
+        .selected
+        .filter(|(selected_character, _)| *selected_character == index)
+        .map(|(_, joint)| joint);
+    let color_of = |joint: JointId| {
+        if Some(joint) == selected {
+            SELECTION_COLOR
+        } else {
+            character.color
+        }
+    };
+    let height = character.height;
+    let bone_style = match options.figure {
+        FigureStyle::Boxes => LimbStyle {
+            end_sites: options.end_sites,
+            ..*style
+        },
+        FigureStyle::Stick => LimbStyle {
+            thickness_fraction: STICK_THICKNESS_FRACTION,
+            max_thickness_per_length: style.max_thickness_per_length,
+            end_sites: options.end_sites,
+        },
+    };
+    limb_instances_coloured(
+        character.skeleton,
+        character.pose,
+        height,
+        &bone_style,
+        &color_of,
+        limbs,
+    );
+    let with_spheres = options.joints || options.figure == FigureStyle::Stick;
+    for (joint, transform) in character
+        .skeleton
+        .ids()
+        .zip(&character.pose.world_from_joint)
+    {
+        let is_end_site = character.skeleton.joint(joint).is_end_site;
+        let is_selected = Some(joint) == selected;
+        if (with_spheres && (!is_end_site || options.end_sites)) || is_selected {
+            let grow = if is_selected { 1.6 } else { 1.0 };
+            let diameter = height * JOINT_DIAMETER_FRACTION * grow;
+            spheres.push(LimbInstance {
+                world_from_box: Mat4::from_scale_rotation_translation(
+                    Vec3::splat(diameter),
+                    transform.rotation,
+                    Vec3::from(transform.translation),
+                ),
+                color: color_of(joint),
+            });
+        }
+        if options.axes && !is_end_site {
+            let length = height * AXIS_LENGTH_FRACTION;
+            let thickness = height * AXIS_THICKNESS_FRACTION;
+            for (axis, color) in [
+                (Vec3::X, Vec4::new(0.85, 0.1, 0.1, 1.0)),
+                (Vec3::Y, Vec4::new(0.1, 0.7, 0.1, 1.0)),
+                (Vec3::Z, Vec4::new(0.1, 0.2, 0.9, 1.0)),
+            ] {
+                // A box from the joint along the rotated axis.
+                let scale = Vec3::splat(thickness) + axis * (length - thickness);
+                let centre = transform.transform_point(axis * (length * 0.5));
+                limbs.push(LimbInstance {
+                    world_from_box: Mat4::from_scale_rotation_translation(
+                        scale,
+                        transform.rotation,
+                        centre,
+                    ),
+                    color,
+                });
+            }
+        }
+    }
+}
+
 impl SceneView {
     /// The view of `characters` from `camera` on a picture of `aspect` (width / height),
     /// with the floor under `bounds` (the characters' bounds over the whole clip).
@@ -140,14 +272,14 @@ impl SceneView {
         aspect: f32,
         bounds: &Bounds,
         characters: &[Character<'_>],
-        style: &LimbStyle,
+        options: &DrawOptions,
     ) -> SceneView {
         Self::with_sun(
             camera,
             aspect,
             bounds,
             characters,
-            style,
+            options,
             DEFAULT_SUN_DIRECTION,
         )
     }
@@ -158,9 +290,10 @@ impl SceneView {
         aspect: f32,
         bounds: &Bounds,
         characters: &[Character<'_>],
-        style: &LimbStyle,
+        options: &DrawOptions,
         towards_sun: Vec3,
     ) -> SceneView {
+        let style = LimbStyle::default();
         let tallest = characters
             .iter()
             .map(|character| character.height)
@@ -171,17 +304,11 @@ impl SceneView {
         // The floor reaches further than the characters; keep it inside the far plane.
         let far = far.max(floor.fade_distance * 1.05).min(near * 10_000.0);
         let mut limbs = Vec::new();
+        let mut spheres = Vec::new();
         let mut casters = Bounds::empty();
-        for character in characters {
+        for (index, character) in characters.iter().enumerate() {
             casters.include_pose(character.pose);
-            limb_instances(
-                character.skeleton,
-                character.pose,
-                character.height,
-                style,
-                character.color,
-                &mut limbs,
-            );
+            character_geometry(character, index, options, &style, &mut limbs, &mut spheres);
         }
         let casters = casters.expanded(tallest * style.thickness_fraction);
         let sun_direction = towards_sun.normalize_or(DEFAULT_SUN_DIRECTION.normalize());
@@ -194,6 +321,7 @@ impl SceneView {
             light_from_world,
             shadow_depth_bias: SHADOW_BIAS_FRACTION * tallest / depth_range.max(f32::MIN_POSITIVE),
             limbs,
+            spheres,
         }
     }
 }
