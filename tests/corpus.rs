@@ -171,3 +171,95 @@ fn convert_with_no_option_reproduces_every_corpus_file_byte_for_byte() {
         assert!(write_bvh(&loaded.clip, Some(&loaded.source), FrameOrigin::Same) == original);
     }
 }
+
+#[test]
+fn corpus_characters_render_upright_and_whole() {
+    use bvh_studio::motion::{ForwardKinematics, Pose, PositionChannels};
+    use bvh_studio::render::{ContextOptions, HeadlessRenderer};
+    use bvh_studio::scene::{
+        Character, DrawOptions, OrbitCamera, SceneView, UpAxis, character_color, clip_bounds,
+        clip_height,
+    };
+    let (width, height) = (320, 240);
+    let options = ContextOptions {
+        validation: true,
+        preferred_device: None,
+    };
+    let mut renderer = HeadlessRenderer::new(&options, width, height)
+        .unwrap_or_else(|error| panic!("a Vulkan device with validation is required: {error}"));
+    // The pictures are kept for looking at.
+    let pictures = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("corpus-renders");
+    std::fs::create_dir_all(&pictures).expect("a folder for the pictures");
+    for relpath in [
+        "assimp/cmu_cgspeed_mb_01_01.bvh",
+        "mixamo-beta/mia_acknowledging.bvh",
+        "perception-neuron/Boxe.bvh",
+        "bandai-namco/dataset-1_bow_active_001.bvh",
+        "opencollar-sl/obeisance.bvh",
+    ] {
+        let clip = read_file(&corpus_dir().join(relpath)).expect("loads").clip;
+        let mut kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
+        let mut pose = Pose::default();
+        kinematics.evaluate_frame(&clip.motion, 0, &mut pose);
+        let bounds = clip_bounds(&clip, PositionChannels::Replace);
+        let aspect = width as f32 / height as f32;
+        let camera = OrbitCamera::framing(&bounds, aspect, UpAxis::Y);
+        let character = [Character {
+            skeleton: &clip.skeleton,
+            pose: &pose,
+            height: clip_height(&clip, PositionChannels::Replace),
+            color: character_color(0),
+        }];
+        let view = SceneView::new(
+            &camera,
+            aspect,
+            &bounds,
+            &character,
+            &DrawOptions::default(),
+        );
+        let picture = renderer.render(&view).expect("renders");
+        let name = relpath.replace('/', "_").replace(".bvh", ".png");
+        picture
+            .write_png(&pictures.join(name))
+            .expect("write the picture");
+        // The character's pixels: saturated blue, unlike the grey floor and pale sky.
+        let (mut left, mut top, mut right, mut bottom, mut count) = (width, height, 0, 0, 0);
+        for y in 0..height {
+            for x in 0..width {
+                let [r, g, b, _] = picture.pixel(x, y);
+                if b > 100 && u16::from(b) > u16::from(r) * 2 && b > g + 40 {
+                    (left, top, right, bottom) =
+                        (left.min(x), top.min(y), right.max(x), bottom.max(y));
+                    count += 1;
+                }
+            }
+        }
+        assert!(
+            count > 50,
+            "{relpath}: the character is not visible ({count} pixels)"
+        );
+        assert!(
+            left > 0 && top > 0 && right < width - 1 && bottom < height - 1,
+            "{relpath}: the character is cut off"
+        );
+        assert!(
+            (bottom - top) as f32 > 0.5 * (right - left) as f32,
+            "{relpath}: the character is not upright"
+        );
+        // Its lowest point is on the floor: the floor lies at the lowest point of the clip,
+        // and this frame's lowest point is within a tenth of the character's height of it.
+        let lowest = pose.positions().map(|p| p.y).fold(f32::MAX, f32::min);
+        let tolerance = 0.1 * clip_height(&clip, PositionChannels::Replace);
+        assert!(
+            lowest - view.floor.height < tolerance,
+            "{relpath}: floats {} above the floor",
+            lowest - view.floor.height
+        );
+    }
+    let messages = renderer.validation_messages();
+    assert!(
+        messages.is_empty(),
+        "validation reported:\n{}",
+        messages.join("\n")
+    );
+}

@@ -10,7 +10,7 @@ use glam::Vec3;
 
 use bvh_studio::scene::{
     Bounds, Character, DrawOptions, LimbStyle, OrbitCamera, SceneView, UpAxis, character_color,
-    clip_bounds, skeleton_height,
+    clip_bounds, clip_height, skeleton_height,
 };
 
 const WIDTH: u32 = 320;
@@ -50,7 +50,7 @@ fn view_with_sun(clip: &Clip, frame: usize, towards_sun: Vec3) -> SceneView {
     let characters = [Character {
         skeleton: &clip.skeleton,
         pose: &pose,
-        height: skeleton_height(&clip.skeleton),
+        height: clip_height(clip, PositionChannels::Replace),
         color: character_color(0),
     }];
     SceneView::with_sun(
@@ -333,7 +333,7 @@ fn view_of_characters(clips: &[(&Clip, usize)], options: &DrawOptions) -> SceneV
         .map(|(index, ((clip, _), pose))| Character {
             skeleton: &clip.skeleton,
             pose,
-            height: skeleton_height(&clip.skeleton),
+            height: clip_height(clip, PositionChannels::Replace),
             color: character_color(index),
         })
         .collect();

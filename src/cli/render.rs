@@ -11,7 +11,7 @@ use crate::motion::{Clip, ForwardKinematics, Pose, PositionChannels, Sampling};
 use crate::render::{ContextOptions, HeadlessRenderer};
 use crate::scene::{
     Bounds, Character, DrawOptions, OrbitCamera, SceneView, UpAxis, character_color, clip_bounds,
-    skeleton_height,
+    clip_height,
 };
 
 /// A picture size `WIDTHxHEIGHT`.
@@ -220,7 +220,7 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
 
 fn prepare(clip: Clip) -> Loaded {
     let kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
-    let height = skeleton_height(&clip.skeleton);
+    let height = clip_height(&clip, PositionChannels::Replace);
     Loaded {
         clip,
         kinematics,

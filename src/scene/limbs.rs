@@ -3,7 +3,9 @@
 
 use glam::{Mat4, Quat, Vec3, Vec4};
 
-use crate::motion::{JointId, Pose, RigidTransform, Skeleton};
+use crate::motion::{
+    Clip, ForwardKinematics, JointId, Pose, PositionChannels, RigidTransform, Skeleton,
+};
 use crate::scene::bounds::Bounds;
 
 /// What [`skeleton_height`] returns, in file units, for a skeleton whose rest pose has no
@@ -86,6 +88,41 @@ pub fn limb_instances(
     out: &mut Vec<LimbInstance>,
 ) {
     limb_instances_coloured(skeleton, pose, height, style, &|_| color, out);
+}
+
+/// Evenly spaced frames [`clip_height`] looks at, at most.
+const HEIGHT_SAMPLE_FRAMES: usize = 101;
+
+/// A size measure of a character in motion, in file units: the median, over up to
+/// [`HEIGHT_SAMPLE_FRAMES`] evenly spaced frames, of the largest extent of that frame's pose.
+/// Unlike [`skeleton_height`] it ignores stray rest-pose offsets that position channels
+/// replace (some exporters park the hips metres away in the hierarchy). A clip without frames
+/// falls back to [`skeleton_height`].
+pub fn clip_height(clip: &Clip, position_channels: PositionChannels) -> f32 {
+    let frames = clip.motion.frame_count();
+    if frames == 0 {
+        return skeleton_height(&clip.skeleton);
+    }
+    let samples = frames.min(HEIGHT_SAMPLE_FRAMES);
+    let mut kinematics = ForwardKinematics::new(&clip.skeleton, position_channels);
+    let mut pose = Pose::default();
+    let mut extents: Vec<f32> = (0..samples)
+        .map(|sample| {
+            let frame = if samples == 1 {
+                0
+            } else {
+                sample * (frames - 1) / (samples - 1)
+            };
+            kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
+            Bounds::from_points(pose.positions()).size().max_element()
+        })
+        .filter(|extent| extent.is_finite())
+        .collect();
+    extents.sort_by(f32::total_cmp);
+    match extents.get(extents.len() / 2) {
+        Some(&median) if median > 0.0 => median,
+        _ => skeleton_height(&clip.skeleton),
+    }
 }
 
 /// [`limb_instances`] with each bone coloured by `color_of(parent joint)`, so that a selected
@@ -201,6 +238,25 @@ fn cross_section_axis(rotation: Quat, along: Vec3, rest_direction: Vec3) -> Vec3
         }
     }
     along.any_orthonormal_vector()
+}
+
+#[cfg(test)]
+mod clip_height_tests {
+    use super::*;
+    use crate::motion::demo::demo_clip;
+
+    #[test]
+    fn a_clip_is_as_tall_as_its_poses_not_its_stray_rest_offsets() {
+        let clip = demo_clip();
+        let height = clip_height(&clip, PositionChannels::Replace);
+        assert!((165.0..185.0).contains(&height), "{height}");
+        // Park the hips far away at rest: the position channels put them back every frame.
+        let mut joints = clip.skeleton.joints().to_vec();
+        joints[0].offset = Vec3::new(0.0, 0.0, -450.0);
+        let skeleton = Skeleton::new(joints).expect("valid");
+        let parked = Clip::new(skeleton, clip.motion.clone()).expect("fits");
+        assert!((clip_height(&parked, PositionChannels::Replace) - height).abs() < 1e-3);
+    }
 }
 
 #[cfg(test)]

@@ -19,6 +19,6 @@ pub mod view;
 pub use bounds::{Bounds, MAX_BOUNDS_FRAMES, clip_bounds};
 pub use camera::{OrbitCamera, UpAxis};
 pub use limbs::{
-    LimbInstance, LimbStyle, limb_instances, limb_instances_coloured, skeleton_height,
+    LimbInstance, LimbStyle, clip_height, limb_instances, limb_instances_coloured, skeleton_height,
 };
 pub use view::{Character, DrawOptions, FigureStyle, FloorPlacement, SceneView, character_color};

@@ -54,7 +54,7 @@ impl FloorPlacement {
             height: bounds.min.y,
             center: bounds.center(),
             half_extent,
-            square_size: character_height * 0.3,
+            square_size: character_height * 0.5,
             fade_distance: camera.distance + half_extent * 0.6,
         }
     }
