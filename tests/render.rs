@@ -427,3 +427,37 @@ fn a_selected_joint_is_highlighted() {
     assert!(yellow(&picture) > 20, "the selected forearm is highlighted");
     assert_no_validation_messages(&renderer);
 }
+
+#[test]
+fn a_sequence_with_frames_in_flight_gives_the_pictures_of_single_renders_in_order() {
+    let mut renderer = renderer();
+    let clip = bvh_studio::motion::demo::demo_clip();
+    let frames = [0, 40, 80, 120, 160];
+    let mut sequence: Vec<(usize, Picture)> = Vec::new();
+    renderer
+        .render_sequence(
+            frames.len(),
+            |index| view_of(&clip, frames[index]),
+            |index, picture| -> Result<(), bvh_studio::render::RenderError> {
+                sequence.push((index, picture));
+                Ok(())
+            },
+        )
+        .expect("renders");
+    assert_eq!(
+        sequence.iter().map(|(index, _)| *index).collect::<Vec<_>>(),
+        [0, 1, 2, 3, 4]
+    );
+    for (index, picture) in &sequence {
+        let single = renderer
+            .render(&view_of(&clip, frames[*index]))
+            .expect("renders");
+        assert!(
+            single == *picture,
+            "frame {} differs from its single render",
+            frames[*index]
+        );
+    }
+    assert!(sequence[0].1 != sequence[1].1);
+    assert_no_validation_messages(&renderer);
+}

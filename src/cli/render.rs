@@ -1,14 +1,14 @@
 //! `bvh-studio render`: draws files (or the demo clip) headless to a PNG, or to a numbered
 //! image sequence, through the same renderer as the window.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::str::FromStr;
 
 use anyhow::Context;
 
 use crate::cli::{FrameSelection, InputError, load};
 use crate::motion::{Clip, ForwardKinematics, Pose, PositionChannels, Sampling};
-use crate::render::{ContextOptions, HeadlessRenderer};
+use crate::render::{ContextOptions, HeadlessRenderer, Picture};
 use crate::scene::{
     Bounds, Character, DrawOptions, OrbitCamera, SceneView, UpAxis, character_color, clip_bounds,
     clip_height,
@@ -153,11 +153,37 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
     };
     let mut renderer = HeadlessRenderer::new(&options, request.size.width, request.size.height)
         .context("cannot start the renderer")?;
-    let mut draw = |time_secs: f64, path: &Path| -> anyhow::Result<()> {
+    // The pictures to draw: (time in seconds, file to write).
+    let jobs: Vec<(f64, PathBuf)> = match &request.frames {
+        Some(selection) => {
+            std::fs::create_dir_all(&request.output).map_err(|error| {
+                InputError(format!(
+                    "{}: error: cannot create the folder: {error}",
+                    request.output.display()
+                ))
+            })?;
+            selection
+                .frames(frame_count)
+                .map_err(|message| InputError(format!("error: {message}")))?
+                .into_iter()
+                .map(|frame| {
+                    let path = request.output.join(format!("frame_{frame:05}.png"));
+                    (frame as f64 * frame_time_secs, path)
+                })
+                .collect()
+        }
+        None => {
+            let time_secs = request
+                .time_secs
+                .unwrap_or(request.frame.unwrap_or(0) as f64 * frame_time_secs);
+            vec![(time_secs, request.output.clone())]
+        }
+    };
+    let view_at = |job: usize| {
         for character in &mut characters {
             character.kinematics.evaluate_time(
                 &character.clip.motion,
-                time_secs,
+                jobs[job].0,
                 Sampling::Linear,
                 &mut character.pose,
             );
@@ -172,8 +198,10 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
                 color: character_color(index),
             })
             .collect();
-        let view = SceneView::new(&camera, aspect, &bounds, &drawn, &draw_options);
-        let picture = renderer.render(&view).context("rendering failed")?;
+        SceneView::new(&camera, aspect, &bounds, &drawn, &draw_options)
+    };
+    let write = |job: usize, picture: Picture| -> anyhow::Result<()> {
+        let path = &jobs[job].1;
         picture.write_png(path).map_err(|error| {
             InputError(format!(
                 "{}: error: cannot write the picture: {error}",
@@ -182,29 +210,7 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
         })?;
         Ok(())
     };
-    match &request.frames {
-        Some(selection) => {
-            std::fs::create_dir_all(&request.output).map_err(|error| {
-                InputError(format!(
-                    "{}: error: cannot create the folder: {error}",
-                    request.output.display()
-                ))
-            })?;
-            let frames = selection
-                .frames(frame_count)
-                .map_err(|message| InputError(format!("error: {message}")))?;
-            for frame in frames {
-                let path = request.output.join(format!("frame_{frame:05}.png"));
-                draw(frame as f64 * frame_time_secs, &path)?;
-            }
-        }
-        None => {
-            let time_secs = request
-                .time_secs
-                .unwrap_or(request.frame.unwrap_or(0) as f64 * frame_time_secs);
-            draw(time_secs, &request.output)?;
-        }
-    }
+    renderer.render_sequence(jobs.len(), view_at, write)?;
     let messages = renderer.validation_messages();
     if !messages.is_empty() {
         for message in &messages {

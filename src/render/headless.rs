@@ -1,24 +1,25 @@
 //! Rendering without a window: the scene drawn into an offscreen target and read back as a
-//! [`Picture`]. Tests, `bvh-studio render` and image sequences go through here.
+//! [`Picture`]. Tests, `bvh-studio render` and image sequences go through here; sequences keep
+//! two frames in flight so the CPU prepares one while the GPU draws the other.
 
 use ash::vk;
-use gpu_allocator::MemoryLocation;
 
 use crate::render::context::{ContextOptions, GpuContext};
-use crate::render::memory::Buffer;
+use crate::render::frame::{FrameRing, FrameSlot, upload_instances};
 use crate::render::offscreen::OffscreenTarget;
 use crate::render::picture::Picture;
-use crate::render::pipelines::{GpuLimb, InstanceBatch, Mesh, ScenePipelines};
+use crate::render::pipelines::{InstanceBatch, Mesh, ScenePipelines};
 use crate::render::{RenderError, frame_uniforms};
-use crate::scene::LimbInstance;
 use crate::scene::SceneView;
+
+/// Frames a headless renderer keeps in flight.
+const FRAMES_IN_FLIGHT: usize = 2;
 
 /// The GPU objects of a headless renderer, destroyed before the context.
 struct Resources {
     target: OffscreenTarget,
     pipelines: ScenePipelines,
-    limbs: Buffer,
-    spheres: Buffer,
+    ring: FrameRing,
 }
 
 /// Renders [`SceneView`]s to pictures of a fixed size.
@@ -36,17 +37,20 @@ impl HeadlessRenderer {
     ) -> Result<HeadlessRenderer, RenderError> {
         let context = GpuContext::new(options)?;
         let target = OffscreenTarget::new(&context, vk::Extent2D { width, height })?;
-        let pipelines = match ScenePipelines::new(&context, target.render_pass, target.samples, 1) {
+        let pipelines = match ScenePipelines::new(
+            &context,
+            target.render_pass,
+            target.samples,
+            FRAMES_IN_FLIGHT,
+        ) {
             Ok(pipelines) => pipelines,
             Err(error) => {
                 target.destroy(&context);
                 return Err(error);
             }
         };
-        let buffers = Self::limb_buffer(&context, 256)
-            .and_then(|limbs| Ok((limbs, Self::limb_buffer(&context, 256)?)));
-        let (limbs, spheres) = match buffers {
-            Ok(buffers) => buffers,
+        let ring = match FrameRing::new(&context, FRAMES_IN_FLIGHT, Some(target.picture_bytes())) {
+            Ok(ring) => ring,
             Err(error) => {
                 pipelines.destroy(&context);
                 target.destroy(&context);
@@ -57,21 +61,10 @@ impl HeadlessRenderer {
             resources: Some(Resources {
                 target,
                 pipelines,
-                limbs,
-                spheres,
+                ring,
             }),
             context,
         })
-    }
-
-    fn limb_buffer(context: &GpuContext, count: usize) -> Result<Buffer, RenderError> {
-        Buffer::new(
-            context,
-            (count.max(1) * std::mem::size_of::<GpuLimb>()) as u64,
-            vk::BufferUsageFlags::VERTEX_BUFFER,
-            MemoryLocation::CpuToGpu,
-            "limb instances",
-        )
     }
 
     /// The device rendering the pictures.
@@ -86,102 +79,139 @@ impl HeadlessRenderer {
 
     /// Draws `view` and reads the picture back.
     pub fn render(&mut self, view: &SceneView) -> Result<Picture, RenderError> {
+        let mut picture = None;
+        self.render_sequence(
+            1,
+            |_| view.clone(),
+            |_, rendered| {
+                picture = Some(rendered);
+                Ok(())
+            },
+        )?;
+        picture.ok_or(RenderError::Unsupported("a frame that was never read back"))
+    }
+
+    /// Draws `count` frames, `view_at(frame)` each, and hands every picture to
+    /// `on_picture(frame, picture)` in order, with frames in flight overlapping.
+    pub fn render_sequence<E: From<RenderError>>(
+        &mut self,
+        count: usize,
+        mut view_at: impl FnMut(usize) -> SceneView,
+        mut on_picture: impl FnMut(usize, Picture) -> Result<(), E>,
+    ) -> Result<(), E> {
         let context = &self.context;
         let resources = self
             .resources
             .as_mut()
-            .ok_or(RenderError::Unsupported("rendering after a failed resize"))?;
-        let limb_count = upload_instances(context, &mut resources.limbs, &view.limbs)?;
-        let sphere_count = upload_instances(context, &mut resources.spheres, &view.spheres)?;
-        resources.pipelines.write_frame(0, &frame_uniforms(view))?;
-        let target = &resources.target;
-        let pipelines = &resources.pipelines;
+            .ok_or(RenderError::Unsupported("rendering after a failed start"))?;
+        for frame in 0..count {
+            let index = resources.ring.next_index();
+            if let Some(finished) = resources.ring.wait_for(context, index)? {
+                let picture = read_picture(&resources.target, resources.ring.slot(index))?;
+                on_picture(finished, picture)?;
+            }
+            let view = view_at(frame);
+            Self::record_and_submit(context, resources, &view, frame)?;
+        }
+        // Read back what is still in flight, oldest first.
+        for step in 0..resources.ring.len() {
+            let index = (resources.ring.next_index() + step) % resources.ring.len();
+            if let Some(finished) = resources.ring.wait_for(context, index)? {
+                let picture = read_picture(&resources.target, resources.ring.slot(index))?;
+                on_picture(finished, picture)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn record_and_submit(
+        context: &GpuContext,
+        resources: &mut Resources,
+        view: &SceneView,
+        frame: usize,
+    ) -> Result<(), RenderError> {
+        let index = resources.ring.begin(context)?;
+        let slot = resources.ring.slot_mut(index);
+        let limb_count = upload_instances(context, slot, |slot| &mut slot.limbs, &view.limbs)?;
+        let sphere_count =
+            upload_instances(context, slot, |slot| &mut slot.spheres, &view.spheres)?;
+        resources
+            .pipelines
+            .write_frame(index, &frame_uniforms(view))?;
+        let slot = resources.ring.slot(index);
+        let readback = slot.readback.as_ref().ok_or(RenderError::Unsupported(
+            "a headless frame without readback",
+        ))?;
         let batches = [
             InstanceBatch {
                 mesh: Mesh::Cube,
-                instances: &resources.limbs,
+                instances: &slot.limbs,
                 count: limb_count,
             },
             InstanceBatch {
                 mesh: Mesh::Sphere,
-                instances: &resources.spheres,
+                instances: &slot.spheres,
                 count: sphere_count,
             },
         ];
-        context.submit_and_wait(|device, command_buffer| {
-            let clear = [
-                vk::ClearValue {
-                    color: vk::ClearColorValue {
-                        float32: [0.0, 0.0, 0.0, 1.0],
-                    },
+        let target = &resources.target;
+        let device = &context.device;
+        let command_buffer = slot.command_buffer;
+        resources
+            .pipelines
+            .cmd_draw_shadows(device, command_buffer, index, &batches);
+        let clear = [
+            vk::ClearValue {
+                color: vk::ClearColorValue {
+                    float32: [0.0, 0.0, 0.0, 1.0],
                 },
-                vk::ClearValue {
-                    depth_stencil: vk::ClearDepthStencilValue {
-                        depth: 1.0,
-                        stencil: 0,
-                    },
+            },
+            vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: 1.0,
+                    stencil: 0,
                 },
-                vk::ClearValue::default(),
-            ];
-            let begin = vk::RenderPassBeginInfo::default()
-                .render_pass(target.render_pass)
-                .framebuffer(target.framebuffer)
-                .render_area(vk::Rect2D {
-                    offset: vk::Offset2D { x: 0, y: 0 },
-                    extent: target.extent,
-                })
-                .clear_values(&clear);
-            pipelines.cmd_draw_shadows(device, command_buffer, 0, &batches);
-            // SAFETY: recording into the frame's command buffer; the render pass and
-            // framebuffer belong to the same target.
-            unsafe {
-                device.cmd_begin_render_pass(command_buffer, &begin, vk::SubpassContents::INLINE)
-            };
-            pipelines.cmd_draw(device, command_buffer, 0, target.extent, &batches);
-            // SAFETY: closes the render pass begun above.
-            unsafe { device.cmd_end_render_pass(command_buffer) };
-            target.cmd_copy_to_readback(device, command_buffer);
-        })?;
-        Ok(Picture {
-            width: target.extent.width,
-            height: target.extent.height,
-            rgba: target.read_rgba()?,
-        })
+            },
+            vk::ClearValue::default(),
+        ];
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(target.render_pass)
+            .framebuffer(target.framebuffer)
+            .render_area(vk::Rect2D {
+                offset: vk::Offset2D { x: 0, y: 0 },
+                extent: target.extent,
+            })
+            .clear_values(&clear);
+        // SAFETY: recording into the slot's command buffer, begun by the ring; the render pass
+        // and framebuffer belong to the same target.
+        unsafe {
+            device.cmd_begin_render_pass(command_buffer, &begin, vk::SubpassContents::INLINE)
+        };
+        resources
+            .pipelines
+            .cmd_draw(device, command_buffer, index, target.extent, &batches);
+        // SAFETY: closes the render pass begun above.
+        unsafe { device.cmd_end_render_pass(command_buffer) };
+        target.cmd_copy_to(device, command_buffer, readback);
+        resources.ring.submit(context, index, frame)
     }
 }
 
-/// Writes instances into `buffer`, growing it when needed (the GPU must be done with it);
-/// returns how many were written.
-fn upload_instances(
-    context: &GpuContext,
-    buffer: &mut Buffer,
-    instances: &[LimbInstance],
-) -> Result<u32, RenderError> {
-    let gpu: Vec<GpuLimb> = instances
-        .iter()
-        .map(|instance| GpuLimb {
-            world_from_box: instance.world_from_box.to_cols_array(),
-            color: instance.color.to_array(),
-        })
-        .collect();
-    let needed = std::mem::size_of_val(&gpu[..]) as u64;
-    if needed > buffer.size {
-        let larger = HeadlessRenderer::limb_buffer(context, gpu.len().next_power_of_two())?;
-        std::mem::replace(buffer, larger).destroy(context);
-    }
-    buffer.write(&gpu)?;
-    Ok(gpu.len() as u32)
+fn read_picture(target: &OffscreenTarget, slot: &FrameSlot) -> Result<Picture, RenderError> {
+    let readback = slot.readback.as_ref().ok_or(RenderError::Unsupported(
+        "a headless frame without readback",
+    ))?;
+    Ok(Picture {
+        width: target.extent.width,
+        height: target.extent.height,
+        rgba: target.read_rgba(readback)?,
+    })
 }
 
 impl Drop for HeadlessRenderer {
     fn drop(&mut self) {
-        // SAFETY: waiting for the device makes destroying its objects safe.
-        unsafe {
-            let _ = self.context.device.device_wait_idle();
-        }
         if let Some(resources) = self.resources.take() {
-            resources.limbs.destroy(&self.context);
-            resources.spheres.destroy(&self.context);
+            resources.ring.destroy(&self.context);
             resources.pipelines.destroy(&self.context);
             resources.target.destroy(&self.context);
         }

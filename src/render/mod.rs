@@ -4,6 +4,7 @@
 #![allow(unsafe_code)]
 
 pub mod context;
+pub mod frame;
 pub mod headless;
 pub mod memory;
 pub mod offscreen;

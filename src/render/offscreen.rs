@@ -2,7 +2,6 @@
 //! image resolved into an image that is copied into a host-visible buffer for reading back.
 
 use ash::vk;
-use gpu_allocator::MemoryLocation;
 
 use crate::render::RenderError;
 use crate::render::context::GpuContext;
@@ -159,8 +158,7 @@ pub fn scene_render_pass(
         .map_err(|result| RenderError::vulkan(result, "creating the scene render pass"))
 }
 
-/// Colour and depth images, render pass and framebuffer of an offscreen render, and the
-/// buffer its pixels are read back through.
+/// Colour and depth images, render pass and framebuffer of an offscreen render.
 pub struct OffscreenTarget {
     /// Size in pixels.
     pub extent: vk::Extent2D,
@@ -173,7 +171,6 @@ pub struct OffscreenTarget {
     multisampled_color: Option<Image>,
     depth: Image,
     output: Image,
-    readback: Buffer,
 }
 
 impl OffscreenTarget {
@@ -248,13 +245,6 @@ impl OffscreenTarget {
         // SAFETY: the views match the render pass's attachments and outlive the framebuffer.
         let framebuffer = unsafe { context.device.create_framebuffer(&framebuffer_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating a framebuffer"))?;
-        let readback = Buffer::new(
-            context,
-            u64::from(extent.width) * u64::from(extent.height) * 4,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-            "offscreen readback",
-        )?;
         Ok(OffscreenTarget {
             extent,
             samples,
@@ -263,12 +253,21 @@ impl OffscreenTarget {
             multisampled_color,
             depth,
             output,
-            readback,
         })
     }
 
-    /// Records the copy of the rendered image into the readback buffer (after the render pass).
-    pub fn cmd_copy_to_readback(&self, device: &ash::Device, command_buffer: vk::CommandBuffer) {
+    /// Bytes of one RGBA picture of this target.
+    pub fn picture_bytes(&self) -> u64 {
+        u64::from(self.extent.width) * u64::from(self.extent.height) * 4
+    }
+
+    /// Records the copy of the rendered image into `readback` (after the render pass).
+    pub fn cmd_copy_to(
+        &self,
+        device: &ash::Device,
+        command_buffer: vk::CommandBuffer,
+        readback: &Buffer,
+    ) {
         let region = vk::BufferImageCopy::default()
             .image_subresource(vk::ImageSubresourceLayers {
                 aspect_mask: vk::ImageAspectFlags::COLOR,
@@ -286,7 +285,7 @@ impl OffscreenTarget {
             .dst_access_mask(vk::AccessFlags::HOST_READ)
             .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
             .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .buffer(self.readback.raw)
+            .buffer(readback.raw)
             .size(vk::WHOLE_SIZE);
         // SAFETY: recording into a command buffer in the recording state; the image is in
         // TRANSFER_SRC_OPTIMAL after the render pass and the buffer is large enough.
@@ -295,7 +294,7 @@ impl OffscreenTarget {
                 command_buffer,
                 self.output.raw,
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                self.readback.raw,
+                readback.raw,
                 &[region],
             );
             device.cmd_pipeline_barrier(
@@ -310,10 +309,14 @@ impl OffscreenTarget {
         }
     }
 
-    /// The pixels of the last render, as RGBA rows from the top (call after the GPU is done).
-    pub fn read_rgba(&self) -> Result<Vec<u8>, RenderError> {
-        let length = self.extent.width as usize * self.extent.height as usize * 4;
-        Ok(self.readback.bytes()?[..length].to_vec())
+    /// The pixels copied into `readback`, as RGBA rows from the top (once the GPU is done).
+    pub fn read_rgba(&self, readback: &Buffer) -> Result<Vec<u8>, RenderError> {
+        let length = self.picture_bytes() as usize;
+        readback
+            .bytes()?
+            .get(..length)
+            .map(<[u8]>::to_vec)
+            .ok_or_else(|| RenderError::Allocation("the readback buffer is too small".into()))
     }
 
     /// Destroys everything; the GPU must be done with the target.
@@ -328,6 +331,5 @@ impl OffscreenTarget {
         }
         self.depth.destroy(context);
         self.output.destroy(context);
-        self.readback.destroy(context);
     }
 }

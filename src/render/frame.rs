@@ -1,0 +1,277 @@
+//! Frames in flight as an explicit ring: each slot has its command buffer, its fence, its
+//! instance buffers (and readback buffer when headless) and a list of buffers to destroy once
+//! its fence has passed, so the CPU prepares one frame while the GPU draws another.
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use crate::render::RenderError;
+use crate::render::context::GpuContext;
+use crate::render::memory::Buffer;
+use crate::render::pipelines::GpuLimb;
+use crate::scene::LimbInstance;
+
+/// Instances an instance buffer starts with room for.
+const INITIAL_INSTANCES: usize = 256;
+
+/// The per-frame resources of one slot of the ring.
+pub struct FrameSlot {
+    /// The slot's command buffer, recording between [`FrameRing::begin`] and
+    /// [`FrameRing::submit`].
+    pub command_buffer: vk::CommandBuffer,
+    fence: vk::Fence,
+    /// Limb box instances of this frame.
+    pub limbs: Buffer,
+    /// Joint sphere instances of this frame.
+    pub spheres: Buffer,
+    /// Where a headless frame's pixels are copied.
+    pub readback: Option<Buffer>,
+    /// The caller's tag for the frame in flight in this slot (a frame number).
+    pub tag: Option<usize>,
+    retired: Vec<Buffer>,
+}
+
+impl FrameSlot {
+    /// Keeps `buffer` alive until this slot's frame has finished, then destroys it.
+    pub fn retire(&mut self, buffer: Buffer) {
+        self.retired.push(buffer);
+    }
+}
+
+/// A ring of [`FrameSlot`]s used in turn.
+pub struct FrameRing {
+    slots: Vec<FrameSlot>,
+    next: usize,
+}
+
+fn instance_buffer(context: &GpuContext, count: usize, name: &str) -> Result<Buffer, RenderError> {
+    Buffer::new(
+        context,
+        (count.max(1) * std::mem::size_of::<GpuLimb>()) as u64,
+        vk::BufferUsageFlags::VERTEX_BUFFER,
+        MemoryLocation::CpuToGpu,
+        name,
+    )
+}
+
+impl FrameRing {
+    /// A ring of `count` slots; with `readback_bytes`, each slot gets a readback buffer.
+    pub fn new(
+        context: &GpuContext,
+        count: usize,
+        readback_bytes: Option<u64>,
+    ) -> Result<FrameRing, RenderError> {
+        let mut ring = FrameRing {
+            slots: Vec::with_capacity(count),
+            next: 0,
+        };
+        for _ in 0..count.max(1) {
+            match Self::new_slot(context, readback_bytes) {
+                Ok(slot) => ring.slots.push(slot),
+                Err(error) => {
+                    ring.destroy(context);
+                    return Err(error);
+                }
+            }
+        }
+        Ok(ring)
+    }
+
+    fn new_slot(
+        context: &GpuContext,
+        readback_bytes: Option<u64>,
+    ) -> Result<FrameSlot, RenderError> {
+        let device = &context.device;
+        let allocate_info = vk::CommandBufferAllocateInfo::default()
+            .command_pool(context.command_pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        // SAFETY: the pool belongs to this device and is used from this thread only.
+        let command_buffer = unsafe { device.allocate_command_buffers(&allocate_info) }
+            .map_err(|result| RenderError::vulkan(result, "allocating a command buffer"))?[0];
+        let fence_info = vk::FenceCreateInfo::default();
+        // SAFETY: a valid device and create info.
+        let fence = unsafe { device.create_fence(&fence_info, None) }
+            .map_err(|result| RenderError::vulkan(result, "creating a fence"))?;
+        let buffers =
+            instance_buffer(context, INITIAL_INSTANCES, "limb instances").and_then(|limbs| {
+                let spheres = instance_buffer(context, INITIAL_INSTANCES, "sphere instances")?;
+                let readback = match readback_bytes {
+                    Some(bytes) => Some(Buffer::new(
+                        context,
+                        bytes,
+                        vk::BufferUsageFlags::TRANSFER_DST,
+                        MemoryLocation::GpuToCpu,
+                        "frame readback",
+                    )?),
+                    None => None,
+                };
+                Ok((limbs, spheres, readback))
+            });
+        match buffers {
+            Ok((limbs, spheres, readback)) => Ok(FrameSlot {
+                command_buffer,
+                fence,
+                limbs,
+                spheres,
+                readback,
+                tag: None,
+                retired: Vec::new(),
+            }),
+            Err(error) => {
+                // SAFETY: neither object has been used.
+                unsafe {
+                    device.destroy_fence(fence, None);
+                    device.free_command_buffers(context.command_pool, &[command_buffer]);
+                }
+                Err(error)
+            }
+        }
+    }
+
+    /// Number of slots.
+    pub fn len(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Whether the ring has no slots (never: it has at least one).
+    pub fn is_empty(&self) -> bool {
+        self.slots.is_empty()
+    }
+
+    /// The slot [`FrameRing::begin`] will use next.
+    pub fn next_index(&self) -> usize {
+        self.next
+    }
+
+    /// One slot.
+    pub fn slot(&self, index: usize) -> &FrameSlot {
+        &self.slots[index]
+    }
+
+    /// One slot, for writing its buffers (only when its frame has finished).
+    pub fn slot_mut(&mut self, index: usize) -> &mut FrameSlot {
+        &mut self.slots[index]
+    }
+
+    /// Waits until the frame in slot `index` has finished (if one is in flight) and destroys
+    /// what it retired. Returns the finished frame's tag.
+    pub fn wait_for(
+        &mut self,
+        context: &GpuContext,
+        index: usize,
+    ) -> Result<Option<usize>, RenderError> {
+        let slot = &mut self.slots[index];
+        let Some(tag) = slot.tag.take() else {
+            return Ok(None);
+        };
+        // SAFETY: the fence belongs to this device and was submitted with the slot's frame.
+        unsafe {
+            context
+                .device
+                .wait_for_fences(&[slot.fence], true, u64::MAX)
+        }
+        .map_err(|result| RenderError::vulkan(result, "waiting for a frame"))?;
+        for buffer in slot.retired.drain(..) {
+            buffer.destroy(context);
+        }
+        Ok(Some(tag))
+    }
+
+    /// Waits for the next slot to be free and begins recording its command buffer.
+    pub fn begin(&mut self, context: &GpuContext) -> Result<usize, RenderError> {
+        let index = self.next;
+        self.wait_for(context, index)?;
+        let slot = &self.slots[index];
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: the slot's previous frame has finished, so its command buffer may be reset
+        // and recorded again.
+        unsafe {
+            context
+                .device
+                .reset_command_buffer(slot.command_buffer, vk::CommandBufferResetFlags::empty())
+                .and_then(|()| {
+                    context
+                        .device
+                        .begin_command_buffer(slot.command_buffer, &begin)
+                })
+        }
+        .map_err(|result| RenderError::vulkan(result, "beginning a frame"))?;
+        Ok(index)
+    }
+
+    /// Ends recording of slot `index` and submits it, tagged `tag`; the ring moves on.
+    pub fn submit(
+        &mut self,
+        context: &GpuContext,
+        index: usize,
+        tag: usize,
+    ) -> Result<(), RenderError> {
+        let slot = &mut self.slots[index];
+        let device = &context.device;
+        let buffers = [slot.command_buffer];
+        let submit = [vk::SubmitInfo::default().command_buffers(&buffers)];
+        // SAFETY: the command buffer was begun by `begin`; the fence is unsignalled after the
+        // reset, and no frame using it is in flight (`begin` waited).
+        unsafe {
+            device
+                .end_command_buffer(slot.command_buffer)
+                .and_then(|()| device.reset_fences(&[slot.fence]))
+                .and_then(|()| device.queue_submit(context.queue, &submit, slot.fence))
+        }
+        .map_err(|result| RenderError::vulkan(result, "submitting a frame"))?;
+        slot.tag = Some(tag);
+        self.next = (index + 1) % self.slots.len();
+        Ok(())
+    }
+
+    /// Destroys every slot, waiting for their frames first.
+    pub fn destroy(mut self, context: &GpuContext) {
+        for index in 0..self.slots.len() {
+            let _ = self.wait_for(context, index);
+        }
+        for slot in self.slots {
+            // SAFETY: every frame has finished (waited above), so nothing uses these objects.
+            unsafe {
+                context.device.destroy_fence(slot.fence, None);
+                context
+                    .device
+                    .free_command_buffers(context.command_pool, &[slot.command_buffer]);
+            }
+            slot.limbs.destroy(context);
+            slot.spheres.destroy(context);
+            if let Some(readback) = slot.readback {
+                readback.destroy(context);
+            }
+            for buffer in slot.retired {
+                buffer.destroy(context);
+            }
+        }
+    }
+}
+
+/// Writes instances into `buffer`, replacing it by a larger one when needed (the old one is
+/// retired to `slot`); returns how many were written. The slot's frame must have finished.
+pub fn upload_instances(
+    context: &GpuContext,
+    slot: &mut FrameSlot,
+    which: fn(&mut FrameSlot) -> &mut Buffer,
+    instances: &[LimbInstance],
+) -> Result<u32, RenderError> {
+    let gpu: Vec<GpuLimb> = instances
+        .iter()
+        .map(|instance| GpuLimb {
+            world_from_box: instance.world_from_box.to_cols_array(),
+            color: instance.color.to_array(),
+        })
+        .collect();
+    let needed = std::mem::size_of_val(&gpu[..]) as u64;
+    if needed > which(slot).size {
+        let larger = instance_buffer(context, gpu.len().next_power_of_two(), "instances")?;
+        let old = std::mem::replace(which(slot), larger);
+        slot.retire(old);
+    }
+    which(slot).write(&gpu)?;
+    Ok(gpu.len() as u32)
+}
