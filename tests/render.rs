@@ -461,3 +461,44 @@ fn a_sequence_with_frames_in_flight_gives_the_pictures_of_single_renders_in_orde
     assert!(sequence[0].1 != sequence[1].1);
     assert_no_validation_messages(&renderer);
 }
+
+#[test]
+fn the_egui_layer_is_drawn_over_the_scene_in_the_same_frame() {
+    use bvh_studio::render::OverlayFrame;
+    let mut renderer = renderer();
+    let clip = bvh_studio::motion::demo::demo_clip();
+    let view = view_of(&clip, 0);
+    let plain = renderer.render(&view).expect("renders");
+    let egui_context = egui::Context::default();
+    // A still picture has no time for windows to fade in.
+    egui_context.all_styles_mut(|style| style.animation_time = 0.0);
+    let mut overlay = OverlayFrame::run(&egui_context, WIDTH, HEIGHT, 1.0, |ui| {
+        egui::Window::new("Playback")
+            .fixed_pos(egui::pos2(10.0, 10.0))
+            .show(ui.ctx(), |ui| {
+                ui.label("frame 0 / 360");
+                let _ = ui.button("Play");
+            });
+    });
+    assert!(
+        !overlay.primitives.is_empty(),
+        "egui produced something to draw"
+    );
+    let layered = renderer
+        .render_with_overlay(&view, &mut overlay)
+        .expect("renders");
+    assert_matches_golden("overlay", &layered);
+    // The window covers the top-left corner and nothing far from it changed.
+    let changed = |x: u32, y: u32| {
+        let (a, b) = (plain.pixel(x, y), layered.pixel(x, y));
+        (0..3).any(|c| a[c].abs_diff(b[c]) > 8)
+    };
+    assert!(changed(20, 40), "the egui window is drawn");
+    assert!(
+        !changed(WIDTH - 5, HEIGHT - 5),
+        "the scene far from the window is untouched"
+    );
+    // The same scene without a layer is unchanged by having drawn one.
+    assert!(renderer.render(&view).expect("renders") == plain);
+    assert_no_validation_messages(&renderer);
+}

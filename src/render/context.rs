@@ -65,7 +65,7 @@ pub struct GpuContext {
     pub command_pool: vk::CommandPool,
     /// Whether anisotropic filtering was enabled on the device.
     pub anisotropy: bool,
-    allocator: ManuallyDrop<Mutex<Allocator>>,
+    allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
 }
 
 unsafe extern "system" fn debug_callback(
@@ -251,7 +251,7 @@ impl GpuContext {
             queue_family_index,
             command_pool,
             anisotropy,
-            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            allocator: ManuallyDrop::new(Arc::new(Mutex::new(allocator))),
         })
     }
 
@@ -326,6 +326,12 @@ impl GpuContext {
         self.allocator
             .lock()
             .map_err(|_| RenderError::Allocation("the allocator lock was poisoned".into()))
+    }
+
+    /// The allocator, for libraries that allocate through it (the egui renderer). Everything
+    /// they allocate must be freed before the context is dropped.
+    pub fn shared_allocator(&self) -> Arc<Mutex<Allocator>> {
+        Arc::clone(&self.allocator)
     }
 
     /// Records commands with `record`, submits them and waits until the GPU has run them.

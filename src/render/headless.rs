@@ -6,7 +6,8 @@ use ash::vk;
 
 use crate::render::context::{ContextOptions, GpuContext};
 use crate::render::frame::{FrameRing, FrameSlot, upload_instances};
-use crate::render::offscreen::OffscreenTarget;
+use crate::render::offscreen::{OFFSCREEN_COLOR_FORMAT, OffscreenTarget};
+use crate::render::overlay::{Overlay, OverlayFrame};
 use crate::render::picture::Picture;
 use crate::render::pipelines::{InstanceBatch, Mesh, ScenePipelines};
 use crate::render::{RenderError, frame_uniforms};
@@ -20,6 +21,7 @@ struct Resources {
     target: OffscreenTarget,
     pipelines: ScenePipelines,
     ring: FrameRing,
+    overlay: Overlay,
 }
 
 /// Renders [`SceneView`]s to pictures of a fixed size.
@@ -57,11 +59,29 @@ impl HeadlessRenderer {
                 return Err(error);
             }
         };
+        let overlay = Overlay::new(
+            &context,
+            target.output_view(),
+            OFFSCREEN_COLOR_FORMAT,
+            target.extent,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            FRAMES_IN_FLIGHT,
+        );
+        let overlay = match overlay {
+            Ok(overlay) => overlay,
+            Err(error) => {
+                ring.destroy(&context);
+                pipelines.destroy(&context);
+                target.destroy(&context);
+                return Err(error);
+            }
+        };
         Ok(HeadlessRenderer {
             resources: Some(Resources {
                 target,
                 pipelines,
                 ring,
+                overlay,
             }),
             context,
         })
@@ -75,6 +95,32 @@ impl HeadlessRenderer {
     /// Validation messages reported so far (empty unless validation is on).
     pub fn validation_messages(&self) -> Vec<String> {
         self.context.validation_log().messages()
+    }
+
+    /// Draws `view` with the egui layer `overlay` on top, and reads the picture back.
+    pub fn render_with_overlay(
+        &mut self,
+        view: &SceneView,
+        overlay: &mut OverlayFrame,
+    ) -> Result<Picture, RenderError> {
+        let context = &self.context;
+        let resources = self
+            .resources
+            .as_mut()
+            .ok_or(RenderError::Unsupported("rendering after a failed start"))?;
+        // Texture uploads wait on the queue: before recording.
+        resources.overlay.upload_textures(context, overlay)?;
+        let index = resources.ring.next_index();
+        if resources.ring.wait_for(context, index)?.is_some() {
+            return Err(RenderError::Unsupported(
+                "an overlay frame while a sequence is in flight",
+            ));
+        }
+        Self::record_and_submit(context, resources, view, 0, Some(overlay))?;
+        resources.ring.wait_for(context, index)?;
+        let picture = read_picture(&resources.target, resources.ring.slot(index))?;
+        resources.overlay.free_textures(overlay)?;
+        Ok(picture)
     }
 
     /// Draws `view` and reads the picture back.
@@ -111,7 +157,7 @@ impl HeadlessRenderer {
                 on_picture(finished, picture)?;
             }
             let view = view_at(frame);
-            Self::record_and_submit(context, resources, &view, frame)?;
+            Self::record_and_submit(context, resources, &view, frame, None)?;
         }
         // Read back what is still in flight, oldest first.
         for step in 0..resources.ring.len() {
@@ -129,6 +175,7 @@ impl HeadlessRenderer {
         resources: &mut Resources,
         view: &SceneView,
         frame: usize,
+        overlay: Option<&OverlayFrame>,
     ) -> Result<(), RenderError> {
         let index = resources.ring.begin(context)?;
         let slot = resources.ring.slot_mut(index);
@@ -192,6 +239,11 @@ impl HeadlessRenderer {
             .cmd_draw(device, command_buffer, index, target.extent, &batches);
         // SAFETY: closes the render pass begun above.
         unsafe { device.cmd_end_render_pass(command_buffer) };
+        if let Some(overlay) = overlay {
+            resources
+                .overlay
+                .cmd_draw(device, command_buffer, overlay)?;
+        }
         target.cmd_copy_to(device, command_buffer, readback);
         resources.ring.submit(context, index, frame)
     }
@@ -212,6 +264,7 @@ impl Drop for HeadlessRenderer {
     fn drop(&mut self) {
         if let Some(resources) = self.resources.take() {
             resources.ring.destroy(&self.context);
+            resources.overlay.destroy(&self.context);
             resources.pipelines.destroy(&self.context);
             resources.target.destroy(&self.context);
         }

@@ -8,6 +8,7 @@ pub mod frame;
 pub mod headless;
 pub mod memory;
 pub mod offscreen;
+pub mod overlay;
 pub mod picture;
 pub mod pipelines;
 pub mod shadow;
@@ -17,6 +18,7 @@ use glam::Vec3;
 
 pub use context::{ContextOptions, GpuContext, ValidationLog};
 pub use headless::HeadlessRenderer;
+pub use overlay::OverlayFrame;
 pub use picture::Picture;
 
 use crate::scene::SceneView;
@@ -55,6 +57,9 @@ pub enum RenderError {
     /// Embedded SPIR-V could not be read.
     #[error("shader: {0}")]
     Shader(String),
+    /// The egui renderer failed.
+    #[error("egui layer: {0}")]
+    Overlay(String),
     /// An image size the renderer cannot make.
     #[error("cannot render an image of {0} x {1} pixels")]
     BadSize(u32, u32),

@@ -51,6 +51,36 @@ pub fn choose_depth_format(context: &GpuContext) -> Result<vk::Format, RenderErr
     .ok_or(RenderError::Unsupported("no depth attachment format"))
 }
 
+/// A framebuffer of `views` (which must match the pass's attachments and outlive it).
+pub fn create_framebuffer(
+    context: &GpuContext,
+    render_pass: vk::RenderPass,
+    views: &[vk::ImageView],
+    extent: vk::Extent2D,
+) -> Result<vk::Framebuffer, RenderError> {
+    let info = vk::FramebufferCreateInfo::default()
+        .render_pass(render_pass)
+        .attachments(views)
+        .width(extent.width)
+        .height(extent.height)
+        .layers(1);
+    // SAFETY: the caller passes views that match the render pass and outlive the framebuffer.
+    unsafe { context.device.create_framebuffer(&info, None) }
+        .map_err(|result| RenderError::vulkan(result, "creating a framebuffer"))
+}
+
+/// The dependency that makes a pass's colour output visible to the copy or presentation
+/// that follows it.
+pub fn output_written_dependency() -> vk::SubpassDependency {
+    vk::SubpassDependency::default()
+        .src_subpass(0)
+        .dst_subpass(vk::SUBPASS_EXTERNAL)
+        .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+        .dst_stage_mask(vk::PipelineStageFlags::TRANSFER | vk::PipelineStageFlags::BOTTOM_OF_PIPE)
+        .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+        .dst_access_mask(vk::AccessFlags::TRANSFER_READ)
+}
+
 /// The scene's render pass: cleared colour and depth, multisampled when `samples` > 1 and then
 /// resolved; the output ends in `final_layout`.
 pub fn scene_render_pass(
@@ -131,16 +161,7 @@ pub fn scene_render_pass(
                     | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
                     | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
             ),
-        // The output is written before it is copied or presented.
-        vk::SubpassDependency::default()
-            .src_subpass(0)
-            .dst_subpass(vk::SUBPASS_EXTERNAL)
-            .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
-            .dst_stage_mask(
-                vk::PipelineStageFlags::TRANSFER | vk::PipelineStageFlags::BOTTOM_OF_PIPE,
-            )
-            .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
-            .dst_access_mask(vk::AccessFlags::TRANSFER_READ),
+        output_written_dependency(),
     ];
     let attachments_all = [color, depth, resolve];
     let attachments = if multisampled {
@@ -236,15 +257,7 @@ impl OffscreenTarget {
             Some(color) => vec![color.view, depth.view, output.view],
             None => vec![output.view, depth.view],
         };
-        let framebuffer_info = vk::FramebufferCreateInfo::default()
-            .render_pass(render_pass)
-            .attachments(&views)
-            .width(extent.width)
-            .height(extent.height)
-            .layers(1);
-        // SAFETY: the views match the render pass's attachments and outlive the framebuffer.
-        let framebuffer = unsafe { context.device.create_framebuffer(&framebuffer_info, None) }
-            .map_err(|result| RenderError::vulkan(result, "creating a framebuffer"))?;
+        let framebuffer = create_framebuffer(context, render_pass, &views, extent)?;
         Ok(OffscreenTarget {
             extent,
             samples,
@@ -254,6 +267,11 @@ impl OffscreenTarget {
             depth,
             output,
         })
+    }
+
+    /// The single-sampled image the frame ends in (for layers drawn after the scene).
+    pub fn output_view(&self) -> vk::ImageView {
+        self.output.view
     }
 
     /// Bytes of one RGBA picture of this target.

@@ -1,0 +1,228 @@
+//! The egui layer: drawn with egui-ash-renderer over the resolved scene in a second render
+//! pass of the same frame (egui draws single-sampled, the scene is multisampled).
+
+use ash::vk;
+use egui_ash_renderer::allocator::GpuAllocator;
+
+use crate::render::RenderError;
+use crate::render::context::GpuContext;
+use crate::render::offscreen::{create_framebuffer, output_written_dependency};
+
+/// What egui produced for one frame.
+pub struct OverlayFrame {
+    /// Tessellated shapes to draw.
+    pub primitives: Vec<egui::ClippedPrimitive>,
+    /// Texture changes to apply before drawing and after the frame.
+    pub textures_delta: egui::TexturesDelta,
+    /// Physical pixels per egui point.
+    pub pixels_per_point: f32,
+}
+
+impl OverlayFrame {
+    /// Runs `ui` in `context` for a screen of `width` x `height` pixels and tessellates it.
+    pub fn run(
+        context: &egui::Context,
+        width: u32,
+        height: u32,
+        pixels_per_point: f32,
+        ui: impl FnMut(&mut egui::Ui),
+    ) -> OverlayFrame {
+        let input = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(
+                egui::Pos2::ZERO,
+                egui::vec2(width as f32, height as f32) / pixels_per_point,
+            )),
+            ..Default::default()
+        };
+        context.set_pixels_per_point(pixels_per_point);
+        let mut ui = ui;
+        let mut output = context.run_ui(input.clone(), &mut ui);
+        if context.cumulative_pass_nr() <= 1 {
+            // egui sizes windows on their first frame and shows them on the next.
+            let earlier = std::mem::take(&mut output.textures_delta);
+            output = context.run_ui(input, &mut ui);
+            let mut textures_delta = earlier;
+            textures_delta.append(std::mem::take(&mut output.textures_delta));
+            output.textures_delta = textures_delta;
+        }
+        OverlayFrame {
+            primitives: context
+                .tessellate(std::mem::take(&mut output.shapes), output.pixels_per_point),
+            textures_delta: std::mem::take(&mut output.textures_delta),
+            pixels_per_point: output.pixels_per_point,
+        }
+    }
+}
+
+impl Drop for OverlayFrame {
+    fn drop(&mut self) {
+        // A frame that was never drawn has nothing left to upload or free.
+        self.textures_delta.clear();
+    }
+}
+
+fn egui_error(error: egui_ash_renderer::RendererError) -> RenderError {
+    RenderError::Overlay(error.to_string())
+}
+
+/// The egui renderer and the render pass and framebuffer it draws into.
+pub struct Overlay {
+    renderer: egui_ash_renderer::Renderer<GpuAllocator>,
+    render_pass: vk::RenderPass,
+    framebuffer: vk::Framebuffer,
+    extent: vk::Extent2D,
+}
+
+impl Overlay {
+    /// An overlay drawing onto `target` (a view of an sRGB colour image of `format` and
+    /// `extent` that is in `layout` before and after the pass), with `frames_in_flight`.
+    pub fn new(
+        context: &GpuContext,
+        target: vk::ImageView,
+        format: vk::Format,
+        extent: vk::Extent2D,
+        layout: vk::ImageLayout,
+        frames_in_flight: usize,
+    ) -> Result<Overlay, RenderError> {
+        let device = &context.device;
+        let attachment = [vk::AttachmentDescription::default()
+            .format(format)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .load_op(vk::AttachmentLoadOp::LOAD)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .initial_layout(layout)
+            .final_layout(layout)];
+        let color_reference = [vk::AttachmentReference {
+            attachment: 0,
+            layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        }];
+        let subpass = [vk::SubpassDescription::default()
+            .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+            .color_attachments(&color_reference)];
+        let dependencies = [
+            // The scene pass's resolve finishes before egui blends over it.
+            vk::SubpassDependency::default()
+                .src_subpass(vk::SUBPASS_EXTERNAL)
+                .dst_subpass(0)
+                .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+                .dst_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+                .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+                .dst_access_mask(
+                    vk::AccessFlags::COLOR_ATTACHMENT_READ
+                        | vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+                ),
+            // egui's pixels are written before they are copied or presented.
+            output_written_dependency(),
+        ];
+        let pass_info = vk::RenderPassCreateInfo::default()
+            .attachments(&attachment)
+            .subpasses(&subpass)
+            .dependencies(&dependencies);
+        // SAFETY: a valid device; the infos outlive the call.
+        let render_pass = unsafe { device.create_render_pass(&pass_info, None) }
+            .map_err(|result| RenderError::vulkan(result, "creating the overlay pass"))?;
+        let framebuffer = match create_framebuffer(context, render_pass, &[target], extent) {
+            Ok(framebuffer) => framebuffer,
+            Err(error) => {
+                // SAFETY: the render pass is unused.
+                unsafe { device.destroy_render_pass(render_pass, None) };
+                return Err(error);
+            }
+        };
+        let renderer = egui_ash_renderer::Renderer::with_gpu_allocator(
+            context.shared_allocator(),
+            device.clone(),
+            egui_ash_renderer::RenderMode::RenderPass(render_pass),
+            egui_ash_renderer::Options {
+                in_flight_frames: frames_in_flight,
+                enable_depth_test: false,
+                enable_depth_write: false,
+                // The target is sRGB: egui's shader writes linear colour.
+                srgb_framebuffer: true,
+            },
+        );
+        match renderer {
+            Ok(renderer) => Ok(Overlay {
+                renderer,
+                render_pass,
+                framebuffer,
+                extent,
+            }),
+            Err(error) => {
+                // SAFETY: both objects are unused.
+                unsafe {
+                    device.destroy_framebuffer(framebuffer, None);
+                    device.destroy_render_pass(render_pass, None);
+                }
+                Err(egui_error(error))
+            }
+        }
+    }
+
+    /// Uploads the frame's new textures. It waits on the queue, so call it before recording.
+    pub fn upload_textures(
+        &mut self,
+        context: &GpuContext,
+        frame: &OverlayFrame,
+    ) -> Result<(), RenderError> {
+        for (id, deltas) in &frame.textures_delta.set {
+            for delta in deltas {
+                self.renderer
+                    .set_texture(context.queue, context.command_pool, *id, delta)
+                    .map_err(egui_error)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Records the overlay pass drawing `frame` (after the scene pass).
+    pub fn cmd_draw(
+        &mut self,
+        device: &ash::Device,
+        command_buffer: vk::CommandBuffer,
+        frame: &OverlayFrame,
+    ) -> Result<(), RenderError> {
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(self.render_pass)
+            .framebuffer(self.framebuffer)
+            .render_area(vk::Rect2D {
+                offset: vk::Offset2D { x: 0, y: 0 },
+                extent: self.extent,
+            });
+        // SAFETY: recording outside any render pass; the framebuffer belongs to this pass.
+        unsafe {
+            device.cmd_begin_render_pass(command_buffer, &begin, vk::SubpassContents::INLINE)
+        };
+        let drawn = self
+            .renderer
+            .cmd_draw(
+                command_buffer,
+                self.extent,
+                frame.pixels_per_point,
+                &frame.primitives,
+            )
+            .map_err(egui_error);
+        // SAFETY: closes the pass begun above.
+        unsafe { device.cmd_end_render_pass(command_buffer) };
+        drawn
+    }
+
+    /// Frees the textures egui no longer needs; call once the frame has finished.
+    pub fn free_textures(&mut self, frame: &mut OverlayFrame) -> Result<(), RenderError> {
+        frame.textures_delta.set.clear();
+        for id in frame.textures_delta.free.drain() {
+            self.renderer.free_texture(id).map_err(egui_error)?;
+        }
+        Ok(())
+    }
+
+    /// Destroys the overlay; the GPU must be done with it.
+    pub fn destroy(self, context: &GpuContext) {
+        drop(self.renderer);
+        // SAFETY: the caller guarantees no pending command buffer uses these objects.
+        unsafe {
+            context.device.destroy_framebuffer(self.framebuffer, None);
+            context.device.destroy_render_pass(self.render_pass, None);
+        }
+    }
+}
