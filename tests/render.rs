@@ -502,3 +502,38 @@ fn the_egui_layer_is_drawn_over_the_scene_in_the_same_frame() {
     assert!(renderer.render(&view).expect("renders") == plain);
     assert_no_validation_messages(&renderer);
 }
+
+/// The rectangle of the character's saturated-blue pixels.
+fn blue_rectangle(picture: &Picture) -> (u32, u32, u32, u32) {
+    let (mut left, mut top, mut right, mut bottom) = (picture.width, picture.height, 0, 0);
+    for y in 0..picture.height {
+        for x in 0..picture.width {
+            let [r, g, b, _] = picture.pixel(x, y);
+            if b > 100 && u16::from(b) > u16::from(r) * 2 && b > g + 40 {
+                (left, top, right, bottom) = (left.min(x), top.min(y), right.max(x), bottom.max(y));
+            }
+        }
+    }
+    (left, top, right, bottom)
+}
+
+#[test]
+fn a_z_up_file_stands_upright_with_the_z_up_option() {
+    let directory = tempfile::tempdir().expect("temporary folder");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/z_up_figure.bvh");
+    let file = file.to_str().expect("a UTF-8 path");
+    let lying = directory.path().join("y.png");
+    let standing = directory.path().join("z.png");
+    run_render(&[file, "--size", "320x240", "--up", "y"], &lying);
+    run_render(&[file, "--size", "320x240", "--up", "z"], &standing);
+    let (left, top, right, bottom) = blue_rectangle(&Picture::read_png(&standing).expect("a PNG"));
+    assert!(
+        bottom - top > 2 * (right - left),
+        "with --up z the figure stands: {left},{top}-{right},{bottom}"
+    );
+    let (left, top, right, bottom) = blue_rectangle(&Picture::read_png(&lying).expect("a PNG"));
+    assert!(
+        bottom - top < right - left,
+        "read Y up, the Z-up figure lies down: {left},{top}-{right},{bottom}"
+    );
+}

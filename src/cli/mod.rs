@@ -16,7 +16,7 @@ use rayon::prelude::*;
 
 use crate::bvh::{self, FrameOrigin, LoadedBvh, Warning};
 use crate::motion::{Clip, ForwardKinematics, Pose, PositionChannels, operations};
-use crate::scene::{DrawOptions, FigureStyle};
+use crate::scene::{DrawOptions, FigureStyle, UpAxis};
 
 pub use frames::FrameSelection;
 
@@ -119,7 +119,16 @@ enum Command {
         /// Highlight this joint of the first character.
         #[arg(long, value_name = "JOINT")]
         select: Option<String>,
+        /// The files' up axis: z turns Z-up files (some 3ds Max and robotics exports) upright.
+        #[arg(long, value_enum, default_value_t = Up::Y)]
+        up: Up,
     },
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum Up {
+    Y,
+    Z,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -284,6 +293,7 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             axes,
             end_sites,
             select,
+            up,
         }) => render::run(&render::RenderRequest {
             files,
             frame,
@@ -303,6 +313,10 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                 selected: None,
             },
             selected_joint: select,
+            file_up: match up {
+                Up::Y => UpAxis::Y,
+                Up::Z => UpAxis::Z,
+            },
         })?,
     }
     out.flush()?;

@@ -10,8 +10,8 @@ use crate::cli::{FrameSelection, InputError, load};
 use crate::motion::{Clip, ForwardKinematics, Pose, PositionChannels, Sampling};
 use crate::render::{ContextOptions, HeadlessRenderer, Picture};
 use crate::scene::{
-    Bounds, Character, DrawOptions, OrbitCamera, SceneView, UpAxis, character_color, clip_bounds,
-    clip_height,
+    Bounds, Character, DrawOptions, OrbitCamera, SceneView, UpAxis, character_color,
+    clip_bounds_shown, clip_height,
 };
 
 /// A picture size `WIDTHxHEIGHT`.
@@ -97,6 +97,8 @@ pub struct RenderRequest {
     pub options: DrawOptions,
     /// A joint of the first character to highlight.
     pub selected_joint: Option<String>,
+    /// The files' up axis; Z-up files are turned to stand Y up.
+    pub file_up: UpAxis,
 }
 
 /// A loaded character and its per-frame state.
@@ -131,7 +133,9 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
     }
     let bounds = characters
         .iter()
-        .map(|character| clip_bounds(&character.clip, PositionChannels::Replace))
+        .map(|character| {
+            clip_bounds_shown(&character.clip, PositionChannels::Replace, request.file_up)
+        })
         .fold(Bounds::empty(), Bounds::union);
     let aspect = request.size.width as f32 / request.size.height as f32;
     let mut camera = OrbitCamera::framing(&bounds, aspect, UpAxis::Y);
@@ -179,6 +183,7 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
             vec![(time_secs, request.output.clone())]
         }
     };
+    let display_from_file = request.file_up.display_from_file();
     let view_at = |job: usize| {
         for character in &mut characters {
             character.kinematics.evaluate_time(
@@ -187,6 +192,9 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
                 Sampling::Linear,
                 &mut character.pose,
             );
+            if request.file_up != UpAxis::Y {
+                character.pose.transform_world(&display_from_file);
+            }
         }
         let drawn: Vec<Character<'_>> = characters
             .iter()

@@ -90,6 +90,14 @@ pub struct Pose {
 }
 
 impl Pose {
+    /// Moves the whole pose: every `world_from_joint` becomes `new_world_from_world *
+    /// world_from_joint` (for example to show a Z-up file Y up).
+    pub fn transform_world(&mut self, new_world_from_world: &RigidTransform) {
+        for transform in &mut self.world_from_joint {
+            *transform = new_world_from_world.then_child(transform);
+        }
+    }
+
     /// World position of each joint (including End Sites), in skeleton order.
     pub fn positions(&self) -> impl Iterator<Item = Vec3> + '_ {
         self.world_from_joint
@@ -448,6 +456,24 @@ mod tests {
             pose.positions().next().expect("root"),
             Vec3::new(6.0, 2.0, 10.0),
         );
+    }
+
+    #[test]
+    fn a_pose_can_be_moved_as_a_whole() {
+        let skeleton = chain(vec![]);
+        let motion = Motion::new(0.1, 0, vec![]).expect("no channels");
+        let mut pose = Pose::default();
+        ForwardKinematics::new(&skeleton, PositionChannels::Replace)
+            .evaluate_frame(&motion, 0, &mut pose);
+        let quarter_turn = RigidTransform {
+            rotation: Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2),
+            translation: Vec3A::new(0.0, 0.0, 1.0),
+        };
+        pose.transform_world(&quarter_turn);
+        let positions: Vec<Vec3> = pose.positions().collect();
+        // (1, 2, 3) -> (1, 3, -2), then up by 1 in z.
+        assert_close(positions[0], Vec3::new(1.0, 3.0, -1.0));
+        assert_close(positions[1], Vec3::new(1.0, 3.0, -11.0));
     }
 
     #[test]

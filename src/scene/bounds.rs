@@ -3,6 +3,7 @@
 use glam::Vec3;
 
 use crate::motion::{Clip, ForwardKinematics, Pose, PositionChannels};
+use crate::scene::camera::UpAxis;
 
 /// The most frames [`clip_bounds`] evaluates; longer clips are sampled evenly.
 pub const MAX_BOUNDS_FRAMES: usize = 10_000;
@@ -150,12 +151,25 @@ impl Bounds {
 /// that many evenly spaced frames, always including the first and the last. A clip without
 /// frames gives the bounds of the rest pose; a skeleton without joints gives empty bounds.
 pub fn clip_bounds(clip: &Clip, position_channels: PositionChannels) -> Bounds {
+    clip_bounds_shown(clip, position_channels, UpAxis::Y)
+}
+
+/// [`clip_bounds`] of the clip as shown Y up, when the file's own up axis is `file_up`.
+pub fn clip_bounds_shown(
+    clip: &Clip,
+    position_channels: PositionChannels,
+    file_up: UpAxis,
+) -> Bounds {
+    let display_from_file = file_up.display_from_file();
     let mut kinematics = ForwardKinematics::new(&clip.skeleton, position_channels);
     let mut pose = Pose::default();
     let mut bounds = Bounds::empty();
     for frame in sampled_frames(clip.motion.frame_count(), MAX_BOUNDS_FRAMES) {
         // With no frames, frame 0 evaluates to the rest pose.
         kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
+        if file_up != UpAxis::Y {
+            pose.transform_world(&display_from_file);
+        }
         bounds.include_pose(&pose);
     }
     bounds

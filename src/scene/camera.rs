@@ -60,6 +60,19 @@ impl UpAxis {
         }
     }
 
+    /// The rotation that shows a file with this up axis Y up: identity for Y, -90 degrees
+    /// about x for Z (so +Z becomes +Y and -Y becomes +Z).
+    pub fn display_from_file(self) -> crate::motion::RigidTransform {
+        let rotation = match self {
+            UpAxis::Y => glam::Quat::IDENTITY,
+            UpAxis::Z => glam::Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2),
+        };
+        crate::motion::RigidTransform {
+            rotation,
+            translation: glam::Vec3A::ZERO,
+        }
+    }
+
     /// Where azimuth 0 puts the camera, seen from its target: +Z for Y up, −Y for Z up (the
     /// Y-up layout turned +90° about x).
     pub fn front(self) -> Vec3 {

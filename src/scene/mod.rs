@@ -16,7 +16,7 @@ pub mod camera;
 pub mod limbs;
 pub mod view;
 
-pub use bounds::{Bounds, MAX_BOUNDS_FRAMES, clip_bounds};
+pub use bounds::{Bounds, MAX_BOUNDS_FRAMES, clip_bounds, clip_bounds_shown};
 pub use camera::{OrbitCamera, UpAxis};
 pub use limbs::{
     LimbInstance, LimbStyle, clip_height, limb_instances, limb_instances_coloured, skeleton_height,
