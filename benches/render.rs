@@ -3,7 +3,7 @@
 //! frame of only floor and sky, and 50 characters against one (instancing).
 
 use bvh_studio::motion::{Clip, ForwardKinematics, Pose, PositionChannels, operations};
-use bvh_studio::render::{ContextOptions, HeadlessRenderer};
+use bvh_studio::render::{ContextOptions, HeadlessRenderer, OverlayFrame};
 use bvh_studio::scene::{
     Bounds, Character, DrawOptions, OrbitCamera, SceneView, UpAxis, character_color, clip_bounds,
     clip_height,
@@ -133,6 +133,25 @@ fn rendering(c: &mut Criterion) {
     group.bench_function("1280x720 frame: one character with shadows", |b| {
         b.iter(|| renderer.render(&one_view).expect("renders"))
     });
+    let egui_context = egui::Context::default();
+    egui_context.all_styles_mut(|style| style.animation_time = 0.0);
+    let playback_panel = |ui: &mut egui::Ui| {
+        egui::Window::new("Playback").show(ui.ctx(), |ui| {
+            ui.label("frame 0 / 2752 · 120 fps");
+            let _ = ui.button("Play");
+        });
+    };
+    group.bench_function(
+        "1280x720 frame: one character with shadows and the egui layer",
+        |b| {
+            b.iter(|| {
+                let mut overlay = OverlayFrame::run(&egui_context, 1280, 720, 1.0, playback_panel);
+                renderer
+                    .render_with_overlay(&one_view, &mut overlay)
+                    .expect("renders")
+            })
+        },
+    );
     group.bench_function("1280x720 frame: 50 characters with shadows", |b| {
         b.iter(|| renderer.render(&fifty_view).expect("renders"))
     });
