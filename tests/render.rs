@@ -537,3 +537,15 @@ fn a_z_up_file_stands_upright_with_the_z_up_option() {
         "read Y up, the Z-up figure lies down: {left},{top}-{right},{bottom}"
     );
 }
+
+#[test]
+fn dropping_the_renderer_destroys_every_vulkan_object() {
+    let mut renderer = renderer();
+    let clip = bvh_studio::motion::demo::demo_clip();
+    renderer.render(&view_of(&clip, 0)).expect("renders");
+    let log = renderer.validation_log();
+    drop(renderer);
+    // The validation layer reports objects still alive when the device is destroyed.
+    let messages = log.messages();
+    assert!(messages.is_empty(), "destruction reported:\n{}", messages.join("\n"));
+}

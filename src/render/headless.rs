@@ -97,6 +97,11 @@ impl HeadlessRenderer {
         self.context.validation_log().messages()
     }
 
+    /// The validation log itself, which outlives the renderer (to check its destruction).
+    pub fn validation_log(&self) -> crate::render::ValidationLog {
+        self.context.validation_log().clone()
+    }
+
     /// Draws `view` with the egui layer `overlay` on top, and reads the picture back.
     pub fn render_with_overlay(
         &mut self,
