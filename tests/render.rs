@@ -547,5 +547,9 @@ fn dropping_the_renderer_destroys_every_vulkan_object() {
     drop(renderer);
     // The validation layer reports objects still alive when the device is destroyed.
     let messages = log.messages();
-    assert!(messages.is_empty(), "destruction reported:\n{}", messages.join("\n"));
+    assert!(
+        messages.is_empty(),
+        "destruction reported:\n{}",
+        messages.join("\n")
+    );
 }

@@ -42,6 +42,25 @@ impl ValidationLog {
     }
 }
 
+/// What a Vulkan object needs to destroy itself: the device and the memory allocator. Cloned
+/// into every object that owns memory, so that it can free itself in `Drop`.
+#[derive(Clone)]
+pub struct GpuHandle {
+    /// The logical device.
+    pub device: ash::Device,
+    /// The allocator its memory comes from.
+    pub allocator: Arc<Mutex<Allocator>>,
+}
+
+impl GpuHandle {
+    /// The allocator, locked.
+    pub fn allocator(&self) -> Result<std::sync::MutexGuard<'_, Allocator>, RenderError> {
+        self.allocator
+            .lock()
+            .map_err(|_| RenderError::Allocation("the allocator lock was poisoned".into()))
+    }
+}
+
 /// The instance, device, queue, command pool and allocator of one renderer.
 pub struct GpuContext {
     _entry: ash::Entry,
@@ -334,6 +353,15 @@ impl GpuContext {
         Arc::clone(&self.allocator)
     }
 
+    /// The device and allocator, for objects that destroy themselves. Every such object must
+    /// be dropped before the context.
+    pub fn handle(&self) -> GpuHandle {
+        GpuHandle {
+            device: self.device.clone(),
+            allocator: self.shared_allocator(),
+        }
+    }
+
     /// Records commands with `record`, submits them and waits until the GPU has run them.
     pub fn submit_and_wait(
         &self,
@@ -387,10 +415,21 @@ impl GpuContext {
 
 impl Drop for GpuContext {
     fn drop(&mut self) {
-        // SAFETY: the renderers that own objects made from this device destroy them before the
-        // context is dropped; waiting for idle makes destroying the device itself safe.
+        // SAFETY: the renderers that own objects made from this device drop them before the
+        // context; waiting for idle makes destroying the device itself safe.
         unsafe {
             let _ = self.device.device_wait_idle();
+        }
+        if Arc::strong_count(&self.allocator) > 1 {
+            // Something still holds memory of this device: destroying the device would pull
+            // it from under that object, so leak the device rather than corrupt memory.
+            self.log
+                .push("the context was dropped while GPU memory was still owned".to_owned());
+            return;
+        }
+        // SAFETY: this is the last reference to the allocator, and nothing else uses the
+        // device any more.
+        unsafe {
             ManuallyDrop::drop(&mut self.allocator);
             self.device.destroy_command_pool(self.command_pool, None);
             self.device.destroy_device(None);

@@ -6,7 +6,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use crate::render::RenderError;
-use crate::render::context::GpuContext;
+use crate::render::context::{GpuContext, GpuHandle};
 use crate::render::memory::Buffer;
 use crate::render::pipelines::GpuLimb;
 use crate::scene::LimbInstance;
@@ -38,10 +38,12 @@ impl FrameSlot {
     }
 }
 
-/// A ring of [`FrameSlot`]s used in turn.
+/// A ring of [`FrameSlot`]s used in turn; dropping it waits for every frame in flight.
 pub struct FrameRing {
     slots: Vec<FrameSlot>,
     next: usize,
+    command_pool: vk::CommandPool,
+    gpu: GpuHandle,
 }
 
 fn instance_buffer(context: &GpuContext, count: usize, name: &str) -> Result<Buffer, RenderError> {
@@ -64,15 +66,12 @@ impl FrameRing {
         let mut ring = FrameRing {
             slots: Vec::with_capacity(count),
             next: 0,
+            command_pool: context.command_pool,
+            gpu: context.handle(),
         };
         for _ in 0..count.max(1) {
-            match Self::new_slot(context, readback_bytes) {
-                Ok(slot) => ring.slots.push(slot),
-                Err(error) => {
-                    ring.destroy(context);
-                    return Err(error);
-                }
-            }
+            // On failure the ring drops and frees the slots made so far.
+            ring.slots.push(Self::new_slot(context, readback_bytes)?);
         }
         Ok(ring)
     }
@@ -172,9 +171,8 @@ impl FrameRing {
                 .wait_for_fences(&[slot.fence], true, u64::MAX)
         }
         .map_err(|result| RenderError::vulkan(result, "waiting for a frame"))?;
-        for buffer in slot.retired.drain(..) {
-            buffer.destroy(context);
-        }
+        // The frame is done with what it retired.
+        slot.retired.clear();
         Ok(Some(tag))
     }
 
@@ -225,27 +223,25 @@ impl FrameRing {
         self.next = (index + 1) % self.slots.len();
         Ok(())
     }
+}
 
-    /// Destroys every slot, waiting for their frames first.
-    pub fn destroy(mut self, context: &GpuContext) {
-        for index in 0..self.slots.len() {
-            let _ = self.wait_for(context, index);
+impl Drop for FrameRing {
+    fn drop(&mut self) {
+        let device = &self.gpu.device;
+        // SAFETY: waiting for every slot's fence makes its objects unused.
+        unsafe {
+            for slot in &self.slots {
+                if slot.tag.is_some() {
+                    let _ = device.wait_for_fences(&[slot.fence], true, u64::MAX);
+                }
+            }
         }
-        for slot in self.slots {
-            // SAFETY: every frame has finished (waited above), so nothing uses these objects.
+        for slot in &self.slots {
+            // SAFETY: every frame has finished (waited above), so nothing uses these objects;
+            // the slot's buffers are dropped after this.
             unsafe {
-                context.device.destroy_fence(slot.fence, None);
-                context
-                    .device
-                    .free_command_buffers(context.command_pool, &[slot.command_buffer]);
-            }
-            slot.limbs.destroy(context);
-            slot.spheres.destroy(context);
-            if let Some(readback) = slot.readback {
-                readback.destroy(context);
-            }
-            for buffer in slot.retired {
-                buffer.destroy(context);
+                device.destroy_fence(slot.fence, None);
+                device.free_command_buffers(self.command_pool, &[slot.command_buffer]);
             }
         }
     }

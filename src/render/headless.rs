@@ -16,11 +16,12 @@ use crate::scene::SceneView;
 /// Frames a headless renderer keeps in flight.
 const FRAMES_IN_FLIGHT: usize = 2;
 
-/// The GPU objects of a headless renderer, destroyed before the context.
+/// The GPU objects of a headless renderer, dropped before the context (the ring first, so
+/// that frames in flight finish before anything they use goes).
 struct Resources {
+    ring: FrameRing,
     target: OffscreenTarget,
     pipelines: ScenePipelines,
-    ring: FrameRing,
     overlay: Overlay,
 }
 
@@ -39,26 +40,14 @@ impl HeadlessRenderer {
     ) -> Result<HeadlessRenderer, RenderError> {
         let context = GpuContext::new(options)?;
         let target = OffscreenTarget::new(&context, vk::Extent2D { width, height })?;
-        let pipelines = match ScenePipelines::new(
+        let pipelines = ScenePipelines::new(
             &context,
             target.render_pass,
             target.samples,
             FRAMES_IN_FLIGHT,
-        ) {
-            Ok(pipelines) => pipelines,
-            Err(error) => {
-                target.destroy(&context);
-                return Err(error);
-            }
-        };
-        let ring = match FrameRing::new(&context, FRAMES_IN_FLIGHT, Some(target.picture_bytes())) {
-            Ok(ring) => ring,
-            Err(error) => {
-                pipelines.destroy(&context);
-                target.destroy(&context);
-                return Err(error);
-            }
-        };
+        )?;
+        // On failure, what was made so far drops before the context (locals drop in reverse).
+        let ring = FrameRing::new(&context, FRAMES_IN_FLIGHT, Some(target.picture_bytes()))?;
         let overlay = Overlay::new(
             &context,
             target.output_view(),
@@ -66,21 +55,12 @@ impl HeadlessRenderer {
             target.extent,
             vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
             FRAMES_IN_FLIGHT,
-        );
-        let overlay = match overlay {
-            Ok(overlay) => overlay,
-            Err(error) => {
-                ring.destroy(&context);
-                pipelines.destroy(&context);
-                target.destroy(&context);
-                return Err(error);
-            }
-        };
+        )?;
         Ok(HeadlessRenderer {
             resources: Some(Resources {
+                ring,
                 target,
                 pipelines,
-                ring,
                 overlay,
             }),
             context,
@@ -267,11 +247,11 @@ fn read_picture(target: &OffscreenTarget, slot: &FrameSlot) -> Result<Picture, R
 
 impl Drop for HeadlessRenderer {
     fn drop(&mut self) {
-        if let Some(resources) = self.resources.take() {
-            resources.ring.destroy(&self.context);
-            resources.overlay.destroy(&self.context);
-            resources.pipelines.destroy(&self.context);
-            resources.target.destroy(&self.context);
+        // SAFETY: waiting for the device makes dropping everything made from it safe.
+        unsafe {
+            let _ = self.context.device.device_wait_idle();
         }
+        // The ring waits for its frames, then everything is freed, before the context.
+        drop(self.resources.take());
     }
 }

@@ -6,11 +6,11 @@ use gpu_allocator::MemoryLocation;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 
 use crate::render::RenderError;
-use crate::render::context::GpuContext;
+use crate::render::context::{GpuContext, GpuHandle};
 
 /// Memory from the context's allocator for a resource with these requirements.
 fn allocate(
-    context: &GpuContext,
+    context: &GpuHandle,
     requirements: vk::MemoryRequirements,
     location: MemoryLocation,
     linear: bool,
@@ -28,13 +28,14 @@ fn allocate(
         .map_err(|error| RenderError::Allocation(error.to_string()))
 }
 
-/// A buffer and its memory.
+/// A buffer and its memory, freed on drop (the GPU must be done with it by then).
 pub struct Buffer {
     /// The Vulkan handle.
     pub raw: vk::Buffer,
     /// Size in bytes.
     pub size: u64,
-    allocation: Allocation,
+    allocation: Option<Allocation>,
+    gpu: GpuHandle,
 }
 
 impl Buffer {
@@ -57,7 +58,8 @@ impl Buffer {
             .map_err(|result| RenderError::vulkan(result, "creating a buffer"))?;
         // SAFETY: `raw` was just created on this device.
         let requirements = unsafe { device.get_buffer_memory_requirements(raw) };
-        let allocation = match allocate(context, requirements, location, true, name) {
+        let gpu = context.handle();
+        let allocation = match allocate(&gpu, requirements, location, true, name) {
             Ok(allocation) => allocation,
             Err(error) => {
                 // SAFETY: the buffer is unused and has no memory bound.
@@ -71,12 +73,10 @@ impl Buffer {
         let buffer = Buffer {
             raw,
             size,
-            allocation,
+            allocation: Some(allocation),
+            gpu,
         };
-        if let Err(result) = bound {
-            buffer.destroy(context);
-            return Err(RenderError::vulkan(result, "binding buffer memory"));
-        }
+        bound.map_err(|result| RenderError::vulkan(result, "binding buffer memory"))?;
         Ok(buffer)
     }
 
@@ -85,7 +85,8 @@ impl Buffer {
         let bytes: &[u8] = bytemuck::cast_slice(data);
         let mapped = self
             .allocation
-            .mapped_slice_mut()
+            .as_mut()
+            .and_then(Allocation::mapped_slice_mut)
             .ok_or_else(|| RenderError::Allocation("the buffer is not host-visible".into()))?;
         let target = mapped
             .get_mut(..bytes.len())
@@ -97,16 +98,21 @@ impl Buffer {
     /// The contents of a host-visible buffer.
     pub fn bytes(&self) -> Result<&[u8], RenderError> {
         self.allocation
-            .mapped_slice()
+            .as_ref()
+            .and_then(Allocation::mapped_slice)
             .ok_or_else(|| RenderError::Allocation("the buffer is not host-visible".into()))
     }
+}
 
-    /// Frees the buffer and its memory; the GPU must be done with it.
-    pub fn destroy(self, context: &GpuContext) {
-        // SAFETY: the caller guarantees the GPU no longer uses the buffer.
-        unsafe { context.device.destroy_buffer(self.raw, None) };
-        if let Ok(mut allocator) = context.allocator() {
-            let _ = allocator.free(self.allocation);
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        // SAFETY: the owner drops a buffer only once the GPU no longer uses it (frames keep
+        // theirs in their ring slot until the slot's fence has passed).
+        unsafe { self.gpu.device.destroy_buffer(self.raw, None) };
+        if let (Some(allocation), Ok(mut allocator)) =
+            (self.allocation.take(), self.gpu.allocator())
+        {
+            let _ = allocator.free(allocation);
         }
     }
 }
@@ -127,13 +133,14 @@ pub struct ImageDescription {
     pub aspect: vk::ImageAspectFlags,
 }
 
-/// A 2D image, its memory and a view of all its mip levels.
+/// A 2D image, its memory and a view of all its mip levels, freed on drop.
 pub struct Image {
     /// The Vulkan handle.
     pub raw: vk::Image,
     /// A view of the whole image.
     pub view: vk::ImageView,
-    allocation: Allocation,
+    allocation: Option<Allocation>,
+    gpu: GpuHandle,
 }
 
 impl Image {
@@ -164,8 +171,8 @@ impl Image {
             .map_err(|result| RenderError::vulkan(result, "creating an image"))?;
         // SAFETY: `raw` was just created on this device.
         let requirements = unsafe { device.get_image_memory_requirements(raw) };
-        let allocation = match allocate(context, requirements, MemoryLocation::GpuOnly, false, name)
-        {
+        let gpu = context.handle();
+        let allocation = match allocate(&gpu, requirements, MemoryLocation::GpuOnly, false, name) {
             Ok(allocation) => allocation,
             Err(error) => {
                 // SAFETY: the image is unused and has no memory bound.
@@ -191,32 +198,31 @@ impl Image {
             // SAFETY: the image has memory bound and the view matches its format and levels.
             unsafe { device.create_image_view(&view_info, None) }
         });
-        match view {
-            Ok(view) => Ok(Image {
-                raw,
-                view,
-                allocation,
-            }),
-            Err(result) => {
-                // SAFETY: the image is unused.
-                unsafe { device.destroy_image(raw, None) };
-                if let Ok(mut allocator) = context.allocator() {
-                    let _ = allocator.free(allocation);
-                }
-                Err(RenderError::vulkan(result, "creating an image view"))
-            }
-        }
+        // Owned from here on, so that a failure below frees what exists.
+        let mut image = Image {
+            raw,
+            view: vk::ImageView::null(),
+            allocation: Some(allocation),
+            gpu,
+        };
+        image.view =
+            view.map_err(|result| RenderError::vulkan(result, "creating an image view"))?;
+        Ok(image)
     }
+}
 
-    /// Frees the image, its view and its memory; the GPU must be done with them.
-    pub fn destroy(self, context: &GpuContext) {
-        // SAFETY: the caller guarantees the GPU no longer uses the image or its view.
+impl Drop for Image {
+    fn drop(&mut self) {
+        // SAFETY: the owner drops an image only once the GPU no longer uses it; destroying a
+        // null view is allowed.
         unsafe {
-            context.device.destroy_image_view(self.view, None);
-            context.device.destroy_image(self.raw, None);
+            self.gpu.device.destroy_image_view(self.view, None);
+            self.gpu.device.destroy_image(self.raw, None);
         }
-        if let Ok(mut allocator) = context.allocator() {
-            let _ = allocator.free(self.allocation);
+        if let (Some(allocation), Ok(mut allocator)) =
+            (self.allocation.take(), self.gpu.allocator())
+        {
+            let _ = allocator.free(allocation);
         }
     }
 }

@@ -4,7 +4,7 @@
 use ash::vk;
 
 use crate::render::RenderError;
-use crate::render::context::GpuContext;
+use crate::render::context::{GpuContext, GpuHandle};
 use crate::render::memory::{Buffer, Image, ImageDescription};
 
 /// Samples per pixel the renderer asks for.
@@ -189,9 +189,11 @@ pub struct OffscreenTarget {
     pub render_pass: vk::RenderPass,
     /// The framebuffer of the images below.
     pub framebuffer: vk::Framebuffer,
-    multisampled_color: Option<Image>,
-    depth: Image,
+    // Held for the framebuffer, which refers to them.
+    _multisampled_color: Option<Image>,
+    _depth: Image,
     output: Image,
+    gpu: GpuHandle,
 }
 
 impl OffscreenTarget {
@@ -257,15 +259,20 @@ impl OffscreenTarget {
             Some(color) => vec![color.view, depth.view, output.view],
             None => vec![output.view, depth.view],
         };
-        let framebuffer = create_framebuffer(context, render_pass, &views, extent)?;
+        let framebuffer =
+            create_framebuffer(context, render_pass, &views, extent).inspect_err(|_| {
+                // SAFETY: the render pass is not used by anything yet.
+                unsafe { context.device.destroy_render_pass(render_pass, None) };
+            })?;
         Ok(OffscreenTarget {
             extent,
             samples,
             render_pass,
             framebuffer,
-            multisampled_color,
-            depth,
+            _multisampled_color: multisampled_color,
+            _depth: depth,
             output,
+            gpu: context.handle(),
         })
     }
 
@@ -336,18 +343,15 @@ impl OffscreenTarget {
             .map(<[u8]>::to_vec)
             .ok_or_else(|| RenderError::Allocation("the readback buffer is too small".into()))
     }
+}
 
-    /// Destroys everything; the GPU must be done with the target.
-    pub fn destroy(self, context: &GpuContext) {
-        // SAFETY: the caller guarantees the GPU no longer uses the framebuffer or render pass.
+impl Drop for OffscreenTarget {
+    fn drop(&mut self) {
+        // SAFETY: the owner drops the target only once the GPU is done with it; the images
+        // the framebuffer refers to are dropped after it.
         unsafe {
-            context.device.destroy_framebuffer(self.framebuffer, None);
-            context.device.destroy_render_pass(self.render_pass, None);
+            self.gpu.device.destroy_framebuffer(self.framebuffer, None);
+            self.gpu.device.destroy_render_pass(self.render_pass, None);
         }
-        if let Some(color) = self.multisampled_color {
-            color.destroy(context);
-        }
-        self.depth.destroy(context);
-        self.output.destroy(context);
     }
 }

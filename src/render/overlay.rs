@@ -71,6 +71,7 @@ pub struct Overlay {
     render_pass: vk::RenderPass,
     framebuffer: vk::Framebuffer,
     extent: vk::Extent2D,
+    device: ash::Device,
 }
 
 impl Overlay {
@@ -147,6 +148,7 @@ impl Overlay {
                 render_pass,
                 framebuffer,
                 extent,
+                device: device.clone(),
             }),
             Err(error) => {
                 // SAFETY: both objects are unused.
@@ -215,14 +217,16 @@ impl Overlay {
         }
         Ok(())
     }
+}
 
-    /// Destroys the overlay; the GPU must be done with it.
-    pub fn destroy(self, context: &GpuContext) {
-        drop(self.renderer);
-        // SAFETY: the caller guarantees no pending command buffer uses these objects.
+impl Drop for Overlay {
+    fn drop(&mut self) {
+        // SAFETY: the owner drops the overlay only once no pending command buffer uses it;
+        // pipelines made for a render pass do not need it to live on, and egui's renderer is
+        // dropped after this.
         unsafe {
-            context.device.destroy_framebuffer(self.framebuffer, None);
-            context.device.destroy_render_pass(self.render_pass, None);
+            self.device.destroy_framebuffer(self.framebuffer, None);
+            self.device.destroy_render_pass(self.render_pass, None);
         }
     }
 }

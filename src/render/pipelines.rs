@@ -7,7 +7,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use crate::render::RenderError;
-use crate::render::context::GpuContext;
+use crate::render::context::{GpuContext, GpuHandle};
 use crate::render::memory::{Buffer, Image, ImageDescription};
 use crate::render::shadow::{SHADOW_MAP_SIZE, ShadowMap};
 
@@ -145,11 +145,6 @@ impl MeshBuffers {
             index_count: indices.len() as u32,
         })
     }
-
-    fn destroy(self, context: &GpuContext) {
-        self.vertices.destroy(context);
-        self.indices.destroy(context);
-    }
 }
 
 /// Instances of one mesh to draw: the mesh, the instance buffer and how many.
@@ -267,8 +262,10 @@ pub struct ScenePipelines {
     shadow_map: ShadowMap,
     cube: MeshBuffers,
     sphere: MeshBuffers,
-    checker: Image,
+    // Held for the descriptor sets, which refer to it.
+    _checker: Image,
     sampler: vk::Sampler,
+    gpu: GpuHandle,
 }
 
 impl ScenePipelines {
@@ -500,8 +497,9 @@ impl ScenePipelines {
             shadow_map,
             cube,
             sphere,
-            checker,
+            _checker: checker,
             sampler,
+            gpu: context.handle(),
         })
     }
 
@@ -703,14 +701,7 @@ impl ScenePipelines {
                 );
             }
         });
-        staging.destroy(context);
-        match result {
-            Ok(()) => Ok(image),
-            Err(error) => {
-                image.destroy(context);
-                Err(error)
-            }
-        }
+        result.map(|()| image)
     }
 
     /// How many frames in flight the pipelines have uniform slots for.
@@ -847,11 +838,13 @@ impl ScenePipelines {
         }
         self.cmd_draw_instances(device, command_buffer, self.limbs, batches);
     }
+}
 
-    /// Destroys the pipelines and their resources; the GPU must be done with them.
-    pub fn destroy(self, context: &GpuContext) {
-        let device = &context.device;
-        // SAFETY: the caller guarantees no command buffer using these objects is pending.
+impl Drop for ScenePipelines {
+    fn drop(&mut self) {
+        let device = &self.gpu.device;
+        // SAFETY: the owner drops the pipelines only once no pending command buffer uses
+        // them; buffers, images and the shadow map are dropped after this.
         unsafe {
             for pipeline in [self.sky, self.floor, self.limbs, self.limb_shadows] {
                 device.destroy_pipeline(pipeline, None);
@@ -861,13 +854,6 @@ impl ScenePipelines {
             device.destroy_descriptor_set_layout(self.set_layout, None);
             device.destroy_sampler(self.sampler, None);
         }
-        for slot in self.slots {
-            slot.uniforms.destroy(context);
-        }
-        self.shadow_map.destroy(context);
-        self.cube.destroy(context);
-        self.sphere.destroy(context);
-        self.checker.destroy(context);
     }
 }
 

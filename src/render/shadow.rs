@@ -4,7 +4,7 @@
 use ash::vk;
 
 use crate::render::RenderError;
-use crate::render::context::GpuContext;
+use crate::render::context::{GpuContext, GpuHandle};
 use crate::render::memory::{Image, ImageDescription};
 
 /// Texels along each side of the shadow map.
@@ -22,6 +22,7 @@ pub struct ShadowMap {
     pub framebuffer: vk::Framebuffer,
     /// Nearest-texel sampler (filtering happens in the shader).
     pub sampler: vk::Sampler,
+    gpu: GpuHandle,
 }
 
 fn sampled_depth_format(context: &GpuContext) -> Result<vk::Format, RenderError> {
@@ -151,11 +152,9 @@ impl ShadowMap {
                 render_pass,
                 framebuffer,
                 sampler,
+                gpu: context.handle(),
             }),
-            Err(result) => {
-                image.destroy(context);
-                Err(RenderError::vulkan(result, "creating the shadow pass"))
-            }
+            Err(result) => Err(RenderError::vulkan(result, "creating the shadow pass")),
         }
     }
 
@@ -183,15 +182,16 @@ impl ShadowMap {
             device.cmd_begin_render_pass(command_buffer, &begin, vk::SubpassContents::INLINE)
         };
     }
+}
 
-    /// Destroys the map; the GPU must be done with it.
-    pub fn destroy(self, context: &GpuContext) {
-        // SAFETY: the caller guarantees no pending command buffer uses these objects.
+impl Drop for ShadowMap {
+    fn drop(&mut self) {
+        // SAFETY: the owner drops the map only once no pending command buffer uses it; the
+        // image is dropped after the framebuffer that refers to it.
         unsafe {
-            context.device.destroy_sampler(self.sampler, None);
-            context.device.destroy_framebuffer(self.framebuffer, None);
-            context.device.destroy_render_pass(self.render_pass, None);
+            self.gpu.device.destroy_sampler(self.sampler, None);
+            self.gpu.device.destroy_framebuffer(self.framebuffer, None);
+            self.gpu.device.destroy_render_pass(self.render_pass, None);
         }
-        self.image.destroy(context);
     }
 }
