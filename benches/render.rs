@@ -155,6 +155,14 @@ fn rendering(c: &mut Criterion) {
     group.bench_function("1280x720 frame: 50 characters with shadows", |b| {
         b.iter(|| renderer.render(&fifty_view).expect("renders"))
     });
+    // The same frame with the sun's view moved off the scene: no shadow lookups pass the
+    // frustum test, which shows what the shadow filtering costs.
+    let mut fifty_unshadowed = fifty_view.clone();
+    fifty_unshadowed.light_from_world = glam::Mat4::from_translation(glam::Vec3::splat(10.0));
+    group.bench_function(
+        "1280x720 frame: 50 characters, shadow lookups skipped",
+        |b| b.iter(|| renderer.render(&fifty_unshadowed).expect("renders")),
+    );
     group.finish();
 }
 

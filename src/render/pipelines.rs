@@ -65,7 +65,12 @@ fn cube_mesh() -> (Vec<CubeVertex>, Vec<u16>) {
                 position[v] = b;
                 vertices.push(CubeVertex { position, normal });
             }
-            indices.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+            // Counter-clockwise seen from outside the face, so back faces can be culled.
+            if sign > 0.0 {
+                indices.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+            } else {
+                indices.extend_from_slice(&[base, base + 2, base + 1, base, base + 3, base + 2]);
+            }
         }
     }
     (vertices, indices)
@@ -95,7 +100,7 @@ fn sphere_mesh(segments: u16, rings: u16) -> (Vec<CubeVertex>, Vec<u16>) {
         for segment in 0..segments {
             let a = ring * row + segment;
             let b = a + row;
-            indices.extend_from_slice(&[a, b, a + 1, a + 1, b, b + 1]);
+            indices.extend_from_slice(&[a, a + 1, b, a + 1, b + 1, b]);
         }
     }
     (vertices, indices)
@@ -549,7 +554,12 @@ impl ScenePipelines {
             .scissor_count(1);
         let rasterization = vk::PipelineRasterizationStateCreateInfo::default()
             .polygon_mode(vk::PolygonMode::FILL)
-            .cull_mode(vk::CullModeFlags::NONE)
+            // The sky and floor are single-sided anyway; closed meshes lose their back faces.
+            .cull_mode(if recipe.bindings.is_empty() {
+                vk::CullModeFlags::NONE
+            } else {
+                vk::CullModeFlags::BACK
+            })
             .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
             .line_width(1.0)
             // Casters are pushed away from the sun so lit surfaces do not shadow themselves.
@@ -880,12 +890,29 @@ mod tests {
             let along: f32 = (0..3).map(|i| vertex.position[i] * vertex.normal[i]).sum();
             assert!((along - 0.5).abs() < 1e-6);
         }
+        assert_counter_clockwise_from_outside(&vertices, &indices);
+    }
+
+    /// Every triangle's winding normal points the way its vertices' normals do.
+    fn assert_counter_clockwise_from_outside(vertices: &[CubeVertex], indices: &[u16]) {
+        for triangle in indices.chunks_exact(3) {
+            let [a, b, c] =
+                [0, 1, 2].map(|k| glam::Vec3::from(vertices[triangle[k] as usize].position));
+            let winding = (b - a).cross(c - a);
+            let outward = glam::Vec3::from(vertices[triangle[0] as usize].normal);
+            // Triangles at the poles have no area; allow their rounding.
+            assert!(
+                winding.dot(outward) >= -1e-6,
+                "triangle {triangle:?} faces inwards"
+            );
+        }
     }
 
     #[test]
     fn the_sphere_has_unit_diameter_and_outward_normals() {
         let (vertices, indices) = sphere_mesh(16, 10);
         assert_eq!(indices.len(), 16 * 10 * 6);
+        assert_counter_clockwise_from_outside(&vertices, &indices);
         assert!(
             indices
                 .iter()
