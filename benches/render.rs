@@ -164,6 +164,31 @@ fn rendering(c: &mut Criterion) {
         |b| b.iter(|| renderer.render(&fifty_unshadowed).expect("renders")),
     );
     group.finish();
+
+    // The `render --frames` path: a sequence with frames in flight, each picture written as a
+    // PNG, at 640x360 (the figure to compare with 20 frames per second is frames / time).
+    let mut sequence_group = c.benchmark_group("render sequence");
+    sequence_group.sample_size(10);
+    let frames = 30;
+    sequence_group.throughput(criterion::Throughput::Elements(frames as u64));
+    let mut small = HeadlessRenderer::new(&options, 640, 360).expect("a Vulkan device is required");
+    let folder = tempfile::tempdir().expect("a temporary folder");
+    let mut walker = Crowd::new(1);
+    sequence_group.bench_function("30 frames at 640x360 written as PNG", |b| {
+        b.iter(|| {
+            small
+                .render_sequence(
+                    frames,
+                    |frame| walker.view(frame, true),
+                    |frame, picture| -> Result<(), Box<dyn std::error::Error>> {
+                        picture.write_png(&folder.path().join(format!("{frame}.png")))?;
+                        Ok(())
+                    },
+                )
+                .expect("renders")
+        })
+    });
+    sequence_group.finish();
 }
 
 criterion_group!(benches, rendering);
