@@ -137,7 +137,7 @@ impl<'a> FaithfulPlan<'a> {
         let mut copied_to = 0;
         for (range, text) in &self.header_patches {
             out.extend_from_slice(&bytes[copied_to..range.start]);
-            out.extend_from_slice(text.as_bytes());
+            push_token(&mut out, text);
             copied_to = range.end;
         }
         out.extend_from_slice(&bytes[copied_to..header_end]);
@@ -172,6 +172,18 @@ impl<'a> FaithfulPlan<'a> {
     }
 }
 
+/// Appends a replacement token. A number glued to the one before it (`0.0-7.5`) was told apart
+/// by its sign; a replacement without a sign gets a space, or the two would read as one.
+fn push_token(out: &mut Vec<u8>, text: &str) {
+    let glued = out
+        .last()
+        .is_some_and(|&byte| byte.is_ascii_digit() || byte == b'.');
+    if glued && !text.starts_with(['-', '+']) {
+        out.push(b' ');
+    }
+    out.extend_from_slice(text.as_bytes());
+}
+
 /// Copies a frame's text, replacing only the numbers whose value changed.
 fn rewrite_row(text: &[u8], values: &[f32], out: &mut Vec<u8>) {
     let mut copied_to = 0;
@@ -187,7 +199,7 @@ fn rewrite_row(text: &[u8], values: &[f32], out: &mut Vec<u8>) {
             Scanned::Number(value, end) => {
                 if value.to_bits() != values[channel].to_bits() {
                     out.extend_from_slice(&text[copied_to..position]);
-                    out.extend_from_slice(format_f32(values[channel]).as_bytes());
+                    push_token(out, &format_f32(values[channel]));
                     copied_to = end;
                 }
                 channel += 1;
@@ -329,6 +341,26 @@ mod tests {
             String::from_utf8_lossy(&written),
             FILE.replace("4.0\t5.0 6.0", "4.0\t7.25 6.0")
         );
+    }
+
+    #[test]
+    fn an_edited_number_glued_to_the_one_before_stays_a_separate_number() {
+        let file = FILE
+            .replace("OFFSET 0 1.50 0", "OFFSET 0 1.50-2")
+            .replace("1.000 2.000 -0", "1.000 2.000-0");
+        let loaded = read_bvh(file).expect("valid");
+        let mut clip = loaded.clip.clone();
+        clip.motion.frame_mut(0)[2] = 3.0;
+        let mut joints = clip.skeleton.joints().to_vec();
+        joints[1].offset.z = 4.0;
+        clip.skeleton = crate::motion::Skeleton::new(joints).expect("valid");
+        let written = write_bvh(&clip, Some(&loaded.source), FrameOrigin::Same);
+        let text = String::from_utf8_lossy(&written);
+        assert!(
+            text.contains("OFFSET 0 1.50 4") && text.contains("1.000 2.000 3\r\n"),
+            "{text}"
+        );
+        assert_eq!(read_bvh(written).expect("reads back").clip, clip);
     }
 
     #[test]
