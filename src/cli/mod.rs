@@ -193,17 +193,15 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
     let mut out = BufWriter::new(stdout.lock());
     match cli.command {
         None => {
-            if cli.files.is_empty() {
-                let clip = crate::motion::demo::demo_clip();
-                writeln!(out, "built-in demo clip")?;
-                write_summary(&mut out, &summarise(&clip, &[]))?;
-            }
-            for file in &cli.files {
-                let loaded = load(file)?;
-                writeln!(out, "{}", file.display())?;
-                write_summary(&mut out, &summarise(&loaded.clip, &loaded.warnings))?;
-                print_warnings(file, &loaded.warnings);
-            }
+            drop(out);
+            let validation = cfg!(debug_assertions)
+                || std::env::var_os("BVH_STUDIO_VALIDATION").is_some_and(|value| value == "1");
+            crate::viewer::run(crate::viewer::ViewerOptions {
+                files: cli.files,
+                validation,
+                preferred_device: std::env::var("BVH_STUDIO_GPU").ok(),
+            })?;
+            return Ok(ExitCode::SUCCESS);
         }
         Some(Command::Info { file, json }) => {
             let loaded = load(&file)?;

@@ -7,6 +7,9 @@ use glam::Vec3;
 pub struct JointId(pub u32);
 
 impl JointId {
+    /// The first joint of every skeleton (its first root).
+    pub const ROOT: JointId = JointId(0);
+
     /// The id as an index into [`Skeleton::joints`].
     pub fn index(self) -> usize {
         self.0 as usize

@@ -7,6 +7,7 @@ use std::sync::{Arc, Mutex};
 
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 
 use crate::render::RenderError;
 
@@ -84,8 +85,29 @@ pub struct GpuContext {
     pub command_pool: vk::CommandPool,
     /// Whether anisotropic filtering was enabled on the device.
     pub anisotropy: bool,
+    /// The window surface and the swapchain functions, for a context made for a window.
+    pub presentation: Option<Presentation>,
     allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
 }
+
+/// What a context made for a window has besides: the window's surface and the functions of
+/// `VK_KHR_surface` and `VK_KHR_swapchain`. The surface is destroyed with the context.
+pub struct Presentation {
+    /// The window's surface.
+    pub surface: vk::SurfaceKHR,
+    /// `VK_KHR_surface` functions.
+    pub surface_functions: ash::khr::surface::Instance,
+    /// `VK_KHR_swapchain` functions.
+    pub swapchain_functions: ash::khr::swapchain::Device,
+}
+
+/// Something a surface can be made for: a window that also names its display.
+pub trait SurfaceSource: HasWindowHandle + HasDisplayHandle {}
+
+impl<T: HasWindowHandle + HasDisplayHandle> SurfaceSource for T {}
+
+/// A surface before the device exists: destroyed with the instance on a failed start.
+type PendingSurface = (ash::khr::surface::Instance, vk::SurfaceKHR);
 
 unsafe extern "system" fn debug_callback(
     severity: vk::DebugUtilsMessageSeverityFlagsEXT,
@@ -124,8 +146,25 @@ fn device_rank(kind: vk::PhysicalDeviceType) -> u32 {
 
 impl GpuContext {
     /// Loads Vulkan, picks a device (discrete, then integrated, then virtual, then CPU, unless
-    /// one is preferred by name) and creates everything a renderer needs.
+    /// one is preferred by name) and creates everything a headless renderer needs.
     pub fn new(options: &ContextOptions) -> Result<GpuContext, RenderError> {
+        Self::create(options, None)
+    }
+
+    /// As [`GpuContext::new`], for drawing into `window`: the instance gets the surface
+    /// extensions, the device must be able to present to the window's surface, and the
+    /// context owns that surface. `window` must outlive the context.
+    pub fn for_window(
+        options: &ContextOptions,
+        window: &dyn SurfaceSource,
+    ) -> Result<GpuContext, RenderError> {
+        Self::create(options, Some(window))
+    }
+
+    fn create(
+        options: &ContextOptions,
+        window: Option<&dyn SurfaceSource>,
+    ) -> Result<GpuContext, RenderError> {
         // SAFETY: loading the system's Vulkan loader; nothing else in this process unloads it.
         let entry = unsafe { ash::Entry::load() }.map_err(|error| {
             RenderError::NoVulkan(format!(
@@ -151,6 +190,23 @@ impl GpuContext {
             layers.push(VALIDATION_LAYER.as_ptr());
             extensions.push(ash::ext::debug_utils::NAME.as_ptr());
         }
+        let handles = match window {
+            Some(window) => {
+                let display = window
+                    .display_handle()
+                    .map_err(|error| RenderError::Window(error.to_string()))?
+                    .as_raw();
+                let window = window
+                    .window_handle()
+                    .map_err(|error| RenderError::Window(error.to_string()))?
+                    .as_raw();
+                let needed = ash_window::enumerate_required_extensions(display)
+                    .map_err(|result| RenderError::vulkan(result, "listing surface extensions"))?;
+                extensions.extend_from_slice(needed);
+                Some((display, window))
+            }
+            None => None,
+        };
 
         let application_name = CString::from(c"bvh-studio");
         let application = vk::ApplicationInfo::default()
@@ -193,12 +249,30 @@ impl GpuContext {
             None
         };
 
-        // From here on, a failure must destroy what exists: build a partial context first.
-        let chosen = Self::choose_device(&instance, options);
+        // From here on, a failure must destroy what exists.
+        let surface = match handles {
+            Some((display, window)) => {
+                // SAFETY: the handles come from a live window, which the caller keeps alive
+                // for as long as the context (and so the surface) lives.
+                let made =
+                    unsafe { ash_window::create_surface(&entry, &instance, display, window, None) };
+                match made {
+                    Ok(surface) => {
+                        Some((ash::khr::surface::Instance::new(&entry, &instance), surface))
+                    }
+                    Err(result) => {
+                        Self::destroy_instance(&instance, debug_utils, None);
+                        return Err(RenderError::vulkan(result, "creating the window surface"));
+                    }
+                }
+            }
+            None => None,
+        };
+        let chosen = Self::choose_device(&instance, options, surface.as_ref());
         let (physical_device, queue_family_index, device_name) = match chosen {
             Ok(chosen) => chosen,
             Err(error) => {
-                Self::destroy_instance(&instance, debug_utils);
+                Self::destroy_instance(&instance, debug_utils, surface);
                 return Err(error);
             }
         };
@@ -211,14 +285,21 @@ impl GpuContext {
         let queue_info = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family_index)
             .queue_priorities(&priorities)];
+        let device_extensions = [ash::khr::swapchain::NAME.as_ptr()];
+        let device_extensions = if surface.is_some() {
+            &device_extensions[..]
+        } else {
+            &[]
+        };
         let device_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
+            .enabled_extension_names(device_extensions)
             .enabled_features(&enabled_features);
         // SAFETY: the physical device belongs to this instance and the infos outlive the call.
         let device = match unsafe { instance.create_device(physical_device, &device_info, None) } {
             Ok(device) => device,
             Err(result) => {
-                Self::destroy_instance(&instance, debug_utils);
+                Self::destroy_instance(&instance, debug_utils, surface);
                 return Err(RenderError::vulkan(result, "creating the logical device"));
             }
         };
@@ -233,7 +314,7 @@ impl GpuContext {
             Err(result) => {
                 // SAFETY: nothing was created from the device yet.
                 unsafe { device.destroy_device(None) };
-                Self::destroy_instance(&instance, debug_utils);
+                Self::destroy_instance(&instance, debug_utils, surface);
                 return Err(RenderError::vulkan(result, "creating a command pool"));
             }
         };
@@ -253,12 +334,16 @@ impl GpuContext {
                     device.destroy_command_pool(command_pool, None);
                     device.destroy_device(None);
                 }
-                Self::destroy_instance(&instance, debug_utils);
+                Self::destroy_instance(&instance, debug_utils, surface);
                 return Err(RenderError::Allocation(error.to_string()));
             }
         };
+        let presentation = surface.map(|(surface_functions, surface)| Presentation {
+            surface,
+            surface_functions,
+            swapchain_functions: ash::khr::swapchain::Device::new(&instance, &device),
+        });
         Ok(GpuContext {
-            _entry: entry,
             instance,
             debug_utils,
             _log_for_callback: log_for_callback,
@@ -270,16 +355,22 @@ impl GpuContext {
             queue_family_index,
             command_pool,
             anisotropy,
+            presentation,
             allocator: ManuallyDrop::new(Arc::new(Mutex::new(allocator))),
+            _entry: entry,
         })
     }
 
     fn destroy_instance(
         instance: &ash::Instance,
         debug_utils: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+        surface: Option<PendingSurface>,
     ) {
-        // SAFETY: called only on failure paths, when nothing else uses the instance.
+        // SAFETY: called when nothing uses the instance, its surface or its device any more.
         unsafe {
+            if let Some((functions, surface)) = surface {
+                functions.destroy_surface(surface, None);
+            }
             if let Some((loader, messenger)) = debug_utils {
                 loader.destroy_debug_utils_messenger(messenger, None);
             }
@@ -290,6 +381,7 @@ impl GpuContext {
     fn choose_device(
         instance: &ash::Instance,
         options: &ContextOptions,
+        surface: Option<&PendingSurface>,
     ) -> Result<(vk::PhysicalDevice, u32, String), RenderError> {
         // SAFETY: a plain query on a valid instance.
         let devices = unsafe { instance.enumerate_physical_devices() }
@@ -307,9 +399,20 @@ impl GpuContext {
                 .device_name_as_c_str()
                 .map(|name| name.to_string_lossy().into_owned())
                 .unwrap_or_else(|_| String::from("unnamed device"));
-            let family = families
-                .iter()
-                .position(|family| family.queue_flags.contains(vk::QueueFlags::GRAPHICS));
+            let presents = |index: usize| match surface {
+                // SAFETY: a plain query; the surface belongs to this instance.
+                Some((functions, surface)) => unsafe {
+                    functions.get_physical_device_surface_support(device, index as u32, *surface)
+                }
+                .unwrap_or(false),
+                None => true,
+            };
+            let family = families.iter().enumerate().position(|(index, family)| {
+                family.queue_flags.contains(vk::QueueFlags::GRAPHICS) && presents(index)
+            });
+            if surface.is_some() && !Self::has_swapchain_extension(instance, device) {
+                continue;
+            }
             if let Some(family) = family {
                 candidates.push((
                     device,
@@ -333,6 +436,18 @@ impl GpuContext {
             .max_by_key(|(_, _, _, rank)| *rank)
             .map(|(device, family, name, _)| (device, family, name))
             .ok_or(RenderError::NoDevice)
+    }
+
+    fn has_swapchain_extension(instance: &ash::Instance, device: vk::PhysicalDevice) -> bool {
+        // SAFETY: a plain query on a device of this instance.
+        let extensions = unsafe { instance.enumerate_device_extension_properties(device) };
+        extensions.is_ok_and(|extensions| {
+            extensions.iter().any(|extension| {
+                extension
+                    .extension_name_as_c_str()
+                    .is_ok_and(|name| name == ash::khr::swapchain::NAME)
+            })
+        })
     }
 
     /// The validation messages so far (empty without validation).
@@ -434,6 +549,10 @@ impl Drop for GpuContext {
             self.device.destroy_command_pool(self.command_pool, None);
             self.device.destroy_device(None);
         }
-        Self::destroy_instance(&self.instance, self.debug_utils.take());
+        let surface = self
+            .presentation
+            .take()
+            .map(|presentation| (presentation.surface_functions, presentation.surface));
+        Self::destroy_instance(&self.instance, self.debug_utils.take(), surface);
     }
 }

@@ -206,12 +206,45 @@ impl FrameRing {
         index: usize,
         tag: usize,
     ) -> Result<(), RenderError> {
+        self.submit_with(context, index, tag, None)
+    }
+
+    /// As [`FrameRing::submit`], for a frame drawn into a swapchain image: its colour output
+    /// waits for `image_acquired`, and `rendered` is signalled for presentation.
+    pub fn submit_presenting(
+        &mut self,
+        context: &GpuContext,
+        index: usize,
+        tag: usize,
+        image_acquired: vk::Semaphore,
+        rendered: vk::Semaphore,
+    ) -> Result<(), RenderError> {
+        self.submit_with(context, index, tag, Some((image_acquired, rendered)))
+    }
+
+    fn submit_with(
+        &mut self,
+        context: &GpuContext,
+        index: usize,
+        tag: usize,
+        semaphores: Option<(vk::Semaphore, vk::Semaphore)>,
+    ) -> Result<(), RenderError> {
         let slot = &mut self.slots[index];
         let device = &context.device;
         let buffers = [slot.command_buffer];
-        let submit = [vk::SubmitInfo::default().command_buffers(&buffers)];
+        let (waits, signals) = match semaphores {
+            Some((wait, signal)) => (vec![wait], vec![signal]),
+            None => (Vec::new(), Vec::new()),
+        };
+        let wait_stages = vec![vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT; waits.len()];
+        let submit = [vk::SubmitInfo::default()
+            .command_buffers(&buffers)
+            .wait_semaphores(&waits)
+            .wait_dst_stage_mask(&wait_stages)
+            .signal_semaphores(&signals)];
         // SAFETY: the command buffer was begun by `begin`; the fence is unsignalled after the
-        // reset, and no frame using it is in flight (`begin` waited).
+        // reset, and no frame using it is in flight (`begin` waited); the semaphores are the
+        // caller's, a pending acquire's and an unsignalled one.
         unsafe {
             device
                 .end_command_buffer(slot.command_buffer)

@@ -4,13 +4,14 @@
 
 use ash::vk;
 
+use crate::render::RenderError;
 use crate::render::context::{ContextOptions, GpuContext};
-use crate::render::frame::{FrameRing, FrameSlot, upload_instances};
+use crate::render::draw::{SceneTarget, record_scene};
+use crate::render::frame::{FrameRing, FrameSlot};
 use crate::render::offscreen::{OFFSCREEN_COLOR_FORMAT, OffscreenTarget};
-use crate::render::overlay::{Overlay, OverlayFrame};
+use crate::render::overlay::{Overlay, OverlayFrame, OverlayTargets};
 use crate::render::picture::Picture;
-use crate::render::pipelines::{InstanceBatch, Mesh, ScenePipelines};
-use crate::render::{RenderError, frame_uniforms};
+use crate::render::pipelines::ScenePipelines;
 use crate::scene::SceneView;
 
 /// Frames a headless renderer keeps in flight.
@@ -42,7 +43,7 @@ impl HeadlessRenderer {
         let target = OffscreenTarget::new(&context, vk::Extent2D { width, height })?;
         let pipelines = ScenePipelines::new(
             &context,
-            target.render_pass,
+            target.render_pass(),
             target.samples,
             FRAMES_IN_FLIGHT,
         )?;
@@ -50,10 +51,13 @@ impl HeadlessRenderer {
         let ring = FrameRing::new(&context, FRAMES_IN_FLIGHT, Some(target.picture_bytes()))?;
         let overlay = Overlay::new(
             &context,
-            target.output_view(),
-            OFFSCREEN_COLOR_FORMAT,
-            target.extent,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            &OverlayTargets {
+                views: &[target.output_view()],
+                format: OFFSCREEN_COLOR_FORMAT,
+                extent: target.extent,
+                initial_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                final_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            },
             FRAMES_IN_FLIGHT,
         )?;
         Ok(HeadlessRenderer {
@@ -163,73 +167,30 @@ impl HeadlessRenderer {
         overlay: Option<&OverlayFrame>,
     ) -> Result<(), RenderError> {
         let index = resources.ring.begin(context)?;
-        let slot = resources.ring.slot_mut(index);
-        let limb_count = upload_instances(context, slot, |slot| &mut slot.limbs, &view.limbs)?;
-        let sphere_count =
-            upload_instances(context, slot, |slot| &mut slot.spheres, &view.spheres)?;
-        resources
-            .pipelines
-            .write_frame(index, &frame_uniforms(view))?;
-        let slot = resources.ring.slot(index);
-        let readback = slot.readback.as_ref().ok_or(RenderError::Unsupported(
-            "a headless frame without readback",
-        ))?;
-        let batches = [
-            InstanceBatch {
-                mesh: Mesh::Cube,
-                instances: &slot.limbs,
-                count: limb_count,
-            },
-            InstanceBatch {
-                mesh: Mesh::Sphere,
-                instances: &slot.spheres,
-                count: sphere_count,
-            },
-        ];
         let target = &resources.target;
-        let device = &context.device;
-        let command_buffer = slot.command_buffer;
-        resources
-            .pipelines
-            .cmd_draw_shadows(device, command_buffer, index, &batches);
-        let clear = [
-            vk::ClearValue {
-                color: vk::ClearColorValue {
-                    float32: [0.0, 0.0, 0.0, 1.0],
-                },
-            },
-            vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue {
-                    depth: 1.0,
-                    stencil: 0,
-                },
-            },
-            vk::ClearValue::default(),
-        ];
-        let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(target.render_pass)
-            .framebuffer(target.framebuffer)
-            .render_area(vk::Rect2D {
-                offset: vk::Offset2D { x: 0, y: 0 },
-                extent: target.extent,
-            })
-            .clear_values(&clear);
-        // SAFETY: recording into the slot's command buffer, begun by the ring; the render pass
-        // and framebuffer belong to the same target.
-        unsafe {
-            device.cmd_begin_render_pass(command_buffer, &begin, vk::SubpassContents::INLINE)
-        };
-        resources
-            .pipelines
-            .cmd_draw(device, command_buffer, index, target.extent, &batches);
-        // SAFETY: closes the render pass begun above.
-        unsafe { device.cmd_end_render_pass(command_buffer) };
+        let command_buffer = record_scene(
+            context,
+            &mut resources.ring,
+            index,
+            &mut resources.pipelines,
+            view,
+            SceneTarget::whole(target.render_pass(), target.framebuffer, target.extent),
+        )?;
         if let Some(overlay) = overlay {
             resources
                 .overlay
-                .cmd_draw(device, command_buffer, overlay)?;
+                .cmd_draw(&context.device, command_buffer, 0, overlay)?;
         }
-        target.cmd_copy_to(device, command_buffer, readback);
+        let readback =
+            resources
+                .ring
+                .slot(index)
+                .readback
+                .as_ref()
+                .ok_or(RenderError::Unsupported(
+                    "a headless frame without readback",
+                ))?;
+        target.cmd_copy_to(&context.device, command_buffer, readback);
         resources.ring.submit(context, index, frame)
     }
 }

@@ -4,6 +4,7 @@
 #![allow(unsafe_code)]
 
 pub mod context;
+pub mod draw;
 pub mod frame;
 pub mod headless;
 pub mod memory;
@@ -12,14 +13,17 @@ pub mod overlay;
 pub mod picture;
 pub mod pipelines;
 pub mod shadow;
+pub mod swapchain;
+pub mod window;
 
 use ash::vk;
 use glam::Vec3;
 
-pub use context::{ContextOptions, GpuContext, ValidationLog};
+pub use context::{ContextOptions, GpuContext, SurfaceSource, ValidationLog};
 pub use headless::HeadlessRenderer;
 pub use overlay::OverlayFrame;
 pub use picture::Picture;
+pub use window::{FrameOutcome, PixelRect, WindowRenderer};
 
 use crate::scene::SceneView;
 
@@ -60,6 +64,9 @@ pub enum RenderError {
     /// The egui renderer failed.
     #[error("egui layer: {0}")]
     Overlay(String),
+    /// The window system refused what the renderer needs from a window.
+    #[error("window: {0}")]
+    Window(String),
     /// An image size the renderer cannot make.
     #[error("cannot render an image of {0} x {1} pixels")]
     BadSize(u32, u32),

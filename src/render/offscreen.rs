@@ -179,58 +179,37 @@ pub fn scene_render_pass(
         .map_err(|result| RenderError::vulkan(result, "creating the scene render pass"))
 }
 
-/// Colour and depth images, render pass and framebuffer of an offscreen render.
-pub struct OffscreenTarget {
-    /// Size in pixels.
-    pub extent: vk::Extent2D,
-    /// Samples per pixel.
-    pub samples: vk::SampleCountFlags,
-    /// The scene render pass for this target.
-    pub render_pass: vk::RenderPass,
-    /// The framebuffer of the images below.
-    pub framebuffer: vk::Framebuffer,
-    // Held for the framebuffer, which refers to them.
-    _multisampled_color: Option<Image>,
-    _depth: Image,
-    output: Image,
-    gpu: GpuHandle,
+/// The scene pass's own images for one output size: the multisampled colour image (when
+/// multisampling) and the depth image. Their contents never outlive a frame.
+pub struct SceneAttachments {
+    /// The multisampled colour image, resolved into the output.
+    pub multisampled_color: Option<Image>,
+    /// The depth image.
+    pub depth: Image,
 }
 
-impl OffscreenTarget {
-    /// A target of `extent` pixels.
-    pub fn new(context: &GpuContext, extent: vk::Extent2D) -> Result<OffscreenTarget, RenderError> {
-        if extent.width == 0 || extent.height == 0 || extent.width > 16384 || extent.height > 16384
-        {
-            return Err(RenderError::BadSize(extent.width, extent.height));
-        }
-        let samples = choose_samples(context);
-        let depth_format = choose_depth_format(context)?;
-        let multisampled = samples != vk::SampleCountFlags::TYPE_1;
-        let color = |samples, usage| ImageDescription {
-            extent,
-            format: OFFSCREEN_COLOR_FORMAT,
-            usage,
-            samples,
-            mip_levels: 1,
-            aspect: vk::ImageAspectFlags::COLOR,
-        };
-        let output = Image::new(
-            context,
-            &color(
-                vk::SampleCountFlags::TYPE_1,
-                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
-            ),
-            "offscreen output",
-        )?;
-        let multisampled_color = if multisampled {
+impl SceneAttachments {
+    /// Attachments of `extent` for an output of `color_format` drawn with `samples`.
+    pub fn new(
+        context: &GpuContext,
+        extent: vk::Extent2D,
+        color_format: vk::Format,
+        samples: vk::SampleCountFlags,
+        depth_format: vk::Format,
+    ) -> Result<SceneAttachments, RenderError> {
+        let multisampled_color = if samples != vk::SampleCountFlags::TYPE_1 {
             Some(Image::new(
                 context,
-                &color(
-                    samples,
-                    vk::ImageUsageFlags::COLOR_ATTACHMENT
+                &ImageDescription {
+                    extent,
+                    format: color_format,
+                    usage: vk::ImageUsageFlags::COLOR_ATTACHMENT
                         | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
-                ),
-                "offscreen multisampled colour",
+                    samples,
+                    mip_levels: 1,
+                    aspect: vk::ImageAspectFlags::COLOR,
+                },
+                "multisampled colour",
             )?)
         } else {
             None
@@ -246,34 +225,120 @@ impl OffscreenTarget {
                 mip_levels: 1,
                 aspect: vk::ImageAspectFlags::DEPTH,
             },
-            "offscreen depth",
+            "depth",
         )?;
-        let render_pass = scene_render_pass(
+        Ok(SceneAttachments {
+            multisampled_color,
+            depth,
+        })
+    }
+
+    /// The framebuffer views, in the scene pass's attachment order, drawing into `output`.
+    pub fn views(&self, output: vk::ImageView) -> Vec<vk::ImageView> {
+        match &self.multisampled_color {
+            Some(color) => vec![color.view, self.depth.view, output],
+            None => vec![output, self.depth.view],
+        }
+    }
+}
+
+/// A render pass, destroyed on drop (pipelines made for it do not need it to live on).
+pub struct RenderPass {
+    /// The Vulkan handle.
+    pub raw: vk::RenderPass,
+    device: ash::Device,
+}
+
+impl RenderPass {
+    /// Takes ownership of `raw`, made on `context`'s device.
+    pub fn new(context: &GpuContext, raw: vk::RenderPass) -> RenderPass {
+        RenderPass {
+            raw,
+            device: context.device.clone(),
+        }
+    }
+}
+
+impl Drop for RenderPass {
+    fn drop(&mut self) {
+        // SAFETY: the owner drops the pass once no framebuffer or pending frame uses it.
+        unsafe { self.device.destroy_render_pass(self.raw, None) };
+    }
+}
+
+/// Colour and depth images, render pass and framebuffer of an offscreen render.
+pub struct OffscreenTarget {
+    /// Size in pixels.
+    pub extent: vk::Extent2D,
+    /// Samples per pixel.
+    pub samples: vk::SampleCountFlags,
+    /// The framebuffer of the images below.
+    pub framebuffer: vk::Framebuffer,
+    // Held for the framebuffer, which refers to them.
+    _attachments: SceneAttachments,
+    output: Image,
+    render_pass: RenderPass,
+    gpu: GpuHandle,
+}
+
+impl OffscreenTarget {
+    /// A target of `extent` pixels.
+    pub fn new(context: &GpuContext, extent: vk::Extent2D) -> Result<OffscreenTarget, RenderError> {
+        if extent.width == 0 || extent.height == 0 || extent.width > 16384 || extent.height > 16384
+        {
+            return Err(RenderError::BadSize(extent.width, extent.height));
+        }
+        let samples = choose_samples(context);
+        let depth_format = choose_depth_format(context)?;
+        let output = Image::new(
             context,
-            OFFSCREEN_COLOR_FORMAT,
-            depth_format,
-            samples,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            &ImageDescription {
+                extent,
+                format: OFFSCREEN_COLOR_FORMAT,
+                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+                samples: vk::SampleCountFlags::TYPE_1,
+                mip_levels: 1,
+                aspect: vk::ImageAspectFlags::COLOR,
+            },
+            "offscreen output",
         )?;
-        let views: Vec<vk::ImageView> = match &multisampled_color {
-            Some(color) => vec![color.view, depth.view, output.view],
-            None => vec![output.view, depth.view],
-        };
-        let framebuffer =
-            create_framebuffer(context, render_pass, &views, extent).inspect_err(|_| {
-                // SAFETY: the render pass is not used by anything yet.
-                unsafe { context.device.destroy_render_pass(render_pass, None) };
-            })?;
+        let attachments = SceneAttachments::new(
+            context,
+            extent,
+            OFFSCREEN_COLOR_FORMAT,
+            samples,
+            depth_format,
+        )?;
+        let render_pass = RenderPass::new(
+            context,
+            scene_render_pass(
+                context,
+                OFFSCREEN_COLOR_FORMAT,
+                depth_format,
+                samples,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            )?,
+        );
+        let framebuffer = create_framebuffer(
+            context,
+            render_pass.raw,
+            &attachments.views(output.view),
+            extent,
+        )?;
         Ok(OffscreenTarget {
             extent,
             samples,
-            render_pass,
             framebuffer,
-            _multisampled_color: multisampled_color,
-            _depth: depth,
+            _attachments: attachments,
             output,
+            render_pass,
             gpu: context.handle(),
         })
+    }
+
+    /// The scene render pass for this target.
+    pub fn render_pass(&self) -> vk::RenderPass {
+        self.render_pass.raw
     }
 
     /// The single-sampled image the frame ends in (for layers drawn after the scene).
@@ -348,10 +413,7 @@ impl OffscreenTarget {
 impl Drop for OffscreenTarget {
     fn drop(&mut self) {
         // SAFETY: the owner drops the target only once the GPU is done with it; the images
-        // the framebuffer refers to are dropped after it.
-        unsafe {
-            self.gpu.device.destroy_framebuffer(self.framebuffer, None);
-            self.gpu.device.destroy_render_pass(self.render_pass, None);
-        }
+        // and the pass the framebuffer refers to are dropped after it.
+        unsafe { self.gpu.device.destroy_framebuffer(self.framebuffer, None) };
     }
 }

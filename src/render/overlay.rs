@@ -45,6 +45,11 @@ impl OverlayFrame {
             textures_delta.append(std::mem::take(&mut output.textures_delta));
             output.textures_delta = textures_delta;
         }
+        Self::from_output(context, output)
+    }
+
+    /// Tessellates the output of a pass of `context`.
+    pub fn from_output(context: &egui::Context, mut output: egui::FullOutput) -> OverlayFrame {
         OverlayFrame {
             primitives: context
                 .tessellate(std::mem::take(&mut output.shapes), output.pixels_per_point),
@@ -65,34 +70,45 @@ fn egui_error(error: egui_ash_renderer::RendererError) -> RenderError {
     RenderError::Overlay(error.to_string())
 }
 
-/// The egui renderer and the render pass and framebuffer it draws into.
+/// The egui renderer, the render pass it draws in and a framebuffer for each image it can
+/// draw onto (one offscreen image, or every image of a swapchain).
 pub struct Overlay {
     renderer: egui_ash_renderer::Renderer<GpuAllocator>,
     render_pass: vk::RenderPass,
-    framebuffer: vk::Framebuffer,
+    framebuffers: Vec<vk::Framebuffer>,
     extent: vk::Extent2D,
     device: ash::Device,
 }
 
+/// The images an [`Overlay`] draws onto: views of sRGB colour images of one format and size.
+pub struct OverlayTargets<'a> {
+    /// One view per image.
+    pub views: &'a [vk::ImageView],
+    /// Their format.
+    pub format: vk::Format,
+    /// Their size.
+    pub extent: vk::Extent2D,
+    /// Their layout before the pass.
+    pub initial_layout: vk::ImageLayout,
+    /// Their layout after it.
+    pub final_layout: vk::ImageLayout,
+}
+
 impl Overlay {
-    /// An overlay drawing onto `target` (a view of an sRGB colour image of `format` and
-    /// `extent` that is in `layout` before and after the pass), with `frames_in_flight`.
+    /// An overlay drawing onto `targets`, with `frames_in_flight`.
     pub fn new(
         context: &GpuContext,
-        target: vk::ImageView,
-        format: vk::Format,
-        extent: vk::Extent2D,
-        layout: vk::ImageLayout,
+        targets: &OverlayTargets<'_>,
         frames_in_flight: usize,
     ) -> Result<Overlay, RenderError> {
         let device = &context.device;
         let attachment = [vk::AttachmentDescription::default()
-            .format(format)
+            .format(targets.format)
             .samples(vk::SampleCountFlags::TYPE_1)
             .load_op(vk::AttachmentLoadOp::LOAD)
             .store_op(vk::AttachmentStoreOp::STORE)
-            .initial_layout(layout)
-            .final_layout(layout)];
+            .initial_layout(targets.initial_layout)
+            .final_layout(targets.final_layout)];
         let color_reference = [vk::AttachmentReference {
             attachment: 0,
             layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
@@ -122,14 +138,6 @@ impl Overlay {
         // SAFETY: a valid device; the infos outlive the call.
         let render_pass = unsafe { device.create_render_pass(&pass_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating the overlay pass"))?;
-        let framebuffer = match create_framebuffer(context, render_pass, &[target], extent) {
-            Ok(framebuffer) => framebuffer,
-            Err(error) => {
-                // SAFETY: the render pass is unused.
-                unsafe { device.destroy_render_pass(render_pass, None) };
-                return Err(error);
-            }
-        };
         let renderer = egui_ash_renderer::Renderer::with_gpu_allocator(
             context.shared_allocator(),
             device.clone(),
@@ -142,22 +150,47 @@ impl Overlay {
                 srgb_framebuffer: true,
             },
         );
-        match renderer {
-            Ok(renderer) => Ok(Overlay {
-                renderer,
-                render_pass,
-                framebuffer,
-                extent,
-                device: device.clone(),
-            }),
+        let renderer = match renderer {
+            Ok(renderer) => renderer,
             Err(error) => {
-                // SAFETY: both objects are unused.
-                unsafe {
-                    device.destroy_framebuffer(framebuffer, None);
-                    device.destroy_render_pass(render_pass, None);
-                }
-                Err(egui_error(error))
+                // SAFETY: the render pass is unused.
+                unsafe { device.destroy_render_pass(render_pass, None) };
+                return Err(egui_error(error));
             }
+        };
+        let mut overlay = Overlay {
+            renderer,
+            render_pass,
+            framebuffers: Vec::new(),
+            extent: targets.extent,
+            device: device.clone(),
+        };
+        // On failure the overlay drops and destroys what it made.
+        overlay.set_targets(context, targets.views, targets.extent)?;
+        Ok(overlay)
+    }
+
+    /// Draws onto `views` of `extent` from now on (same format and layouts as before), as
+    /// after a swapchain was recreated. No frame in flight may use the old framebuffers.
+    pub fn set_targets(
+        &mut self,
+        context: &GpuContext,
+        views: &[vk::ImageView],
+        extent: vk::Extent2D,
+    ) -> Result<(), RenderError> {
+        self.destroy_framebuffers();
+        for view in views {
+            let framebuffer = create_framebuffer(context, self.render_pass, &[*view], extent)?;
+            self.framebuffers.push(framebuffer);
+        }
+        self.extent = extent;
+        Ok(())
+    }
+
+    fn destroy_framebuffers(&mut self) {
+        for framebuffer in self.framebuffers.drain(..) {
+            // SAFETY: the caller guarantees no pending command buffer uses the framebuffers.
+            unsafe { self.device.destroy_framebuffer(framebuffer, None) };
         }
     }
 
@@ -177,16 +210,23 @@ impl Overlay {
         Ok(())
     }
 
-    /// Records the overlay pass drawing `frame` (after the scene pass).
+    /// Records the overlay pass drawing `frame` onto target `target` (after the scene pass).
     pub fn cmd_draw(
         &mut self,
         device: &ash::Device,
         command_buffer: vk::CommandBuffer,
+        target: usize,
         frame: &OverlayFrame,
     ) -> Result<(), RenderError> {
+        let framebuffer = *self
+            .framebuffers
+            .get(target)
+            .ok_or(RenderError::Unsupported(
+                "an overlay target that does not exist",
+            ))?;
         let begin = vk::RenderPassBeginInfo::default()
             .render_pass(self.render_pass)
-            .framebuffer(self.framebuffer)
+            .framebuffer(framebuffer)
             .render_area(vk::Rect2D {
                 offset: vk::Offset2D { x: 0, y: 0 },
                 extent: self.extent,
@@ -212,8 +252,14 @@ impl Overlay {
     /// Frees the textures egui no longer needs; call once the frame has finished.
     pub fn free_textures(&mut self, frame: &mut OverlayFrame) -> Result<(), RenderError> {
         frame.textures_delta.set.clear();
-        for id in frame.textures_delta.free.drain() {
-            self.renderer.free_texture(id).map_err(egui_error)?;
+        let ids: Vec<egui::TextureId> = frame.textures_delta.free.drain().collect();
+        self.free_texture_ids(&ids)
+    }
+
+    /// Frees textures by id; call once no frame in flight draws them.
+    pub fn free_texture_ids(&mut self, ids: &[egui::TextureId]) -> Result<(), RenderError> {
+        for id in ids {
+            self.renderer.free_texture(*id).map_err(egui_error)?;
         }
         Ok(())
     }
@@ -221,12 +267,10 @@ impl Overlay {
 
 impl Drop for Overlay {
     fn drop(&mut self) {
+        self.destroy_framebuffers();
         // SAFETY: the owner drops the overlay only once no pending command buffer uses it;
         // pipelines made for a render pass do not need it to live on, and egui's renderer is
         // dropped after this.
-        unsafe {
-            self.device.destroy_framebuffer(self.framebuffer, None);
-            self.device.destroy_render_pass(self.render_pass, None);
-        }
+        unsafe { self.device.destroy_render_pass(self.render_pass, None) };
     }
 }

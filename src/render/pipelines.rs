@@ -748,19 +748,16 @@ impl ScenePipelines {
         };
     }
 
-    fn cmd_viewport(device: &ash::Device, command_buffer: vk::CommandBuffer, extent: vk::Extent2D) {
+    fn cmd_viewport(device: &ash::Device, command_buffer: vk::CommandBuffer, area: vk::Rect2D) {
         let viewport = vk::Viewport {
-            x: 0.0,
-            y: 0.0,
-            width: extent.width as f32,
-            height: extent.height as f32,
+            x: area.offset.x as f32,
+            y: area.offset.y as f32,
+            width: area.extent.width as f32,
+            height: area.extent.height as f32,
             min_depth: 0.0,
             max_depth: 1.0,
         };
-        let scissor = vk::Rect2D {
-            offset: vk::Offset2D { x: 0, y: 0 },
-            extent,
-        };
+        let scissor = area;
         // SAFETY: recording into a command buffer in the recording state.
         unsafe {
             device.cmd_set_viewport(command_buffer, 0, &[viewport]);
@@ -817,9 +814,12 @@ impl ScenePipelines {
         Self::cmd_viewport(
             device,
             command_buffer,
-            vk::Extent2D {
-                width: SHADOW_MAP_SIZE,
-                height: SHADOW_MAP_SIZE,
+            vk::Rect2D {
+                offset: vk::Offset2D { x: 0, y: 0 },
+                extent: vk::Extent2D {
+                    width: SHADOW_MAP_SIZE,
+                    height: SHADOW_MAP_SIZE,
+                },
             },
         );
         self.cmd_bind_frame(device, command_buffer, slot);
@@ -828,16 +828,17 @@ impl ScenePipelines {
         unsafe { device.cmd_end_render_pass(command_buffer) };
     }
 
-    /// Records the sky, the floor and the instance batches, inside the scene render pass.
+    /// Records the sky, the floor and the instance batches into `viewport`, inside the scene
+    /// render pass.
     pub fn cmd_draw(
         &self,
         device: &ash::Device,
         command_buffer: vk::CommandBuffer,
         slot: usize,
-        extent: vk::Extent2D,
+        viewport: vk::Rect2D,
         batches: &[InstanceBatch<'_>],
     ) {
-        Self::cmd_viewport(device, command_buffer, extent);
+        Self::cmd_viewport(device, command_buffer, viewport);
         self.cmd_bind_frame(device, command_buffer, slot);
         // SAFETY: recording inside the scene render pass these pipelines were built for.
         unsafe {

@@ -5,7 +5,7 @@ use glam::{Mat4, Vec3, Vec4};
 
 use crate::motion::{JointId, Pose, Skeleton};
 use crate::scene::bounds::Bounds;
-use crate::scene::camera::OrbitCamera;
+use crate::scene::camera::{MAX_FAR_OVER_NEAR, OrbitCamera};
 use crate::scene::limbs::{LimbInstance, LimbStyle, limb_instances_coloured};
 
 /// Towards the sun: high, from the front left, so shadows fall back and to the right.
@@ -180,6 +180,23 @@ const JOINT_DIAMETER_FRACTION: f32 = 0.03;
 const AXIS_LENGTH_FRACTION: f32 = 0.07;
 const AXIS_THICKNESS_FRACTION: f32 = 0.005;
 
+/// Depth (along the view direction) of the nearest floor point in view: where the ray along
+/// the bottom edge of the field of view meets the floor at `floor_height`. `None` when the
+/// camera is not above the floor or that ray does not go down.
+fn nearest_floor_depth(camera: &OrbitCamera, floor_height: f32) -> Option<f32> {
+    let eye = camera.eye();
+    let height = eye.y - floor_height;
+    let half_fov = (camera.vertical_fov_degrees.clamp(1.0, 179.0) * 0.5).to_radians();
+    let forward = (camera.target - eye).normalize_or_zero();
+    let below_horizon = (-forward.y).clamp(-1.0, 1.0).asin() + half_fov;
+    if height <= 0.0 || below_horizon <= 0.0 || !height.is_finite() {
+        return None;
+    }
+    let along_ray = height / below_horizon.min(std::f32::consts::FRAC_PI_2).sin();
+    let depth = along_ray * half_fov.cos();
+    (depth.is_finite() && depth > 0.0).then_some(depth)
+}
+
 /// The limb boxes and joint spheres of one character.
 fn character_geometry(
     character: &Character<'_>,
@@ -301,8 +318,12 @@ impl SceneView {
             .max(f32::MIN_POSITIVE);
         let floor = FloorPlacement::under(bounds, tallest, camera);
         let (near, far) = camera.near_far(bounds);
-        // The floor reaches further than the characters; keep it inside the far plane.
-        let far = far.max(floor.fade_distance * 1.05).min(near * 10_000.0);
+        // The floor reaches nearer and further than the characters: keep what is in view of
+        // it inside the near and far planes.
+        let near = nearest_floor_depth(camera, floor.height)
+            .map_or(near, |floor_depth| near.min(floor_depth * 0.9));
+        let far = far.max(floor.fade_distance * 1.05);
+        let near = near.max(far / MAX_FAR_OVER_NEAR);
         let mut limbs = Vec::new();
         let mut spheres = Vec::new();
         let mut casters = Bounds::empty();

@@ -1,0 +1,464 @@
+//! The window's event loop: winit events go to egui, each frame advances the clock, runs the
+//! interface, applies the commands it sent, and draws the scene with the interface on top.
+//! A lost GPU device is rebuilt; settings are saved when the window closes.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::Context as _;
+use winit::application::ApplicationHandler;
+use winit::event::WindowEvent;
+use winit::event_loop::{ActiveEventLoop, ControlFlow};
+use winit::window::{Window, WindowId};
+
+use crate::render::{
+    ContextOptions, FrameOutcome, OverlayFrame, PixelRect, RenderError, SurfaceSource,
+    ValidationLog, WindowRenderer,
+};
+use crate::session::{NewCharacter, Session};
+use crate::viewer::ViewerOptions;
+use crate::viewer::loading::{LoadJob, LoadOutcome};
+use crate::viewer::panels::{Action, FrameInfo, Interface};
+use crate::viewer::settings::Settings;
+
+/// How long to wait before trying again to start a renderer after the device was lost.
+const RENDERER_RETRY: Duration = Duration::from_secs(1);
+/// How often the window wakes to show loading progress.
+const LOADING_POLL: Duration = Duration::from_millis(50);
+
+/// The running viewer.
+pub struct App {
+    options: ViewerOptions,
+    settings: Settings,
+    settings_path: Option<PathBuf>,
+    window: Option<Arc<Window>>,
+    renderer: Option<WindowRenderer>,
+    renderer_retry_at: Option<Instant>,
+    validation_logs: Vec<ValidationLog>,
+    egui_context: egui::Context,
+    egui_state: Option<egui_winit::State>,
+    session: Session,
+    interface: Interface,
+    loading: Option<LoadJob>,
+    last_frame: Option<Instant>,
+    render_fps: f32,
+    next_repaint: Option<Instant>,
+    was_animating: bool,
+    stopping: bool,
+    title: String,
+    /// Why the program stopped, when it stopped on an error.
+    pub fatal: Option<anyhow::Error>,
+}
+
+impl App {
+    /// A viewer for `options`, with the settings from `settings_path`.
+    pub fn new(options: ViewerOptions, settings_path: Option<PathBuf>) -> App {
+        let settings = settings_path
+            .as_deref()
+            .map(Settings::load)
+            .unwrap_or_default();
+        let initial = if options.files.is_empty() {
+            vec![NewCharacter {
+                name: "demo".to_owned(),
+                path: None,
+                clip: crate::motion::demo::demo_clip(),
+                warnings: Vec::new(),
+            }]
+        } else {
+            Vec::new()
+        };
+        let [width, height] = settings.window_size;
+        let session = Session::new(initial, width / height.max(1.0));
+        let initial_directory = settings
+            .recent_files
+            .first()
+            .and_then(|file| file.parent().map(PathBuf::from));
+        let interface = Interface::new(initial_directory, settings.show_characters_panel);
+        let loading =
+            (!options.files.is_empty()).then(|| LoadJob::start(options.files.clone(), true));
+        let egui_context = egui::Context::default();
+        App {
+            options,
+            settings,
+            settings_path,
+            window: None,
+            renderer: None,
+            renderer_retry_at: None,
+            validation_logs: Vec::new(),
+            egui_context,
+            egui_state: None,
+            session,
+            interface,
+            loading,
+            last_frame: None,
+            render_fps: 0.0,
+            next_repaint: None,
+            was_animating: false,
+            stopping: false,
+            title: String::new(),
+            fatal: None,
+        }
+    }
+
+    /// Every validation message the renderers reported (their logs outlive them).
+    pub fn validation_messages(&self) -> Vec<String> {
+        self.validation_logs
+            .iter()
+            .flat_map(ValidationLog::messages)
+            .collect()
+    }
+
+    fn context_options(&self) -> ContextOptions {
+        ContextOptions {
+            validation: self.options.validation,
+            preferred_device: self.options.preferred_device.clone(),
+        }
+    }
+
+    fn start_renderer(&mut self) -> Result<(), RenderError> {
+        let Some(window) = &self.window else {
+            return Ok(());
+        };
+        let size = window.inner_size();
+        let surface_source: Arc<dyn SurfaceSource> = window.clone();
+        let renderer = WindowRenderer::new(
+            &self.context_options(),
+            surface_source,
+            size.width,
+            size.height,
+        )?;
+        self.validation_logs.push(renderer.validation_log());
+        self.renderer = Some(renderer);
+        Ok(())
+    }
+
+    fn stop(&mut self, event_loop: &ActiveEventLoop, error: Option<anyhow::Error>) {
+        if self.fatal.is_none() {
+            self.fatal = error;
+        }
+        self.save_settings();
+        // The renderer goes before the window it draws into, and no frame follows.
+        self.renderer = None;
+        self.stopping = true;
+        event_loop.exit();
+    }
+
+    fn save_settings(&mut self) {
+        self.settings.show_characters_panel = self.interface.show_characters_panel;
+        if let Some(path) = &self.settings_path
+            && let Err(error) = self.settings.save(path)
+        {
+            eprintln!(
+                "{}: warning: cannot save the settings: {error}",
+                path.display()
+            );
+        }
+    }
+
+    fn poll_loading(&mut self) {
+        let Some(job) = &self.loading else {
+            return;
+        };
+        let Some(outcome) = job.poll() else {
+            return;
+        };
+        let replace = job.replace;
+        let paths = job.paths.clone();
+        self.loading = None;
+        match outcome {
+            LoadOutcome::Loaded(characters) => {
+                for path in &paths {
+                    self.settings.remember(path);
+                }
+                for character in &characters {
+                    for warning in &character.warnings {
+                        eprintln!("{warning}");
+                    }
+                }
+                self.session.apply(crate::session::Command::AddCharacters {
+                    replace,
+                    characters,
+                });
+                self.save_settings();
+            }
+            LoadOutcome::Failed(message) => {
+                eprintln!("{message}");
+                self.interface.error = Some(message);
+            }
+            LoadOutcome::Cancelled => {}
+        }
+    }
+
+    fn carry_out(&mut self, action: Action) {
+        match action {
+            Action::Load { paths, replace } => {
+                if let Some(job) = self.loading.take() {
+                    job.cancel();
+                }
+                if !paths.is_empty() {
+                    self.loading = Some(LoadJob::start(paths, replace));
+                }
+            }
+            Action::CancelLoading => {
+                if let Some(job) = self.loading.take() {
+                    job.cancel();
+                }
+            }
+        }
+    }
+
+    fn update_title(&mut self, window: &Window) {
+        let names: Vec<&str> = self
+            .session
+            .characters
+            .iter()
+            .map(|character| character.name.as_str())
+            .collect();
+        let title = if names.is_empty() {
+            "bvh-studio".to_owned()
+        } else {
+            format!("bvh-studio — {}", names.join(", "))
+        };
+        if title != self.title {
+            window.set_title(&title);
+            self.title = title;
+        }
+    }
+
+    /// One frame: clock, interface, commands, scene, drawing.
+    fn frame(&mut self, event_loop: &ActiveEventLoop) {
+        let Some(window) = self.window.clone() else {
+            return;
+        };
+        if self.stopping {
+            return;
+        }
+        let now = Instant::now();
+        let elapsed = self
+            .last_frame
+            .map_or(Duration::ZERO, |last| now.duration_since(last));
+        self.last_frame = Some(now);
+        // The rate of continuous drawing; a frame after an idle wait says nothing about it.
+        if elapsed > Duration::ZERO && self.next_repaint.is_none() && self.was_animating {
+            let fps = 1.0 / elapsed.as_secs_f32();
+            self.render_fps = if self.render_fps == 0.0 {
+                fps
+            } else {
+                self.render_fps * 0.9 + fps * 0.1
+            };
+        }
+        // Real time: a slow frame skips data frames rather than slowing playback.
+        self.session.advance(elapsed.as_secs_f64());
+        self.poll_loading();
+        if self.renderer.is_none() && self.renderer_retry_at.is_none_or(|at| now >= at) {
+            if let Err(error) = self.start_renderer() {
+                eprintln!("error: cannot start the renderer again: {error}");
+                self.renderer_retry_at = Some(now + RENDERER_RETRY);
+            } else {
+                self.renderer_retry_at = None;
+            }
+        }
+        let Some(mut egui_state) = self.egui_state.take() else {
+            return;
+        };
+        let input = egui_state.take_egui_input(&window);
+        let info = FrameInfo {
+            render_fps: self.render_fps,
+            loading: self.loading.as_ref().map(|job| {
+                let names: Vec<String> = job
+                    .paths
+                    .iter()
+                    .map(|path| path.display().to_string())
+                    .collect();
+                (job.fraction(), names.join("\n"))
+            }),
+            device_name: self
+                .renderer
+                .as_ref()
+                .map(|renderer| renderer.device_name().to_owned())
+                .unwrap_or_default(),
+        };
+        let mut commands = Vec::new();
+        let mut actions = Vec::new();
+        let mut viewport_points = egui::Rect::NOTHING;
+        let interface = &mut self.interface;
+        let session = &self.session;
+        let recent_files = &self.settings.recent_files;
+        let mut output = self.egui_context.run_ui(input, |ui| {
+            viewport_points = interface.show(
+                ui,
+                session,
+                &info,
+                recent_files,
+                &mut commands,
+                &mut actions,
+            );
+        });
+        for command in commands {
+            self.session.apply(command);
+        }
+        for action in actions {
+            self.carry_out(action);
+        }
+        egui_state.handle_platform_output(&window, std::mem::take(&mut output.platform_output));
+        self.egui_state = Some(egui_state);
+        let repaint_delay = output
+            .viewport_output
+            .get(&egui::ViewportId::ROOT)
+            .map_or(Duration::MAX, |viewport| viewport.repaint_delay);
+        self.update_title(&window);
+
+        self.session.update_poses();
+        let pixels_per_point = output.pixels_per_point;
+        let viewport = PixelRect {
+            x: (viewport_points.left() * pixels_per_point).round().max(0.0) as u32,
+            y: (viewport_points.top() * pixels_per_point).round().max(0.0) as u32,
+            width: (viewport_points.width() * pixels_per_point)
+                .round()
+                .max(1.0) as u32,
+            height: (viewport_points.height() * pixels_per_point)
+                .round()
+                .max(1.0) as u32,
+        };
+        let aspect = viewport.width as f32 / viewport.height as f32;
+        let view = self.session.scene_view(aspect);
+        let mut overlay = OverlayFrame::from_output(&self.egui_context, output);
+        if let Some(renderer) = self.renderer.as_mut() {
+            match renderer.render(&view, viewport, &mut overlay) {
+                Ok(FrameOutcome::Presented | FrameOutcome::Skipped) => {}
+                Err(RenderError::DeviceLost) => {
+                    eprintln!("warning: the GPU device was lost; starting the renderer again");
+                    self.renderer = None;
+                    // egui must upload its font texture again to the new device.
+                    self.egui_context = egui::Context::default();
+                    self.egui_state = Some(new_egui_state(&self.egui_context, &window));
+                }
+                Err(error) => {
+                    self.stop(
+                        event_loop,
+                        Some(anyhow::Error::new(error).context("drawing")),
+                    );
+                    return;
+                }
+            }
+        }
+
+        let animating = self.session.clock.is_playing() || self.interface.held_keys.any();
+        self.was_animating = animating;
+        self.next_repaint = if animating || self.renderer.is_none() {
+            window.request_redraw();
+            None
+        } else if self.loading.is_some() {
+            Some(now + LOADING_POLL)
+        } else if repaint_delay == Duration::ZERO {
+            window.request_redraw();
+            None
+        } else {
+            now.checked_add(repaint_delay)
+        };
+    }
+}
+
+fn new_egui_state(context: &egui::Context, window: &Window) -> egui_winit::State {
+    // Panels and windows change at once: no animation (and still pictures for tests).
+    context.all_styles_mut(|style| style.animation_time = 0.0);
+    egui_winit::State::new(
+        context.clone(),
+        egui::ViewportId::ROOT,
+        window,
+        Some(window.scale_factor() as f32),
+        window.theme(),
+        None,
+    )
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.window.is_some() {
+            return;
+        }
+        let [width, height] = self.settings.window_size;
+        let attributes = Window::default_attributes()
+            .with_title("bvh-studio")
+            .with_inner_size(winit::dpi::LogicalSize::new(width, height))
+            .with_min_inner_size(winit::dpi::LogicalSize::new(320.0, 240.0));
+        let window = match event_loop
+            .create_window(attributes)
+            .context("cannot open the window")
+        {
+            Ok(window) => Arc::new(window),
+            Err(error) => {
+                self.stop(event_loop, Some(error));
+                return;
+            }
+        };
+        self.egui_state = Some(new_egui_state(&self.egui_context, &window));
+        self.window = Some(window.clone());
+        if let Err(error) = self.start_renderer() {
+            self.stop(
+                event_loop,
+                Some(anyhow::Error::new(error).context("cannot start the renderer")),
+            );
+            return;
+        }
+        window.request_redraw();
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let Some(window) = self.window.clone() else {
+            return;
+        };
+        // egui asks for a repaint after every redraw: drawing is decided in `frame` instead.
+        if !matches!(event, WindowEvent::RedrawRequested)
+            && let Some(egui_state) = self.egui_state.as_mut()
+        {
+            let response = egui_state.on_window_event(&window, &event);
+            if response.repaint {
+                window.request_redraw();
+            }
+        }
+        match event {
+            WindowEvent::CloseRequested => self.stop(event_loop, None),
+            WindowEvent::Resized(size) => {
+                if let Some(renderer) = self.renderer.as_mut() {
+                    renderer.resize(size.width, size.height);
+                }
+                let logical = size.to_logical::<f32>(window.scale_factor());
+                if size.width > 0 && size.height > 0 {
+                    self.settings.window_size = [logical.width, logical.height];
+                }
+                window.request_redraw();
+            }
+            WindowEvent::Focused(false) => self.interface.held_keys.release_all(),
+            WindowEvent::RedrawRequested => self.frame(event_loop),
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        event_loop.set_control_flow(match self.next_repaint {
+            Some(at) => ControlFlow::WaitUntil(at),
+            None => ControlFlow::Wait,
+        });
+        if let (Some(at), Some(window)) = (self.next_repaint, &self.window)
+            && Instant::now() >= at
+        {
+            self.next_repaint = None;
+            window.request_redraw();
+        }
+    }
+
+    fn new_events(&mut self, _event_loop: &ActiveEventLoop, cause: winit::event::StartCause) {
+        if let winit::event::StartCause::ResumeTimeReached { .. } = cause
+            && let Some(window) = &self.window
+        {
+            self.next_repaint = None;
+            window.request_redraw();
+        }
+    }
+
+    fn exiting(&mut self, _event_loop: &ActiveEventLoop) {
+        self.renderer = None;
+    }
+}

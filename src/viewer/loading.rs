@@ -1,0 +1,214 @@
+//! Opening files off the interface thread: a job reads each file in chunks (reporting the
+//! bytes read so far), parses it, and hands back characters or the first error. The window
+//! keeps drawing meanwhile, shows a progress bar, and can cancel the job.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc;
+
+use crate::bvh::{ReadFileError, read_bvh};
+use crate::session::NewCharacter;
+
+/// Bytes read between progress updates and cancellation checks.
+const CHUNK_BYTES: usize = 4 << 20;
+
+/// What a finished job produced.
+#[derive(Debug)]
+pub enum LoadOutcome {
+    /// Every file loaded.
+    Loaded(Vec<NewCharacter>),
+    /// A file could not be loaded; the message reads `FILE:LINE:COL: error: ...`.
+    Failed(String),
+    /// The job was cancelled.
+    Cancelled,
+}
+
+/// A job loading files in the background.
+pub struct LoadJob {
+    /// Replace the characters on stage (Open) rather than adding to them (Add).
+    pub replace: bool,
+    /// The files, in order.
+    pub paths: Vec<PathBuf>,
+    bytes_read: Arc<AtomicU64>,
+    total_bytes: u64,
+    cancel: Arc<AtomicBool>,
+    outcome: mpsc::Receiver<LoadOutcome>,
+}
+
+impl LoadJob {
+    /// Starts loading `paths`.
+    pub fn start(paths: Vec<PathBuf>, replace: bool) -> LoadJob {
+        let total_bytes = paths
+            .iter()
+            .filter_map(|path| std::fs::metadata(path).ok())
+            .map(|metadata| metadata.len())
+            .sum();
+        let bytes_read = Arc::new(AtomicU64::new(0));
+        let cancel = Arc::new(AtomicBool::new(false));
+        let (sender, outcome) = mpsc::channel();
+        let job_paths = paths.clone();
+        let job_bytes = Arc::clone(&bytes_read);
+        let job_cancel = Arc::clone(&cancel);
+        std::thread::spawn(move || {
+            let result = load_all(&job_paths, &job_bytes, &job_cancel);
+            // The window may have gone; nobody is waiting then.
+            let _ = sender.send(result);
+        });
+        LoadJob {
+            replace,
+            paths,
+            bytes_read,
+            total_bytes,
+            cancel,
+            outcome,
+        }
+    }
+
+    /// Fraction of the bytes read so far (parsing follows reading).
+    pub fn fraction(&self) -> f32 {
+        if self.total_bytes == 0 {
+            return 0.0;
+        }
+        (self.bytes_read.load(Ordering::Relaxed) as f64 / self.total_bytes as f64).min(1.0) as f32
+    }
+
+    /// Asks the job to stop; [`LoadJob::poll`] then reports [`LoadOutcome::Cancelled`].
+    pub fn cancel(&self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+
+    /// The outcome once the job has finished.
+    pub fn poll(&self) -> Option<LoadOutcome> {
+        match self.outcome.try_recv() {
+            Ok(_) if self.cancel.load(Ordering::Relaxed) => Some(LoadOutcome::Cancelled),
+            Ok(outcome) => Some(outcome),
+            Err(mpsc::TryRecvError::Empty) => None,
+            Err(mpsc::TryRecvError::Disconnected) => Some(LoadOutcome::Failed(
+                "error: the loading thread stopped unexpectedly".to_owned(),
+            )),
+        }
+    }
+
+    /// Waits for the outcome (for tests and the command line).
+    pub fn wait(self) -> LoadOutcome {
+        let cancelled = Arc::clone(&self.cancel);
+        match self.outcome.recv() {
+            Ok(_) if cancelled.load(Ordering::Relaxed) => LoadOutcome::Cancelled,
+            Ok(outcome) => outcome,
+            Err(_) => LoadOutcome::Failed("error: the loading thread stopped".to_owned()),
+        }
+    }
+}
+
+fn load_all(paths: &[PathBuf], bytes_read: &AtomicU64, cancel: &AtomicBool) -> LoadOutcome {
+    let mut characters = Vec::new();
+    for path in paths {
+        match load_one(path, bytes_read, cancel) {
+            Ok(Some(character)) => characters.push(character),
+            Ok(None) => return LoadOutcome::Cancelled,
+            Err(error) => return LoadOutcome::Failed(error.to_string()),
+        }
+    }
+    LoadOutcome::Loaded(characters)
+}
+
+fn load_one(
+    path: &Path,
+    bytes_read: &AtomicU64,
+    cancel: &AtomicBool,
+) -> Result<Option<NewCharacter>, ReadFileError> {
+    let io_error = |source| ReadFileError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let mut file = std::fs::File::open(path).map_err(io_error)?;
+    let mut bytes = Vec::new();
+    if let Ok(metadata) = file.metadata() {
+        bytes.reserve_exact(metadata.len() as usize);
+    }
+    let mut chunk = vec![0u8; CHUNK_BYTES];
+    loop {
+        if cancel.load(Ordering::Relaxed) {
+            return Ok(None);
+        }
+        let count = file.read(&mut chunk).map_err(io_error)?;
+        if count == 0 {
+            break;
+        }
+        bytes.extend_from_slice(&chunk[..count]);
+        bytes_read.fetch_add(count as u64, Ordering::Relaxed);
+    }
+    let loaded = read_bvh(bytes).map_err(|error| ReadFileError::Bvh {
+        path: path.to_owned(),
+        error,
+    })?;
+    let name = path
+        .file_name()
+        .map(|name| name.to_string_lossy().into_owned())
+        .unwrap_or_else(|| path.display().to_string());
+    Ok(Some(NewCharacter {
+        name,
+        path: Some(path.to_owned()),
+        warnings: loaded
+            .warnings
+            .iter()
+            .map(|warning| format!("{}:{warning}", path.display()))
+            .collect(),
+        clip: loaded.clip,
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fixture(name: &str) -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data")
+            .join(name)
+    }
+
+    #[test]
+    fn a_job_loads_files_in_order() {
+        let paths = vec![fixture("channel_orders.bvh"), fixture("z_up_figure.bvh")];
+        let job = LoadJob::start(paths, false);
+        match job.wait() {
+            LoadOutcome::Loaded(characters) => {
+                assert_eq!(characters.len(), 2);
+                assert_eq!(characters[0].name, "channel_orders.bvh");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_bad_file_fails_with_file_line_and_column() {
+        let folder = tempfile::tempdir().expect("temp");
+        let bad = folder.path().join("bad.bvh");
+        std::fs::write(&bad, "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 zero 0\n").expect("written");
+        let job = LoadJob::start(vec![fixture("channel_orders.bvh"), bad.clone()], true);
+        match job.wait() {
+            LoadOutcome::Failed(message) => {
+                assert!(
+                    message.starts_with(&format!("{}:4:", bad.display())),
+                    "{message}"
+                );
+                assert!(message.contains("error"), "{message}");
+            }
+            other => panic!("{other:?}"),
+        }
+        let missing = LoadJob::start(vec![folder.path().join("missing.bvh")], true);
+        assert!(
+            matches!(missing.wait(), LoadOutcome::Failed(message) if message.contains("cannot read"))
+        );
+    }
+
+    #[test]
+    fn a_cancelled_job_reports_cancelled() {
+        let job = LoadJob::start(vec![fixture("channel_orders.bvh")], true);
+        job.cancel();
+        assert!(matches!(job.wait(), LoadOutcome::Cancelled));
+    }
+}

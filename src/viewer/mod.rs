@@ -1,0 +1,51 @@
+//! The viewer window: winit for the window and its events, egui for the interface, the
+//! renderer for the scene. The interface reads the [`crate::session::Session`] and sends it
+//! commands; nothing here changes the session any other way.
+
+mod app;
+pub mod input;
+pub mod loading;
+pub mod panels;
+pub mod settings;
+pub mod timeline;
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+
+/// How to start the viewer.
+#[derive(Clone, Debug, Default)]
+pub struct ViewerOptions {
+    /// Files to open as characters; none shows the demo clip.
+    pub files: Vec<PathBuf>,
+    /// Turn on the Vulkan validation layer (debug builds do by default).
+    pub validation: bool,
+    /// Pick the first device whose name contains this text.
+    pub preferred_device: Option<String>,
+}
+
+/// Opens the window and runs until it is closed.
+pub fn run(options: ViewerOptions) -> anyhow::Result<()> {
+    let event_loop = winit::event_loop::EventLoop::new().context(
+        "cannot open a window: no display was found (is DISPLAY or WAYLAND_DISPLAY set?)",
+    )?;
+    let validation = options.validation;
+    let mut app = app::App::new(options, settings::Settings::default_path());
+    event_loop
+        .run_app(&mut app)
+        .context("the window's event loop failed")?;
+    let messages = app.validation_messages();
+    if let Some(error) = app.fatal.take() {
+        return Err(error);
+    }
+    if validation && !messages.is_empty() {
+        for message in &messages {
+            eprintln!("validation: {message}");
+        }
+        anyhow::bail!(
+            "the Vulkan validation layer reported {} problems",
+            messages.len()
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,708 @@
+//! The viewer's egui interface: a top bar (files, view options), the characters panel, the
+//! transport bar with the timeline and a status line, and the windows for errors, warnings,
+//! loading and the file dialog. It reads the session and only emits commands and actions.
+
+use std::path::PathBuf;
+
+use egui::{Align, Layout, RichText, Sense, Ui};
+use egui_file_dialog::FileDialog;
+
+use crate::motion::JointId;
+use crate::scene::{FigureStyle, UpAxis};
+use crate::session::{Command, Session};
+use crate::viewer::input::{self, CameraKey, HeldKeys};
+use crate::viewer::timeline;
+
+/// What the interface asks of the application (things outside the session).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Action {
+    /// Load files in the background: replacing the scene (Open) or adding to it (Add).
+    Load {
+        /// The files.
+        paths: Vec<PathBuf>,
+        /// Open rather than Add.
+        replace: bool,
+    },
+    /// Stop the loading job.
+    CancelLoading,
+}
+
+/// Figures about the running program that the status line and windows show.
+#[derive(Clone, Debug, Default)]
+pub struct FrameInfo {
+    /// Frames drawn per second, recently.
+    pub render_fps: f32,
+    /// The loading job: fraction read and the files' names.
+    pub loading: Option<(f32, String)>,
+    /// The device drawing the window.
+    pub device_name: String,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum DialogPurpose {
+    Open,
+    Add,
+}
+
+/// The interface's own state (what is open, what is held), not the session's.
+pub struct Interface {
+    dialog: FileDialog,
+    dialog_purpose: DialogPurpose,
+    /// An error to show until dismissed.
+    pub error: Option<String>,
+    warnings_of: Option<usize>,
+    show_controls: bool,
+    /// Whether the characters panel is open.
+    pub show_characters_panel: bool,
+    /// Arrow keys held now.
+    pub held_keys: HeldKeys,
+}
+
+/// The controls, for the help window (and the README's table).
+pub const CONTROLS: [(&str, &str); 16] = [
+    ("Space", "play / pause"),
+    ("Up / Down", "zoom in / out"),
+    (
+        "Right / Left",
+        "orbit the camera left / right about the y axis",
+    ),
+    ("[ / ]", "slower / faster (0.1x to 4x)"),
+    (", / .", "one frame back / forward"),
+    ("Home / End", "first / last frame"),
+    ("F", "frame the whole clip"),
+    ("Left drag", "orbit"),
+    ("Right or middle drag", "pan"),
+    ("Wheel", "zoom"),
+    ("Drop files", "open them (hold Shift to add)"),
+    ("Choose file…", "open a file, replacing the scene"),
+    ("Add file…", "add a character to the scene"),
+    ("Timeline", "click or drag to seek, also while playing"),
+    ("Follow", "keep a joint as the centre of rotation"),
+    ("Reset view", "back to the starting view"),
+];
+
+fn file_dialog(initial_directory: Option<PathBuf>) -> FileDialog {
+    let dialog = FileDialog::new()
+        .add_file_filter_extensions("BVH motion capture", vec!["bvh", "BVH", "Bvh"])
+        .default_file_filter("BVH motion capture")
+        .default_size([720.0, 460.0]);
+    match initial_directory {
+        Some(directory) if directory.is_dir() => dialog.initial_directory(directory),
+        _ => dialog,
+    }
+}
+
+impl Interface {
+    /// The interface, with the file dialog starting in `initial_directory`.
+    pub fn new(initial_directory: Option<PathBuf>, show_characters_panel: bool) -> Interface {
+        Interface {
+            dialog: file_dialog(initial_directory),
+            dialog_purpose: DialogPurpose::Open,
+            error: None,
+            warnings_of: None,
+            show_controls: false,
+            show_characters_panel,
+            held_keys: HeldKeys::default(),
+        }
+    }
+
+    /// Draws the interface for `session`, collecting what the user asked for. Returns the
+    /// rectangle (in points) left for the 3D view.
+    pub fn show(
+        &mut self,
+        ui: &mut Ui,
+        session: &Session,
+        info: &FrameInfo,
+        recent_files: &[PathBuf],
+        commands: &mut Vec<Command>,
+        actions: &mut Vec<Action>,
+    ) -> egui::Rect {
+        self.keyboard(ui, session, commands);
+        self.top_bar(ui, session, recent_files, actions, commands);
+        self.transport(ui, session, info, commands);
+        if self.show_characters_panel {
+            self.characters_panel(ui, session, commands);
+        }
+        let viewport = egui::CentralPanel::no_frame()
+            .show(ui, |ui| self.viewport(ui, session, commands))
+            .inner;
+        self.windows(ui, session, info, actions);
+        self.dropped_files(ui, actions);
+        viewport
+    }
+
+    /// Shortcuts, taken out of egui's input so widgets do not also act on them.
+    fn keyboard(&mut self, ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
+        // The file dialog and text fields have the keyboard while they are open.
+        let typing = ui.ctx().egui_wants_keyboard_input()
+            || matches!(self.dialog.state(), egui_file_dialog::DialogState::Open);
+        let speed = session.clock.speed();
+        let error_shown = self.error.is_some();
+        let mut dismiss_error = false;
+        let held_keys = &mut self.held_keys;
+        ui.input_mut(|input| {
+            if !input.focused {
+                held_keys.release_all();
+            }
+            let time = input.time;
+            input.events.retain(|event| {
+                let egui::Event::Key {
+                    key,
+                    pressed,
+                    repeat,
+                    modifiers,
+                    ..
+                } = event
+                else {
+                    return true;
+                };
+                if typing || modifiers.ctrl || modifiers.alt || modifiers.command {
+                    return true;
+                }
+                // Escape or Enter dismisses the error message.
+                if *pressed && matches!(key, egui::Key::Escape | egui::Key::Enter) && error_shown {
+                    dismiss_error = true;
+                    return false;
+                }
+                if let Some(camera_key) = CameraKey::from_key(*key) {
+                    commands.extend(held_keys.key_event(camera_key, *pressed, time));
+                    return false;
+                }
+                if *pressed
+                    && !*repeat
+                    && let Some(command) = input::shortcut(*key, speed)
+                {
+                    commands.push(command);
+                    return false;
+                }
+                // Releases of shortcut keys go too, so no widget sees half a key press.
+                input::shortcut(*key, speed).is_none()
+            });
+            commands.extend(held_keys.tick(time));
+        });
+        if dismiss_error {
+            self.error = None;
+        }
+    }
+
+    fn top_bar(
+        &mut self,
+        ui: &mut Ui,
+        session: &Session,
+        recent_files: &[PathBuf],
+        actions: &mut Vec<Action>,
+        commands: &mut Vec<Command>,
+    ) {
+        egui::Panel::top("top bar").show(ui, |ui| {
+            ui.horizontal(|ui| {
+                if ui
+                    .button("Choose file…")
+                    .on_hover_text("Open a BVH file, replacing the scene")
+                    .clicked()
+                {
+                    self.dialog_purpose = DialogPurpose::Open;
+                    self.dialog.pick_file();
+                }
+                if ui
+                    .button("Add file…")
+                    .on_hover_text("Add a BVH file as another character")
+                    .clicked()
+                {
+                    self.dialog_purpose = DialogPurpose::Add;
+                    self.dialog.pick_file();
+                }
+                ui.menu_button("Recent", |ui| {
+                    if recent_files.is_empty() {
+                        ui.weak("No files opened yet");
+                    }
+                    for file in recent_files {
+                        let name = file
+                            .file_name()
+                            .map(|name| name.to_string_lossy().into_owned())
+                            .unwrap_or_default();
+                        let response = ui.button(name).on_hover_text(file.display().to_string());
+                        if response.clicked() {
+                            actions.push(Action::Load {
+                                paths: vec![file.clone()],
+                                replace: true,
+                            });
+                            ui.close();
+                        }
+                    }
+                });
+                ui.separator();
+                self.view_menu(ui, session, commands);
+                ui.toggle_value(&mut self.show_characters_panel, "Characters");
+                if ui.button("Reset view").clicked() {
+                    commands.push(Command::ResetView);
+                }
+                let mut follow = session.camera.follow;
+                if ui
+                    .checkbox(&mut follow, "Follow")
+                    .on_hover_text("Keep the followed joint as the centre of rotation")
+                    .changed()
+                {
+                    commands.push(Command::SetFollow(follow));
+                }
+                self.follow_joint(ui, session, commands);
+                ui.with_layout(Layout::right_to_left(Align::Center), |ui| {
+                    ui.toggle_value(&mut self.show_controls, "Controls");
+                });
+            });
+        });
+    }
+
+    fn view_menu(&mut self, ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
+        ui.menu_button("View", |ui| {
+            let draw = session.draw;
+            let mut figure = draw.figure;
+            ui.radio_value(&mut figure, FigureStyle::Boxes, "Limb boxes");
+            ui.radio_value(&mut figure, FigureStyle::Stick, "Stick figure");
+            if figure != draw.figure {
+                commands.push(Command::SetFigure(figure));
+            }
+            ui.separator();
+            let mut joints = draw.joints;
+            if ui.checkbox(&mut joints, "Joints").changed() {
+                commands.push(Command::SetShowJoints(joints));
+            }
+            let mut end_sites = draw.end_sites;
+            if ui.checkbox(&mut end_sites, "End Sites").changed() {
+                commands.push(Command::SetShowEndSites(end_sites));
+            }
+            let mut axes = draw.axes;
+            if ui.checkbox(&mut axes, "Joint axes").changed() {
+                commands.push(Command::SetShowAxes(axes));
+            }
+            ui.separator();
+            let mut z_up = session.file_up == UpAxis::Z;
+            if ui
+                .checkbox(&mut z_up, "Files are Z up")
+                .on_hover_text("Stand up files whose up axis is Z")
+                .changed()
+            {
+                commands.push(Command::SetFileUp(if z_up { UpAxis::Z } else { UpAxis::Y }));
+            }
+            if ui.button("Frame all (F)").clicked() {
+                commands.push(Command::FrameAll);
+            }
+        });
+    }
+
+    fn follow_joint(&mut self, ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
+        let (character_index, joint) = session.camera.followed;
+        let Some(character) = session.characters.get(character_index) else {
+            return;
+        };
+        let skeleton = &character.clip.skeleton;
+        let joint_name = |joint: JointId| skeleton.joint(joint).name.clone();
+        let selected = if joint.index() < skeleton.joints().len() {
+            format!("{}: {}", character.name, joint_name(joint))
+        } else {
+            character.name.clone()
+        };
+        egui::ComboBox::from_id_salt("followed joint")
+            .selected_text(selected)
+            .width(180.0)
+            .show_ui(ui, |ui| {
+                for (index, state) in session.characters.iter().enumerate() {
+                    ui.label(RichText::new(&state.name).strong());
+                    for id in state.clip.skeleton.ids() {
+                        let joint = state.clip.skeleton.joint(id);
+                        if joint.is_end_site {
+                            continue;
+                        }
+                        let chosen = (index, id) == (character_index, session.camera.followed.1);
+                        if ui
+                            .selectable_label(chosen, format!("  {}", joint.name))
+                            .clicked()
+                        {
+                            commands.push(Command::SetFollowJoint {
+                                character: index,
+                                joint: id,
+                            });
+                        }
+                    }
+                }
+            });
+    }
+
+    fn transport(
+        &mut self,
+        ui: &mut Ui,
+        session: &Session,
+        info: &FrameInfo,
+        commands: &mut Vec<Command>,
+    ) {
+        egui::Panel::bottom("transport").show(ui, |ui| {
+            ui.add_space(4.0);
+            let clock = &session.clock;
+            ui.horizontal(|ui| {
+                if ui.button("⏮").on_hover_text("First frame (Home)").clicked() {
+                    commands.push(Command::JumpToStart);
+                }
+                if ui
+                    .button("◀|")
+                    .on_hover_text("One frame back (,)")
+                    .clicked()
+                {
+                    commands.push(Command::StepFrames(-1));
+                }
+                let play_label = if clock.is_playing() {
+                    "⏸ Pause"
+                } else {
+                    "▶ Play"
+                };
+                if ui
+                    .add(egui::Button::new(play_label).min_size(egui::vec2(72.0, 0.0)))
+                    .on_hover_text("Play or pause (Space)")
+                    .clicked()
+                {
+                    commands.push(Command::TogglePlaying);
+                }
+                if ui
+                    .button("|▶")
+                    .on_hover_text("One frame forward (.)")
+                    .clicked()
+                {
+                    commands.push(Command::StepFrames(1));
+                }
+                if ui.button("⏭").on_hover_text("Last frame (End)").clicked() {
+                    commands.push(Command::JumpToEnd);
+                }
+                let mut looping = clock.is_looping();
+                if ui.toggle_value(&mut looping, "🔁 Loop").changed() {
+                    commands.push(Command::SetLooping(looping));
+                }
+                ui.separator();
+                ui.label("Speed");
+                if ui.small_button("−").on_hover_text("Slower ([)").clicked() {
+                    commands.push(Command::SetSpeed(input::slower(clock.speed())));
+                }
+                let mut speed = clock.speed();
+                let slider = egui::Slider::new(&mut speed, 0.1..=4.0)
+                    .logarithmic(true)
+                    .max_decimals(2)
+                    .suffix("×");
+                if ui.add(slider).changed() {
+                    commands.push(Command::SetSpeed(speed));
+                }
+                if ui.small_button("+").on_hover_text("Faster (])").clicked() {
+                    commands.push(Command::SetSpeed(input::faster(clock.speed())));
+                }
+                if ui.small_button("1×").clicked() {
+                    commands.push(Command::SetSpeed(1.0));
+                }
+            });
+            timeline::show(ui, clock.frame(), clock.frame_count(), commands);
+            ui.horizontal(|ui| {
+                ui.label(status_line(session, info));
+            });
+        });
+    }
+
+    fn characters_panel(&mut self, ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
+        egui::Panel::left("characters")
+            .resizable(true)
+            .default_size(230.0)
+            .show(ui, |ui| {
+                ui.heading("Characters");
+                if session.characters.is_empty() {
+                    ui.weak("Nothing on stage. Choose or drop a BVH file.");
+                }
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    for (index, character) in session.characters.iter().enumerate() {
+                        ui.push_id(index, |ui| {
+                            ui.horizontal(|ui| {
+                                let mut visible = character.visible;
+                                if ui
+                                    .checkbox(&mut visible, "")
+                                    .on_hover_text("Show or hide")
+                                    .changed()
+                                {
+                                    commands.push(Command::SetVisible(index, visible));
+                                }
+                                let color = character.color;
+                                let mut rgba = egui::Rgba::from_rgb(color.x, color.y, color.z);
+                                if egui::color_picker::color_edit_button_rgba(
+                                    ui,
+                                    &mut rgba,
+                                    egui::color_picker::Alpha::Opaque,
+                                )
+                                .changed()
+                                {
+                                    commands.push(Command::SetColor(
+                                        index,
+                                        glam::Vec4::new(rgba.r(), rgba.g(), rgba.b(), 1.0),
+                                    ));
+                                }
+                                let label = ui.label(RichText::new(&character.name).strong());
+                                if let Some(path) = &character.path {
+                                    label.on_hover_text(path.display().to_string());
+                                }
+                            });
+                            ui.horizontal(|ui| {
+                                ui.label("Offset");
+                                let mut offset = character.side_offset;
+                                let height = character.height.max(f32::MIN_POSITIVE);
+                                let drag = egui::DragValue::new(&mut offset)
+                                    .speed(height * 0.01)
+                                    .range(-10.0 * height..=10.0 * height)
+                                    .max_decimals(2);
+                                if ui
+                                    .add(drag)
+                                    .on_hover_text("Sideways shift, in the file's units")
+                                    .changed()
+                                {
+                                    commands.push(Command::SetSideOffset(index, offset));
+                                }
+                                if !character.warnings.is_empty()
+                                    && ui
+                                        .button(format!("⚠ {}", character.warnings.len()))
+                                        .on_hover_text("Show the reader's warnings")
+                                        .clicked()
+                                {
+                                    self.warnings_of = Some(index);
+                                }
+                                if ui.button("Remove").clicked() {
+                                    commands.push(Command::RemoveCharacter(index));
+                                }
+                            });
+                            let motion = &character.clip.motion;
+                            ui.weak(format!(
+                                "{} joints · {} frames · {:.0} fps",
+                                character
+                                    .clip
+                                    .skeleton
+                                    .joints()
+                                    .iter()
+                                    .filter(|joint| !joint.is_end_site)
+                                    .count(),
+                                motion.frame_count(),
+                                1.0 / motion.frame_time_secs()
+                            ));
+                            ui.separator();
+                        });
+                    }
+                });
+            });
+    }
+
+    /// The 3D view's area: mouse orbit, pan and zoom.
+    fn viewport(
+        &mut self,
+        ui: &mut Ui,
+        session: &Session,
+        commands: &mut Vec<Command>,
+    ) -> egui::Rect {
+        let rect = ui.max_rect();
+        let response = ui.allocate_rect(rect, Sense::click_and_drag());
+        let delta = response.drag_delta();
+        if response.dragged_by(egui::PointerButton::Primary) && delta != egui::Vec2::ZERO {
+            commands.push(input::drag_orbit(delta.x, delta.y));
+        }
+        if (response.dragged_by(egui::PointerButton::Secondary)
+            || response.dragged_by(egui::PointerButton::Middle))
+            && delta != egui::Vec2::ZERO
+        {
+            commands.push(input::drag_pan(
+                delta.x,
+                delta.y,
+                rect.height(),
+                session.camera.orbit.vertical_fov_degrees,
+            ));
+        }
+        if response.hovered() {
+            let scroll = ui.input(|input| input.smooth_scroll_delta.y);
+            commands.extend(input::wheel_zoom(scroll));
+        }
+        if session.characters.is_empty() {
+            ui.painter().text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                "Choose a BVH file, or drop one here",
+                egui::FontId::proportional(18.0),
+                ui.visuals().strong_text_color(),
+            );
+        }
+        rect
+    }
+
+    fn windows(
+        &mut self,
+        ui: &mut Ui,
+        session: &Session,
+        info: &FrameInfo,
+        actions: &mut Vec<Action>,
+    ) {
+        let ctx = ui.ctx().clone();
+        if let Some(error) = self.error.clone() {
+            let mut open = true;
+            egui::Window::new("Could not open the file")
+                .collapsible(false)
+                .resizable(true)
+                .default_width(560.0)
+                .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
+                .open(&mut open)
+                .show(&ctx, |ui| {
+                    ui.label(RichText::new(&error).monospace());
+                    ui.label("The scene was left as it was.");
+                    if ui.button("OK").clicked() {
+                        self.error = None;
+                    }
+                });
+            if !open {
+                self.error = None;
+            }
+        }
+        if let Some(index) = self.warnings_of {
+            let mut open = true;
+            if let Some(character) = session.characters.get(index) {
+                egui::Window::new(format!("Warnings: {}", character.name))
+                    .open(&mut open)
+                    .default_size([560.0, 260.0])
+                    .show(&ctx, |ui| {
+                        egui::ScrollArea::vertical().show(ui, |ui| {
+                            for warning in &character.warnings {
+                                ui.label(RichText::new(warning).monospace());
+                            }
+                        });
+                    });
+            } else {
+                open = false;
+            }
+            if !open {
+                self.warnings_of = None;
+            }
+        }
+        if let Some((fraction, names)) = &info.loading {
+            egui::Window::new("Loading")
+                .collapsible(false)
+                .resizable(false)
+                .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
+                .show(&ctx, |ui| {
+                    ui.label(names);
+                    ui.add(
+                        egui::ProgressBar::new(*fraction)
+                            .show_percentage()
+                            .desired_width(280.0),
+                    );
+                    if ui.button("Cancel").clicked() {
+                        actions.push(Action::CancelLoading);
+                    }
+                });
+        }
+        if self.show_controls {
+            egui::Window::new("Controls")
+                .open(&mut self.show_controls)
+                .show(&ctx, |ui| {
+                    egui::Grid::new("controls").striped(true).show(ui, |ui| {
+                        for (control, effect) in CONTROLS {
+                            ui.label(RichText::new(control).strong());
+                            ui.label(effect);
+                            ui.end_row();
+                        }
+                    });
+                    ui.weak(format!("Drawing on {}", info.device_name));
+                });
+        }
+        self.dialog.update(&ctx);
+        if let Some(path) = self.dialog.take_picked() {
+            actions.push(Action::Load {
+                paths: vec![path],
+                replace: self.dialog_purpose == DialogPurpose::Open,
+            });
+        }
+    }
+
+    fn dropped_files(&mut self, ui: &mut Ui, actions: &mut Vec<Action>) {
+        let (hovering, dropped, shift) = ui.input(|input| {
+            (
+                !input.raw.hovered_files.is_empty(),
+                input
+                    .raw
+                    .dropped_files
+                    .iter()
+                    .map(|file| file.path().to_owned())
+                    .filter(|path| !path.as_os_str().is_empty())
+                    .collect::<Vec<_>>(),
+                input.modifiers.shift,
+            )
+        });
+        if hovering {
+            let rect = ui.ctx().content_rect();
+            let painter = ui.ctx().layer_painter(egui::LayerId::new(
+                egui::Order::Foreground,
+                egui::Id::new("drop hint"),
+            ));
+            painter.rect_filled(rect, 0.0, egui::Color32::from_black_alpha(150));
+            painter.text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                "Drop to open · hold Shift to add",
+                egui::FontId::proportional(22.0),
+                egui::Color32::WHITE,
+            );
+        }
+        if !dropped.is_empty() {
+            actions.push(Action::Load {
+                paths: dropped,
+                replace: !shift,
+            });
+        }
+    }
+}
+
+/// `walk.bvh · frame 12 / 360 · 0.20 s / 6.00 s · 60 fps data · 58 fps render · 1×`.
+pub fn status_line(session: &Session, info: &FrameInfo) -> String {
+    let clock = &session.clock;
+    let names: Vec<&str> = session
+        .characters
+        .iter()
+        .map(|character| character.name.as_str())
+        .collect();
+    let names = if names.is_empty() {
+        "no file".to_owned()
+    } else {
+        names.join(", ")
+    };
+    format!(
+        "{names} · frame {} / {} · {:.2} s / {:.2} s · {:.0} fps data · {:.0} fps render · {}×",
+        clock.frame(),
+        clock.frame_count(),
+        clock.time_secs(),
+        clock.duration_secs(),
+        1.0 / clock.frame_time_secs(),
+        info.render_fps,
+        (clock.speed() * 100.0).round() / 100.0,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::motion::demo::demo_clip;
+    use crate::session::NewCharacter;
+
+    #[test]
+    fn the_status_line_names_the_file_frame_time_and_rates() {
+        let mut session = Session::new(
+            vec![NewCharacter {
+                name: "walk.bvh".to_owned(),
+                path: None,
+                clip: demo_clip(),
+                warnings: Vec::new(),
+            }],
+            1.0,
+        );
+        session.apply(Command::SeekFrame(12));
+        let info = FrameInfo {
+            render_fps: 58.4,
+            ..FrameInfo::default()
+        };
+        assert_eq!(
+            status_line(&session, &info),
+            "walk.bvh · frame 12 / 360 · 0.20 s / 6.00 s · 60 fps data · 58 fps render · 1×"
+        );
+    }
+}

@@ -1,0 +1,140 @@
+//! What the viewer remembers between runs: recently opened files, the window's size and which
+//! panels are shown, as JSON in the user's configuration folder
+//! (`$XDG_CONFIG_HOME/bvh-studio/settings.json`, else `~/.config/bvh-studio/settings.json`).
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// How many recent files are kept.
+pub const MAX_RECENT_FILES: usize = 10;
+
+/// The remembered settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Settings {
+    /// Most recent first.
+    pub recent_files: Vec<PathBuf>,
+    /// Inner size of the window in logical pixels.
+    pub window_size: [f32; 2],
+    /// Whether the characters panel is open.
+    pub show_characters_panel: bool,
+    /// Width of the characters panel in points.
+    pub characters_panel_width: f32,
+}
+
+impl Default for Settings {
+    fn default() -> Settings {
+        Settings {
+            recent_files: Vec::new(),
+            window_size: [1280.0, 800.0],
+            show_characters_panel: true,
+            characters_panel_width: 230.0,
+        }
+    }
+}
+
+impl Settings {
+    /// Where the settings live, if a configuration folder can be found.
+    pub fn default_path() -> Option<PathBuf> {
+        let base = std::env::var_os("XDG_CONFIG_HOME")
+            .filter(|value| !value.is_empty())
+            .map(PathBuf::from)
+            .or_else(|| std::env::var_os("HOME").map(|home| PathBuf::from(home).join(".config")))?;
+        Some(base.join("bvh-studio").join("settings.json"))
+    }
+
+    /// The settings in `path`; defaults when it is missing or unreadable (a damaged file is
+    /// replaced on the next save rather than stopping the program).
+    pub fn load(path: &Path) -> Settings {
+        std::fs::read(path)
+            .ok()
+            .and_then(|bytes| serde_json::from_slice::<Settings>(&bytes).ok())
+            .map(Settings::sanitised)
+            .unwrap_or_default()
+    }
+
+    fn sanitised(mut self) -> Settings {
+        let [width, height] = self.window_size;
+        if !(width.is_finite() && height.is_finite() && width >= 200.0 && height >= 150.0) {
+            self.window_size = Settings::default().window_size;
+        }
+        self.window_size = self.window_size.map(|side| side.min(16384.0));
+        if !self.characters_panel_width.is_finite() || self.characters_panel_width < 50.0 {
+            self.characters_panel_width = Settings::default().characters_panel_width;
+        }
+        self.recent_files.truncate(MAX_RECENT_FILES);
+        self
+    }
+
+    /// Writes the settings to `path` atomically, making its folder if needed.
+    pub fn save(&self, path: &Path) -> std::io::Result<()> {
+        if let Some(folder) = path.parent() {
+            std::fs::create_dir_all(folder)?;
+        }
+        let json = serde_json::to_vec_pretty(self).map_err(std::io::Error::other)?;
+        crate::bvh::save_atomically(path, &json)
+    }
+
+    /// Puts `file` first in the recent files.
+    pub fn remember(&mut self, file: &Path) {
+        let file = std::path::absolute(file).unwrap_or_else(|_| file.to_owned());
+        self.recent_files.retain(|known| *known != file);
+        self.recent_files.insert(0, file);
+        self.recent_files.truncate(MAX_RECENT_FILES);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn settings_survive_a_save_and_a_load() {
+        let folder = tempfile::tempdir().expect("temp");
+        let path = folder.path().join("nested").join("settings.json");
+        let mut settings = Settings {
+            window_size: [900.0, 600.0],
+            show_characters_panel: false,
+            ..Settings::default()
+        };
+        settings.remember(Path::new("/a/walk.bvh"));
+        settings.remember(Path::new("/b/run.bvh"));
+        settings.remember(Path::new("/a/walk.bvh"));
+        settings.save(&path).expect("saved");
+        let loaded = Settings::load(&path);
+        assert_eq!(loaded, settings);
+        assert_eq!(
+            loaded.recent_files,
+            vec![PathBuf::from("/a/walk.bvh"), PathBuf::from("/b/run.bvh")]
+        );
+    }
+
+    #[test]
+    fn a_damaged_or_strange_file_gives_usable_settings() {
+        let folder = tempfile::tempdir().expect("temp");
+        let path = folder.path().join("settings.json");
+        std::fs::write(&path, b"{ not json").expect("written");
+        assert_eq!(Settings::load(&path), Settings::default());
+        std::fs::write(&path, br#"{"window_size": [1, 1e30], "recent_files": []}"#)
+            .expect("written");
+        assert_eq!(
+            Settings::load(&path).window_size,
+            Settings::default().window_size
+        );
+        assert_eq!(
+            Settings::load(&folder.path().join("missing")),
+            Settings::default()
+        );
+    }
+
+    #[test]
+    fn only_the_last_ten_files_are_remembered() {
+        let mut settings = Settings::default();
+        for index in 0..15 {
+            settings.remember(Path::new(&format!("/clips/{index}.bvh")));
+        }
+        assert_eq!(settings.recent_files.len(), MAX_RECENT_FILES);
+        assert_eq!(settings.recent_files[0], PathBuf::from("/clips/14.bvh"));
+    }
+}

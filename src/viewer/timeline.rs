@@ -1,0 +1,119 @@
+//! The timeline scrubber: a track across the bottom of the window with the playhead, frame
+//! ticks and the playback range; clicking or dragging anywhere on it seeks, while playing too.
+
+use egui::{Color32, Rect, Sense, Stroke, StrokeKind, Ui, pos2, vec2};
+
+use crate::session::Command;
+
+/// Height of the track in points.
+pub const TRACK_HEIGHT: f32 = 26.0;
+
+/// The frame under `x` on a track from `left` spanning `width` points, for `frame_count`
+/// frames (each frame owns an equal slice; outside the track clamps to the ends).
+pub fn frame_at_x(x: f32, left: f32, width: f32, frame_count: usize) -> usize {
+    if frame_count <= 1 || width <= 0.0 || !x.is_finite() {
+        return 0;
+    }
+    let fraction = ((x - left) / width).clamp(0.0, 1.0);
+    ((fraction * frame_count as f32) as usize).min(frame_count - 1)
+}
+
+/// The x of the middle of `frame`'s slice.
+pub fn x_of_frame(frame: usize, left: f32, width: f32, frame_count: usize) -> f32 {
+    if frame_count == 0 {
+        return left;
+    }
+    left + width * (frame as f32 + 0.5) / frame_count as f32
+}
+
+/// A tick spacing in frames that keeps ticks at least `min_points` apart.
+pub fn tick_step(width: f32, frame_count: usize, min_points: f32) -> usize {
+    let per_frame = width / frame_count.max(1) as f32;
+    [
+        1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10_000, 50_000, 100_000,
+    ]
+    .into_iter()
+    .find(|&step| step as f32 * per_frame >= min_points)
+    .unwrap_or(1_000_000)
+}
+
+/// Draws the timeline for `frame` of `frame_count`; a click or drag seeks.
+pub fn show(ui: &mut Ui, frame: usize, frame_count: usize, commands: &mut Vec<Command>) {
+    let width = ui.available_width();
+    let (rect, response) =
+        ui.allocate_exact_size(vec2(width, TRACK_HEIGHT), Sense::click_and_drag());
+    let response = response.on_hover_text("Click or drag to move through the clip");
+    if (response.dragged() || response.clicked())
+        && let Some(pointer) = response.interact_pointer_pos()
+    {
+        let target = frame_at_x(pointer.x, rect.left(), rect.width(), frame_count);
+        if target != frame {
+            commands.push(Command::SeekFrame(target));
+        }
+    }
+    let painter = ui.painter_at(rect);
+    let visuals = ui.visuals();
+    painter.rect_filled(rect, 3.0, visuals.extreme_bg_color);
+    // The playback range: the whole clip.
+    let range = Rect::from_min_max(
+        pos2(rect.left(), rect.bottom() - 5.0),
+        pos2(rect.right(), rect.bottom() - 2.0),
+    );
+    painter.rect_filled(range, 1.0, visuals.selection.bg_fill.gamma_multiply(0.6));
+    let step = tick_step(rect.width(), frame_count, 60.0);
+    let tick_color = visuals.weak_text_color();
+    let mut tick = 0;
+    while tick < frame_count {
+        let x = x_of_frame(tick, rect.left(), rect.width(), frame_count);
+        painter.line_segment(
+            [pos2(x, rect.top()), pos2(x, rect.top() + 6.0)],
+            Stroke::new(1.0, tick_color),
+        );
+        painter.text(
+            pos2(x + 2.0, rect.top() + 5.0),
+            egui::Align2::LEFT_TOP,
+            tick.to_string(),
+            egui::FontId::proportional(10.0),
+            tick_color,
+        );
+        tick += step;
+    }
+    let x = x_of_frame(frame, rect.left(), rect.width(), frame_count);
+    painter.line_segment(
+        [pos2(x, rect.top()), pos2(x, rect.bottom())],
+        Stroke::new(2.0, Color32::from_rgb(255, 184, 13)),
+    );
+    painter.rect_stroke(
+        rect,
+        3.0,
+        Stroke::new(1.0, visuals.widgets.noninteractive.bg_stroke.color),
+        StrokeKind::Inside,
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn positions_map_to_frames_and_back() {
+        assert_eq!(frame_at_x(100.0, 100.0, 360.0, 360), 0);
+        assert_eq!(frame_at_x(100.5, 100.0, 360.0, 360), 0);
+        assert_eq!(frame_at_x(101.0, 100.0, 360.0, 360), 1);
+        assert_eq!(frame_at_x(459.9, 100.0, 360.0, 360), 359);
+        assert_eq!(frame_at_x(1000.0, 100.0, 360.0, 360), 359);
+        assert_eq!(frame_at_x(-5.0, 100.0, 360.0, 360), 0);
+        assert_eq!(frame_at_x(300.0, 100.0, 360.0, 1), 0);
+        for frame in [0, 17, 359] {
+            let x = x_of_frame(frame, 100.0, 360.0, 360);
+            assert_eq!(frame_at_x(x, 100.0, 360.0, 360), frame);
+        }
+    }
+
+    #[test]
+    fn ticks_stay_apart() {
+        assert_eq!(tick_step(600.0, 60, 60.0), 10);
+        assert_eq!(tick_step(600.0, 100_000, 60.0), 10_000);
+        assert_eq!(tick_step(600.0, 5, 60.0), 1);
+    }
+}

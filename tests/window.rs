@@ -1,0 +1,300 @@
+//! End-to-end tests of the viewer window: the real program under Xvfb on lavapipe, driven by
+//! real key and mouse events from xdotool and checked on screenshots of its window. Every
+//! run has validation on; a validation message or a non-zero exit fails the test.
+
+mod desktop;
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use desktop::{Display, Viewer, changed_fraction, character_pixels};
+
+const SETTLE: Duration = Duration::from_millis(600);
+
+fn data(name: &str) -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+/// A viewer whose window starts at `width` x `height` (through its remembered settings).
+fn start_sized<'a>(display: &'a Display, args: &[&str], width: u32, height: u32) -> Viewer<'a> {
+    let config = tempfile::tempdir().expect("temp folder");
+    let folder = config.path().join("bvh-studio");
+    std::fs::create_dir_all(&folder).expect("settings folder");
+    std::fs::write(
+        folder.join("settings.json"),
+        format!(r#"{{"window_size": [{width}, {height}]}}"#),
+    )
+    .expect("settings written");
+    Viewer::start_with_config(display, args, config)
+}
+
+fn assert_clean_exit(viewer: Viewer<'_>) {
+    let stderr = viewer.close();
+    assert!(
+        !stderr.contains("validation"),
+        "validation messages:\n{stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+#[test]
+fn it_starts_paused_and_space_plays_and_pauses() {
+    let display = Display::start(1024, 768);
+    let viewer = start_sized(&display, &[], 800, 600);
+    let first = viewer.settled_screenshot(SETTLE);
+    viewer.keep(&first, "paused");
+    std::thread::sleep(Duration::from_secs(1));
+    let second = viewer.screenshot();
+    assert_eq!(
+        changed_fraction(&first, &second, 0),
+        0.0,
+        "the picture changed while paused"
+    );
+
+    viewer.key("space");
+    std::thread::sleep(Duration::from_millis(700));
+    let playing_a = viewer.screenshot();
+    std::thread::sleep(Duration::from_secs(1));
+    let playing_b = viewer.screenshot();
+    viewer.keep(&playing_b, "playing");
+    assert!(
+        changed_fraction(&playing_a, &playing_b, 8) > 0.001,
+        "nothing moved after Space"
+    );
+
+    viewer.key("space");
+    let paused_again = viewer.settled_screenshot(SETTLE);
+    std::thread::sleep(Duration::from_secs(1));
+    assert_eq!(
+        changed_fraction(&paused_again, &viewer.screenshot(), 0),
+        0.0
+    );
+    assert!(
+        changed_fraction(&first, &paused_again, 8) > 0.001,
+        "playback did not move on"
+    );
+    assert_clean_exit(viewer);
+}
+
+#[test]
+fn the_arrow_keys_zoom_and_orbit_the_camera() {
+    let display = Display::start(1024, 768);
+    let viewer = start_sized(&display, &[], 800, 600);
+    let (width, height) = (viewer.screenshot().width, viewer.screenshot().height);
+    let view = (width / 4, 40, width * 3 / 4 - 10, height - 160);
+    let base = viewer.settled_screenshot(SETTLE);
+    let base_area = character_pixels(&base, view);
+    assert!(base_area > 200, "no character in view ({base_area} pixels)");
+
+    viewer.key("Up");
+    let closer = viewer.settled_screenshot(SETTLE);
+    viewer.keep(&closer, "zoomed_in");
+    let closer_area = character_pixels(&closer, view);
+    assert!(
+        closer_area as f64 > base_area as f64 * 1.08,
+        "Up did not zoom in: {base_area} -> {closer_area} pixels"
+    );
+    viewer.key("Down");
+    viewer.key("Down");
+    let further = viewer.settled_screenshot(SETTLE);
+    let further_area = character_pixels(&further, view);
+    assert!(
+        (further_area as f64) < base_area as f64 * 0.95,
+        "Down did not zoom out: {base_area} -> {further_area} pixels"
+    );
+    viewer.key("Up");
+    let back = viewer.settled_screenshot(SETTLE);
+    assert!(
+        changed_fraction(&base, &back, 40) < 0.01,
+        "Up and Down do not cancel"
+    );
+
+    viewer.key("Right");
+    let orbited = viewer.settled_screenshot(SETTLE);
+    viewer.keep(&orbited, "orbited");
+    assert!(
+        changed_fraction(&base, &orbited, 8) > 0.01,
+        "Right did not orbit"
+    );
+    viewer.key("Left");
+    let returned = viewer.settled_screenshot(SETTLE);
+    assert!(
+        changed_fraction(&base, &returned, 40) < 0.01,
+        "Left did not undo Right"
+    );
+    assert_clean_exit(viewer);
+}
+
+/// The part of `picture` at `(x, y, width, height)`.
+fn crop(
+    picture: &bvh_studio::render::Picture,
+    (x0, y0, width, height): (u32, u32, u32, u32),
+) -> bvh_studio::render::Picture {
+    let mut rgba = Vec::with_capacity((width * height * 4) as usize);
+    for y in y0..y0 + height {
+        for x in x0..x0 + width {
+            rgba.extend_from_slice(&picture.pixel(x, y));
+        }
+    }
+    bvh_studio::render::Picture {
+        width,
+        height,
+        rgba,
+    }
+}
+
+/// Picks `path` in the file dialog opened by the button at `button` (window points): opens
+/// the dialog's path field with `/`, replaces its text and submits it.
+fn choose_in_dialog(viewer: &Viewer<'_>, button: (u32, u32), path: &str) {
+    let before = viewer.settled_screenshot(SETTLE);
+    viewer.click(button.0, button.1, 1);
+    let dialog = viewer.wait_for_change(&before, 0.1);
+    viewer.key("slash");
+    viewer.wait_for_change(&dialog, 0.0005);
+    viewer.key("ctrl+a");
+    viewer.type_text(path);
+    viewer.settled_screenshot(SETTLE);
+    viewer.key("Return");
+}
+
+fn window_name(viewer: &Viewer<'_>) -> String {
+    viewer
+        .display
+        .xdotool(&["getwindowname", &viewer.window.to_string()])
+        .trim()
+        .to_owned()
+}
+
+fn wait_for_name(viewer: &Viewer<'_>, expected: &str) {
+    let started = std::time::Instant::now();
+    while started.elapsed() < Duration::from_secs(30) {
+        if window_name(viewer) == expected {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    panic!(
+        "the window is called `{}`, not `{expected}`: {}",
+        window_name(viewer),
+        viewer.stderr()
+    );
+}
+
+/// Where the top bar's buttons are (the window's scale is 1 under Xvfb).
+const CHOOSE_FILE_BUTTON: (u32, u32) = (48, 11);
+const ADD_FILE_BUTTON: (u32, u32) = (133, 11);
+
+#[test]
+fn a_chosen_file_replaces_the_character_and_an_added_one_joins_it() {
+    let display = Display::start(1024, 768);
+    let viewer = start_sized(&display, &[], 800, 600);
+    wait_for_name(&viewer, "bvh-studio — demo");
+    let demo = viewer.settled_screenshot(SETTLE);
+    choose_in_dialog(&viewer, CHOOSE_FILE_BUTTON, &data("z_up_figure.bvh"));
+    wait_for_name(&viewer, "bvh-studio — z_up_figure.bvh");
+    let chosen = viewer.settled_screenshot(SETTLE);
+    viewer.keep(&chosen, "chosen_file");
+    assert!(changed_fraction(&demo, &chosen, 8) > 0.01);
+    choose_in_dialog(&viewer, ADD_FILE_BUTTON, &data("channel_orders.bvh"));
+    wait_for_name(&viewer, "bvh-studio — z_up_figure.bvh, channel_orders.bvh");
+    assert_clean_exit(viewer);
+}
+
+#[test]
+fn a_bad_file_shows_its_error_and_keeps_the_scene() {
+    let display = Display::start(1024, 768);
+    let viewer = start_sized(&display, &[], 800, 600);
+    wait_for_name(&viewer, "bvh-studio — demo");
+    let before = viewer.settled_screenshot(SETTLE);
+    let bad = data("error_nan.bvh");
+    choose_in_dialog(&viewer, CHOOSE_FILE_BUTTON, &bad);
+    let started = std::time::Instant::now();
+    while !viewer.stderr().contains("error") {
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "no error reported"
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    let with_error = viewer.settled_screenshot(SETTLE);
+    viewer.keep(&with_error, "error_shown");
+    assert!(
+        changed_fraction(&before, &with_error, 8) > 0.005,
+        "no error window"
+    );
+    let stderr = viewer.stderr();
+    assert!(
+        stderr.contains(&format!("{bad}:")) && stderr.contains(": error: "),
+        "{stderr}"
+    );
+    assert_eq!(window_name(&viewer), "bvh-studio — demo");
+    viewer.key("Escape");
+    let after = viewer.settled_screenshot(SETTLE);
+    viewer.keep(&after, "error_dismissed");
+    // The 3D view is as it was (the pointer left a tooltip on the button it clicked).
+    let view = (240, 40, 540, 460);
+    assert!(
+        changed_fraction(&crop(&before, view), &crop(&after, view), 8) < 0.001,
+        "the scene changed after a failed load"
+    );
+    assert_clean_exit(viewer);
+}
+
+#[test]
+fn a_file_on_the_command_line_opens_paused_at_frame_zero() {
+    let display = Display::start(1024, 768);
+    let file = data("z_up_figure.bvh");
+    let viewer = start_sized(&display, &[&file], 800, 600);
+    wait_for_name(&viewer, "bvh-studio — z_up_figure.bvh");
+    let first = viewer.settled_screenshot(SETTLE);
+    std::thread::sleep(Duration::from_secs(1));
+    assert_eq!(changed_fraction(&first, &viewer.screenshot(), 0), 0.0);
+    assert_clean_exit(viewer);
+}
+
+/// The viewport's top middle shows the sky: drawn, not black or stale.
+fn shows_sky(picture: &bvh_studio::render::Picture) -> bool {
+    let [r, g, b, _] = picture.pixel(picture.width * 2 / 3, 40);
+    b > 150 && b > r && r > 60 && g > 60
+}
+
+#[test]
+fn resizing_and_hiding_the_window_keep_it_drawing() {
+    let display = Display::start(1024, 768);
+    let viewer = start_sized(&display, &[], 800, 600);
+    for (width, height) in [(640, 420), (1000, 720), (400, 300)] {
+        viewer.resize(width, height);
+        let started = std::time::Instant::now();
+        let picture = loop {
+            let picture = viewer.settled_screenshot(SETTLE);
+            if (picture.width, picture.height) == (width, height) && shows_sky(&picture) {
+                break picture;
+            }
+            assert!(
+                started.elapsed() < Duration::from_secs(30),
+                "not redrawn at {width}x{height}: {}",
+                viewer.stderr()
+            );
+        };
+        viewer.keep(&picture, &format!("resized_{width}x{height}"));
+    }
+    let id = viewer.window.to_string();
+    display.xdotool(&["windowunmap", "--sync", &id]);
+    std::thread::sleep(Duration::from_millis(500));
+    display.xdotool(&["windowmap", "--sync", &id]);
+    viewer.key("space");
+    std::thread::sleep(Duration::from_millis(800));
+    let a = viewer.screenshot();
+    std::thread::sleep(Duration::from_millis(800));
+    let b = viewer.screenshot();
+    assert!(shows_sky(&b));
+    assert!(
+        changed_fraction(&a, &b, 8) > 0.001,
+        "not playing after being shown again"
+    );
+    assert_clean_exit(viewer);
+}
