@@ -122,6 +122,16 @@ fn rendering(c: &mut Criterion) {
     let options = ContextOptions::default();
     let mut renderer =
         HeadlessRenderer::new(&options, 1280, 720).expect("a Vulkan device is required");
+    group.bench_function(
+        "CPU per frame, 10 characters of 31 joints (FK + scene + upload + recording)",
+        |b| {
+            b.iter(|| {
+                frame = (frame + 1) % 100;
+                let view = ten.view(frame, true);
+                renderer.record_without_submitting(&view).expect("records")
+            })
+        },
+    );
     let mut one = Crowd::new(1);
     let mut fifty = Crowd::new(50);
     let floor_only = one.view(0, false);

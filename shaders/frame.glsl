@@ -24,7 +24,8 @@ const vec3 SUN_COLOR = vec3(1.00, 0.95, 0.86);
 
 // How much of the sun reaches this point: 1 lit, 0 in shadow, soft in between. Percentage-
 // closer filtering by hand (depth formats cannot be filtered linearly everywhere): three by
-// three bilinear taps, which weigh a four by four block of texels.
+// three bilinear taps, which weigh a four by four block of texels, read as four gathers of
+// two by two texels (the sampler clamps to the edge).
 float sun_visibility(vec3 world_position) {
     vec4 light = frame.light_from_world * vec4(world_position, 1.0);
     vec3 ndc = light.xyz / light.w;
@@ -37,17 +38,22 @@ float sun_visibility(vec3 world_position) {
     vec2 texel_position = uv * size - 0.5;
     vec2 base = floor(texel_position);
     vec2 f = texel_position - base;
-    vec4 weight_x = vec4(1.0 - f.x, 1.0, 1.0, f.x);
-    vec4 weight_y = vec4(1.0 - f.y, 1.0, 1.0, f.y);
-    ivec2 last = ivec2(int(size) - 1);
-    float lit = 0.0;
-    for (int j = 0; j < 4; j++) {
-        for (int i = 0; i < 4; i++) {
-            ivec2 texel = clamp(ivec2(base) + ivec2(i - 1, j - 1), ivec2(0), last);
-            float occluder = texelFetch(shadow_map, texel, 0).r;
-            lit += (depth <= occluder ? 1.0 : 0.0) * weight_x[i] * weight_y[j];
-        }
-    }
+    // The block's texels are base - 1 .. base + 2 on each axis. A gather at the corner
+    // shared by texels (a, b) and (a + 1, b + 1) returns them as
+    // w = (a, b), z = (a + 1, b), x = (a, b + 1), y = (a + 1, b + 1).
+    float inverse_size = 1.0 / size;
+    vec4 near_near = step(vec4(depth), textureGather(shadow_map, (base + vec2(0.0, 0.0)) * inverse_size));
+    vec4 far_near = step(vec4(depth), textureGather(shadow_map, (base + vec2(2.0, 0.0)) * inverse_size));
+    vec4 near_far = step(vec4(depth), textureGather(shadow_map, (base + vec2(0.0, 2.0)) * inverse_size));
+    vec4 far_far = step(vec4(depth), textureGather(shadow_map, (base + vec2(2.0, 2.0)) * inverse_size));
+    // Column weights 1 - f.x, 1, 1, f.x and row weights 1 - f.y, 1, 1, f.y.
+    vec2 low = vec2(1.0 - f.x, 1.0);
+    vec2 high = vec2(1.0, f.x);
+    float row0 = dot(near_near.wz, low) + dot(far_near.wz, high);
+    float row1 = dot(near_near.xy, low) + dot(far_near.xy, high);
+    float row2 = dot(near_far.wz, low) + dot(far_far.wz, high);
+    float row3 = dot(near_far.xy, low) + dot(far_far.xy, high);
+    float lit = row0 * (1.0 - f.y) + row1 + row2 + row3 * f.y;
     return lit / 9.0;
 }
 

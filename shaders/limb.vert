@@ -19,9 +19,9 @@ layout(location = 2) out vec3 world_position;
 void main() {
     mat4 world_from_box = mat4(world_from_box_0, world_from_box_1, world_from_box_2, world_from_box_3);
     vec4 position = world_from_box * vec4(box_position, 1.0);
-    // Boxes are scaled unevenly, so normals go through the inverse transpose.
-    mat3 normal_from_box = transpose(inverse(mat3(world_from_box)));
-    world_normal = normalize(normal_from_box * box_normal);
+    // A box is rotated and scaled along its own axes, so the inverse transpose turns a face
+    // normal (a box axis) the same way as the transform itself; spheres scale evenly.
+    world_normal = normalize(mat3(world_from_box) * box_normal);
     base_color = color;
     world_position = position.xyz;
     gl_Position = frame.clip_from_world * position;

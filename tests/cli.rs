@@ -311,10 +311,17 @@ fn convert_reports_an_unwritable_output_and_leaves_nothing_behind() {
 }
 
 #[test]
-fn with_no_file_the_program_describes_the_demo_clip() {
-    let output = run_str(&[]);
-    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
-    let text = stdout(&output);
-    assert!(text.starts_with("built-in demo clip\n"), "{text}");
-    assert!(text.contains("fps"), "{text}");
+fn without_a_display_the_viewer_says_so_and_fails() {
+    let output = Command::new(env!("CARGO_BIN_EXE_bvh-studio"))
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("WAYLAND_SOCKET")
+        .output()
+        .expect("the program runs");
+    assert_eq!(output.status.code(), Some(1), "{}", stderr(&output));
+    assert!(
+        stderr(&output).starts_with("error: cannot open a window: no display was found"),
+        "{}",
+        stderr(&output)
+    );
 }

@@ -32,13 +32,14 @@ fn start_sized<'a>(display: &'a Display, args: &[&str], width: u32, height: u32)
     Viewer::start_with_config(display, args, config)
 }
 
-fn assert_clean_exit(viewer: Viewer<'_>) {
-    let stderr = viewer.close();
+fn assert_clean_exit(viewer: Viewer<'_>) -> tempfile::TempDir {
+    let (stderr, config) = viewer.close();
     assert!(
         !stderr.contains("validation"),
         "validation messages:\n{stderr}"
     );
     assert!(!stderr.contains("panicked"), "{stderr}");
+    config
 }
 
 #[test]
@@ -60,7 +61,7 @@ fn it_starts_paused_and_space_plays_and_pauses() {
     let playing_a = viewer.screenshot();
     std::thread::sleep(Duration::from_secs(1));
     let playing_b = viewer.screenshot();
-    viewer.keep(&playing_b, "playing");
+    viewer.keep(&playing_b, "viewer");
     assert!(
         changed_fraction(&playing_a, &playing_b, 8) > 0.001,
         "nothing moved after Space"

@@ -159,6 +159,30 @@ impl HeadlessRenderer {
         Ok(())
     }
 
+    /// Does the CPU side of a frame of `view` (instance upload, uniforms, command recording)
+    /// without submitting it, to measure what a frame costs the CPU. The next frame records
+    /// over it.
+    pub fn record_without_submitting(&mut self, view: &SceneView) -> Result<(), RenderError> {
+        let context = &self.context;
+        let resources = self
+            .resources
+            .as_mut()
+            .ok_or(RenderError::Unsupported("rendering after a failed start"))?;
+        let index = resources.ring.begin(context)?;
+        let target = &resources.target;
+        let command_buffer = record_scene(
+            context,
+            &mut resources.ring,
+            index,
+            &mut resources.pipelines,
+            view,
+            SceneTarget::whole(target.render_pass(), target.framebuffer, target.extent),
+        )?;
+        // SAFETY: the command buffer is recording (begun above) and is never submitted.
+        unsafe { context.device.end_command_buffer(command_buffer) }
+            .map_err(|result| RenderError::vulkan(result, "ending a frame"))
+    }
+
     fn record_and_submit(
         context: &GpuContext,
         resources: &mut Resources,

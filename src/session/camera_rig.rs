@@ -23,21 +23,27 @@ pub struct CameraRig {
     followed_position: Option<Vec3>,
 }
 
-/// `bounds` grown to be symmetric about the vertical axis through the origin, so that a
-/// camera framing them from that axis sees them whole from every side.
+/// Bounds centred on the vertical axis through the origin whose bounding sphere holds the
+/// cylinder about that axis that holds `bounds`, so that a camera framing them from the axis
+/// sees `bounds` whole from every side. (A square of half side `reach / sqrt(2)` has the
+/// cylinder's radius `reach` as its half diagonal.)
 fn about_vertical_axis(bounds: &Bounds) -> Bounds {
     if bounds.is_empty() {
         return Bounds::from_points([Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 2.0, 1.0)]);
     }
-    let reach = bounds
-        .min
-        .abs()
-        .max(bounds.max.abs())
-        .with_y(0.0)
-        .max_element();
+    let reach = [
+        bounds.min,
+        bounds.max,
+        Vec3::new(bounds.min.x, 0.0, bounds.max.z),
+        Vec3::new(bounds.max.x, 0.0, bounds.min.z),
+    ]
+    .iter()
+    .map(|corner| corner.with_y(0.0).length())
+    .fold(0.0f32, f32::max);
+    let half_side = reach * std::f32::consts::FRAC_1_SQRT_2;
     Bounds {
-        min: Vec3::new(-reach, bounds.min.y, -reach),
-        max: Vec3::new(reach, bounds.max.y, reach),
+        min: Vec3::new(-half_side, bounds.min.y, -half_side),
+        max: Vec3::new(half_side, bounds.max.y, half_side),
     }
 }
 

@@ -74,7 +74,11 @@ impl App {
             .recent_files
             .first()
             .and_then(|file| file.parent().map(PathBuf::from));
-        let interface = Interface::new(initial_directory, settings.show_characters_panel);
+        let interface = Interface::new(
+            initial_directory,
+            settings.show_characters_panel,
+            settings.characters_panel_width,
+        );
         let loading =
             (!options.files.is_empty()).then(|| LoadJob::start(options.files.clone(), true));
         let egui_context = egui::Context::default();
@@ -146,6 +150,7 @@ impl App {
 
     fn save_settings(&mut self) {
         self.settings.show_characters_panel = self.interface.show_characters_panel;
+        self.settings.characters_panel_width = self.interface.characters_panel_width;
         if let Some(path) = &self.settings_path
             && let Err(error) = self.settings.save(path)
         {

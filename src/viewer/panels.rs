@@ -54,6 +54,8 @@ pub struct Interface {
     show_controls: bool,
     /// Whether the characters panel is open.
     pub show_characters_panel: bool,
+    /// Its width in points, as the user left it.
+    pub characters_panel_width: f32,
     /// Arrow keys held now.
     pub held_keys: HeldKeys,
 }
@@ -93,9 +95,15 @@ fn file_dialog(initial_directory: Option<PathBuf>) -> FileDialog {
 }
 
 impl Interface {
-    /// The interface, with the file dialog starting in `initial_directory`.
-    pub fn new(initial_directory: Option<PathBuf>, show_characters_panel: bool) -> Interface {
+    /// The interface, with the file dialog starting in `initial_directory` and the
+    /// characters panel as it was left.
+    pub fn new(
+        initial_directory: Option<PathBuf>,
+        show_characters_panel: bool,
+        characters_panel_width: f32,
+    ) -> Interface {
         Interface {
+            characters_panel_width,
             dialog: file_dialog(initial_directory),
             dialog_purpose: DialogPurpose::Open,
             error: None,
@@ -402,9 +410,9 @@ impl Interface {
     }
 
     fn characters_panel(&mut self, ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
-        egui::Panel::left("characters")
+        let panel = egui::Panel::left("characters")
             .resizable(true)
-            .default_size(230.0)
+            .default_size(self.characters_panel_width)
             .show(ui, |ui| {
                 ui.heading("Characters");
                 if session.characters.is_empty() {
@@ -486,6 +494,7 @@ impl Interface {
                     }
                 });
             });
+        self.characters_panel_width = panel.response.rect.width();
     }
 
     /// The 3D view's area: mouse orbit, pan and zoom.

@@ -373,8 +373,9 @@ impl<'a> Viewer<'a> {
     }
 
     /// Asks the window to close as a window manager would (WM_DELETE_WINDOW) and waits for
-    /// the program to exit; returns its stderr, and fails on a non-zero exit.
-    pub fn close(mut self) -> String {
+    /// the program to exit; returns its stderr and its settings folder, and fails on a
+    /// non-zero exit.
+    pub fn close(mut self) -> (String, tempfile::TempDir) {
         let intern = |name: &str| {
             self.connection
                 .intern_atom(false, name.as_bytes())
@@ -405,7 +406,8 @@ impl<'a> Viewer<'a> {
         };
         let stderr = self.stderr();
         assert!(status.success(), "the program failed ({status}): {stderr}");
-        stderr
+        let config = std::mem::replace(&mut self.config, tempfile::tempdir().expect("temp"));
+        (stderr, config)
     }
 }
 
