@@ -66,6 +66,12 @@ impl Crowd {
 
     /// Forward kinematics of every character and the frame's scene.
     fn view(&mut self, frame: usize, limbs: bool) -> SceneView {
+        self.view_of_first(self.clips.len(), frame, limbs)
+    }
+
+    /// The frame's scene with only the first `count` characters, framed (camera and floor)
+    /// as the whole crowd.
+    fn view_of_first(&mut self, count: usize, frame: usize, limbs: bool) -> SceneView {
         for ((clip, kinematics), pose) in self
             .clips
             .iter()
@@ -77,6 +83,7 @@ impl Crowd {
         let characters: Vec<Character<'_>> = self
             .clips
             .iter()
+            .take(count)
             .zip(&self.poses)
             .zip(&self.heights)
             .enumerate()
@@ -165,6 +172,13 @@ fn rendering(c: &mut Criterion) {
     group.bench_function("1280x720 frame: 50 characters with shadows", |b| {
         b.iter(|| renderer.render(&fifty_view).expect("renders"))
     });
+    // Instancing alone: one character against the fifty in the same view (the camera and
+    // floor framed for the fifty), so the floor, sky and camera cost the same in both.
+    let one_in_crowd_view = fifty.view_of_first(1, 0, true);
+    group.bench_function(
+        "1280x720 frame: one character in the 50 characters' view",
+        |b| b.iter(|| renderer.render(&one_in_crowd_view).expect("renders")),
+    );
     // The same frame with the sun's view moved off the scene: no shadow lookups pass the
     // frustum test, which shows what the shadow filtering costs.
     let mut fifty_unshadowed = fifty_view.clone();

@@ -19,8 +19,8 @@ fn data(name: &str) -> String {
         .to_string()
 }
 
-/// A viewer whose window starts at `width` x `height` (through its remembered settings).
-fn start_sized<'a>(display: &'a Display, args: &[&str], width: u32, height: u32) -> Viewer<'a> {
+/// A settings folder whose window size is `width` x `height`.
+fn sized_config(width: u32, height: u32) -> tempfile::TempDir {
     let config = tempfile::tempdir().expect("temp folder");
     let folder = config.path().join("bvh-studio");
     std::fs::create_dir_all(&folder).expect("settings folder");
@@ -29,7 +29,12 @@ fn start_sized<'a>(display: &'a Display, args: &[&str], width: u32, height: u32)
         format!(r#"{{"window_size": [{width}, {height}]}}"#),
     )
     .expect("settings written");
-    Viewer::start_with_config(display, args, config)
+    config
+}
+
+/// A viewer whose window starts at `width` x `height` (through its remembered settings).
+fn start_sized<'a>(display: &'a Display, args: &[&str], width: u32, height: u32) -> Viewer<'a> {
+    Viewer::start_with_config(display, args, sized_config(width, height))
 }
 
 fn assert_clean_exit(viewer: Viewer<'_>) -> tempfile::TempDir {
@@ -297,5 +302,65 @@ fn resizing_and_hiding_the_window_keep_it_drawing() {
         changed_fraction(&a, &b, 8) > 0.001,
         "not playing after being shown again"
     );
+    assert_clean_exit(viewer);
+}
+
+#[test]
+fn a_lost_device_is_rebuilt_and_drawing_goes_on() {
+    let display = Display::start(1024, 768);
+    let viewer = Viewer::start_with_env(
+        &display,
+        &[],
+        sized_config(800, 600),
+        &[("BVH_STUDIO_SIMULATE_DEVICE_LOSS", "10")],
+    );
+    // Playing draws frame after frame; the tenth finds the device lost.
+    viewer.key("space");
+    let started = std::time::Instant::now();
+    while !viewer.stderr().contains("the GPU device was lost") {
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "no device loss"
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    let a = viewer.screenshot();
+    std::thread::sleep(Duration::from_millis(800));
+    let b = viewer.screenshot();
+    viewer.keep(&b, "after_device_loss");
+    assert!(shows_sky(&b), "nothing drawn after the device was rebuilt");
+    assert!(
+        changed_fraction(&a, &b, 8) > 0.001,
+        "playback stopped with the device"
+    );
+    assert_clean_exit(viewer);
+}
+
+#[test]
+fn the_characters_panel_hides_and_removes_a_character() {
+    let display = Display::start(1024, 768);
+    let viewer = start_sized(&display, &[], 800, 600);
+    let view = (240, 40, 540, 460);
+    let shown = viewer.settled_screenshot(SETTLE);
+    assert!(character_pixels(&shown, view) > 200);
+    // The panel's first row: the visibility box, then the Remove button below it.
+    viewer.click(15, 58, 1);
+    let hidden = viewer.wait_for_change(&shown, 0.001);
+    assert_eq!(
+        character_pixels(&hidden, view),
+        0,
+        "still drawn when hidden"
+    );
+    viewer.click(15, 58, 1);
+    let again = viewer.wait_for_change(&hidden, 0.001);
+    assert!(
+        character_pixels(&again, view) > 200,
+        "not drawn when shown again"
+    );
+    viewer.click(129, 79, 1);
+    wait_for_name(&viewer, "bvh-studio");
+    let removed = viewer.settled_screenshot(SETTLE);
+    assert_eq!(character_pixels(&removed, view), 0);
     assert_clean_exit(viewer);
 }

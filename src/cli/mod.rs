@@ -200,6 +200,9 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                 files: cli.files,
                 validation,
                 preferred_device: std::env::var("BVH_STUDIO_GPU").ok(),
+                simulate_device_loss_after_frames: std::env::var("BVH_STUDIO_SIMULATE_DEVICE_LOSS")
+                    .ok()
+                    .and_then(|frames| frames.parse().ok()),
             })?;
             return Ok(ExitCode::SUCCESS);
         }

@@ -83,7 +83,7 @@ pub struct GpuContext {
     pub queue_family_index: u32,
     /// Pool for short-lived command buffers (uploads, headless frames).
     pub command_pool: vk::CommandPool,
-    /// Whether anisotropic filtering was enabled on the device.
+    /// Whether anisotropic filtering was enabled on the device (never on a CPU device).
     pub anisotropy: bool,
     /// The window surface and the swapchain functions, for a context made for a window.
     pub presentation: Option<Presentation>,
@@ -277,9 +277,19 @@ impl GpuContext {
             }
         };
 
-        // SAFETY: a plain query on a valid physical device.
-        let features = unsafe { instance.get_physical_device_features(physical_device) };
-        let anisotropy = features.sampler_anisotropy == vk::TRUE;
+        // SAFETY: plain queries on a valid physical device.
+        let (features, device_type) = unsafe {
+            (
+                instance.get_physical_device_features(physical_device),
+                instance
+                    .get_physical_device_properties(physical_device)
+                    .device_type,
+            )
+        };
+        // Anisotropic filtering is nearly free on a GPU; on a CPU driver (lavapipe) it makes
+        // every grazing floor pixel many times dearer, so it stays off there.
+        let anisotropy =
+            features.sampler_anisotropy == vk::TRUE && device_type != vk::PhysicalDeviceType::CPU;
         let enabled_features = vk::PhysicalDeviceFeatures::default().sampler_anisotropy(anisotropy);
         let priorities = [1.0f32];
         let queue_info = [vk::DeviceQueueCreateInfo::default()

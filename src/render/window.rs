@@ -123,6 +123,8 @@ pub struct WindowRenderer {
     context: GpuContext,
     wanted_extent: vk::Extent2D,
     swapchain_stale: bool,
+    /// Frames left before a simulated device loss (for testing the owner's recovery).
+    frames_until_simulated_loss: Option<u64>,
     // Dropped last: the surface in the context refers to the window.
     _window: Arc<dyn SurfaceSource>,
 }
@@ -142,6 +144,7 @@ impl WindowRenderer {
             context,
             wanted_extent: vk::Extent2D { width, height },
             swapchain_stale: true,
+            frames_until_simulated_loss: None,
             _window: window,
         };
         renderer.rebuild_swapchain()?;
@@ -214,6 +217,12 @@ impl WindowRenderer {
         Some((swapchain.extent.width, swapchain.extent.height))
     }
 
+    /// Makes [`WindowRenderer::render`] report [`RenderError::DeviceLost`] after `frames`
+    /// more frames, as a driver reset would, so that recovery can be tested on any device.
+    pub fn simulate_device_loss_after(&mut self, frames: u64) {
+        self.frames_until_simulated_loss = Some(frames);
+    }
+
     /// The window's drawable area is now `width` x `height` pixels: the swapchain is rebuilt
     /// before the next frame.
     pub fn resize(&mut self, width: u32, height: u32) {
@@ -265,6 +274,13 @@ impl WindowRenderer {
         viewport: PixelRect,
         overlay: &mut OverlayFrame,
     ) -> Result<FrameOutcome, RenderError> {
+        if let Some(frames) = self.frames_until_simulated_loss {
+            if frames == 0 {
+                overlay.textures_delta.clear();
+                return Err(RenderError::DeviceLost);
+            }
+            self.frames_until_simulated_loss = Some(frames - 1);
+        }
         let outcome = self.render_frame(view, viewport, overlay);
         // Whatever happened, the frame's texture changes have been consumed.
         overlay.textures_delta.clear();

@@ -126,12 +126,15 @@ impl App {
         };
         let size = window.inner_size();
         let surface_source: Arc<dyn SurfaceSource> = window.clone();
-        let renderer = WindowRenderer::new(
+        let mut renderer = WindowRenderer::new(
             &self.context_options(),
             surface_source,
             size.width,
             size.height,
         )?;
+        if let Some(frames) = self.options.simulate_device_loss_after_frames.take() {
+            renderer.simulate_device_loss_after(frames);
+        }
         self.validation_logs.push(renderer.validation_log());
         self.renderer = Some(renderer);
         Ok(())

@@ -22,6 +22,9 @@ pub struct ViewerOptions {
     pub validation: bool,
     /// Pick the first device whose name contains this text.
     pub preferred_device: Option<String>,
+    /// Make the first renderer report a lost device after this many frames (to test that
+    /// the window recovers).
+    pub simulate_device_loss_after_frames: Option<u64>,
 }
 
 /// Opens the window and runs until it is closed.

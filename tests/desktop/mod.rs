@@ -133,6 +133,16 @@ impl<'a> Viewer<'a> {
         args: &[&str],
         config: tempfile::TempDir,
     ) -> Viewer<'a> {
+        Self::start_with_env(display, args, config, &[])
+    }
+
+    /// As [`Viewer::start_with_config`], with more environment variables.
+    pub fn start_with_env(
+        display: &'a Display,
+        args: &[&str],
+        config: tempfile::TempDir,
+        environment: &[(&str, &str)],
+    ) -> Viewer<'a> {
         let stderr_path = config.path().join("stderr.txt");
         let stderr = std::fs::File::create(&stderr_path).expect("stderr file");
         let child = Command::new(env!("CARGO_BIN_EXE_bvh-studio"))
@@ -141,6 +151,7 @@ impl<'a> Viewer<'a> {
             .env_remove("WAYLAND_DISPLAY")
             .env("XDG_CONFIG_HOME", config.path())
             .env("BVH_STUDIO_VALIDATION", "1")
+            .envs(environment.iter().copied())
             .stdout(Stdio::null())
             .stderr(stderr)
             .spawn()
