@@ -219,16 +219,7 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
         Ok(())
     };
     renderer.render_sequence(jobs.len(), view_at, write)?;
-    let messages = renderer.validation_messages();
-    if !messages.is_empty() {
-        for message in &messages {
-            eprintln!("validation: {message}");
-        }
-        anyhow::bail!(
-            "the Vulkan validation layer reported {} problems",
-            messages.len()
-        );
-    }
+    crate::render::validation_failure(renderer.validation_messages())?;
     Ok(())
 }
 

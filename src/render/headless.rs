@@ -4,7 +4,6 @@
 
 use ash::vk;
 
-use crate::render::RenderError;
 use crate::render::context::{ContextOptions, GpuContext};
 use crate::render::draw::{SceneTarget, record_scene};
 use crate::render::frame::{FrameRing, FrameSlot};
@@ -12,6 +11,7 @@ use crate::render::offscreen::{OFFSCREEN_COLOR_FORMAT, OffscreenTarget};
 use crate::render::overlay::{Overlay, OverlayFrame, OverlayTargets};
 use crate::render::picture::Picture;
 use crate::render::pipelines::ScenePipelines;
+use crate::render::{RenderError, started};
 use crate::scene::SceneView;
 
 /// Frames a headless renderer keeps in flight.
@@ -93,10 +93,7 @@ impl HeadlessRenderer {
         overlay: &mut OverlayFrame,
     ) -> Result<Picture, RenderError> {
         let context = &self.context;
-        let resources = self
-            .resources
-            .as_mut()
-            .ok_or(RenderError::Unsupported("rendering after a failed start"))?;
+        let resources = started(&mut self.resources)?;
         // Texture uploads wait on the queue: before recording.
         resources.overlay.upload_textures(context, overlay)?;
         let index = resources.ring.next_index();
@@ -135,10 +132,7 @@ impl HeadlessRenderer {
         mut on_picture: impl FnMut(usize, Picture) -> Result<(), E>,
     ) -> Result<(), E> {
         let context = &self.context;
-        let resources = self
-            .resources
-            .as_mut()
-            .ok_or(RenderError::Unsupported("rendering after a failed start"))?;
+        let resources = started(&mut self.resources)?;
         for frame in 0..count {
             let index = resources.ring.next_index();
             if let Some(finished) = resources.ring.wait_for(context, index)? {
@@ -164,10 +158,19 @@ impl HeadlessRenderer {
     /// over it.
     pub fn record_without_submitting(&mut self, view: &SceneView) -> Result<(), RenderError> {
         let context = &self.context;
-        let resources = self
-            .resources
-            .as_mut()
-            .ok_or(RenderError::Unsupported("rendering after a failed start"))?;
+        let resources = started(&mut self.resources)?;
+        let (_, command_buffer) = Self::begin_and_record(context, resources, view)?;
+        // SAFETY: the command buffer is recording (begun above) and is never submitted.
+        unsafe { context.device.end_command_buffer(command_buffer) }
+            .map_err(|result| RenderError::vulkan(result, "ending a frame"))
+    }
+
+    /// Begins the next ring slot and records `view`'s scene into it.
+    fn begin_and_record(
+        context: &GpuContext,
+        resources: &mut Resources,
+        view: &SceneView,
+    ) -> Result<(usize, vk::CommandBuffer), RenderError> {
         let index = resources.ring.begin(context)?;
         let target = &resources.target;
         let command_buffer = record_scene(
@@ -178,9 +181,7 @@ impl HeadlessRenderer {
             view,
             SceneTarget::whole(target.render_pass(), target.framebuffer, target.extent),
         )?;
-        // SAFETY: the command buffer is recording (begun above) and is never submitted.
-        unsafe { context.device.end_command_buffer(command_buffer) }
-            .map_err(|result| RenderError::vulkan(result, "ending a frame"))
+        Ok((index, command_buffer))
     }
 
     fn record_and_submit(
@@ -190,16 +191,8 @@ impl HeadlessRenderer {
         frame: usize,
         overlay: Option<&OverlayFrame>,
     ) -> Result<(), RenderError> {
-        let index = resources.ring.begin(context)?;
+        let (index, command_buffer) = Self::begin_and_record(context, resources, view)?;
         let target = &resources.target;
-        let command_buffer = record_scene(
-            context,
-            &mut resources.ring,
-            index,
-            &mut resources.pipelines,
-            view,
-            SceneTarget::whole(target.render_pass(), target.framebuffer, target.extent),
-        )?;
         if let Some(overlay) = overlay {
             resources
                 .overlay

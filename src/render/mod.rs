@@ -67,6 +67,9 @@ pub enum RenderError {
     /// The window system refused what the renderer needs from a window.
     #[error("window: {0}")]
     Window(String),
+    /// The validation layer reported problems (in debug builds and tests, a failure).
+    #[error("the Vulkan validation layer reported {} problems:\n{}", .0.len(), .0.join("\n"))]
+    Validation(Vec<String>),
     /// An image size the renderer cannot make.
     #[error("cannot render an image of {0} x {1} pixels")]
     BadSize(u32, u32),
@@ -79,6 +82,22 @@ impl RenderError {
             vk::Result::ERROR_DEVICE_LOST => RenderError::DeviceLost,
             result => RenderError::Vulkan { result, doing },
         }
+    }
+}
+
+/// A renderer's resources, which exist unless its start failed half way.
+fn started<T>(resources: &mut Option<T>) -> Result<&mut T, RenderError> {
+    resources
+        .as_mut()
+        .ok_or(RenderError::Unsupported("rendering after a failed start"))
+}
+
+/// An error holding the validation messages, if there are any.
+pub fn validation_failure(messages: Vec<String>) -> Result<(), RenderError> {
+    if messages.is_empty() {
+        Ok(())
+    } else {
+        Err(RenderError::Validation(messages))
     }
 }
 

@@ -7,7 +7,6 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::render::RenderError;
 use crate::render::context::{ContextOptions, GpuContext, SurfaceSource};
 use crate::render::draw::{SceneTarget, record_scene};
 use crate::render::frame::FrameRing;
@@ -17,6 +16,7 @@ use crate::render::offscreen::{
 use crate::render::overlay::{Overlay, OverlayFrame, OverlayTargets};
 use crate::render::pipelines::ScenePipelines;
 use crate::render::swapchain::{Swapchain, SwapchainLayout, choose_surface_format};
+use crate::render::{RenderError, started};
 use crate::scene::SceneView;
 
 /// Frames the window keeps in flight.
@@ -196,19 +196,9 @@ impl WindowRenderer {
         })
     }
 
-    /// The device drawing the window.
-    pub fn device_name(&self) -> &str {
-        &self.context.device_name
-    }
-
-    /// Validation messages reported so far (empty unless validation is on).
-    pub fn validation_messages(&self) -> Vec<String> {
-        self.context.validation_log().messages()
-    }
-
-    /// The validation log itself, which outlives the renderer.
-    pub fn validation_log(&self) -> crate::render::ValidationLog {
-        self.context.validation_log().clone()
+    /// The context: the device's name and the validation log.
+    pub fn context(&self) -> &GpuContext {
+        &self.context
     }
 
     /// The size of the images being presented, once there is a swapchain.
@@ -243,10 +233,7 @@ impl WindowRenderer {
     fn rebuild_swapchain(&mut self) -> Result<(), RenderError> {
         self.wait_idle()?;
         let context = &self.context;
-        let resources = self
-            .resources
-            .as_mut()
-            .ok_or(RenderError::Unsupported("rendering after a failed start"))?;
+        let resources = started(&mut self.resources)?;
         // Every frame has finished: free what the frames retired.
         for index in 0..resources.ring.len() {
             resources.ring.wait_for(context, index)?;
@@ -302,10 +289,7 @@ impl WindowRenderer {
             self.rebuild_swapchain()?;
         }
         let context = &self.context;
-        let resources = self
-            .resources
-            .as_mut()
-            .ok_or(RenderError::Unsupported("rendering after a failed start"))?;
+        let resources = started(&mut self.resources)?;
         // Texture uploads wait on the queue: before recording. They happen even when the
         // frame is skipped, since egui will not send them again.
         resources.overlay.upload_textures(context, overlay)?;

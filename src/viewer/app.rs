@@ -135,7 +135,8 @@ impl App {
         if let Some(frames) = self.options.simulate_device_loss_after_frames.take() {
             renderer.simulate_device_loss_after(frames);
         }
-        self.validation_logs.push(renderer.validation_log());
+        self.validation_logs
+            .push(renderer.context().validation_log().clone());
         self.renderer = Some(renderer);
         Ok(())
     }
@@ -284,7 +285,7 @@ impl App {
             device_name: self
                 .renderer
                 .as_ref()
-                .map(|renderer| renderer.device_name().to_owned())
+                .map(|renderer| renderer.context().device_name.clone())
                 .unwrap_or_default(),
         };
         let mut commands = Vec::new();

@@ -41,14 +41,8 @@ pub fn run(options: ViewerOptions) -> anyhow::Result<()> {
     if let Some(error) = app.fatal.take() {
         return Err(error);
     }
-    if validation && !messages.is_empty() {
-        for message in &messages {
-            eprintln!("validation: {message}");
-        }
-        anyhow::bail!(
-            "the Vulkan validation layer reported {} problems",
-            messages.len()
-        );
+    if validation {
+        crate::render::validation_failure(messages)?;
     }
     Ok(())
 }
