@@ -693,6 +693,129 @@ mod tests {
     use crate::motion::demo::demo_clip;
     use crate::session::NewCharacter;
 
+    #[derive(Debug)]
+    struct DroppedPath(PathBuf);
+
+    impl egui::DroppedFile for DroppedPath {
+        fn path(&self) -> &std::path::Path {
+            &self.0
+        }
+
+        fn bytes(&self) -> Result<Vec<u8>, String> {
+            std::fs::read(&self.0).map_err(|error| error.to_string())
+        }
+    }
+
+    fn demo_session() -> Session {
+        Session::new(
+            vec![NewCharacter {
+                name: "demo".to_owned(),
+                path: None,
+                clip: demo_clip(),
+                warnings: Vec::new(),
+            }],
+            1.5,
+        )
+    }
+
+    /// One pass of the interface over `input` on a 1200 x 800 screen.
+    fn run(input: egui::RawInput) -> (Vec<Command>, Vec<Action>, egui::Rect) {
+        let context = egui::Context::default();
+        let session = demo_session();
+        let mut interface = Interface::new(None, true, 230.0);
+        let mut commands = Vec::new();
+        let mut actions = Vec::new();
+        let mut viewport = egui::Rect::NOTHING;
+        let input = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(
+                egui::Pos2::ZERO,
+                egui::vec2(1200.0, 800.0),
+            )),
+            focused: true,
+            ..input
+        };
+        let mut output = context.run_ui(input, |ui| {
+            viewport = interface.show(
+                ui,
+                &session,
+                &FrameInfo::default(),
+                &[],
+                &mut commands,
+                &mut actions,
+            );
+        });
+        // No renderer takes the textures here.
+        output.textures_delta.clear();
+        (commands, actions, viewport)
+    }
+
+    fn key(key: egui::Key, pressed: bool) -> egui::Event {
+        egui::Event::Key {
+            key,
+            physical_key: None,
+            pressed,
+            repeat: false,
+            modifiers: egui::Modifiers::NONE,
+        }
+    }
+
+    #[test]
+    fn dropped_files_open_and_with_shift_are_added() {
+        let file = PathBuf::from("/clips/walk.bvh");
+        let dropped: egui::DroppedFileHandle = std::sync::Arc::new(DroppedPath(file.clone()));
+        let (_, actions, _) = run(egui::RawInput {
+            dropped_files: vec![dropped.clone()],
+            ..Default::default()
+        });
+        assert_eq!(
+            actions,
+            vec![Action::Load {
+                paths: vec![file.clone()],
+                replace: true
+            }]
+        );
+        let (_, actions, _) = run(egui::RawInput {
+            dropped_files: vec![dropped],
+            events: vec![egui::Event::ModifiersChanged(egui::Modifiers::SHIFT)],
+            ..Default::default()
+        });
+        assert_eq!(
+            actions,
+            vec![Action::Load {
+                paths: vec![file],
+                replace: false
+            }]
+        );
+    }
+
+    #[test]
+    fn keys_become_commands_and_the_view_is_what_the_panels_leave() {
+        let (commands, actions, viewport) = run(egui::RawInput {
+            events: vec![
+                key(egui::Key::Space, true),
+                key(egui::Key::Space, false),
+                key(egui::Key::ArrowRight, true),
+                key(egui::Key::ArrowRight, false),
+                key(egui::Key::Period, true),
+            ],
+            ..Default::default()
+        });
+        assert!(actions.is_empty());
+        assert_eq!(commands[0], Command::TogglePlaying);
+        assert!(matches!(
+            commands[1],
+            Command::Orbit { azimuth_degrees, .. } if azimuth_degrees < 0.0
+        ));
+        assert_eq!(commands[2], Command::StepFrames(1));
+        assert_eq!(commands.len(), 3);
+        // The characters panel on the left, the bars above and below.
+        assert!(
+            viewport.left() >= 200.0 && viewport.top() > 10.0 && viewport.bottom() < 800.0,
+            "{viewport:?}"
+        );
+        assert!(viewport.right() >= 1199.0);
+    }
+
     #[test]
     fn the_status_line_names_the_file_frame_time_and_rates() {
         let mut session = Session::new(
