@@ -14,6 +14,8 @@
 pub mod clip;
 pub mod clock;
 pub mod demo;
+pub mod document;
+pub mod edit;
 pub mod operations;
 pub mod pose;
 pub mod rotation;
@@ -21,5 +23,7 @@ pub mod skeleton;
 
 pub use clip::{Clip, Motion, MotionError};
 pub use clock::PlaybackClock;
+pub use document::{Document, EditCommand, EditError};
+pub use edit::{ChannelKeys, Falloff, Interpolation, Key, KeyListError};
 pub use pose::{ForwardKinematics, Pose, PositionChannels, RigidTransform, Sampling};
 pub use skeleton::{Channel, Joint, JointId, Skeleton, SkeletonError};

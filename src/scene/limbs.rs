@@ -94,7 +94,7 @@ pub fn limb_instances(
 const HEIGHT_SAMPLE_FRAMES: usize = 101;
 
 /// A size measure of a character in motion, in file units: the median, over up to
-/// [`HEIGHT_SAMPLE_FRAMES`] evenly spaced frames, of the largest extent of that frame's pose.
+/// 101 evenly spaced frames, of the largest extent of that frame's pose.
 /// Unlike [`skeleton_height`] it ignores stray rest-pose offsets that position channels
 /// replace (some exporters park the hips metres away in the hierarchy). A clip without frames
 /// falls back to [`skeleton_height`].
