@@ -325,3 +325,97 @@ fn without_a_display_the_viewer_says_so_and_fails() {
         stderr(&output)
     );
 }
+
+#[test]
+fn edit_sets_keys_as_the_editor_does_and_reports_bad_keys() {
+    let folder = tempfile::tempdir().expect("temp");
+    let input = folder.path().join("walk.bvh");
+    let clip = bvh_studio::motion::demo::demo_clip();
+    std::fs::write(
+        &input,
+        bvh_studio::bvh::write_bvh(&clip, None, bvh_studio::bvh::FrameOrigin::New),
+    )
+    .expect("written");
+    let output = folder.path().join("edited.bvh");
+    let edited = run_str(&[
+        "edit",
+        path_str(&input),
+        "-o",
+        path_str(&output),
+        "--key",
+        "LeftForeArm.Xrotation@100=-40",
+        "--key",
+        "LeftForeArm.Xrotation@140=30",
+        "--falloff",
+        "hold",
+        "--interpolation",
+        "linear",
+    ]);
+    assert_eq!(edited.status.code(), Some(0), "{}", stderr(&edited));
+    let before = read_file(&input).expect("reads");
+    let after = read_file(&output).expect("reads");
+    let skeleton = &after.clip.skeleton;
+    let joint = skeleton.find("LeftForeArm").expect("joint");
+    let channel = skeleton
+        .channel_index(joint, bvh_studio::motion::Channel::RotationX)
+        .expect("channel");
+    assert_eq!(after.clip.motion.frame(100)[channel], -40.0);
+    assert_eq!(after.clip.motion.frame(140)[channel], 30.0);
+    // Hold keeps the first key's change before it: every frame of that channel changed.
+    assert_ne!(
+        after.clip.motion.frame(0)[channel],
+        before.clip.motion.frame(0)[channel]
+    );
+    // Other channels are untouched.
+    assert_eq!(
+        after.clip.motion.frame(0)[channel + 1],
+        before.clip.motion.frame(0)[channel + 1]
+    );
+
+    let no_joint = run_str(&[
+        "edit",
+        path_str(&input),
+        "-o",
+        path_str(&output),
+        "--key",
+        "Tail.Xrotation@1=5",
+    ]);
+    assert_eq!(no_joint.status.code(), Some(1));
+    assert_eq!(
+        stderr(&no_joint).trim(),
+        format!("{}: error: there is no joint named `Tail`", input.display())
+    );
+    let no_channel = run_str(&[
+        "edit",
+        path_str(&input),
+        "-o",
+        path_str(&output),
+        "--key",
+        "LeftForeArm.Xposition@1=5",
+    ]);
+    assert_eq!(no_channel.status.code(), Some(1));
+    assert!(stderr(&no_channel).contains("has no Xposition channel"));
+    let past_the_end = run_str(&[
+        "edit",
+        path_str(&input),
+        "-o",
+        path_str(&output),
+        "--key",
+        "Hips.Yrotation@100000=5",
+    ]);
+    assert_eq!(
+        past_the_end.status.code(),
+        Some(1),
+        "{}",
+        stderr(&past_the_end)
+    );
+    let malformed = run_str(&[
+        "edit",
+        path_str(&input),
+        "-o",
+        path_str(&output),
+        "--key",
+        "Hips",
+    ]);
+    assert_eq!(malformed.status.code(), Some(2));
+}

@@ -4,6 +4,7 @@
 
 #![forbid(unsafe_code)]
 
+mod edit;
 mod frames;
 mod render;
 
@@ -82,6 +83,25 @@ enum Command {
         #[arg(long)]
         fps: Option<f64>,
     },
+    /// Set keys on a file's channels exactly as the editor does, and save it.
+    Edit {
+        /// The BVH file to read.
+        input: PathBuf,
+        /// Where to write (it may be the input).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// A key: `JOINT.CHANNEL@FRAME=VALUE`, e.g. `LeftArm.Zrotation@120=35` (degrees for
+        /// rotations, file units for positions). Repeat for more keys.
+        #[arg(long = "key", required = true, allow_hyphen_values = true)]
+        keys: Vec<edit::KeySpec>,
+        /// Frames over which a change fades back to the capture before the first and after
+        /// the last key of a channel, or `hold` to keep it.
+        #[arg(long, default_value = "10")]
+        falloff: edit::FalloffArg,
+        /// How a change blends from one key to the next.
+        #[arg(long, value_enum, default_value_t = InterpolationArg::Smooth)]
+        interpolation: InterpolationArg,
+    },
     /// Render files (or the demo clip) headless to a PNG, or frames to a numbered sequence.
     Render {
         /// BVH files, one character each (none: the demo clip).
@@ -131,6 +151,15 @@ enum Up {
     Z,
 }
 
+/// How a change blends between keys.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum InterpolationArg {
+    /// At a constant rate.
+    Linear,
+    /// Easing in and out (smoothstep).
+    Smooth,
+}
+
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum Style {
     /// A shaded box along every bone.
@@ -163,7 +192,7 @@ impl From<PositionMode> for PositionChannels {
 /// A failure already reported to the user in the `FILE:LINE:COL: error:` form.
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
-pub struct InputError(String);
+pub struct InputError(pub(crate) String);
 
 /// Parses the command line and runs it.
 pub fn run() -> ExitCode {
@@ -281,6 +310,22 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                 ))
             })?;
         }
+        Some(Command::Edit {
+            input,
+            output,
+            keys,
+            falloff,
+            interpolation,
+        }) => edit::run(
+            &input,
+            &output,
+            &keys,
+            falloff.0,
+            match interpolation {
+                InterpolationArg::Linear => crate::motion::Interpolation::Linear,
+                InterpolationArg::Smooth => crate::motion::Interpolation::Smooth,
+            },
+        )?,
         Some(Command::Render {
             files,
             frame,
@@ -328,7 +373,7 @@ pub(crate) fn load(path: &Path) -> anyhow::Result<LoadedBvh> {
     bvh::read_file(path).map_err(|error| InputError(error.to_string()).into())
 }
 
-fn print_warnings(path: &Path, warnings: &[Warning]) {
+pub(crate) fn print_warnings(path: &Path, warnings: &[Warning]) {
     for warning in warnings {
         eprintln!("{}:{warning}", path.display());
     }

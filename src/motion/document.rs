@@ -15,6 +15,14 @@ use crate::motion::edit::{ChannelKeys, Falloff, Interpolation, Key, KeySampler};
 use crate::motion::pose::{ForwardKinematics, Pose};
 use crate::motion::skeleton::{JointId, Skeleton, is_writable_name};
 
+/// "the clip has frames 0 to N", for error messages.
+fn frames_held(frame_count: usize) -> String {
+    match frame_count {
+        0 => "the clip has no frames".to_owned(),
+        count => format!("the clip has frames 0 to {}", count - 1),
+    }
+}
+
 /// One change to a document, as the interface asks for it.
 #[derive(Clone, Debug, PartialEq)]
 pub enum EditCommand {
@@ -80,7 +88,7 @@ pub enum EditError {
         channel_count: usize,
     },
     /// The frame is past the end of the clip.
-    #[error("frame {frame} does not exist; the clip has {frame_count} frames")]
+    #[error("frame {frame} does not exist; {}", frames_held(*frame_count))]
     FrameOutOfRange {
         /// The requested frame.
         frame: usize,
