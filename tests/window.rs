@@ -26,7 +26,7 @@ fn sized_config(width: u32, height: u32) -> tempfile::TempDir {
     std::fs::create_dir_all(&folder).expect("settings folder");
     std::fs::write(
         folder.join("settings.json"),
-        format!(r#"{{"window_size": [{width}, {height}]}}"#),
+        format!(r#"{{"window_size": [{width}, {height}], "show_editor_panel": false}}"#),
     )
     .expect("settings written");
     config
@@ -363,4 +363,88 @@ fn the_characters_panel_hides_and_removes_a_character() {
     let removed = viewer.settled_screenshot(SETTLE);
     assert_eq!(character_pixels(&removed, view), 0);
     assert_clean_exit(viewer);
+}
+
+/// A settings folder for a window of `width` x `height` with the editor panel open.
+fn editor_config(width: u32, height: u32) -> tempfile::TempDir {
+    let config = sized_config(width, height);
+    std::fs::write(
+        config.path().join("bvh-studio/settings.json"),
+        format!(r#"{{"window_size": [{width}, {height}], "show_editor_panel": true}}"#),
+    )
+    .expect("settings written");
+    config
+}
+
+#[test]
+fn a_joint_is_edited_keyed_undone_redone_and_saved_as_a_new_file() {
+    let display = Display::start(1280, 800);
+    let (width, height) = (1200, 760);
+    let viewer = Viewer::start_with_config(&display, &[], editor_config(width, height));
+    wait_for_name(&viewer, "bvh-studio — demo");
+    // The editor panel sits at the right edge: its tree lists LeftUpLeg second, and the
+    // inspector's second channel row (Xrotation) has the result's drag value.
+    let before = viewer.settled_screenshot(SETTLE);
+    viewer.click(width - 221, 130, 1);
+    let selected = viewer.wait_for_change(&before, 0.001);
+    viewer.drag((width - 87, 524), (width - 7, 524), 1);
+    viewer.wait_for_change(&selected, 0.001);
+    viewer.click(560, 500, 1);
+    viewer.key("k");
+    wait_for_name(&viewer, "bvh-studio — demo •");
+    viewer.key("ctrl+z");
+    wait_for_name(&viewer, "bvh-studio — demo");
+    viewer.key("ctrl+y");
+    wait_for_name(&viewer, "bvh-studio — demo •");
+    let keyed = viewer.settled_screenshot(SETTLE);
+    viewer.keep(&keyed, "editor");
+
+    let folder = tempfile::tempdir().expect("temp");
+    let saved = folder.path().join("edited.bvh");
+    viewer.key("ctrl+shift+s");
+    let dialog = viewer.wait_for_change(&keyed, 0.05);
+    viewer.key("ctrl+a");
+    viewer.type_text(&saved.display().to_string());
+    viewer.wait_for_change(&dialog, 0.0005);
+    viewer.key("Return");
+    wait_for_name(&viewer, "bvh-studio — edited.bvh");
+    let reread = bvh_studio::bvh::read_file(&saved).expect("the saved file reads");
+    let demo = bvh_studio::motion::demo::demo_clip();
+    let skeleton = &reread.clip.skeleton;
+    let joint = skeleton.find("LeftUpLeg").expect("joint");
+    let channel = skeleton
+        .channel_index(joint, bvh_studio::motion::Channel::RotationX)
+        .expect("channel");
+    assert!(
+        (reread.clip.motion.frame(0)[channel] - demo.motion.frame(0)[channel]).abs() > 1.0,
+        "the key did not reach the file"
+    );
+    // Past the falloff the motion is the demo's.
+    assert_eq!(reread.clip.motion.frame(100), demo.motion.frame(100));
+    assert_clean_exit(viewer);
+}
+
+#[test]
+fn closing_with_unsaved_edits_asks_first() {
+    let display = Display::start(1280, 800);
+    let (width, height) = (1200, 760);
+    let mut viewer = Viewer::start_with_config(&display, &[], editor_config(width, height));
+    wait_for_name(&viewer, "bvh-studio — demo");
+    let before = viewer.settled_screenshot(SETTLE);
+    viewer.click(width - 221, 130, 1);
+    viewer.wait_for_change(&before, 0.001);
+    viewer.click(560, 500, 1);
+    // Key every channel of the selected joint: an edit, though no value changed.
+    viewer.key("k");
+    wait_for_name(&viewer, "bvh-studio — demo •");
+    let edited = viewer.settled_screenshot(SETTLE);
+    viewer.request_close();
+    let asked = viewer.wait_for_change(&edited, 0.005);
+    viewer.keep(&asked, "unsaved_edits_question");
+    std::thread::sleep(Duration::from_secs(1));
+    assert!(viewer.is_running(), "the window closed without asking");
+    // The question's buttons: Save and go on (no file yet), Discard edits, Cancel.
+    viewer.click(width / 2 - 20, height / 2 + 26, 1);
+    let (stderr, _) = viewer.wait_for_exit();
+    assert!(!stderr.contains("validation"), "{stderr}");
 }

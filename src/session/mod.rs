@@ -9,8 +9,10 @@ use std::path::PathBuf;
 
 use glam::{Vec3, Vec4};
 
+use crate::bvh::{FrameOrigin, SourceText, write_bvh};
 use crate::motion::{
-    Clip, ForwardKinematics, JointId, PlaybackClock, Pose, PositionChannels, RigidTransform,
+    Clip, Document, EditCommand, ForwardKinematics, JointId, PlaybackClock, Pose, PositionChannels,
+    RigidTransform,
 };
 use crate::scene::{
     Bounds, Character, DrawOptions, FigureStyle, OrbitCamera, SceneView, UpAxis, character_color,
@@ -25,8 +27,10 @@ pub struct CharacterState {
     pub name: String,
     /// Where it was read from (none for the demo).
     pub path: Option<PathBuf>,
-    /// Skeleton and motion as read.
-    pub clip: Clip,
+    /// The motion as read and the edits on it.
+    pub document: Document,
+    /// The file's text, so that saving rewrites only what the edits change.
+    pub source: Option<std::sync::Arc<SourceText>>,
     /// The reader's warnings, as `LINE:COL: warning: ...` lines.
     pub warnings: Vec<String>,
     /// Linear RGBA colour of its limbs.
@@ -44,22 +48,18 @@ pub struct CharacterState {
 }
 
 impl CharacterState {
-    /// A character for `clip`, shown with `file_up` turned to Y up.
-    pub fn new(
-        name: String,
-        path: Option<PathBuf>,
-        clip: Clip,
-        warnings: Vec<String>,
-        file_up: UpAxis,
-    ) -> CharacterState {
+    /// A character for `new`, shown with `file_up` turned to Y up.
+    pub fn new(new: NewCharacter, file_up: UpAxis) -> CharacterState {
+        let clip = new.clip;
         let kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
         let height = clip_height(&clip, PositionChannels::Replace);
         let bounds = clip_bounds_shown(&clip, PositionChannels::Replace, file_up);
         CharacterState {
-            name,
-            path,
-            clip,
-            warnings,
+            name: new.name,
+            path: new.path,
+            document: Document::new(clip),
+            source: new.source,
+            warnings: new.warnings,
             color: Vec4::ONE,
             visible: true,
             side_offset: 0.0,
@@ -67,6 +67,21 @@ impl CharacterState {
             bounds,
             kinematics,
             pose: Pose::default(),
+        }
+    }
+
+    /// The motion as read (edits not applied).
+    pub fn clip(&self) -> &Clip {
+        self.document.captured()
+    }
+
+    /// The text a save writes: the edits baked into the frames, through the faithful writer
+    /// when the file's text is known (so untouched frames keep it).
+    pub fn saved_bytes(&self) -> Vec<u8> {
+        let baked = self.document.baked_clip();
+        match &self.source {
+            Some(source) => write_bvh(&baked, Some(source), FrameOrigin::Same),
+            None => write_bvh(&baked, None, FrameOrigin::New),
         }
     }
 
@@ -84,7 +99,7 @@ impl CharacterState {
 
     /// The frame shown at `time_secs`: frame `n` from `n * frame_time` until the next.
     pub fn frame_at(&self, time_secs: f64) -> usize {
-        let motion = &self.clip.motion;
+        let motion = &self.clip().motion;
         let last = motion.frame_count().saturating_sub(1);
         let position = time_secs / motion.frame_time_secs();
         if position.is_finite() && position > 0.0 {
@@ -173,10 +188,67 @@ pub enum Command {
     SetShowAxes(bool),
     /// The files' up axis (Z-up files are turned to stand up).
     SetFileUp(UpAxis),
+    /// Select a joint of a character (highlighted, shown in the inspector), or nothing.
+    SelectJoint(Option<(usize, JointId)>),
+    /// Change a character's document (keys, falloff, renames).
+    Edit {
+        /// Character index.
+        character: usize,
+        /// The change.
+        command: EditCommand,
+    },
+    /// Preview a channel's value at the current frame (or key it at once with auto-key).
+    Tweak {
+        /// Character index.
+        character: usize,
+        /// Column of the channel in a motion row.
+        channel: usize,
+        /// The value to show there.
+        value: f32,
+    },
+    /// Turn the previewed values into keys at their frame, as one undo step.
+    KeyTweaks,
+    /// Key every channel of a joint at the current frame with the values shown.
+    KeyJoint {
+        /// Character index.
+        character: usize,
+        /// The joint.
+        joint: JointId,
+    },
+    /// Forget the previewed values.
+    DiscardTweaks,
+    /// Key every tweak at once.
+    SetAutoKey(bool),
+    /// Start one undo step of a character's document (a slider drag begins).
+    BeginEditGroup(usize),
+    /// End it.
+    EndEditGroup(usize),
+    /// Undo the last change of the active character (the selected one, else the first).
+    Undo,
+    /// Redo it.
+    Redo,
+    /// A character's document was saved to `path` (which becomes its file).
+    Saved {
+        /// Character index.
+        character: usize,
+        /// Where it went.
+        path: PathBuf,
+    },
+}
+
+/// Values previewed on one character's channels at one frame, not yet keys.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Tweaks {
+    /// Character index.
+    pub character: usize,
+    /// The frame of that character they apply to.
+    pub frame: usize,
+    /// Channel column to value.
+    pub values: std::collections::BTreeMap<usize, f32>,
 }
 
 /// A character to put on stage: what the loader produced.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct NewCharacter {
     /// List name.
     pub name: String,
@@ -184,8 +256,23 @@ pub struct NewCharacter {
     pub path: Option<PathBuf>,
     /// Skeleton and motion.
     pub clip: Clip,
+    /// The file's text, for faithful saving.
+    pub source: Option<std::sync::Arc<SourceText>>,
     /// Reader warnings as text.
     pub warnings: Vec<String>,
+}
+
+impl PartialEq for NewCharacter {
+    fn eq(&self, other: &NewCharacter) -> bool {
+        let same_source = match (&self.source, &other.source) {
+            (Some(a), Some(b)) => std::sync::Arc::ptr_eq(a, b),
+            (None, None) => true,
+            _ => false,
+        };
+        same_source
+            && (&self.name, &self.path, &self.clip, &self.warnings)
+                == (&other.name, &other.path, &other.clip, &other.warnings)
+    }
 }
 
 /// The viewer's state.
@@ -200,8 +287,15 @@ pub struct Session {
     pub draw: DrawOptions,
     /// The files' up axis.
     pub file_up: UpAxis,
+    /// Values previewed but not keyed.
+    pub tweaks: Option<Tweaks>,
+    /// Whether every tweak becomes a key at once.
+    pub auto_key: bool,
+    /// Why the last edit was refused, for the interface to show.
+    pub last_edit_error: Option<String>,
     /// Characters added so far, for picking the next colour.
     colors_used: usize,
+    row: Vec<f32>,
 }
 
 impl Session {
@@ -213,7 +307,11 @@ impl Session {
             camera: CameraRig::new(&Bounds::empty(), aspect),
             draw: DrawOptions::default(),
             file_up: UpAxis::Y,
+            tweaks: None,
+            auto_key: false,
+            last_edit_error: None,
             colors_used: 0,
+            row: Vec::new(),
         };
         session.apply(Command::AddCharacters {
             replace: true,
@@ -281,7 +379,7 @@ impl Session {
                 let valid = self
                     .characters
                     .get(character)
-                    .is_some_and(|state| joint.index() < state.clip.skeleton.joints().len());
+                    .is_some_and(|state| joint.index() < state.clip().skeleton.joints().len());
                 if valid {
                     self.camera.followed = (character, joint);
                 }
@@ -293,6 +391,7 @@ impl Session {
             Command::RemoveCharacter(index) => {
                 if index < self.characters.len() {
                     self.characters.remove(index);
+                    self.tweaks = None;
                     let (followed, _) = self.camera.followed;
                     if followed >= index && followed > 0 {
                         self.camera.followed.0 -= 1;
@@ -331,12 +430,63 @@ impl Session {
             Command::SetShowJoints(show) => self.draw.joints = show,
             Command::SetShowEndSites(show) => self.draw.end_sites = show,
             Command::SetShowAxes(show) => self.draw.axes = show,
+            Command::SelectJoint(selection) => {
+                self.draw.selected = selection.filter(|(character, joint)| {
+                    self.characters
+                        .get(*character)
+                        .is_some_and(|state| joint.index() < state.clip().skeleton.joints().len())
+                });
+            }
+            Command::Edit { character, command } => self.edit(character, command),
+            Command::Tweak {
+                character,
+                channel,
+                value,
+            } => self.tweak(character, channel, value),
+            Command::KeyTweaks => self.key_tweaks(),
+            Command::KeyJoint { character, joint } => self.key_joint(character, joint),
+            Command::DiscardTweaks => self.tweaks = None,
+            Command::SetAutoKey(auto_key) => self.auto_key = auto_key,
+            Command::BeginEditGroup(character) => {
+                if let Some(state) = self.characters.get_mut(character) {
+                    state.document.begin_group();
+                }
+            }
+            Command::EndEditGroup(character) => {
+                if let Some(state) = self.characters.get_mut(character) {
+                    state.document.end_group();
+                }
+            }
+            Command::Undo => {
+                self.tweaks = None;
+                if let Some(state) = self.active_character_mut() {
+                    state.document.undo();
+                }
+            }
+            Command::Redo => {
+                self.tweaks = None;
+                if let Some(state) = self.active_character_mut() {
+                    state.document.redo();
+                }
+            }
+            Command::Saved { character, path } => {
+                if let Some(state) = self.characters.get_mut(character) {
+                    state.document.mark_saved();
+                    if state.path.as_ref() != Some(&path) {
+                        state.name = path
+                            .file_name()
+                            .map(|name| name.to_string_lossy().into_owned())
+                            .unwrap_or_else(|| path.display().to_string());
+                        state.path = Some(path);
+                    }
+                }
+            }
             Command::SetFileUp(up) => {
                 if up != self.file_up {
                     self.file_up = up;
                     for character in &mut self.characters {
                         character.bounds =
-                            clip_bounds_shown(&character.clip, PositionChannels::Replace, up);
+                            clip_bounds_shown(character.clip(), PositionChannels::Replace, up);
                     }
                     let bounds = self.bounds();
                     let aspect = self.camera.aspect;
@@ -346,16 +496,144 @@ impl Session {
         }
     }
 
+    /// The character undo and redo act on: the selected one, else the first.
+    pub fn active_character(&self) -> Option<usize> {
+        let index = self.draw.selected.map_or(0, |(character, _)| character);
+        (index < self.characters.len()).then_some(index)
+    }
+
+    fn active_character_mut(&mut self) -> Option<&mut CharacterState> {
+        let index = self.active_character()?;
+        self.characters.get_mut(index)
+    }
+
+    /// Whether any character has edits not saved.
+    pub fn has_unsaved_edits(&self) -> bool {
+        self.characters
+            .iter()
+            .any(|character| character.document.is_dirty())
+    }
+
+    /// The frame of `character` shown now.
+    pub fn character_frame(&self, character: usize) -> Option<usize> {
+        let state = self.characters.get(character)?;
+        Some(state.frame_at(self.clock.time_secs()))
+    }
+
+    /// The value shown for a channel now: a tweak, else the document's.
+    pub fn shown_value(&self, character: usize, channel: usize) -> Option<f32> {
+        let frame = self.character_frame(character)?;
+        if let Some(tweaks) = &self.tweaks
+            && tweaks.character == character
+            && tweaks.frame == frame
+            && let Some(value) = tweaks.values.get(&channel)
+        {
+            return Some(*value);
+        }
+        self.characters[character].document.value_at(channel, frame)
+    }
+
+    fn edit(&mut self, character: usize, command: EditCommand) {
+        let Some(state) = self.characters.get_mut(character) else {
+            return;
+        };
+        self.last_edit_error = state
+            .document
+            .apply(command)
+            .err()
+            .map(|error| error.to_string());
+    }
+
+    fn tweak(&mut self, character: usize, channel: usize, value: f32) {
+        let Some(frame) = self.character_frame(character) else {
+            return;
+        };
+        if !value.is_finite() || channel >= self.characters[character].document.channel_count() {
+            return;
+        }
+        if self.auto_key {
+            self.edit(
+                character,
+                EditCommand::SetKey {
+                    channel,
+                    frame,
+                    value,
+                    interpolation: Default::default(),
+                },
+            );
+            return;
+        }
+        let same_place = self
+            .tweaks
+            .as_ref()
+            .is_some_and(|tweaks| tweaks.character == character && tweaks.frame == frame);
+        if !same_place {
+            self.tweaks = Some(Tweaks {
+                character,
+                frame,
+                values: Default::default(),
+            });
+        }
+        if let Some(tweaks) = &mut self.tweaks {
+            tweaks.values.insert(channel, value);
+        }
+    }
+
+    fn key_tweaks(&mut self) {
+        let Some(tweaks) = self.tweaks.take() else {
+            return;
+        };
+        let commands = tweaks
+            .values
+            .iter()
+            .map(|(&channel, &value)| EditCommand::SetKey {
+                channel,
+                frame: tweaks.frame,
+                value,
+                interpolation: Default::default(),
+            })
+            .collect();
+        self.edit(tweaks.character, EditCommand::Batch(commands));
+    }
+
+    fn key_joint(&mut self, character: usize, joint: JointId) {
+        let Some(state) = self.characters.get(character) else {
+            return;
+        };
+        let skeleton = state.clip().skeleton.clone();
+        if joint.index() >= skeleton.joints().len() {
+            return;
+        }
+        let first = skeleton.first_channel(joint);
+        let count = skeleton.joint(joint).channels.len();
+        let Some(frame) = self.character_frame(character) else {
+            return;
+        };
+        let commands = (first..first + count)
+            .filter_map(|channel| {
+                let value = self.shown_value(character, channel)?;
+                Some(EditCommand::SetKey {
+                    channel,
+                    frame,
+                    value,
+                    interpolation: Default::default(),
+                })
+            })
+            .collect();
+        self.tweaks = None;
+        self.edit(character, EditCommand::Batch(commands));
+    }
+
     fn add_characters(&mut self, replace: bool, characters: Vec<NewCharacter>) {
         if replace {
             self.characters.clear();
             self.colors_used = 0;
             self.draw.selected = None;
+            self.tweaks = None;
         }
         let was_empty = self.characters.is_empty();
         for new in characters {
-            let mut state =
-                CharacterState::new(new.name, new.path, new.clip, new.warnings, self.file_up);
+            let mut state = CharacterState::new(new, self.file_up);
             state.color = character_color(self.colors_used);
             self.colors_used += 1;
             self.characters.push(state);
@@ -372,12 +650,12 @@ impl Session {
     /// were added or removed) at the same time, speed, looping and playing state.
     fn restart_clock(&mut self, keep: bool) {
         let frame_time_secs = self.characters.first().map_or(1.0 / 30.0, |character| {
-            character.clip.motion.frame_time_secs()
+            character.clip().motion.frame_time_secs()
         });
         let longest = self
             .characters
             .iter()
-            .map(|character| character.clip.motion.duration_secs())
+            .map(|character| character.clip().motion.duration_secs())
             .fold(0.0f64, f64::max);
         let frame_count = ((longest / frame_time_secs).round() as usize).max(1);
         let old = std::mem::replace(
@@ -398,11 +676,29 @@ impl Session {
     pub fn update_poses(&mut self) {
         let time_secs = self.clock.time_secs();
         let display_from_file = self.file_up.display_from_file();
-        for character in &mut self.characters {
+        // A preview belongs to its frame: moving on without keying drops it.
+        if let Some(tweaks) = &self.tweaks
+            && self.character_frame(tweaks.character) != Some(tweaks.frame)
+        {
+            self.tweaks = None;
+        }
+        let tweaks = self.tweaks.clone();
+        for (index, character) in self.characters.iter_mut().enumerate() {
             let frame = character.frame_at(time_secs);
+            character.document.evaluated_row(frame, &mut self.row);
+            if let Some(tweaks) = &tweaks
+                && tweaks.character == index
+                && tweaks.frame == frame
+            {
+                for (&channel, &value) in &tweaks.values {
+                    if let Some(slot) = self.row.get_mut(channel) {
+                        *slot = value;
+                    }
+                }
+            }
             character
                 .kinematics
-                .evaluate_frame(&character.clip.motion, frame, &mut character.pose);
+                .evaluate_row(&self.row, &mut character.pose);
             if self.file_up != UpAxis::Y {
                 character.pose.transform_world(&display_from_file);
             }
@@ -432,7 +728,7 @@ impl Session {
             .iter()
             .filter(|character| character.visible)
             .map(|character| Character {
-                skeleton: &character.clip.skeleton,
+                skeleton: character.document.skeleton(),
                 pose: &character.pose,
                 height: character.height,
                 color: character.color,
@@ -470,6 +766,7 @@ mod tests {
             name: name.to_owned(),
             path: None,
             clip: demo_clip(),
+            source: None,
             warnings: Vec::new(),
         }
     }
@@ -484,6 +781,7 @@ mod tests {
             name: "short".to_owned(),
             path: None,
             clip,
+            source: None,
             warnings: Vec::new(),
         }
     }
@@ -593,6 +891,112 @@ mod tests {
         assert_eq!(session.draw.selected, None);
         session.apply(Command::RemoveCharacter(7));
         assert_eq!(session.characters.len(), 1);
+    }
+
+    fn left_forearm_x(session: &Session) -> (JointId, usize) {
+        let skeleton = &session.characters[0].clip().skeleton;
+        let joint = skeleton.find("LeftForeArm").expect("a forearm");
+        let channel = skeleton
+            .channel_index(joint, crate::motion::Channel::RotationX)
+            .expect("an x rotation");
+        (joint, channel)
+    }
+
+    #[test]
+    fn a_tweak_previews_the_pose_and_key_makes_it_one_undo_step() {
+        let mut session = Session::new(vec![demo("demo")], 1.0);
+        let (joint, channel) = left_forearm_x(&session);
+        session.apply(Command::SeekFrame(40));
+        session.update_poses();
+        let before = session.characters[0].pose().world_from_joint.clone();
+        let captured = session.shown_value(0, channel).expect("a value");
+        session.apply(Command::Tweak {
+            character: 0,
+            channel,
+            value: captured + 30.0,
+        });
+        session.update_poses();
+        assert_ne!(session.characters[0].pose().world_from_joint, before);
+        assert_eq!(session.shown_value(0, channel), Some(captured + 30.0));
+        assert!(!session.has_unsaved_edits(), "a preview is not an edit");
+        session.apply(Command::KeyTweaks);
+        assert!(session.tweaks.is_none());
+        assert!(session.has_unsaved_edits());
+        assert_eq!(session.characters[0].document.key_count(), 1);
+        session.apply(Command::SelectJoint(Some((0, joint))));
+        session.apply(Command::Undo);
+        assert_eq!(session.characters[0].document.key_count(), 0);
+        assert!(!session.has_unsaved_edits());
+        session.apply(Command::Redo);
+        assert_eq!(session.shown_value(0, channel), Some(captured + 30.0));
+    }
+
+    #[test]
+    fn a_preview_is_dropped_when_the_frame_changes_and_auto_key_keys_at_once() {
+        let mut session = Session::new(vec![demo("demo")], 1.0);
+        let (joint, channel) = left_forearm_x(&session);
+        session.apply(Command::Tweak {
+            character: 0,
+            channel,
+            value: 12.0,
+        });
+        session.apply(Command::StepFrames(1));
+        session.update_poses();
+        assert!(session.tweaks.is_none());
+        session.apply(Command::SetAutoKey(true));
+        session.apply(Command::BeginEditGroup(0));
+        for value in [1.0, 2.0, 3.0] {
+            session.apply(Command::Tweak {
+                character: 0,
+                channel,
+                value,
+            });
+        }
+        session.apply(Command::EndEditGroup(0));
+        let document = &session.characters[0].document;
+        assert_eq!(document.key_at(channel, 1).map(|key| key.value), Some(3.0));
+        assert_eq!(document.undo_step_count(), 1, "a whole drag is one step");
+        session.apply(Command::KeyJoint {
+            character: 0,
+            joint,
+        });
+        let channels = session.characters[0]
+            .clip()
+            .skeleton
+            .joint(joint)
+            .channels
+            .len();
+        assert_eq!(session.characters[0].document.key_count(), channels);
+    }
+
+    #[test]
+    fn refused_edits_say_why_and_saving_marks_the_document_clean() {
+        let mut session = Session::new(vec![demo("demo")], 1.0);
+        session.apply(Command::Edit {
+            character: 0,
+            command: EditCommand::DeleteKey {
+                channel: 0,
+                frame: 3,
+            },
+        });
+        assert!(session.last_edit_error.is_some());
+        let (_, channel) = left_forearm_x(&session);
+        session.apply(Command::Tweak {
+            character: 0,
+            channel,
+            value: 5.0,
+        });
+        session.apply(Command::KeyTweaks);
+        assert!(session.last_edit_error.is_none());
+        let bytes = session.characters[0].saved_bytes();
+        let reread = crate::bvh::read_bvh(bytes).expect("the saved text reads");
+        assert_eq!(reread.clip.motion.frame(0)[channel], 5.0);
+        session.apply(Command::Saved {
+            character: 0,
+            path: PathBuf::from("/takes/walk-edited.bvh"),
+        });
+        assert!(!session.has_unsaved_edits());
+        assert_eq!(session.characters[0].name, "walk-edited.bvh");
     }
 
     #[test]

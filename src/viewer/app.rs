@@ -19,7 +19,7 @@ use crate::render::{
 use crate::session::{NewCharacter, Session};
 use crate::viewer::ViewerOptions;
 use crate::viewer::loading::{LoadJob, LoadOutcome};
-use crate::viewer::panels::{Action, FrameInfo, Interface};
+use crate::viewer::panels::{Action, FrameInfo, Interface, Question};
 use crate::viewer::settings::Settings;
 
 /// How long to wait before trying again to start a renderer after the device was lost.
@@ -46,6 +46,7 @@ pub struct App {
     next_repaint: Option<Instant>,
     was_animating: bool,
     stopping: bool,
+    save_failed: bool,
     title: String,
     /// Why the program stopped, when it stopped on an error.
     pub fatal: Option<anyhow::Error>,
@@ -63,6 +64,7 @@ impl App {
                 name: "demo".to_owned(),
                 path: None,
                 clip: crate::motion::demo::demo_clip(),
+                source: None,
                 warnings: Vec::new(),
             }]
         } else {
@@ -74,11 +76,12 @@ impl App {
             .recent_files
             .first()
             .and_then(|file| file.parent().map(PathBuf::from));
-        let interface = Interface::new(
+        let mut interface = Interface::new(
             initial_directory,
             settings.show_characters_panel,
             settings.characters_panel_width,
         );
+        interface.show_editor_panel = settings.show_editor_panel;
         let loading =
             (!options.files.is_empty()).then(|| LoadJob::start(options.files.clone(), true));
         let egui_context = egui::Context::default();
@@ -100,6 +103,7 @@ impl App {
             next_repaint: None,
             was_animating: false,
             stopping: false,
+            save_failed: false,
             title: String::new(),
             fatal: None,
         }
@@ -155,6 +159,7 @@ impl App {
     fn save_settings(&mut self) {
         self.settings.show_characters_panel = self.interface.show_characters_panel;
         self.settings.characters_panel_width = self.interface.characters_panel_width;
+        self.settings.show_editor_panel = self.interface.show_editor_panel;
         if let Some(path) = &self.settings_path
             && let Err(error) = self.settings.save(path)
         {
@@ -193,15 +198,26 @@ impl App {
             }
             LoadOutcome::Failed(message) => {
                 eprintln!("{message}");
-                self.interface.error = Some(message);
+                self.interface.show_error(
+                    "Could not open the file",
+                    format!("{message}\nThe scene was left as it was."),
+                );
             }
             LoadOutcome::Cancelled => {}
         }
     }
 
-    fn carry_out(&mut self, action: Action) {
+    fn carry_out(&mut self, action: Action, event_loop: &ActiveEventLoop) {
         match action {
-            Action::Load { paths, replace } => {
+            Action::Load {
+                paths,
+                replace,
+                discard_edits,
+            } => {
+                if replace && !discard_edits && self.session.has_unsaved_edits() {
+                    self.interface.question = Some(Question::OpenOverUnsavedEdits(paths));
+                    return;
+                }
                 if let Some(job) = self.loading.take() {
                     job.cancel();
                 }
@@ -214,6 +230,37 @@ impl App {
                     job.cancel();
                 }
             }
+            Action::Save { character, path } => self.save(character, path),
+            Action::Quit => {
+                // Only when every save asked for with it went through.
+                if !self.save_failed {
+                    self.stop(event_loop, None);
+                }
+            }
+        }
+    }
+
+    /// Writes a character's edited motion to `path` (atomically), or shows why it could not.
+    fn save(&mut self, character: usize, path: PathBuf) {
+        let Some(state) = self.session.characters.get(character) else {
+            return;
+        };
+        let bytes = state.saved_bytes();
+        match crate::bvh::save_atomically(&path, &bytes) {
+            Ok(()) => {
+                self.settings.remember(&path);
+                self.session
+                    .apply(crate::session::Command::Saved { character, path });
+            }
+            Err(error) => {
+                self.save_failed = true;
+                let message = format!("{}: error: cannot write the file: {error}", path.display());
+                eprintln!("{message}");
+                self.interface.show_error(
+                    "Could not save",
+                    format!("{message}\nNothing was lost: the edits are still here."),
+                );
+            }
         }
     }
 
@@ -224,10 +271,15 @@ impl App {
             .iter()
             .map(|character| character.name.as_str())
             .collect();
+        let dirty = if self.session.has_unsaved_edits() {
+            " •"
+        } else {
+            ""
+        };
         let title = if names.is_empty() {
             "bvh-studio".to_owned()
         } else {
-            format!("bvh-studio — {}", names.join(", "))
+            format!("bvh-studio — {}{dirty}", names.join(", "))
         };
         if title != self.title {
             window.set_title(&title);
@@ -307,8 +359,12 @@ impl App {
         for command in commands {
             self.session.apply(command);
         }
+        self.save_failed = false;
         for action in actions {
-            self.carry_out(action);
+            self.carry_out(action, event_loop);
+            if self.stopping {
+                return;
+            }
         }
         egui_state.handle_platform_output(&window, std::mem::take(&mut output.platform_output));
         self.egui_state = Some(egui_state);
@@ -428,7 +484,14 @@ impl ApplicationHandler for App {
             }
         }
         match event {
-            WindowEvent::CloseRequested => self.stop(event_loop, None),
+            WindowEvent::CloseRequested => {
+                if self.session.has_unsaved_edits() {
+                    self.interface.question = Some(Question::CloseWithUnsavedEdits);
+                    window.request_redraw();
+                } else {
+                    self.stop(event_loop, None);
+                }
+            }
             WindowEvent::Resized(size) => {
                 if let Some(renderer) = self.renderer.as_mut() {
                     renderer.resize(size.width, size.height);

@@ -157,6 +157,7 @@ fn load_one(
             .map(|warning| format!("{}:{warning}", path.display()))
             .collect(),
         clip: loaded.clip,
+        source: Some(std::sync::Arc::new(loaded.source)),
     }))
 }
 

@@ -3,6 +3,7 @@
 //! commands; nothing here changes the session any other way.
 
 mod app;
+pub mod editor_panel;
 pub mod input;
 pub mod loading;
 pub mod panels;

@@ -22,9 +22,36 @@ pub enum Action {
         paths: Vec<PathBuf>,
         /// Open rather than Add.
         replace: bool,
+        /// The user agreed to lose unsaved edits (asked when opening over them).
+        discard_edits: bool,
     },
     /// Stop the loading job.
     CancelLoading,
+    /// Save a character's document to `path`.
+    Save {
+        /// Character index.
+        character: usize,
+        /// Where to write.
+        path: PathBuf,
+    },
+    /// Close the window (the user agreed to lose unsaved edits, or there were none).
+    Quit,
+}
+
+/// A question the interface is waiting for the user to answer.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Question {
+    /// The window is closing with unsaved edits.
+    CloseWithUnsavedEdits,
+    /// Files are being opened over unsaved edits.
+    OpenOverUnsavedEdits(Vec<PathBuf>),
+    /// A save would replace the file the character was read from.
+    SaveOverSource {
+        /// Character index.
+        character: usize,
+        /// The source file.
+        path: PathBuf,
+    },
 }
 
 /// Figures about the running program that the status line and windows show.
@@ -48,8 +75,16 @@ enum DialogPurpose {
 pub struct Interface {
     dialog: FileDialog,
     dialog_purpose: DialogPurpose,
-    /// An error to show until dismissed.
-    pub error: Option<String>,
+    /// An error to show until dismissed: its title and message.
+    pub error: Option<(String, String)>,
+    /// A question waiting for an answer.
+    pub question: Option<Question>,
+    save_dialog: FileDialog,
+    save_dialog_character: usize,
+    /// Characters whose source file the user agreed to save over.
+    pub confirmed_overwrites: Vec<PathBuf>,
+    /// Whether the editor panel is open.
+    pub show_editor_panel: bool,
     warnings_of: Option<usize>,
     show_controls: bool,
     /// Whether the characters panel is open.
@@ -107,6 +142,14 @@ impl Interface {
             dialog: file_dialog(initial_directory),
             dialog_purpose: DialogPurpose::Open,
             error: None,
+            question: None,
+            save_dialog: FileDialog::new()
+                .add_save_extension("BVH motion capture", "bvh")
+                .default_save_extension("BVH motion capture")
+                .default_size([720.0, 460.0]),
+            save_dialog_character: 0,
+            confirmed_overwrites: Vec::new(),
+            show_editor_panel: true,
             warnings_of: None,
             show_controls: false,
             show_characters_panel,
@@ -125,25 +168,207 @@ impl Interface {
         commands: &mut Vec<Command>,
         actions: &mut Vec<Action>,
     ) -> egui::Rect {
-        self.keyboard(ui, session, commands);
+        self.keyboard(ui, session, commands, actions);
         self.top_bar(ui, session, recent_files, actions, commands);
         self.transport(ui, session, info, commands);
         if self.show_characters_panel {
             self.characters_panel(ui, session, commands);
         }
+        if self.show_editor_panel {
+            egui::Panel::right("editor")
+                .resizable(true)
+                .default_size(300.0)
+                .show(ui, |ui| {
+                    ui.heading("Edit");
+                    crate::viewer::editor_panel::show(ui, session, commands);
+                });
+        }
         let viewport = egui::CentralPanel::no_frame()
             .show(ui, |ui| self.viewport(ui, session, commands))
             .inner;
         self.windows(ui, session, info, actions);
+        self.question_window(ui, session, actions);
         self.dropped_files(ui, actions);
         viewport
     }
 
+    /// Shows `message` under `title` until dismissed.
+    pub fn show_error(&mut self, title: &str, message: String) {
+        self.error = Some((title.to_owned(), message));
+    }
+
+    /// Saves the active character to its file, asking first when that is its source.
+    fn save(&mut self, session: &Session, actions: &mut Vec<Action>) {
+        let Some(character) = session.active_character() else {
+            return;
+        };
+        match &session.characters[character].path {
+            Some(path) if self.confirmed_overwrites.contains(path) => actions.push(Action::Save {
+                character,
+                path: path.clone(),
+            }),
+            Some(path) => {
+                self.question = Some(Question::SaveOverSource {
+                    character,
+                    path: path.clone(),
+                })
+            }
+            None => self.save_as(session),
+        }
+    }
+
+    /// Asks where to save the active character.
+    fn save_as(&mut self, session: &Session) {
+        if let Some(character) = session.active_character() {
+            self.save_dialog_character = character;
+            self.save_dialog.save_file();
+        }
+    }
+
+    fn question_window(&mut self, ui: &mut Ui, session: &Session, actions: &mut Vec<Action>) {
+        let Some(question) = self.question.clone() else {
+            return;
+        };
+        let ctx = ui.ctx().clone();
+        let unsaved: Vec<&str> = session
+            .characters
+            .iter()
+            .filter(|character| character.document.is_dirty())
+            .map(|character| character.name.as_str())
+            .collect();
+        let mut answered = false;
+        egui::Window::new("Unsaved edits")
+            .collapsible(false)
+            .resizable(false)
+            .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
+            .show(&ctx, |ui| match &question {
+                Question::CloseWithUnsavedEdits | Question::OpenOverUnsavedEdits(_) => {
+                    ui.label(format!("Unsaved edits in {}.", unsaved.join(", ")));
+                    let unnamed = session
+                        .characters
+                        .iter()
+                        .any(|character| character.document.is_dirty() && character.path.is_none());
+                    ui.horizontal(|ui| {
+                        let save = ui
+                            .add_enabled(!unnamed, egui::Button::new("Save and go on"))
+                            .on_disabled_hover_text("A character has no file yet: use Save As");
+                        if save.clicked() {
+                            for (character, state) in session.characters.iter().enumerate() {
+                                if let (true, Some(path)) = (state.document.is_dirty(), &state.path)
+                                {
+                                    actions.push(Action::Save {
+                                        character,
+                                        path: path.clone(),
+                                    });
+                                }
+                            }
+                            actions.push(self.go_on(&question));
+                            answered = true;
+                        }
+                        if ui.button("Discard edits").clicked() {
+                            actions.push(self.go_on(&question));
+                            answered = true;
+                        }
+                        if ui.button("Cancel").clicked() {
+                            answered = true;
+                        }
+                    });
+                }
+                Question::SaveOverSource { character, path } => {
+                    ui.label(format!(
+                        "Save over {}? The file will be replaced by the edited motion.",
+                        path.display()
+                    ));
+                    ui.horizontal(|ui| {
+                        if ui.button("Save over it").clicked() {
+                            self.confirmed_overwrites.push(path.clone());
+                            actions.push(Action::Save {
+                                character: *character,
+                                path: path.clone(),
+                            });
+                            answered = true;
+                        }
+                        if ui.button("Cancel").clicked() {
+                            answered = true;
+                        }
+                    });
+                }
+            });
+        if answered {
+            self.question = None;
+        }
+    }
+
+    /// What to do once unsaved edits are saved or given up.
+    fn go_on(&self, question: &Question) -> Action {
+        match question {
+            Question::OpenOverUnsavedEdits(paths) => Action::Load {
+                paths: paths.clone(),
+                replace: true,
+                discard_edits: true,
+            },
+            _ => Action::Quit,
+        }
+    }
+
     /// Shortcuts, taken out of egui's input so widgets do not also act on them.
-    fn keyboard(&mut self, ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
+    fn keyboard(
+        &mut self,
+        ui: &mut Ui,
+        session: &Session,
+        commands: &mut Vec<Command>,
+        actions: &mut Vec<Action>,
+    ) {
+        let typing_text = ui.ctx().egui_wants_keyboard_input();
+        if !typing_text {
+            let (undo, redo, save, save_as, key) = ui.input_mut(|input| {
+                let redo = input.consume_key(
+                    egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
+                    egui::Key::Z,
+                ) || input.consume_key(egui::Modifiers::COMMAND, egui::Key::Y);
+                let save_as = input.consume_key(
+                    egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
+                    egui::Key::S,
+                );
+                (
+                    input.consume_key(egui::Modifiers::COMMAND, egui::Key::Z),
+                    redo,
+                    input.consume_key(egui::Modifiers::COMMAND, egui::Key::S),
+                    save_as,
+                    input.consume_key(egui::Modifiers::NONE, egui::Key::K),
+                )
+            });
+            if undo {
+                commands.push(Command::Undo);
+            }
+            if redo {
+                commands.push(Command::Redo);
+            }
+            if save {
+                self.save(session, actions);
+            }
+            if save_as {
+                self.save_as(session);
+            }
+            if key {
+                let has_tweaks = session
+                    .tweaks
+                    .as_ref()
+                    .is_some_and(|tweaks| !tweaks.values.is_empty());
+                if has_tweaks {
+                    commands.push(Command::KeyTweaks);
+                } else if let Some((character, joint)) = session.draw.selected {
+                    commands.push(Command::KeyJoint { character, joint });
+                }
+            }
+        }
         // The file dialog and text fields have the keyboard while they are open.
-        let typing = ui.ctx().egui_wants_keyboard_input()
-            || matches!(self.dialog.state(), egui_file_dialog::DialogState::Open);
+        let typing = typing_text
+            || matches!(self.dialog.state(), egui_file_dialog::DialogState::Open)
+            || matches!(
+                self.save_dialog.state(),
+                egui_file_dialog::DialogState::Open
+            );
         let speed = session.clock.speed();
         let error_shown = self.error.is_some();
         let mut dismiss_error = false;
@@ -233,14 +458,36 @@ impl Interface {
                             actions.push(Action::Load {
                                 paths: vec![file.clone()],
                                 replace: true,
+                                discard_edits: false,
                             });
                             ui.close();
                         }
                     }
                 });
+                let dirty = session
+                    .active_character()
+                    .is_some_and(|character| session.characters[character].document.is_dirty());
+                if ui
+                    .add_enabled(dirty, egui::Button::new("Save"))
+                    .on_hover_text("Save the active character (Ctrl+S)")
+                    .clicked()
+                {
+                    self.save(session, actions);
+                }
+                if ui
+                    .add_enabled(
+                        session.active_character().is_some(),
+                        egui::Button::new("Save as…"),
+                    )
+                    .on_hover_text("Save the active character to a new file (Ctrl+Shift+S)")
+                    .clicked()
+                {
+                    self.save_as(session);
+                }
                 ui.separator();
                 self.view_menu(ui, session, commands);
                 ui.toggle_value(&mut self.show_characters_panel, "Characters");
+                ui.toggle_value(&mut self.show_editor_panel, "Edit");
                 if ui.button("Reset view").clicked() {
                     commands.push(Command::ResetView);
                 }
@@ -302,7 +549,7 @@ impl Interface {
         let Some(character) = session.characters.get(character_index) else {
             return;
         };
-        let skeleton = &character.clip.skeleton;
+        let skeleton = &character.clip().skeleton;
         let joint_name = |joint: JointId| skeleton.joint(joint).name.clone();
         let selected = if joint.index() < skeleton.joints().len() {
             format!("{}: {}", character.name, joint_name(joint))
@@ -315,8 +562,8 @@ impl Interface {
             .show_ui(ui, |ui| {
                 for (index, state) in session.characters.iter().enumerate() {
                     ui.label(RichText::new(&state.name).strong());
-                    for id in state.clip.skeleton.ids() {
-                        let joint = state.clip.skeleton.joint(id);
+                    for id in state.clip().skeleton.ids() {
+                        let joint = state.clip().skeleton.joint(id);
                         if joint.is_end_site {
                             continue;
                         }
@@ -402,7 +649,8 @@ impl Interface {
                     commands.push(Command::SetSpeed(1.0));
                 }
             });
-            timeline::show(ui, clock.frame(), clock.frame_count(), commands);
+            let markers = key_markers(session);
+            timeline::show(ui, clock.frame(), clock.frame_count(), &markers, commands);
             ui.horizontal(|ui| {
                 ui.label(status_line(session, info));
             });
@@ -476,11 +724,11 @@ impl Interface {
                                     commands.push(Command::RemoveCharacter(index));
                                 }
                             });
-                            let motion = &character.clip.motion;
+                            let motion = &character.clip().motion;
                             ui.weak(format!(
                                 "{} joints · {} frames · {:.0} fps",
                                 character
-                                    .clip
+                                    .clip()
                                     .skeleton
                                     .joints()
                                     .iter()
@@ -545,9 +793,9 @@ impl Interface {
         actions: &mut Vec<Action>,
     ) {
         let ctx = ui.ctx().clone();
-        if let Some(error) = self.error.clone() {
+        if let Some((title, error)) = self.error.clone() {
             let mut open = true;
-            egui::Window::new("Could not open the file")
+            egui::Window::new(title)
                 .collapsible(false)
                 .resizable(true)
                 .default_width(560.0)
@@ -555,7 +803,6 @@ impl Interface {
                 .open(&mut open)
                 .show(&ctx, |ui| {
                     ui.label(RichText::new(&error).monospace());
-                    ui.label("The scene was left as it was.");
                     if ui.button("OK").clicked() {
                         self.error = None;
                     }
@@ -620,6 +867,14 @@ impl Interface {
             actions.push(Action::Load {
                 paths: vec![path],
                 replace: self.dialog_purpose == DialogPurpose::Open,
+                discard_edits: false,
+            });
+        }
+        self.save_dialog.update(&ctx);
+        if let Some(path) = self.save_dialog.take_picked() {
+            actions.push(Action::Save {
+                character: self.save_dialog_character,
+                path,
             });
         }
     }
@@ -657,9 +912,51 @@ impl Interface {
             actions.push(Action::Load {
                 paths: dropped,
                 replace: !shift,
+                discard_edits: false,
             });
         }
     }
+}
+
+/// The active character's keys on the timeline (in the timeline's frames): the selected
+/// joint's bright, the others' dim.
+pub fn key_markers(session: &Session) -> Vec<timeline::KeyMarker> {
+    let Some(character) = session.active_character() else {
+        return Vec::new();
+    };
+    let state = &session.characters[character];
+    let scale = state.clip().motion.frame_time_secs() / session.frame_time_secs();
+    let to_timeline = |frame: usize| (frame as f64 * scale).round() as usize;
+    let selected_joint = session
+        .draw
+        .selected
+        .filter(|(index, _)| *index == character)
+        .map(|(_, joint)| joint);
+    let mut selected_frames = std::collections::BTreeSet::new();
+    if let Some(joint) = selected_joint {
+        for (_, keys) in state.document.keys_of_joint(joint) {
+            selected_frames.extend(keys.keys().iter().map(|key| key.frame));
+        }
+    }
+    let mut markers: Vec<timeline::KeyMarker> = state
+        .document
+        .keyed_frames()
+        .into_iter()
+        .filter(|frame| !selected_frames.contains(frame))
+        .map(|frame| timeline::KeyMarker {
+            frame: to_timeline(frame),
+            selected: false,
+        })
+        .collect();
+    markers.extend(
+        selected_frames
+            .into_iter()
+            .map(|frame| timeline::KeyMarker {
+                frame: to_timeline(frame),
+                selected: true,
+            }),
+    );
+    markers
 }
 
 /// `walk.bvh · frame 12 / 360 · 0.20 s / 6.00 s · 60 fps data · 58 fps render · 1×`.
@@ -712,6 +1009,7 @@ mod tests {
                 name: "demo".to_owned(),
                 path: None,
                 clip: demo_clip(),
+                source: None,
                 warnings: Vec::new(),
             }],
             1.5,
@@ -771,7 +1069,8 @@ mod tests {
             actions,
             vec![Action::Load {
                 paths: vec![file.clone()],
-                replace: true
+                replace: true,
+                discard_edits: false
             }]
         );
         let (_, actions, _) = run(egui::RawInput {
@@ -783,7 +1082,8 @@ mod tests {
             actions,
             vec![Action::Load {
                 paths: vec![file],
-                replace: false
+                replace: false,
+                discard_edits: false
             }]
         );
     }
@@ -808,12 +1108,15 @@ mod tests {
         ));
         assert_eq!(commands[2], Command::StepFrames(1));
         assert_eq!(commands.len(), 3);
-        // The characters panel on the left, the bars above and below.
+        // The characters panel on the left, the editor on the right, the bars above and below.
         assert!(
             viewport.left() >= 200.0 && viewport.top() > 10.0 && viewport.bottom() < 800.0,
             "{viewport:?}"
         );
-        assert!(viewport.right() >= 1199.0);
+        assert!(
+            viewport.right() < 1000.0 && viewport.right() > 600.0,
+            "{viewport:?}"
+        );
     }
 
     #[test]
@@ -823,6 +1126,7 @@ mod tests {
                 name: "walk.bvh".to_owned(),
                 path: None,
                 clip: demo_clip(),
+                source: None,
                 warnings: Vec::new(),
             }],
             1.0,

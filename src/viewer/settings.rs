@@ -21,6 +21,8 @@ pub struct Settings {
     pub show_characters_panel: bool,
     /// Width of the characters panel in points.
     pub characters_panel_width: f32,
+    /// Whether the editor panel is open.
+    pub show_editor_panel: bool,
 }
 
 impl Default for Settings {
@@ -30,6 +32,7 @@ impl Default for Settings {
             window_size: [1280.0, 800.0],
             show_characters_panel: true,
             characters_panel_width: 230.0,
+            show_editor_panel: true,
         }
     }
 }

@@ -37,8 +37,24 @@ pub fn tick_step(width: f32, frame_count: usize, min_points: f32) -> usize {
     .unwrap_or(1_000_000)
 }
 
-/// Draws the timeline for `frame` of `frame_count`; a click or drag seeks.
-pub fn show(ui: &mut Ui, frame: usize, frame_count: usize, commands: &mut Vec<Command>) {
+/// A key shown on the timeline: its frame, and whether it belongs to the selected joint
+/// (drawn bright) or another (dim).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct KeyMarker {
+    /// Frame of the timeline.
+    pub frame: usize,
+    /// On the selected joint.
+    pub selected: bool,
+}
+
+/// Draws the timeline for `frame` of `frame_count` with key `markers`; a click or drag seeks.
+pub fn show(
+    ui: &mut Ui,
+    frame: usize,
+    frame_count: usize,
+    markers: &[KeyMarker],
+    commands: &mut Vec<Command>,
+) {
     let width = ui.available_width();
     let (rect, response) =
         ui.allocate_exact_size(vec2(width, TRACK_HEIGHT), Sense::click_and_drag());
@@ -77,6 +93,25 @@ pub fn show(ui: &mut Ui, frame: usize, frame_count: usize, commands: &mut Vec<Co
             tick_color,
         );
         tick += step;
+    }
+    for marker in markers {
+        let x = x_of_frame(marker.frame, rect.left(), rect.width(), frame_count);
+        let (color, size) = if marker.selected {
+            (Color32::from_rgb(255, 200, 60), 4.5)
+        } else {
+            (visuals.weak_text_color(), 3.0)
+        };
+        let center = pos2(x, rect.center().y + 3.0);
+        painter.add(egui::Shape::convex_polygon(
+            vec![
+                center + vec2(0.0, -size),
+                center + vec2(size, 0.0),
+                center + vec2(0.0, size),
+                center + vec2(-size, 0.0),
+            ],
+            color,
+            Stroke::NONE,
+        ));
     }
     let x = x_of_frame(frame, rect.left(), rect.width(), frame_count);
     painter.line_segment(

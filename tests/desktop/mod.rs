@@ -383,10 +383,13 @@ impl<'a> Viewer<'a> {
             .xdotool(&["windowsize", &id, &width.to_string(), &height.to_string()]);
     }
 
-    /// Asks the window to close as a window manager would (WM_DELETE_WINDOW) and waits for
-    /// the program to exit; returns its stderr and its settings folder, and fails on a
-    /// non-zero exit.
-    pub fn close(mut self) -> (String, tempfile::TempDir) {
+    /// Whether the program is still running.
+    pub fn is_running(&mut self) -> bool {
+        matches!(self.child.try_wait(), Ok(None))
+    }
+
+    /// Asks the window to close as a window manager would (WM_DELETE_WINDOW).
+    pub fn request_close(&self) {
         let intern = |name: &str| {
             self.connection
                 .intern_atom(false, name.as_bytes())
@@ -403,6 +406,18 @@ impl<'a> Viewer<'a> {
             .send_event(false, self.window, xproto::EventMask::NO_EVENT, event)
             .expect("send close");
         self.connection.flush().expect("flush");
+    }
+
+    /// Asks the window to close and waits for the program to exit; returns its stderr and
+    /// its settings folder, and fails on a non-zero exit.
+    pub fn close(self) -> (String, tempfile::TempDir) {
+        self.request_close();
+        self.wait_for_exit()
+    }
+
+    /// Waits for the program to exit on its own; returns its stderr and its settings folder,
+    /// and fails on a non-zero exit.
+    pub fn wait_for_exit(mut self) -> (String, tempfile::TempDir) {
         let started = Instant::now();
         let status = loop {
             if let Ok(Some(status)) = self.child.try_wait() {

@@ -1,0 +1,299 @@
+//! The editor's panel on the right: the joint hierarchy of the active character, and an
+//! inspector for the selected joint with its channels (captured value, edit, result), keys at
+//! the current frame, auto-key, undo and redo, and the document's falloff.
+
+use egui::{RichText, Ui};
+
+use crate::motion::{Channel, EditCommand, Falloff, JointId};
+use crate::session::{Command, Session};
+
+/// Draws the panel for `session`'s active character.
+pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
+    let Some(character) = session.active_character() else {
+        ui.weak("Open a file to edit it.");
+        return;
+    };
+    let state = &session.characters[character];
+    let selected = session
+        .draw
+        .selected
+        .filter(|(index, _)| *index == character)
+        .map(|(_, joint)| joint);
+    ui.horizontal(|ui| {
+        let document = &state.document;
+        if ui
+            .add_enabled(document.can_undo(), egui::Button::new("⟲ Undo"))
+            .on_hover_text("Ctrl+Z")
+            .clicked()
+        {
+            commands.push(Command::Undo);
+        }
+        if ui
+            .add_enabled(document.can_redo(), egui::Button::new("⟳ Redo"))
+            .on_hover_text("Ctrl+Shift+Z or Ctrl+Y")
+            .clicked()
+        {
+            commands.push(Command::Redo);
+        }
+        let mut auto_key = session.auto_key;
+        if ui
+            .checkbox(&mut auto_key, "Auto-key")
+            .on_hover_text("Key every change at once")
+            .changed()
+        {
+            commands.push(Command::SetAutoKey(auto_key));
+        }
+    });
+    falloff(ui, session, character, commands);
+    if let Some(error) = &session.last_edit_error {
+        ui.colored_label(ui.visuals().error_fg_color, error);
+    }
+    ui.separator();
+    egui::ScrollArea::vertical()
+        .id_salt("joint tree")
+        .max_height(ui.available_height() * 0.45)
+        .show(ui, |ui| {
+            for root in state.clip().skeleton.roots() {
+                joint_tree(ui, session, character, root, selected, commands);
+            }
+        });
+    ui.separator();
+    if let Some(joint) = selected {
+        inspector(ui, session, character, joint, commands);
+    } else {
+        ui.weak("Select a joint in the tree to edit its channels.");
+    }
+}
+
+fn falloff(ui: &mut Ui, session: &Session, character: usize, commands: &mut Vec<Command>) {
+    let current = session.characters[character].document.falloff();
+    ui.horizontal(|ui| {
+        ui.label("Falloff").on_hover_text(
+            "How a change fades back to the capture before the first and after the last key",
+        );
+        let mut hold = current == Falloff::Hold;
+        let mut frames = match current {
+            Falloff::Frames(frames) => frames,
+            Falloff::Hold => 10,
+        };
+        let mut changed = ui
+            .add_enabled(
+                !hold,
+                egui::DragValue::new(&mut frames)
+                    .range(0..=100_000)
+                    .suffix(" frames"),
+            )
+            .changed();
+        changed |= ui.checkbox(&mut hold, "Hold").changed();
+        if changed {
+            let falloff = if hold {
+                Falloff::Hold
+            } else {
+                Falloff::Frames(frames)
+            };
+            commands.push(Command::Edit {
+                character,
+                command: EditCommand::SetFalloff(falloff),
+            });
+        }
+    });
+}
+
+fn joint_tree(
+    ui: &mut Ui,
+    session: &Session,
+    character: usize,
+    joint: JointId,
+    selected: Option<JointId>,
+    commands: &mut Vec<Command>,
+) {
+    let state = &session.characters[character];
+    let skeleton = &state.clip().skeleton;
+    let name = state
+        .document
+        .joint_name(joint)
+        .unwrap_or_default()
+        .to_owned();
+    let children: Vec<JointId> = skeleton
+        .ids()
+        .filter(|id| skeleton.joint(*id).parent == Some(joint) && !skeleton.joint(*id).is_end_site)
+        .collect();
+    let keyed = state.document.keys_of_joint(joint).next().is_some();
+    let label = if keyed {
+        RichText::new(format!("{name} (keyed)"))
+    } else {
+        RichText::new(name)
+    };
+    let is_selected = selected == Some(joint);
+    if children.is_empty() {
+        if ui.selectable_label(is_selected, label).clicked() {
+            commands.push(Command::SelectJoint(Some((character, joint))));
+        }
+        return;
+    }
+    let id = ui.make_persistent_id(("joint", character, joint.0));
+    egui::collapsing_header::CollapsingState::load_with_default_open(ui.ctx(), id, true)
+        .show_header(ui, |ui| {
+            if ui.selectable_label(is_selected, label).clicked() {
+                commands.push(Command::SelectJoint(Some((character, joint))));
+            }
+        })
+        .body(|ui| {
+            for child in children {
+                joint_tree(ui, session, character, child, selected, commands);
+            }
+        });
+}
+
+fn inspector(
+    ui: &mut Ui,
+    session: &Session,
+    character: usize,
+    joint: JointId,
+    commands: &mut Vec<Command>,
+) {
+    let state = &session.characters[character];
+    let skeleton = &state.clip().skeleton;
+    let document = &state.document;
+    let Some(frame) = session.character_frame(character) else {
+        return;
+    };
+    let description = skeleton.joint(joint);
+    let name = document.joint_name(joint).unwrap_or_default().to_owned();
+    ui.heading(&name);
+    let parent = description
+        .parent
+        .and_then(|parent| document.joint_name(parent))
+        .unwrap_or("none (a root)");
+    ui.label(format!("Parent: {parent}"));
+    let offset = description.offset;
+    ui.label(format!(
+        "Offset: {:.3} {:.3} {:.3}",
+        offset.x, offset.y, offset.z
+    ));
+    let rename_id = ui.make_persistent_id(("rename", character, joint.0));
+    let mut new_name = ui
+        .data_mut(|data| data.get_temp::<String>(rename_id))
+        .unwrap_or_else(|| name.clone());
+    ui.horizontal(|ui| {
+        ui.label("Name");
+        let response = ui.text_edit_singleline(&mut new_name);
+        if response.lost_focus() && new_name != name {
+            commands.push(Command::Edit {
+                character,
+                command: EditCommand::RenameJoint {
+                    joint,
+                    name: new_name.clone(),
+                },
+            });
+        }
+        if response.has_focus() {
+            ui.data_mut(|data| data.insert_temp(rename_id, new_name.clone()));
+        } else {
+            ui.data_mut(|data| data.remove::<String>(rename_id));
+        }
+    });
+    ui.label(format!("Frame {frame}"));
+    let first = skeleton.first_channel(joint);
+    egui::Grid::new(("channels", character, joint.0))
+        .striped(true)
+        .num_columns(5)
+        .show(ui, |ui| {
+            ui.strong("channel");
+            ui.strong("captured");
+            ui.strong("edit");
+            ui.strong("result");
+            ui.strong("key");
+            ui.end_row();
+            for (offset, channel) in description.channels.iter().enumerate() {
+                channel_row(
+                    ui,
+                    session,
+                    character,
+                    first + offset,
+                    *channel,
+                    frame,
+                    commands,
+                );
+            }
+        });
+    ui.horizontal(|ui| {
+        let has_tweaks = session
+            .tweaks
+            .as_ref()
+            .is_some_and(|tweaks| tweaks.character == character && !tweaks.values.is_empty());
+        if ui
+            .add_enabled(has_tweaks, egui::Button::new("Key (K)"))
+            .on_hover_text("Key the changed channels at this frame")
+            .clicked()
+        {
+            commands.push(Command::KeyTweaks);
+        }
+        if ui
+            .button("Key all channels")
+            .on_hover_text("Key every channel of this joint at this frame")
+            .clicked()
+        {
+            commands.push(Command::KeyJoint { character, joint });
+        }
+        if has_tweaks && ui.button("Discard").clicked() {
+            commands.push(Command::DiscardTweaks);
+        }
+    });
+}
+
+fn channel_row(
+    ui: &mut Ui,
+    session: &Session,
+    character: usize,
+    channel: usize,
+    kind: Channel,
+    frame: usize,
+    commands: &mut Vec<Command>,
+) {
+    let document = &session.characters[character].document;
+    let captured = document.captured_value(channel, frame).unwrap_or(0.0);
+    let mut shown = session.shown_value(character, channel).unwrap_or(captured);
+    let unit = if kind.is_rotation() { "°" } else { "" };
+    ui.label(kind.bvh_name());
+    ui.label(format!("{captured:.3}{unit}"));
+    ui.label(format!("{:+.3}{unit}", shown - captured));
+    let speed = if kind.is_rotation() { 0.5 } else { 0.01 };
+    let response = ui.add(
+        egui::DragValue::new(&mut shown)
+            .speed(speed)
+            .max_decimals(4)
+            .suffix(unit),
+    );
+    if response.drag_started() {
+        commands.push(Command::BeginEditGroup(character));
+    }
+    if response.changed() {
+        commands.push(Command::Tweak {
+            character,
+            channel,
+            value: shown,
+        });
+    }
+    if response.drag_stopped() {
+        commands.push(Command::EndEditGroup(character));
+    }
+    match document.key_at(channel, frame) {
+        Some(_) => {
+            if ui
+                .small_button("delete")
+                .on_hover_text("Delete this channel's key at this frame")
+                .clicked()
+            {
+                commands.push(Command::Edit {
+                    character,
+                    command: EditCommand::DeleteKey { channel, frame },
+                });
+            }
+        }
+        None => {
+            ui.weak("–");
+        }
+    }
+    ui.end_row();
+}
