@@ -385,9 +385,9 @@ fn a_joint_is_edited_keyed_undone_redone_and_saved_as_a_new_file() {
     // The editor panel sits at the right edge: its tree lists LeftUpLeg second, and the
     // inspector's second channel row (Xrotation) has the result's drag value.
     let before = viewer.settled_screenshot(SETTLE);
-    viewer.click(width - 221, 130, 1);
+    viewer.click(width - 311, 130, 1);
     let selected = viewer.wait_for_change(&before, 0.001);
-    viewer.drag((width - 87, 524), (width - 7, 524), 1);
+    viewer.drag((width - 180, 527), (width - 100, 527), 1);
     viewer.wait_for_change(&selected, 0.001);
     viewer.click(560, 500, 1);
     viewer.key("k");
@@ -431,7 +431,7 @@ fn closing_with_unsaved_edits_asks_first() {
     let mut viewer = Viewer::start_with_config(&display, &[], editor_config(width, height));
     wait_for_name(&viewer, "bvh-studio — demo");
     let before = viewer.settled_screenshot(SETTLE);
-    viewer.click(width - 221, 130, 1);
+    viewer.click(width - 311, 130, 1);
     viewer.wait_for_change(&before, 0.001);
     viewer.click(560, 500, 1);
     // Key every channel of the selected joint: an edit, though no value changed.

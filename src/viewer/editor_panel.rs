@@ -4,7 +4,7 @@
 
 use egui::{RichText, Ui};
 
-use crate::motion::{Channel, EditCommand, Falloff, JointId};
+use crate::motion::{Channel, EditCommand, Falloff, Interpolation, JointId};
 use crate::session::{Command, Session};
 
 /// Draws the panel for `session`'s active character.
@@ -193,7 +193,35 @@ fn inspector(
             ui.data_mut(|data| data.remove::<String>(rename_id));
         }
     });
-    ui.label(format!("Frame {frame}"));
+    ui.horizontal(|ui| {
+        let keyed: Vec<usize> = document
+            .keys_of_joint(joint)
+            .flat_map(|(_, keys)| keys.keys().iter().map(|key| key.frame))
+            .collect();
+        let previous = keyed.iter().copied().filter(|&key| key < frame).max();
+        let next = keyed.iter().copied().filter(|&key| key > frame).min();
+        let to_timeline = |key: usize| {
+            let scale = state.clip().motion.frame_time_secs() / session.frame_time_secs();
+            (key as f64 * scale).round() as usize
+        };
+        if ui
+            .add_enabled(previous.is_some(), egui::Button::new("◀ key"))
+            .on_hover_text("Previous key of this joint")
+            .clicked()
+            && let Some(key) = previous
+        {
+            commands.push(Command::SeekFrame(to_timeline(key)));
+        }
+        ui.label(format!("Frame {frame}"));
+        if ui
+            .add_enabled(next.is_some(), egui::Button::new("key ▶"))
+            .on_hover_text("Next key of this joint")
+            .clicked()
+            && let Some(key) = next
+        {
+            commands.push(Command::SeekFrame(to_timeline(key)));
+        }
+    });
     let first = skeleton.first_channel(joint);
     egui::Grid::new(("channels", character, joint.0))
         .striped(true)
@@ -242,6 +270,13 @@ fn inspector(
     });
 }
 
+fn interpolation_name(interpolation: Interpolation) -> &'static str {
+    match interpolation {
+        Interpolation::Smooth => "smooth",
+        Interpolation::Linear => "linear",
+    }
+}
+
 fn channel_row(
     ui: &mut Ui,
     session: &Session,
@@ -279,17 +314,44 @@ fn channel_row(
         commands.push(Command::EndEditGroup(character));
     }
     match document.key_at(channel, frame) {
-        Some(_) => {
-            if ui
-                .small_button("delete")
-                .on_hover_text("Delete this channel's key at this frame")
-                .clicked()
-            {
-                commands.push(Command::Edit {
-                    character,
-                    command: EditCommand::DeleteKey { channel, frame },
-                });
-            }
+        Some(key) => {
+            ui.horizontal(|ui| {
+                let mut interpolation = key.interpolation;
+                egui::ComboBox::from_id_salt(("interpolation", character, channel))
+                    .selected_text(interpolation_name(interpolation))
+                    .width(64.0)
+                    .show_ui(ui, |ui| {
+                        for choice in [Interpolation::Smooth, Interpolation::Linear] {
+                            ui.selectable_value(
+                                &mut interpolation,
+                                choice,
+                                interpolation_name(choice),
+                            );
+                        }
+                    })
+                    .response
+                    .on_hover_text("How the change blends from this key to the next");
+                if interpolation != key.interpolation {
+                    commands.push(Command::Edit {
+                        character,
+                        command: EditCommand::SetKeyInterpolation {
+                            channel,
+                            frame,
+                            interpolation,
+                        },
+                    });
+                }
+                if ui
+                    .small_button("delete")
+                    .on_hover_text("Delete this channel's key at this frame")
+                    .clicked()
+                {
+                    commands.push(Command::Edit {
+                        character,
+                        command: EditCommand::DeleteKey { channel, frame },
+                    });
+                }
+            });
         }
         None => {
             ui.weak("–");

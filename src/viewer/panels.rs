@@ -177,7 +177,7 @@ impl Interface {
         if self.show_editor_panel {
             egui::Panel::right("editor")
                 .resizable(true)
-                .default_size(300.0)
+                .default_size(390.0)
                 .show(ui, |ui| {
                     ui.heading("Edit");
                     crate::viewer::editor_panel::show(ui, session, commands);

@@ -195,18 +195,18 @@ impl<'a> Viewer<'a> {
         panic!("no window appeared: {}", self.stderr());
     }
 
-    /// Waits until the window shows a frame (the sky is not black).
+    /// Waits until the window shows a frame: some of it is the sky's blue.
     fn wait_for_drawing(&mut self) {
         let started = Instant::now();
         let mut last = None;
         while started.elapsed() < START_TIMEOUT {
             let picture = self.screenshot();
-            let lit = picture
+            let sky = picture
                 .rgba
                 .chunks_exact(4)
-                .filter(|pixel| pixel[0] as u32 + pixel[1] as u32 + pixel[2] as u32 > 60)
+                .filter(|pixel| pixel[2] > 150 && pixel[2] as u32 > pixel[0] as u32 + 20)
                 .count();
-            if lit > picture.rgba.len() / 8 {
+            if sky > (picture.width * picture.height / 50) as usize {
                 return;
             }
             last = Some(picture);
