@@ -389,7 +389,8 @@ fn a_joint_is_edited_keyed_undone_redone_and_saved_as_a_new_file() {
     let selected = viewer.wait_for_change(&before, 0.001);
     viewer.drag((width - 180, 527), (width - 100, 527), 1);
     viewer.wait_for_change(&selected, 0.001);
-    viewer.click(560, 500, 1);
+    // Away from the drag value, onto the status line (a click in the view would pick).
+    viewer.click(400, height - 10, 1);
     viewer.key("k");
     wait_for_name(&viewer, "bvh-studio — demo •");
     viewer.key("ctrl+z");
@@ -433,7 +434,7 @@ fn closing_with_unsaved_edits_asks_first() {
     let before = viewer.settled_screenshot(SETTLE);
     viewer.click(width - 311, 130, 1);
     viewer.wait_for_change(&before, 0.001);
-    viewer.click(560, 500, 1);
+    viewer.click(400, height - 10, 1);
     // Key every channel of the selected joint: an edit, though no value changed.
     viewer.key("k");
     wait_for_name(&viewer, "bvh-studio — demo •");
@@ -447,4 +448,47 @@ fn closing_with_unsaved_edits_asks_first() {
     viewer.click(width / 2 - 20, height / 2 + 26, 1);
     let (stderr, _) = viewer.wait_for_exit();
     assert!(!stderr.contains("validation"), "{stderr}");
+}
+
+#[test]
+fn clicking_a_limb_in_the_view_selects_its_joint() {
+    let display = Display::start(1280, 800);
+    let (width, height) = (1200, 760);
+    let viewer = Viewer::start_with_config(&display, &[], editor_config(width, height));
+    wait_for_name(&viewer, "bvh-studio — demo");
+    let before = viewer.settled_screenshot(SETTLE);
+    // The character's blue pixels: click the middle of them.
+    let view = (230, 24, 580, 660);
+    let (mut sum_x, mut sum_y, mut count) = (0u64, 0u64, 0u64);
+    for y in view.1..view.1 + view.3 {
+        for x in view.0..view.0 + view.2 {
+            let [r, _, b, _] = before.pixel(x, y);
+            if r < 115 && b as i32 > r as i32 + 30 {
+                sum_x += u64::from(x);
+                sum_y += u64::from(y);
+                count += 1;
+            }
+        }
+    }
+    assert!(count > 200, "no character in view");
+    let centre = ((sum_x / count) as u32, (sum_y / count) as u32);
+    viewer.click(centre.0, centre.1, 1);
+    let picked = viewer.wait_for_change(&before, 0.001);
+    viewer.keep(&picked, "picked");
+    // The inspector opened: its heading and channel grid fill the panel's lower half.
+    let panel = crop(&picked, (width - 380, 380, 370, 200));
+    let empty = crop(&before, (width - 380, 380, 370, 200));
+    assert!(
+        changed_fraction(&panel, &empty, 8) > 0.02,
+        "nothing was selected"
+    );
+    // A click on empty sky clears the selection again.
+    viewer.click(300, 60, 1);
+    let cleared = viewer.wait_for_change(&picked, 0.001);
+    let panel = crop(&cleared, (width - 380, 380, 370, 200));
+    assert!(
+        changed_fraction(&panel, &empty, 8) < 0.001,
+        "the selection stayed"
+    );
+    assert_clean_exit(viewer);
 }

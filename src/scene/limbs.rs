@@ -135,6 +135,23 @@ pub fn limb_instances_coloured(
     color_of: &dyn Fn(JointId) -> Vec4,
     out: &mut Vec<LimbInstance>,
 ) {
+    for (joint, world_from_box) in limb_boxes(skeleton, pose, height, style) {
+        out.push(LimbInstance {
+            world_from_box,
+            color: color_of(joint),
+        });
+    }
+}
+
+/// Every bone's box as `(the joint that turns it, world_from_box)`: the bone from a joint to
+/// each child belongs to the joint, as its rotation moves it.
+pub fn limb_boxes(
+    skeleton: &Skeleton,
+    pose: &Pose,
+    height: f32,
+    style: &LimbStyle,
+) -> Vec<(JointId, Mat4)> {
+    let mut out = Vec::new();
     let height = if height.is_finite() && height > 0.0 {
         height
     } else {
@@ -165,12 +182,10 @@ pub fn limb_instances_coloured(
         if let Some(world_from_box) =
             bone.world_from_box(parent_transform, thickness, per_length, negligible)
         {
-            out.push(LimbInstance {
-                world_from_box,
-                color: color_of(parent),
-            });
+            out.push((parent, world_from_box));
         }
     }
+    out
 }
 
 /// A bone between two world positions, with its offset in the parent's space at rest.

@@ -5,7 +5,8 @@
 //! - [`bounds`]: axis-aligned bounds of a pose or a whole clip;
 //! - [`camera`]: an orbit camera that frames bounds, with a right-handed view and a Vulkan
 //!   projection;
-//! - [`view`]: one frame's scene as the renderer draws it.
+//! - [`view`]: one frame's scene as the renderer draws it;
+//! - [`pick`]: the ray under a point of the view and the joint whose limb it meets.
 //!
 //! Conventions are the motion model's (right-handed, lengths in the file's own units, angles
 //! in degrees outside the maths). Y is up unless a camera is told [`UpAxis::Z`].
@@ -14,6 +15,7 @@
 pub mod bounds;
 pub mod camera;
 pub mod limbs;
+pub mod pick;
 pub mod view;
 
 pub use bounds::{Bounds, MAX_BOUNDS_FRAMES, clip_bounds, clip_bounds_shown};

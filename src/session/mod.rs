@@ -190,6 +190,15 @@ pub enum Command {
     SetFileUp(UpAxis),
     /// Select a joint of a character (highlighted, shown in the inspector), or nothing.
     SelectJoint(Option<(usize, JointId)>),
+    /// Select the joint whose limb is under this point of the last view drawn (normalised
+    /// device coordinates: x -1 left to 1 right, y -1 top to 1 bottom); nothing there clears
+    /// the selection.
+    PickAt {
+        /// Across the view.
+        x: f32,
+        /// Down the view.
+        y: f32,
+    },
     /// Change a character's document (keys, falloff, renames).
     Edit {
         /// Character index.
@@ -296,6 +305,8 @@ pub struct Session {
     /// Characters added so far, for picking the next colour.
     colors_used: usize,
     row: Vec<f32>,
+    /// The eye and `clip_from_world` of the last view drawn, for picking.
+    last_view: Option<(glam::Vec3, glam::Mat4)>,
 }
 
 impl Session {
@@ -312,6 +323,7 @@ impl Session {
             last_edit_error: None,
             colors_used: 0,
             row: Vec::new(),
+            last_view: None,
         };
         session.apply(Command::AddCharacters {
             replace: true,
@@ -437,6 +449,7 @@ impl Session {
                         .is_some_and(|state| joint.index() < state.clip().skeleton.joints().len())
                 });
             }
+            Command::PickAt { x, y } => self.draw.selected = self.pick_at(glam::Vec2::new(x, y)),
             Command::Edit { character, command } => self.edit(character, command),
             Command::Tweak {
                 character,
@@ -494,6 +507,35 @@ impl Session {
                 }
             }
         }
+    }
+
+    /// The joint whose limb is under `ndc` in the last view drawn.
+    pub fn pick_at(&self, ndc: glam::Vec2) -> Option<(usize, JointId)> {
+        let (eye, clip_from_world) = self.last_view?;
+        let ray = crate::scene::pick::Ray::through(eye, clip_from_world, ndc)?;
+        let (shown, indices): (Vec<Character<'_>>, Vec<usize>) = self
+            .characters
+            .iter()
+            .enumerate()
+            .filter(|(_, character)| character.visible)
+            .map(|(index, character)| {
+                (
+                    Character {
+                        skeleton: character.document.skeleton(),
+                        pose: &character.pose,
+                        height: character.height,
+                        color: character.color,
+                    },
+                    index,
+                )
+            })
+            .unzip();
+        let style = crate::scene::LimbStyle {
+            end_sites: self.draw.end_sites,
+            ..Default::default()
+        };
+        crate::scene::pick::pick_joint(&ray, &shown, &style, 0.04)
+            .map(|(shown_index, joint, _)| (indices[shown_index], joint))
     }
 
     /// The character undo and redo act on: the selected one, else the first.
@@ -747,7 +789,9 @@ impl Session {
                 .map(|_| (visible_index, joint))
         });
         let camera: OrbitCamera = self.camera.camera();
-        SceneView::new(&camera, aspect, &bounds, &drawn, &draw)
+        let view = SceneView::new(&camera, aspect, &bounds, &drawn, &draw);
+        self.last_view = Some((view.camera_position, view.clip_from_world));
+        view
     }
 
     /// The frame of the timeline now.
@@ -997,6 +1041,25 @@ mod tests {
         });
         assert!(!session.has_unsaved_edits());
         assert_eq!(session.characters[0].name, "walk-edited.bvh");
+    }
+
+    #[test]
+    fn clicking_a_limb_selects_its_joint_and_empty_space_clears_it() {
+        let mut session = Session::new(vec![demo("demo")], 1.5);
+        session.update_poses();
+        let view = session.scene_view(1.5);
+        let skeleton = &session.characters[0].clip().skeleton;
+        let thigh = skeleton.find("LeftUpLeg").expect("a thigh");
+        let knee = skeleton.find("LeftLeg").expect("a knee");
+        let pose = session.characters[0].pose();
+        let middle = (glam::Vec3::from(pose.world_from_joint[thigh.index()].translation)
+            + glam::Vec3::from(pose.world_from_joint[knee.index()].translation))
+            * 0.5;
+        let ndc = view.clip_from_world.project_point3(middle);
+        session.apply(Command::PickAt { x: ndc.x, y: ndc.y });
+        assert_eq!(session.draw.selected, Some((0, thigh)));
+        session.apply(Command::PickAt { x: -0.98, y: -0.98 });
+        assert_eq!(session.draw.selected, None);
     }
 
     #[test]

@@ -754,6 +754,17 @@ impl Interface {
     ) -> egui::Rect {
         let rect = ui.max_rect();
         let response = ui.allocate_rect(rect, Sense::click_and_drag());
+        // A click (not a drag) picks the limb under it, or clears the selection.
+        if response.clicked_by(egui::PointerButton::Primary)
+            && let Some(pointer) = response.interact_pointer_pos()
+            && rect.width() > 0.0
+            && rect.height() > 0.0
+        {
+            commands.push(Command::PickAt {
+                x: (pointer.x - rect.left()) / rect.width() * 2.0 - 1.0,
+                y: (pointer.y - rect.top()) / rect.height() * 2.0 - 1.0,
+            });
+        }
         let delta = response.drag_delta();
         if response.dragged_by(egui::PointerButton::Primary) && delta != egui::Vec2::ZERO {
             commands.push(input::drag_orbit(delta.x, delta.y));
