@@ -365,6 +365,15 @@ fn the_characters_panel_hides_and_removes_a_character() {
     assert_clean_exit(viewer);
 }
 
+/// Where the editor panel's tree lists LeftUpLeg (second): points left of the window's right
+/// edge, and down from its top.
+const TREE_LEFT_UP_LEG: (u32, u32) = (311, 151);
+/// Where the inspector's second channel row (Xrotation) has the result's drag value, the same
+/// way.
+const X_ROTATION_RESULT: (u32, u32) = (180, 548);
+/// The editor panel's "Rotation handle" checkbox, the same way.
+const ROTATION_HANDLE_CHECKBOX: (u32, u32) = (289, 79);
+
 /// A settings folder for a window of `width` x `height` with the editor panel open.
 fn editor_config(width: u32, height: u32) -> tempfile::TempDir {
     let config = sized_config(width, height);
@@ -376,18 +385,158 @@ fn editor_config(width: u32, height: u32) -> tempfile::TempDir {
     config
 }
 
+/// The window size of the editing tests (the constants above are for it).
+const EDITOR_WINDOW: (u32, u32) = (1200, 760);
+
+/// Opens the demo in an [`EDITOR_WINDOW`] with the editor panel and selects LeftUpLeg in its
+/// tree; returns the viewer and what it shows then.
+fn editing_left_thigh(display: &Display) -> (Viewer<'_>, bvh_studio::render::Picture) {
+    let (width, height) = EDITOR_WINDOW;
+    let viewer = Viewer::start_with_config(display, &[], editor_config(width, height));
+    wait_for_name(&viewer, "bvh-studio — demo");
+    let before = viewer.settled_screenshot(SETTLE);
+    viewer.click(width - TREE_LEFT_UP_LEG.0, TREE_LEFT_UP_LEG.1, 1);
+    let selected = viewer.wait_for_change(&before, 0.001);
+    (viewer, selected)
+}
+
+/// Saves the active character with Ctrl+Shift+S through the file dialog to `path`, from a
+/// window showing `shown`, and waits until the title names the new file.
+fn save_as(viewer: &Viewer<'_>, path: &std::path::Path, shown: &bvh_studio::render::Picture) {
+    viewer.key("ctrl+shift+s");
+    let dialog = viewer.wait_for_change(shown, 0.05);
+    viewer.key("ctrl+a");
+    viewer.type_text(&path.display().to_string());
+    viewer.wait_for_change(&dialog, 0.0005);
+    viewer.key("Return");
+    let name = path.file_name().expect("a file name").to_string_lossy();
+    wait_for_name(viewer, &format!("bvh-studio — {name}"));
+}
+
+/// The box `(left, top, right, bottom)` around the pixels that differ between `a` and `b`
+/// within `area` (`left, top, right, bottom`).
+fn changed_box(
+    a: &bvh_studio::render::Picture,
+    b: &bvh_studio::render::Picture,
+    area: (u32, u32, u32, u32),
+) -> (u32, u32, u32, u32) {
+    let mut found = (u32::MAX, u32::MAX, 0, 0);
+    for y in area.1..area.3 {
+        for x in area.0..area.2 {
+            let (p, q) = (a.pixel(x, y), b.pixel(x, y));
+            if p.iter().zip(q).any(|(p, q)| p.abs_diff(q) > 24) {
+                found = (
+                    found.0.min(x),
+                    found.1.min(y),
+                    found.2.max(x),
+                    found.3.max(y),
+                );
+            }
+        }
+    }
+    assert!(
+        found.0 < found.2 && found.1 < found.3,
+        "nothing changed in {area:?}"
+    );
+    found
+}
+
+#[test]
+fn the_rotation_handle_turns_a_joint_and_its_key_moves_along_the_timeline() {
+    let display = Display::start(1280, 800);
+    let (width, height) = EDITOR_WINDOW;
+    let (viewer, _) = editing_left_thigh(&display);
+    viewer.click(400, height - 10, 1);
+    let with_handle = viewer.settled_screenshot(SETTLE);
+    // Hiding the handle shows where its rings are: the outer one is the view ring.
+    viewer.click(
+        width - ROTATION_HANDLE_CHECKBOX.0,
+        ROTATION_HANDLE_CHECKBOX.1,
+        1,
+    );
+    viewer.wait_for_change(&with_handle, 0.001);
+    viewer.click(400, height - 10, 1);
+    let without = viewer.settled_screenshot(SETTLE);
+    let view = (0, 30, width - 400, height - 110);
+    let (left, top, right, bottom) = changed_box(&with_handle, &without, view);
+    viewer.click(
+        width - ROTATION_HANDLE_CHECKBOX.0,
+        ROTATION_HANDLE_CHECKBOX.1,
+        1,
+    );
+    viewer.wait_for_change(&without, 0.001);
+    let centre = ((left + right) as f32 / 2.0, (top + bottom) as f32 / 2.0);
+    let radius = (right - left) as f32 / 2.0 - 1.0;
+    assert!((60.0..120.0).contains(&radius), "ring radius {radius}");
+    // A quarter turn counter-clockwise along the view ring, from its right-hand point up to
+    // its top: the thigh turns a quarter turn about the line of sight.
+    let path: Vec<(f32, f32)> = (0..=18)
+        .map(|step| {
+            let angle = step as f32 / 18.0 * std::f32::consts::FRAC_PI_2;
+            (
+                centre.0 + radius * angle.cos(),
+                centre.1 - radius * angle.sin(),
+            )
+        })
+        .collect();
+    let shown = viewer.settled_screenshot(SETTLE);
+    viewer.drag_along(&path, 1);
+    let turned = viewer.wait_for_change(&shown, 0.001);
+    viewer.click(400, height - 10, 1);
+    viewer.key("k");
+    wait_for_name(&viewer, "bvh-studio — demo •");
+    // The key's marker is at frame 0 of the timeline: drag it about a third of the way on.
+    let marker_y = height - 32;
+    viewer.drag((12, marker_y), (width / 3, marker_y), 1);
+    let moved = viewer.wait_for_change(&turned, 0.0005);
+
+    let folder = tempfile::tempdir().expect("temp");
+    let saved = folder.path().join("turned.bvh");
+    save_as(&viewer, &saved, &moved);
+    let reread = bvh_studio::bvh::read_file(&saved).expect("the saved file reads");
+    let demo = bvh_studio::motion::demo::demo_clip();
+    let skeleton = &reread.clip.skeleton;
+    let thigh = skeleton.find("LeftUpLeg").expect("joint");
+    let first = skeleton.first_channel(thigh);
+    let rotation_of = |row: &[f32]| {
+        let channels: Vec<(usize, f32)> = skeleton
+            .joint(thigh)
+            .channels
+            .iter()
+            .enumerate()
+            .map(|(offset, channel)| (channel.axis(), row[first + offset]))
+            .collect();
+        bvh_studio::motion::rotation::quat_from_rotation_channels(&channels)
+    };
+    let turn_at = |frame: usize| {
+        rotation_of(reread.clip.motion.frame(frame))
+            .angle_between(rotation_of(demo.motion.frame(frame)))
+            .to_degrees()
+    };
+    // The key left frame 0 for about frame 120, where the thigh is turned a quarter turn.
+    assert_eq!(reread.clip.motion.frame(0), demo.motion.frame(0));
+    let key_frame = (0..reread.clip.motion.frame_count())
+        .max_by(|&a, &b| turn_at(a).total_cmp(&turn_at(b)))
+        .expect("frames");
+    assert!(
+        (100..140).contains(&key_frame),
+        "the key is at frame {key_frame}"
+    );
+    let turn = turn_at(key_frame);
+    assert!((60.0..120.0).contains(&turn), "turned {turn} degrees");
+    assert_clean_exit(viewer);
+}
+
 #[test]
 fn a_joint_is_edited_keyed_undone_redone_and_saved_as_a_new_file() {
     let display = Display::start(1280, 800);
-    let (width, height) = (1200, 760);
-    let viewer = Viewer::start_with_config(&display, &[], editor_config(width, height));
-    wait_for_name(&viewer, "bvh-studio — demo");
-    // The editor panel sits at the right edge: its tree lists LeftUpLeg second, and the
-    // inspector's second channel row (Xrotation) has the result's drag value.
-    let before = viewer.settled_screenshot(SETTLE);
-    viewer.click(width - 311, 130, 1);
-    let selected = viewer.wait_for_change(&before, 0.001);
-    viewer.drag((width - 180, 527), (width - 100, 527), 1);
+    let (width, height) = EDITOR_WINDOW;
+    let (viewer, selected) = editing_left_thigh(&display);
+    viewer.drag(
+        (width - X_ROTATION_RESULT.0, X_ROTATION_RESULT.1),
+        (width - X_ROTATION_RESULT.0 + 80, X_ROTATION_RESULT.1),
+        1,
+    );
     viewer.wait_for_change(&selected, 0.001);
     // Away from the drag value, onto the status line (a click in the view would pick).
     viewer.click(400, height - 10, 1);
@@ -402,13 +551,7 @@ fn a_joint_is_edited_keyed_undone_redone_and_saved_as_a_new_file() {
 
     let folder = tempfile::tempdir().expect("temp");
     let saved = folder.path().join("edited.bvh");
-    viewer.key("ctrl+shift+s");
-    let dialog = viewer.wait_for_change(&keyed, 0.05);
-    viewer.key("ctrl+a");
-    viewer.type_text(&saved.display().to_string());
-    viewer.wait_for_change(&dialog, 0.0005);
-    viewer.key("Return");
-    wait_for_name(&viewer, "bvh-studio — edited.bvh");
+    save_as(&viewer, &saved, &keyed);
     let reread = bvh_studio::bvh::read_file(&saved).expect("the saved file reads");
     let demo = bvh_studio::motion::demo::demo_clip();
     let skeleton = &reread.clip.skeleton;
@@ -428,12 +571,8 @@ fn a_joint_is_edited_keyed_undone_redone_and_saved_as_a_new_file() {
 #[test]
 fn closing_with_unsaved_edits_asks_first() {
     let display = Display::start(1280, 800);
-    let (width, height) = (1200, 760);
-    let mut viewer = Viewer::start_with_config(&display, &[], editor_config(width, height));
-    wait_for_name(&viewer, "bvh-studio — demo");
-    let before = viewer.settled_screenshot(SETTLE);
-    viewer.click(width - 311, 130, 1);
-    viewer.wait_for_change(&before, 0.001);
+    let (width, height) = EDITOR_WINDOW;
+    let (mut viewer, _) = editing_left_thigh(&display);
     viewer.click(400, height - 10, 1);
     // Key every channel of the selected joint: an edit, though no value changed.
     viewer.key("k");

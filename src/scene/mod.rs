@@ -6,7 +6,9 @@
 //! - [`camera`]: an orbit camera that frames bounds, with a right-handed view and a Vulkan
 //!   projection;
 //! - [`view`]: one frame's scene as the renderer draws it;
-//! - [`pick`]: the ray under a point of the view and the joint whose limb it meets.
+//! - [`pick`]: the ray under a point of the view and the joint whose limb it meets;
+//! - [`handle`]: the rotation handle's rings around the selected joint, and what a drag on
+//!   one does to the joint's channels.
 //!
 //! Conventions are the motion model's (right-handed, lengths in the file's own units, angles
 //! in degrees outside the maths). Y is up unless a camera is told [`UpAxis::Z`].
@@ -14,6 +16,7 @@
 
 pub mod bounds;
 pub mod camera;
+pub mod handle;
 pub mod limbs;
 pub mod pick;
 pub mod view;

@@ -4,6 +4,7 @@
 #![forbid(unsafe_code)]
 
 mod camera_rig;
+mod editing;
 
 use std::path::PathBuf;
 
@@ -20,6 +21,7 @@ use crate::scene::{
 };
 
 pub use camera_rig::CameraRig;
+pub use editing::KeyDrag;
 
 /// One file on stage.
 pub struct CharacterState {
@@ -228,6 +230,34 @@ pub enum Command {
     DiscardTweaks,
     /// Key every tweak at once.
     SetAutoKey(bool),
+    /// Mirror every tweak and key to the joint on the other side (Left/Right names).
+    SetMirror(bool),
+    /// Show the rotation handle on the selected joint.
+    SetRotationHandle(bool),
+    /// Start dragging the keys on a frame along the timeline (one undo step until
+    /// [`Command::EndKeyDrag`]).
+    BeginKeyDrag {
+        /// Character index.
+        character: usize,
+        /// The joint whose keys move; `None` moves every channel's keys on that frame.
+        joint: Option<JointId>,
+        /// The frame the keys are on (the character's frames).
+        frame: usize,
+    },
+    /// Move the dragged keys to this frame of their character (they stay put where another
+    /// key is in the way).
+    DragKeyTo(usize),
+    /// Finish the key drag.
+    EndKeyDrag,
+    /// Delete the keys on a frame, as one undo step.
+    DeleteKeys {
+        /// Character index.
+        character: usize,
+        /// The joint whose keys go; `None` deletes every channel's keys on that frame.
+        joint: Option<JointId>,
+        /// The frame (the character's frames).
+        frame: usize,
+    },
     /// Start one undo step of a character's document (a slider drag begins).
     BeginEditGroup(usize),
     /// End it.
@@ -300,6 +330,12 @@ pub struct Session {
     pub tweaks: Option<Tweaks>,
     /// Whether every tweak becomes a key at once.
     pub auto_key: bool,
+    /// Whether tweaks and keys are mirrored to the other side.
+    pub mirror: bool,
+    /// Whether the selected joint shows its rotation handle.
+    pub rotation_handle_shown: bool,
+    /// The keys being dragged along the timeline.
+    pub key_drag: Option<KeyDrag>,
     /// Why the last edit was refused, for the interface to show.
     pub last_edit_error: Option<String>,
     /// Characters added so far, for picking the next colour.
@@ -320,6 +356,9 @@ impl Session {
             file_up: UpAxis::Y,
             tweaks: None,
             auto_key: false,
+            mirror: false,
+            rotation_handle_shown: true,
+            key_drag: None,
             last_edit_error: None,
             colors_used: 0,
             row: Vec::new(),
@@ -402,6 +441,7 @@ impl Session {
             } => self.add_characters(replace, characters),
             Command::RemoveCharacter(index) => {
                 if index < self.characters.len() {
+                    self.end_key_drag();
                     self.characters.remove(index);
                     self.tweaks = None;
                     let (followed, _) = self.camera.followed;
@@ -460,6 +500,20 @@ impl Session {
             Command::KeyJoint { character, joint } => self.key_joint(character, joint),
             Command::DiscardTweaks => self.tweaks = None,
             Command::SetAutoKey(auto_key) => self.auto_key = auto_key,
+            Command::SetMirror(mirror) => self.mirror = mirror,
+            Command::SetRotationHandle(shown) => self.rotation_handle_shown = shown,
+            Command::BeginKeyDrag {
+                character,
+                joint,
+                frame,
+            } => self.begin_key_drag(character, joint, frame),
+            Command::DragKeyTo(frame) => self.drag_key_to(frame),
+            Command::EndKeyDrag => self.end_key_drag(),
+            Command::DeleteKeys {
+                character,
+                joint,
+                frame,
+            } => self.delete_keys(character, joint, frame),
             Command::BeginEditGroup(character) => {
                 if let Some(state) = self.characters.get_mut(character) {
                     state.document.begin_group();
@@ -562,112 +616,9 @@ impl Session {
         Some(state.frame_at(self.clock.time_secs()))
     }
 
-    /// The value shown for a channel now: a tweak, else the document's.
-    pub fn shown_value(&self, character: usize, channel: usize) -> Option<f32> {
-        let frame = self.character_frame(character)?;
-        if let Some(tweaks) = &self.tweaks
-            && tweaks.character == character
-            && tweaks.frame == frame
-            && let Some(value) = tweaks.values.get(&channel)
-        {
-            return Some(*value);
-        }
-        self.characters[character].document.value_at(channel, frame)
-    }
-
-    fn edit(&mut self, character: usize, command: EditCommand) {
-        let Some(state) = self.characters.get_mut(character) else {
-            return;
-        };
-        self.last_edit_error = state
-            .document
-            .apply(command)
-            .err()
-            .map(|error| error.to_string());
-    }
-
-    fn tweak(&mut self, character: usize, channel: usize, value: f32) {
-        let Some(frame) = self.character_frame(character) else {
-            return;
-        };
-        if !value.is_finite() || channel >= self.characters[character].document.channel_count() {
-            return;
-        }
-        if self.auto_key {
-            self.edit(
-                character,
-                EditCommand::SetKey {
-                    channel,
-                    frame,
-                    value,
-                    interpolation: Default::default(),
-                },
-            );
-            return;
-        }
-        let same_place = self
-            .tweaks
-            .as_ref()
-            .is_some_and(|tweaks| tweaks.character == character && tweaks.frame == frame);
-        if !same_place {
-            self.tweaks = Some(Tweaks {
-                character,
-                frame,
-                values: Default::default(),
-            });
-        }
-        if let Some(tweaks) = &mut self.tweaks {
-            tweaks.values.insert(channel, value);
-        }
-    }
-
-    fn key_tweaks(&mut self) {
-        let Some(tweaks) = self.tweaks.take() else {
-            return;
-        };
-        let commands = tweaks
-            .values
-            .iter()
-            .map(|(&channel, &value)| EditCommand::SetKey {
-                channel,
-                frame: tweaks.frame,
-                value,
-                interpolation: Default::default(),
-            })
-            .collect();
-        self.edit(tweaks.character, EditCommand::Batch(commands));
-    }
-
-    fn key_joint(&mut self, character: usize, joint: JointId) {
-        let Some(state) = self.characters.get(character) else {
-            return;
-        };
-        let skeleton = state.clip().skeleton.clone();
-        if joint.index() >= skeleton.joints().len() {
-            return;
-        }
-        let first = skeleton.first_channel(joint);
-        let count = skeleton.joint(joint).channels.len();
-        let Some(frame) = self.character_frame(character) else {
-            return;
-        };
-        let commands = (first..first + count)
-            .filter_map(|channel| {
-                let value = self.shown_value(character, channel)?;
-                Some(EditCommand::SetKey {
-                    channel,
-                    frame,
-                    value,
-                    interpolation: Default::default(),
-                })
-            })
-            .collect();
-        self.tweaks = None;
-        self.edit(character, EditCommand::Batch(commands));
-    }
-
     fn add_characters(&mut self, replace: bool, characters: Vec<NewCharacter>) {
         if replace {
+            self.end_key_drag();
             self.characters.clear();
             self.colors_used = 0;
             self.draw.selected = None;

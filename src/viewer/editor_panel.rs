@@ -44,6 +44,29 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
             commands.push(Command::SetAutoKey(auto_key));
         }
     });
+    ui.horizontal(|ui| {
+        let mut mirror = session.mirror;
+        if ui
+            .checkbox(&mut mirror, "Mirror L/R")
+            .on_hover_text(
+                "Give the joint on the other side (Left/Right names) the same change, mirrored",
+            )
+            .changed()
+        {
+            commands.push(Command::SetMirror(mirror));
+        }
+        let mut handle = session.rotation_handle_shown;
+        if ui
+            .checkbox(&mut handle, "Rotation handle")
+            .on_hover_text(
+                "Rings on the selected joint: drag the outer ring to turn it about the view, \
+                 a coloured ring to turn one channel",
+            )
+            .changed()
+        {
+            commands.push(Command::SetRotationHandle(handle));
+        }
+    });
     falloff(ui, session, character, commands);
     if let Some(error) = &session.last_edit_error {
         ui.colored_label(ui.visuals().error_fg_color, error);

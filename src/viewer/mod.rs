@@ -4,6 +4,7 @@
 
 mod app;
 pub mod editor_panel;
+pub mod handle_overlay;
 pub mod input;
 pub mod loading;
 pub mod panels;

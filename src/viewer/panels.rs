@@ -11,7 +11,7 @@ use crate::motion::JointId;
 use crate::scene::{FigureStyle, UpAxis};
 use crate::session::{Command, Session};
 use crate::viewer::input::{self, CameraKey, HeldKeys};
-use crate::viewer::timeline;
+use crate::viewer::{handle_overlay, timeline};
 
 /// What the interface asks of the application (things outside the session).
 #[derive(Clone, Debug, PartialEq)]
@@ -93,10 +93,12 @@ pub struct Interface {
     pub characters_panel_width: f32,
     /// Arrow keys held now.
     pub held_keys: HeldKeys,
+    /// A drag on the rotation handle going on.
+    handle_drag: Option<handle_overlay::HandleDrag>,
 }
 
 /// The controls, for the help window (and the README's table).
-pub const CONTROLS: [(&str, &str); 16] = [
+pub const CONTROLS: [(&str, &str); 18] = [
     ("Space", "play / pause"),
     ("Up / Down", "zoom in / out"),
     (
@@ -114,6 +116,8 @@ pub const CONTROLS: [(&str, &str); 16] = [
     ("Choose file…", "open a file, replacing the scene"),
     ("Add file…", "add a character to the scene"),
     ("Timeline", "click or drag to seek, also while playing"),
+    ("Drag a key", "move it in time (right-click: delete)"),
+    ("Drag a ring", "turn the selected joint"),
     ("Follow", "keep a joint as the centre of rotation"),
     ("Reset view", "back to the starting view"),
 ];
@@ -154,6 +158,7 @@ impl Interface {
             show_controls: false,
             show_characters_panel,
             held_keys: HeldKeys::default(),
+            handle_drag: None,
         }
     }
 
@@ -754,9 +759,47 @@ impl Interface {
     ) -> egui::Rect {
         let rect = ui.max_rect();
         let response = ui.allocate_rect(rect, Sense::click_and_drag());
-        // A click (not a drag) picks the limb under it, or clears the selection.
+        let in_view =
+            |pointer: egui::Pos2| glam::Vec2::new(pointer.x - rect.left(), pointer.y - rect.top());
+        let handle = session.rotation_handle(glam::Vec2::new(rect.width(), rect.height()));
+        let ring_under = |pointer: Option<egui::Pos2>| {
+            handle
+                .as_ref()
+                .zip(pointer)
+                .and_then(|(handle, pointer)| handle.ring_at(in_view(pointer)))
+        };
+        // A drag that starts on a ring of the rotation handle turns the joint.
+        if response.drag_started_by(egui::PointerButton::Primary)
+            && let Some(handle) = &handle
+            && let Some((character, _)) = session.draw.selected
+            && let Some(origin) = ui.input(|input| input.pointer.press_origin())
+        {
+            self.handle_drag =
+                handle_overlay::HandleDrag::start(handle, character, in_view(origin), commands);
+        }
+        let mut lit_ring = ring_under(response.hover_pos());
+        if let Some(drag) = &mut self.handle_drag {
+            lit_ring = Some(drag.ring());
+            if let Some(pointer) = response.interact_pointer_pos() {
+                drag.drag_to(in_view(pointer), commands);
+            }
+            if !response.dragged() {
+                if let Some(drag) = self.handle_drag.take() {
+                    drag.finish(commands);
+                }
+            }
+        }
+        if let Some(handle) = &handle {
+            handle_overlay::paint(&ui.painter_at(rect), rect, handle, lit_ring);
+            if lit_ring.is_some() {
+                ui.ctx().set_cursor_icon(egui::CursorIcon::Grab);
+            }
+        }
+        // A click (not a drag, nor on the handle) picks the limb under it, or clears the
+        // selection.
         if response.clicked_by(egui::PointerButton::Primary)
             && let Some(pointer) = response.interact_pointer_pos()
+            && ring_under(Some(pointer)).is_none()
             && rect.width() > 0.0
             && rect.height() > 0.0
         {
@@ -766,7 +809,10 @@ impl Interface {
             });
         }
         let delta = response.drag_delta();
-        if response.dragged_by(egui::PointerButton::Primary) && delta != egui::Vec2::ZERO {
+        if response.dragged_by(egui::PointerButton::Primary)
+            && self.handle_drag.is_none()
+            && delta != egui::Vec2::ZERO
+        {
             commands.push(input::drag_orbit(delta.x, delta.y));
         }
         if (response.dragged_by(egui::PointerButton::Secondary)
@@ -931,13 +977,17 @@ impl Interface {
 
 /// The active character's keys on the timeline (in the timeline's frames): the selected
 /// joint's bright, the others' dim.
-pub fn key_markers(session: &Session) -> Vec<timeline::KeyMarker> {
+pub fn key_markers(session: &Session) -> timeline::KeyTrack {
     let Some(character) = session.active_character() else {
-        return Vec::new();
+        return timeline::KeyTrack::default();
     };
     let state = &session.characters[character];
     let scale = state.clip().motion.frame_time_secs() / session.frame_time_secs();
-    let to_timeline = |frame: usize| (frame as f64 * scale).round() as usize;
+    let marker = |key_frame: usize, selected: bool| timeline::KeyMarker {
+        frame: (key_frame as f64 * scale).round() as usize,
+        key_frame,
+        selected,
+    };
     let selected_joint = session
         .draw
         .selected
@@ -954,20 +1004,18 @@ pub fn key_markers(session: &Session) -> Vec<timeline::KeyMarker> {
         .keyed_frames()
         .into_iter()
         .filter(|frame| !selected_frames.contains(frame))
-        .map(|frame| timeline::KeyMarker {
-            frame: to_timeline(frame),
-            selected: false,
-        })
+        .map(|frame| marker(frame, false))
         .collect();
-    markers.extend(
-        selected_frames
-            .into_iter()
-            .map(|frame| timeline::KeyMarker {
-                frame: to_timeline(frame),
-                selected: true,
-            }),
-    );
-    markers
+    markers.extend(selected_frames.into_iter().map(|frame| marker(frame, true)));
+    timeline::KeyTrack {
+        markers,
+        character,
+        selected_joint,
+        key_frames_per_frame: if scale > 0.0 { 1.0 / scale } else { 1.0 },
+        dragging: session
+            .key_drag
+            .is_some_and(|drag| drag.character == character),
+    }
 }
 
 /// `walk.bvh · frame 12 / 360 · 0.20 s / 6.00 s · 60 fps data · 58 fps render · 1×`.

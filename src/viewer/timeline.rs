@@ -1,8 +1,11 @@
 //! The timeline scrubber: a track across the bottom of the window with the playhead, frame
 //! ticks and the playback range; clicking or dragging anywhere on it seeks, while playing too.
+//! Key markers on it can be dragged to move their keys in time, and right-clicked to delete
+//! them.
 
-use egui::{Color32, Rect, Sense, Stroke, StrokeKind, Ui, pos2, vec2};
+use egui::{Color32, CursorIcon, Rect, Sense, Stroke, StrokeKind, Ui, pos2, vec2};
 
+use crate::motion::JointId;
 use crate::session::Command;
 
 /// Height of the track in points.
@@ -37,35 +40,142 @@ pub fn tick_step(width: f32, frame_count: usize, min_points: f32) -> usize {
     .unwrap_or(1_000_000)
 }
 
-/// A key shown on the timeline: its frame, and whether it belongs to the selected joint
-/// (drawn bright) or another (dim).
+/// How near a key marker the pointer must be to take it, in points.
+const MARKER_REACH: f32 = 5.0;
+
+/// A key shown on the timeline: where, and whether it belongs to the selected joint (drawn
+/// bright) or another (dim).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct KeyMarker {
     /// Frame of the timeline.
     pub frame: usize,
+    /// Frame of the character the key is on.
+    pub key_frame: usize,
     /// On the selected joint.
     pub selected: bool,
 }
 
-/// Draws the timeline for `frame` of `frame_count` with key `markers`; a click or drag seeks.
+/// The keys of one character on the timeline, and what dragging them moves.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct KeyTrack {
+    /// The markers, dim ones first.
+    pub markers: Vec<KeyMarker>,
+    /// The character the keys belong to.
+    pub character: usize,
+    /// Its selected joint: a bright marker moves this joint's keys, a dim one every joint's.
+    pub selected_joint: Option<JointId>,
+    /// The character's frames per timeline frame.
+    pub key_frames_per_frame: f64,
+    /// Whether a key drag is going on.
+    pub dragging: bool,
+}
+
+impl KeyTrack {
+    /// The joint a marker's keys belong to: the selected joint for a bright marker, every
+    /// joint for a dim one.
+    fn joint_of(&self, marker: &KeyMarker) -> Option<JointId> {
+        self.selected_joint.filter(|_| marker.selected)
+    }
+
+    /// The character frame under timeline frame `frame`.
+    fn key_frame_at(&self, frame: usize) -> usize {
+        (frame as f64 * self.key_frames_per_frame).round().max(0.0) as usize
+    }
+}
+
+/// The marker nearest `x` within [`MARKER_REACH`], bright ones first.
+fn marker_at(x: f32, rect: Rect, frame_count: usize, track: &KeyTrack) -> Option<KeyMarker> {
+    let distance = |marker: &KeyMarker| {
+        (x_of_frame(marker.frame, rect.left(), rect.width(), frame_count) - x).abs()
+    };
+    track
+        .markers
+        .iter()
+        .filter(|marker| distance(marker) <= MARKER_REACH)
+        .min_by(|a, b| {
+            b.selected
+                .cmp(&a.selected)
+                .then(distance(a).total_cmp(&distance(b)))
+        })
+        .copied()
+}
+
+/// Draws the timeline for `frame` of `frame_count` with the key `track`. A click or drag seeks;
+/// a drag that starts on a marker moves its keys; a right-click on one offers to delete them.
 pub fn show(
     ui: &mut Ui,
     frame: usize,
     frame_count: usize,
-    markers: &[KeyMarker],
+    track: &KeyTrack,
     commands: &mut Vec<Command>,
 ) {
     let width = ui.available_width();
     let (rect, response) =
         ui.allocate_exact_size(vec2(width, TRACK_HEIGHT), Sense::click_and_drag());
-    let response = response.on_hover_text("Click or drag to move through the clip");
-    if (response.dragged() || response.clicked())
+    let hovered_marker = response
+        .hover_pos()
+        .and_then(|pointer| marker_at(pointer.x, rect, frame_count, track));
+    let response = if track.dragging || hovered_marker.is_some() {
+        response
+            .on_hover_cursor(CursorIcon::ResizeHorizontal)
+            .on_hover_text("Drag to move the key; right-click to delete it")
+    } else {
+        response.on_hover_text("Click or drag to move through the clip")
+    };
+    if response.drag_started_by(egui::PointerButton::Primary)
+        && let Some(origin) = ui.input(|input| input.pointer.press_origin())
+        && let Some(marker) = marker_at(origin.x, rect, frame_count, track)
+    {
+        commands.push(Command::BeginKeyDrag {
+            character: track.character,
+            joint: track.joint_of(&marker),
+            frame: marker.key_frame,
+        });
+    } else if track.dragging {
+        if let Some(pointer) = response.interact_pointer_pos() {
+            let target = frame_at_x(pointer.x, rect.left(), rect.width(), frame_count);
+            commands.push(Command::DragKeyTo(track.key_frame_at(target)));
+        }
+        if response.drag_stopped() || !response.dragged() {
+            commands.push(Command::EndKeyDrag);
+        }
+    } else if (response.dragged_by(egui::PointerButton::Primary) || response.clicked())
         && let Some(pointer) = response.interact_pointer_pos()
     {
         let target = frame_at_x(pointer.x, rect.left(), rect.width(), frame_count);
         if target != frame {
             commands.push(Command::SeekFrame(target));
         }
+    }
+    let menu_id = response.id.with("key menu");
+    if response.secondary_clicked() {
+        let marker = response
+            .interact_pointer_pos()
+            .and_then(|pointer| marker_at(pointer.x, rect, frame_count, track));
+        ui.data_mut(|data| data.insert_temp(menu_id, marker));
+    }
+    let menu_marker: Option<KeyMarker> = ui.data(|data| data.get_temp(menu_id)).flatten();
+    if let Some(marker) = menu_marker {
+        response.context_menu(|ui| {
+            let whose = if track.joint_of(&marker).is_some() {
+                "the selected joint's keys"
+            } else {
+                "every joint's keys"
+            };
+            ui.label(format!("Frame {}: {whose}", marker.key_frame));
+            if ui.button("Go to the keys").clicked() {
+                commands.push(Command::SeekFrame(marker.frame));
+                ui.close();
+            }
+            if ui.button("Delete the keys").clicked() {
+                commands.push(Command::DeleteKeys {
+                    character: track.character,
+                    joint: track.joint_of(&marker),
+                    frame: marker.key_frame,
+                });
+                ui.close();
+            }
+        });
     }
     let painter = ui.painter_at(rect);
     let visuals = ui.visuals();
@@ -94,7 +204,7 @@ pub fn show(
         );
         tick += step;
     }
-    for marker in markers {
+    for marker in &track.markers {
         let x = x_of_frame(marker.frame, rect.left(), rect.width(), frame_count);
         let (color, size) = if marker.selected {
             (Color32::from_rgb(255, 200, 60), 4.5)

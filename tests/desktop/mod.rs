@@ -350,28 +350,42 @@ impl<'a> Viewer<'a> {
 
     /// Drags with `button` from one window point to another in small slow steps.
     pub fn drag(&self, from: (u32, u32), to: (u32, u32), button: u32) {
+        let steps = 20;
+        let path: Vec<(f32, f32)> = (0..=steps)
+            .map(|step| {
+                let t = step as f32 / steps as f32;
+                (
+                    from.0 as f32 + (to.0 as f32 - from.0 as f32) * t,
+                    from.1 as f32 + (to.1 as f32 - from.1 as f32) * t,
+                )
+            })
+            .collect();
+        self.drag_along(&path, button);
+    }
+
+    /// Presses `button` at the first point of `path`, moves through the others slowly and
+    /// releases it at the last.
+    pub fn drag_along(&self, path: &[(f32, f32)], button: u32) {
         let id = self.window.to_string();
-        let move_to = |x: f32, y: f32| {
+        let move_to = |(x, y): (f32, f32)| {
             self.display.xdotool(&[
                 "mousemove",
                 "--window",
                 &id,
                 "--sync",
-                &(x.round() as u32).to_string(),
-                &(y.round() as u32).to_string(),
+                &(x.round().max(0.0) as u32).to_string(),
+                &(y.round().max(0.0) as u32).to_string(),
             ]);
             std::thread::sleep(Duration::from_millis(40));
         };
-        move_to(from.0 as f32, from.1 as f32);
+        let Some((&first, rest)) = path.split_first() else {
+            return;
+        };
+        move_to(first);
         self.display.xdotool(&["mousedown", &button.to_string()]);
         std::thread::sleep(Duration::from_millis(100));
-        let steps = 20;
-        for step in 1..=steps {
-            let t = step as f32 / steps as f32;
-            move_to(
-                from.0 as f32 + (to.0 as f32 - from.0 as f32) * t,
-                from.1 as f32 + (to.1 as f32 - from.1 as f32) * t,
-            );
+        for &point in rest {
+            move_to(point);
         }
         self.display.xdotool(&["mouseup", &button.to_string()]);
     }

@@ -1,0 +1,465 @@
+//! The session's editing commands: previewed tweaks and keying them, mirroring an edit to the
+//! other side, dragging and deleting keys from the timeline, and the rotation handle of the
+//! selected joint.
+#![forbid(unsafe_code)]
+
+use glam::Vec2;
+
+use crate::motion::{EditCommand, JointId, Mirror, Skeleton};
+use crate::scene::handle::{RotationChannel, RotationHandle};
+use crate::session::{Session, Tweaks};
+
+/// A key being dragged along the timeline: which character and joint (or every joint), and
+/// the frame its keys are on now.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct KeyDrag {
+    /// Character index.
+    pub character: usize,
+    /// The joint whose keys move; `None` moves the keys of every channel.
+    pub joint: Option<JointId>,
+    /// The frame the keys are on now (the character's frames).
+    pub frame: usize,
+}
+
+/// Channel columns of `joint`, or of every joint.
+fn columns_of(skeleton: &Skeleton, joint: Option<JointId>) -> std::ops::Range<usize> {
+    match joint {
+        Some(joint) if joint.index() < skeleton.joints().len() => {
+            let first = skeleton.first_channel(joint);
+            first..first + skeleton.joint(joint).channels.len()
+        }
+        Some(_) => 0..0,
+        None => 0..skeleton.channel_count(),
+    }
+}
+
+/// Keys `values` (`(channel, value)`) at `frame` as one command.
+fn set_keys(frame: usize, values: impl IntoIterator<Item = (usize, f32)>) -> EditCommand {
+    EditCommand::Batch(
+        values
+            .into_iter()
+            .map(|(channel, value)| EditCommand::SetKey {
+                channel,
+                frame,
+                value,
+                interpolation: Default::default(),
+            })
+            .collect(),
+    )
+}
+
+impl Session {
+    /// The value shown for a channel now: a tweak, else the document's.
+    pub fn shown_value(&self, character: usize, channel: usize) -> Option<f32> {
+        let frame = self.character_frame(character)?;
+        if let Some(tweaks) = &self.tweaks
+            && tweaks.character == character
+            && tweaks.frame == frame
+            && let Some(value) = tweaks.values.get(&channel)
+        {
+            return Some(*value);
+        }
+        self.characters[character].document.value_at(channel, frame)
+    }
+
+    pub(super) fn edit(&mut self, character: usize, command: EditCommand) {
+        let Some(state) = self.characters.get_mut(character) else {
+            return;
+        };
+        self.last_edit_error = state
+            .document
+            .apply(command)
+            .err()
+            .map(|error| error.to_string());
+    }
+
+    /// Which joints of `character` mirror which, by their names in the document.
+    pub fn mirror_of(&self, character: usize) -> Option<Mirror> {
+        let document = &self.characters.get(character)?.document;
+        Some(Mirror::new(document.skeleton(), |joint| {
+            document.joint_name(joint).unwrap_or_default()
+        }))
+    }
+
+    /// `(channel, value)` followed, when mirroring is on, by the opposite side's channel with
+    /// the same change from the capture, mirrored.
+    fn with_mirrored(
+        &self,
+        character: usize,
+        frame: usize,
+        channel: usize,
+        value: f32,
+    ) -> Vec<(usize, f32)> {
+        let mut values = vec![(channel, value)];
+        if !self.mirror {
+            return values;
+        }
+        let document = &self.characters[character].document;
+        let mirrored = self
+            .mirror_of(character)
+            .and_then(|mirror| mirror.mirrored_column(document.skeleton(), channel));
+        if let Some((other, sign)) = mirrored
+            && let (Some(captured), Some(other_captured)) = (
+                document.captured_value(channel, frame),
+                document.captured_value(other, frame),
+            )
+        {
+            values.push((other, other_captured + sign * (value - captured)));
+        }
+        values
+    }
+
+    pub(super) fn tweak(&mut self, character: usize, channel: usize, value: f32) {
+        let Some(frame) = self.character_frame(character) else {
+            return;
+        };
+        if !value.is_finite() || channel >= self.characters[character].document.channel_count() {
+            return;
+        }
+        let values = self.with_mirrored(character, frame, channel, value);
+        if self.auto_key {
+            self.edit(character, set_keys(frame, values));
+            return;
+        }
+        let same_place = self
+            .tweaks
+            .as_ref()
+            .is_some_and(|tweaks| tweaks.character == character && tweaks.frame == frame);
+        if !same_place {
+            self.tweaks = Some(Tweaks {
+                character,
+                frame,
+                values: Default::default(),
+            });
+        }
+        if let Some(tweaks) = &mut self.tweaks {
+            tweaks.values.extend(values);
+        }
+    }
+
+    pub(super) fn key_tweaks(&mut self) {
+        let Some(tweaks) = self.tweaks.take() else {
+            return;
+        };
+        self.edit(tweaks.character, set_keys(tweaks.frame, tweaks.values));
+    }
+
+    /// Keys every channel of `joint` with the value shown (and, when mirroring, the opposite
+    /// joint's with the mirrored change).
+    pub(super) fn key_joint(&mut self, character: usize, joint: JointId) {
+        let Some(state) = self.characters.get(character) else {
+            return;
+        };
+        let columns = columns_of(state.document.skeleton(), Some(joint));
+        let Some(frame) = self.character_frame(character) else {
+            return;
+        };
+        let values: Vec<(usize, f32)> = columns
+            .filter_map(|channel| {
+                let value = self.shown_value(character, channel)?;
+                Some(self.with_mirrored(character, frame, channel, value))
+            })
+            .flatten()
+            .collect();
+        self.tweaks = None;
+        self.edit(character, set_keys(frame, values));
+    }
+
+    /// Starts dragging the keys on `frame` of `joint` (every joint for `None`) along the
+    /// timeline: one undo step until [`Session::end_key_drag`].
+    pub(super) fn begin_key_drag(
+        &mut self,
+        character: usize,
+        joint: Option<JointId>,
+        frame: usize,
+    ) {
+        self.end_key_drag();
+        let Some(state) = self.characters.get_mut(character) else {
+            return;
+        };
+        state.document.begin_group();
+        self.tweaks = None;
+        self.key_drag = Some(KeyDrag {
+            character,
+            joint,
+            frame,
+        });
+    }
+
+    /// Moves the dragged keys to `frame`. Where another key is in the way on any of their
+    /// channels they stay where they are.
+    pub(super) fn drag_key_to(&mut self, frame: usize) {
+        let Some(drag) = self.key_drag else {
+            return;
+        };
+        let Some(state) = self.characters.get_mut(drag.character) else {
+            self.key_drag = None;
+            return;
+        };
+        let frame = frame.min(state.document.frame_count().saturating_sub(1));
+        if frame == drag.frame {
+            return;
+        }
+        let document = &state.document;
+        let columns = columns_of(document.skeleton(), drag.joint);
+        let moving: Vec<usize> = columns
+            .filter(|&channel| document.key_at(channel, drag.frame).is_some())
+            .collect();
+        if moving.is_empty()
+            || moving
+                .iter()
+                .any(|&channel| document.key_at(channel, frame).is_some())
+        {
+            return;
+        }
+        let commands = moving
+            .into_iter()
+            .map(|channel| EditCommand::MoveKey {
+                channel,
+                from_frame: drag.frame,
+                to_frame: frame,
+            })
+            .collect();
+        match state.document.apply(EditCommand::Batch(commands)) {
+            Ok(()) => {
+                self.last_edit_error = None;
+                self.key_drag = Some(KeyDrag { frame, ..drag });
+            }
+            Err(error) => self.last_edit_error = Some(error.to_string()),
+        }
+    }
+
+    /// Ends a key drag (its moves become one undo step).
+    pub(super) fn end_key_drag(&mut self) {
+        if let Some(drag) = self.key_drag.take()
+            && let Some(state) = self.characters.get_mut(drag.character)
+        {
+            state.document.end_group();
+        }
+    }
+
+    /// Deletes the keys on `frame` of `joint` (every joint for `None`), as one undo step.
+    pub(super) fn delete_keys(&mut self, character: usize, joint: Option<JointId>, frame: usize) {
+        let Some(state) = self.characters.get(character) else {
+            return;
+        };
+        let document = &state.document;
+        let commands: Vec<EditCommand> = columns_of(document.skeleton(), joint)
+            .filter(|&channel| document.key_at(channel, frame).is_some())
+            .map(|channel| EditCommand::DeleteKey { channel, frame })
+            .collect();
+        if !commands.is_empty() {
+            self.tweaks = None;
+            self.edit(character, EditCommand::Batch(commands));
+        }
+    }
+
+    /// The rotation handle of the selected joint in the last view drawn, which is
+    /// `view_size_px` big; `None` when it is hidden, nothing is selected, or the joint has no
+    /// rotation channel.
+    pub fn rotation_handle(&self, view_size_px: Vec2) -> Option<RotationHandle> {
+        if !self.rotation_handle_shown {
+            return None;
+        }
+        let (character, joint) = self.draw.selected?;
+        let state = self.characters.get(character)?;
+        if !state.visible {
+            return None;
+        }
+        let skeleton = state.document.skeleton();
+        let first = skeleton.first_channel(joint);
+        let channels: Vec<RotationChannel> = skeleton
+            .joint(joint)
+            .channels
+            .iter()
+            .enumerate()
+            .filter(|(_, channel)| channel.is_rotation())
+            .map(|(offset, channel)| {
+                let column = first + offset;
+                Some(RotationChannel {
+                    column,
+                    axis: channel.axis(),
+                    degrees: self.shown_value(character, column)?,
+                })
+            })
+            .collect::<Option<_>>()?;
+        let world_from_joint = state.pose.world_from_joint.get(joint.index())?;
+        let (eye, clip_from_world) = self.last_view?;
+        RotationHandle::new(
+            world_from_joint,
+            channels,
+            eye,
+            clip_from_world,
+            view_size_px,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::motion::{Channel, demo::demo_clip};
+    use crate::session::{Command, NewCharacter, Session};
+
+    fn demo_session() -> Session {
+        let mut session = Session::new(
+            vec![NewCharacter {
+                name: "demo".into(),
+                path: None,
+                clip: demo_clip(),
+                source: None,
+                warnings: Vec::new(),
+            }],
+            1.5,
+        );
+        session.update_poses();
+        session
+    }
+
+    fn column(session: &Session, joint: &str, channel: Channel) -> usize {
+        let skeleton = session.characters[0].document.skeleton();
+        let joint = skeleton.find(joint).expect("the joint");
+        skeleton.channel_index(joint, channel).expect("the channel")
+    }
+
+    #[test]
+    fn mirroring_keys_the_opposite_side_with_the_reflected_change() {
+        let mut session = demo_session();
+        session.apply(Command::SetMirror(true));
+        let left_z = column(&session, "LeftArm", Channel::RotationZ);
+        let right_z = column(&session, "RightArm", Channel::RotationZ);
+        let left_x = column(&session, "LeftArm", Channel::RotationX);
+        let right_x = column(&session, "RightArm", Channel::RotationX);
+        let document = &session.characters[0].document;
+        let (left_z_before, right_z_before) = (
+            document.captured_value(left_z, 0).expect("a value"),
+            document.captured_value(right_z, 0).expect("a value"),
+        );
+        let (left_x_before, right_x_before) = (
+            document.captured_value(left_x, 0).expect("a value"),
+            document.captured_value(right_x, 0).expect("a value"),
+        );
+        for (channel, value) in [
+            (left_z, left_z_before + 30.0),
+            (left_x, left_x_before - 12.0),
+        ] {
+            session.apply(Command::Tweak {
+                character: 0,
+                channel,
+                value,
+            });
+        }
+        // The preview shows both sides at once.
+        let shown = session.shown_value(0, right_z).expect("a value");
+        assert!((shown - (right_z_before - 30.0)).abs() < 1e-4, "{shown}");
+        session.apply(Command::KeyTweaks);
+        let document = &session.characters[0].document;
+        assert_eq!(document.key_count(), 4);
+        let right_z_key = document.key_at(right_z, 0).expect("a mirrored key").value;
+        assert!((right_z_key - (right_z_before - 30.0)).abs() < 1e-4);
+        let right_x_key = document.key_at(right_x, 0).expect("a mirrored key").value;
+        assert!((right_x_key - (right_x_before - 12.0)).abs() < 1e-4);
+        // One undo step for both sides.
+        session.apply(Command::Undo);
+        assert_eq!(session.characters[0].document.key_count(), 0);
+        // Without mirroring only the tweaked side is keyed.
+        session.apply(Command::SetMirror(false));
+        session.apply(Command::Tweak {
+            character: 0,
+            channel: left_z,
+            value: 5.0,
+        });
+        session.apply(Command::KeyTweaks);
+        assert_eq!(session.characters[0].document.key_count(), 1);
+    }
+
+    #[test]
+    fn dragging_a_key_moves_it_as_one_step_and_stops_at_other_keys() {
+        let mut session = demo_session();
+        let skeleton = session.characters[0].document.skeleton().clone();
+        let knee = skeleton.find("LeftLeg").expect("LeftLeg");
+        let knee_x = column(&session, "LeftLeg", Channel::RotationX);
+        let hips_y = column(&session, "Hips", Channel::RotationY);
+        session.apply(Command::SelectJoint(Some((0, knee))));
+        session.apply(Command::KeyJoint {
+            character: 0,
+            joint: knee,
+        });
+        session.apply(Command::SeekFrame(20));
+        session.update_poses();
+        session.apply(Command::KeyJoint {
+            character: 0,
+            joint: knee,
+        });
+        let keys_per_frame = skeleton.joint(knee).channels.len();
+        assert_eq!(
+            session.characters[0].document.key_count(),
+            2 * keys_per_frame
+        );
+        session.apply(Command::Tweak {
+            character: 0,
+            channel: hips_y,
+            value: 10.0,
+        });
+        session.apply(Command::KeyTweaks);
+        let steps_before = session.characters[0].document.undo_step_count();
+        session.apply(Command::BeginKeyDrag {
+            character: 0,
+            joint: Some(knee),
+            frame: 0,
+        });
+        for frame in [1, 3, 7] {
+            session.apply(Command::DragKeyTo(frame));
+        }
+        // Frame 20 holds the knee's other keys: the drag stops short of them.
+        session.apply(Command::DragKeyTo(20));
+        assert_eq!(session.key_drag.map(|drag| drag.frame), Some(7));
+        session.apply(Command::EndKeyDrag);
+        let document = &session.characters[0].document;
+        assert_eq!(document.undo_step_count(), steps_before + 1);
+        assert!(document.key_at(knee_x, 0).is_none());
+        assert!(document.key_at(knee_x, 7).is_some());
+        assert!(document.key_at(knee_x, 20).is_some());
+        // The hips' key at frame 20 did not move with the knee's.
+        assert!(document.key_at(hips_y, 20).is_some());
+        session.apply(Command::Undo);
+        assert!(session.characters[0].document.key_at(knee_x, 0).is_some());
+        // Deleting every joint's keys on a frame.
+        session.apply(Command::DeleteKeys {
+            character: 0,
+            joint: None,
+            frame: 20,
+        });
+        let document = &session.characters[0].document;
+        assert!(document.key_at(knee_x, 20).is_none());
+        assert!(document.key_at(hips_y, 20).is_none());
+        assert_eq!(document.key_count(), keys_per_frame);
+    }
+
+    #[test]
+    fn the_handle_belongs_to_the_selected_joint_and_turns_it() {
+        let mut session = demo_session();
+        let _ = session.scene_view(1.5);
+        let size = glam::Vec2::new(900.0, 600.0);
+        assert!(session.rotation_handle(size).is_none());
+        let skeleton = session.characters[0].document.skeleton().clone();
+        let shoulder = skeleton.find("LeftArm").expect("LeftArm");
+        session.apply(Command::SelectJoint(Some((0, shoulder))));
+        let handle = session.rotation_handle(size).expect("a handle");
+        assert_eq!(handle.channels.len(), 3);
+        assert!(handle.has_view_ring());
+        let values = handle.turn_about_view(0.4).expect("a view turn");
+        for (channel, value) in values {
+            session.apply(Command::Tweak {
+                character: 0,
+                channel,
+                value,
+            });
+        }
+        let before = session.characters[0].pose.world_from_joint[shoulder.index()].rotation;
+        session.update_poses();
+        let after = session.characters[0].pose.world_from_joint[shoulder.index()].rotation;
+        assert!(before.angle_between(after) > 0.3);
+        session.apply(Command::SetRotationHandle(false));
+        assert!(session.rotation_handle(size).is_none());
+    }
+}
