@@ -413,27 +413,45 @@ fn save_as(viewer: &Viewer<'_>, path: &std::path::Path, shown: &bvh_studio::rend
     wait_for_name(viewer, &format!("bvh-studio — {name}"));
 }
 
+/// The pixels that differ clearly between `a` and `b` within `area` (`left, top, right,
+/// bottom`).
+fn differing(
+    a: &bvh_studio::render::Picture,
+    b: &bvh_studio::render::Picture,
+    area: (u32, u32, u32, u32),
+) -> impl Iterator<Item = (u32, u32)> {
+    (area.1..area.3)
+        .flat_map(move |y| (area.0..area.2).map(move |x| (x, y)))
+        .filter(move |&(x, y)| {
+            let (p, q) = (a.pixel(x, y), b.pixel(x, y));
+            p.iter().zip(q).any(|(p, q)| p.abs_diff(q) > 24)
+        })
+}
+
+/// How many pixels differ clearly between `a` and `b` within `area`.
+fn differing_pixels(
+    a: &bvh_studio::render::Picture,
+    b: &bvh_studio::render::Picture,
+    area: (u32, u32, u32, u32),
+) -> usize {
+    differing(a, b, area).count()
+}
+
 /// The box `(left, top, right, bottom)` around the pixels that differ between `a` and `b`
-/// within `area` (`left, top, right, bottom`).
+/// within `area`.
 fn changed_box(
     a: &bvh_studio::render::Picture,
     b: &bvh_studio::render::Picture,
     area: (u32, u32, u32, u32),
 ) -> (u32, u32, u32, u32) {
-    let mut found = (u32::MAX, u32::MAX, 0, 0);
-    for y in area.1..area.3 {
-        for x in area.0..area.2 {
-            let (p, q) = (a.pixel(x, y), b.pixel(x, y));
-            if p.iter().zip(q).any(|(p, q)| p.abs_diff(q) > 24) {
-                found = (
-                    found.0.min(x),
-                    found.1.min(y),
-                    found.2.max(x),
-                    found.3.max(y),
-                );
-            }
-        }
-    }
+    let found = differing(a, b, area).fold((u32::MAX, u32::MAX, 0, 0), |found, (x, y)| {
+        (
+            found.0.min(x),
+            found.1.min(y),
+            found.2.max(x),
+            found.3.max(y),
+        )
+    });
     assert!(
         found.0 < found.2 && found.1 < found.3,
         "nothing changed in {area:?}"
@@ -540,13 +558,23 @@ fn a_joint_is_edited_keyed_undone_redone_and_saved_as_a_new_file() {
     viewer.wait_for_change(&selected, 0.001);
     // Away from the drag value, onto the status line (a click in the view would pick).
     viewer.click(400, height - 10, 1);
+    let unkeyed = viewer.settled_screenshot(SETTLE);
+    // The start of the timeline, where frame 0's key marker goes.
+    let marker_area = (0, height - 50, 60, height - 20);
+    let marker_pixels =
+        |picture: &bvh_studio::render::Picture| differing_pixels(picture, &unkeyed, marker_area);
     viewer.key("k");
     wait_for_name(&viewer, "bvh-studio — demo •");
+    let keyed = viewer.settled_screenshot(SETTLE);
+    assert!(marker_pixels(&keyed) > 10, "no key marker on the timeline");
     viewer.key("ctrl+z");
     wait_for_name(&viewer, "bvh-studio — demo");
+    let undone = viewer.settled_screenshot(SETTLE);
+    assert_eq!(marker_pixels(&undone), 0, "the marker stayed after undo");
     viewer.key("ctrl+y");
     wait_for_name(&viewer, "bvh-studio — demo •");
     let keyed = viewer.settled_screenshot(SETTLE);
+    assert!(marker_pixels(&keyed) > 10, "no key marker after redo");
     viewer.keep(&keyed, "editor");
 
     let folder = tempfile::tempdir().expect("temp");
