@@ -780,7 +780,11 @@ impl Interface {
         let mut lit_ring = ring_under(response.hover_pos());
         if let Some(drag) = &mut self.handle_drag {
             lit_ring = Some(drag.ring());
-            if let Some(pointer) = response.interact_pointer_pos() {
+            // Only while the button is down: the frame that releases it may already hold the
+            // pointer's next position.
+            if response.dragged()
+                && let Some(pointer) = response.interact_pointer_pos()
+            {
                 drag.drag_to(in_view(pointer), commands);
             }
             if !response.dragged() {

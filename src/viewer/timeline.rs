@@ -132,7 +132,9 @@ pub fn show(
             frame: marker.key_frame,
         });
     } else if track.dragging {
-        if let Some(pointer) = response.interact_pointer_pos() {
+        if response.dragged()
+            && let Some(pointer) = response.interact_pointer_pos()
+        {
             let target = frame_at_x(pointer.x, rect.left(), rect.width(), frame_count);
             commands.push(Command::DragKeyTo(track.key_frame_at(target)));
         }
