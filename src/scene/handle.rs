@@ -5,7 +5,8 @@
 //! Pixels are the view's own, from its top-left corner, y down. A channel ring lies in the
 //! plane normal to that channel's axis as the joint's earlier channels have turned it, so
 //! dragging along it changes that one channel. The view ring turns the joint about the line
-//! from the joint to the eye, changing all three of its rotation channels.
+//! from the joint to the eye, changing all three of its rotation channels. The offset handle's
+//! arrows move a joint's offset along its parent's axes.
 #![forbid(unsafe_code)]
 
 use glam::{Mat4, Quat, Vec2, Vec3};
@@ -21,6 +22,47 @@ pub const VIEW_RING_RADIUS_PX: f32 = 88.0;
 pub const RING_REACH_PX: f32 = 7.0;
 /// Points per ring outline.
 const RING_POINTS: usize = 72;
+
+/// How world points land in a view: its `clip_from_world` and its size in pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ViewProjection {
+    /// The view's projection and camera.
+    pub clip_from_world: Mat4,
+    /// The view's size in pixels.
+    pub size_px: Vec2,
+}
+
+impl ViewProjection {
+    /// Where a world point shows in the view, in pixels; `None` behind the eye.
+    pub fn to_px(&self, world: Vec3) -> Option<Vec2> {
+        let clip = self.clip_from_world * world.extend(1.0);
+        if clip.w <= 1e-6 || !clip.is_finite() {
+            return None;
+        }
+        let ndc = Vec2::new(clip.x, clip.y) / clip.w;
+        Some((ndc + Vec2::ONE) * 0.5 * self.size_px)
+    }
+
+    /// Pixels per world unit at `point`, across the line of sight from `eye`.
+    fn px_per_unit(&self, point: Vec3, eye: Vec3) -> Option<f32> {
+        let towards_eye = (eye - point).normalize_or_zero();
+        let across = towards_eye.any_orthonormal_vector();
+        let step = (eye - point).length() * 0.01;
+        let beside = self.to_px(point + across * step)?;
+        let scale = (beside - self.to_px(point)?).length() / step;
+        (scale.is_finite() && scale > 0.0).then_some(scale)
+    }
+}
+
+/// The world rotation of the frame a joint's channels act in (its parent's, and the
+/// display's for a root): `world_from_joint`'s rotation without the joint's own rotation
+/// `channels` (`(axis, degrees)` in file order).
+pub fn world_from_parent_rotation(
+    world_from_joint: &RigidTransform,
+    channels: &[(usize, f32)],
+) -> Quat {
+    (world_from_joint.rotation * quat_from_rotation_channels(channels).inverse()).normalize()
+}
 
 /// One ring of the handle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -66,8 +108,7 @@ pub struct RotationHandle {
     world_from_parent_rotation: Quat,
     /// Unit vector from the joint to the eye.
     towards_eye: Vec3,
-    clip_from_world: Mat4,
-    view_size_px: Vec2,
+    view: ViewProjection,
     /// World length that looks [`CHANNEL_RING_RADIUS_PX`] long at the joint.
     channel_ring_radius: f32,
 }
@@ -86,45 +127,35 @@ impl RotationHandle {
         if channels.is_empty() || view_size_px.min_element() <= 0.0 {
             return None;
         }
-        let local_rotation = local_rotation(&channels);
-        let world_from_parent_rotation =
-            (world_from_joint.rotation * local_rotation.inverse()).normalize();
+        let angles: Vec<(usize, f32)> = channels
+            .iter()
+            .map(|channel| (channel.axis, channel.degrees))
+            .collect();
+        let world_from_parent_rotation = world_from_parent_rotation(world_from_joint, &angles);
         let centre = Vec3::from(world_from_joint.translation);
         let towards_eye = (eye - centre).normalize_or_zero();
         if towards_eye == Vec3::ZERO || !world_from_parent_rotation.is_finite() {
             return None;
         }
-        let mut handle = RotationHandle {
+        let view = ViewProjection {
+            clip_from_world,
+            size_px: view_size_px,
+        };
+        let px_per_unit = view.px_per_unit(centre, eye)?;
+        view.to_px(centre)?;
+        Some(RotationHandle {
             channels,
             centre,
             world_from_parent_rotation,
             towards_eye,
-            clip_from_world,
-            view_size_px,
-            channel_ring_radius: 1.0,
-        };
-        // Pixels per world unit at the joint, across the line of sight.
-        let across = towards_eye.any_orthonormal_vector();
-        let distance = (eye - centre).length();
-        let step = distance * 0.01;
-        let centre_px = handle.to_view_px(centre)?;
-        let beside_px = handle.to_view_px(centre + across * step)?;
-        let px_per_unit = (beside_px - centre_px).length() / step;
-        if !(px_per_unit.is_finite() && px_per_unit > 0.0) {
-            return None;
-        }
-        handle.channel_ring_radius = CHANNEL_RING_RADIUS_PX / px_per_unit;
-        Some(handle)
+            view,
+            channel_ring_radius: CHANNEL_RING_RADIUS_PX / px_per_unit,
+        })
     }
 
     /// Where a world point shows in the view, in pixels; `None` behind the eye.
     pub fn to_view_px(&self, world: Vec3) -> Option<Vec2> {
-        let clip = self.clip_from_world * world.extend(1.0);
-        if clip.w <= 1e-6 || !clip.is_finite() {
-            return None;
-        }
-        let ndc = Vec2::new(clip.x, clip.y) / clip.w;
-        Some((ndc + Vec2::ONE) * 0.5 * self.view_size_px)
+        self.view.to_px(world)
     }
 
     /// The joint's position in view pixels.
@@ -278,6 +309,102 @@ impl RotationHandle {
                 .filter(|(_, degrees)| degrees.is_finite())
                 .collect(),
         )
+    }
+}
+
+/// Length of the offset handle's arrows on screen, in pixels.
+pub const OFFSET_ARROW_LENGTH_PX: f32 = 80.0;
+
+/// The offset handle of a joint: three arrows from the joint along its parent's x, y and z
+/// axes; dragging one moves the joint's offset along that axis.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OffsetHandle {
+    /// The joint's offset now, in its parent's frame (file units).
+    pub offset: Vec3,
+    origin: Vec3,
+    /// World directions of the parent frame's x, y and z axes.
+    axes: [Vec3; 3],
+    view: ViewProjection,
+    /// World length that looks [`OFFSET_ARROW_LENGTH_PX`] long at the joint.
+    arrow_length: f32,
+}
+
+impl OffsetHandle {
+    /// The handle of a joint at world point `origin` whose offset `offset` is given in a frame
+    /// turned `world_from_parent_rotation`, seen from `eye` through `clip_from_world` in a view
+    /// `view_size_px` big. `None` when the joint is behind the eye or off the maths.
+    pub fn new(
+        origin: Vec3,
+        offset: Vec3,
+        world_from_parent_rotation: Quat,
+        eye: Vec3,
+        clip_from_world: Mat4,
+        view_size_px: Vec2,
+    ) -> Option<OffsetHandle> {
+        if view_size_px.min_element() <= 0.0 || !world_from_parent_rotation.is_finite() {
+            return None;
+        }
+        let view = ViewProjection {
+            clip_from_world,
+            size_px: view_size_px,
+        };
+        let px_per_unit = view.px_per_unit(origin, eye)?;
+        view.to_px(origin)?;
+        Some(OffsetHandle {
+            offset,
+            origin,
+            axes: Vec3::AXES.map(|axis| world_from_parent_rotation * axis),
+            view,
+            arrow_length: OFFSET_ARROW_LENGTH_PX / px_per_unit,
+        })
+    }
+
+    /// Each axis's arrow in view pixels: `(axis, from, to)`, x, y and z; an arrow whose tip is
+    /// behind the eye is left out.
+    pub fn arrows(&self) -> Vec<(usize, Vec2, Vec2)> {
+        let Some(from) = self.view.to_px(self.origin) else {
+            return Vec::new();
+        };
+        (0..3)
+            .filter_map(|axis| {
+                let to = self
+                    .view
+                    .to_px(self.origin + self.axes[axis] * self.arrow_length)?;
+                Some((axis, from, to))
+            })
+            .collect()
+    }
+
+    /// The arrow under `pointer_px`, within [`RING_REACH_PX`]; the nearest wins.
+    pub fn axis_at(&self, pointer_px: Vec2) -> Option<usize> {
+        self.arrows()
+            .into_iter()
+            .filter_map(|(axis, from, to)| {
+                let distance = closed_polyline_distance(&[from, to], pointer_px);
+                (distance <= RING_REACH_PX).then_some((axis, distance))
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(axis, _)| axis)
+    }
+
+    /// The offset after a drag on arrow `axis` from `start_px` to `now_px`: moved along that
+    /// axis by the drag's component along the arrow.
+    pub fn dragged_offset(&self, axis: usize, start_px: Vec2, now_px: Vec2) -> Vec3 {
+        let Some((_, from, to)) = self
+            .arrows()
+            .into_iter()
+            .find(|(arrow, _, _)| *arrow == axis)
+        else {
+            return self.offset;
+        };
+        // Pixels per file unit along the arrow; an arrow seen end-on hardly moves, so the
+        // drag's gain is capped.
+        let along = (to - from) / self.arrow_length;
+        let least = 0.2 * OFFSET_ARROW_LENGTH_PX / self.arrow_length;
+        let distance = (now_px - start_px).dot(along) / along.length_squared().max(least * least);
+        let mut offset = self.offset;
+        offset[axis] += distance;
+        offset
     }
 }
 
@@ -439,6 +566,43 @@ mod tests {
         assert!(handle.channel_axis(0).distance(Vec3::Z) < 1e-5);
         assert!(handle.channel_axis(1).distance(Vec3::Y) < 1e-5);
         assert!(handle.channel_axis(2).distance(-Vec3::X) < 1e-5);
+    }
+
+    #[test]
+    fn dragging_an_offset_arrow_moves_the_offset_along_its_axis() {
+        let camera = OrbitCamera {
+            distance: 4.0,
+            azimuth_degrees: 0.0,
+            elevation_degrees: 0.0,
+            ..OrbitCamera::default()
+        };
+        let handle = OffsetHandle::new(
+            Vec3::ZERO,
+            Vec3::new(1.0, 2.0, 3.0),
+            Quat::IDENTITY,
+            camera.eye(),
+            camera.clip_from_world(1.0, 0.1, 100.0),
+            Vec2::splat(400.0),
+        )
+        .expect("a handle");
+        let arrows = handle.arrows();
+        assert_eq!(arrows.len(), 3);
+        let (_, from, to) = arrows[0];
+        assert!((to - from).x > OFFSET_ARROW_LENGTH_PX - 1.0, "{from} {to}");
+        // The y arrow points up the screen (y down).
+        assert!(arrows[1].2.y < arrows[1].1.y);
+        assert_eq!(handle.axis_at(from + (to - from) * 0.5), Some(0));
+        assert_eq!(handle.axis_at(from + Vec2::new(30.0, 30.0)), None);
+        // Dragging the x arrow its own length moves the offset one arrow length along x.
+        let moved = handle.dragged_offset(0, from, to);
+        assert!(
+            (moved.x - (1.0 + handle.arrow_length)).abs() < 1e-3,
+            "{moved}"
+        );
+        assert_eq!((moved.y, moved.z), (2.0, 3.0));
+        // Across the y arrow changes nothing.
+        let across = handle.dragged_offset(1, from, from + Vec2::new(25.0, 0.0));
+        assert!((across - handle.offset).length() < 1e-4);
     }
 
     #[test]
