@@ -1,11 +1,12 @@
-//! The command line: `info`, `check`, `positions`, `convert` and `render` over the same
-//! library the program uses. Errors in the input print as `FILE:LINE:COL: error: MESSAGE` and exit 1;
+//! The command line: `info`, `check`, `positions`, `convert`, `edit`, `new` and `render` over
+//! the same library the program uses. Errors in the input print as `FILE:LINE:COL: error: MESSAGE` and exit 1;
 //! bad usage exits 2 (clap's convention).
 
 #![forbid(unsafe_code)]
 
 mod edit;
 mod frames;
+mod new;
 mod render;
 
 use std::io::{BufWriter, Write};
@@ -101,6 +102,22 @@ enum Command {
         /// How a change blends from one key to the next.
         #[arg(long, value_enum, default_value_t = InterpolationArg::Smooth)]
         interpolation: InterpolationArg,
+    },
+    /// Write a new character from a template, in its rest pose, ready for `edit` or the
+    /// editor.
+    New {
+        /// The skeleton to start from.
+        #[arg(long, value_enum)]
+        template: new::TemplateArg,
+        /// Number of frames (at least 1).
+        #[arg(long, default_value_t = crate::motion::templates::DEFAULT_FRAME_COUNT)]
+        frames: usize,
+        /// Frames per second (a positive number).
+        #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
+        fps: f64,
+        /// Where to write.
+        #[arg(short, long)]
+        output: PathBuf,
     },
     /// Render files (or the demo clip) headless to a PNG, or frames to a numbered sequence.
     Render {
@@ -326,6 +343,12 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                 InterpolationArg::Smooth => crate::motion::Interpolation::Smooth,
             },
         )?,
+        Some(Command::New {
+            template,
+            frames,
+            fps,
+            output,
+        }) => new::run(template, frames, fps, &output)?,
         Some(Command::Render {
             files,
             frame,

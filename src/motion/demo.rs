@@ -155,6 +155,12 @@ pub fn demo_clip() -> Clip {
     Clip::new(skeleton, motion).expect("the demo motion is laid out for its skeleton")
 }
 
+/// The demo's skeleton alone: the 177 cm humanoid of [`demo_clip`] (21 joints and 5 End
+/// Sites, Y up, centimetres, facing +Z), in its T-pose rest with the hips at the origin.
+pub fn humanoid_skeleton() -> Skeleton {
+    demo_skeleton().0
+}
+
 /// Indices of the demo skeleton's joints.
 struct Rig {
     hips: usize,

@@ -1,19 +1,40 @@
-//! The editor's document: a loaded clip, never modified, plus an edit layer of keys and joint
-//! renames, changed only by [`EditCommand`]s applied in [`Document::apply`], with undo, redo
-//! and dirty tracking. It knows nothing of files, Vulkan, egui or winit; saving bakes the
+//! The editor's document: a captured clip, never modified, plus an edit layer of keys and
+//! joint renames, changed only by [`EditCommand`]s applied in [`Document::apply`], with undo,
+//! redo and dirty tracking. It knows nothing of files, Vulkan, egui or winit; saving bakes the
 //! layer into a new clip ([`Document::baked_clip`]) for the BVH writer.
 //!
 //! Keys are per channel, a channel being identified by its column in a motion row
 //! (`skeleton.first_channel(joint) + k`); see [`crate::motion::edit`] for how they change the
 //! captured motion.
+//!
+//! Skeleton commands (adding, inserting, deleting and moving joints, offsets, channels, the
+//! frame count and frame time) do not modify the captured clip either: they replace it with a
+//! new one, built for the new skeleton, whose motion is the old one carried over (a kept
+//! joint's channels keep their values, matched by joint and channel kind; a new rotation
+//! channel starts at zero and a new position channel at the joint's OFFSET, so nothing moves).
+//! Keys move with their channels; the keys of a removed channel go, and come back on undo.
+//! The previous clip is kept in the undo step (one copy of the motion per skeleton step).
+//! Joint ids change with the skeleton: find joints again by name ([`Document::find_joint`]),
+//! and rebuild what depends on the skeleton when [`Document::structure_revision`] changes.
 #![forbid(unsafe_code)]
 
 use std::collections::{BTreeMap, BTreeSet};
+use std::sync::Arc;
+
+use glam::Vec3;
 
 use crate::motion::clip::Clip;
 use crate::motion::edit::{ChannelKeys, Falloff, Interpolation, Key, KeySampler};
 use crate::motion::pose::{ForwardKinematics, Pose};
-use crate::motion::skeleton::{JointId, Skeleton, is_writable_name};
+use crate::motion::skeleton::{
+    ChannelLayout, Joint, JointId, RotationOrder, Skeleton, is_writable_name,
+};
+use crate::motion::structure::{self, Tree};
+use crate::motion::templates::{self, Template, Timing};
+
+/// Most channel values (frames times channels) a [`EditCommand::SetFrameCount`] or a new
+/// character may make: 1 GiB of `f32`.
+pub const MAX_MOTION_VALUES: usize = 1 << 28;
 
 /// "the clip has frames 0 to N", for error messages.
 fn frames_held(frame_count: usize) -> String {
@@ -72,6 +93,66 @@ pub enum EditCommand {
         /// The new name: one line, not empty, no surrounding spaces or braces, unique.
         name: String,
     },
+    /// Adds a joint as the last child of `parent`, with an End Site at its tip; `parent`
+    /// loses its End Site. The new joint's channels start at rest (rotations zero, positions
+    /// at the offset).
+    AddJoint {
+        /// The parent joint (not an End Site).
+        parent: JointId,
+        /// The new joint's name: writable ([`is_writable_name`]) and unique.
+        name: String,
+        /// Its offset from the parent, in file units.
+        offset: Vec3,
+        /// Its channels.
+        channels: ChannelLayout,
+    },
+    /// Puts a new joint between `above` and its parent (or above a root, as the new root), in
+    /// `above`'s place among its siblings. The new joint takes `above`'s offset and `above`
+    /// keeps none (along the axes of its own position channels it keeps its offset, which
+    /// those channels replace), so no pose moves. The new joint has rotation channels only,
+    /// in `above`'s rotation order (ZXY when `above` has not all three), at zero.
+    InsertJoint {
+        /// The joint that gets the new one as its parent (not an End Site).
+        above: JointId,
+        /// The new joint's name: writable and unique.
+        name: String,
+    },
+    /// Removes a joint with its channels. Its children take its place among its siblings, in
+    /// order, their offsets gaining its offset so the rest pose does not move; a parent left
+    /// without joint children gets an End Site (the removed joint's own, when it had one). A
+    /// root can be removed only when it has exactly one joint child, which becomes the root.
+    DeleteJoint {
+        /// The joint (not an End Site).
+        joint: JointId,
+    },
+    /// Changes a joint's or an End Site's OFFSET.
+    SetOffset {
+        /// The joint or End Site.
+        joint: JointId,
+        /// The new offset, in file units.
+        offset: Vec3,
+    },
+    /// Gives a joint new channels. Channels it keeps (by kind: a new rotation order keeps
+    /// each axis's angles) keep their values and keys; new ones start at rest.
+    SetChannels {
+        /// The joint (not an End Site).
+        joint: JointId,
+        /// The new channels.
+        channels: ChannelLayout,
+    },
+    /// Moves a joint to another place among its siblings (the children of its parent that
+    /// are not End Sites, or the roots), taking its subtree with it.
+    MoveJoint {
+        /// The joint (not an End Site).
+        joint: JointId,
+        /// Its new place: 0 is first, less than [`Document::sibling_place`]'s count.
+        to_index: usize,
+    },
+    /// Changes the number of frames: cuts the clip short (keys past the end go, and come back
+    /// on undo) or makes it longer by repeating the last frame.
+    SetFrameCount(usize),
+    /// Changes the time between frames, in seconds.
+    SetFrameTime(f64),
     /// Several commands applied in order as one: all of them, or none if any fails.
     Batch(Vec<EditCommand>),
 }
@@ -147,6 +228,63 @@ pub enum EditError {
         /// The refused name.
         name: String,
     },
+    /// End Sites come and go with their joint's children; only their offset can be set.
+    #[error(
+        "{name:?} is an End Site; End Sites come and go with their joint's children, and only their offset can be changed"
+    )]
+    EndSite {
+        /// The End Site's name.
+        name: String,
+    },
+    /// An offset with a NaN or infinite coordinate.
+    #[error("the offset for {name:?} is not three finite numbers")]
+    OffsetNotFinite {
+        /// The joint's (or new joint's) name.
+        name: String,
+    },
+    /// A root without exactly one joint child, which would have to take its place.
+    #[error(
+        "the root {name:?} has {joint_children} joint children; only a root with exactly one can be deleted (that child becomes the root)"
+    )]
+    RootNotDeletable {
+        /// The root's name.
+        name: String,
+        /// Its children that are joints.
+        joint_children: usize,
+    },
+    /// A sibling place past the last.
+    #[error(
+        "place {index} does not exist; the joint has {sibling_count} siblings, itself included"
+    )]
+    SiblingPlaceOutOfRange {
+        /// The requested place.
+        index: usize,
+        /// The joint and its siblings.
+        sibling_count: usize,
+    },
+    /// A clip needs a frame.
+    #[error("a clip needs at least one frame")]
+    NoFrames,
+    /// More channel values than the document makes.
+    #[error(
+        "{frame_count} frames of {channel_count} channels are more than {MAX_MOTION_VALUES} values"
+    )]
+    TooManyFrames {
+        /// The requested frame count.
+        frame_count: usize,
+        /// Channels in one frame.
+        channel_count: usize,
+    },
+    /// A skeleton without channels holds no frames.
+    #[error("the skeleton has no channels, so it holds no frames")]
+    NoChannels,
+    /// A frame time that is not a positive finite number of seconds.
+    #[error("frame time {secs} s is not a positive finite number")]
+    BadFrameTime {
+        /// The refused frame time in seconds, as Rust prints it (text, so that errors stay
+        /// `Eq`).
+        secs: String,
+    },
 }
 
 /// Everything undo and redo act on, and what is saved.
@@ -173,6 +311,27 @@ enum Change {
         joint: JointId,
         name: Option<String>,
     },
+    /// Replaces the captured clip, the keys and the names (a skeleton change); performed by
+    /// the document, not the layer.
+    Base(Box<BaseState>),
+    /// Sets one OFFSET of the captured skeleton; performed by the document.
+    Offset {
+        joint: JointId,
+        offset: Vec3,
+        version: u64,
+    },
+    /// Sets the captured clip's frame time; performed by the document.
+    FrameTime { secs: f64, version: u64 },
+}
+
+/// What a skeleton change replaces.
+#[derive(Clone, Debug, PartialEq)]
+struct BaseState {
+    clip: Arc<Clip>,
+    keys: BTreeMap<usize, ChannelKeys>,
+    names: BTreeMap<JointId, String>,
+    /// Which captured clip this is, for dirty tracking.
+    version: u64,
 }
 
 impl Layer {
@@ -216,6 +375,8 @@ impl Layer {
                 let unchanged = old.as_ref() == self.names.get(&joint);
                 (!unchanged).then_some(Change::Name { joint, name: old })
             }
+            // Changes of the captured clip are the document's (`Document::perform_change`).
+            Change::Base(_) | Change::Offset { .. } | Change::FrameTime { .. } => None,
         }
     }
 }
@@ -226,14 +387,23 @@ struct Step {
     changes: Vec<Change>,
 }
 
-/// A loaded clip, never modified, with an edit layer of keys and renames on top, its undo
-/// history and whether it has been saved.
+/// A captured clip, never modified (skeleton commands replace it), with an edit layer of keys
+/// and renames on top, its undo history and whether it has been saved.
 #[derive(Clone, Debug)]
 pub struct Document {
-    clip: Clip,
+    clip: Arc<Clip>,
     layer: Layer,
     /// The layer as it was at the last [`Document::mark_saved`].
     saved: Layer,
+    /// Which captured clip (skeleton, offsets, frames) this is: every change of it gets a new
+    /// number and undo gives the old one back.
+    clip_version: u64,
+    /// `clip_version` at the last [`Document::mark_saved`].
+    saved_clip_version: u64,
+    /// The last number given to a captured clip.
+    last_clip_version: u64,
+    /// Counts every change of the captured clip, undo and redo included.
+    structure_revision: u64,
     undo_steps: Vec<Step>,
     redo_steps: Vec<Step>,
     /// Open [`Document::begin_group`] calls not yet ended.
@@ -257,9 +427,13 @@ impl Document {
             ..Layer::default()
         };
         Document {
-            clip,
+            clip: Arc::new(clip),
             saved: layer.clone(),
             layer,
+            clip_version: 0,
+            saved_clip_version: 0,
+            last_clip_version: 0,
+            structure_revision: 0,
             undo_steps: Vec::new(),
             redo_steps: Vec::new(),
             group_depth: 0,
@@ -268,14 +442,108 @@ impl Document {
         }
     }
 
-    /// The clip as loaded, without the edit layer.
+    /// A new character from `template`, in its rest pose, with `timing`'s frames and the
+    /// [`Falloff::Hold`] falloff, so that keys interpolate between each other and hold beyond
+    /// the outer ones (plain keyframe animation). Nothing to undo, and clean.
+    pub fn new_character(template: Template, timing: Timing) -> Result<Document, EditError> {
+        Ok(Document::with_falloff(
+            templates::template_clip(template, timing)?,
+            Falloff::Hold,
+        ))
+    }
+
+    /// The captured motion without the edit layer: the clip as loaded, or, after skeleton
+    /// commands, the clip they made for the new skeleton.
     pub fn captured(&self) -> &Clip {
         &self.clip
     }
 
-    /// The loaded skeleton (with the clip's names; see [`Document::joint_name`]).
+    /// The document's skeleton: the loaded one until a skeleton command replaces it. Its names
+    /// are the clip's (as of the last skeleton command, which takes the renames in); see
+    /// [`Document::joint_name`] for renames since.
     pub fn skeleton(&self) -> &Skeleton {
         &self.clip.skeleton
+    }
+
+    /// A number that changes whenever [`Document::captured`] changes: the skeleton, an offset,
+    /// the channels, the frame count or the frame time, by a command, undo or redo. It never
+    /// goes back to an earlier value: when it differs from the last one seen, joint ids and
+    /// channel columns may mean something else, and what was built for the skeleton (forward
+    /// kinematics, bounds, selections by id) must be built again. Renames and keys do not
+    /// change it.
+    pub fn structure_revision(&self) -> u64 {
+        self.structure_revision
+    }
+
+    /// The joint (not End Site) with this document name.
+    pub fn find_joint(&self, name: &str) -> Option<JointId> {
+        self.clip
+            .skeleton
+            .ids()
+            .filter(|&joint| !self.clip.skeleton.joint(joint).is_end_site)
+            .find(|&joint| self.joint_name(joint) == Some(name))
+    }
+
+    /// The End Site at the tip of a joint, if it has one.
+    pub fn end_site_of(&self, joint: JointId) -> Option<JointId> {
+        if joint.index() >= self.clip.skeleton.joints().len() {
+            return None;
+        }
+        self.clip
+            .skeleton
+            .children(joint)
+            .find(|&child| self.clip.skeleton.joint(child).is_end_site)
+    }
+
+    /// A joint's place among its siblings (the children of its parent that are not End Sites,
+    /// or the roots) and how many there are, itself included: what [`EditCommand::MoveJoint`]
+    /// counts in. `None` for End Sites and past the skeleton.
+    pub fn sibling_place(&self, joint: JointId) -> Option<(usize, usize)> {
+        let skeleton = &self.clip.skeleton;
+        let parent = skeleton.joints().get(joint.index())?.parent;
+        if skeleton.joint(joint).is_end_site {
+            return None;
+        }
+        let siblings: Vec<JointId> = match parent {
+            Some(parent) => skeleton
+                .children(parent)
+                .filter(|&child| !skeleton.joint(child).is_end_site)
+                .collect(),
+            None => skeleton.roots().collect(),
+        };
+        let place = siblings.iter().position(|&sibling| sibling == joint)?;
+        Some((place, siblings.len()))
+    }
+
+    /// The joint's channels as a [`ChannelLayout`], when they are one (a captured joint may
+    /// have others, such as a single rotation); `None` for End Sites and past the skeleton.
+    pub fn channel_layout(&self, joint: JointId) -> Option<ChannelLayout> {
+        let loaded = self.clip.skeleton.joints().get(joint.index())?;
+        ChannelLayout::of_channels(&loaded.channels)
+    }
+
+    /// `stem` if no joint has that name, otherwise `stem` with the first number from 2 on
+    /// that makes it free (`Joint2`, `Joint3`...): a default name for a new joint. A stem a
+    /// BVH file cannot hold becomes `Joint`.
+    pub fn free_joint_name(&self, stem: &str) -> String {
+        let stem = if is_writable_name(stem) {
+            stem
+        } else {
+            "Joint"
+        };
+        let taken = |name: &str| {
+            self.clip
+                .skeleton
+                .ids()
+                .any(|joint| self.joint_name(joint) == Some(name))
+        };
+        if !taken(stem) {
+            return stem.to_owned();
+        }
+        (2u64..)
+            .map(|number| format!("{stem}{number}"))
+            .find(|name| !taken(name))
+            .unwrap_or_else(|| stem.to_owned())
     }
 
     /// Frames in the clip.
@@ -310,7 +578,21 @@ impl Document {
         }
         self.redo_steps.clear();
         if self.group_depth > 0 {
-            self.group_changes.append(&mut reverting);
+            for change in reverting {
+                // A drag records one copy of what it started from, not one per movement: an
+                // earlier snapshot right before this one already reverts it.
+                let superseded = match (&change, self.group_changes.last()) {
+                    (Change::Base(_), Some(Change::Base(_))) => true,
+                    (Change::Offset { joint, .. }, Some(Change::Offset { joint: last, .. })) => {
+                        joint == last
+                    }
+                    (Change::FrameTime { .. }, Some(Change::FrameTime { .. })) => true,
+                    _ => false,
+                };
+                if !superseded {
+                    self.group_changes.push(change);
+                }
+            }
         } else {
             self.undo_steps.push(Step { changes: reverting });
         }
@@ -381,15 +663,19 @@ impl Document {
         self.redo_steps.len()
     }
 
-    /// Whether the keys, falloff or names differ from the last [`Document::mark_saved`] (or
-    /// from the loaded clip before any save). Undoing back to the saved state is clean again.
+    /// Whether the keys, falloff, names or skeleton differ from the last
+    /// [`Document::mark_saved`] (or from the loaded clip before any save). Undoing back to the
+    /// saved state is clean again. A skeleton change is compared by which change made it, not
+    /// by content: changing an offset back by hand, rather than by undo, still counts as a
+    /// change.
     pub fn is_dirty(&self) -> bool {
-        self.layer != self.saved
+        self.layer != self.saved || self.clip_version != self.saved_clip_version
     }
 
     /// Records the current state as saved.
     pub fn mark_saved(&mut self) {
         self.saved = self.layer.clone();
+        self.saved_clip_version = self.clip_version;
     }
 
     /// Keys of one channel, in frame order; empty when it has none or does not exist.
@@ -574,7 +860,7 @@ impl Document {
     fn replay(&mut self, step: Step) -> Step {
         let mut reverting = Vec::with_capacity(step.changes.len());
         for change in step.changes.into_iter().rev() {
-            if let Some(reverse) = self.layer.perform(change) {
+            if let Some(reverse) = self.perform_change(change) {
                 reverting.push(reverse);
             }
         }
@@ -583,9 +869,65 @@ impl Document {
 
     /// Performs `change`, noting how to revert it.
     fn perform(&mut self, change: Change, reverting: &mut Vec<Change>) {
-        if let Some(reverse) = self.layer.perform(change) {
+        if let Some(reverse) = self.perform_change(change) {
             reverting.push(reverse);
         }
+    }
+
+    /// Performs `change`, returning the change that reverts it, or `None` when it changed
+    /// nothing.
+    fn perform_change(&mut self, change: Change) -> Option<Change> {
+        match change {
+            Change::Base(mut state) => {
+                std::mem::swap(&mut self.clip, &mut state.clip);
+                std::mem::swap(&mut self.layer.keys, &mut state.keys);
+                std::mem::swap(&mut self.layer.names, &mut state.names);
+                std::mem::swap(&mut self.clip_version, &mut state.version);
+                self.structure_revision += 1;
+                Some(Change::Base(state))
+            }
+            Change::Offset {
+                joint,
+                offset,
+                version,
+            } => {
+                let clip = Arc::make_mut(&mut self.clip);
+                let old = clip.skeleton.joint(joint).offset;
+                clip.skeleton.set_offset(joint, offset);
+                let old_version = std::mem::replace(&mut self.clip_version, version);
+                self.structure_revision += 1;
+                Some(Change::Offset {
+                    joint,
+                    offset: old,
+                    version: old_version,
+                })
+            }
+            Change::FrameTime { secs, version } => {
+                let clip = Arc::make_mut(&mut self.clip);
+                let old = clip.motion.frame_time_secs();
+                // Frame times are checked before they get here.
+                clip.motion.set_frame_time_secs(secs).ok()?;
+                let old_version = std::mem::replace(&mut self.clip_version, version);
+                self.structure_revision += 1;
+                Some(Change::FrameTime {
+                    secs: old,
+                    version: old_version,
+                })
+            }
+            change => self.layer.perform(change),
+        }
+    }
+
+    /// Changes recorded in the last undo step (tests check that drags keep few).
+    #[cfg(test)]
+    pub(crate) fn last_undo_step_len(&self) -> Option<usize> {
+        self.undo_steps.last().map(|step| step.changes.len())
+    }
+
+    /// A number for a new captured clip.
+    fn new_clip_version(&mut self) -> u64 {
+        self.last_clip_version += 1;
+        self.last_clip_version
     }
 
     /// Checks and performs one command; on an error nothing is left changed.
@@ -672,17 +1014,240 @@ impl Document {
                 let name = (name != loaded_name).then(|| name.clone());
                 self.perform(Change::Name { joint, name }, reverting);
             }
+            EditCommand::AddJoint {
+                parent,
+                ref name,
+                offset,
+                channels,
+            } => {
+                self.movable_joint(parent)?;
+                self.check_free_name(name, None)?;
+                check_offset(name, offset)?;
+                let mut tree = self.tree();
+                let joint = Joint {
+                    name: name.clone(),
+                    parent: None,
+                    offset,
+                    channels: channels.channels(),
+                    is_end_site: false,
+                };
+                tree.add_child(parent.index(), joint);
+                self.restructure(tree, reverting);
+            }
+            EditCommand::InsertJoint { above, ref name } => {
+                let below = self.movable_joint(above)?;
+                self.check_free_name(name, None)?;
+                let order = RotationOrder::of_channels(&below.channels).unwrap_or_default();
+                // Along the axes of its position channels, which replace the offset, `above`
+                // keeps its offset; the rest moves up to the new joint.
+                let mut kept = [false; 3];
+                for channel in below
+                    .channels
+                    .iter()
+                    .filter(|channel| !channel.is_rotation())
+                {
+                    kept[channel.axis()] = true;
+                }
+                let mut taken = below.offset;
+                let mut left = Vec3::ZERO;
+                for axis in (0..3).filter(|&axis| kept[axis]) {
+                    taken[axis] = 0.0;
+                    left[axis] = below.offset[axis];
+                }
+                let mut tree = self.tree();
+                tree.joint_mut(above.index()).offset = left;
+                let joint = Joint {
+                    name: name.clone(),
+                    parent: None,
+                    offset: taken,
+                    channels: order.channels().to_vec(),
+                    is_end_site: false,
+                };
+                tree.insert_above(above.index(), joint);
+                self.restructure(tree, reverting);
+            }
+            EditCommand::DeleteJoint { joint } => {
+                let loaded = self.movable_joint(joint)?;
+                let mut tree = self.tree();
+                if loaded.parent.is_none() {
+                    let joint_children = tree.joint_children(joint.index()).len();
+                    if joint_children != 1 {
+                        return Err(EditError::RootNotDeletable {
+                            name: self.document_name(joint),
+                            joint_children,
+                        });
+                    }
+                }
+                tree.remove(joint.index());
+                self.restructure(tree, reverting);
+            }
+            EditCommand::SetOffset { joint, offset } => {
+                let loaded = self.existing_joint(joint)?;
+                check_offset(&self.document_name(joint), offset)?;
+                let unchanged =
+                    (0..3).all(|axis| offset[axis].to_bits() == loaded.offset[axis].to_bits());
+                if !unchanged {
+                    let version = self.new_clip_version();
+                    self.perform(
+                        Change::Offset {
+                            joint,
+                            offset,
+                            version,
+                        },
+                        reverting,
+                    );
+                }
+            }
+            EditCommand::SetChannels { joint, channels } => {
+                let loaded = self.movable_joint(joint)?;
+                let channels = channels.channels();
+                if channels != loaded.channels {
+                    let mut tree = self.tree();
+                    tree.joint_mut(joint.index()).channels = channels;
+                    self.restructure(tree, reverting);
+                }
+            }
+            EditCommand::MoveJoint { joint, to_index } => {
+                self.movable_joint(joint)?;
+                let tree = self.tree();
+                let siblings = tree.joint_siblings(joint.index());
+                if to_index >= siblings.len() {
+                    return Err(EditError::SiblingPlaceOutOfRange {
+                        index: to_index,
+                        sibling_count: siblings.len(),
+                    });
+                }
+                if siblings[to_index] != joint.index() {
+                    let mut tree = tree;
+                    tree.move_among_siblings(joint.index(), to_index);
+                    self.restructure(tree, reverting);
+                }
+            }
+            EditCommand::SetFrameCount(frame_count) => {
+                check_frame_count(frame_count, self.channel_count())?;
+                if frame_count != self.frame_count() {
+                    let motion = structure::with_frame_count(&self.clip.motion, frame_count);
+                    let clip = Clip {
+                        skeleton: self.clip.skeleton.clone(),
+                        motion,
+                    };
+                    let keys = self
+                        .layer
+                        .keys
+                        .iter()
+                        .filter_map(|(&channel, keys)| {
+                            let kept: Vec<Key> = keys
+                                .keys()
+                                .iter()
+                                .copied()
+                                .filter(|key| key.frame < frame_count)
+                                .collect();
+                            let kept = ChannelKeys::new(kept).ok()?;
+                            (!kept.is_empty()).then_some((channel, kept))
+                        })
+                        .collect();
+                    let names = self.layer.names.clone();
+                    self.replace_clip(clip, keys, names, reverting);
+                }
+            }
+            EditCommand::SetFrameTime(secs) => {
+                check_frame_time(secs)?;
+                if secs.to_bits() != self.clip.motion.frame_time_secs().to_bits() {
+                    let version = self.new_clip_version();
+                    self.perform(Change::FrameTime { secs, version }, reverting);
+                }
+            }
             EditCommand::Batch(ref commands) => {
                 let start = reverting.len();
                 for command in commands {
                     if let Err(error) = self.apply_command(command, reverting) {
                         for reverse in reverting.drain(start..).rev() {
-                            self.layer.perform(reverse);
+                            self.perform_change(reverse);
                         }
                         return Err(error);
                     }
                 }
             }
+        }
+        Ok(())
+    }
+
+    /// The skeleton as a tree to change, with the document's names.
+    fn tree(&self) -> Tree {
+        Tree::new(&self.clip.skeleton, |joint| self.document_name(joint))
+    }
+
+    /// Replaces the captured clip by the one for `tree`, carrying the motion and keys over
+    /// and taking the renames in.
+    fn restructure(&mut self, tree: Tree, reverting: &mut Vec<Change>) {
+        let flattened = tree.flatten();
+        let (clip, old_to_new) =
+            structure::carry_over(&self.clip, flattened.joints, &flattened.sources);
+        let keys = structure::carry_keys(&self.layer.keys, &old_to_new);
+        self.replace_clip(clip, keys, BTreeMap::new(), reverting);
+    }
+
+    /// Replaces the captured clip, keys and names as one change.
+    fn replace_clip(
+        &mut self,
+        clip: Clip,
+        keys: BTreeMap<usize, ChannelKeys>,
+        names: BTreeMap<JointId, String>,
+        reverting: &mut Vec<Change>,
+    ) {
+        let version = self.new_clip_version();
+        let state = BaseState {
+            clip: Arc::new(clip),
+            keys,
+            names,
+            version,
+        };
+        self.perform(Change::Base(Box::new(state)), reverting);
+    }
+
+    /// The joint's document name, owned (empty past the skeleton).
+    fn document_name(&self, joint: JointId) -> String {
+        self.joint_name(joint).unwrap_or_default().to_owned()
+    }
+
+    /// The joint, or why there is none.
+    fn existing_joint(&self, joint: JointId) -> Result<&Joint, EditError> {
+        let joints = self.clip.skeleton.joints();
+        joints.get(joint.index()).ok_or(EditError::JointOutOfRange {
+            joint,
+            joint_count: joints.len(),
+        })
+    }
+
+    /// The joint, if it is one that skeleton commands may add to, move or remove: not an End
+    /// Site.
+    fn movable_joint(&self, joint: JointId) -> Result<Joint, EditError> {
+        let loaded = self.existing_joint(joint)?;
+        if loaded.is_end_site {
+            return Err(EditError::EndSite {
+                name: loaded.name.clone(),
+            });
+        }
+        Ok(loaded.clone())
+    }
+
+    /// Checks that a new joint (`joint` is `None`) or `joint` may be called `name`.
+    fn check_free_name(&self, name: &str, joint: Option<JointId>) -> Result<(), EditError> {
+        if !is_writable_name(name) {
+            return Err(EditError::BadName {
+                name: name.to_owned(),
+            });
+        }
+        let taken = self
+            .clip
+            .skeleton
+            .ids()
+            .filter(|&other| Some(other) != joint)
+            .any(|other| self.joint_name(other) == Some(name));
+        if taken {
+            return Err(EditError::DuplicateName {
+                name: name.to_owned(),
+            });
         }
         Ok(())
     }
@@ -716,37 +1281,58 @@ impl Document {
             .ok_or(EditError::MissingKey { channel, frame })
     }
 
-    /// Checks that `joint` may be called `name`, returning its name in the loaded clip.
+    /// Checks that `joint` may be called `name`, returning its name in the captured clip.
     fn check_new_name(&self, joint: JointId, name: &str) -> Result<&str, EditError> {
-        let joints = self.clip.skeleton.joints();
-        let loaded = joints
-            .get(joint.index())
-            .ok_or(EditError::JointOutOfRange {
-                joint,
-                joint_count: joints.len(),
-            })?;
+        let loaded = self.existing_joint(joint)?;
         if loaded.is_end_site {
             return Err(EditError::EndSiteRename {
                 name: loaded.name.clone(),
             });
         }
-        if !is_writable_name(name) {
-            return Err(EditError::BadName {
-                name: name.to_owned(),
-            });
-        }
-        let taken = self
-            .clip
-            .skeleton
-            .ids()
-            .filter(|&other| other != joint)
-            .any(|other| self.joint_name(other) == Some(name));
-        if taken {
-            return Err(EditError::DuplicateName {
-                name: name.to_owned(),
-            });
-        }
+        self.check_free_name(name, Some(joint))?;
         Ok(&loaded.name)
+    }
+}
+
+/// Checks that an offset is finite.
+fn check_offset(name: &str, offset: Vec3) -> Result<(), EditError> {
+    if offset.is_finite() {
+        Ok(())
+    } else {
+        Err(EditError::OffsetNotFinite {
+            name: name.to_owned(),
+        })
+    }
+}
+
+/// Checks that a clip may have `frame_count` frames of `channel_count` channels.
+pub(crate) fn check_frame_count(frame_count: usize, channel_count: usize) -> Result<(), EditError> {
+    if frame_count == 0 {
+        return Err(EditError::NoFrames);
+    }
+    if channel_count == 0 {
+        return Err(EditError::NoChannels);
+    }
+    if frame_count
+        .checked_mul(channel_count)
+        .is_none_or(|values| values > MAX_MOTION_VALUES)
+    {
+        return Err(EditError::TooManyFrames {
+            frame_count,
+            channel_count,
+        });
+    }
+    Ok(())
+}
+
+/// Checks that a frame time is a positive finite number of seconds.
+pub(crate) fn check_frame_time(secs: f64) -> Result<(), EditError> {
+    if secs.is_finite() && secs > 0.0 {
+        Ok(())
+    } else {
+        Err(EditError::BadFrameTime {
+            secs: secs.to_string(),
+        })
     }
 }
 
@@ -857,6 +1443,8 @@ mod tests {
         names: Vec<String>,
         falloff: Falloff,
         keys: Vec<Vec<Key>>,
+        skeleton: Skeleton,
+        frame_time_bits: u64,
     }
 
     fn snapshot(document: &Document) -> Snapshot {
@@ -880,6 +1468,8 @@ mod tests {
             names,
             falloff: document.falloff(),
             keys,
+            skeleton: document.skeleton().clone(),
+            frame_time_bits: document.captured().motion.frame_time_secs().to_bits(),
         }
     }
 
@@ -1766,6 +2356,13 @@ mod tests {
 
     /// A command as random testing makes it: often valid, sometimes not.
     fn command() -> impl Strategy<Value = EditCommand> {
+        key_command().prop_recursive(2, 12, 4, |inner| {
+            proptest::collection::vec(inner, 0..4).prop_map(EditCommand::Batch)
+        })
+    }
+
+    /// A key, falloff or rename command, no batch.
+    fn key_command() -> BoxedStrategy<EditCommand> {
         let channel = 0..CHANNELS + 1;
         let frame = 0..FRAMES + 2;
         let interpolation = prop_oneof![Just(Interpolation::Linear), Just(Interpolation::Smooth)];
@@ -1806,7 +2403,55 @@ mod tests {
                     name: name.to_owned(),
                 }),
         ];
-        leaf.prop_recursive(2, 12, 4, |inner| {
+        leaf.boxed()
+    }
+
+    /// A skeleton command as random testing makes it: often valid, sometimes not.
+    fn skeleton_command() -> BoxedStrategy<EditCommand> {
+        let joint = (0..6u32).prop_map(JointId);
+        let name = proptest::sample::select(vec!["Hips", "Spine", "Arm", "Leg", "Tail", "", "x}"])
+            .prop_map(str::to_owned);
+        let offset = prop_oneof![
+            Just(Vec3::ZERO),
+            (-20.0f32..20.0, -20.0f32..20.0, -20.0f32..20.0)
+                .prop_map(|(x, y, z)| Vec3::new(x, y, z)),
+            Just(Vec3::new(f32::NAN, 0.0, 0.0)),
+        ];
+        let layout = (
+            any::<bool>(),
+            proptest::sample::select(RotationOrder::ALL.to_vec()),
+        )
+            .prop_map(|(positions, rotation_order)| ChannelLayout {
+                positions,
+                rotation_order,
+            });
+        prop_oneof![
+            3 => (joint.clone(), name.clone(), offset.clone(), layout.clone()).prop_map(
+                |(parent, name, offset, channels)| EditCommand::AddJoint {
+                    parent,
+                    name,
+                    offset,
+                    channels,
+                }
+            ),
+            1 => (joint.clone(), name)
+                .prop_map(|(above, name)| EditCommand::InsertJoint { above, name }),
+            2 => joint.clone().prop_map(|joint| EditCommand::DeleteJoint { joint }),
+            1 => (joint.clone(), offset)
+                .prop_map(|(joint, offset)| EditCommand::SetOffset { joint, offset }),
+            1 => (joint.clone(), layout)
+                .prop_map(|(joint, channels)| EditCommand::SetChannels { joint, channels }),
+            1 => (joint, 0..3usize)
+                .prop_map(|(joint, to_index)| EditCommand::MoveJoint { joint, to_index }),
+            1 => (0..FRAMES + 5).prop_map(EditCommand::SetFrameCount),
+            1 => prop_oneof![Just(0.01f64), Just(0.5), Just(0.0)].prop_map(EditCommand::SetFrameTime),
+        ]
+        .boxed()
+    }
+
+    /// Any command, skeleton commands included, in batches too.
+    fn any_command() -> impl Strategy<Value = EditCommand> {
+        prop_oneof![3 => key_command(), 2 => skeleton_command()].prop_recursive(2, 12, 4, |inner| {
             proptest::collection::vec(inner, 0..4).prop_map(EditCommand::Batch)
         })
     }
@@ -1823,7 +2468,7 @@ mod tests {
 
     fn action() -> impl Strategy<Value = Action> {
         prop_oneof![
-            8 => command().prop_map(Action::Apply),
+            8 => any_command().prop_map(Action::Apply),
             1 => Just(Action::BeginGroup),
             1 => Just(Action::EndGroup),
             1 => Just(Action::Undo),
@@ -1902,6 +2547,36 @@ mod tests {
             }
             prop_assert_eq!(snapshot(&document), edited);
             prop_assert_eq!(document.baked_clip(), baked);
+        }
+
+        #[test]
+        fn skeleton_commands_keep_end_sites_on_leaves_and_names_unique(
+            clip in random_capture(),
+            actions in proptest::collection::vec(action(), 0..30),
+        ) {
+            let mut document = Document::new(clip);
+            for action in &actions {
+                perform(&mut document, action);
+            }
+            let skeleton = document.skeleton();
+            let mut names = BTreeSet::new();
+            for joint in skeleton.ids().filter(|&joint| !skeleton.joint(joint).is_end_site) {
+                let (end_sites, joints): (Vec<JointId>, Vec<JointId>) = skeleton
+                    .children(joint)
+                    .partition(|&child| skeleton.joint(child).is_end_site);
+                prop_assert_eq!(end_sites.len(), usize::from(joints.is_empty()));
+                let name = document.joint_name(joint).expect("joint").to_owned();
+                prop_assert!(is_writable_name(&name));
+                prop_assert!(names.insert(name));
+            }
+            // The keys sit on channels and frames that exist.
+            for (channel, keys) in document.keyed_channels() {
+                prop_assert!(channel < document.channel_count());
+                for key in keys.keys() {
+                    prop_assert!(key.frame < document.frame_count());
+                }
+            }
+            prop_assert_eq!(document.baked_clip().skeleton, document.renamed_skeleton());
         }
 
         #[test]

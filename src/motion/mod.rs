@@ -1,5 +1,6 @@
 //! The motion model: skeletons, channel values, forward kinematics, sampling and the playback
-//! clock. It knows nothing of files, Vulkan, egui or winit.
+//! clock, the editor's document and the character creator's templates. It knows nothing of
+//! files, Vulkan, egui or winit.
 //!
 //! Conventions, shared by everything built on this model:
 //! - Y is up, the coordinate system is right-handed, lengths are in the file's own units.
@@ -20,10 +21,15 @@ pub mod operations;
 pub mod pose;
 pub mod rotation;
 pub mod skeleton;
+mod structure;
+pub mod templates;
 
 pub use clip::{Clip, Motion, MotionError};
 pub use clock::PlaybackClock;
-pub use document::{Document, EditCommand, EditError};
+pub use document::{Document, EditCommand, EditError, MAX_MOTION_VALUES};
 pub use edit::{ChannelKeys, Falloff, Interpolation, Key, KeyListError};
 pub use pose::{ForwardKinematics, Pose, PositionChannels, RigidTransform, Sampling};
-pub use skeleton::{Channel, Joint, JointId, Skeleton, SkeletonError};
+pub use skeleton::{
+    Channel, ChannelLayout, Joint, JointId, RotationOrder, Skeleton, SkeletonError,
+};
+pub use templates::{Template, Timing};

@@ -81,6 +81,123 @@ impl Channel {
     }
 }
 
+/// The order in which a joint's three rotation channels compose, as its `CHANNELS` line lists
+/// them: `Zxy` is `Zrotation Xrotation Yrotation`, `R = Rz * Rx * Ry`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum RotationOrder {
+    /// `Xrotation Yrotation Zrotation`.
+    Xyz,
+    /// `Xrotation Zrotation Yrotation`.
+    Xzy,
+    /// `Yrotation Xrotation Zrotation`.
+    Yxz,
+    /// `Yrotation Zrotation Xrotation`.
+    Yzx,
+    /// `Zrotation Xrotation Yrotation`, the common motion-capture order (the demo's).
+    #[default]
+    Zxy,
+    /// `Zrotation Yrotation Xrotation`.
+    Zyx,
+}
+
+impl RotationOrder {
+    /// All six orders.
+    pub const ALL: [RotationOrder; 6] = [
+        RotationOrder::Xyz,
+        RotationOrder::Xzy,
+        RotationOrder::Yxz,
+        RotationOrder::Yzx,
+        RotationOrder::Zxy,
+        RotationOrder::Zyx,
+    ];
+
+    /// The rotation channels in this order.
+    pub fn channels(self) -> [Channel; 3] {
+        use Channel::{RotationX as X, RotationY as Y, RotationZ as Z};
+        match self {
+            RotationOrder::Xyz => [X, Y, Z],
+            RotationOrder::Xzy => [X, Z, Y],
+            RotationOrder::Yxz => [Y, X, Z],
+            RotationOrder::Yzx => [Y, Z, X],
+            RotationOrder::Zxy => [Z, X, Y],
+            RotationOrder::Zyx => [Z, Y, X],
+        }
+    }
+
+    /// The order as [`Skeleton::rotation_order`] writes it: `"ZXY"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            RotationOrder::Xyz => "XYZ",
+            RotationOrder::Xzy => "XZY",
+            RotationOrder::Yxz => "YXZ",
+            RotationOrder::Yzx => "YZX",
+            RotationOrder::Zxy => "ZXY",
+            RotationOrder::Zyx => "ZYX",
+        }
+    }
+
+    /// The order of a channel list's rotation channels, when it has all three.
+    pub fn of_channels(channels: &[Channel]) -> Option<RotationOrder> {
+        let rotations: Vec<Channel> = channels
+            .iter()
+            .copied()
+            .filter(|channel| channel.is_rotation())
+            .collect();
+        RotationOrder::ALL
+            .into_iter()
+            .find(|order| order.channels()[..] == rotations[..])
+    }
+}
+
+/// The channels the character creator gives a joint: the three position channels or none,
+/// then the three rotation channels in one of the six orders.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ChannelLayout {
+    /// Whether the joint has `Xposition Yposition Zposition` (listed first).
+    pub positions: bool,
+    /// The order of its rotation channels.
+    pub rotation_order: RotationOrder,
+}
+
+impl ChannelLayout {
+    /// A root's channels: positions, then rotations in ZXY order.
+    pub const ROOT: ChannelLayout = ChannelLayout {
+        positions: true,
+        rotation_order: RotationOrder::Zxy,
+    };
+
+    /// Any other joint's channels: rotations in ZXY order.
+    pub const JOINT: ChannelLayout = ChannelLayout {
+        positions: false,
+        rotation_order: RotationOrder::Zxy,
+    };
+
+    /// The channels in file order.
+    pub fn channels(self) -> Vec<Channel> {
+        let positions: &[Channel] = if self.positions {
+            &[Channel::PositionX, Channel::PositionY, Channel::PositionZ]
+        } else {
+            &[]
+        };
+        let mut channels = positions.to_vec();
+        channels.extend(self.rotation_order.channels());
+        channels
+    }
+
+    /// The layout whose [`ChannelLayout::channels`] are exactly `channels`, if there is one
+    /// (a captured joint may have channels no layout gives, such as one rotation).
+    pub fn of_channels(channels: &[Channel]) -> Option<ChannelLayout> {
+        let order = RotationOrder::of_channels(channels)?;
+        [false, true]
+            .into_iter()
+            .map(|positions| ChannelLayout {
+                positions,
+                rotation_order: order,
+            })
+            .find(|layout| layout.channels() == channels)
+    }
+}
+
 /// A joint or End Site of a skeleton.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Joint {
@@ -246,6 +363,18 @@ impl Skeleton {
         self.ids().filter(|&id| self.joint(id).parent.is_none())
     }
 
+    /// The joint's children (End Sites included), in order.
+    pub fn children(&self, id: JointId) -> impl Iterator<Item = JointId> + '_ {
+        self.ids()
+            .skip(id.index() + 1)
+            .filter(move |&child| self.joint(child).parent == Some(id))
+    }
+
+    /// Changes a joint's OFFSET; the structure and channel layout stay as they are.
+    pub(crate) fn set_offset(&mut self, id: JointId, offset: Vec3) {
+        self.joints[id.index()].offset = offset;
+    }
+
     /// The first joint with this name.
     pub fn find(&self, name: &str) -> Option<JointId> {
         self.ids().find(|&id| self.joint(id).name == name)
@@ -386,6 +515,72 @@ mod tests {
             result,
             Err(SkeletonError::DuplicateChannel { .. })
         ));
+    }
+
+    #[test]
+    fn channel_layouts_list_positions_then_rotations_and_are_recognised() {
+        assert_eq!(
+            ChannelLayout::ROOT.channels(),
+            [
+                Channel::PositionX,
+                Channel::PositionY,
+                Channel::PositionZ,
+                Channel::RotationZ,
+                Channel::RotationX,
+                Channel::RotationY
+            ]
+        );
+        for order in RotationOrder::ALL {
+            let name: String = order
+                .channels()
+                .iter()
+                .map(|channel| ['X', 'Y', 'Z'][channel.axis()])
+                .collect();
+            assert_eq!(name, order.name());
+            for positions in [false, true] {
+                let layout = ChannelLayout {
+                    positions,
+                    rotation_order: order,
+                };
+                assert_eq!(ChannelLayout::of_channels(&layout.channels()), Some(layout));
+            }
+        }
+        assert_eq!(ChannelLayout::of_channels(&[Channel::RotationX]), None);
+        // Positions after the rotations are not a layout.
+        assert_eq!(
+            ChannelLayout::of_channels(&[
+                Channel::RotationZ,
+                Channel::RotationX,
+                Channel::RotationY,
+                Channel::PositionX,
+                Channel::PositionY,
+                Channel::PositionZ
+            ]),
+            None
+        );
+        assert_eq!(
+            RotationOrder::of_channels(&[
+                Channel::PositionX,
+                Channel::RotationY,
+                Channel::RotationX,
+                Channel::RotationZ
+            ]),
+            Some(RotationOrder::Yxz)
+        );
+    }
+
+    #[test]
+    fn children_are_listed_in_order() {
+        let skeleton = Skeleton::new(vec![
+            joint("A", None, vec![]),
+            joint("B", Some(0), vec![]),
+            joint("C", Some(1), vec![]),
+            joint("D", Some(0), vec![]),
+        ])
+        .expect("valid skeleton");
+        let children: Vec<JointId> = skeleton.children(JointId(0)).collect();
+        assert_eq!(children, [JointId(1), JointId(3)]);
+        assert_eq!(skeleton.children(JointId(3)).count(), 0);
     }
 
     #[test]
