@@ -341,6 +341,41 @@ fn a_captured_file_keeps_its_motion_when_its_skeleton_changes() {
 }
 
 #[test]
+fn the_roots_of_a_file_with_two_skeletons_can_change_places() {
+    let loaded = read_file(&data("two_roots.bvh")).expect("reads");
+    let mut document = Document::new(loaded.clip.clone());
+    let partner = joint(&document, "Partner");
+    assert_eq!(document.sibling_place(partner), Some((1, 2)));
+    document
+        .apply(EditCommand::MoveJoint {
+            joint: partner,
+            to_index: 0,
+        })
+        .expect("a valid place");
+    let names: Vec<&str> = document
+        .skeleton()
+        .joints()
+        .iter()
+        .map(|joint| joint.name.as_str())
+        .collect();
+    assert_eq!(
+        names,
+        ["Partner", "Partner End", "Hips", "Chest", "Chest End"]
+    );
+    // Rows are now the partner's three values, then the first skeleton's nine.
+    let baked = document.baked_clip();
+    for frame in 0..2 {
+        let before = loaded.clip.motion.frame(frame);
+        let after = baked.motion.frame(frame);
+        assert_eq!(after[..3], before[9..]);
+        assert_eq!(after[3..], before[..9]);
+    }
+    let reread =
+        read_bvh(write_bvh(&baked, Some(&loaded.source), FrameOrigin::Same)).expect("reads");
+    assert_eq!(reread.clip, baked);
+}
+
+#[test]
 fn an_offset_change_is_saved_faithfully_and_a_new_rotation_order_keeps_each_axis() {
     let file = data("channel_orders.bvh");
     let original = String::from_utf8(std::fs::read(&file).expect("the fixture")).expect("text");

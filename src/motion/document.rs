@@ -93,9 +93,11 @@ pub enum EditCommand {
         /// The new name: one line, not empty, no surrounding spaces or braces, unique.
         name: String,
     },
-    /// Adds a joint as the last child of `parent`, with an End Site at its tip; `parent`
-    /// loses its End Site. The new joint's channels start at rest (rotations zero, positions
-    /// at the offset).
+    /// Adds a joint as the last child of `parent`, with an End Site at its tip (as far again
+    /// as `offset`, or straight up when `offset` is zero); `parent` loses its End Site. The
+    /// new joint's channels start at rest: rotations at zero, position channels at `offset`
+    /// (they replace the OFFSET here and in Blender; three.js adds them, so position channels
+    /// read the same everywhere only on joints at their parent's place, such as a root).
     AddJoint {
         /// The parent joint (not an End Site).
         parent: JointId,
