@@ -370,9 +370,10 @@ fn the_characters_panel_hides_and_removes_a_character() {
 const TREE_LEFT_UP_LEG: (u32, u32) = (311, 151);
 /// Where the inspector's second channel row (Xrotation) has the result's drag value, the same
 /// way.
-const X_ROTATION_RESULT: (u32, u32) = (180, 548);
-/// The editor panel's "Rotation handle" checkbox, the same way.
-const ROTATION_HANDLE_CHECKBOX: (u32, u32) = (289, 79);
+const X_ROTATION_RESULT: (u32, u32) = (180, 563);
+/// The editor panel's handle choices "Rotate" and "Off", the same way.
+const ROTATE_HANDLE: (u32, u32) = (210, 79);
+const NO_HANDLE: (u32, u32) = (111, 79);
 
 /// A settings folder for a window of `width` x `height` with the editor panel open.
 fn editor_config(width: u32, height: u32) -> tempfile::TempDir {
@@ -467,21 +468,13 @@ fn the_rotation_handle_turns_a_joint_and_its_key_moves_along_the_timeline() {
     viewer.click(400, height - 10, 1);
     let with_handle = viewer.settled_screenshot(SETTLE);
     // Hiding the handle shows where its rings are: the outer one is the view ring.
-    viewer.click(
-        width - ROTATION_HANDLE_CHECKBOX.0,
-        ROTATION_HANDLE_CHECKBOX.1,
-        1,
-    );
+    viewer.click(width - NO_HANDLE.0, NO_HANDLE.1, 1);
     viewer.wait_for_change(&with_handle, 0.001);
     viewer.click(400, height - 10, 1);
     let without = viewer.settled_screenshot(SETTLE);
     let view = (0, 30, width - 400, height - 110);
     let (left, top, right, bottom) = changed_box(&with_handle, &without, view);
-    viewer.click(
-        width - ROTATION_HANDLE_CHECKBOX.0,
-        ROTATION_HANDLE_CHECKBOX.1,
-        1,
-    );
+    viewer.click(width - ROTATE_HANDLE.0, ROTATE_HANDLE.1, 1);
     viewer.wait_for_change(&without, 0.001);
     let centre = ((left + right) as f32 / 2.0, (top + bottom) as f32 / 2.0);
     let radius = (right - left) as f32 / 2.0 - 1.0;
@@ -542,6 +535,59 @@ fn the_rotation_handle_turns_a_joint_and_its_key_moves_along_the_timeline() {
     );
     let turn = turn_at(key_frame);
     assert!((60.0..120.0).contains(&turn), "turned {turn} degrees");
+    assert_clean_exit(viewer);
+}
+
+#[test]
+fn a_new_character_gets_a_joint_from_the_tree_and_is_saved() {
+    let display = Display::start(1280, 800);
+    let (width, height) = EDITOR_WINDOW;
+    let viewer = Viewer::start_with_config(&display, &[], editor_config(width, height));
+    wait_for_name(&viewer, "bvh-studio — demo");
+    // New… in the top bar, then Create in the window that opens in the middle.
+    let before = viewer.settled_screenshot(SETTLE);
+    viewer.click(197, 11, 1);
+    viewer.wait_for_change(&before, 0.005);
+    viewer.click(width / 2 - 140, height / 2 + 58, 1);
+    wait_for_name(&viewer, "bvh-studio — new humanoid");
+    // Right-click LeftToeBase (fourth in the tree) and choose Add child.
+    let (toe_x, toe_y) = (width - 270, 214);
+    let created = viewer.settled_screenshot(SETTLE);
+    viewer.click(toe_x, toe_y, 3);
+    viewer.wait_for_change(&created, 0.0005);
+    viewer.click(toe_x + 35, toe_y + 16, 1);
+    wait_for_name(&viewer, "bvh-studio — new humanoid •");
+    viewer.click(400, height - 10, 1);
+    viewer.key("ctrl+z");
+    wait_for_name(&viewer, "bvh-studio — new humanoid");
+    viewer.key("ctrl+y");
+    wait_for_name(&viewer, "bvh-studio — new humanoid •");
+    let added = viewer.settled_screenshot(SETTLE);
+
+    let folder = tempfile::tempdir().expect("temp");
+    let saved = folder.path().join("built.bvh");
+    save_as(&viewer, &saved, &added);
+    let reread = bvh_studio::bvh::read_file(&saved).expect("the saved file reads");
+    let skeleton = &reread.clip.skeleton;
+    let template = bvh_studio::motion::Template::Humanoid.skeleton();
+    assert_eq!(skeleton.joints().len(), template.joints().len() + 1);
+    let joint = skeleton.find("Joint").expect("the added joint");
+    let toe = skeleton.find("LeftToeBase").expect("the toe");
+    assert_eq!(skeleton.joint(joint).parent, Some(toe));
+    assert!(
+        skeleton
+            .children(joint)
+            .any(|child| skeleton.joint(child).is_end_site),
+        "the new leaf has no End Site"
+    );
+    assert!(
+        !skeleton
+            .children(toe)
+            .any(|child| skeleton.joint(child).is_end_site),
+        "the toe kept its End Site"
+    );
+    assert_eq!(reread.clip.motion.frame_count(), 60);
+    assert!((reread.clip.motion.frame_time_secs() - 1.0 / 30.0).abs() < 1e-6);
     assert_clean_exit(viewer);
 }
 

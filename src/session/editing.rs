@@ -5,9 +5,11 @@
 
 use glam::Vec2;
 
-use crate::motion::{EditCommand, JointId, Mirror, Skeleton};
-use crate::scene::handle::{RotationChannel, RotationHandle};
-use crate::session::{Session, Tweaks};
+use crate::motion::{Document, EditCommand, JointId, Mirror, Skeleton, Template, Timing};
+use crate::scene::handle::{
+    OffsetHandle, RotationChannel, RotationHandle, world_from_parent_rotation,
+};
+use crate::session::{CharacterState, Session, Tweaks};
 
 /// A key being dragged along the timeline: which character and joint (or every joint), and
 /// the frame its keys are on now.
@@ -19,6 +21,18 @@ pub struct KeyDrag {
     pub joint: Option<JointId>,
     /// The frame the keys are on now (the character's frames).
     pub frame: usize,
+}
+
+/// The handle the selected joint shows in the view.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum HandleMode {
+    /// Rings that turn it.
+    #[default]
+    Rotate,
+    /// Arrows that move its offset along its parent's axes (to build or fix a skeleton).
+    Offset,
+    /// No handle.
+    Off,
 }
 
 /// Channel columns of `joint`, or of every joint.
@@ -63,14 +77,122 @@ impl Session {
     }
 
     pub(super) fn edit(&mut self, character: usize, command: EditCommand) {
-        let Some(state) = self.characters.get_mut(character) else {
-            return;
+        if let Some(result) = self.change_document(character, |document| document.apply(command)) {
+            self.last_edit_error = result.err().map(|error| error.to_string());
+        }
+    }
+
+    /// Runs `change` on a character's document; when it changed the skeleton or the clip's
+    /// length, rebuilds what depends on them and finds the selection again by name.
+    pub(super) fn change_document<R>(
+        &mut self,
+        character: usize,
+        change: impl FnOnce(&mut Document) -> R,
+    ) -> Option<R> {
+        let remembered = self.selection_by_name();
+        let file_up = self.file_up;
+        let state = self.characters.get_mut(character)?;
+        let result = change(&mut state.document);
+        if state.refresh_structure(file_up) {
+            self.structure_changed(character, remembered);
+        }
+        Some(result)
+    }
+
+    /// The selected joint as `(character, its name, its parent's name, whether it is an End
+    /// Site)`, to find it again once joint ids have moved.
+    fn selection_by_name(&self) -> Option<(usize, String, Option<String>, bool)> {
+        let (character, joint) = self.draw.selected?;
+        let document = &self.characters.get(character)?.document;
+        let description = document.skeleton().joints().get(joint.index())?;
+        let parent = description
+            .parent
+            .and_then(|parent| document.joint_name(parent))
+            .map(str::to_owned);
+        Some((
+            character,
+            document.joint_name(joint)?.to_owned(),
+            parent,
+            description.is_end_site,
+        ))
+    }
+
+    /// After a skeleton change of `character`: previews and key drags on it end, the
+    /// selection is found again by name (a deleted joint's parent takes it), the followed
+    /// joint is kept in range and the clock spans the clips again.
+    fn structure_changed(
+        &mut self,
+        character: usize,
+        remembered: Option<(usize, String, Option<String>, bool)>,
+    ) {
+        if self
+            .tweaks
+            .as_ref()
+            .is_some_and(|tweaks| tweaks.character == character)
+        {
+            self.tweaks = None;
+        }
+        if self
+            .key_drag
+            .is_some_and(|drag| drag.character == character)
+        {
+            self.key_drag = None;
+        }
+        let document = &self.characters[character].document;
+        if let Some((selected, name, parent, is_end_site)) = remembered
+            && selected == character
+        {
+            let found = if is_end_site {
+                parent
+                    .as_deref()
+                    .and_then(|parent| document.find_joint(parent))
+                    .and_then(|parent| document.end_site_of(parent))
+            } else {
+                document.find_joint(&name).or_else(|| {
+                    parent
+                        .as_deref()
+                        .and_then(|parent| document.find_joint(parent))
+                })
+            };
+            self.draw.selected = Some((character, found.unwrap_or(JointId::ROOT)));
+        }
+        let joint_count = document.skeleton().joints().len();
+        if self.camera.followed.0 == character && self.camera.followed.1.index() >= joint_count {
+            self.camera.followed.1 = JointId::ROOT;
+        }
+        self.restart_clock(true);
+    }
+
+    /// Puts a new character from `template` on stage (beside the others unless `replace`)
+    /// and selects its root.
+    pub(super) fn create_character(&mut self, template: Template, timing: Timing, replace: bool) {
+        let document = match Document::new_character(template, timing) {
+            Ok(document) => document,
+            Err(error) => {
+                self.last_edit_error = Some(error.to_string());
+                return;
+            }
         };
-        self.last_edit_error = state
-            .document
-            .apply(command)
-            .err()
-            .map(|error| error.to_string());
+        let mut state = CharacterState::with_document(
+            format!("new {}", template.name()),
+            document,
+            self.file_up,
+        );
+        if !replace && !self.characters.is_empty() {
+            // Beside the others, a fifth of its height apart.
+            let others = self
+                .characters
+                .iter()
+                .map(CharacterState::bounds)
+                .fold(crate::scene::Bounds::empty(), crate::scene::Bounds::union);
+            let own = state.bounds();
+            if !others.is_empty() && !own.is_empty() {
+                state.side_offset = others.max.x - own.min.x + 0.2 * state.height;
+            }
+        }
+        self.add_states(replace, vec![state]);
+        self.last_edit_error = None;
+        self.draw.selected = Some((self.characters.len() - 1, JointId::ROOT));
     }
 
     /// Which joints of `character` mirror which, by their names in the document.
@@ -254,18 +376,51 @@ impl Session {
         }
     }
 
-    /// The rotation handle of the selected joint in the last view drawn, which is
-    /// `view_size_px` big; `None` when it is hidden, nothing is selected, or the joint has no
-    /// rotation channel.
-    pub fn rotation_handle(&self, view_size_px: Vec2) -> Option<RotationHandle> {
-        if !self.rotation_handle_shown {
+    /// The selected joint and its character, when it shows a handle of kind `mode`.
+    fn handle_target(&self, mode: HandleMode) -> Option<(usize, JointId, &CharacterState)> {
+        if self.handle_mode != mode {
             return None;
         }
         let (character, joint) = self.draw.selected?;
         let state = self.characters.get(character)?;
-        if !state.visible {
-            return None;
-        }
+        (state.visible && joint.index() < state.document.skeleton().joints().len())
+            .then_some((character, joint, state))
+    }
+
+    /// The offset handle of the selected joint in the last view drawn, which is
+    /// `view_size_px` big; `None` unless the handle mode is [`HandleMode::Offset`] and a joint
+    /// is selected.
+    pub fn offset_handle(&self, view_size_px: Vec2) -> Option<OffsetHandle> {
+        let (character, joint, state) = self.handle_target(HandleMode::Offset)?;
+        let skeleton = state.document.skeleton();
+        let description = skeleton.joints().get(joint.index())?;
+        let first = skeleton.first_channel(joint);
+        let angles: Vec<(usize, f32)> = description
+            .channels
+            .iter()
+            .enumerate()
+            .filter(|(_, channel)| channel.is_rotation())
+            .map(|(offset, channel)| {
+                Some((channel.axis(), self.shown_value(character, first + offset)?))
+            })
+            .collect::<Option<_>>()?;
+        let world_from_joint = state.pose.world_from_joint.get(joint.index())?;
+        let (eye, clip_from_world) = self.last_view?;
+        OffsetHandle::new(
+            world_from_joint.translation.into(),
+            description.offset,
+            world_from_parent_rotation(world_from_joint, &angles),
+            eye,
+            clip_from_world,
+            view_size_px,
+        )
+    }
+
+    /// The rotation handle of the selected joint in the last view drawn, which is
+    /// `view_size_px` big; `None` when it is hidden, nothing is selected, or the joint has no
+    /// rotation channel.
+    pub fn rotation_handle(&self, view_size_px: Vec2) -> Option<RotationHandle> {
+        let (character, joint, state) = self.handle_target(HandleMode::Rotate)?;
         let skeleton = state.document.skeleton();
         let first = skeleton.first_channel(joint);
         let channels: Vec<RotationChannel> = skeleton
@@ -319,6 +474,83 @@ mod tests {
         let skeleton = session.characters[0].document.skeleton();
         let joint = skeleton.find(joint).expect("the joint");
         skeleton.channel_index(joint, channel).expect("the channel")
+    }
+
+    #[test]
+    fn skeleton_changes_rebuild_the_character_and_keep_the_selection() {
+        use crate::motion::{ChannelLayout, EditCommand, Falloff, JointId, Template, Timing};
+        let mut session = demo_session();
+        session.apply(Command::CreateCharacter {
+            template: Template::Chain,
+            timing: Timing::default(),
+            replace: false,
+        });
+        assert_eq!(session.characters.len(), 2);
+        assert_eq!(session.draw.selected, Some((1, JointId::ROOT)));
+        assert!(
+            session.characters[1].side_offset > 0.0,
+            "not beside the demo"
+        );
+        assert_eq!(session.characters[1].document.falloff(), Falloff::Hold);
+        let joints_before = session.characters[1].document.skeleton().joints().len();
+        let find = |session: &Session, name: &str| {
+            session.characters[1]
+                .document
+                .find_joint(name)
+                .expect("the joint")
+        };
+        let segment = find(&session, "Segment2");
+        session.apply(Command::SelectJoint(Some((1, segment))));
+        let name = session.characters[1].document.free_joint_name("Joint");
+        session.apply(Command::Edit {
+            character: 1,
+            command: EditCommand::AddJoint {
+                parent: segment,
+                name: name.clone(),
+                offset: glam::Vec3::new(5.0, 0.0, 0.0),
+                channels: ChannelLayout::JOINT,
+            },
+        });
+        assert_eq!(session.last_edit_error, None);
+        session.update_poses();
+        let added = find(&session, &name);
+        let segment = find(&session, "Segment2");
+        assert_eq!(session.draw.selected, Some((1, segment)));
+        let pose = session.characters[1].pose();
+        assert_eq!(
+            pose.world_from_joint.len(),
+            session.characters[1].document.skeleton().joints().len()
+        );
+        let apart = glam::Vec3::from(
+            pose.world_from_joint[added.index()].translation
+                - pose.world_from_joint[segment.index()].translation,
+        );
+        assert!(
+            (apart - glam::Vec3::new(5.0, 0.0, 0.0)).length() < 1e-4,
+            "{apart}"
+        );
+        // Deleting the selected joint selects its parent.
+        session.apply(Command::Edit {
+            character: 1,
+            command: EditCommand::DeleteJoint { joint: segment },
+        });
+        session.update_poses();
+        assert_eq!(session.draw.selected, Some((1, find(&session, "Segment1"))));
+        session.apply(Command::Undo);
+        session.apply(Command::Undo);
+        session.update_poses();
+        assert_eq!(
+            session.characters[1].document.skeleton().joints().len(),
+            joints_before
+        );
+        assert_eq!(session.draw.selected, Some((1, find(&session, "Segment1"))));
+        // A longer clip makes the shared clock longer: 300 frames at 30 fps is 10 s, 600 of
+        // the demo's 60 fps frames.
+        session.apply(Command::Edit {
+            character: 1,
+            command: EditCommand::SetFrameCount(300),
+        });
+        assert_eq!(session.clock.frame_count(), 600);
     }
 
     #[test]
@@ -459,7 +691,33 @@ mod tests {
         session.update_poses();
         let after = session.characters[0].pose.world_from_joint[shoulder.index()].rotation;
         assert!(before.angle_between(after) > 0.3);
-        session.apply(Command::SetRotationHandle(false));
+        session.apply(Command::SetHandleMode(super::HandleMode::Off));
         assert!(session.rotation_handle(size).is_none());
+        // The offset handle moves the joint along its parent's axes.
+        session.apply(Command::SetHandleMode(super::HandleMode::Offset));
+        assert!(session.rotation_handle(size).is_none());
+        let handle = session.offset_handle(size).expect("an offset handle");
+        let (axis, from, to) = handle.arrows()[1];
+        let offset = handle.dragged_offset(axis, from, to);
+        session.apply(Command::Edit {
+            character: 0,
+            command: crate::motion::EditCommand::SetOffset {
+                joint: shoulder,
+                offset,
+            },
+        });
+        session.update_poses();
+        let moved = session.characters[0].pose.world_from_joint[shoulder.index()].translation;
+        let _ = session.scene_view(1.5);
+        let moved_px = session
+            .offset_handle(size)
+            .expect("an offset handle")
+            .arrows()[1]
+            .1;
+        assert!(moved.is_finite());
+        assert!(
+            moved_px.distance(to) < 2.0,
+            "the joint is at {moved_px}, the arrow's tip was at {to}"
+        );
     }
 }

@@ -13,7 +13,7 @@ use glam::{Vec3, Vec4};
 use crate::bvh::{FrameOrigin, SourceText, write_bvh};
 use crate::motion::{
     Clip, Document, EditCommand, ForwardKinematics, JointId, PlaybackClock, Pose, PositionChannels,
-    RigidTransform,
+    RigidTransform, Template, Timing,
 };
 use crate::scene::{
     Bounds, Character, DrawOptions, FigureStyle, OrbitCamera, SceneView, UpAxis, character_color,
@@ -21,7 +21,7 @@ use crate::scene::{
 };
 
 pub use camera_rig::CameraRig;
-pub use editing::KeyDrag;
+pub use editing::{HandleMode, KeyDrag};
 
 /// One file on stage.
 pub struct CharacterState {
@@ -46,30 +46,56 @@ pub struct CharacterState {
     /// Bounds over the whole clip, shown Y up, without the side offset.
     bounds: Bounds,
     kinematics: ForwardKinematics,
+    /// The document's structure revision that `kinematics`, `height` and `bounds` were built
+    /// for.
+    seen_structure_revision: u64,
     pose: Pose,
 }
 
 impl CharacterState {
     /// A character for `new`, shown with `file_up` turned to Y up.
     pub fn new(new: NewCharacter, file_up: UpAxis) -> CharacterState {
-        let clip = new.clip;
-        let kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
-        let height = clip_height(&clip, PositionChannels::Replace);
-        let bounds = clip_bounds_shown(&clip, PositionChannels::Replace, file_up);
+        let mut state = CharacterState::with_document(new.name, Document::new(new.clip), file_up);
+        state.path = new.path;
+        state.source = new.source;
+        state.warnings = new.warnings;
+        state
+    }
+
+    /// A character named `name` for `document` (no file yet), shown with `file_up` turned
+    /// to Y up.
+    pub fn with_document(name: String, document: Document, file_up: UpAxis) -> CharacterState {
+        let clip = document.captured();
         CharacterState {
-            name: new.name,
-            path: new.path,
-            document: Document::new(clip),
-            source: new.source,
-            warnings: new.warnings,
+            name,
+            path: None,
+            kinematics: ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace),
+            height: clip_height(clip, PositionChannels::Replace),
+            bounds: clip_bounds_shown(clip, PositionChannels::Replace, file_up),
+            seen_structure_revision: document.structure_revision(),
+            document,
+            source: None,
+            warnings: Vec::new(),
             color: Vec4::ONE,
             visible: true,
             side_offset: 0.0,
-            height,
-            bounds,
-            kinematics,
             pose: Pose::default(),
         }
+    }
+
+    /// Rebuilds what depends on the skeleton and the clip's length when the document's
+    /// structure changed since the last call; says whether it did.
+    fn refresh_structure(&mut self, file_up: UpAxis) -> bool {
+        let revision = self.document.structure_revision();
+        if revision == self.seen_structure_revision {
+            return false;
+        }
+        self.seen_structure_revision = revision;
+        let clip = self.document.captured();
+        self.kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
+        self.height = clip_height(clip, PositionChannels::Replace);
+        self.bounds = clip_bounds_shown(clip, PositionChannels::Replace, file_up);
+        true
     }
 
     /// The motion as read (edits not applied).
@@ -172,6 +198,16 @@ pub enum Command {
         /// The characters, in order.
         characters: Vec<NewCharacter>,
     },
+    /// Put a new character built from a template on stage, replacing the characters there
+    /// (`replace`) or beside them, and select its root.
+    CreateCharacter {
+        /// The skeleton to start from.
+        template: Template,
+        /// Its frame count and Frame Time.
+        timing: Timing,
+        /// Replace what is on stage.
+        replace: bool,
+    },
     /// Take a character off stage.
     RemoveCharacter(usize),
     /// Show or hide a character.
@@ -192,6 +228,13 @@ pub enum Command {
     SetFileUp(UpAxis),
     /// Select a joint of a character (highlighted, shown in the inspector), or nothing.
     SelectJoint(Option<(usize, JointId)>),
+    /// Select a character's joint by its name in the document (a joint just made).
+    SelectJointNamed {
+        /// Character index.
+        character: usize,
+        /// The joint's name.
+        name: String,
+    },
     /// Select the joint whose limb is under this point of the last view drawn (normalised
     /// device coordinates: x -1 left to 1 right, y -1 top to 1 bottom); nothing there clears
     /// the selection.
@@ -232,8 +275,8 @@ pub enum Command {
     SetAutoKey(bool),
     /// Mirror every tweak and key to the joint on the other side (Left/Right names).
     SetMirror(bool),
-    /// Show the rotation handle on the selected joint.
-    SetRotationHandle(bool),
+    /// Which handle the selected joint shows in the view.
+    SetHandleMode(HandleMode),
     /// Start dragging the keys on a frame along the timeline (one undo step until
     /// [`Command::EndKeyDrag`]).
     BeginKeyDrag {
@@ -332,8 +375,8 @@ pub struct Session {
     pub auto_key: bool,
     /// Whether tweaks and keys are mirrored to the other side.
     pub mirror: bool,
-    /// Whether the selected joint shows its rotation handle.
-    pub rotation_handle_shown: bool,
+    /// Which handle the selected joint shows in the view.
+    pub handle_mode: HandleMode,
     /// The keys being dragged along the timeline.
     pub key_drag: Option<KeyDrag>,
     /// Why the last edit was refused, for the interface to show.
@@ -357,7 +400,7 @@ impl Session {
             tweaks: None,
             auto_key: false,
             mirror: false,
-            rotation_handle_shown: true,
+            handle_mode: HandleMode::Rotate,
             key_drag: None,
             last_edit_error: None,
             colors_used: 0,
@@ -489,6 +532,15 @@ impl Session {
                         .is_some_and(|state| joint.index() < state.clip().skeleton.joints().len())
                 });
             }
+            Command::SelectJointNamed { character, name } => {
+                if let Some(joint) = self
+                    .characters
+                    .get(character)
+                    .and_then(|state| state.document.find_joint(&name))
+                {
+                    self.draw.selected = Some((character, joint));
+                }
+            }
             Command::PickAt { x, y } => self.draw.selected = self.pick_at(glam::Vec2::new(x, y)),
             Command::Edit { character, command } => self.edit(character, command),
             Command::Tweak {
@@ -501,7 +553,7 @@ impl Session {
             Command::DiscardTweaks => self.tweaks = None,
             Command::SetAutoKey(auto_key) => self.auto_key = auto_key,
             Command::SetMirror(mirror) => self.mirror = mirror,
-            Command::SetRotationHandle(shown) => self.rotation_handle_shown = shown,
+            Command::SetHandleMode(mode) => self.handle_mode = mode,
             Command::BeginKeyDrag {
                 character,
                 joint,
@@ -524,16 +576,21 @@ impl Session {
                     state.document.end_group();
                 }
             }
+            Command::CreateCharacter {
+                template,
+                timing,
+                replace,
+            } => self.create_character(template, timing, replace),
             Command::Undo => {
                 self.tweaks = None;
-                if let Some(state) = self.active_character_mut() {
-                    state.document.undo();
+                if let Some(character) = self.active_character() {
+                    self.change_document(character, Document::undo);
                 }
             }
             Command::Redo => {
                 self.tweaks = None;
-                if let Some(state) = self.active_character_mut() {
-                    state.document.redo();
+                if let Some(character) = self.active_character() {
+                    self.change_document(character, Document::redo);
                 }
             }
             Command::Saved { character, path } => {
@@ -598,11 +655,6 @@ impl Session {
         (index < self.characters.len()).then_some(index)
     }
 
-    fn active_character_mut(&mut self) -> Option<&mut CharacterState> {
-        let index = self.active_character()?;
-        self.characters.get_mut(index)
-    }
-
     /// Whether any character has edits not saved.
     pub fn has_unsaved_edits(&self) -> bool {
         self.characters
@@ -617,6 +669,16 @@ impl Session {
     }
 
     fn add_characters(&mut self, replace: bool, characters: Vec<NewCharacter>) {
+        let file_up = self.file_up;
+        let states = characters
+            .into_iter()
+            .map(|new| CharacterState::new(new, file_up))
+            .collect();
+        self.add_states(replace, states);
+    }
+
+    /// Puts `states` on stage, replacing the characters there (`replace`) or beside them.
+    fn add_states(&mut self, replace: bool, states: Vec<CharacterState>) {
         if replace {
             self.end_key_drag();
             self.characters.clear();
@@ -625,8 +687,7 @@ impl Session {
             self.tweaks = None;
         }
         let was_empty = self.characters.is_empty();
-        for new in characters {
-            let mut state = CharacterState::new(new, self.file_up);
+        for mut state in states {
             state.color = character_color(self.colors_used);
             self.colors_used += 1;
             self.characters.push(state);

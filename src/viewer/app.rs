@@ -225,6 +225,24 @@ impl App {
                     self.loading = Some(LoadJob::start(paths, replace));
                 }
             }
+            Action::Create {
+                template,
+                timing,
+                replace,
+                discard_edits,
+            } => {
+                if replace && !discard_edits && self.session.has_unsaved_edits() {
+                    self.interface.question =
+                        Some(Question::CreateOverUnsavedEdits { template, timing });
+                    return;
+                }
+                self.session
+                    .apply(crate::session::Command::CreateCharacter {
+                        template,
+                        timing,
+                        replace,
+                    });
+            }
             Action::CancelLoading => {
                 if let Some(job) = self.loading.take() {
                     job.cancel();

@@ -5,7 +5,8 @@
 use egui::{RichText, Ui};
 
 use crate::motion::{Channel, EditCommand, Falloff, Interpolation, JointId};
-use crate::session::{Command, Session};
+use crate::session::{Command, HandleMode, Session};
+use crate::viewer::skeleton_panel;
 
 /// Draws the panel for `session`'s active character.
 pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
@@ -55,16 +56,19 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
         {
             commands.push(Command::SetMirror(mirror));
         }
-        let mut handle = session.rotation_handle_shown;
-        if ui
-            .checkbox(&mut handle, "Rotation handle")
+        ui.separator();
+        ui.label("Handle");
+        let mut mode = session.handle_mode;
+        ui.selectable_value(&mut mode, HandleMode::Rotate, "Rotate")
             .on_hover_text(
-                "Rings on the selected joint: drag the outer ring to turn it about the view, \
-                 a coloured ring to turn one channel",
-            )
-            .changed()
-        {
-            commands.push(Command::SetRotationHandle(handle));
+                "Rings on the selected joint: the outer ring turns it about the view, a \
+                 coloured ring turns one channel",
+            );
+        ui.selectable_value(&mut mode, HandleMode::Offset, "Offset")
+            .on_hover_text("Arrows on the selected joint that move its offset along an axis");
+        ui.selectable_value(&mut mode, HandleMode::Off, "Off");
+        if mode != session.handle_mode {
+            commands.push(Command::SetHandleMode(mode));
         }
     });
     falloff(ui, session, character, commands);
@@ -80,9 +84,12 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
                 joint_tree(ui, session, character, root, selected, commands);
             }
         });
+    skeleton_panel::clip_row(ui, session, character, commands);
     ui.separator();
     if let Some(joint) = selected {
-        inspector(ui, session, character, joint, commands);
+        egui::ScrollArea::vertical()
+            .id_salt("inspector")
+            .show(ui, |ui| inspector(ui, session, character, joint, commands));
     } else {
         ui.weak("Select a joint in the tree to edit its channels.");
     }
@@ -148,19 +155,30 @@ fn joint_tree(
         RichText::new(name)
     };
     let is_selected = selected == Some(joint);
-    if children.is_empty() {
-        if ui.selectable_label(is_selected, label).clicked() {
+    let mut joint_label = |ui: &mut Ui| {
+        let response = ui.selectable_label(is_selected, label.clone());
+        if response.clicked() {
             commands.push(Command::SelectJoint(Some((character, joint))));
         }
+        response.context_menu(|ui| {
+            skeleton_panel::joint_commands(
+                ui,
+                skeleton_panel::JointTarget {
+                    session,
+                    character,
+                    joint,
+                },
+                commands,
+            );
+        });
+    };
+    if children.is_empty() {
+        joint_label(ui);
         return;
     }
     let id = ui.make_persistent_id(("joint", character, joint.0));
     egui::collapsing_header::CollapsingState::load_with_default_open(ui.ctx(), id, true)
-        .show_header(ui, |ui| {
-            if ui.selectable_label(is_selected, label).clicked() {
-                commands.push(Command::SelectJoint(Some((character, joint))));
-            }
-        })
+        .show_header(ui, joint_label)
         .body(|ui| {
             for child in children {
                 joint_tree(ui, session, character, child, selected, commands);
@@ -189,11 +207,12 @@ fn inspector(
         .and_then(|parent| document.joint_name(parent))
         .unwrap_or("none (a root)");
     ui.label(format!("Parent: {parent}"));
-    let offset = description.offset;
-    ui.label(format!(
-        "Offset: {:.3} {:.3} {:.3}",
-        offset.x, offset.y, offset.z
-    ));
+    let target = skeleton_panel::JointTarget {
+        session,
+        character,
+        joint,
+    };
+    skeleton_panel::offset_row(ui, target, commands);
     let rename_id = ui.make_persistent_id(("rename", character, joint.0));
     let mut new_name = ui
         .data_mut(|data| data.get_temp::<String>(rename_id))
@@ -291,6 +310,7 @@ fn inspector(
             commands.push(Command::DiscardTweaks);
         }
     });
+    skeleton_panel::section(ui, target, commands);
 }
 
 fn interpolation_name(interpolation: Interpolation) -> &'static str {

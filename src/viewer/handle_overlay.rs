@@ -1,11 +1,114 @@
-//! The rotation handle drawn over the 3D view: its rings painted with egui, and a drag on a
-//! ring turned into tweaks of the selected joint's rotation channels (one undo step per drag).
+//! The handles drawn over the 3D view: the rotation handle's rings and the offset handle's
+//! arrows, painted with egui; a drag on a ring becomes tweaks of the selected joint's rotation
+//! channels, a drag on an arrow moves its offset (one undo step per drag).
 
-use egui::{Color32, Painter, Rect, Stroke, pos2};
+use egui::{Color32, Painter, Rect, Stroke, Ui, pos2};
 use glam::Vec2;
 
-use crate::scene::handle::{Ring, RotationHandle};
-use crate::session::Command;
+use crate::motion::{EditCommand, JointId};
+use crate::scene::handle::{OffsetHandle, Ring, RotationHandle};
+use crate::session::{Command, Session};
+
+/// The colour of axis `axis`: x red, y green, z blue.
+fn axis_color(axis: usize) -> Color32 {
+    match axis {
+        0 => Color32::from_rgb(235, 75, 75),
+        1 => Color32::from_rgb(95, 205, 95),
+        _ => Color32::from_rgb(85, 140, 245),
+    }
+}
+
+/// The colour of a hovered or dragged ring or arrow.
+const LIT_COLOR: Color32 = Color32::from_rgb(255, 205, 60);
+
+/// A drag on an arrow of the offset handle.
+#[derive(Clone, Debug)]
+pub struct OffsetDrag {
+    /// The handle as it was when the drag began.
+    handle: OffsetHandle,
+    character: usize,
+    joint: JointId,
+    axis: usize,
+    start_px: Vec2,
+}
+
+impl OffsetDrag {
+    /// Starts a drag at `start_px` if it is on one of `handle`'s arrows; the commands open an
+    /// undo group.
+    pub fn start(
+        handle: &OffsetHandle,
+        (character, joint): (usize, JointId),
+        start_px: Vec2,
+        commands: &mut Vec<Command>,
+    ) -> Option<OffsetDrag> {
+        let axis = handle.axis_at(start_px)?;
+        commands.push(Command::BeginEditGroup(character));
+        Some(OffsetDrag {
+            handle: handle.clone(),
+            character,
+            joint,
+            axis,
+            start_px,
+        })
+    }
+
+    /// The arrow being dragged.
+    pub fn axis(&self) -> usize {
+        self.axis
+    }
+
+    /// Moves the offset for the pointer now at `pointer_px`.
+    pub fn drag_to(&self, pointer_px: Vec2, commands: &mut Vec<Command>) {
+        let offset = self
+            .handle
+            .dragged_offset(self.axis, self.start_px, pointer_px);
+        if offset.is_finite() {
+            commands.push(Command::Edit {
+                character: self.character,
+                command: EditCommand::SetOffset {
+                    joint: self.joint,
+                    offset,
+                },
+            });
+        }
+    }
+
+    /// Ends the drag: the undo group closes.
+    pub fn finish(self, commands: &mut Vec<Command>) {
+        commands.push(Command::EndEditGroup(self.character));
+    }
+}
+
+/// Paints the offset handle's arrows in the view `rect`, arrow `lit` bright.
+pub fn paint_offset(painter: &Painter, rect: Rect, handle: &OffsetHandle, lit: Option<usize>) {
+    let to_screen = |point: Vec2| pos2(rect.left() + point.x, rect.top() + point.y);
+    for (axis, from, to) in handle.arrows() {
+        let color = if lit == Some(axis) {
+            LIT_COLOR
+        } else {
+            axis_color(axis)
+        };
+        let width = if lit == Some(axis) { 3.5 } else { 2.5 };
+        painter.line_segment([to_screen(from), to_screen(to)], Stroke::new(width, color));
+        let direction = (to - from).normalize_or_zero();
+        if direction != Vec2::ZERO {
+            let side = direction.perp() * 5.0;
+            let base = to - direction * 12.0;
+            painter.add(egui::Shape::convex_polygon(
+                vec![
+                    to_screen(to),
+                    to_screen(base + side),
+                    to_screen(base - side),
+                ],
+                color,
+                Stroke::NONE,
+            ));
+        }
+    }
+    if let Some((_, from, _)) = handle.arrows().first() {
+        painter.circle_filled(to_screen(*from), 3.0, LIT_COLOR);
+    }
+}
 
 /// A drag on one ring, from where it started.
 #[derive(Clone, Debug)]
@@ -89,15 +192,13 @@ impl HandleDrag {
 /// z blue), the hovered or dragged one yellow.
 fn ring_color(handle: &RotationHandle, ring: Ring, lit: bool) -> Color32 {
     if lit {
-        return Color32::from_rgb(255, 205, 60);
+        return LIT_COLOR;
     }
     match ring {
         Ring::View => Color32::from_rgb(225, 225, 225),
-        Ring::Channel(index) => match handle.channels.get(index).map(|channel| channel.axis) {
-            Some(0) => Color32::from_rgb(235, 75, 75),
-            Some(1) => Color32::from_rgb(95, 205, 95),
-            _ => Color32::from_rgb(85, 140, 245),
-        },
+        Ring::Channel(index) => {
+            axis_color(handle.channels.get(index).map_or(2, |channel| channel.axis))
+        }
     }
 }
 
@@ -128,6 +229,103 @@ pub fn paint(painter: &Painter, rect: Rect, handle: &RotationHandle, lit: Option
         }
     }
     if let Some(centre) = handle.centre_px() {
-        painter.circle_filled(to_screen(centre), 2.5, Color32::from_rgb(255, 205, 60));
+        painter.circle_filled(to_screen(centre), 2.5, LIT_COLOR);
     }
+}
+
+/// A drag on one of the handles.
+#[derive(Clone, Debug)]
+pub enum ActiveDrag {
+    /// On a ring of the rotation handle.
+    Rotation(HandleDrag),
+    /// On an arrow of the offset handle.
+    Offset(OffsetDrag),
+}
+
+impl ActiveDrag {
+    fn drag_to(&mut self, pointer_px: Vec2, commands: &mut Vec<Command>) {
+        match self {
+            ActiveDrag::Rotation(drag) => drag.drag_to(pointer_px, commands),
+            ActiveDrag::Offset(drag) => drag.drag_to(pointer_px, commands),
+        }
+    }
+
+    fn finish(self, commands: &mut Vec<Command>) {
+        match self {
+            ActiveDrag::Rotation(drag) => drag.finish(commands),
+            ActiveDrag::Offset(drag) => drag.finish(commands),
+        }
+    }
+}
+
+/// Draws the selected joint's handle in the view `rect` (whose `response` is the view's) and
+/// turns drags on it into commands, keeping the drag in `active`. Returns whether the pointer
+/// is on the handle or dragging it, so that the view neither picks nor orbits then.
+pub fn interact(
+    ui: &Ui,
+    rect: Rect,
+    response: &egui::Response,
+    session: &Session,
+    active: &mut Option<ActiveDrag>,
+    commands: &mut Vec<Command>,
+) -> bool {
+    let in_view = |pointer: egui::Pos2| Vec2::new(pointer.x - rect.left(), pointer.y - rect.top());
+    let size = Vec2::new(rect.width(), rect.height());
+    let rotation = session.rotation_handle(size);
+    let offset = session.offset_handle(size);
+    if response.drag_started_by(egui::PointerButton::Primary)
+        && let Some(selected) = session.draw.selected
+        && let Some(origin) = ui.input(|input| input.pointer.press_origin())
+    {
+        let start = in_view(origin);
+        *active = match (&rotation, &offset) {
+            (Some(handle), _) => {
+                HandleDrag::start(handle, selected.0, start, commands).map(ActiveDrag::Rotation)
+            }
+            (_, Some(handle)) => {
+                OffsetDrag::start(handle, selected, start, commands).map(ActiveDrag::Offset)
+            }
+            _ => None,
+        };
+    }
+    let hovered = response.hover_pos().map(in_view);
+    let mut lit_ring = rotation
+        .as_ref()
+        .zip(hovered)
+        .and_then(|(handle, pointer)| handle.ring_at(pointer));
+    let mut lit_axis = offset
+        .as_ref()
+        .zip(hovered)
+        .and_then(|(handle, pointer)| handle.axis_at(pointer));
+    let dragging = active.is_some();
+    if let Some(drag) = active {
+        match drag {
+            ActiveDrag::Rotation(drag) => lit_ring = Some(drag.ring()),
+            ActiveDrag::Offset(drag) => lit_axis = Some(drag.axis()),
+        }
+        // Only while the button is down: the frame that releases it may already hold the
+        // pointer's next position.
+        if response.dragged()
+            && let Some(pointer) = response.interact_pointer_pos()
+        {
+            drag.drag_to(in_view(pointer), commands);
+        }
+        if !response.dragged()
+            && let Some(drag) = active.take()
+        {
+            drag.finish(commands);
+        }
+    }
+    let painter = ui.painter_at(rect);
+    if let Some(handle) = &rotation {
+        paint(&painter, rect, handle, lit_ring);
+    }
+    if let Some(handle) = &offset {
+        paint_offset(&painter, rect, handle, lit_axis);
+    }
+    let on_handle = lit_ring.is_some() || lit_axis.is_some();
+    if on_handle {
+        ui.ctx().set_cursor_icon(egui::CursorIcon::Grab);
+    }
+    on_handle || dragging
 }

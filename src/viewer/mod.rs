@@ -9,6 +9,7 @@ pub mod input;
 pub mod loading;
 pub mod panels;
 pub mod settings;
+pub mod skeleton_panel;
 pub mod timeline;
 
 use std::path::PathBuf;

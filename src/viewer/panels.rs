@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use egui::{Align, Layout, RichText, Sense, Ui};
 use egui_file_dialog::FileDialog;
 
-use crate::motion::JointId;
+use crate::motion::{JointId, Template, Timing};
 use crate::scene::{FigureStyle, UpAxis};
 use crate::session::{Command, Session};
 use crate::viewer::input::{self, CameraKey, HeldKeys};
@@ -23,6 +23,17 @@ pub enum Action {
         /// Open rather than Add.
         replace: bool,
         /// The user agreed to lose unsaved edits (asked when opening over them).
+        discard_edits: bool,
+    },
+    /// Put a new character from a template on stage.
+    Create {
+        /// The skeleton to start from.
+        template: Template,
+        /// Its frames and Frame Time.
+        timing: Timing,
+        /// Replace the characters on stage rather than add beside them.
+        replace: bool,
+        /// The user agreed to lose unsaved edits (asked when replacing them).
         discard_edits: bool,
     },
     /// Stop the loading job.
@@ -45,6 +56,13 @@ pub enum Question {
     CloseWithUnsavedEdits,
     /// Files are being opened over unsaved edits.
     OpenOverUnsavedEdits(Vec<PathBuf>),
+    /// A new character is replacing unsaved edits.
+    CreateOverUnsavedEdits {
+        /// The skeleton to start from.
+        template: Template,
+        /// Its frames and Frame Time.
+        timing: Timing,
+    },
     /// A save would replace the file the character was read from.
     SaveOverSource {
         /// Character index.
@@ -52,6 +70,25 @@ pub enum Question {
         /// The source file.
         path: PathBuf,
     },
+}
+
+/// What the New character window has chosen so far.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct NewCharacterForm {
+    template: Template,
+    frame_count: usize,
+    frames_per_second: f64,
+}
+
+impl Default for NewCharacterForm {
+    fn default() -> NewCharacterForm {
+        let timing = Timing::default();
+        NewCharacterForm {
+            template: Template::Humanoid,
+            frame_count: timing.frame_count,
+            frames_per_second: 1.0 / timing.frame_time_secs,
+        }
+    }
 }
 
 /// Figures about the running program that the status line and windows show.
@@ -93,8 +130,10 @@ pub struct Interface {
     pub characters_panel_width: f32,
     /// Arrow keys held now.
     pub held_keys: HeldKeys,
+    /// The New character window's choices, while it is open.
+    new_character: Option<NewCharacterForm>,
     /// A drag on the rotation handle going on.
-    handle_drag: Option<handle_overlay::HandleDrag>,
+    handle_drag: Option<handle_overlay::ActiveDrag>,
 }
 
 /// The controls, for the help window (and the README's table).
@@ -159,6 +198,7 @@ impl Interface {
             show_characters_panel,
             held_keys: HeldKeys::default(),
             handle_drag: None,
+            new_character: None,
         }
     }
 
@@ -192,6 +232,7 @@ impl Interface {
             .show(ui, |ui| self.viewport(ui, session, commands))
             .inner;
         self.windows(ui, session, info, actions);
+        self.new_character_window(ui, actions);
         self.question_window(ui, session, actions);
         self.dropped_files(ui, actions);
         viewport
@@ -230,6 +271,82 @@ impl Interface {
         }
     }
 
+    /// The New character window: a template, the frame count and rate, and whether the new
+    /// character replaces the scene or joins it.
+    fn new_character_window(&mut self, ui: &mut Ui, actions: &mut Vec<Action>) {
+        let Some(mut form) = self.new_character else {
+            return;
+        };
+        let mut open = true;
+        let mut chosen = None;
+        egui::Window::new("New character")
+            .collapsible(false)
+            .resizable(false)
+            .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
+            .open(&mut open)
+            .show(ui.ctx(), |ui| {
+                egui::Grid::new("new character")
+                    .num_columns(2)
+                    .show(ui, |ui| {
+                        ui.label("Start from");
+                        ui.horizontal(|ui| {
+                            for template in Template::ALL {
+                                let text = match template {
+                                    Template::Root => "a root joint",
+                                    Template::Humanoid => "a humanoid",
+                                    Template::Chain => "a chain",
+                                };
+                                ui.selectable_value(&mut form.template, template, text);
+                            }
+                        });
+                        ui.end_row();
+                        ui.label("Frames");
+                        ui.add(egui::DragValue::new(&mut form.frame_count).range(1..=1_000_000));
+                        ui.end_row();
+                        ui.label("Frame rate");
+                        ui.add(
+                            egui::DragValue::new(&mut form.frames_per_second)
+                                .range(0.1..=10_000.0)
+                                .max_decimals(3)
+                                .suffix(" fps"),
+                        );
+                        ui.end_row();
+                    });
+                ui.weak(format!(
+                    "{:.2} s, keys held until the next key (falloff: Hold)",
+                    form.frame_count as f64 / form.frames_per_second
+                ));
+                ui.horizontal(|ui| {
+                    if ui
+                        .button("Create")
+                        .on_hover_text("Replace the scene with the new character")
+                        .clicked()
+                    {
+                        chosen = Some(true);
+                    }
+                    if ui
+                        .button("Add beside")
+                        .on_hover_text("Put the new character beside the ones on stage")
+                        .clicked()
+                    {
+                        chosen = Some(false);
+                    }
+                });
+            });
+        self.new_character = (open && chosen.is_none()).then_some(form);
+        if let Some(replace) = chosen {
+            actions.push(Action::Create {
+                template: form.template,
+                timing: Timing {
+                    frame_count: form.frame_count.max(1),
+                    frame_time_secs: 1.0 / form.frames_per_second.max(0.1),
+                },
+                replace,
+                discard_edits: false,
+            });
+        }
+    }
+
     fn question_window(&mut self, ui: &mut Ui, session: &Session, actions: &mut Vec<Action>) {
         let Some(question) = self.question.clone() else {
             return;
@@ -247,7 +364,9 @@ impl Interface {
             .resizable(false)
             .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
             .show(&ctx, |ui| match &question {
-                Question::CloseWithUnsavedEdits | Question::OpenOverUnsavedEdits(_) => {
+                Question::CloseWithUnsavedEdits
+                | Question::OpenOverUnsavedEdits(_)
+                | Question::CreateOverUnsavedEdits { .. } => {
                     ui.label(format!("Unsaved edits in {}.", unsaved.join(", ")));
                     let unnamed = session
                         .characters
@@ -307,6 +426,12 @@ impl Interface {
     /// What to do once unsaved edits are saved or given up.
     fn go_on(&self, question: &Question) -> Action {
         match question {
+            Question::CreateOverUnsavedEdits { template, timing } => Action::Create {
+                template: *template,
+                timing: *timing,
+                replace: true,
+                discard_edits: true,
+            },
             Question::OpenOverUnsavedEdits(paths) => Action::Load {
                 paths: paths.clone(),
                 replace: true,
@@ -448,6 +573,13 @@ impl Interface {
                 {
                     self.dialog_purpose = DialogPurpose::Add;
                     self.dialog.pick_file();
+                }
+                if ui
+                    .button("New…")
+                    .on_hover_text("Build a new character from a template")
+                    .clicked()
+                {
+                    self.new_character = Some(NewCharacterForm::default());
                 }
                 ui.menu_button("Recent", |ui| {
                     if recent_files.is_empty() {
@@ -759,51 +891,19 @@ impl Interface {
     ) -> egui::Rect {
         let rect = ui.max_rect();
         let response = ui.allocate_rect(rect, Sense::click_and_drag());
-        let in_view =
-            |pointer: egui::Pos2| glam::Vec2::new(pointer.x - rect.left(), pointer.y - rect.top());
-        let handle = session.rotation_handle(glam::Vec2::new(rect.width(), rect.height()));
-        let ring_under = |pointer: Option<egui::Pos2>| {
-            handle
-                .as_ref()
-                .zip(pointer)
-                .and_then(|(handle, pointer)| handle.ring_at(in_view(pointer)))
-        };
-        // A drag that starts on a ring of the rotation handle turns the joint.
-        if response.drag_started_by(egui::PointerButton::Primary)
-            && let Some(handle) = &handle
-            && let Some((character, _)) = session.draw.selected
-            && let Some(origin) = ui.input(|input| input.pointer.press_origin())
-        {
-            self.handle_drag =
-                handle_overlay::HandleDrag::start(handle, character, in_view(origin), commands);
-        }
-        let mut lit_ring = ring_under(response.hover_pos());
-        if let Some(drag) = &mut self.handle_drag {
-            lit_ring = Some(drag.ring());
-            // Only while the button is down: the frame that releases it may already hold the
-            // pointer's next position.
-            if response.dragged()
-                && let Some(pointer) = response.interact_pointer_pos()
-            {
-                drag.drag_to(in_view(pointer), commands);
-            }
-            if !response.dragged() {
-                if let Some(drag) = self.handle_drag.take() {
-                    drag.finish(commands);
-                }
-            }
-        }
-        if let Some(handle) = &handle {
-            handle_overlay::paint(&ui.painter_at(rect), rect, handle, lit_ring);
-            if lit_ring.is_some() {
-                ui.ctx().set_cursor_icon(egui::CursorIcon::Grab);
-            }
-        }
-        // A click (not a drag, nor on the handle) picks the limb under it, or clears the
+        let on_handle = handle_overlay::interact(
+            ui,
+            rect,
+            &response,
+            session,
+            &mut self.handle_drag,
+            commands,
+        );
+        // A click (not a drag, nor on a handle) picks the limb under it, or clears the
         // selection.
         if response.clicked_by(egui::PointerButton::Primary)
+            && !on_handle
             && let Some(pointer) = response.interact_pointer_pos()
-            && ring_under(Some(pointer)).is_none()
             && rect.width() > 0.0
             && rect.height() > 0.0
         {
