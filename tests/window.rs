@@ -563,6 +563,7 @@ fn a_new_character_gets_a_joint_from_the_tree_and_is_saved() {
     viewer.key("ctrl+y");
     wait_for_name(&viewer, "bvh-studio — new humanoid •");
     let added = viewer.settled_screenshot(SETTLE);
+    viewer.keep(&added, "creator");
 
     let folder = tempfile::tempdir().expect("temp");
     let saved = folder.path().join("built.bvh");
