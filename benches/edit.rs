@@ -1,12 +1,14 @@
 //! The editor's costs: evaluating one frame of an edited 10 000-frame document with a
-//! hundred keys (what scrubbing does each frame), and saving an edited 50 MB file (baking
-//! the keys into the frames and writing through the faithful writer to disk).
+//! hundred keys (what scrubbing does each frame), saving an edited 50 MB file (baking the keys
+//! into the frames and writing through the faithful writer to disk), and adding a joint to
+//! that file's skeleton (its motion and keys carried over to the new layout) and undoing it.
 
 mod common;
 
 use bvh_studio::bvh::{FrameOrigin, read_bvh, save_atomically, write_bvh};
 use bvh_studio::motion::{
-    Document, EditCommand, ForwardKinematics, Interpolation, Pose, PositionChannels,
+    ChannelLayout, Document, EditCommand, ForwardKinematics, Interpolation, Pose,
+    PositionChannels,
 };
 use criterion::{Criterion, criterion_group, criterion_main};
 
@@ -62,6 +64,28 @@ fn editing(c: &mut Criterion) {
             b.iter(|| {
                 let text = write_bvh(&big.baked_clip(), Some(&loaded.source), FrameOrigin::Same);
                 save_atomically(&path, &text).expect("saved");
+            })
+        },
+    );
+    let parent = big
+        .skeleton()
+        .ids()
+        .skip(1)
+        .find(|&joint| !big.skeleton().joint(joint).is_end_site)
+        .expect("a joint under the root");
+    let frames = big.frame_count();
+    group.bench_function(
+        format!("add a joint to the edited 50 MB file ({frames} frames) and undo it"),
+        |b| {
+            b.iter(|| {
+                big.apply(EditCommand::AddJoint {
+                    parent,
+                    name: "Added".into(),
+                    offset: glam::Vec3::new(0.0, 5.0, 0.0),
+                    channels: ChannelLayout::JOINT,
+                })
+                .expect("a joint added");
+                big.undo();
             })
         },
     );

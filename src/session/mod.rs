@@ -583,12 +583,16 @@ impl Session {
             } => self.create_character(template, timing, replace),
             Command::Undo => {
                 self.tweaks = None;
+                // Undo closes any open group, a key drag's included.
+                self.key_drag = None;
                 if let Some(character) = self.active_character() {
                     self.change_document(character, Document::undo);
                 }
             }
             Command::Redo => {
                 self.tweaks = None;
+                // Undo closes any open group, a key drag's included.
+                self.key_drag = None;
                 if let Some(character) = self.active_character() {
                     self.change_document(character, Document::redo);
                 }
