@@ -7,8 +7,7 @@ mod common;
 
 use bvh_studio::bvh::{FrameOrigin, read_bvh, save_atomically, write_bvh};
 use bvh_studio::motion::{
-    ChannelLayout, Document, EditCommand, ForwardKinematics, Interpolation, Pose,
-    PositionChannels,
+    ChannelLayout, Document, EditCommand, ForwardKinematics, Interpolation, Pose, PositionChannels,
 };
 use criterion::{Criterion, criterion_group, criterion_main};
 
