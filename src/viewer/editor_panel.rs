@@ -61,12 +61,13 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
         let mut mode = session.handle_mode;
         ui.selectable_value(&mut mode, HandleMode::Rotate, "Rotate")
             .on_hover_text(
-                "Rings on the selected joint: the outer ring turns it about the view, a \
+                "R: rings on the selected joint; the outer ring turns it about the view, a \
                  coloured ring turns one channel",
             );
         ui.selectable_value(&mut mode, HandleMode::Offset, "Offset")
-            .on_hover_text("Arrows on the selected joint that move its offset along an axis");
-        ui.selectable_value(&mut mode, HandleMode::Off, "Off");
+            .on_hover_text("G: arrows on the selected joint that move its offset along an axis");
+        ui.selectable_value(&mut mode, HandleMode::Off, "Off")
+            .on_hover_text("H: no handle");
         if mode != session.handle_mode {
             commands.push(Command::SetHandleMode(mode));
         }

@@ -2,7 +2,7 @@
 //! of the frame rate (a short tap still moves a visible step), the other shortcuts drive
 //! playback and the view, and drags and the wheel orbit, pan and zoom.
 
-use crate::session::Command;
+use crate::session::{Command, HandleMode};
 
 /// Degrees the camera turns per second while Left or Right is held.
 pub const ORBIT_DEGREES_PER_SEC: f32 = 90.0;
@@ -138,7 +138,7 @@ impl HeldKeys {
     }
 }
 
-/// The command of a playback or view shortcut (not the arrows).
+/// The command of a playback, view or handle shortcut (not the arrows).
 pub fn shortcut(key: egui::Key, speed: f64) -> Option<Command> {
     match key {
         egui::Key::Space => Some(Command::TogglePlaying),
@@ -149,6 +149,9 @@ pub fn shortcut(key: egui::Key, speed: f64) -> Option<Command> {
         egui::Key::F => Some(Command::FrameAll),
         egui::Key::OpenBracket => Some(Command::SetSpeed(slower(speed))),
         egui::Key::CloseBracket => Some(Command::SetSpeed(faster(speed))),
+        egui::Key::R => Some(Command::SetHandleMode(HandleMode::Rotate)),
+        egui::Key::G => Some(Command::SetHandleMode(HandleMode::Offset)),
+        egui::Key::H => Some(Command::SetHandleMode(HandleMode::Off)),
         _ => None,
     }
 }
@@ -332,6 +335,18 @@ mod tests {
         assert_eq!(
             shortcut(egui::Key::OpenBracket, 1.0),
             Some(Command::SetSpeed(0.75))
+        );
+        assert_eq!(
+            shortcut(egui::Key::R, 1.0),
+            Some(Command::SetHandleMode(HandleMode::Rotate))
+        );
+        assert_eq!(
+            shortcut(egui::Key::G, 1.0),
+            Some(Command::SetHandleMode(HandleMode::Offset))
+        );
+        assert_eq!(
+            shortcut(egui::Key::H, 1.0),
+            Some(Command::SetHandleMode(HandleMode::Off))
         );
         assert_eq!(faster(4.0), 4.0);
         assert_eq!(slower(0.1), 0.1);

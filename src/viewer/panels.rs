@@ -137,7 +137,7 @@ pub struct Interface {
 }
 
 /// The controls, for the help window (and the README's table).
-pub const CONTROLS: [(&str, &str); 18] = [
+pub const CONTROLS: [(&str, &str); 19] = [
     ("Space", "play / pause"),
     ("Up / Down", "zoom in / out"),
     (
@@ -157,6 +157,7 @@ pub const CONTROLS: [(&str, &str); 18] = [
     ("Timeline", "click or drag to seek, also while playing"),
     ("Drag a key", "move it in time (right-click: delete)"),
     ("Drag a ring", "turn the selected joint"),
+    ("R / G / H", "rotation handle / offset handle / no handle"),
     ("Follow", "keep a joint as the centre of rotation"),
     ("Reset view", "back to the starting view"),
 ];
