@@ -66,6 +66,113 @@ fn key(channel: usize, frame: usize, value: f32, interpolation: Interpolation) -
     }
 }
 
+/// Checks `text` against the strict BVH grammar that other importers (Blender's, three.js's
+/// BVHLoader) expect, independently of this program's tolerant reader: exact keywords, one
+/// item per line, an OFFSET and (for joints) a CHANNELS line in every node, an End Site in
+/// every leaf, and exactly one value per channel on each of `Frames` motion lines. Returns
+/// the joint names (End Sites left out) in file order.
+fn assert_strict_bvh(text: &str) -> Vec<String> {
+    let mut lines = text.lines().map(str::trim);
+    assert_eq!(lines.next(), Some("HIERARCHY"));
+    let mut names = Vec::new();
+    let mut channel_total = 0;
+    // Each open node: whether it is an End Site, and whether it has a child.
+    let mut open: Vec<(bool, bool)> = Vec::new();
+    let mut expect_open_brace = false;
+    loop {
+        let line = lines.next().expect("the hierarchy ends with MOTION");
+        if expect_open_brace {
+            assert_eq!(line, "{", "a node's name is followed by a brace alone");
+            expect_open_brace = false;
+            // OFFSET comes first in every node, then CHANNELS in joints.
+            let offset: Vec<&str> = lines.next().expect("OFFSET").split_whitespace().collect();
+            assert_eq!(offset.len(), 4, "{offset:?}");
+            assert_eq!(offset[0], "OFFSET");
+            for number in &offset[1..] {
+                number.parse::<f64>().expect("an OFFSET number");
+            }
+            if !open.last().expect("a node").0 {
+                let channels: Vec<&str> =
+                    lines.next().expect("CHANNELS").split_whitespace().collect();
+                assert_eq!(channels[0], "CHANNELS", "{channels:?}");
+                let count: usize = channels[1].parse().expect("a channel count");
+                assert_eq!(channels.len(), count + 2, "{channels:?}");
+                for channel in &channels[2..] {
+                    assert!(
+                        [
+                            "Xposition",
+                            "Yposition",
+                            "Zposition",
+                            "Xrotation",
+                            "Yrotation",
+                            "Zrotation"
+                        ]
+                        .contains(channel),
+                        "{channel}"
+                    );
+                }
+                channel_total += count;
+            }
+            continue;
+        }
+        if line == "MOTION" {
+            assert!(open.is_empty(), "braces left open");
+            break;
+        }
+        if line == "}" {
+            let (is_end_site, has_child) = open.pop().expect("a node to close");
+            assert!(is_end_site || has_child, "a leaf joint without an End Site");
+            continue;
+        }
+        let (keyword, name) = line.split_once(' ').unwrap_or((line, ""));
+        match keyword {
+            "ROOT" => assert!(open.is_empty(), "ROOT inside a node"),
+            "JOINT" => assert!(!open.is_empty(), "JOINT outside a node"),
+            "End" => assert_eq!(name, "Site", "{line}"),
+            _ => panic!("unexpected hierarchy line {line:?}"),
+        }
+        if let Some(parent) = open.last_mut() {
+            assert!(!parent.0, "an End Site has no children");
+            parent.1 = true;
+        }
+        if keyword != "End" {
+            assert!(
+                !name.is_empty() && !name.contains(char::is_whitespace),
+                "{line}"
+            );
+            names.push(name.to_owned());
+        }
+        open.push((keyword == "End", false));
+        expect_open_brace = true;
+    }
+    let frames = lines.next().expect("Frames:");
+    let frame_count: usize = frames
+        .strip_prefix("Frames:")
+        .expect("Frames:")
+        .trim()
+        .parse()
+        .expect("a frame count");
+    let frame_time = lines.next().expect("Frame Time:");
+    let seconds: f64 = frame_time
+        .strip_prefix("Frame Time:")
+        .expect("Frame Time:")
+        .trim()
+        .parse()
+        .expect("a frame time");
+    assert!(seconds > 0.0);
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), frame_count, "one line per frame");
+    for row in rows {
+        let values: Vec<f64> = row
+            .split_whitespace()
+            .map(|number| number.parse().expect("a motion number"))
+            .collect();
+        assert_eq!(values.len(), channel_total, "{row}");
+        assert!(values.iter().all(|value| value.is_finite()));
+    }
+    names
+}
+
 #[test]
 fn a_three_joint_arm_built_by_commands_saves_and_reads_back_with_the_same_poses() {
     let mut document =
@@ -158,6 +265,10 @@ fn a_three_joint_arm_built_by_commands_saves_and_reads_back_with_the_same_poses(
     ] {
         assert!(text.contains(line), "{line} missing from\n{text}");
     }
+    assert_eq!(
+        assert_strict_bvh(&text),
+        ["Root", "UpperArm", "ForeArm", "Hand"]
+    );
     let reread = read_bvh(saved).expect("the saved file reads");
     assert!(reread.warnings.is_empty(), "{:?}", reread.warnings);
     assert_eq!(reread.clip.skeleton, *document.skeleton());
@@ -211,7 +322,10 @@ fn the_humanoid_template_round_trips_with_its_skeleton_and_rest_pose() {
         clip.skeleton,
         bvh_studio::motion::demo::demo_clip().skeleton
     );
-    let reread = read_bvh(write_bvh(&clip, None, FrameOrigin::New)).expect("reads");
+    let text = write_bvh(&clip, None, FrameOrigin::New);
+    let names = assert_strict_bvh(std::str::from_utf8(&text).expect("text"));
+    assert_eq!(names.len(), 21);
+    let reread = read_bvh(text).expect("reads");
     assert!(reread.warnings.is_empty(), "{:?}", reread.warnings);
     assert_eq!(reread.clip, clip);
     for position_channels in [PositionChannels::Replace, PositionChannels::Add] {
