@@ -64,3 +64,41 @@ pub enum ReadFileError {
         error: BvhError,
     },
 }
+
+/// Most characters of the file's text quoted in one message.
+const MAX_QUOTED_CHARACTERS: usize = 40;
+
+/// The file's `text` in backquotes for a message, cut to its first few characters (with `…`)
+/// so that a message about a megabyte-long token stays one short line.
+pub(crate) fn quoted_excerpt(text: &[u8]) -> String {
+    format!("`{}`", excerpt(text))
+}
+
+/// The first few characters of the file's `text`, with `…` when there are more.
+pub(crate) fn excerpt(text: &[u8]) -> String {
+    let lossy = String::from_utf8_lossy(&text[..text.len().min(4 * MAX_QUOTED_CHARACTERS)]);
+    let mut characters = lossy.chars();
+    let mut shown: String = characters.by_ref().take(MAX_QUOTED_CHARACTERS).collect();
+    if characters.next().is_some() || text.len() > 4 * MAX_QUOTED_CHARACTERS {
+        shown.push('…');
+    }
+    shown
+}
+
+#[cfg(test)]
+mod tests {
+    use super::quoted_excerpt;
+
+    #[test]
+    fn a_long_token_is_quoted_cut_to_forty_characters() {
+        assert_eq!(quoted_excerpt(b"nan"), "`nan`");
+        let long = "é".repeat(1000);
+        let quoted = quoted_excerpt(long.as_bytes());
+        assert_eq!(quoted, format!("`{}…`", "é".repeat(40)));
+        assert_eq!(quoted_excerpt(&[b'7'; 40]), format!("`{}`", "7".repeat(40)));
+        assert_eq!(
+            quoted_excerpt(&[b'7'; 41]),
+            format!("`{}…`", "7".repeat(40))
+        );
+    }
+}

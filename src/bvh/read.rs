@@ -12,7 +12,7 @@ use std::path::Path;
 use glam::Vec3;
 use rayon::prelude::*;
 
-use crate::bvh::error::{BvhError, Location, ReadFileError, Warning};
+use crate::bvh::error::{BvhError, Location, ReadFileError, Warning, excerpt, quoted_excerpt};
 use crate::bvh::number::{Scanned, is_inline_space, scan_number, word_end};
 use crate::bvh::source::{JointText, LineEnding, SourceText};
 use crate::motion::{Channel, Clip, Joint, JointId, Motion, Skeleton};
@@ -22,6 +22,10 @@ pub const DEFAULT_FRAME_TIME_SECS: f64 = 1.0 / 30.0;
 
 /// Most warnings kept for one file; the rest are counted in a last warning.
 const MAX_WARNINGS: usize = 100;
+
+/// Longest joint name read, in bytes (real names are a few dozen): a longer one is an error
+/// rather than a name too long to show.
+const MAX_NAME_BYTES: usize = 1024;
 
 /// Motion blocks smaller than this are parsed on one thread.
 const PARALLEL_MIN_BYTES: usize = 256 * 1024;
@@ -253,11 +257,7 @@ impl<'a> Cursor<'a> {
             return "the end of the file".to_owned();
         }
         let end = word_end(self.bytes, self.position, self.bytes.len()).max(self.position + 1);
-        let end = end.min(self.position + 40).min(self.bytes.len());
-        format!(
-            "`{}`",
-            String::from_utf8_lossy(&self.bytes[self.position..end])
-        )
+        quoted_excerpt(&self.bytes[self.position..end.min(self.bytes.len())])
     }
 
     /// A finite number, possibly after line breaks.
@@ -436,7 +436,7 @@ fn parse_header(bytes: &[u8], warnings: &mut Warnings) -> Result<Header, BvhErro
                 location,
                 format!(
                     "Frame Time is {}; using 1/30 s (30 frames per second)",
-                    String::from_utf8_lossy(&bytes[text.clone()]),
+                    excerpt(&bytes[text.clone()]),
                 ),
             );
         }
@@ -487,9 +487,10 @@ fn read_joint_name(
     cursor: &mut Cursor,
     joint_index: usize,
     warnings: &mut Warnings,
-) -> (String, Option<Range<usize>>) {
+) -> Result<(String, Option<Range<usize>>), BvhError> {
     cursor.skip_inline_space();
     let start = cursor.position;
+    let start_location = cursor.location();
     while !cursor.at_line_end() && cursor.peek() != Some(b'{') {
         cursor.position += 1;
     }
@@ -497,15 +498,25 @@ fn read_joint_name(
     while end > start && cursor.bytes[end - 1].is_ascii_whitespace() {
         end -= 1;
     }
+    if end - start > MAX_NAME_BYTES {
+        return Err(BvhError {
+            location: start_location,
+            message: format!(
+                "a joint name of {} bytes ({}); names are at most {MAX_NAME_BYTES} bytes",
+                end - start,
+                quoted_excerpt(&cursor.bytes[start..end]),
+            ),
+        });
+    }
     if end == start {
         let name = format!("Joint{joint_index}");
         warnings.push(
             cursor.location(),
             format!("a joint has no name; calling it {name}"),
         );
-        return (name, None);
+        return Ok((name, None));
     }
-    (cursor.text(&(start..end)), Some(start..end))
+    Ok((cursor.text(&(start..end)), Some(start..end)))
 }
 
 fn expect_open_brace(cursor: &mut Cursor, after: &str) -> Result<(), BvhError> {
@@ -543,7 +554,7 @@ fn parse_joint_tree(
      -> Result<(), BvhError> {
         let opened_at = cursor.location();
         let index = joints.len();
-        let (name, name_text) = read_joint_name(cursor, index, warnings);
+        let (name, name_text) = read_joint_name(cursor, index, warnings)?;
         if !names_seen.insert(name.clone()) {
             warnings.push(opened_at, format!("joint name `{name}` is used twice"));
         }
@@ -849,23 +860,27 @@ fn parse_rows_fast(
     bounds.push(bytes.len());
     bounds.dedup();
     let chunks: Vec<Range<usize>> = bounds.windows(2).map(|pair| pair[0]..pair[1]).collect();
-    let line_counts: Vec<usize> = chunks
+    // Rows each chunk can hold: one per line at most, and never more than its bytes can
+    // spell (a value takes at least one byte), so that blank lines under a wide header cannot
+    // size the array.
+    let row_capacities: Vec<usize> = chunks
         .par_iter()
         .map(|chunk| {
             let text = &bytes[chunk.clone()];
-            memchr::memchr_iter(b'\n', text).count()
-                + usize::from(text.last().is_some_and(|&b| b != b'\n'))
+            let lines = memchr::memchr_iter(b'\n', text).count()
+                + usize::from(text.last().is_some_and(|&b| b != b'\n'));
+            lines.min(text.len() / channel_count + 1)
         })
         .collect();
-    let capacity = line_counts
+    let capacity = row_capacities
         .iter()
         .sum::<usize>()
         .checked_mul(channel_count)?;
     let mut values = vec![0.0f32; capacity];
     let mut regions: Vec<&mut [f32]> = Vec::with_capacity(chunks.len());
     let mut rest: &mut [f32] = &mut values;
-    for &lines in &line_counts {
-        let (region, tail) = rest.split_at_mut(lines * channel_count);
+    for &rows in &row_capacities {
+        let (region, tail) = rest.split_at_mut(rows * channel_count);
         regions.push(region);
         rest = tail;
     }
@@ -878,7 +893,7 @@ fn parse_rows_fast(
     let mut written = 0;
     let mut region_start = 0;
     let mut end_of_last_row = start;
-    for (rows, &lines) in chunk_rows.into_iter().zip(&line_counts) {
+    for (rows, &row_capacity) in chunk_rows.into_iter().zip(&row_capacities) {
         let (frames, starts, last_row_end) = rows?;
         if frames > 0 {
             if region_start != written {
@@ -888,7 +903,7 @@ fn parse_rows_fast(
             end_of_last_row = last_row_end;
         }
         frame_starts.extend(starts);
-        region_start += lines * channel_count;
+        region_start += row_capacity * channel_count;
     }
     values.truncate(written);
     frame_starts.push(end_of_last_row);
@@ -1015,9 +1030,9 @@ fn parse_rows_tolerant(
                         return Err(BvhError {
                             location: location_of(line_start, line_number, position),
                             message: format!(
-                                "frame {} holds `{}`; motion values must be finite numbers",
+                                "frame {} holds {}; motion values must be finite numbers",
                                 frames_so_far + 1,
-                                String::from_utf8_lossy(&bytes[position..end])
+                                quoted_excerpt(&bytes[position..end])
                             ),
                         });
                     }
@@ -1029,9 +1044,9 @@ fn parse_rows_tolerant(
                         return Err(BvhError {
                             location: location_of(line_start, line_number, position),
                             message: format!(
-                                "expected a number in frame {}, found `{}`",
+                                "expected a number in frame {}, found {}",
                                 frames_so_far + 1,
-                                String::from_utf8_lossy(&bytes[position..end.min(position + 40)])
+                                quoted_excerpt(&bytes[position..end])
                             ),
                         });
                     }
