@@ -3,6 +3,7 @@
 //! run has validation on; a validation message or a non-zero exit fails the test.
 
 mod desktop;
+mod hostile_files;
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -704,5 +705,136 @@ fn clicking_a_limb_in_the_view_selects_its_joint() {
         changed_fraction(&panel, &empty, 8) < 0.001,
         "the selection stayed"
     );
+    assert_clean_exit(viewer);
+}
+
+/// Waits until the window's title is `loaded` or its messages gain an error (then dismissed
+/// with Escape); says which.
+fn wait_for_load_or_error(viewer: &Viewer<'_>, loaded: &str, errors_before: usize) -> bool {
+    let started = std::time::Instant::now();
+    while started.elapsed() < Duration::from_secs(120) {
+        if window_name(viewer) == loaded {
+            return true;
+        }
+        if viewer.stderr().matches(": error: ").count() > errors_before {
+            viewer.settled_screenshot(SETTLE);
+            viewer.key("Escape");
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    panic!(
+        "neither `{loaded}` nor an error after two minutes: `{}` {}",
+        window_name(viewer),
+        viewer.stderr()
+    );
+}
+
+#[test]
+fn hostile_files_on_the_command_line_open_or_show_an_error_and_the_window_draws_on() {
+    let display = Display::start(1280, 800);
+    let folder = tempfile::tempdir().expect("temp");
+    for file in [
+        hostile_files::deep_skeleton(200_000),
+        hostile_files::wide_header_over_near_empty_rows(10_000, 2_000_000),
+        hostile_files::long_number_token(20 << 20),
+    ] {
+        let path = file.write_into(folder.path()).display().to_string();
+        let (width, height) = EDITOR_WINDOW;
+        let mut viewer =
+            Viewer::start_with_config(&display, &[&path], editor_config(width, height));
+        let loaded = wait_for_load_or_error(&viewer, &format!("bvh-studio — {}.bvh", file.name), 0);
+        // The window still draws and answers: Right orbits the view.
+        let shown = viewer.settled_screenshot(SETTLE);
+        viewer.keep(&shown, &format!("hostile_{}", file.name));
+        // A file on stage orbits on Right (a frame of 200 000 joints takes a second in a
+        // debug build on lavapipe); an empty stage opens the file dialog.
+        if loaded {
+            viewer.key("Right");
+            viewer.wait_for_change(&shown, 0.01);
+        } else {
+            viewer.click(CHOOSE_FILE_BUTTON.0, CHOOSE_FILE_BUTTON.1, 1);
+            viewer.wait_for_change(&shown, 0.05);
+            viewer.key("Escape");
+        }
+        assert!(viewer.is_running(), "{}: the window went down", file.name);
+        let stderr = viewer.stderr();
+        assert!(!stderr.contains("panicked"), "{}: {stderr}", file.name);
+        if !loaded {
+            assert!(stderr.contains(&format!("{path}:")), "{stderr}");
+        }
+        assert_clean_exit(viewer);
+    }
+}
+
+#[test]
+fn hostile_files_added_beside_unsaved_edits_leave_the_edits_intact() {
+    let display = Display::start(1280, 800);
+    let (width, height) = EDITOR_WINDOW;
+    let (viewer, selected) = editing_left_thigh(&display);
+    viewer.drag(
+        (width - X_ROTATION_RESULT.0, X_ROTATION_RESULT.1),
+        (width - X_ROTATION_RESULT.0 + 80, X_ROTATION_RESULT.1),
+        1,
+    );
+    viewer.wait_for_change(&selected, 0.001);
+    viewer.click(400, height - 10, 1);
+    viewer.key("k");
+    wait_for_name(&viewer, "bvh-studio — demo •");
+
+    let folder = tempfile::tempdir().expect("temp");
+    let mut title_names = vec!["demo".to_owned()];
+    for file in [
+        hostile_files::long_joint_name(20 << 20),
+        hostile_files::deep_skeleton(200_000),
+        hostile_files::long_keyword_token(20 << 20),
+        hostile_files::wide_header_over_near_empty_rows(10_000, 2_000_000),
+    ] {
+        let path = file.write_into(folder.path()).display().to_string();
+        let errors_before = viewer.stderr().matches(": error: ").count();
+        choose_in_dialog(&viewer, ADD_FILE_BUTTON, &path);
+        let mut expected = title_names.clone();
+        expected.push(format!("{}.bvh", file.name));
+        let expected_title = format!("bvh-studio — {} •", expected.join(", "));
+        if wait_for_load_or_error(&viewer, &expected_title, errors_before) {
+            title_names = expected;
+        }
+        wait_for_name(
+            &viewer,
+            &format!("bvh-studio — {} •", title_names.join(", ")),
+        );
+    }
+    assert_eq!(
+        title_names.len(),
+        3,
+        "the deep and the wide file open, the others are errors: {title_names:?}"
+    );
+    // The demo's edits are still there: select its thigh again and save it.
+    let shown = viewer.settled_screenshot(SETTLE);
+    viewer.keep(&shown, "hostile_added");
+    let saved = folder.path().join("edited.bvh");
+    viewer.click(width - TREE_LEFT_UP_LEG.0, TREE_LEFT_UP_LEG.1, 1);
+    let reselected = viewer.settled_screenshot(SETTLE);
+    viewer.key("ctrl+shift+s");
+    let dialog = viewer.wait_for_change(&reselected, 0.05);
+    viewer.key("ctrl+a");
+    viewer.type_text(&saved.display().to_string());
+    viewer.wait_for_change(&dialog, 0.0005);
+    viewer.key("Return");
+    title_names[0] = "edited.bvh".to_owned();
+    wait_for_name(&viewer, &format!("bvh-studio — {}", title_names.join(", ")));
+    let reread = bvh_studio::bvh::read_file(&saved).expect("the saved file reads");
+    let demo = bvh_studio::motion::demo::demo_clip();
+    let skeleton = &reread.clip.skeleton;
+    let joint = skeleton.find("LeftUpLeg").expect("joint");
+    let channel = skeleton
+        .channel_index(joint, bvh_studio::motion::Channel::RotationX)
+        .expect("channel");
+    assert!(
+        (reread.clip.motion.frame(0)[channel] - demo.motion.frame(0)[channel]).abs() > 1.0,
+        "the key was lost"
+    );
+    assert_eq!(reread.clip.motion.frame(100), demo.motion.frame(100));
+    // Saved, nothing is left unsaved: the window closes without asking.
     assert_clean_exit(viewer);
 }

@@ -2,11 +2,11 @@
 //! inspector for the selected joint with its channels (captured value, edit, result), keys at
 //! the current frame, auto-key, undo and redo, and the document's falloff.
 
-use egui::{RichText, Ui};
+use egui::Ui;
 
 use crate::motion::{Channel, EditCommand, Falloff, Interpolation, JointId};
 use crate::session::{Command, HandleMode, Session};
-use crate::viewer::skeleton_panel;
+use crate::viewer::{joint_tree, skeleton_panel};
 
 /// Draws the panel for `session`'s active character.
 pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
@@ -77,14 +77,8 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
         ui.colored_label(ui.visuals().error_fg_color, error);
     }
     ui.separator();
-    egui::ScrollArea::vertical()
-        .id_salt("joint tree")
-        .max_height(ui.available_height() * 0.45)
-        .show(ui, |ui| {
-            for root in state.clip().skeleton.roots() {
-                joint_tree(ui, session, character, root, selected, commands);
-            }
-        });
+    let tree_height = ui.available_height() * 0.45;
+    joint_tree::joint_tree_ui(ui, session, character, selected, tree_height, commands);
     skeleton_panel::clip_row(ui, session, character, commands);
     ui.separator();
     if let Some(joint) = selected {
@@ -128,63 +122,6 @@ fn falloff(ui: &mut Ui, session: &Session, character: usize, commands: &mut Vec<
             });
         }
     });
-}
-
-fn joint_tree(
-    ui: &mut Ui,
-    session: &Session,
-    character: usize,
-    joint: JointId,
-    selected: Option<JointId>,
-    commands: &mut Vec<Command>,
-) {
-    let state = &session.characters[character];
-    let skeleton = &state.clip().skeleton;
-    let name = state
-        .document
-        .joint_name(joint)
-        .unwrap_or_default()
-        .to_owned();
-    let children: Vec<JointId> = skeleton
-        .ids()
-        .filter(|id| skeleton.joint(*id).parent == Some(joint) && !skeleton.joint(*id).is_end_site)
-        .collect();
-    let keyed = state.document.keys_of_joint(joint).next().is_some();
-    let label = if keyed {
-        RichText::new(format!("{name} (keyed)"))
-    } else {
-        RichText::new(name)
-    };
-    let is_selected = selected == Some(joint);
-    let mut joint_label = |ui: &mut Ui| {
-        let response = ui.selectable_label(is_selected, label.clone());
-        if response.clicked() {
-            commands.push(Command::SelectJoint(Some((character, joint))));
-        }
-        response.context_menu(|ui| {
-            skeleton_panel::joint_commands(
-                ui,
-                skeleton_panel::JointTarget {
-                    session,
-                    character,
-                    joint,
-                },
-                commands,
-            );
-        });
-    };
-    if children.is_empty() {
-        joint_label(ui);
-        return;
-    }
-    let id = ui.make_persistent_id(("joint", character, joint.0));
-    egui::collapsing_header::CollapsingState::load_with_default_open(ui.ctx(), id, true)
-        .show_header(ui, joint_label)
-        .body(|ui| {
-            for child in children {
-                joint_tree(ui, session, character, child, selected, commands);
-            }
-        });
 }
 
 fn inspector(

@@ -6,6 +6,7 @@ mod app;
 pub mod editor_panel;
 pub mod handle_overlay;
 pub mod input;
+pub mod joint_tree;
 pub mod loading;
 pub mod panels;
 pub mod settings;
