@@ -136,6 +136,9 @@ pub struct Interface {
     handle_drag: Option<handle_overlay::ActiveDrag>,
 }
 
+/// Height of the Follow list in points; longer lists scroll.
+const FOLLOW_LIST_HEIGHT: f32 = 360.0;
+
 /// The controls, for the help window (and the README's table).
 pub const CONTROLS: [(&str, &str); 19] = [
     ("Space", "play / pause"),
@@ -698,25 +701,43 @@ impl Interface {
             .selected_text(selected)
             .width(180.0)
             .show_ui(ui, |ui| {
-                for (index, state) in session.characters.iter().enumerate() {
-                    ui.label(RichText::new(&state.name).strong());
-                    for id in state.clip().skeleton.ids() {
-                        let joint = state.clip().skeleton.joint(id);
-                        if joint.is_end_site {
-                            continue;
+                // Character headings and their joints, as rows: only those in view are laid
+                // out, so a skeleton of 200 000 joints opens the list at once.
+                let rows: Vec<(usize, Option<JointId>)> = session
+                    .characters
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(index, state)| {
+                        let skeleton = &state.clip().skeleton;
+                        std::iter::once((index, None)).chain(
+                            skeleton
+                                .ids()
+                                .filter(|&id| !skeleton.joint(id).is_end_site)
+                                .map(move |id| (index, Some(id))),
+                        )
+                    })
+                    .collect();
+                let row_height = ui.spacing().interact_size.y;
+                egui::ScrollArea::vertical()
+                    .max_height(FOLLOW_LIST_HEIGHT)
+                    .show_rows(ui, row_height, rows.len(), |ui, visible| {
+                        for &(index, joint) in &rows[visible] {
+                            let state = &session.characters[index];
+                            let Some(id) = joint else {
+                                ui.label(RichText::new(&state.name).strong());
+                                continue;
+                            };
+                            let chosen =
+                                (index, id) == (character_index, session.camera.followed.1);
+                            let name = &state.clip().skeleton.joint(id).name;
+                            if ui.selectable_label(chosen, format!("  {name}")).clicked() {
+                                commands.push(Command::SetFollowJoint {
+                                    character: index,
+                                    joint: id,
+                                });
+                            }
                         }
-                        let chosen = (index, id) == (character_index, session.camera.followed.1);
-                        if ui
-                            .selectable_label(chosen, format!("  {}", joint.name))
-                            .clicked()
-                        {
-                            commands.push(Command::SetFollowJoint {
-                                character: index,
-                                joint: id,
-                            });
-                        }
-                    }
-                }
+                    });
             });
     }
 
@@ -1209,6 +1230,63 @@ mod tests {
         // No renderer takes the textures here.
         output.textures_delta.clear();
         (commands, actions, viewport)
+    }
+
+    /// A character whose skeleton is a chain `depth` joints deep, one frame.
+    fn chain_character(depth: usize) -> NewCharacter {
+        use crate::motion::{Channel, Clip, Joint, Motion, Skeleton};
+        let joints = (0..depth)
+            .map(|level| Joint {
+                name: format!("J{level}"),
+                parent: (level > 0).then(|| JointId(level as u32 - 1)),
+                offset: glam::Vec3::Y,
+                channels: vec![Channel::RotationZ],
+                is_end_site: false,
+            })
+            .collect();
+        let skeleton = Skeleton::new(joints).expect("a valid chain");
+        let motion = Motion::new(0.1, depth, vec![0.0; depth]).expect("one frame");
+        NewCharacter {
+            name: "chain".to_owned(),
+            path: None,
+            clip: Clip::new(skeleton, motion).expect("a clip"),
+            source: None,
+            warnings: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn a_skeleton_fifty_thousand_deep_draws_a_few_rows_of_its_tree() {
+        let session = Session::new(vec![chain_character(50_000)], 1.5);
+        let context = egui::Context::default();
+        let mut interface = Interface::new(None, true, 230.0);
+        for _ in 0..3 {
+            let input = egui::RawInput {
+                screen_rect: Some(egui::Rect::from_min_size(
+                    egui::Pos2::ZERO,
+                    egui::vec2(1200.0, 800.0),
+                )),
+                ..Default::default()
+            };
+            let mut output = context.run_ui(input, |ui| {
+                interface.show(
+                    ui,
+                    &session,
+                    &FrameInfo::default(),
+                    &[],
+                    &mut Vec::new(),
+                    &mut Vec::new(),
+                );
+            });
+            output.textures_delta.clear();
+            // The whole interface is a few hundred shapes: the tree lays out only the rows in
+            // view, and branches past the default depth start closed.
+            assert!(
+                output.shapes.len() < 2_000,
+                "{} shapes",
+                output.shapes.len()
+            );
+        }
     }
 
     fn key(key: egui::Key, pressed: bool) -> egui::Event {
