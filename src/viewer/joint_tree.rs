@@ -17,7 +17,10 @@ pub const DEFAULT_OPEN_DEPTH: usize = 16;
 
 /// Indentation stops growing past this share of the tree's width; deeper rows say their
 /// depth instead.
-const MAX_INDENT_SHARE_OF_WIDTH: f32 = 0.5;
+const MAX_INDENT_SHARE_OF_WIDTH: f32 = 0.6;
+
+/// The least indentation per level, in points.
+const MIN_INDENT: f32 = 6.0;
 
 /// One row of the tree: a joint that is not an End Site, with every ancestor open.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -104,10 +107,12 @@ pub fn joint_tree_ui(
         branches.is_open(character, joint, depth)
     });
     let row_height = ui.spacing().interact_size.y;
-    let indent = ui.spacing().indent;
-    let max_indented_depth = ((ui.available_width() * MAX_INDENT_SHARE_OF_WIDTH) / indent)
-        .floor()
-        .max(1.0) as usize;
+    // Deep trees indent less per level so that the names stay in the panel; past the
+    // narrowest indentation, rows say their depth.
+    let deepest_row = rows.iter().map(|row| row.depth).max().unwrap_or(0).max(1);
+    let indent_room = ui.available_width() * MAX_INDENT_SHARE_OF_WIDTH;
+    let indent = (indent_room / deepest_row as f32).clamp(MIN_INDENT, ui.spacing().indent);
+    let max_indented_depth = (indent_room / indent).floor().max(1.0) as usize;
     let mut toggled: Option<(JointId, bool)> = None;
     egui::ScrollArea::vertical()
         .id_salt("joint tree")
