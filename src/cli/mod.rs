@@ -156,9 +156,10 @@ enum Command {
         /// Highlight this joint of the first character.
         #[arg(long, value_name = "JOINT")]
         select: Option<String>,
-        /// The files' up axis: z turns Z-up files (some 3ds Max and robotics exports) upright.
-        #[arg(long, value_enum, default_value_t = Up::Y)]
-        up: Up,
+        /// The files' up axis, overriding the guess `info` reports for each file: z turns
+        /// Z-up files (some 3ds Max and robotics exports) upright.
+        #[arg(long, value_enum)]
+        up: Option<Up>,
     },
 }
 
@@ -382,10 +383,10 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                 selected: None,
             },
             selected_joint: select,
-            file_up: match up {
+            up_override: up.map(|up| match up {
                 Up::Y => UpAxis::Y,
                 Up::Z => UpAxis::Z,
-            },
+            }),
         })?,
     }
     out.flush()?;
@@ -455,6 +456,12 @@ struct Summary {
     duration: f64,
     rotation_orders: Vec<(String, usize)>,
     height: f32,
+    /// The guessed up axis, `"y"` or `"z"`.
+    up: &'static str,
+    /// What the guess went by: `legs`, `head`, `path` or `default`.
+    up_reason: &'static str,
+    #[serde(skip)]
+    up_description: &'static str,
     names: Vec<String>,
     warnings: Vec<WarningSummary>,
 }
@@ -468,6 +475,7 @@ struct WarningSummary {
 
 fn summarise(clip: &Clip, warnings: &[Warning]) -> Summary {
     let skeleton = &clip.skeleton;
+    let up_guess = crate::motion::guess_up_axis(clip, PositionChannels::Replace);
     let mut rotation_orders: Vec<(String, usize)> = Vec::new();
     for id in skeleton.ids().filter(|&id| !skeleton.joint(id).is_end_site) {
         let order = skeleton.rotation_order(id);
@@ -503,6 +511,9 @@ fn summarise(clip: &Clip, warnings: &[Warning]) -> Summary {
         duration: clip.motion.duration_secs(),
         rotation_orders,
         height: skeleton.rest_height(),
+        up: up_guess.up.name(),
+        up_reason: up_guess.reason.name(),
+        up_description: up_guess.reason.describe(),
         names: joints.iter().map(|joint| joint.name.clone()).collect(),
         warnings: warnings
             .iter()
@@ -550,6 +561,12 @@ fn write_summary(out: &mut impl Write, summary: &Summary) -> std::io::Result<()>
         out,
         "  height           {:.3} (file units, rest pose)",
         summary.height
+    )?;
+    writeln!(
+        out,
+        "  up axis          {} (guessed {})",
+        summary.up.to_ascii_uppercase(),
+        summary.up_description
     )?;
     writeln!(out, "  warnings         {}", summary.warnings.len())
 }

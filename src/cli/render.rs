@@ -7,11 +7,11 @@ use std::str::FromStr;
 use anyhow::Context;
 
 use crate::cli::{FrameSelection, InputError, load};
-use crate::motion::{Clip, ForwardKinematics, Pose, PositionChannels, Sampling};
+use crate::motion::{Clip, ForwardKinematics, Pose, PositionChannels, Sampling, guess_up_axis};
 use crate::render::{ContextOptions, HeadlessRenderer, Picture};
 use crate::scene::{
-    Bounds, Character, DrawOptions, OrbitCamera, SceneView, UpAxis, character_color,
-    clip_bounds_shown, clip_height,
+    Bounds, Character, ClipFigure, DrawOptions, OrbitCamera, SceneView, UpAxis, character_color,
+    clip_figure, framed_clip_bounds,
 };
 
 /// A picture size `WIDTHxHEIGHT`.
@@ -97,8 +97,9 @@ pub struct RenderRequest {
     pub options: DrawOptions,
     /// A joint of the first character to highlight.
     pub selected_joint: Option<String>,
-    /// The files' up axis; Z-up files are turned to stand Y up.
-    pub file_up: UpAxis,
+    /// The up axis every file is drawn with (Z-up files are turned to stand Y up); `None`
+    /// uses each file's guessed up axis, as the viewer does.
+    pub up_override: Option<UpAxis>,
 }
 
 /// A loaded character and its per-frame state.
@@ -106,21 +107,25 @@ struct Loaded {
     clip: Clip,
     kinematics: ForwardKinematics,
     pose: Pose,
-    height: f32,
+    figure: ClipFigure,
+    up: UpAxis,
 }
 
 /// Runs `render`.
 pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
     let mut characters: Vec<Loaded> = Vec::new();
     if request.files.is_empty() {
-        characters.push(prepare(crate::motion::demo::demo_clip()));
+        characters.push(prepare(
+            crate::motion::demo::demo_clip(),
+            request.up_override,
+        ));
     }
     for file in &request.files {
         let loaded = load(file)?;
         for warning in &loaded.warnings {
             eprintln!("{}:{warning}", file.display());
         }
-        characters.push(prepare(loaded.clip));
+        characters.push(prepare(loaded.clip, request.up_override));
     }
     let mut draw_options = request.options;
     if let Some(name) = &request.selected_joint {
@@ -134,7 +139,12 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
     let bounds = characters
         .iter()
         .map(|character| {
-            clip_bounds_shown(&character.clip, PositionChannels::Replace, request.file_up)
+            framed_clip_bounds(
+                &character.clip,
+                PositionChannels::Replace,
+                character.up,
+                &character.figure,
+            )
         })
         .fold(Bounds::empty(), Bounds::union);
     let aspect = request.size.width as f32 / request.size.height as f32;
@@ -183,7 +193,6 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
             vec![(time_secs, request.output.clone())]
         }
     };
-    let display_from_file = request.file_up.display_from_file();
     let view_at = |job: usize| {
         for character in &mut characters {
             character.kinematics.evaluate_time(
@@ -192,8 +201,10 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
                 Sampling::Linear,
                 &mut character.pose,
             );
-            if request.file_up != UpAxis::Y {
-                character.pose.transform_world(&display_from_file);
+            if character.up != UpAxis::Y {
+                character
+                    .pose
+                    .transform_world(&character.up.display_from_file());
             }
         }
         let drawn: Vec<Character<'_>> = characters
@@ -202,8 +213,9 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
             .map(|(index, character)| Character {
                 skeleton: &character.clip.skeleton,
                 pose: &character.pose,
-                height: character.height,
+                height: character.figure.height,
                 color: character_color(index),
+                links: &character.figure.links,
             })
             .collect();
         SceneView::new(&camera, aspect, &bounds, &drawn, &draw_options)
@@ -223,13 +235,16 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn prepare(clip: Clip) -> Loaded {
+/// A character ready to draw, shown with `up_override` or its guessed up axis.
+fn prepare(clip: Clip, up_override: Option<UpAxis>) -> Loaded {
     let kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
-    let height = clip_height(&clip, PositionChannels::Replace);
+    let figure = clip_figure(&clip, PositionChannels::Replace);
+    let up = up_override.unwrap_or_else(|| guess_up_axis(&clip, PositionChannels::Replace).up);
     Loaded {
         clip,
         kinematics,
         pose: Pose::default(),
-        height,
+        figure,
+        up,
     }
 }

@@ -24,6 +24,7 @@ pub mod rotation;
 pub mod skeleton;
 mod structure;
 pub mod templates;
+pub mod up_axis;
 
 pub use clip::{Clip, Motion, MotionError};
 pub use clock::PlaybackClock;
@@ -35,3 +36,4 @@ pub use skeleton::{
     Channel, ChannelLayout, Joint, JointId, RotationOrder, Skeleton, SkeletonError,
 };
 pub use templates::{Template, Timing};
+pub use up_axis::{UpAxis, UpGuess, UpReason, guess_up_axis};

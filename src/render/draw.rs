@@ -72,7 +72,23 @@ pub fn record_scene(
     ];
     let device = &context.device;
     let command_buffer = slot.command_buffer;
-    pipelines.cmd_draw_shadows(device, command_buffer, index, &batches);
+    // The thin lines of links that vary in length come last among the limbs and cast no
+    // shadow.
+    let shadow_limbs = u32::try_from(view.shadow_casting_limbs)
+        .map_or(limb_count, |casting| casting.min(limb_count));
+    let shadow_batches = [
+        InstanceBatch {
+            mesh: Mesh::Cube,
+            instances: &slot.limbs,
+            count: shadow_limbs,
+        },
+        InstanceBatch {
+            mesh: Mesh::Sphere,
+            instances: &slot.spheres,
+            count: sphere_count,
+        },
+    ];
+    pipelines.cmd_draw_shadows(device, command_buffer, index, &shadow_batches);
     let clear = [
         vk::ClearValue {
             color: vk::ClearColorValue {

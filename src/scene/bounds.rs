@@ -4,6 +4,7 @@ use glam::Vec3;
 
 use crate::motion::{Clip, ForwardKinematics, Pose, PositionChannels};
 use crate::scene::camera::UpAxis;
+use crate::scene::figure::{ClipFigure, FigureLinks};
 
 /// The most frames [`clip_bounds`] evaluates; longer clips are sampled evenly.
 pub const MAX_BOUNDS_FRAMES: usize = 10_000;
@@ -160,6 +161,17 @@ pub fn clip_bounds_shown(
     position_channels: PositionChannels,
     file_up: UpAxis,
 ) -> Bounds {
+    clip_bounds_of_body(clip, position_channels, file_up, &FigureLinks::RIGID)
+}
+
+/// [`clip_bounds_shown`] of the joints `links` counts as the body (a ground root cut off by
+/// a varying link is left out).
+pub fn clip_bounds_of_body(
+    clip: &Clip,
+    position_channels: PositionChannels,
+    file_up: UpAxis,
+    links: &FigureLinks,
+) -> Bounds {
     let display_from_file = file_up.display_from_file();
     let mut kinematics = ForwardKinematics::new(&clip.skeleton, position_channels);
     let mut pose = Pose::default();
@@ -170,14 +182,40 @@ pub fn clip_bounds_shown(
         if file_up != UpAxis::Y {
             pose.transform_world(&display_from_file);
         }
-        bounds.include_pose(&pose);
+        for (index, position) in pose.positions().enumerate() {
+            if !links.is_detached(index) {
+                bounds.include(position);
+            }
+        }
     }
     bounds
 }
 
+/// The bounds a camera frames for `clip` shown with `file_up` turned Y up: the body's
+/// bounds over the clip ([`clip_bounds_of_body`]), grown to hold a joint marker
+/// ([`crate::scene::limbs::MARKER_FRACTION`] of `figure.height`) when they are smaller, so
+/// that a lone still joint is framed as its marker.
+pub fn framed_clip_bounds(
+    clip: &Clip,
+    position_channels: PositionChannels,
+    file_up: UpAxis,
+    figure: &ClipFigure,
+) -> Bounds {
+    let bounds = clip_bounds_of_body(clip, position_channels, file_up, &figure.links);
+    let marker = figure.height * crate::scene::limbs::MARKER_FRACTION;
+    if !bounds.is_empty() && bounds.radius() < marker {
+        bounds.expanded(marker)
+    } else {
+        bounds
+    }
+}
+
 /// At most `max_samples` (at least 2) evenly spaced, increasing frame indices of a clip of
 /// `frame_count` frames, including the first and the last; just frame 0 for no frames.
-fn sampled_frames(frame_count: usize, max_samples: usize) -> impl Iterator<Item = usize> {
+pub(crate) fn sampled_frames(
+    frame_count: usize,
+    max_samples: usize,
+) -> impl Iterator<Item = usize> {
     let frame_count = frame_count.max(1);
     let samples = frame_count.min(max_samples.max(2));
     let last = frame_count - 1;

@@ -41,15 +41,7 @@ pub const FLOOR_MARGIN_FRACTION: f32 = 0.5;
 /// [`OrbitCamera::near_far`] keeps `far / near` at most this, for depth precision.
 pub const MAX_FAR_OVER_NEAR: f32 = 10_000.0;
 
-/// Which world axis points up.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum UpAxis {
-    /// +Y is up (BVH's usual convention); the floor is the xz plane.
-    #[default]
-    Y,
-    /// +Z is up; the floor is the xy plane.
-    Z,
-}
+pub use crate::motion::UpAxis;
 
 impl UpAxis {
     /// The unit vector pointing up.

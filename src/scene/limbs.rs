@@ -3,10 +3,9 @@
 
 use glam::{Mat4, Quat, Vec3, Vec4};
 
-use crate::motion::{
-    Clip, ForwardKinematics, JointId, Pose, PositionChannels, RigidTransform, Skeleton,
-};
+use crate::motion::{Clip, JointId, Pose, PositionChannels, RigidTransform, Skeleton};
 use crate::scene::bounds::Bounds;
+use crate::scene::figure::{FigureLinks, clip_figure};
 
 /// What [`skeleton_height`] returns, in file units, for a skeleton whose rest pose has no
 /// extent (a single joint, or every offset zero).
@@ -14,6 +13,10 @@ pub const FALLBACK_HEIGHT: f32 = 1.0;
 
 /// Bones shorter than this fraction of the height are skipped as zero-length.
 pub const NEGLIGIBLE_BONE_FRACTION: f32 = 1e-5;
+
+/// Side of the marker cube drawn at a joint that no bone shows (a lone joint, or one whose
+/// bones all have zero length), as a fraction of the height.
+pub const MARKER_FRACTION: f32 = 0.05;
 
 /// One box to draw: the unit cube `[-0.5, 0.5]³` mapped onto a box around one bone.
 ///
@@ -87,55 +90,39 @@ pub fn limb_instances(
     color: Vec4,
     out: &mut Vec<LimbInstance>,
 ) {
-    limb_instances_coloured(skeleton, pose, height, style, &|_| color, out);
+    limb_instances_coloured(
+        skeleton,
+        pose,
+        height,
+        style,
+        &FigureLinks::RIGID,
+        &|_| color,
+        out,
+    );
 }
 
-/// Evenly spaced frames [`clip_height`] looks at, at most.
-const HEIGHT_SAMPLE_FRAMES: usize = 101;
-
-/// A size measure of a character in motion, in file units: the median, over up to
-/// 101 evenly spaced frames, of the largest extent of that frame's pose.
+/// A size measure of a character in motion, in file units: [`clip_figure`]'s height, the
+/// median largest extent of the body's pose over the clip.
 /// Unlike [`skeleton_height`] it ignores stray rest-pose offsets that position channels
-/// replace (some exporters park the hips metres away in the hierarchy). A clip without frames
-/// falls back to [`skeleton_height`].
+/// replace (some exporters park the hips metres away in the hierarchy) and a ground root the
+/// performer walks away from. A clip without frames falls back to [`skeleton_height`].
 pub fn clip_height(clip: &Clip, position_channels: PositionChannels) -> f32 {
-    let frames = clip.motion.frame_count();
-    if frames == 0 {
-        return skeleton_height(&clip.skeleton);
-    }
-    let samples = frames.min(HEIGHT_SAMPLE_FRAMES);
-    let mut kinematics = ForwardKinematics::new(&clip.skeleton, position_channels);
-    let mut pose = Pose::default();
-    let mut extents: Vec<f32> = (0..samples)
-        .map(|sample| {
-            let frame = if samples == 1 {
-                0
-            } else {
-                sample * (frames - 1) / (samples - 1)
-            };
-            kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
-            Bounds::from_points(pose.positions()).size().max_element()
-        })
-        .filter(|extent| extent.is_finite())
-        .collect();
-    extents.sort_by(f32::total_cmp);
-    match extents.get(extents.len() / 2) {
-        Some(&median) if median > 0.0 => median,
-        _ => skeleton_height(&clip.skeleton),
-    }
+    clip_figure(clip, position_channels).height
 }
 
 /// [`limb_instances`] with each bone coloured by `color_of(parent joint)`, so that a selected
-/// joint's bones can stand out.
+/// joint's bones can stand out, and without the links `links` says vary (see
+/// [`limb_boxes`]).
 pub fn limb_instances_coloured(
     skeleton: &Skeleton,
     pose: &Pose,
     height: f32,
     style: &LimbStyle,
+    links: &FigureLinks,
     color_of: &dyn Fn(JointId) -> Vec4,
     out: &mut Vec<LimbInstance>,
 ) {
-    for (joint, world_from_box) in limb_boxes(skeleton, pose, height, style) {
+    for (joint, world_from_box) in limb_boxes(skeleton, pose, height, style, links) {
         out.push(LimbInstance {
             world_from_box,
             color: color_of(joint),
@@ -145,13 +132,21 @@ pub fn limb_instances_coloured(
 
 /// Every bone's box as `(the joint that turns it, world_from_box)`: the bone from a joint to
 /// each child belongs to the joint, as its rotation moves it.
+///
+/// Links that `links` says vary in length are not limbs and give no box. A joint (not an End
+/// Site) that no box and no varying link touches (a lone joint, such as a tracked object
+/// whose End Site has a zero offset, or one whose bones all have zero length) gets a marker
+/// instead: a cube of side [`MARKER_FRACTION`] of the height (at least the limb thickness)
+/// centred on it and turned with it, belonging to the joint itself.
 pub fn limb_boxes(
     skeleton: &Skeleton,
     pose: &Pose,
     height: f32,
     style: &LimbStyle,
+    links: &FigureLinks,
 ) -> Vec<(JointId, Mat4)> {
     let mut out = Vec::new();
+    let mut shown = vec![false; skeleton.joints().len()];
     let height = if height.is_finite() && height > 0.0 {
         height
     } else {
@@ -166,6 +161,11 @@ pub fn limb_boxes(
         let Some(parent) = joint.parent else {
             continue;
         };
+        if links.is_varying(index) {
+            shown[index] = true;
+            shown[parent.index()] = true;
+            continue;
+        }
         if joint.is_end_site && !style.end_sites {
             continue;
         }
@@ -183,6 +183,27 @@ pub fn limb_boxes(
             bone.world_from_box(parent_transform, thickness, per_length, negligible)
         {
             out.push((parent, world_from_box));
+            shown[index] = true;
+            shown[parent.index()] = true;
+        }
+    }
+    let marker_side = (height * MARKER_FRACTION).max(thickness);
+    for ((index, joint), transform) in skeleton.joints().iter().enumerate().zip(transforms) {
+        if shown[index] || joint.is_end_site {
+            continue;
+        }
+        let rotation = if transform.rotation.is_finite() {
+            transform.rotation.normalize()
+        } else {
+            Quat::IDENTITY
+        };
+        let marker = Mat4::from_scale_rotation_translation(
+            Vec3::splat(marker_side),
+            rotation,
+            Vec3::from(transform.translation),
+        );
+        if marker.is_finite() {
+            out.push((JointId(index as u32), marker));
         }
     }
     out

@@ -1,8 +1,11 @@
 //! The scene: pure maths between the motion model and the renderer, with no Vulkan, egui or
 //! winit in it.
 //!
-//! - [`limbs`]: one box per bone, as instance transforms of the unit cube;
+//! - [`limbs`]: one box per bone, as instance transforms of the unit cube, and a marker at
+//!   a joint no bone shows;
 //! - [`bounds`]: axis-aligned bounds of a pose or a whole clip;
+//! - [`figure`]: which links of a clip are limbs and how big its body is, decided once per
+//!   clip;
 //! - [`camera`]: an orbit camera that frames bounds, with a right-handed view and a Vulkan
 //!   projection;
 //! - [`view`]: one frame's scene as the renderer draws it;
@@ -16,13 +19,18 @@
 
 pub mod bounds;
 pub mod camera;
+pub mod figure;
 pub mod handle;
 pub mod limbs;
 pub mod pick;
 pub mod view;
 
-pub use bounds::{Bounds, MAX_BOUNDS_FRAMES, clip_bounds, clip_bounds_shown};
+pub use bounds::{
+    Bounds, MAX_BOUNDS_FRAMES, clip_bounds, clip_bounds_of_body, clip_bounds_shown,
+    framed_clip_bounds,
+};
 pub use camera::{OrbitCamera, UpAxis};
+pub use figure::{ClipFigure, FigureLinks, clip_figure};
 pub use limbs::{
     LimbInstance, LimbStyle, clip_height, limb_instances, limb_instances_coloured, skeleton_height,
 };

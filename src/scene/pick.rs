@@ -74,9 +74,13 @@ pub fn pick_joint(
     };
     let mut best: Option<(usize, JointId, f32)> = None;
     for (index, character) in characters.iter().enumerate() {
-        for (joint, world_from_box) in
-            limb_boxes(character.skeleton, character.pose, character.height, &style)
-        {
+        for (joint, world_from_box) in limb_boxes(
+            character.skeleton,
+            character.pose,
+            character.height,
+            &style,
+            character.links,
+        ) {
             if let Some(distance) = ray.box_distance(world_from_box)
                 && best.is_none_or(|(_, _, nearest)| distance < nearest)
             {

@@ -6,6 +6,7 @@ use glam::{Mat4, Vec3, Vec4};
 use crate::motion::{JointId, Pose, Skeleton};
 use crate::scene::bounds::Bounds;
 use crate::scene::camera::{MAX_FAR_OVER_NEAR, OrbitCamera};
+use crate::scene::figure::FigureLinks;
 use crate::scene::limbs::{LimbInstance, LimbStyle, limb_instances_coloured};
 
 /// Towards the sun: high, from the front left, so shadows fall back and to the right.
@@ -70,6 +71,9 @@ pub struct Character<'a> {
     pub height: f32,
     /// Linear RGBA colour.
     pub color: Vec4,
+    /// Which links are limbs (see [`crate::scene::figure::clip_figure`]);
+    /// [`FigureLinks::RIGID`] makes every link one.
+    pub links: &'a FigureLinks,
 }
 
 /// Everything one frame draws, in world space (Y up).
@@ -88,8 +92,11 @@ pub struct SceneView {
     /// How much nearer the sun a surface may be than the shadow map says and still be lit,
     /// in shadow-map depth units.
     pub shadow_depth_bias: f32,
-    /// One box per bone of every character (and joint axes, when drawn).
+    /// One box per bone of every character (and joint axes, when drawn), then the thin
+    /// lines of links that vary in length.
     pub limbs: Vec<LimbInstance>,
+    /// How many of the first `limbs` cast shadows (the varying links' lines do not).
+    pub shadow_casting_limbs: usize,
     /// Joint spheres: transforms of the unit-diameter sphere.
     pub spheres: Vec<LimbInstance>,
 }
@@ -179,6 +186,10 @@ const STICK_THICKNESS_FRACTION: f32 = 0.009;
 const JOINT_DIAMETER_FRACTION: f32 = 0.03;
 const AXIS_LENGTH_FRACTION: f32 = 0.07;
 const AXIS_THICKNESS_FRACTION: f32 = 0.005;
+/// Side of the line drawn along a link that varies in length, as a fraction of the height.
+const VARYING_LINK_THICKNESS_FRACTION: f32 = 0.004;
+/// Colour of those lines (linear RGB): a mid grey.
+pub const VARYING_LINK_COLOR: Vec4 = Vec4::new(0.35, 0.35, 0.35, 1.0);
 
 /// Depth (along the view direction) of the nearest floor point in view: where the ray along
 /// the bottom edge of the field of view meets the floor at `floor_height`. `None` when the
@@ -197,7 +208,44 @@ fn nearest_floor_depth(camera: &OrbitCamera, floor_height: f32) -> Option<f32> {
     (depth.is_finite() && depth > 0.0).then_some(depth)
 }
 
-/// The limb boxes and joint spheres of one character.
+/// Thin grey lines along the links of `character` that vary in length.
+fn varying_link_lines(character: &Character<'_>, height: f32, lines: &mut Vec<LimbInstance>) {
+    let side = height * VARYING_LINK_THICKNESS_FRACTION;
+    let transforms = &character.pose.world_from_joint;
+    for (index, joint) in character.skeleton.joints().iter().enumerate() {
+        let Some(parent) = joint.parent else {
+            continue;
+        };
+        if !character.links.is_varying(index) {
+            continue;
+        }
+        let (Some(start), Some(end)) = (transforms.get(parent.index()), transforms.get(index))
+        else {
+            continue;
+        };
+        let (start, end) = (Vec3::from(start.translation), Vec3::from(end.translation));
+        let link = end - start;
+        let Some(along) = link.try_normalize() else {
+            continue;
+        };
+        let across = along.any_orthonormal_vector();
+        let across_other = across.cross(along);
+        let line = Mat4::from_cols(
+            (across * side).extend(0.0),
+            link.extend(0.0),
+            (across_other * side).extend(0.0),
+            (start + link * 0.5).extend(1.0),
+        );
+        if line.is_finite() {
+            lines.push(LimbInstance {
+                world_from_box: line,
+                color: VARYING_LINK_COLOR,
+            });
+        }
+    }
+}
+
+/// The limb boxes, joint spheres and varying links' lines of one character.
 fn character_geometry(
     character: &Character<'_>,
     index: usize,
@@ -205,6 +253,7 @@ fn character_geometry(
     style: &LimbStyle,
     limbs: &mut Vec<LimbInstance>,
     spheres: &mut Vec<LimbInstance>,
+    lines: &mut Vec<LimbInstance>,
 ) {
     let selected = options
         .selected
@@ -234,10 +283,14 @@ fn character_geometry(
         character.pose,
         height,
         &bone_style,
+        character.links,
         &color_of,
         limbs,
     );
     let with_spheres = options.joints || options.figure == FigureStyle::Stick;
+    if with_spheres {
+        varying_link_lines(character, height, lines);
+    }
     for (joint, transform) in character
         .skeleton
         .ids()
@@ -326,11 +379,26 @@ impl SceneView {
         let near = near.max(far / MAX_FAR_OVER_NEAR);
         let mut limbs = Vec::new();
         let mut spheres = Vec::new();
+        let mut lines = Vec::new();
         let mut casters = Bounds::empty();
         for (index, character) in characters.iter().enumerate() {
-            casters.include_pose(character.pose);
-            character_geometry(character, index, options, &style, &mut limbs, &mut spheres);
+            for (joint, position) in character.pose.positions().enumerate() {
+                if !character.links.is_detached(joint) {
+                    casters.include(position);
+                }
+            }
+            character_geometry(
+                character,
+                index,
+                options,
+                &style,
+                &mut limbs,
+                &mut spheres,
+                &mut lines,
+            );
         }
+        let shadow_casting_limbs = limbs.len();
+        limbs.append(&mut lines);
         let casters = casters.expanded(tallest * style.thickness_fraction);
         let sun_direction = towards_sun.normalize_or(DEFAULT_SUN_DIRECTION.normalize());
         let (light_from_world, depth_range) = fit_sun(sun_direction, &casters, floor.height);
@@ -342,6 +410,7 @@ impl SceneView {
             light_from_world,
             shadow_depth_bias: SHADOW_BIAS_FRACTION * tallest / depth_range.max(f32::MIN_POSITIVE),
             limbs,
+            shadow_casting_limbs,
             spheres,
         }
     }

@@ -90,10 +90,9 @@ impl Session {
         change: impl FnOnce(&mut Document) -> R,
     ) -> Option<R> {
         let remembered = self.selection_by_name();
-        let file_up = self.file_up;
         let state = self.characters.get_mut(character)?;
         let result = change(&mut state.document);
-        if state.refresh_structure(file_up) {
+        if state.refresh_structure() {
             self.structure_changed(character, remembered);
         }
         Some(result)
@@ -176,7 +175,7 @@ impl Session {
         let mut state = CharacterState::with_document(
             format!("new {}", template.name()),
             document,
-            self.file_up,
+            self.up_override,
         );
         if !replace && !self.characters.is_empty() {
             // Beside the others, a fifth of its height apart.

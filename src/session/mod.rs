@@ -13,11 +13,11 @@ use glam::{Vec3, Vec4};
 use crate::bvh::{FrameOrigin, SourceText, write_bvh};
 use crate::motion::{
     Clip, Document, EditCommand, ForwardKinematics, JointId, PlaybackClock, Pose, PositionChannels,
-    RigidTransform, Template, Timing,
+    RigidTransform, Template, Timing, UpGuess, guess_up_axis,
 };
 use crate::scene::{
-    Bounds, Character, DrawOptions, FigureStyle, OrbitCamera, SceneView, UpAxis, character_color,
-    clip_bounds_shown, clip_height,
+    Bounds, Character, ClipFigure, DrawOptions, FigureLinks, FigureStyle, OrbitCamera, SceneView,
+    UpAxis, character_color, clip_figure, framed_clip_bounds,
 };
 
 pub use camera_rig::CameraRig;
@@ -43,7 +43,13 @@ pub struct CharacterState {
     pub side_offset: f32,
     /// Its height in motion, for limb thickness and the offset slider's range.
     pub height: f32,
-    /// Bounds over the whole clip, shown Y up, without the side offset.
+    /// The up axis guessed from the clip when it came on stage.
+    pub up_guess: UpGuess,
+    /// The up axis it is shown with: the guess, or the View menu's override.
+    pub up: UpAxis,
+    /// Which of its links are limbs.
+    links: FigureLinks,
+    /// Bounds of its body over the whole clip, shown Y up, without the side offset.
     bounds: Bounds,
     kinematics: ForwardKinematics,
     /// The document's structure revision that `kinematics`, `height` and `bounds` were built
@@ -53,25 +59,36 @@ pub struct CharacterState {
 }
 
 impl CharacterState {
-    /// A character for `new`, shown with `file_up` turned to Y up.
-    pub fn new(new: NewCharacter, file_up: UpAxis) -> CharacterState {
-        let mut state = CharacterState::with_document(new.name, Document::new(new.clip), file_up);
+    /// A character for `new`, shown with its guessed up axis, or `up_override`, turned to Y up.
+    pub fn new(new: NewCharacter, up_override: Option<UpAxis>) -> CharacterState {
+        let mut state =
+            CharacterState::with_document(new.name, Document::new(new.clip), up_override);
         state.path = new.path;
         state.source = new.source;
         state.warnings = new.warnings;
         state
     }
 
-    /// A character named `name` for `document` (no file yet), shown with `file_up` turned
-    /// to Y up.
-    pub fn with_document(name: String, document: Document, file_up: UpAxis) -> CharacterState {
+    /// A character named `name` for `document` (no file yet), shown with its guessed up axis,
+    /// or `up_override`, turned to Y up.
+    pub fn with_document(
+        name: String,
+        document: Document,
+        up_override: Option<UpAxis>,
+    ) -> CharacterState {
         let clip = document.captured();
+        let up_guess = guess_up_axis(clip, PositionChannels::Replace);
+        let up = up_override.unwrap_or(up_guess.up);
+        let figure = clip_figure(clip, PositionChannels::Replace);
         CharacterState {
             name,
             path: None,
             kinematics: ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace),
-            height: clip_height(clip, PositionChannels::Replace),
-            bounds: clip_bounds_shown(clip, PositionChannels::Replace, file_up),
+            height: figure.height,
+            up_guess,
+            up,
+            bounds: framed_clip_bounds(clip, PositionChannels::Replace, up, &figure),
+            links: figure.links,
             seen_structure_revision: document.structure_revision(),
             document,
             source: None,
@@ -84,8 +101,9 @@ impl CharacterState {
     }
 
     /// Rebuilds what depends on the skeleton and the clip's length when the document's
-    /// structure changed since the last call; says whether it did.
-    fn refresh_structure(&mut self, file_up: UpAxis) -> bool {
+    /// structure changed since the last call; says whether it did. The up axis stays as it
+    /// is, so that an edit never turns the character over.
+    fn refresh_structure(&mut self) -> bool {
         let revision = self.document.structure_revision();
         if revision == self.seen_structure_revision {
             return false;
@@ -93,9 +111,52 @@ impl CharacterState {
         self.seen_structure_revision = revision;
         let clip = self.document.captured();
         self.kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
-        self.height = clip_height(clip, PositionChannels::Replace);
-        self.bounds = clip_bounds_shown(clip, PositionChannels::Replace, file_up);
+        let figure = clip_figure(clip, PositionChannels::Replace);
+        self.refresh_figure(figure);
         true
+    }
+
+    /// Takes on `figure` (height, links and bounds shown with [`CharacterState::up`]).
+    fn refresh_figure(&mut self, figure: ClipFigure) {
+        let clip = self.document.captured();
+        self.height = figure.height;
+        self.bounds = framed_clip_bounds(clip, PositionChannels::Replace, self.up, &figure);
+        self.links = figure.links;
+    }
+
+    /// Shows the character with `up` turned to Y up.
+    fn set_up(&mut self, up: UpAxis) {
+        if up != self.up {
+            self.up = up;
+            let figure = ClipFigure {
+                height: self.height,
+                links: std::mem::take(&mut self.links),
+            };
+            self.refresh_figure(figure);
+        }
+    }
+
+    /// What the characters panel says of its up axis: `Z up, guessed from the legs`, or
+    /// with `up_override` set, `Y up (View menu; guessed Z from the legs)`.
+    pub fn up_description(&self, up_override: Option<UpAxis>) -> String {
+        let guess = self.up_guess;
+        let guessed = guess.reason.describe();
+        match up_override {
+            None => format!(
+                "{} up, guessed {guessed}",
+                guess.up.name().to_ascii_uppercase()
+            ),
+            Some(up) => format!(
+                "{} up (View menu; guessed {} {guessed})",
+                up.name().to_ascii_uppercase(),
+                guess.up.name().to_ascii_uppercase()
+            ),
+        }
+    }
+
+    /// Which of its links are limbs (a link that changes length is not).
+    pub fn links(&self) -> &FigureLinks {
+        &self.links
     }
 
     /// The motion as read (edits not applied).
@@ -224,8 +285,9 @@ pub enum Command {
     SetShowEndSites(bool),
     /// Joint axes.
     SetShowAxes(bool),
-    /// The files' up axis (Z-up files are turned to stand up).
-    SetFileUp(UpAxis),
+    /// Show every character with this up axis turned to stand up, or (`None`) each with the
+    /// axis guessed from its clip.
+    SetUpOverride(Option<UpAxis>),
     /// Select a joint of a character (highlighted, shown in the inspector), or nothing.
     SelectJoint(Option<(usize, JointId)>),
     /// Select a character's joint by its name in the document (a joint just made).
@@ -367,8 +429,9 @@ pub struct Session {
     pub camera: CameraRig,
     /// What is drawn of each character.
     pub draw: DrawOptions,
-    /// The files' up axis.
-    pub file_up: UpAxis,
+    /// The up axis every character is shown with, overriding the guess of each; `None`
+    /// shows each with its own guess.
+    pub up_override: Option<UpAxis>,
     /// Values previewed but not keyed.
     pub tweaks: Option<Tweaks>,
     /// Whether every tweak becomes a key at once.
@@ -396,7 +459,7 @@ impl Session {
             clock: PlaybackClock::new(1.0 / 30.0, 1),
             camera: CameraRig::new(&Bounds::empty(), aspect),
             draw: DrawOptions::default(),
-            file_up: UpAxis::Y,
+            up_override: None,
             tweaks: None,
             auto_key: false,
             mirror: false,
@@ -609,12 +672,11 @@ impl Session {
                     }
                 }
             }
-            Command::SetFileUp(up) => {
-                if up != self.file_up {
-                    self.file_up = up;
+            Command::SetUpOverride(up_override) => {
+                if up_override != self.up_override {
+                    self.up_override = up_override;
                     for character in &mut self.characters {
-                        character.bounds =
-                            clip_bounds_shown(character.clip(), PositionChannels::Replace, up);
+                        character.set_up(up_override.unwrap_or(character.up_guess.up));
                     }
                     let bounds = self.bounds();
                     let aspect = self.camera.aspect;
@@ -640,6 +702,7 @@ impl Session {
                         pose: &character.pose,
                         height: character.height,
                         color: character.color,
+                        links: &character.links,
                     },
                     index,
                 )
@@ -673,10 +736,10 @@ impl Session {
     }
 
     fn add_characters(&mut self, replace: bool, characters: Vec<NewCharacter>) {
-        let file_up = self.file_up;
+        let up_override = self.up_override;
         let states = characters
             .into_iter()
-            .map(|new| CharacterState::new(new, file_up))
+            .map(|new| CharacterState::new(new, up_override))
             .collect();
         self.add_states(replace, states);
     }
@@ -733,7 +796,6 @@ impl Session {
     /// Poses every character at the clock's time (and moves a following camera with them).
     pub fn update_poses(&mut self) {
         let time_secs = self.clock.time_secs();
-        let display_from_file = self.file_up.display_from_file();
         // A preview belongs to its frame: moving on without keying drops it.
         if let Some(tweaks) = &self.tweaks
             && self.character_frame(tweaks.character) != Some(tweaks.frame)
@@ -757,8 +819,10 @@ impl Session {
             character
                 .kinematics
                 .evaluate_row(&self.row, &mut character.pose);
-            if self.file_up != UpAxis::Y {
-                character.pose.transform_world(&display_from_file);
+            if character.up != UpAxis::Y {
+                character
+                    .pose
+                    .transform_world(&character.up.display_from_file());
             }
             if character.side_offset != 0.0 {
                 let shift = RigidTransform {
@@ -790,6 +854,7 @@ impl Session {
                 pose: &character.pose,
                 height: character.height,
                 color: character.color,
+                links: &character.links,
             })
             .collect();
         // The selection names a character by its place in the whole list.

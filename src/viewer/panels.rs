@@ -668,13 +668,16 @@ impl Interface {
                 commands.push(Command::SetShowAxes(axes));
             }
             ui.separator();
-            let mut z_up = session.file_up == UpAxis::Z;
-            if ui
-                .checkbox(&mut z_up, "Files are Z up")
-                .on_hover_text("Stand up files whose up axis is Z")
-                .changed()
-            {
-                commands.push(Command::SetFileUp(if z_up { UpAxis::Z } else { UpAxis::Y }));
+            ui.label("Up axis");
+            let mut up_override = session.up_override;
+            ui.radio_value(&mut up_override, None, "Guessed per file")
+                .on_hover_text(
+                    "Stand each file up by the axis guessed from its skeleton and motion",
+                );
+            ui.radio_value(&mut up_override, Some(UpAxis::Y), "Y up (all files)");
+            ui.radio_value(&mut up_override, Some(UpAxis::Z), "Z up (all files)");
+            if up_override != session.up_override {
+                commands.push(Command::SetUpOverride(up_override));
             }
             if ui.button("Frame all (F)").clicked() {
                 commands.push(Command::FrameAll);
@@ -875,6 +878,7 @@ impl Interface {
                                 motion.frame_count(),
                                 1.0 / motion.frame_time_secs()
                             ));
+                            ui.weak(character.up_description(session.up_override));
                             ui.separator();
                         });
                     }
