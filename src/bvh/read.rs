@@ -325,6 +325,9 @@ struct OpenJoint {
     opened_at: Location,
     has_offset: bool,
     has_children: bool,
+    /// Named `Site`: an End Site written as `JOINT Site` when it closes without channels or
+    /// children.
+    maybe_end_site: bool,
 }
 
 fn parse_header(bytes: &[u8], warnings: &mut Warnings) -> Result<Header, BvhError> {
@@ -535,16 +538,19 @@ fn parse_joint_tree(
         .map(|j| j.name.clone())
         .collect();
 
-    let mut start_joint = |cursor: &mut Cursor,
-                           joints: &mut Vec<Joint>,
-                           texts: &mut Vec<JointText>,
-                           open: &mut Vec<OpenJoint>,
-                           warnings: &mut Warnings|
+    let start_joint = |cursor: &mut Cursor,
+                       joints: &mut Vec<Joint>,
+                       texts: &mut Vec<JointText>,
+                       open: &mut Vec<OpenJoint>,
+                       names_seen: &mut std::collections::HashSet<String>,
+                       warnings: &mut Warnings|
      -> Result<(), BvhError> {
         let opened_at = cursor.location();
         let index = joints.len();
         let (name, name_text) = read_joint_name(cursor, index, warnings);
-        if !names_seen.insert(name.clone()) {
+        // A `Site` is checked when it closes: as an End Site its name does not count.
+        let maybe_end_site = name.eq_ignore_ascii_case("Site") && !open.is_empty();
+        if !maybe_end_site && !names_seen.insert(name.clone()) {
             warnings.push(opened_at, format!("joint name `{name}` is used twice"));
         }
         expect_open_brace(cursor, &format!("joint `{name}`"))?;
@@ -568,11 +574,19 @@ fn parse_joint_tree(
             opened_at,
             has_offset: false,
             has_children: false,
+            maybe_end_site,
         });
         Ok(())
     };
 
-    start_joint(cursor, joints, texts, &mut open, warnings)?;
+    start_joint(
+        cursor,
+        joints,
+        texts,
+        &mut open,
+        &mut names_seen,
+        warnings,
+    )?;
 
     while let Some(current) = open.last() {
         cursor.skip_space();
@@ -588,6 +602,9 @@ fn parse_joint_tree(
         let keyword = &cursor.bytes[word.clone()];
         if keyword == b"}" {
             let closed = open.pop().expect("the loop holds an open joint");
+            if closed.maybe_end_site {
+                close_site_joint(&closed, joints, texts, &mut names_seen, warnings);
+            }
             if !closed.has_offset {
                 warnings.push(
                     closed.opened_at,
@@ -628,7 +645,14 @@ fn parse_joint_tree(
             }
             joints[current_index].channels = read_channels(cursor)?;
         } else if keyword.eq_ignore_ascii_case(b"JOINT") {
-            start_joint(cursor, joints, texts, &mut open, warnings)?;
+            start_joint(
+                cursor,
+                joints,
+                texts,
+                &mut open,
+                &mut names_seen,
+                warnings,
+            )?;
         } else if keyword.eq_ignore_ascii_case(b"End") || keyword.eq_ignore_ascii_case(b"EndSite") {
             if keyword.eq_ignore_ascii_case(b"End") {
                 cursor.skip_inline_space();
@@ -701,6 +725,45 @@ fn parse_joint_tree(
         }
     }
     Ok(())
+}
+
+/// Closes a joint named `Site`: without channels or children it is an End Site some exporters
+/// write as `JOINT Site` with `CHANNELS 0`, and becomes one (named after its parent, as End
+/// Sites are); otherwise it stays a joint and its name is checked like any other.
+fn close_site_joint(
+    closed: &OpenJoint,
+    joints: &mut [Joint],
+    texts: &mut [JointText],
+    names_seen: &mut std::collections::HashSet<String>,
+    warnings: &mut Warnings,
+) {
+    let index = closed.index;
+    let parent = joints[index].parent;
+    match parent {
+        Some(parent) if joints[index].channels.is_empty() && !closed.has_children => {
+            let parent_name = joints[parent.index()].name.clone();
+            let joint = &mut joints[index];
+            joint.is_end_site = true;
+            joint.name = format!("{parent_name} End");
+            texts[index].name = None;
+            warnings.push(
+                closed.opened_at,
+                format!(
+                    "`JOINT Site` without channels or children under `{parent_name}`; read as \
+                     its End Site"
+                ),
+            );
+        }
+        _ => {
+            let name = joints[index].name.clone();
+            if !names_seen.insert(name.clone()) {
+                warnings.push(
+                    closed.opened_at,
+                    format!("joint name `{name}` is used twice"),
+                );
+            }
+        }
+    }
 }
 
 /// Makes a name from the file safe to keep (it came from one line, so only edges matter).

@@ -468,10 +468,11 @@ mod tests {
                 assert_orthogonal_box(instance);
             }
         }
-        // A pose that covers fewer joints than the skeleton draws what it can.
+        // A pose that covers fewer joints than the skeleton draws what it can: the bone
+        // Same→Along X, and a marker for Hips, whose only bone it covers has zero length.
         let mut pose = pose_of(&skeleton, &vec![0.0; channel_count]);
         pose.world_from_joint.truncate(3);
-        assert_eq!(instances(&skeleton, &pose, 10.0).len(), 1);
+        assert_eq!(instances(&skeleton, &pose, 10.0).len(), 2);
         // A bad height is replaced by the skeleton's own.
         let pose = pose_of(&skeleton, &vec![0.0; channel_count]);
         for height in [0.0, -1.0, f32::NAN, f32::INFINITY] {
@@ -481,6 +482,85 @@ mod tests {
                 "{height}"
             );
         }
+    }
+
+    #[test]
+    fn a_lone_joint_with_a_zero_end_site_gets_a_marker_cube() {
+        let skeleton = Skeleton::new(vec![
+            joint("Cup", None, Vec3::new(1.0, 2.0, 3.0), rotations()),
+            end_site("Cup End", 0, Vec3::ZERO),
+        ])
+        .expect("valid skeleton");
+        let pose = pose_of(&skeleton, &[0.0, 90.0, 0.0]);
+        let boxes = limb_boxes(
+            &skeleton,
+            &pose,
+            40.0,
+            &LimbStyle::default(),
+            &FigureLinks::RIGID,
+        );
+        assert_eq!(boxes.len(), 1);
+        let (joint, marker) = boxes[0];
+        assert_eq!(joint, JointId(0));
+        let side = 40.0 * MARKER_FRACTION;
+        assert!((marker.w_axis.truncate() - Vec3::new(1.0, 2.0, 3.0)).length() < 1e-5);
+        for axis in [marker.x_axis, marker.y_axis, marker.z_axis] {
+            assert!((axis.truncate().length() - side).abs() < 1e-4, "{marker}");
+        }
+        // Turned with the joint: 90° about x takes the cube's y axis to z.
+        assert!(marker.y_axis.truncate().normalize().dot(Vec3::Z) > 0.999, "{marker}");
+        // A joint that a bone shows gets none.
+        let demo = demo_clip();
+        let pose = pose_of(&demo.skeleton, demo.motion.frame(0));
+        let height = skeleton_height(&demo.skeleton);
+        assert_eq!(
+            instances(&demo.skeleton, &pose, height).len(),
+            demo.skeleton.joints().len() - 1
+        );
+    }
+
+    #[test]
+    fn a_varying_link_gives_no_box_and_no_marker() {
+        let skeleton = Skeleton::new(vec![
+            joint("Ground", None, Vec3::ZERO, vec![]),
+            joint(
+                "Hips",
+                Some(0),
+                Vec3::new(0.0, 90.0, 0.0),
+                vec![Channel::PositionX, Channel::PositionY, Channel::PositionZ],
+            ),
+            end_site("Hips End", 1, Vec3::new(0.0, -90.0, 0.0)),
+        ])
+        .expect("valid skeleton");
+        let values: Vec<f32> = (0..20)
+            .flat_map(|frame| [frame as f32 * 20.0, 90.0, 0.0])
+            .collect();
+        let clip = Clip::new(
+            skeleton.clone(),
+            Motion::new(0.1, 3, values).expect("rows"),
+        )
+        .expect("fits");
+        let figure = crate::scene::figure::clip_figure(&clip, PositionChannels::Replace);
+        assert!(figure.links.is_varying(1));
+        let pose = pose_of(&skeleton, clip.motion.frame(10));
+        let boxes = limb_boxes(
+            &skeleton,
+            &pose,
+            figure.height,
+            &LimbStyle::default(),
+            &figure.links,
+        );
+        // Only Hips→Hips End: no box from the ground to the hips, nor a marker at the ground.
+        assert_eq!(boxes.len(), 1);
+        assert_eq!(boxes[0].0, JointId(1));
+        let rigid = limb_boxes(
+            &skeleton,
+            &pose,
+            figure.height,
+            &LimbStyle::default(),
+            &FigureLinks::RIGID,
+        );
+        assert_eq!(rigid.len(), 2);
     }
 
     #[test]
