@@ -418,3 +418,196 @@ fn every_fixture_round_trips_through_both_writers() {
     }
     assert!(count >= 20, "only {count} fixtures loaded");
 }
+
+#[test]
+fn a_channel_less_joint_site_is_read_as_an_end_site_with_a_warning() {
+    let loaded = load("joint_site.bvh");
+    let skeleton = &loaded.clip.skeleton;
+    let names: Vec<&str> = skeleton
+        .joints()
+        .iter()
+        .map(|joint| joint.name.as_str())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "Hips",
+            "LeftLeg",
+            "LeftLeg End",
+            "RightLeg",
+            "RightLeg End",
+            "Head",
+            "Head End"
+        ]
+    );
+    let end_sites: Vec<bool> = skeleton.joints().iter().map(|j| j.is_end_site).collect();
+    assert_eq!(end_sites, [false, false, true, false, true, false, true]);
+    assert_eq!(skeleton.joints()[2].offset, Vec3::new(0.0, -90.0, 0.0));
+    assert_eq!(
+        warnings("joint_site.bvh"),
+        [
+            "10:10: warning: `JOINT Site` without channels or children under `LeftLeg`; read as its End Site",
+            "20:10: warning: `JOINT Site` without channels or children under `RightLeg`; read as its End Site",
+            "30:10: warning: `JOINT Site` without channels or children under `Head`; read as its End Site",
+        ]
+    );
+    // Saved unedited, the file is the same bytes; written clean, they are `End Site`s.
+    let bytes = std::fs::read(data("joint_site.bvh")).expect("the fixture");
+    assert_eq!(
+        write_bvh(&loaded.clip, Some(&loaded.source), FrameOrigin::Same),
+        bytes
+    );
+    let clean = String::from_utf8(write_bvh(&loaded.clip, None, FrameOrigin::New)).expect("UTF-8");
+    assert_eq!(clean.matches("End Site").count(), 3, "{clean}");
+    assert!(!clean.contains("JOINT Site"), "{clean}");
+    let reread = read_bvh(clean.into_bytes()).expect("the clean text reads");
+    assert!(reread.warnings.is_empty(), "{:?}", reread.warnings);
+    assert_eq!(reread.clip.skeleton, *skeleton);
+    // An edited offset of such an End Site is patched in place.
+    let mut joints = skeleton.joints().to_vec();
+    joints[2].offset.y = -88.5;
+    let edited = bvh_studio::motion::Clip::new(
+        bvh_studio::motion::Skeleton::new(joints).expect("same structure"),
+        loaded.clip.motion.clone(),
+    )
+    .expect("fits");
+    let text = String::from_utf8(write_bvh(&edited, Some(&loaded.source), FrameOrigin::Same))
+        .expect("UTF-8");
+    assert_eq!(text.matches("JOINT Site").count(), 3);
+    assert!(text.contains("OFFSET 0 -88.5 0"), "{text}");
+}
+
+#[test]
+fn a_joint_site_with_channels_or_children_stays_a_joint() {
+    let text = "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 3 Xposition Yposition Zposition\n \
+                JOINT Site\n {\n  OFFSET 0 1 0\n  CHANNELS 1 Xrotation\n }\n JOINT Site\n {\n  \
+                OFFSET 0 2 0\n  JOINT Tip\n  {\n   OFFSET 0 1 0\n  }\n }\n}\nMOTION\nFrames: 1\n\
+                Frame Time: 0.1\n0 0 0 5\n";
+    let loaded = read_bvh(text).expect("reads");
+    let skeleton = &loaded.clip.skeleton;
+    assert_eq!(skeleton.joints()[1].name, "Site");
+    assert!(!skeleton.joints()[1].is_end_site);
+    assert_eq!(skeleton.joints()[2].name, "Site");
+    assert!(!skeleton.joints()[2].is_end_site);
+    let messages: Vec<String> = loaded.warnings.iter().map(ToString::to_string).collect();
+    assert!(
+        messages
+            .iter()
+            .any(|m| m.contains("joint name `Site` is used twice")),
+        "{messages:?}"
+    );
+    assert!(!messages.iter().any(|m| m.contains("read as its End Site")));
+}
+
+/// The clip's figure, up-axis guess and the scene of frame `frame` (`joints`: spheres and
+/// varying links shown).
+fn scene_of(name: &str, frame: usize, joints: bool) -> (bvh_studio::scene::SceneView, f32) {
+    use bvh_studio::scene::{
+        Character, DrawOptions, OrbitCamera, SceneView, UpAxis, clip_figure, framed_clip_bounds,
+    };
+    let clip = load(name).clip;
+    let figure = clip_figure(&clip, PositionChannels::Replace);
+    let bounds = framed_clip_bounds(&clip, PositionChannels::Replace, UpAxis::Y, &figure);
+    let mut pose = Pose::default();
+    ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace).evaluate_frame(
+        &clip.motion,
+        frame,
+        &mut pose,
+    );
+    let camera = OrbitCamera::framing(&bounds, 1.5, UpAxis::Y);
+    let characters = [Character {
+        skeleton: &clip.skeleton,
+        pose: &pose,
+        height: figure.height,
+        color: glam::Vec4::ONE,
+        links: &figure.links,
+    }];
+    let options = DrawOptions {
+        joints,
+        ..DrawOptions::default()
+    };
+    (
+        SceneView::new(&camera, 1.5, &bounds, &characters, &options),
+        figure.height,
+    )
+}
+
+#[test]
+fn a_tracked_object_draws_a_marker_sized_by_its_path_and_is_framed() {
+    use bvh_studio::scene::{UpAxis, clip_figure, framed_clip_bounds};
+    let (view, height) = scene_of("trajectory.bvh", 20, false);
+    // The path spans 120 cm across; a pose is a point.
+    assert!((100.0..=125.0).contains(&height), "{height}");
+    assert_eq!(view.limbs.len(), 1, "one marker for the one joint");
+    let marker = view.limbs[0].world_from_box;
+    let side = marker.x_axis.truncate().length();
+    assert!((side - height * 0.05).abs() < 1e-3, "{side}");
+    let clip = load("trajectory.bvh").clip;
+    let figure = clip_figure(&clip, PositionChannels::Replace);
+    let bounds = framed_clip_bounds(&clip, PositionChannels::Replace, UpAxis::Y, &figure);
+    assert!(
+        bounds.size().x > 115.0 && bounds.size().z > 35.0,
+        "{bounds:?}"
+    );
+    assert!(bounds.contains(marker.w_axis.truncate()));
+}
+
+#[test]
+fn a_link_that_stretches_is_no_limb_box_and_is_left_out_of_the_bounds() {
+    use bvh_studio::scene::{UpAxis, clip_bounds, clip_figure, framed_clip_bounds};
+    let clip = load("ground_root.bvh").clip;
+    let figure = clip_figure(&clip, PositionChannels::Replace);
+    let hips = clip.skeleton.find("Hips").expect("hips");
+    assert!(figure.links.is_varying(hips.index()));
+    assert_eq!(figure.links.varying_count(), 1);
+    assert!(
+        figure.links.is_detached(0),
+        "the ground root is not the body"
+    );
+    // The body is about 1.8 m tall, not the 4 m from the ground root to the far hips.
+    assert!(
+        (170.0..=200.0).contains(&figure.height),
+        "{}",
+        figure.height
+    );
+    let body = framed_clip_bounds(&clip, PositionChannels::Replace, UpAxis::Y, &figure);
+    assert!(body.min.x > 50.0, "the origin is not framed: {body:?}");
+    assert!(clip_bounds(&clip, PositionChannels::Replace).min.x <= 0.0);
+    // Frame 30: the hips are 4 m from the origin. No box reaches back to it.
+    let (view, _) = scene_of("ground_root.bvh", 30, false);
+    let boxes = clip.skeleton.joints().len() - 1 - 1;
+    assert_eq!(view.limbs.len(), boxes, "every bone but the ground link");
+    assert_eq!(view.shadow_casting_limbs, boxes);
+    for limb in &view.limbs {
+        let centre = limb.world_from_box.w_axis.truncate();
+        assert!(centre.x > 300.0, "a box near the ground root: {centre}");
+    }
+    // With joints shown, the link is a thin line that casts no shadow.
+    let (view, height) = scene_of("ground_root.bvh", 30, true);
+    assert_eq!(view.limbs.len(), boxes + 1);
+    assert_eq!(view.shadow_casting_limbs, boxes);
+    let line = view.limbs[boxes].world_from_box;
+    assert!(line.x_axis.truncate().length() < 0.01 * height);
+    // From the origin to the hips at (400, 92, 0).
+    let reach = Vec3::new(400.0, 92.0, 0.0).length();
+    assert!((line.y_axis.truncate().length() - reach).abs() < 1.0);
+}
+
+#[test]
+fn the_up_axis_is_guessed_from_the_skeleton_and_its_motion() {
+    use bvh_studio::motion::{UpAxis, UpReason, guess_up_axis};
+    for (name, up, reason) in [
+        ("z_up_figure.bvh", UpAxis::Z, UpReason::Legs),
+        ("z_up_t_pose.bvh", UpAxis::Z, UpReason::Legs),
+        ("z_up_one_frame.bvh", UpAxis::Z, UpReason::Legs),
+        ("z_up_quadruped.bvh", UpAxis::Z, UpReason::Legs),
+        ("y_up_quadruped.bvh", UpAxis::Y, UpReason::Legs),
+        ("z_up_upper_body.bvh", UpAxis::Z, UpReason::Head),
+        ("ground_root.bvh", UpAxis::Y, UpReason::Legs),
+        ("joint_site.bvh", UpAxis::Y, UpReason::Legs),
+        ("trajectory.bvh", UpAxis::Y, UpReason::Convention),
+    ] {
+        let guess = guess_up_axis(&load(name).clip, PositionChannels::Replace);
+        assert_eq!((guess.up, guess.reason), (up, reason), "{name}");
+    }
+}

@@ -579,14 +579,7 @@ fn parse_joint_tree(
         Ok(())
     };
 
-    start_joint(
-        cursor,
-        joints,
-        texts,
-        &mut open,
-        &mut names_seen,
-        warnings,
-    )?;
+    start_joint(cursor, joints, texts, &mut open, &mut names_seen, warnings)?;
 
     while let Some(current) = open.last() {
         cursor.skip_space();
@@ -645,14 +638,7 @@ fn parse_joint_tree(
             }
             joints[current_index].channels = read_channels(cursor)?;
         } else if keyword.eq_ignore_ascii_case(b"JOINT") {
-            start_joint(
-                cursor,
-                joints,
-                texts,
-                &mut open,
-                &mut names_seen,
-                warnings,
-            )?;
+            start_joint(cursor, joints, texts, &mut open, &mut names_seen, warnings)?;
         } else if keyword.eq_ignore_ascii_case(b"End") || keyword.eq_ignore_ascii_case(b"EndSite") {
             if keyword.eq_ignore_ascii_case(b"End") {
                 cursor.skip_inline_space();

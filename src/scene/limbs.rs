@@ -508,7 +508,10 @@ mod tests {
             assert!((axis.truncate().length() - side).abs() < 1e-4, "{marker}");
         }
         // Turned with the joint: 90° about x takes the cube's y axis to z.
-        assert!(marker.y_axis.truncate().normalize().dot(Vec3::Z) > 0.999, "{marker}");
+        assert!(
+            marker.y_axis.truncate().normalize().dot(Vec3::Z) > 0.999,
+            "{marker}"
+        );
         // A joint that a bone shows gets none.
         let demo = demo_clip();
         let pose = pose_of(&demo.skeleton, demo.motion.frame(0));
@@ -535,11 +538,8 @@ mod tests {
         let values: Vec<f32> = (0..20)
             .flat_map(|frame| [frame as f32 * 20.0, 90.0, 0.0])
             .collect();
-        let clip = Clip::new(
-            skeleton.clone(),
-            Motion::new(0.1, 3, values).expect("rows"),
-        )
-        .expect("fits");
+        let clip =
+            Clip::new(skeleton.clone(), Motion::new(0.1, 3, values).expect("rows")).expect("fits");
         let figure = crate::scene::figure::clip_figure(&clip, PositionChannels::Replace);
         assert!(figure.links.is_varying(1));
         let pose = pose_of(&skeleton, clip.motion.frame(10));
