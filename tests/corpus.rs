@@ -177,8 +177,8 @@ fn corpus_characters_render_upright_and_whole() {
     use bvh_studio::motion::{ForwardKinematics, Pose, PositionChannels};
     use bvh_studio::render::{ContextOptions, HeadlessRenderer};
     use bvh_studio::scene::{
-        Character, DrawOptions, OrbitCamera, SceneView, UpAxis, character_color, clip_bounds,
-        clip_height,
+        Character, DrawOptions, FigureLinks, OrbitCamera, SceneView, UpAxis, character_color,
+        clip_bounds, clip_height,
     };
     let (width, height) = (320, 240);
     let options = ContextOptions {
@@ -209,6 +209,7 @@ fn corpus_characters_render_upright_and_whole() {
             pose: &pose,
             height: clip_height(&clip, PositionChannels::Replace),
             color: character_color(0),
+            links: &FigureLinks::RIGID,
         }];
         let view = SceneView::new(
             &camera,
@@ -262,4 +263,179 @@ fn corpus_characters_render_upright_and_whole() {
         "validation reported:\n{}",
         messages.join("\n")
     );
+}
+
+/// The up axis a person sees each corpus file stand along. Every file was rendered with the
+/// guess and looked at; none of them stands Z up (the 3ds Max-friendly CMU release included:
+/// its offsets hang the legs along -Y), so the Z-up cases are the fixtures in tests/data.
+fn expected_up(relpath: &str) -> bvh_studio::motion::UpAxis {
+    let _ = relpath;
+    bvh_studio::motion::UpAxis::Y
+}
+
+#[test]
+fn the_up_axis_guess_matches_every_corpus_file() {
+    use bvh_studio::motion::{PositionChannels, UpAxis, UpReason, guess_up_axis};
+    let mut from_legs = 0;
+    let mut loaded_count = 0;
+    for row in manifest() {
+        let Ok(loaded) = read_file(&corpus_dir().join(&row.relpath)) else {
+            continue;
+        };
+        loaded_count += 1;
+        let guess = guess_up_axis(&loaded.clip, PositionChannels::Replace);
+        assert_eq!(guess.up, expected_up(&row.relpath), "{}", row.relpath);
+        if guess.reason == UpReason::Legs {
+            from_legs += 1;
+        }
+        // Turned Z up, a file is guessed Z up: the guess reads the figure, not a habit.
+        let turned = turned_z_up(&loaded.clip);
+        let turned_guess = guess_up_axis(&turned, PositionChannels::Replace);
+        if guess.reason == UpReason::Legs {
+            assert_eq!(turned_guess.up, UpAxis::Z, "{} turned Z up", row.relpath);
+        }
+    }
+    assert!(loaded_count >= 50);
+    // Most are read from the legs; hands, a crab and test files fall back further.
+    assert!(from_legs >= 40, "{from_legs} guessed from the legs");
+}
+
+/// `clip` turned +90° about x (Y up becomes Z up): every root's offset and position channels
+/// and every joint's offset turn, and each root's rotation is composed with the turn, written
+/// back in the root's own rotation order.
+fn turned_z_up(clip: &bvh_studio::motion::Clip) -> bvh_studio::motion::Clip {
+    use bvh_studio::motion::{Clip, Motion, Skeleton};
+    use glam::{EulerRot, Quat, Vec3};
+    let turn = Quat::from_rotation_x(std::f32::consts::FRAC_PI_2);
+    let skeleton = &clip.skeleton;
+    let joints: Vec<_> = skeleton
+        .joints()
+        .iter()
+        .map(|joint| {
+            let mut joint = joint.clone();
+            joint.offset = turn * joint.offset;
+            joint
+        })
+        .collect();
+    let turned_skeleton = Skeleton::new(joints).expect("same structure");
+    let mut values = clip.motion.values().to_vec();
+    let width = clip.motion.channel_count().max(1);
+    for row in values.chunks_mut(width) {
+        for id in skeleton.ids() {
+            let joint = skeleton.joint(id);
+            let first = skeleton.first_channel(id);
+            let channels = &joint.channels;
+            let mut position = Vec3::ZERO;
+            let mut has_position = [false; 3];
+            let mut rotation = Quat::IDENTITY;
+            for (slot, channel) in channels.iter().enumerate() {
+                let value = row[first + slot];
+                if channel.is_rotation() {
+                    let axis = [Vec3::X, Vec3::Y, Vec3::Z][channel.axis()];
+                    rotation *= Quat::from_axis_angle(axis, value.to_radians());
+                } else {
+                    position[channel.axis()] = value;
+                    has_position[channel.axis()] = true;
+                }
+            }
+            // Position channels hold a translation in the parent's space: turn it as the
+            // offsets turn (all three are present in every corpus file that has any).
+            if has_position.iter().all(|&present| present) {
+                let turned = turn * position;
+                for (slot, channel) in channels.iter().enumerate() {
+                    if !channel.is_rotation() {
+                        row[first + slot] = turned[channel.axis()];
+                    }
+                }
+            }
+            // A rotation in turned space: turn · R · turn⁻¹ (roots and joints alike, since
+            // every offset turned too).
+            let rotations: Vec<usize> = channels
+                .iter()
+                .enumerate()
+                .filter(|(_, channel)| channel.is_rotation())
+                .map(|(slot, _)| slot)
+                .collect();
+            if rotations.len() == 3 {
+                let turned = turn * rotation * turn.inverse();
+                let order: String = rotations
+                    .iter()
+                    .map(|&slot| ['X', 'Y', 'Z'][channels[slot].axis()])
+                    .collect();
+                let euler = match order.as_str() {
+                    "XYZ" => EulerRot::XYZ,
+                    "XZY" => EulerRot::XZY,
+                    "YXZ" => EulerRot::YXZ,
+                    "YZX" => EulerRot::YZX,
+                    "ZXY" => EulerRot::ZXY,
+                    _ => EulerRot::ZYX,
+                };
+                let (a, b, c) = turned.to_euler(euler);
+                for (&slot, angle) in rotations.iter().zip([a, b, c]) {
+                    row[first + slot] = angle.to_degrees();
+                }
+            }
+        }
+    }
+    let motion = Motion::new(clip.motion.frame_time_secs(), width, values).expect("finite");
+    Clip::new(turned_skeleton, motion).expect("same channels")
+}
+
+#[test]
+fn a_bandai_namco_ground_root_is_no_limb_and_is_left_out_of_the_framing() {
+    use bvh_studio::motion::{ForwardKinematics, Pose, PositionChannels};
+    use bvh_studio::scene::{
+        Character, DrawOptions, LimbStyle, OrbitCamera, SceneView, UpAxis, clip_figure,
+        framed_clip_bounds,
+    };
+    for relpath in [
+        "bandai-namco/dataset-1_dance-short_normal_001.bvh",
+        "bandai-namco/dataset-2_walk_elderly_002.bvh",
+    ] {
+        let clip = read_file(&corpus_dir().join(relpath)).expect("loads").clip;
+        let figure = clip_figure(&clip, PositionChannels::Replace);
+        let hips = clip.skeleton.find("Hips").expect("hips");
+        assert!(figure.links.is_varying(hips.index()), "{relpath}");
+        assert_eq!(figure.links.varying_count(), 1, "{relpath}");
+        assert!(figure.links.is_detached(0), "{relpath}: the ground root");
+        // A person in centimetres, not the distance walked from the origin.
+        assert!(
+            (130.0..=200.0).contains(&figure.height),
+            "{relpath}: {}",
+            figure.height
+        );
+        let bounds = framed_clip_bounds(&clip, PositionChannels::Replace, UpAxis::Y, &figure);
+        let mut kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
+        let mut pose = Pose::default();
+        let last = clip.motion.frame_count() - 1;
+        for frame in [0, last / 2, last] {
+            kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
+            let characters = [Character {
+                skeleton: &clip.skeleton,
+                pose: &pose,
+                height: figure.height,
+                color: glam::Vec4::ONE,
+                links: &figure.links,
+            }];
+            let camera = OrbitCamera::framing(&bounds, 1.5, UpAxis::Y);
+            let view = SceneView::new(&camera, 1.5, &bounds, &characters, &DrawOptions::default());
+            let hips_position = glam::Vec3::from(pose.world_from_joint[hips.index()].translation);
+            // Every box lies within a body's reach of the hips: none runs to the origin.
+            for limb in &view.limbs {
+                let centre = limb.world_from_box.w_axis.truncate();
+                assert!(
+                    centre.distance(hips_position) < figure.height,
+                    "{relpath} frame {frame}: a box at {centre}, hips at {hips_position}"
+                );
+            }
+            let boxes = bvh_studio::scene::limbs::limb_boxes(
+                &clip.skeleton,
+                &pose,
+                figure.height,
+                &LimbStyle::default(),
+                &figure.links,
+            );
+            assert!(boxes.iter().all(|(joint, _)| joint.index() != 0));
+        }
+    }
 }
