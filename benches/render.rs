@@ -92,6 +92,7 @@ impl Crowd {
                 pose,
                 height: *height,
                 color: character_color(index),
+                links: bvh_studio::scene::FigureLinks::rigid(),
             })
             .collect();
         let camera = OrbitCamera::framing(&self.bounds, 16.0 / 9.0, UpAxis::Y);

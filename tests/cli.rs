@@ -419,3 +419,40 @@ fn edit_sets_keys_as_the_editor_does_and_reports_bad_keys() {
     ]);
     assert_eq!(malformed.status.code(), Some(2));
 }
+
+#[test]
+fn info_reports_the_guessed_up_axis_in_text_and_json() {
+    for (name, up, reason) in [
+        ("z_up_figure.bvh", "z", "legs"),
+        ("two_roots.bvh", "y", "default"),
+        ("joint_site.bvh", "y", "legs"),
+    ] {
+        let file = data(name);
+        let output = run_str(&["info", path_str(&file), "--json"]);
+        assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+        let json: serde_json::Value = serde_json::from_slice(&output.stdout).expect("JSON");
+        assert_eq!(json["up"], up, "{name}");
+        assert_eq!(json["up_reason"], reason, "{name}");
+    }
+    let output = run_str(&["info", path_str(&data("z_up_figure.bvh"))]);
+    assert!(
+        stdout(&output).contains("  up axis          Z (guessed from the legs)\n"),
+        "{}",
+        stdout(&output)
+    );
+}
+
+#[test]
+fn info_counts_joint_site_ends_as_end_sites_and_warns_where_they_are() {
+    let file = data("joint_site.bvh");
+    let output = run_str(&["info", path_str(&file), "--json"]);
+    let json: serde_json::Value = serde_json::from_slice(&output.stdout).expect("JSON");
+    assert_eq!(json["joints"], 4);
+    assert_eq!(json["end_sites"], 3);
+    assert_eq!(
+        json["names"],
+        serde_json::json!(["Hips", "LeftLeg", "RightLeg", "Head"])
+    );
+    assert_eq!(json["warnings"][0]["line"], 10);
+    assert_eq!(json["warnings"][0]["column"], 10);
+}

@@ -209,7 +209,7 @@ fn corpus_characters_render_upright_and_whole() {
             pose: &pose,
             height: clip_height(&clip, PositionChannels::Replace),
             color: character_color(0),
-            links: &FigureLinks::RIGID,
+            links: FigureLinks::rigid(),
         }];
         let view = SceneView::new(
             &camera,

@@ -9,8 +9,8 @@ use bvh_studio::render::{ContextOptions, HeadlessRenderer, Picture};
 use glam::Vec3;
 
 use bvh_studio::scene::{
-    Bounds, Character, DrawOptions, LimbStyle, OrbitCamera, SceneView, UpAxis, character_color,
-    clip_bounds, clip_height, skeleton_height,
+    Bounds, Character, DrawOptions, FigureLinks, LimbStyle, OrbitCamera, SceneView, UpAxis,
+    character_color, clip_bounds, clip_height, skeleton_height,
 };
 
 const WIDTH: u32 = 320;
@@ -52,6 +52,7 @@ fn view_with_sun(clip: &Clip, frame: usize, towards_sun: Vec3) -> SceneView {
         pose: &pose,
         height: clip_height(clip, PositionChannels::Replace),
         color: character_color(0),
+        links: FigureLinks::rigid(),
     }];
     SceneView::with_sun(
         &camera,
@@ -335,6 +336,7 @@ fn view_of_characters(clips: &[(&Clip, usize)], options: &DrawOptions) -> SceneV
             pose,
             height: clip_height(clip, PositionChannels::Replace),
             color: character_color(index),
+            links: FigureLinks::rigid(),
         })
         .collect();
     SceneView::new(&camera, aspect, &bounds, &characters, options)
@@ -551,5 +553,87 @@ fn dropping_the_renderer_destroys_every_vulkan_object() {
         messages.is_empty(),
         "destruction reported:\n{}",
         messages.join("\n")
+    );
+}
+
+/// Pixels of the character's blue in `picture`.
+fn blue_pixels(picture: &Picture) -> usize {
+    let mut count = 0;
+    for y in 0..picture.height {
+        for x in 0..picture.width {
+            let [r, g, b, _] = picture.pixel(x, y);
+            if b > 100 && u16::from(b) > u16::from(r) * 2 && b > g + 40 {
+                count += 1;
+            }
+        }
+    }
+    count
+}
+
+#[test]
+fn render_stands_a_z_up_file_up_by_its_guess_and_up_overrides_it() {
+    let directory = tempfile::tempdir().expect("temporary folder");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/z_up_figure.bvh");
+    let file = file.to_str().expect("a UTF-8 path");
+    let guessed = directory.path().join("guessed.png");
+    let overridden = directory.path().join("y.png");
+    run_render(&[file, "--size", "320x240"], &guessed);
+    run_render(&[file, "--size", "320x240", "--up", "y"], &overridden);
+    let (left, top, right, bottom) = blue_rectangle(&Picture::read_png(&guessed).expect("a PNG"));
+    assert!(
+        bottom - top > 2 * (right - left),
+        "guessed Z up, the figure stands: {left},{top}-{right},{bottom}"
+    );
+    let (left, top, right, bottom) =
+        blue_rectangle(&Picture::read_png(&overridden).expect("a PNG"));
+    assert!(
+        bottom - top < right - left,
+        "--up y overrides the guess: {left},{top}-{right},{bottom}"
+    );
+}
+
+#[test]
+fn a_ground_root_draws_no_long_box_and_a_tracked_object_draws_its_marker() {
+    // The pictures are kept for looking at.
+    let pictures = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("odd-file-renders");
+    std::fs::create_dir_all(&pictures).expect("a folder for the pictures");
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    // Frame 30: the hips are 4 m from the ground root at the origin.
+    let ground = pictures.join("ground_root.png");
+    let file = data.join("ground_root.bvh");
+    run_render(
+        &[
+            file.to_str().expect("UTF-8"),
+            "--size",
+            "320x240",
+            "--frame",
+            "30",
+        ],
+        &ground,
+    );
+    let (left, top, right, bottom) = blue_rectangle(&Picture::read_png(&ground).expect("a PNG"));
+    assert!(
+        bottom - top > right - left,
+        "only the walker is drawn, standing: {left},{top}-{right},{bottom}"
+    );
+    let cup = pictures.join("trajectory.png");
+    let file = data.join("trajectory.bvh");
+    run_render(
+        &[
+            file.to_str().expect("UTF-8"),
+            "--size",
+            "320x240",
+            "--frame",
+            "20",
+        ],
+        &cup,
+    );
+    let picture = Picture::read_png(&cup).expect("a PNG");
+    let count = blue_pixels(&picture);
+    assert!(count > 20, "the cup's marker shows ({count} pixels)");
+    let (left, top, right, bottom) = blue_rectangle(&picture);
+    assert!(
+        right - left < picture.width / 4 && bottom - top < picture.height / 4,
+        "a small marker: {left},{top}-{right},{bottom}"
     );
 }

@@ -161,7 +161,7 @@ pub fn clip_bounds_shown(
     position_channels: PositionChannels,
     file_up: UpAxis,
 ) -> Bounds {
-    clip_bounds_of_body(clip, position_channels, file_up, &FigureLinks::RIGID)
+    clip_bounds_of_body(clip, position_channels, file_up, FigureLinks::rigid())
 }
 
 /// [`clip_bounds_shown`] of the joints `links` counts as the body (a ground root cut off by

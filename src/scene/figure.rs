@@ -36,6 +36,12 @@ impl FigureLinks {
         detached: Vec::new(),
     };
 
+    /// [`FigureLinks::RIGID`], borrowed for as long as needed.
+    pub fn rigid() -> &'static FigureLinks {
+        static RIGID: FigureLinks = FigureLinks::RIGID;
+        &RIGID
+    }
+
     /// Whether the link from the joint at `index` to its parent changes length.
     pub fn is_varying(&self, index: usize) -> bool {
         self.varying.get(index).copied().unwrap_or(false)

@@ -95,7 +95,7 @@ pub fn limb_instances(
         pose,
         height,
         style,
-        &FigureLinks::RIGID,
+        FigureLinks::rigid(),
         &|_| color,
         out,
     );
@@ -497,7 +497,7 @@ mod tests {
             &pose,
             40.0,
             &LimbStyle::default(),
-            &FigureLinks::RIGID,
+            FigureLinks::rigid(),
         );
         assert_eq!(boxes.len(), 1);
         let (joint, marker) = boxes[0];
@@ -558,7 +558,7 @@ mod tests {
             &pose,
             figure.height,
             &LimbStyle::default(),
-            &FigureLinks::RIGID,
+            FigureLinks::rigid(),
         );
         assert_eq!(rigid.len(), 2);
     }
