@@ -1143,6 +1143,110 @@ mod tests {
         assert_eq!(session.draw.selected, None);
     }
 
+    /// The demo's skeleton turned Z up (+90° about x), in its rest pose for a few frames.
+    fn z_up_demo(name: &str) -> NewCharacter {
+        let clip = demo_clip();
+        let turn = glam::Quat::from_rotation_x(std::f32::consts::FRAC_PI_2);
+        let joints = clip
+            .skeleton
+            .joints()
+            .iter()
+            .map(|joint| crate::motion::Joint {
+                offset: turn * joint.offset,
+                ..joint.clone()
+            })
+            .collect();
+        let skeleton = crate::motion::Skeleton::new(joints).expect("same structure");
+        let channels = skeleton.channel_count();
+        let mut values = vec![0.0; channels * 3];
+        // Root position: standing 95 units above the floor, Z up.
+        for row in values.chunks_mut(channels) {
+            row[2] = 95.0;
+        }
+        let motion = crate::motion::Motion::new(0.1, channels, values).expect("rows");
+        NewCharacter {
+            name: name.to_owned(),
+            path: None,
+            clip: Clip::new(skeleton, motion).expect("fits"),
+            source: None,
+            warnings: Vec::new(),
+        }
+    }
+
+    /// The vertical extent of a character's pose as shown.
+    fn shown_height(session: &Session, index: usize) -> f32 {
+        Bounds::from_points(session.characters[index].pose().positions())
+            .size()
+            .y
+    }
+
+    #[test]
+    fn each_character_stands_up_by_its_own_guess_unless_the_view_overrides_it() {
+        let mut session = Session::new(vec![demo("y"), z_up_demo("z")], 1.0);
+        assert_eq!(session.characters[0].up, UpAxis::Y);
+        assert_eq!(session.characters[1].up, UpAxis::Z);
+        assert_eq!(
+            session.characters[1].up_description(None),
+            "Z up, guessed from the legs"
+        );
+        session.update_poses();
+        for index in 0..2 {
+            let height = shown_height(&session, index);
+            assert!(height > 150.0, "character {index} stands: {height}");
+        }
+        // The bounds hold the standing figure.
+        assert!(session.characters[1].bounds().size().y > 150.0);
+        session.apply(Command::SetUpOverride(Some(UpAxis::Y)));
+        assert_eq!(session.characters[1].up, UpAxis::Y);
+        assert_eq!(
+            session.characters[1].up_description(session.up_override),
+            "Y up (View menu; guessed Z from the legs)"
+        );
+        session.update_poses();
+        assert!(shown_height(&session, 1) < 100.0, "forced Y up, it lies");
+        assert!(session.characters[1].bounds().size().y < 100.0);
+        session.apply(Command::SetUpOverride(None));
+        session.update_poses();
+        assert!(shown_height(&session, 1) > 150.0);
+        // Characters added later follow the override.
+        session.apply(Command::SetUpOverride(Some(UpAxis::Z)));
+        session.apply(Command::AddCharacters {
+            replace: false,
+            characters: vec![demo("added")],
+        });
+        assert_eq!(session.characters[2].up, UpAxis::Z);
+        assert_eq!(session.characters[2].up_guess.up, UpAxis::Y);
+    }
+
+    #[test]
+    fn a_tracked_object_is_drawn_framed_and_picked_by_its_marker() {
+        let text = "HIERARCHY\nROOT Cup\n{\n OFFSET 0 0 0\n CHANNELS 3 Xposition Yposition \
+                    Zposition\n End Site\n {\n  OFFSET 0 0 0\n }\n}\nMOTION\nFrames: 3\n\
+                    Frame Time: 0.1\n0 80 0\n50 80 0\n100 90 0\n";
+        let loaded = crate::bvh::read_bvh(text).expect("reads");
+        let mut session = Session::new(
+            vec![NewCharacter {
+                name: "cup".to_owned(),
+                path: None,
+                clip: loaded.clip,
+                source: None,
+                warnings: Vec::new(),
+            }],
+            1.0,
+        );
+        session.apply(Command::SeekFrame(1));
+        session.update_poses();
+        let view = session.scene_view(1.0);
+        assert_eq!(view.limbs.len(), 1, "a marker");
+        let centre = view.limbs[0].world_from_box.w_axis.truncate();
+        assert!((centre - Vec3::new(50.0, 80.0, 0.0)).length() < 1e-3);
+        let bounds = session.bounds();
+        assert!(bounds.size().x >= 100.0, "the path is framed: {bounds:?}");
+        let ndc = view.clip_from_world.project_point3(centre);
+        session.apply(Command::PickAt { x: ndc.x, y: ndc.y });
+        assert_eq!(session.draw.selected, Some((0, JointId::ROOT)));
+    }
+
     #[test]
     fn an_empty_stage_still_draws_a_floor() {
         let mut session = Session::new(Vec::new(), 1.0);
