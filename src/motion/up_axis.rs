@@ -327,7 +327,7 @@ fn up_from_legs(hang: &[f32; 6], reach: &[f32; 6], size: f32) -> Option<UpAxis> 
 
 /// Head: the axis the head lies along from the hips, when that is clearly +Y or +Z.
 fn up_from_head(offset: Vec3, size: f32) -> Option<UpAxis> {
-    if !(offset.length() > 0.15 * size) {
+    if offset.length().is_nan() || offset.length() <= 0.15 * size {
         return None;
     }
     let along = offset.abs();
