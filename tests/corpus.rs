@@ -382,6 +382,20 @@ fn turned_z_up(clip: &bvh_studio::motion::Clip) -> bvh_studio::motion::Clip {
 }
 
 #[test]
+fn only_the_bandai_namco_takes_have_a_link_that_is_no_limb() {
+    use bvh_studio::motion::PositionChannels;
+    use bvh_studio::scene::clip_figure;
+    for row in manifest() {
+        let Ok(loaded) = read_file(&corpus_dir().join(&row.relpath)) else {
+            continue;
+        };
+        let figure = clip_figure(&loaded.clip, PositionChannels::Replace);
+        let expected = usize::from(row.relpath.starts_with("bandai-namco/"));
+        assert_eq!(figure.links.varying_count(), expected, "{}", row.relpath);
+    }
+}
+
+#[test]
 fn a_bandai_namco_ground_root_is_no_limb_and_is_left_out_of_the_framing() {
     use bvh_studio::motion::{ForwardKinematics, Pose, PositionChannels};
     use bvh_studio::scene::{
@@ -391,6 +405,9 @@ fn a_bandai_namco_ground_root_is_no_limb_and_is_left_out_of_the_framing() {
     for relpath in [
         "bandai-namco/dataset-1_dance-short_normal_001.bvh",
         "bandai-namco/dataset-2_walk_elderly_002.bvh",
+        // Bowing in place: the link hardly changes length, but the hips move in the ground
+        // root's frame.
+        "bandai-namco/dataset-1_bow_active_001.bvh",
     ] {
         let clip = read_file(&corpus_dir().join(relpath)).expect("loads").clip;
         let figure = clip_figure(&clip, PositionChannels::Replace);

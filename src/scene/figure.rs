@@ -1,9 +1,11 @@
 //! What a clip's figure is made of, decided once per clip: which links are limbs, which
 //! joints belong to the body, and how big the body is.
 //!
-//! A link whose length changes over the clip (a static ground root joined to hips that carry
-//! the motion in position channels) is not a limb: it is drawn as a thin line at most, and
-//! the piece it cuts off (the ground root) is left out of the framing and the shadows.
+//! A link that changes over the clip, in length or in its direction in the parent's frame (a
+//! static ground root joined to hips that carry the motion in position channels), is not a
+//! limb: it is drawn as a thin line at most, and the piece it cuts off (the ground root) is
+//! left out of the framing and the shadows. A bone's child stays where its OFFSET puts it in
+//! the parent's frame, so a real bone never changes.
 
 use glam::Vec3;
 
@@ -11,8 +13,8 @@ use crate::motion::{Clip, ForwardKinematics, Pose, PositionChannels};
 use crate::scene::bounds::{Bounds, sampled_frames};
 use crate::scene::limbs::skeleton_height;
 
-/// A link is varying when its length changes over the clip by more than this fraction of the
-/// figure's size.
+/// A link is varying when the child's place in its parent's frame moves over the clip by more
+/// than this fraction of the figure's size (a change of length by as much is one such move).
 pub const VARYING_LINK_FRACTION: f32 = 0.05;
 
 /// Most frames [`clip_figure`] evaluates; longer clips are sampled evenly.
@@ -70,8 +72,9 @@ pub struct ClipFigure {
 /// The figure of `clip`, from up to [`FIGURE_SAMPLE_FRAMES`] evenly spaced frames (the rest
 /// pose for a clip without frames), in O(frames × joints):
 ///
-/// - a link is varying when its length's range over those frames exceeds
-///   [`VARYING_LINK_FRACTION`] of the median largest extent of a frame's pose;
+/// - a link is varying when the child's translation in its parent's frame spans, over those
+///   frames, a box whose diagonal exceeds [`VARYING_LINK_FRACTION`] of the median largest
+///   extent of a frame's pose;
 /// - cutting the varying links splits each tree into pieces; the largest piece (most joints)
 ///   is the body, the others are detached;
 /// - the height is the median, over those frames, of the largest extent of the body's pose
@@ -85,8 +88,9 @@ pub fn clip_figure(clip: &Clip, position_channels: PositionChannels) -> ClipFigu
     let mut pose = Pose::default();
     let frames: Vec<usize> =
         sampled_frames(clip.motion.frame_count(), FIGURE_SAMPLE_FRAMES).collect();
-    let mut shortest = vec![f32::INFINITY; joints.len()];
-    let mut longest = vec![f32::NEG_INFINITY; joints.len()];
+    // Per joint, the box its translation in the parent's frame moves in.
+    let mut lowest = vec![Vec3::INFINITY; joints.len()];
+    let mut highest = vec![Vec3::NEG_INFINITY; joints.len()];
     let mut extents = Vec::with_capacity(frames.len());
     let mut path = Bounds::empty();
     for &frame in &frames {
@@ -99,10 +103,12 @@ pub fn clip_figure(clip: &Clip, position_channels: PositionChannels) -> ClipFigu
             let Some(parent) = positions.get(parent.index()) else {
                 continue;
             };
-            let length = Vec3::from(child.translation).distance(Vec3::from(parent.translation));
-            if length.is_finite() {
-                shortest[index] = shortest[index].min(length);
-                longest[index] = longest[index].max(length);
+            let world = Vec3::from(child.translation) - Vec3::from(parent.translation);
+            let rotation = parent.rotation.normalize();
+            let local = rotation.inverse() * world;
+            if local.is_finite() {
+                lowest[index] = lowest[index].min(local);
+                highest[index] = highest[index].max(local);
             }
         }
         let frame_bounds = Bounds::from_points(pose.positions());
@@ -116,10 +122,12 @@ pub fn clip_figure(clip: &Clip, position_channels: PositionChannels) -> ClipFigu
         path.size().max_element()
     };
     let threshold = VARYING_LINK_FRACTION * reference;
-    let varying: Vec<bool> = shortest
+    let varying: Vec<bool> = lowest
         .iter()
-        .zip(&longest)
-        .map(|(&low, &high)| high >= low && high - low > threshold && threshold > 0.0)
+        .zip(&highest)
+        .map(|(&low, &high)| {
+            low.cmple(high).all() && (high - low).length() > threshold && threshold > 0.0
+        })
         .collect();
     let links = if varying.iter().any(|&varying| varying) {
         FigureLinks {
