@@ -3,10 +3,9 @@
 
 use glam::{Mat4, Quat, Vec3, Vec4};
 
-use crate::motion::{
-    Clip, ForwardKinematics, JointId, Pose, PositionChannels, RigidTransform, Skeleton,
-};
+use crate::motion::{Clip, JointId, Pose, PositionChannels, RigidTransform, Skeleton};
 use crate::scene::bounds::Bounds;
+use crate::scene::figure::{FigureLinks, clip_figure};
 
 /// What [`skeleton_height`] returns, in file units, for a skeleton whose rest pose has no
 /// extent (a single joint, or every offset zero).
@@ -14,6 +13,10 @@ pub const FALLBACK_HEIGHT: f32 = 1.0;
 
 /// Bones shorter than this fraction of the height are skipped as zero-length.
 pub const NEGLIGIBLE_BONE_FRACTION: f32 = 1e-5;
+
+/// Side of the marker cube drawn at a joint that no bone shows (a lone joint, or one whose
+/// bones all have zero length), as a fraction of the height.
+pub const MARKER_FRACTION: f32 = 0.05;
 
 /// One box to draw: the unit cube `[-0.5, 0.5]³` mapped onto a box around one bone.
 ///
@@ -87,55 +90,39 @@ pub fn limb_instances(
     color: Vec4,
     out: &mut Vec<LimbInstance>,
 ) {
-    limb_instances_coloured(skeleton, pose, height, style, &|_| color, out);
+    limb_instances_coloured(
+        skeleton,
+        pose,
+        height,
+        style,
+        FigureLinks::rigid(),
+        &|_| color,
+        out,
+    );
 }
 
-/// Evenly spaced frames [`clip_height`] looks at, at most.
-const HEIGHT_SAMPLE_FRAMES: usize = 101;
-
-/// A size measure of a character in motion, in file units: the median, over up to
-/// 101 evenly spaced frames, of the largest extent of that frame's pose.
+/// A size measure of a character in motion, in file units: [`clip_figure`]'s height, the
+/// median largest extent of the body's pose over the clip.
 /// Unlike [`skeleton_height`] it ignores stray rest-pose offsets that position channels
-/// replace (some exporters park the hips metres away in the hierarchy). A clip without frames
-/// falls back to [`skeleton_height`].
+/// replace (some exporters park the hips metres away in the hierarchy) and a ground root the
+/// performer walks away from. A clip without frames falls back to [`skeleton_height`].
 pub fn clip_height(clip: &Clip, position_channels: PositionChannels) -> f32 {
-    let frames = clip.motion.frame_count();
-    if frames == 0 {
-        return skeleton_height(&clip.skeleton);
-    }
-    let samples = frames.min(HEIGHT_SAMPLE_FRAMES);
-    let mut kinematics = ForwardKinematics::new(&clip.skeleton, position_channels);
-    let mut pose = Pose::default();
-    let mut extents: Vec<f32> = (0..samples)
-        .map(|sample| {
-            let frame = if samples == 1 {
-                0
-            } else {
-                sample * (frames - 1) / (samples - 1)
-            };
-            kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
-            Bounds::from_points(pose.positions()).size().max_element()
-        })
-        .filter(|extent| extent.is_finite())
-        .collect();
-    extents.sort_by(f32::total_cmp);
-    match extents.get(extents.len() / 2) {
-        Some(&median) if median > 0.0 => median,
-        _ => skeleton_height(&clip.skeleton),
-    }
+    clip_figure(clip, position_channels).height
 }
 
 /// [`limb_instances`] with each bone coloured by `color_of(parent joint)`, so that a selected
-/// joint's bones can stand out.
+/// joint's bones can stand out, and without the links `links` says vary (see
+/// [`limb_boxes`]).
 pub fn limb_instances_coloured(
     skeleton: &Skeleton,
     pose: &Pose,
     height: f32,
     style: &LimbStyle,
+    links: &FigureLinks,
     color_of: &dyn Fn(JointId) -> Vec4,
     out: &mut Vec<LimbInstance>,
 ) {
-    for (joint, world_from_box) in limb_boxes(skeleton, pose, height, style) {
+    for (joint, world_from_box) in limb_boxes(skeleton, pose, height, style, links) {
         out.push(LimbInstance {
             world_from_box,
             color: color_of(joint),
@@ -145,13 +132,21 @@ pub fn limb_instances_coloured(
 
 /// Every bone's box as `(the joint that turns it, world_from_box)`: the bone from a joint to
 /// each child belongs to the joint, as its rotation moves it.
+///
+/// Links that `links` says vary in length are not limbs and give no box. A joint (not an End
+/// Site) that no box and no varying link touches (a lone joint, such as a tracked object
+/// whose End Site has a zero offset, or one whose bones all have zero length) gets a marker
+/// instead: a cube of side [`MARKER_FRACTION`] of the height (at least the limb thickness)
+/// centred on it and turned with it, belonging to the joint itself.
 pub fn limb_boxes(
     skeleton: &Skeleton,
     pose: &Pose,
     height: f32,
     style: &LimbStyle,
+    links: &FigureLinks,
 ) -> Vec<(JointId, Mat4)> {
     let mut out = Vec::new();
+    let mut shown = vec![false; skeleton.joints().len()];
     let height = if height.is_finite() && height > 0.0 {
         height
     } else {
@@ -166,6 +161,11 @@ pub fn limb_boxes(
         let Some(parent) = joint.parent else {
             continue;
         };
+        if links.is_varying(index) {
+            shown[index] = true;
+            shown[parent.index()] = true;
+            continue;
+        }
         if joint.is_end_site && !style.end_sites {
             continue;
         }
@@ -183,6 +183,27 @@ pub fn limb_boxes(
             bone.world_from_box(parent_transform, thickness, per_length, negligible)
         {
             out.push((parent, world_from_box));
+            shown[index] = true;
+            shown[parent.index()] = true;
+        }
+    }
+    let marker_side = (height * MARKER_FRACTION).max(thickness);
+    for ((index, joint), transform) in skeleton.joints().iter().enumerate().zip(transforms) {
+        if shown[index] || joint.is_end_site {
+            continue;
+        }
+        let rotation = if transform.rotation.is_finite() {
+            transform.rotation.normalize()
+        } else {
+            Quat::IDENTITY
+        };
+        let marker = Mat4::from_scale_rotation_translation(
+            Vec3::splat(marker_side),
+            rotation,
+            Vec3::from(transform.translation),
+        );
+        if marker.is_finite() {
+            out.push((JointId(index as u32), marker));
         }
     }
     out
@@ -447,10 +468,11 @@ mod tests {
                 assert_orthogonal_box(instance);
             }
         }
-        // A pose that covers fewer joints than the skeleton draws what it can.
+        // A pose that covers fewer joints than the skeleton draws what it can: the bone
+        // Same→Along X, and a marker for Hips, whose only bone it covers has zero length.
         let mut pose = pose_of(&skeleton, &vec![0.0; channel_count]);
         pose.world_from_joint.truncate(3);
-        assert_eq!(instances(&skeleton, &pose, 10.0).len(), 1);
+        assert_eq!(instances(&skeleton, &pose, 10.0).len(), 2);
         // A bad height is replaced by the skeleton's own.
         let pose = pose_of(&skeleton, &vec![0.0; channel_count]);
         for height in [0.0, -1.0, f32::NAN, f32::INFINITY] {
@@ -460,6 +482,85 @@ mod tests {
                 "{height}"
             );
         }
+    }
+
+    #[test]
+    fn a_lone_joint_with_a_zero_end_site_gets_a_marker_cube() {
+        let skeleton = Skeleton::new(vec![
+            joint("Cup", None, Vec3::new(1.0, 2.0, 3.0), rotations()),
+            end_site("Cup End", 0, Vec3::ZERO),
+        ])
+        .expect("valid skeleton");
+        let pose = pose_of(&skeleton, &[0.0, 90.0, 0.0]);
+        let boxes = limb_boxes(
+            &skeleton,
+            &pose,
+            40.0,
+            &LimbStyle::default(),
+            FigureLinks::rigid(),
+        );
+        assert_eq!(boxes.len(), 1);
+        let (joint, marker) = boxes[0];
+        assert_eq!(joint, JointId(0));
+        let side = 40.0 * MARKER_FRACTION;
+        assert!((marker.w_axis.truncate() - Vec3::new(1.0, 2.0, 3.0)).length() < 1e-5);
+        for axis in [marker.x_axis, marker.y_axis, marker.z_axis] {
+            assert!((axis.truncate().length() - side).abs() < 1e-4, "{marker}");
+        }
+        // Turned with the joint: 90° about x takes the cube's y axis to z.
+        assert!(
+            marker.y_axis.truncate().normalize().dot(Vec3::Z) > 0.999,
+            "{marker}"
+        );
+        // A joint that a bone shows gets none.
+        let demo = demo_clip();
+        let pose = pose_of(&demo.skeleton, demo.motion.frame(0));
+        let height = skeleton_height(&demo.skeleton);
+        assert_eq!(
+            instances(&demo.skeleton, &pose, height).len(),
+            demo.skeleton.joints().len() - 1
+        );
+    }
+
+    #[test]
+    fn a_varying_link_gives_no_box_and_no_marker() {
+        let skeleton = Skeleton::new(vec![
+            joint("Ground", None, Vec3::ZERO, vec![]),
+            joint(
+                "Hips",
+                Some(0),
+                Vec3::new(0.0, 90.0, 0.0),
+                vec![Channel::PositionX, Channel::PositionY, Channel::PositionZ],
+            ),
+            end_site("Hips End", 1, Vec3::new(0.0, -90.0, 0.0)),
+        ])
+        .expect("valid skeleton");
+        let values: Vec<f32> = (0..20)
+            .flat_map(|frame| [frame as f32 * 20.0, 90.0, 0.0])
+            .collect();
+        let clip =
+            Clip::new(skeleton.clone(), Motion::new(0.1, 3, values).expect("rows")).expect("fits");
+        let figure = crate::scene::figure::clip_figure(&clip, PositionChannels::Replace);
+        assert!(figure.links.is_varying(1));
+        let pose = pose_of(&skeleton, clip.motion.frame(10));
+        let boxes = limb_boxes(
+            &skeleton,
+            &pose,
+            figure.height,
+            &LimbStyle::default(),
+            &figure.links,
+        );
+        // Only Hips→Hips End: no box from the ground to the hips, nor a marker at the ground.
+        assert_eq!(boxes.len(), 1);
+        assert_eq!(boxes[0].0, JointId(1));
+        let rigid = limb_boxes(
+            &skeleton,
+            &pose,
+            figure.height,
+            &LimbStyle::default(),
+            FigureLinks::rigid(),
+        );
+        assert_eq!(rigid.len(), 2);
     }
 
     #[test]
