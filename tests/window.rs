@@ -741,8 +741,13 @@ fn hostile_files_on_the_command_line_open_or_show_an_error_and_the_window_draws_
     ] {
         let path = file.write_into(folder.path()).display().to_string();
         let (width, height) = EDITOR_WINDOW;
-        let mut viewer =
-            Viewer::start_with_config(&display, &[&path], editor_config(width, height));
+        // Within 2 GB of address space, as the issue that found these files asks.
+        let mut viewer = Viewer::start_with_memory_limit(
+            &display,
+            &[&path],
+            editor_config(width, height),
+            2_000_000,
+        );
         let loaded = wait_for_load_or_error(&viewer, &format!("bvh-studio — {}.bvh", file.name), 0);
         // The window still draws and answers: Right orbits the view.
         let shown = viewer.settled_screenshot(SETTLE);

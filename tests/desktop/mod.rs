@@ -143,10 +143,41 @@ impl<'a> Viewer<'a> {
         config: tempfile::TempDir,
         environment: &[(&str, &str)],
     ) -> Viewer<'a> {
+        Self::start_command(
+            display,
+            Command::new(env!("CARGO_BIN_EXE_bvh-studio")).args(args),
+            config,
+            environment,
+        )
+    }
+
+    /// As [`Viewer::start_with_config`], with the program's address space limited to
+    /// `limit_kib` KiB (the shell's `ulimit -v`), so that an allocation past it fails.
+    pub fn start_with_memory_limit(
+        display: &'a Display,
+        args: &[&str],
+        config: tempfile::TempDir,
+        limit_kib: u64,
+    ) -> Viewer<'a> {
+        let mut command = Command::new("sh");
+        command
+            .arg("-c")
+            .arg(format!("ulimit -v {limit_kib} && exec \"$0\" \"$@\""))
+            .arg(env!("CARGO_BIN_EXE_bvh-studio"))
+            .args(args);
+        Self::start_command(display, &mut command, config, &[])
+    }
+
+    /// Starts `command` (the program, or a shell that becomes it) as a viewer.
+    fn start_command(
+        display: &'a Display,
+        command: &mut Command,
+        config: tempfile::TempDir,
+        environment: &[(&str, &str)],
+    ) -> Viewer<'a> {
         let stderr_path = config.path().join("stderr.txt");
         let stderr = std::fs::File::create(&stderr_path).expect("stderr file");
-        let child = Command::new(env!("CARGO_BIN_EXE_bvh-studio"))
-            .args(args)
+        let child = command
             .env("DISPLAY", display.name())
             .env_remove("WAYLAND_DISPLAY")
             .env("XDG_CONFIG_HOME", config.path())
