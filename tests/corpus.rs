@@ -183,7 +183,7 @@ fn corpus_characters_render_upright_and_whole() {
     let (width, height) = (320, 240);
     let options = ContextOptions {
         validation: true,
-        preferred_device: None,
+        ..ContextOptions::default()
     };
     let mut renderer = HeadlessRenderer::new(&options, width, height)
         .unwrap_or_else(|error| panic!("a Vulkan device with validation is required: {error}"));

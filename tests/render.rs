@@ -1,11 +1,16 @@
-//! The renderer on the machine's Vulkan device (lavapipe in CI) with validation on: golden
-//! images with a tolerance, and structural checks a stale golden cannot fool. Any validation
-//! message fails the test; so does a missing Vulkan device.
+//! The renderer on lavapipe (the golden images were blessed there; `BVH_STUDIO_GPU=NAME`
+//! picks another device) with validation required: golden images with a tolerance, and
+//! structural checks a stale golden cannot fool. Any validation message fails the test; so
+//! do a missing Vulkan device and a missing validation layer. Construction is failed at each
+//! of its steps in turn to show that nothing is leaked (the window's own steps are failed in
+//! `tests/window_faults.rs`).
 
 use std::path::{Path, PathBuf};
 
 use bvh_studio::motion::{Clip, ForwardKinematics, Pose, PositionChannels, operations};
-use bvh_studio::render::{ContextOptions, HeadlessRenderer, Picture};
+use bvh_studio::render::{
+    ContextOptions, GpuContext, HeadlessRenderer, Picture, RenderError, ValidationLog,
+};
 use glam::Vec3;
 
 use bvh_studio::scene::{
@@ -16,13 +21,35 @@ use bvh_studio::scene::{
 const WIDTH: u32 = 320;
 const HEIGHT: u32 = 240;
 
-fn renderer() -> HeadlessRenderer {
-    let options = ContextOptions {
+/// The device the tests render on: `BVH_STUDIO_GPU`, or lavapipe (`llvmpipe`), on which the
+/// golden images were blessed.
+fn test_device() -> String {
+    std::env::var("BVH_STUDIO_GPU").unwrap_or_else(|_| "llvmpipe".to_owned())
+}
+
+/// Validation required, on the test device.
+fn test_options() -> ContextOptions {
+    ContextOptions {
         validation: true,
-        preferred_device: None,
-    };
-    HeadlessRenderer::new(&options, WIDTH, HEIGHT)
-        .unwrap_or_else(|error| panic!("a Vulkan device with validation is required: {error}"))
+        preferred_device: Some(test_device()),
+        ..ContextOptions::default()
+    }
+}
+
+fn renderer() -> HeadlessRenderer {
+    let renderer = HeadlessRenderer::new(&test_options(), WIDTH, HEIGHT)
+        .unwrap_or_else(|error| panic!("a Vulkan device with validation is required: {error}"));
+    let wanted = test_device();
+    assert!(
+        renderer
+            .device_name()
+            .to_lowercase()
+            .contains(&wanted.to_lowercase()),
+        "the tests render on `{wanted}` (lavapipe, from mesa-vulkan-drivers, unless \
+         BVH_STUDIO_GPU names another device), but only `{}` was found",
+        renderer.device_name()
+    );
+    renderer
 }
 
 fn assert_no_validation_messages(renderer: &HeadlessRenderer) {
@@ -63,6 +90,20 @@ fn view_with_sun(clip: &Clip, frame: usize, towards_sun: Vec3) -> SceneView {
     )
 }
 
+/// Whether `BVH_STUDIO_BLESS` (here `value`) asks to write the golden images: only `1` does.
+fn blessing(value: Option<&std::ffi::OsStr>) -> bool {
+    value.is_some_and(|value| value == "1")
+}
+
+#[test]
+fn only_bless_1_blesses_the_golden_images() {
+    use std::ffi::OsStr;
+    assert!(blessing(Some(OsStr::new("1"))));
+    for not_asked in [None, Some("0"), Some(""), Some("no"), Some("true")] {
+        assert!(!blessing(not_asked.map(OsStr::new)), "{not_asked:?}");
+    }
+}
+
 fn golden_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/golden")
@@ -75,7 +116,7 @@ fn golden_path(name: &str) -> PathBuf {
 fn assert_matches_golden(name: &str, picture: &Picture) {
     let path = golden_path(name);
     let sibling = |suffix: &str| path.with_file_name(format!("{name}-{suffix}.png"));
-    if std::env::var_os("BVH_STUDIO_BLESS").is_some() {
+    if blessing(std::env::var_os("BVH_STUDIO_BLESS").as_deref()) {
         picture.write_png(&path).expect("write the golden image");
         return;
     }
@@ -216,6 +257,8 @@ fn metres_centimetres_and_inches_render_the_same_picture() {
 /// Runs `bvh-studio render ARGUMENTS -o OUTPUT` and asserts it succeeds.
 fn run_render(arguments: &[&str], output: &Path) {
     let run = std::process::Command::new(env!("CARGO_BIN_EXE_bvh-studio"))
+        .env("BVH_STUDIO_VALIDATION", "1")
+        .env("BVH_STUDIO_GPU", test_device())
         .arg("render")
         .args(arguments)
         .arg("-o")
@@ -552,4 +595,67 @@ fn dropping_the_renderer_destroys_every_vulkan_object() {
         "destruction reported:\n{}",
         messages.join("\n")
     );
+}
+
+/// Builds with `build` failing at step 1, 2, 3... until it succeeds, and asserts that each
+/// failure is the simulated one and that the validation layer saw nothing (an object not
+/// destroyed shows up when its device or instance is destroyed). Returns how many failed.
+fn fail_every_step<T>(
+    what: &str,
+    build: impl Fn(&ContextOptions) -> Result<T, RenderError>,
+) -> u64 {
+    for step in 1..1000 {
+        let log = ValidationLog::default();
+        let options = ContextOptions {
+            validation_log: Some(log.clone()),
+            fail_at_step: Some(step),
+            ..test_options()
+        };
+        match build(&options) {
+            Err(RenderError::Simulated {
+                step: failed,
+                doing,
+            }) => {
+                assert_eq!(failed, step, "{what}: the wrong step failed ({doing})");
+                let messages = log.messages();
+                assert!(
+                    messages.is_empty(),
+                    "{what}: failing step {step} ({doing}) left:\n{}",
+                    messages.join("\n")
+                );
+            }
+            Err(error) => panic!("{what}: step {step}: {error}"),
+            Ok(built) => {
+                drop(built);
+                assert!(log.messages().is_empty(), "{:?}", log.messages());
+                return step - 1;
+            }
+        }
+    }
+    panic!("{what} never finished building");
+}
+
+#[test]
+fn a_headless_renderer_that_fails_at_any_step_of_its_construction_leaks_nothing() {
+    let steps = fail_every_step("headless renderer", |options| {
+        HeadlessRenderer::new(options, WIDTH, HEIGHT)
+    });
+    // The instance, the device, the pipelines, the shadow map, the target, the ring...
+    assert!(steps > 40, "only {steps} steps were failed");
+}
+
+#[test]
+fn a_context_dropped_while_memory_is_owned_keeps_its_device_and_its_log() {
+    let context = GpuContext::new(&test_options()).expect("a context");
+    let log = context.validation_log().clone();
+    let handle = context.handle();
+    drop(context);
+    assert_eq!(
+        log.messages(),
+        ["the context was dropped while GPU memory was still owned"]
+    );
+    // The allocator and the device it frees memory on live on with their last holder.
+    assert!(handle.allocator().is_ok());
+    drop(handle);
+    assert_eq!(log.messages().len(), 1, "{:?}", log.messages());
 }

@@ -4,6 +4,7 @@
 
 #![forbid(unsafe_code)]
 
+mod device;
 mod edit;
 mod frames;
 mod new;
@@ -240,15 +241,18 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         None => {
             drop(out);
-            let validation = cfg!(debug_assertions)
-                || std::env::var_os("BVH_STUDIO_VALIDATION").is_some_and(|value| value == "1");
+            let context = device::context_options()?;
             crate::viewer::run(crate::viewer::ViewerOptions {
                 files: cli.files,
-                validation,
-                preferred_device: std::env::var("BVH_STUDIO_GPU").ok(),
-                simulate_device_loss_after_frames: std::env::var("BVH_STUDIO_SIMULATE_DEVICE_LOSS")
-                    .ok()
-                    .and_then(|frames| frames.parse().ok()),
+                validation: context.validation,
+                preferred_device: context.preferred_device,
+                simulate_device_loss_after_frames: device::number_from_environment(
+                    "BVH_STUDIO_SIMULATE_DEVICE_LOSS",
+                ),
+                fail_at_step: context.fail_at_step,
+                simulate_frame_failure_after_frames: device::number_from_environment(
+                    "BVH_STUDIO_SIMULATE_FRAME_FAILURE",
+                ),
             })?;
             return Ok(ExitCode::SUCCESS);
         }

@@ -8,7 +8,7 @@ use anyhow::Context;
 
 use crate::cli::{FrameSelection, InputError, load};
 use crate::motion::{Clip, ForwardKinematics, Pose, PositionChannels, Sampling};
-use crate::render::{ContextOptions, HeadlessRenderer, Picture};
+use crate::render::{HeadlessRenderer, Picture};
 use crate::scene::{
     Bounds, Character, DrawOptions, OrbitCamera, SceneView, UpAxis, character_color,
     clip_bounds_shown, clip_height,
@@ -151,10 +151,7 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
         .map(|character| (character.clip.motion.duration_secs() / frame_time_secs).round() as usize)
         .max()
         .unwrap_or(0);
-    let options = ContextOptions {
-        validation: cfg!(debug_assertions),
-        preferred_device: std::env::var("BVH_STUDIO_GPU").ok(),
-    };
+    let options = crate::cli::device::context_options()?;
     let mut renderer = HeadlessRenderer::new(&options, request.size.width, request.size.height)
         .context("cannot start the renderer")?;
     // The pictures to draw: (time in seconds, file to write).

@@ -3,6 +3,7 @@
 
 use std::ffi::{CStr, CString, c_void};
 use std::mem::ManuallyDrop;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use ash::vk;
@@ -21,6 +22,13 @@ pub struct ContextOptions {
     /// Pick the first device whose name contains this text (case-insensitive) instead of the
     /// best one.
     pub preferred_device: Option<String>,
+    /// Where the validation layer's messages go (a new log when `None`). A log given here
+    /// keeps what the layer said even when creating the context or a renderer on it fails.
+    pub validation_log: Option<ValidationLog>,
+    /// For testing failure paths: the fallible step with this number (counted from 1, from
+    /// the start of the context's creation, over every Vulkan object the context and the
+    /// renderers made on it create) fails as if the driver had refused it.
+    pub fail_at_step: Option<u64>,
 }
 
 /// Validation messages (warnings and errors) reported since the context was created.
@@ -39,6 +47,46 @@ impl ValidationLog {
     fn push(&self, message: String) {
         if let Ok(mut messages) = self.0.lock() {
             messages.push(message);
+        }
+    }
+}
+
+/// Whether `VK_LAYER_KHRONOS_validation` is installed (false when Vulkan itself is missing).
+pub fn validation_layer_installed() -> bool {
+    // SAFETY: loading the system's Vulkan loader; it is unloaded when `entry` drops, and
+    // nothing made from it outlives this function.
+    let Ok(entry) = (unsafe { ash::Entry::load() }) else {
+        return false;
+    };
+    has_validation_layer(&entry).unwrap_or(false)
+}
+
+fn has_validation_layer(entry: &ash::Entry) -> Result<bool, RenderError> {
+    // SAFETY: a plain query on a loaded entry.
+    let available = unsafe { entry.enumerate_instance_layer_properties() }
+        .map_err(|result| RenderError::vulkan(result, "listing instance layers"))?;
+    Ok(available.iter().any(|layer| {
+        layer
+            .layer_name_as_c_str()
+            .is_ok_and(|name| name == VALIDATION_LAYER)
+    }))
+}
+
+/// Counts the fallible steps of building a context and its renderers, and fails the one
+/// [`ContextOptions::fail_at_step`] names.
+#[derive(Debug, Default)]
+struct FaultPlan {
+    fail_at_step: Option<u64>,
+    steps_taken: AtomicU64,
+}
+
+impl FaultPlan {
+    fn step(&self, doing: &'static str) -> Result<(), RenderError> {
+        let step = self.steps_taken.fetch_add(1, Ordering::Relaxed) + 1;
+        if self.fail_at_step == Some(step) {
+            Err(RenderError::Simulated { step, doing })
+        } else {
+            Ok(())
         }
     }
 }
@@ -62,15 +110,71 @@ impl GpuHandle {
     }
 }
 
+/// The loader, the instance, its debug messenger and its surface, and the log the messenger
+/// writes into: destroyed together once the device is gone, or all kept alive (leaked) when
+/// objects of the instance are still alive.
+struct InstanceOwner {
+    instance: ash::Instance,
+    messenger: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    surface: Option<PendingSurface>,
+    // Boxed so its address stays fixed while the messengers point at it.
+    log_for_callback: ManuallyDrop<Box<ValidationLog>>,
+    // Unloading the library under live objects would pull their functions away.
+    entry: ManuallyDrop<ash::Entry>,
+    leak: bool,
+}
+
+impl Drop for InstanceOwner {
+    fn drop(&mut self) {
+        if self.leak {
+            // Something made from this instance lives on: the instance, the messenger, the
+            // log it writes into and the loader all stay (the `ManuallyDrop`s are not dropped).
+            return;
+        }
+        // SAFETY: the device and everything made from it are gone; the surface and the
+        // messenger belong to this instance; the instance's own messenger (chained at its
+        // creation) still writes into the boxed log, which is dropped only after it.
+        unsafe {
+            if let Some((functions, surface)) = self.surface.take() {
+                functions.destroy_surface(surface, None);
+            }
+            if let Some((loader, messenger)) = self.messenger.take() {
+                loader.destroy_debug_utils_messenger(messenger, None);
+            }
+            self.instance.destroy_instance(None);
+            ManuallyDrop::drop(&mut self.log_for_callback);
+            ManuallyDrop::drop(&mut self.entry);
+        }
+    }
+}
+
+/// The logical device and the command pool made from it, destroyed on drop unless leaked.
+struct DeviceOwner {
+    device: ash::Device,
+    command_pool: vk::CommandPool,
+    leak: bool,
+}
+
+impl Drop for DeviceOwner {
+    fn drop(&mut self) {
+        if self.leak {
+            return;
+        }
+        // SAFETY: the context waited for the device to be idle and every object made from it
+        // has been dropped; destroying a null pool is allowed.
+        unsafe {
+            self.device.destroy_command_pool(self.command_pool, None);
+            self.device.destroy_device(None);
+        }
+    }
+}
+
 /// The instance, device, queue, command pool and allocator of one renderer.
 pub struct GpuContext {
-    _entry: ash::Entry,
     /// The Vulkan instance.
     pub instance: ash::Instance,
-    debug_utils: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
-    // Boxed so its address stays fixed while the messenger points at it.
-    _log_for_callback: Box<ValidationLog>,
     log: ValidationLog,
+    faults: FaultPlan,
     /// The chosen physical device.
     pub physical_device: vk::PhysicalDevice,
     /// Its name, as the driver reports it.
@@ -88,6 +192,9 @@ pub struct GpuContext {
     /// The window surface and the swapchain functions, for a context made for a window.
     pub presentation: Option<Presentation>,
     allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
+    // Dropped in this order, after the allocator: the device, then the instance.
+    device_owner: DeviceOwner,
+    instance_owner: InstanceOwner,
 }
 
 /// What a context made for a window has besides: the window's surface and the functions of
@@ -119,7 +226,7 @@ unsafe extern "system" fn debug_callback(
         || severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR);
     if important && !data.is_null() && !user_data.is_null() {
         // SAFETY: the layer passes a valid callback-data pointer for the duration of the call,
-        // and `user_data` is the boxed `ValidationLog` that outlives the messenger.
+        // and `user_data` is the boxed `ValidationLog` that outlives the messengers.
         let (data, log) = unsafe { (&*data, &*(user_data as *const ValidationLog)) };
         let message = if data.p_message.is_null() {
             String::from("(no message)")
@@ -144,6 +251,20 @@ fn device_rank(kind: vk::PhysicalDeviceType) -> u32 {
     }
 }
 
+fn messenger_info(
+    log: &ValidationLog,
+    types: vk::DebugUtilsMessageTypeFlagsEXT,
+) -> vk::DebugUtilsMessengerCreateInfoEXT<'static> {
+    vk::DebugUtilsMessengerCreateInfoEXT::default()
+        .message_severity(
+            vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+                | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+        )
+        .message_type(types)
+        .pfn_user_callback(Some(debug_callback))
+        .user_data(log as *const ValidationLog as *mut c_void)
+}
+
 impl GpuContext {
     /// Loads Vulkan, picks a device (discrete, then integrated, then virtual, then CPU, unless
     /// one is preferred by name) and creates everything a headless renderer needs.
@@ -161,11 +282,23 @@ impl GpuContext {
         Self::create(options, Some(window))
     }
 
+    /// Counts one fallible step of building something on this context; fails the step that
+    /// [`ContextOptions::fail_at_step`] names. Call it just before the step.
+    pub fn step(&self, doing: &'static str) -> Result<(), RenderError> {
+        self.faults.step(doing)
+    }
+
     fn create(
         options: &ContextOptions,
         window: Option<&dyn SurfaceSource>,
     ) -> Result<GpuContext, RenderError> {
-        // SAFETY: loading the system's Vulkan loader; nothing else in this process unloads it.
+        let faults = FaultPlan {
+            fail_at_step: options.fail_at_step,
+            steps_taken: AtomicU64::new(0),
+        };
+        faults.step("loading the Vulkan loader")?;
+        // SAFETY: loading the system's Vulkan loader; the context keeps it loaded (or leaks
+        // it) for as long as anything made from it lives.
         let entry = unsafe { ash::Entry::load() }.map_err(|error| {
             RenderError::NoVulkan(format!(
                 "the Vulkan loader could not be loaded ({error}); install libvulkan1 and a driver \
@@ -176,15 +309,8 @@ impl GpuContext {
         let mut layers: Vec<*const i8> = Vec::new();
         let mut extensions: Vec<*const i8> = Vec::new();
         if options.validation {
-            // SAFETY: a plain query on a loaded entry.
-            let available = unsafe { entry.enumerate_instance_layer_properties() }
-                .map_err(|result| RenderError::vulkan(result, "listing instance layers"))?;
-            let found = available.iter().any(|layer| {
-                layer
-                    .layer_name_as_c_str()
-                    .is_ok_and(|name| name == VALIDATION_LAYER)
-            });
-            if !found {
+            faults.step("listing instance layers")?;
+            if !has_validation_layer(&entry)? {
                 return Err(RenderError::NoValidation);
             }
             layers.push(VALIDATION_LAYER.as_ptr());
@@ -208,74 +334,79 @@ impl GpuContext {
             None => None,
         };
 
+        let log = options.validation_log.clone().unwrap_or_default();
+        let log_for_callback = Box::new(log.clone());
+        // Reports what happens while the instance is created and destroyed (objects left
+        // alive show up at its destruction).
+        let mut instance_messenger = messenger_info(
+            &log_for_callback,
+            vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION,
+        );
         let application_name = CString::from(c"bvh-studio");
         let application = vk::ApplicationInfo::default()
             .application_name(&application_name)
             .application_version(vk::make_api_version(0, 0, 1, 0))
             .engine_name(&application_name)
             .api_version(vk::API_VERSION_1_1);
-        let instance_info = vk::InstanceCreateInfo::default()
+        let mut instance_info = vk::InstanceCreateInfo::default()
             .application_info(&application)
             .enabled_layer_names(&layers)
             .enabled_extension_names(&extensions);
-        // SAFETY: the create info and everything it points at live until the call returns.
+        if options.validation {
+            instance_info = instance_info.push_next(&mut instance_messenger);
+        }
+        faults.step("creating the Vulkan instance")?;
+        // SAFETY: the create info and everything it points at live until the call returns;
+        // the chained messenger's log is owned by the instance's owner below.
         let instance = unsafe { entry.create_instance(&instance_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating the Vulkan instance"))?;
-
-        let log = ValidationLog::default();
-        let log_for_callback = Box::new(log.clone());
-        let debug_utils = if options.validation {
-            let loader = ash::ext::debug_utils::Instance::new(&entry, &instance);
-            let messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
-                .message_severity(
-                    vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
-                        | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
-                )
-                .message_type(
-                    vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
-                        | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
-                        | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
-                )
-                .pfn_user_callback(Some(debug_callback))
-                .user_data(&*log_for_callback as *const ValidationLog as *mut c_void);
-            // SAFETY: the user data is the boxed log, kept alive in the context until the
-            // messenger is destroyed in `Drop`.
-            let messenger = unsafe { loader.create_debug_utils_messenger(&messenger_info, None) }
-                .map_err(|result| {
-                RenderError::vulkan(result, "creating the debug messenger")
-            })?;
-            Some((loader, messenger))
-        } else {
-            None
+        // From here on, a failure drops the owner, which destroys what exists.
+        let mut instance_owner = InstanceOwner {
+            instance: instance.clone(),
+            messenger: None,
+            surface: None,
+            log_for_callback: ManuallyDrop::new(log_for_callback),
+            entry: ManuallyDrop::new(entry),
+            leak: false,
         };
+        let entry = &ash::Entry::clone(&instance_owner.entry);
 
-        // From here on, a failure must destroy what exists.
+        if options.validation {
+            let loader = ash::ext::debug_utils::Instance::new(entry, &instance);
+            let info = messenger_info(
+                &instance_owner.log_for_callback,
+                vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                    | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                    | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+            );
+            faults.step("creating the debug messenger")?;
+            // SAFETY: the user data is the boxed log, kept alive by the owner until after the
+            // messenger is destroyed.
+            let messenger = unsafe { loader.create_debug_utils_messenger(&info, None) }
+                .map_err(|result| RenderError::vulkan(result, "creating the debug messenger"))?;
+            instance_owner.messenger = Some((loader, messenger));
+        }
+
+        let surface_functions = ash::khr::surface::Instance::new(entry, &instance);
         let surface = match handles {
             Some((display, window)) => {
+                faults.step("creating the window surface")?;
                 // SAFETY: the handles come from a live window, which the caller keeps alive
                 // for as long as the context (and so the surface) lives.
-                let made =
-                    unsafe { ash_window::create_surface(&entry, &instance, display, window, None) };
-                match made {
-                    Ok(surface) => {
-                        Some((ash::khr::surface::Instance::new(&entry, &instance), surface))
-                    }
-                    Err(result) => {
-                        Self::destroy_instance(&instance, debug_utils, None);
-                        return Err(RenderError::vulkan(result, "creating the window surface"));
-                    }
-                }
+                let surface =
+                    unsafe { ash_window::create_surface(entry, &instance, display, window, None) }
+                        .map_err(|result| {
+                            RenderError::vulkan(result, "creating the window surface")
+                        })?;
+                Some(surface)
             }
             None => None,
         };
-        let chosen = Self::choose_device(&instance, options, surface.as_ref());
-        let (physical_device, queue_family_index, device_name) = match chosen {
-            Ok(chosen) => chosen,
-            Err(error) => {
-                Self::destroy_instance(&instance, debug_utils, surface);
-                return Err(error);
-            }
-        };
+        instance_owner.surface = surface.map(|surface| (surface_functions.clone(), surface));
+
+        faults.step("choosing a device")?;
+        let (physical_device, queue_family_index, device_name) =
+            Self::choose_device(&instance, options, instance_owner.surface.as_ref())?;
 
         // SAFETY: plain queries on a valid physical device.
         let (features, device_type) = unsafe {
@@ -305,29 +436,26 @@ impl GpuContext {
             .queue_create_infos(&queue_info)
             .enabled_extension_names(device_extensions)
             .enabled_features(&enabled_features);
+        faults.step("creating the logical device")?;
         // SAFETY: the physical device belongs to this instance and the infos outlive the call.
-        let device = match unsafe { instance.create_device(physical_device, &device_info, None) } {
-            Ok(device) => device,
-            Err(result) => {
-                Self::destroy_instance(&instance, debug_utils, surface);
-                return Err(RenderError::vulkan(result, "creating the logical device"));
-            }
+        let device = unsafe { instance.create_device(physical_device, &device_info, None) }
+            .map_err(|result| RenderError::vulkan(result, "creating the logical device"))?;
+        let mut device_owner = DeviceOwner {
+            device: device.clone(),
+            command_pool: vk::CommandPool::null(),
+            leak: false,
         };
         // SAFETY: the queue family and index were requested at device creation.
         let queue = unsafe { device.get_device_queue(queue_family_index, 0) };
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(queue_family_index)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        faults.step("creating a command pool")?;
         // SAFETY: a valid device and create info.
-        let command_pool = match unsafe { device.create_command_pool(&pool_info, None) } {
-            Ok(pool) => pool,
-            Err(result) => {
-                // SAFETY: nothing was created from the device yet.
-                unsafe { device.destroy_device(None) };
-                Self::destroy_instance(&instance, debug_utils, surface);
-                return Err(RenderError::vulkan(result, "creating a command pool"));
-            }
-        };
+        let command_pool = unsafe { device.create_command_pool(&pool_info, None) }
+            .map_err(|result| RenderError::vulkan(result, "creating a command pool"))?;
+        device_owner.command_pool = command_pool;
+        faults.step("creating the memory allocator")?;
         let allocator = Allocator::new(&AllocatorCreateDesc {
             instance: instance.clone(),
             device: device.clone(),
@@ -335,29 +463,17 @@ impl GpuContext {
             debug_settings: Default::default(),
             buffer_device_address: false,
             allocation_sizes: Default::default(),
-        });
-        let allocator = match allocator {
-            Ok(allocator) => allocator,
-            Err(error) => {
-                // SAFETY: the pool and device are idle and unused.
-                unsafe {
-                    device.destroy_command_pool(command_pool, None);
-                    device.destroy_device(None);
-                }
-                Self::destroy_instance(&instance, debug_utils, surface);
-                return Err(RenderError::Allocation(error.to_string()));
-            }
-        };
-        let presentation = surface.map(|(surface_functions, surface)| Presentation {
+        })
+        .map_err(|error| RenderError::Allocation(error.to_string()))?;
+        let presentation = surface.map(|surface| Presentation {
             surface,
             surface_functions,
             swapchain_functions: ash::khr::swapchain::Device::new(&instance, &device),
         });
         Ok(GpuContext {
             instance,
-            debug_utils,
-            _log_for_callback: log_for_callback,
             log,
+            faults,
             physical_device,
             device_name,
             device,
@@ -367,25 +483,9 @@ impl GpuContext {
             anisotropy,
             presentation,
             allocator: ManuallyDrop::new(Arc::new(Mutex::new(allocator))),
-            _entry: entry,
+            device_owner,
+            instance_owner,
         })
-    }
-
-    fn destroy_instance(
-        instance: &ash::Instance,
-        debug_utils: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
-        surface: Option<PendingSurface>,
-    ) {
-        // SAFETY: called when nothing uses the instance, its surface or its device any more.
-        unsafe {
-            if let Some((functions, surface)) = surface {
-                functions.destroy_surface(surface, None);
-            }
-            if let Some((loader, messenger)) = debug_utils {
-                loader.destroy_debug_utils_messenger(messenger, None);
-            }
-            instance.destroy_instance(None);
-        }
     }
 
     fn choose_device(
@@ -496,6 +596,7 @@ impl GpuContext {
             .command_pool(self.command_pool)
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(1);
+        self.step("allocating a command buffer")?;
         // SAFETY: the pool belongs to this device and is used from this thread only.
         let command_buffer = unsafe { self.device.allocate_command_buffers(&allocate_info) }
             .map_err(|result| RenderError::vulkan(result, "allocating a command buffer"))?[0];
@@ -510,6 +611,7 @@ impl GpuContext {
             unsafe { self.device.end_command_buffer(command_buffer) }
                 .map_err(|result| RenderError::vulkan(result, "ending commands"))?;
             let fence_info = vk::FenceCreateInfo::default();
+            self.step("creating a fence")?;
             // SAFETY: a valid device.
             let fence = unsafe { self.device.create_fence(&fence_info, None) }
                 .map_err(|result| RenderError::vulkan(result, "creating a fence"))?;
@@ -547,22 +649,16 @@ impl Drop for GpuContext {
         }
         if Arc::strong_count(&self.allocator) > 1 {
             // Something still holds memory of this device: destroying the device would pull
-            // it from under that object, so leak the device rather than corrupt memory.
+            // it from under that object, so the device, the instance, the loader and the log
+            // the messengers write into are leaked rather than destroyed under a live object.
             self.log
                 .push("the context was dropped while GPU memory was still owned".to_owned());
-            return;
+            self.device_owner.leak = true;
+            self.instance_owner.leak = true;
         }
-        // SAFETY: this is the last reference to the allocator, and nothing else uses the
-        // device any more.
-        unsafe {
-            ManuallyDrop::drop(&mut self.allocator);
-            self.device.destroy_command_pool(self.command_pool, None);
-            self.device.destroy_device(None);
-        }
-        let surface = self
-            .presentation
-            .take()
-            .map(|presentation| (presentation.surface_functions, presentation.surface));
-        Self::destroy_instance(&self.instance, self.debug_utils.take(), surface);
+        // SAFETY: the allocator is not used again through this context; the last holder
+        // frees it (and its memory) while the device still exists.
+        unsafe { ManuallyDrop::drop(&mut self.allocator) };
+        // The device, then the instance, are destroyed (or leaked) as the fields drop.
     }
 }

@@ -8,6 +8,7 @@ use gpu_allocator::MemoryLocation;
 use crate::render::RenderError;
 use crate::render::context::{GpuContext, GpuHandle};
 use crate::render::memory::Buffer;
+use crate::render::owned::Owned;
 use crate::render::pipelines::GpuLimb;
 use crate::scene::LimbInstance;
 
@@ -19,7 +20,7 @@ pub struct FrameSlot {
     /// The slot's command buffer, recording between [`FrameRing::begin`] and
     /// [`FrameRing::submit`].
     pub command_buffer: vk::CommandBuffer,
-    fence: vk::Fence,
+    fence: Owned<vk::Fence>,
     /// Limb box instances of this frame.
     pub limbs: Buffer,
     /// Joint sphere instances of this frame.
@@ -81,51 +82,43 @@ impl FrameRing {
         readback_bytes: Option<u64>,
     ) -> Result<FrameSlot, RenderError> {
         let device = &context.device;
+        // Each object is owned as soon as it exists, so a failure destroys what came before.
+        let limbs = instance_buffer(context, INITIAL_INSTANCES, "limb instances")?;
+        let spheres = instance_buffer(context, INITIAL_INSTANCES, "sphere instances")?;
+        let readback = match readback_bytes {
+            Some(bytes) => Some(Buffer::new(
+                context,
+                bytes,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+                "frame readback",
+            )?),
+            None => None,
+        };
+        let fence_info = vk::FenceCreateInfo::default();
+        context.step("creating a fence")?;
+        // SAFETY: a valid device and create info.
+        let fence = unsafe { device.create_fence(&fence_info, None) }
+            .map_err(|result| RenderError::vulkan(result, "creating a fence"))?;
+        let fence = Owned::new(device, fence);
         let allocate_info = vk::CommandBufferAllocateInfo::default()
             .command_pool(context.command_pool)
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(1);
-        // SAFETY: the pool belongs to this device and is used from this thread only.
+        context.step("allocating a command buffer")?;
+        // SAFETY: the pool belongs to this device and is used from this thread only; the
+        // ring frees the buffer (the last step: nothing can fail after it).
         let command_buffer = unsafe { device.allocate_command_buffers(&allocate_info) }
             .map_err(|result| RenderError::vulkan(result, "allocating a command buffer"))?[0];
-        let fence_info = vk::FenceCreateInfo::default();
-        // SAFETY: a valid device and create info.
-        let fence = unsafe { device.create_fence(&fence_info, None) }
-            .map_err(|result| RenderError::vulkan(result, "creating a fence"))?;
-        let buffers =
-            instance_buffer(context, INITIAL_INSTANCES, "limb instances").and_then(|limbs| {
-                let spheres = instance_buffer(context, INITIAL_INSTANCES, "sphere instances")?;
-                let readback = match readback_bytes {
-                    Some(bytes) => Some(Buffer::new(
-                        context,
-                        bytes,
-                        vk::BufferUsageFlags::TRANSFER_DST,
-                        MemoryLocation::GpuToCpu,
-                        "frame readback",
-                    )?),
-                    None => None,
-                };
-                Ok((limbs, spheres, readback))
-            });
-        match buffers {
-            Ok((limbs, spheres, readback)) => Ok(FrameSlot {
-                command_buffer,
-                fence,
-                limbs,
-                spheres,
-                readback,
-                tag: None,
-                retired: Vec::new(),
-            }),
-            Err(error) => {
-                // SAFETY: neither object has been used.
-                unsafe {
-                    device.destroy_fence(fence, None);
-                    device.free_command_buffers(context.command_pool, &[command_buffer]);
-                }
-                Err(error)
-            }
-        }
+        Ok(FrameSlot {
+            command_buffer,
+            fence,
+            limbs,
+            spheres,
+            readback,
+            tag: None,
+            retired: Vec::new(),
+        })
     }
 
     /// Number of slots.
@@ -168,7 +161,7 @@ impl FrameRing {
         unsafe {
             context
                 .device
-                .wait_for_fences(&[slot.fence], true, u64::MAX)
+                .wait_for_fences(&[slot.fence.raw()], true, u64::MAX)
         }
         .map_err(|result| RenderError::vulkan(result, "waiting for a frame"))?;
         // The frame is done with what it retired.
@@ -248,12 +241,44 @@ impl FrameRing {
         unsafe {
             device
                 .end_command_buffer(slot.command_buffer)
-                .and_then(|()| device.reset_fences(&[slot.fence]))
-                .and_then(|()| device.queue_submit(context.queue, &submit, slot.fence))
+                .and_then(|()| device.reset_fences(&[slot.fence.raw()]))
+                .and_then(|()| device.queue_submit(context.queue, &submit, slot.fence.raw()))
         }
         .map_err(|result| RenderError::vulkan(result, "submitting a frame"))?;
         slot.tag = Some(tag);
         self.next = (index + 1) % self.slots.len();
+        Ok(())
+    }
+}
+
+impl FrameRing {
+    /// Gives up the frame of slot `index` after `image_acquired` was given to an image
+    /// acquire but before any submission waited on it: an empty batch waits on the semaphore
+    /// (so it is unsignalled again before its next acquire) and signals the slot's fence,
+    /// which the slot's next use waits for. The slot's command buffer is reset when next
+    /// begun. No frame may be in flight in the slot.
+    pub fn abandon_acquired(
+        &mut self,
+        context: &GpuContext,
+        index: usize,
+        image_acquired: vk::Semaphore,
+    ) -> Result<(), RenderError> {
+        let slot = &mut self.slots[index];
+        let device = &context.device;
+        let waits = [image_acquired];
+        let stages = [vk::PipelineStageFlags::ALL_COMMANDS];
+        let submit = [vk::SubmitInfo::default()
+            .wait_semaphores(&waits)
+            .wait_dst_stage_mask(&stages)];
+        // SAFETY: no frame of this slot is in flight, so its fence may be reset; the
+        // semaphore has a pending signal from the acquire and no wait yet.
+        unsafe {
+            device
+                .reset_fences(&[slot.fence.raw()])
+                .and_then(|()| device.queue_submit(context.queue, &submit, slot.fence.raw()))
+        }
+        .map_err(|result| RenderError::vulkan(result, "giving up a frame"))?;
+        slot.tag = Some(usize::MAX);
         Ok(())
     }
 }
@@ -265,17 +290,14 @@ impl Drop for FrameRing {
         unsafe {
             for slot in &self.slots {
                 if slot.tag.is_some() {
-                    let _ = device.wait_for_fences(&[slot.fence], true, u64::MAX);
+                    let _ = device.wait_for_fences(&[slot.fence.raw()], true, u64::MAX);
                 }
             }
         }
         for slot in &self.slots {
-            // SAFETY: every frame has finished (waited above), so nothing uses these objects;
-            // the slot's buffers are dropped after this.
-            unsafe {
-                device.destroy_fence(slot.fence, None);
-                device.free_command_buffers(self.command_pool, &[slot.command_buffer]);
-            }
+            // SAFETY: every frame has finished (waited above), so nothing uses the command
+            // buffer; the slot's fence and buffers are destroyed as the slots drop after this.
+            unsafe { device.free_command_buffers(self.command_pool, &[slot.command_buffer]) };
         }
     }
 }

@@ -53,13 +53,17 @@ impl Buffer {
             .usage(usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE);
         let device = &context.device;
+        context.step("creating a buffer")?;
         // SAFETY: a valid device and create info.
         let raw = unsafe { device.create_buffer(&info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating a buffer"))?;
         // SAFETY: `raw` was just created on this device.
         let requirements = unsafe { device.get_buffer_memory_requirements(raw) };
         let gpu = context.handle();
-        let allocation = match allocate(&gpu, requirements, location, true, name) {
+        let allocation = match context
+            .step("allocating buffer memory")
+            .and_then(|()| allocate(&gpu, requirements, location, true, name))
+        {
             Ok(allocation) => allocation,
             Err(error) => {
                 // SAFETY: the buffer is unused and has no memory bound.
@@ -166,13 +170,17 @@ impl Image {
             .usage(description.usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
+        context.step("creating an image")?;
         // SAFETY: a valid device and create info.
         let raw = unsafe { device.create_image(&info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating an image"))?;
         // SAFETY: `raw` was just created on this device.
         let requirements = unsafe { device.get_image_memory_requirements(raw) };
         let gpu = context.handle();
-        let allocation = match allocate(&gpu, requirements, MemoryLocation::GpuOnly, false, name) {
+        let allocation = match context
+            .step("allocating image memory")
+            .and_then(|()| allocate(&gpu, requirements, MemoryLocation::GpuOnly, false, name))
+        {
             Ok(allocation) => allocation,
             Err(error) => {
                 // SAFETY: the image is unused and has no memory bound.
@@ -194,10 +202,6 @@ impl Image {
                 base_array_layer: 0,
                 layer_count: 1,
             });
-        let view = bound.and_then(|()| {
-            // SAFETY: the image has memory bound and the view matches its format and levels.
-            unsafe { device.create_image_view(&view_info, None) }
-        });
         // Owned from here on, so that a failure below frees what exists.
         let mut image = Image {
             raw,
@@ -205,8 +209,11 @@ impl Image {
             allocation: Some(allocation),
             gpu,
         };
-        image.view =
-            view.map_err(|result| RenderError::vulkan(result, "creating an image view"))?;
+        bound.map_err(|result| RenderError::vulkan(result, "binding image memory"))?;
+        context.step("creating an image view")?;
+        // SAFETY: the image has memory bound and the view matches its format and levels.
+        image.view = unsafe { device.create_image_view(&view_info, None) }
+            .map_err(|result| RenderError::vulkan(result, "creating an image view"))?;
         Ok(image)
     }
 }

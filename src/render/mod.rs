@@ -10,6 +10,7 @@ pub mod headless;
 pub mod memory;
 pub mod offscreen;
 pub mod overlay;
+pub mod owned;
 pub mod picture;
 pub mod pipelines;
 pub mod shadow;
@@ -19,7 +20,9 @@ pub mod window;
 use ash::vk;
 use glam::Vec3;
 
-pub use context::{ContextOptions, GpuContext, SurfaceSource, ValidationLog};
+pub use context::{
+    ContextOptions, GpuContext, SurfaceSource, ValidationLog, validation_layer_installed,
+};
 pub use headless::HeadlessRenderer;
 pub use overlay::OverlayFrame;
 pub use picture::Picture;
@@ -70,6 +73,17 @@ pub enum RenderError {
     /// The validation layer reported problems (in debug builds and tests, a failure).
     #[error("the Vulkan validation layer reported {} problems:\n{}", .0.len(), .0.join("\n"))]
     Validation(Vec<String>),
+    /// A failure asked for by [`ContextOptions::fail_at_step`] (or another test hook).
+    #[error("simulated failure of step {step} ({doing})")]
+    Simulated {
+        /// The step's number, counted from 1 from the start of the context's creation.
+        step: u64,
+        /// What the step was doing.
+        doing: &'static str,
+    },
+    /// A frame failure asked for by [`WindowRenderer::simulate_frame_failure_after`].
+    #[error("simulated failure of a frame between acquiring its image and submitting it")]
+    SimulatedFrameFailure,
     /// An image size the renderer cannot make.
     #[error("cannot render an image of {0} x {1} pixels")]
     BadSize(u32, u32),

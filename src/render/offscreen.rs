@@ -64,6 +64,7 @@ pub fn create_framebuffer(
         .width(extent.width)
         .height(extent.height)
         .layers(1);
+    context.step("creating a framebuffer")?;
     // SAFETY: the caller passes views that match the render pass and outlive the framebuffer.
     unsafe { context.device.create_framebuffer(&info, None) }
         .map_err(|result| RenderError::vulkan(result, "creating a framebuffer"))
@@ -174,6 +175,7 @@ pub fn scene_render_pass(
         .attachments(attachments)
         .subpasses(&subpasses)
         .dependencies(&dependencies);
+    context.step("creating the scene render pass")?;
     // SAFETY: a valid device; the infos and the arrays they point at outlive the call.
     unsafe { context.device.create_render_pass(&info, None) }
         .map_err(|result| RenderError::vulkan(result, "creating the scene render pass"))

@@ -135,27 +135,31 @@ impl Overlay {
             .attachments(&attachment)
             .subpasses(&subpass)
             .dependencies(&dependencies);
+        context.step("creating the overlay pass")?;
         // SAFETY: a valid device; the infos outlive the call.
         let render_pass = unsafe { device.create_render_pass(&pass_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating the overlay pass"))?;
-        let renderer = egui_ash_renderer::Renderer::with_gpu_allocator(
-            context.shared_allocator(),
-            device.clone(),
-            egui_ash_renderer::RenderMode::RenderPass(render_pass),
-            egui_ash_renderer::Options {
-                in_flight_frames: frames_in_flight,
-                enable_depth_test: false,
-                enable_depth_write: false,
-                // The target is sRGB: egui's shader writes linear colour.
-                srgb_framebuffer: true,
-            },
-        );
+        let renderer = context.step("creating the egui renderer").and_then(|()| {
+            egui_ash_renderer::Renderer::with_gpu_allocator(
+                context.shared_allocator(),
+                device.clone(),
+                egui_ash_renderer::RenderMode::RenderPass(render_pass),
+                egui_ash_renderer::Options {
+                    in_flight_frames: frames_in_flight,
+                    enable_depth_test: false,
+                    enable_depth_write: false,
+                    // The target is sRGB: egui's shader writes linear colour.
+                    srgb_framebuffer: true,
+                },
+            )
+            .map_err(egui_error)
+        });
         let renderer = match renderer {
             Ok(renderer) => renderer,
             Err(error) => {
                 // SAFETY: the render pass is unused.
                 unsafe { device.destroy_render_pass(render_pass, None) };
-                return Err(egui_error(error));
+                return Err(error);
             }
         };
         let mut overlay = Overlay {

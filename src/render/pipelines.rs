@@ -7,8 +7,9 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use crate::render::RenderError;
-use crate::render::context::{GpuContext, GpuHandle};
+use crate::render::context::GpuContext;
 use crate::render::memory::{Buffer, Image, ImageDescription};
+use crate::render::owned::Owned;
 use crate::render::shadow::{SHADOW_MAP_SIZE, ShadowMap};
 
 /// Per-frame values every shader reads (`shaders/frame.glsl`), as a uniform buffer (std140).
@@ -222,13 +223,18 @@ fn checker_mips() -> Vec<(u32, Vec<u8>)> {
     }
 }
 
-fn shader_module(context: &GpuContext, spirv: &[u8]) -> Result<vk::ShaderModule, RenderError> {
+fn shader_module(
+    context: &GpuContext,
+    spirv: &[u8],
+) -> Result<Owned<vk::ShaderModule>, RenderError> {
     let words = ash::util::read_spv(&mut Cursor::new(spirv))
         .map_err(|error| RenderError::Shader(error.to_string()))?;
     let info = vk::ShaderModuleCreateInfo::default().code(&words);
+    context.step("creating a shader module")?;
     // SAFETY: the words are SPIR-V compiled by build.rs for this renderer.
-    unsafe { context.device.create_shader_module(&info, None) }
-        .map_err(|result| RenderError::vulkan(result, "creating a shader module"))
+    let module = unsafe { context.device.create_shader_module(&info, None) }
+        .map_err(|result| RenderError::vulkan(result, "creating a shader module"))?;
+    Ok(Owned::new(&context.device, module))
 }
 
 macro_rules! spirv {
@@ -254,23 +260,25 @@ struct FrameSlot {
     set: vk::DescriptorSet,
 }
 
-/// The sky, floor, limb and shadow pipelines, and the resources they draw with.
+/// The sky, floor, limb and shadow pipelines, and the resources they draw with. Every
+/// object is owned by a field that destroys it; they drop in this order once no pending
+/// command buffer uses them.
 pub struct ScenePipelines {
-    layout: vk::PipelineLayout,
-    set_layout: vk::DescriptorSetLayout,
-    descriptor_pool: vk::DescriptorPool,
+    sky: Owned<vk::Pipeline>,
+    floor: Owned<vk::Pipeline>,
+    limbs: Owned<vk::Pipeline>,
+    limb_shadows: Owned<vk::Pipeline>,
+    layout: Owned<vk::PipelineLayout>,
+    // Frees the slots' descriptor sets.
+    _descriptor_pool: Owned<vk::DescriptorPool>,
+    _set_layout: Owned<vk::DescriptorSetLayout>,
     slots: Vec<FrameSlot>,
-    sky: vk::Pipeline,
-    floor: vk::Pipeline,
-    limbs: vk::Pipeline,
-    limb_shadows: vk::Pipeline,
     shadow_map: ShadowMap,
     cube: MeshBuffers,
     sphere: MeshBuffers,
-    // Held for the descriptor sets, which refer to it.
+    // Held for the descriptor sets, which refer to them.
     _checker: Image,
-    sampler: vk::Sampler,
-    gpu: GpuHandle,
+    _sampler: Owned<vk::Sampler>,
 }
 
 impl ScenePipelines {
@@ -308,14 +316,19 @@ impl ScenePipelines {
             ),
         ];
         let set_layout_info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
+        context.step("creating a descriptor set layout")?;
         // SAFETY: a valid device and create info.
         let set_layout = unsafe { device.create_descriptor_set_layout(&set_layout_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating a descriptor set layout"))?;
-        let set_layouts = [set_layout];
+        // Owned from here on: a failure below destroys it, and so on for each object.
+        let set_layout = Owned::new(device, set_layout);
+        let set_layouts = [set_layout.raw()];
         let layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
+        context.step("creating the pipeline layout")?;
         // SAFETY: a valid device; the set layout lives as long as the pipeline layout.
         let layout = unsafe { device.create_pipeline_layout(&layout_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating the pipeline layout"))?;
+        let layout = Owned::new(device, layout);
 
         let per_vertex = vk::VertexInputBindingDescription {
             binding: 0,
@@ -384,15 +397,15 @@ impl ScenePipelines {
                 context,
                 render_pass,
                 samples,
-                layout,
+                layout.raw(),
                 recipe,
             )?);
         }
         pipelines.push(Self::pipeline(
             context,
-            shadow_map.render_pass,
+            shadow_map.render_pass.raw(),
             vk::SampleCountFlags::TYPE_1,
-            layout,
+            layout.raw(),
             &PipelineRecipe {
                 vertex: spirv!("limb_shadow.vert"),
                 fragment: &[],
@@ -418,9 +431,11 @@ impl ScenePipelines {
             .anisotropy_enable(context.anisotropy)
             .max_anisotropy(if context.anisotropy { 8.0 } else { 1.0 })
             .max_lod(mip_count);
+        context.step("creating a sampler")?;
         // SAFETY: a valid device; anisotropy is enabled only when the device feature is on.
         let sampler = unsafe { device.create_sampler(&sampler_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating a sampler"))?;
+        let sampler = Owned::new(device, sampler);
         let slot_count = frame_slots.max(1) as u32;
         let pool_sizes = [
             vk::DescriptorPoolSize {
@@ -435,9 +450,11 @@ impl ScenePipelines {
         let pool_info = vk::DescriptorPoolCreateInfo::default()
             .max_sets(slot_count)
             .pool_sizes(&pool_sizes);
+        context.step("creating a descriptor pool")?;
         // SAFETY: a valid device and create info.
         let descriptor_pool = unsafe { device.create_descriptor_pool(&pool_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating a descriptor pool"))?;
+        let descriptor_pool = Owned::new(device, descriptor_pool);
         let mut slots = Vec::with_capacity(slot_count as usize);
         for _ in 0..slot_count {
             let uniforms = Buffer::new(
@@ -448,9 +465,10 @@ impl ScenePipelines {
                 "frame uniforms",
             )?;
             let allocate_info = vk::DescriptorSetAllocateInfo::default()
-                .descriptor_pool(descriptor_pool)
+                .descriptor_pool(descriptor_pool.raw())
                 .set_layouts(&set_layouts);
-            // SAFETY: the pool has room for one set per slot.
+            context.step("allocating a descriptor set")?;
+            // SAFETY: the pool has room for one set per slot; the pool frees the set.
             let set = unsafe { device.allocate_descriptor_sets(&allocate_info) }
                 .map_err(|result| RenderError::vulkan(result, "allocating a descriptor set"))?[0];
             let buffer_info = [vk::DescriptorBufferInfo {
@@ -459,12 +477,12 @@ impl ScenePipelines {
                 range: std::mem::size_of::<FrameUniforms>() as u64,
             }];
             let checker_info = [vk::DescriptorImageInfo {
-                sampler,
+                sampler: sampler.raw(),
                 image_view: checker.view,
                 image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
             }];
             let shadow_info = [vk::DescriptorImageInfo {
-                sampler: shadow_map.sampler,
+                sampler: shadow_map.sampler.raw(),
                 image_view: shadow_map.image.view,
                 image_layout: vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL,
             }];
@@ -490,21 +508,26 @@ impl ScenePipelines {
             slots.push(FrameSlot { uniforms, set });
         }
 
+        let mut pipelines = pipelines.into_iter();
+        let mut next_pipeline = || {
+            pipelines
+                .next()
+                .ok_or(RenderError::Unsupported("a pipeline that was not made"))
+        };
         Ok(ScenePipelines {
+            sky: next_pipeline()?,
+            floor: next_pipeline()?,
+            limbs: next_pipeline()?,
+            limb_shadows: next_pipeline()?,
             layout,
-            set_layout,
-            descriptor_pool,
+            _descriptor_pool: descriptor_pool,
+            _set_layout: set_layout,
             slots,
-            sky: pipelines[0],
-            floor: pipelines[1],
-            limbs: pipelines[2],
-            limb_shadows: pipelines[3],
             shadow_map,
             cube,
             sphere,
             _checker: checker,
-            sampler,
-            gpu: context.handle(),
+            _sampler: sampler,
         })
     }
 
@@ -514,29 +537,27 @@ impl ScenePipelines {
         samples: vk::SampleCountFlags,
         layout: vk::PipelineLayout,
         recipe: &PipelineRecipe<'_>,
-    ) -> Result<vk::Pipeline, RenderError> {
+    ) -> Result<Owned<vk::Pipeline>, RenderError> {
         let device = &context.device;
+        // The modules are destroyed when they drop, once the pipeline is made (or not).
         let vertex = shader_module(context, recipe.vertex)?;
         let fragment = if recipe.shadow_caster {
-            vk::ShaderModule::null()
+            None
         } else {
-            match shader_module(context, recipe.fragment) {
-                Ok(module) => module,
-                Err(error) => {
-                    // SAFETY: the module is not used by any pipeline.
-                    unsafe { device.destroy_shader_module(vertex, None) };
-                    return Err(error);
-                }
-            }
+            Some(shader_module(context, recipe.fragment)?)
         };
         let all_stages = [
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::VERTEX)
-                .module(vertex)
+                .module(vertex.raw())
                 .name(c"main"),
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::FRAGMENT)
-                .module(fragment)
+                .module(
+                    fragment
+                        .as_ref()
+                        .map_or(vk::ShaderModule::null(), Owned::raw),
+                )
                 .name(c"main"),
         ];
         let stages = if recipe.shadow_caster {
@@ -590,19 +611,29 @@ impl ScenePipelines {
             .layout(layout)
             .render_pass(render_pass)
             .subpass(0)];
+        context.step("creating a pipeline")?;
         // SAFETY: every state struct outlives the call; the layout and render pass are valid.
         let created =
             unsafe { device.create_graphics_pipelines(vk::PipelineCache::null(), &info, None) };
-        // SAFETY: modules may be destroyed once pipelines are created from them.
-        unsafe {
-            device.destroy_shader_module(vertex, None);
-            if !recipe.shadow_caster {
-                device.destroy_shader_module(fragment, None);
+        match created {
+            Ok(pipelines) => pipelines
+                .first()
+                .map(|&pipeline| Owned::new(device, pipeline))
+                .ok_or(RenderError::Unsupported(
+                    "a pipeline the driver did not return",
+                )),
+            Err((pipelines, result)) => {
+                // Any pipeline made before the failure is destroyed with its guard.
+                drop(
+                    pipelines
+                        .into_iter()
+                        .filter(|pipeline| *pipeline != vk::Pipeline::null())
+                        .map(|pipeline| Owned::new(device, pipeline))
+                        .collect::<Vec<_>>(),
+                );
+                Err(RenderError::vulkan(result, "creating a pipeline"))
             }
         }
-        created
-            .map(|pipelines| pipelines[0])
-            .map_err(|(_, result)| RenderError::vulkan(result, "creating a pipeline"))
     }
 
     fn upload_checker(context: &GpuContext) -> Result<Image, RenderError> {
@@ -740,7 +771,7 @@ impl ScenePipelines {
             device.cmd_bind_descriptor_sets(
                 command_buffer,
                 vk::PipelineBindPoint::GRAPHICS,
-                self.layout,
+                self.layout.raw(),
                 0,
                 &[set],
                 &[],
@@ -823,7 +854,7 @@ impl ScenePipelines {
             },
         );
         self.cmd_bind_frame(device, command_buffer, slot);
-        self.cmd_draw_instances(device, command_buffer, self.limb_shadows, batches);
+        self.cmd_draw_instances(device, command_buffer, self.limb_shadows.raw(), batches);
         // SAFETY: ends the shadow render pass begun above.
         unsafe { device.cmd_end_render_pass(command_buffer) };
     }
@@ -842,29 +873,13 @@ impl ScenePipelines {
         self.cmd_bind_frame(device, command_buffer, slot);
         // SAFETY: recording inside the scene render pass these pipelines were built for.
         unsafe {
-            device.cmd_bind_pipeline(command_buffer, vk::PipelineBindPoint::GRAPHICS, self.sky);
+            let graphics = vk::PipelineBindPoint::GRAPHICS;
+            device.cmd_bind_pipeline(command_buffer, graphics, self.sky.raw());
             device.cmd_draw(command_buffer, 3, 1, 0, 0);
-            device.cmd_bind_pipeline(command_buffer, vk::PipelineBindPoint::GRAPHICS, self.floor);
+            device.cmd_bind_pipeline(command_buffer, graphics, self.floor.raw());
             device.cmd_draw(command_buffer, 6, 1, 0, 0);
         }
-        self.cmd_draw_instances(device, command_buffer, self.limbs, batches);
-    }
-}
-
-impl Drop for ScenePipelines {
-    fn drop(&mut self) {
-        let device = &self.gpu.device;
-        // SAFETY: the owner drops the pipelines only once no pending command buffer uses
-        // them; buffers, images and the shadow map are dropped after this.
-        unsafe {
-            for pipeline in [self.sky, self.floor, self.limbs, self.limb_shadows] {
-                device.destroy_pipeline(pipeline, None);
-            }
-            device.destroy_pipeline_layout(self.layout, None);
-            device.destroy_descriptor_pool(self.descriptor_pool, None);
-            device.destroy_descriptor_set_layout(self.set_layout, None);
-            device.destroy_sampler(self.sampler, None);
-        }
+        self.cmd_draw_instances(device, command_buffer, self.limbs.raw(), batches);
     }
 }
 

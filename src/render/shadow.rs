@@ -4,25 +4,26 @@
 use ash::vk;
 
 use crate::render::RenderError;
-use crate::render::context::{GpuContext, GpuHandle};
+use crate::render::context::GpuContext;
 use crate::render::memory::{Image, ImageDescription};
+use crate::render::owned::Owned;
 
 /// Texels along each side of the shadow map.
 pub const SHADOW_MAP_SIZE: u32 = 2048;
 
-/// The shadow map image, its render pass, framebuffer and the sampler that reads it.
+/// The shadow map image, its render pass, framebuffer and the sampler that reads it, each
+/// destroyed as it drops (in this order) once no pending command buffer uses them.
 pub struct ShadowMap {
-    /// The depth image (sampled after the shadow pass).
-    pub image: Image,
+    /// Nearest-texel sampler (filtering happens in the shader).
+    pub sampler: Owned<vk::Sampler>,
+    /// The framebuffer of the image.
+    pub framebuffer: Owned<vk::Framebuffer>,
+    /// Clears depth, draws casters, leaves the image ready for sampling.
+    pub render_pass: Owned<vk::RenderPass>,
     /// Depth format of the image.
     pub format: vk::Format,
-    /// Clears depth, draws casters, leaves the image ready for sampling.
-    pub render_pass: vk::RenderPass,
-    /// The framebuffer of the image.
-    pub framebuffer: vk::Framebuffer,
-    /// Nearest-texel sampler (filtering happens in the shader).
-    pub sampler: vk::Sampler,
-    gpu: GpuHandle,
+    /// The depth image (sampled after the shadow pass).
+    pub image: Image,
 }
 
 fn sampled_depth_format(context: &GpuContext) -> Result<vk::Format, RenderError> {
@@ -115,47 +116,35 @@ impl ShadowMap {
             .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
             .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
             .max_lod(0.0);
-        // SAFETY: a valid device; the create infos and what they point at outlive the calls;
-        // the framebuffer's view matches the render pass attachment.
-        let created = unsafe {
-            device
-                .create_render_pass(&pass_info, None)
-                .and_then(|render_pass| {
-                    let views = [image.view];
-                    let framebuffer_info = vk::FramebufferCreateInfo::default()
-                        .render_pass(render_pass)
-                        .attachments(&views)
-                        .width(SHADOW_MAP_SIZE)
-                        .height(SHADOW_MAP_SIZE)
-                        .layers(1);
-                    let framebuffer = device.create_framebuffer(&framebuffer_info, None);
-                    let sampler = device.create_sampler(&sampler_info, None);
-                    match (framebuffer, sampler) {
-                        (Ok(framebuffer), Ok(sampler)) => Ok((render_pass, framebuffer, sampler)),
-                        (framebuffer, sampler) => {
-                            if let Ok(framebuffer) = framebuffer {
-                                device.destroy_framebuffer(framebuffer, None);
-                            }
-                            if let Ok(sampler) = sampler {
-                                device.destroy_sampler(sampler, None);
-                            }
-                            device.destroy_render_pass(render_pass, None);
-                            Err(vk::Result::ERROR_INITIALIZATION_FAILED)
-                        }
-                    }
-                })
-        };
-        match created {
-            Ok((render_pass, framebuffer, sampler)) => Ok(ShadowMap {
-                image,
-                format,
-                render_pass,
-                framebuffer,
-                sampler,
-                gpu: context.handle(),
-            }),
-            Err(result) => Err(RenderError::vulkan(result, "creating the shadow pass")),
-        }
+        context.step("creating the shadow pass")?;
+        // SAFETY: a valid device; the create info and what it points at outlive the call.
+        let render_pass = unsafe { device.create_render_pass(&pass_info, None) }
+            .map_err(|result| RenderError::vulkan(result, "creating the shadow pass"))?;
+        // Each object is owned as soon as it exists, so a failure destroys what came before.
+        let render_pass = Owned::new(device, render_pass);
+        let views = [image.view];
+        let framebuffer_info = vk::FramebufferCreateInfo::default()
+            .render_pass(render_pass.raw())
+            .attachments(&views)
+            .width(SHADOW_MAP_SIZE)
+            .height(SHADOW_MAP_SIZE)
+            .layers(1);
+        context.step("creating the shadow framebuffer")?;
+        // SAFETY: the view matches the render pass's attachment and outlives the framebuffer.
+        let framebuffer = unsafe { device.create_framebuffer(&framebuffer_info, None) }
+            .map_err(|result| RenderError::vulkan(result, "creating the shadow framebuffer"))?;
+        let framebuffer = Owned::new(device, framebuffer);
+        context.step("creating the shadow sampler")?;
+        // SAFETY: a valid device and create info.
+        let sampler = unsafe { device.create_sampler(&sampler_info, None) }
+            .map_err(|result| RenderError::vulkan(result, "creating the shadow sampler"))?;
+        Ok(ShadowMap {
+            sampler: Owned::new(device, sampler),
+            framebuffer,
+            render_pass,
+            format,
+            image,
+        })
     }
 
     /// Records the start of the shadow pass (depth cleared to the far plane).
@@ -167,8 +156,8 @@ impl ShadowMap {
             },
         }];
         let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(self.render_pass)
-            .framebuffer(self.framebuffer)
+            .render_pass(self.render_pass.raw())
+            .framebuffer(self.framebuffer.raw())
             .render_area(vk::Rect2D {
                 offset: vk::Offset2D { x: 0, y: 0 },
                 extent: vk::Extent2D {
@@ -181,17 +170,5 @@ impl ShadowMap {
         unsafe {
             device.cmd_begin_render_pass(command_buffer, &begin, vk::SubpassContents::INLINE)
         };
-    }
-}
-
-impl Drop for ShadowMap {
-    fn drop(&mut self) {
-        // SAFETY: the owner drops the map only once no pending command buffer uses it; the
-        // image is dropped after the framebuffer that refers to it.
-        unsafe {
-            self.gpu.device.destroy_sampler(self.sampler, None);
-            self.gpu.device.destroy_framebuffer(self.framebuffer, None);
-            self.gpu.device.destroy_render_pass(self.render_pass, None);
-        }
     }
 }

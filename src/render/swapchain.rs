@@ -81,6 +81,10 @@ impl Swapchain {
         old: Option<&Swapchain>,
     ) -> Result<Option<Swapchain>, RenderError> {
         let presentation = presentation(context)?;
+        if wanted.width == 0 || wanted.height == 0 {
+            // The window has no area (minimised): there is nothing to draw into.
+            return Ok(None);
+        }
         // SAFETY: a plain query; the surface belongs to the context's instance.
         let capabilities = unsafe {
             presentation
@@ -145,6 +149,7 @@ impl Swapchain {
             .clipped(true)
             .old_swapchain(old.map_or(vk::SwapchainKHR::null(), |old| old.raw));
         let functions = presentation.swapchain_functions.clone();
+        context.step("creating the swapchain")?;
         // SAFETY: the surface belongs to this device's instance; the old swapchain, if any,
         // is retired by this call and destroyed by its owner once idle.
         let raw = unsafe { functions.create_swapchain(&info, None) }
@@ -199,6 +204,7 @@ impl Swapchain {
                     base_array_layer: 0,
                     layer_count: 1,
                 });
+            context.step("creating a swapchain view")?;
             // SAFETY: the image belongs to this device's swapchain and outlives the view.
             let view = unsafe { device.create_image_view(&view_info, None) }
                 .map_err(|result| RenderError::vulkan(result, "creating a swapchain view"))?;
@@ -206,6 +212,7 @@ impl Swapchain {
             let views = self._attachments.views(view);
             let framebuffer = create_framebuffer(context, layout.scene_pass, &views, self.extent)?;
             self.framebuffers.push(framebuffer);
+            context.step("creating a semaphore")?;
             // SAFETY: a valid device and create info.
             let semaphore =
                 unsafe { device.create_semaphore(&vk::SemaphoreCreateInfo::default(), None) }

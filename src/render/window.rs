@@ -1,7 +1,9 @@
 //! Rendering into a window: the same scene recording as the headless path, drawn into the
 //! images of a swapchain and presented. The swapchain is rebuilt when the window changes size
-//! or the surface reports it out of date; a minimised window draws nothing; a lost device is
-//! reported as [`RenderError::DeviceLost`] so the owner can build a new renderer.
+//! or the surface reports it out of date; a minimised window draws nothing and costs nothing
+//! until it is resized; a frame that fails after acquiring its image gives the image's
+//! semaphore back unsignalled; a lost device is reported as [`RenderError::DeviceLost`] so
+//! the owner can build a new renderer.
 
 use std::sync::Arc;
 
@@ -27,9 +29,12 @@ const FRAMES_IN_FLIGHT: usize = 2;
 pub enum FrameOutcome {
     /// Drawn and queued for presentation.
     Presented,
-    /// Not drawn: the window has no area (minimised) or its swapchain had to be rebuilt.
-    /// Drawing the next frame is safe.
+    /// Not drawn: its swapchain had to be rebuilt. Drawing the next frame is safe.
     Skipped,
+    /// Not drawn: the window has no area (minimised). Nothing is drawn, rebuilt or waited
+    /// for until [`WindowRenderer::resize`] gives it an area again, so there is no need to
+    /// draw again before then.
+    NoArea,
 }
 
 /// A rectangle of the window in physical pixels, from its top left corner.
@@ -81,6 +86,7 @@ impl AcquireSemaphores {
             device: context.device.clone(),
         };
         for _ in 0..count {
+            context.step("creating a semaphore")?;
             // SAFETY: a valid device and create info.
             let semaphore = unsafe {
                 context
@@ -101,6 +107,32 @@ impl Drop for AcquireSemaphores {
             unsafe { self.device.destroy_semaphore(semaphore, None) };
         }
     }
+}
+
+/// What a frame does about the swapchain before drawing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum SwapchainWork {
+    /// Replace it (the window changed size, or the surface said it is out of date).
+    Rebuild,
+    /// Draw into it.
+    Draw,
+    /// Nothing: the window has no area, and only a resize (which makes the swapchain
+    /// stale) can give it one. No rebuild and no wait on the device for each redraw.
+    NoArea,
+}
+
+fn swapchain_work(stale: bool, has_swapchain: bool) -> SwapchainWork {
+    match (stale, has_swapchain) {
+        (true, _) => SwapchainWork::Rebuild,
+        (false, true) => SwapchainWork::Draw,
+        (false, false) => SwapchainWork::NoArea,
+    }
+}
+
+/// A swapchain image acquired for a frame, and the semaphore its acquire signals.
+struct AcquiredImage {
+    image: usize,
+    image_acquired: vk::Semaphore,
 }
 
 /// The GPU objects of a window renderer, in the order they are dropped (the ring first, so
@@ -125,6 +157,10 @@ pub struct WindowRenderer {
     swapchain_stale: bool,
     /// Frames left before a simulated device loss (for testing the owner's recovery).
     frames_until_simulated_loss: Option<u64>,
+    /// Frames left before one fails between acquiring its image and submitting.
+    frames_until_simulated_failure: Option<u64>,
+    /// How many times the swapchain was (re)built, or found to have no area.
+    swapchain_builds: u64,
     // Dropped last: the surface in the context refers to the window.
     _window: Arc<dyn SurfaceSource>,
 }
@@ -138,6 +174,16 @@ impl WindowRenderer {
         height: u32,
     ) -> Result<WindowRenderer, RenderError> {
         let context = GpuContext::for_window(options, window.as_ref())?;
+        Self::with_context(window, context, width, height)
+    }
+
+    // `window` comes first so that, on failure, it drops after the context.
+    fn with_context(
+        window: Arc<dyn SurfaceSource>,
+        context: GpuContext,
+        width: u32,
+        height: u32,
+    ) -> Result<WindowRenderer, RenderError> {
         let resources = Self::create_resources(&context)?;
         let mut renderer = WindowRenderer {
             resources: Some(resources),
@@ -145,8 +191,11 @@ impl WindowRenderer {
             wanted_extent: vk::Extent2D { width, height },
             swapchain_stale: true,
             frames_until_simulated_loss: None,
+            frames_until_simulated_failure: None,
+            swapchain_builds: 0,
             _window: window,
         };
+        // On failure the renderer drops: its resources, then the context, then the window.
         renderer.rebuild_swapchain()?;
         Ok(renderer)
     }
@@ -213,6 +262,19 @@ impl WindowRenderer {
         self.frames_until_simulated_loss = Some(frames);
     }
 
+    /// Makes the frame after `frames` more drawn frames fail with
+    /// [`RenderError::SimulatedFrameFailure`] after it acquired its swapchain image and
+    /// before it is submitted, as a failed allocation while recording would; the renderer
+    /// stays usable.
+    pub fn simulate_frame_failure_after(&mut self, frames: u64) {
+        self.frames_until_simulated_failure = Some(frames);
+    }
+
+    /// How many times the swapchain has been built (or found to have no area) so far.
+    pub fn swapchain_builds(&self) -> u64 {
+        self.swapchain_builds
+    }
+
     /// The window's drawable area is now `width` x `height` pixels: the swapchain is rebuilt
     /// before the next frame.
     pub fn resize(&mut self, width: u32, height: u32) {
@@ -231,6 +293,7 @@ impl WindowRenderer {
 
     /// Replaces the swapchain by one of the wanted size (none while the window has no area).
     fn rebuild_swapchain(&mut self) -> Result<(), RenderError> {
+        self.swapchain_builds += 1;
         self.wait_idle()?;
         let context = &self.context;
         let resources = started(&mut self.resources)?;
@@ -280,12 +343,7 @@ impl WindowRenderer {
         viewport: PixelRect,
         overlay: &mut OverlayFrame,
     ) -> Result<FrameOutcome, RenderError> {
-        if self.swapchain_stale
-            || self
-                .resources
-                .as_ref()
-                .is_some_and(|resources| resources.swapchain.is_none())
-        {
+        if swapchain_work(self.swapchain_stale, self.extent().is_some()) == SwapchainWork::Rebuild {
             self.rebuild_swapchain()?;
         }
         let context = &self.context;
@@ -300,7 +358,7 @@ impl WindowRenderer {
         resources.overlay.free_texture_ids(&finished)?;
         resources.textures_to_free[index].extend(overlay.textures_delta.free.drain());
         let Some(swapchain) = resources.swapchain.as_ref() else {
-            return Ok(FrameOutcome::Skipped);
+            return Ok(FrameOutcome::NoArea);
         };
         let image_acquired = resources.acquired.semaphores[index];
         // SAFETY: the semaphore is unsignalled: its last acquire was waited on by the slot's
@@ -326,6 +384,85 @@ impl WindowRenderer {
             }
             Err(result) => return Err(RenderError::vulkan(result, "acquiring a swapchain image")),
         };
+        // The semaphore now has a signal pending: until a submission waits on it, a failure
+        // must give it back unsignalled, or its next acquire would find it signalled.
+        let submitted = Self::draw_acquired(
+            context,
+            resources,
+            &mut self.frames_until_simulated_failure,
+            AcquiredImage {
+                image,
+                image_acquired,
+            },
+            view,
+            viewport,
+            overlay,
+        );
+        let (swapchain_raw, rendered) = match submitted {
+            Ok(submitted) => submitted,
+            Err(error) => {
+                if !matches!(error, RenderError::DeviceLost) {
+                    // The frame's own error says what went wrong; this only cleans up.
+                    let _ = resources
+                        .ring
+                        .abandon_acquired(context, index, image_acquired);
+                }
+                // The image stays acquired: the next frame retires this swapchain.
+                self.swapchain_stale = true;
+                return Err(error);
+            }
+        };
+        let swapchains = [swapchain_raw];
+        let images = [image as u32];
+        let waits = [rendered];
+        let present = vk::PresentInfoKHR::default()
+            .wait_semaphores(&waits)
+            .swapchains(&swapchains)
+            .image_indices(&images);
+        let functions = resources
+            .swapchain
+            .as_ref()
+            .map(|swapchain| swapchain.functions().clone())
+            .ok_or(RenderError::Unsupported("a swapchain that vanished"))?;
+        // SAFETY: the image was acquired above and its frame signals `rendered`.
+        match unsafe { functions.queue_present(context.queue, &present) } {
+            Ok(false) => {}
+            Ok(true) | Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.swapchain_stale = true,
+            Err(result) => {
+                // Its `rendered` semaphore may stay signalled: the swapchain is replaced.
+                self.swapchain_stale = true;
+                return Err(RenderError::vulkan(result, "presenting a frame"));
+            }
+        }
+        Ok(FrameOutcome::Presented)
+    }
+
+    /// Records the frame into the acquired image and submits it; returns the swapchain and
+    /// the semaphore the presentation waits for.
+    fn draw_acquired(
+        context: &GpuContext,
+        resources: &mut Resources,
+        frames_until_simulated_failure: &mut Option<u64>,
+        acquired: AcquiredImage,
+        view: &SceneView,
+        viewport: PixelRect,
+        overlay: &OverlayFrame,
+    ) -> Result<(vk::SwapchainKHR, vk::Semaphore), RenderError> {
+        let AcquiredImage {
+            image,
+            image_acquired,
+        } = acquired;
+        if let Some(frames) = *frames_until_simulated_failure {
+            if frames == 0 {
+                *frames_until_simulated_failure = None;
+                return Err(RenderError::SimulatedFrameFailure);
+            }
+            *frames_until_simulated_failure = Some(frames - 1);
+        }
+        let swapchain = resources
+            .swapchain
+            .as_ref()
+            .ok_or(RenderError::Unsupported("a swapchain that vanished"))?;
         let (framebuffer, rendered) = match (
             swapchain.framebuffers.get(image),
             swapchain.rendered.get(image),
@@ -359,25 +496,7 @@ impl WindowRenderer {
         resources
             .ring
             .submit_presenting(context, index, 0, image_acquired, rendered)?;
-        let swapchains = [swapchain_raw];
-        let images = [image as u32];
-        let waits = [rendered];
-        let present = vk::PresentInfoKHR::default()
-            .wait_semaphores(&waits)
-            .swapchains(&swapchains)
-            .image_indices(&images);
-        let functions = resources
-            .swapchain
-            .as_ref()
-            .map(|swapchain| swapchain.functions().clone())
-            .ok_or(RenderError::Unsupported("a swapchain that vanished"))?;
-        // SAFETY: the image was acquired above and its frame signals `rendered`.
-        match unsafe { functions.queue_present(context.queue, &present) } {
-            Ok(false) => {}
-            Ok(true) | Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.swapchain_stale = true,
-            Err(result) => return Err(RenderError::vulkan(result, "presenting a frame")),
-        }
-        Ok(FrameOutcome::Presented)
+        Ok((swapchain_raw, rendered))
     }
 }
 
@@ -389,5 +508,18 @@ impl Drop for WindowRenderer {
         }
         // The ring waits for its frames, then everything is freed, before the context.
         drop(self.resources.take());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_window_without_area_rebuilds_nothing_until_a_resize_makes_the_swapchain_stale() {
+        assert_eq!(swapchain_work(false, false), SwapchainWork::NoArea);
+        assert_eq!(swapchain_work(true, false), SwapchainWork::Rebuild);
+        assert_eq!(swapchain_work(false, true), SwapchainWork::Draw);
+        assert_eq!(swapchain_work(true, true), SwapchainWork::Rebuild);
     }
 }

@@ -35,6 +35,8 @@ pub struct App {
     window: Option<Arc<Window>>,
     renderer: Option<WindowRenderer>,
     renderer_retry_at: Option<Instant>,
+    /// Frames in a row the renderer failed to draw (not counting a lost device).
+    failed_frames: u32,
     validation_logs: Vec<ValidationLog>,
     egui_context: egui::Context,
     egui_state: Option<egui_winit::State>,
@@ -92,6 +94,7 @@ impl App {
             window: None,
             renderer: None,
             renderer_retry_at: None,
+            failed_frames: 0,
             validation_logs: Vec::new(),
             egui_context,
             egui_state: None,
@@ -117,10 +120,17 @@ impl App {
             .collect()
     }
 
-    fn context_options(&self) -> ContextOptions {
+    /// Options for a new renderer, whose validation messages go to a new log kept here
+    /// (also when it fails to start).
+    fn context_options(&mut self) -> ContextOptions {
+        let log = ValidationLog::default();
+        self.validation_logs.push(log.clone());
         ContextOptions {
             validation: self.options.validation,
             preferred_device: self.options.preferred_device.clone(),
+            validation_log: Some(log),
+            // Only the first renderer fails, so that a restarted one can draw.
+            fail_at_step: self.options.fail_at_step.take(),
         }
     }
 
@@ -130,17 +140,14 @@ impl App {
         };
         let size = window.inner_size();
         let surface_source: Arc<dyn SurfaceSource> = window.clone();
-        let mut renderer = WindowRenderer::new(
-            &self.context_options(),
-            surface_source,
-            size.width,
-            size.height,
-        )?;
+        let options = self.context_options();
+        let mut renderer = WindowRenderer::new(&options, surface_source, size.width, size.height)?;
         if let Some(frames) = self.options.simulate_device_loss_after_frames.take() {
             renderer.simulate_device_loss_after(frames);
         }
-        self.validation_logs
-            .push(renderer.context().validation_log().clone());
+        if let Some(frames) = self.options.simulate_frame_failure_after_frames.take() {
+            renderer.simulate_frame_failure_after(frames);
+        }
         self.renderer = Some(renderer);
         Ok(())
     }
@@ -407,29 +414,38 @@ impl App {
         let aspect = viewport.width as f32 / viewport.height as f32;
         let view = self.session.scene_view(aspect);
         let mut overlay = OverlayFrame::from_output(&self.egui_context, output);
+        let mut no_area = false;
         if let Some(renderer) = self.renderer.as_mut() {
-            match renderer.render(&view, viewport, &mut overlay) {
+            let outcome = renderer.render(&view, viewport, &mut overlay);
+            let failed_before = std::mem::take(&mut self.failed_frames);
+            match outcome {
                 Ok(FrameOutcome::Presented | FrameOutcome::Skipped) => {}
+                Ok(FrameOutcome::NoArea) => no_area = true,
                 Err(RenderError::DeviceLost) => {
                     eprintln!("warning: the GPU device was lost; starting the renderer again");
-                    self.renderer = None;
-                    // egui must upload its font texture again to the new device.
-                    self.egui_context = egui::Context::default();
-                    self.egui_state = Some(new_egui_state(&self.egui_context, &window));
+                    self.restart_renderer(&window);
+                }
+                // A frame that failed costs nothing but that frame; the edits stay.
+                Err(error) if failed_before == 0 => {
+                    eprintln!("error: a frame could not be drawn: {error}");
+                    self.failed_frames = 1;
                 }
                 Err(error) => {
-                    self.stop(
-                        event_loop,
-                        Some(anyhow::Error::new(error).context("drawing")),
+                    eprintln!(
+                        "error: frames cannot be drawn ({error}); starting the renderer again"
                     );
-                    return;
+                    self.restart_renderer(&window);
                 }
             }
         }
 
         let animating = self.session.clock.is_playing() || self.interface.held_keys.any();
         self.was_animating = animating;
-        self.next_repaint = if animating || self.renderer.is_none() {
+        self.next_repaint = if no_area {
+            // Nothing to draw into: wait for the Resized event that gives the window an area
+            // (or for loading to need its progress shown).
+            self.loading.as_ref().map(|_| now + LOADING_POLL)
+        } else if animating || self.renderer.is_none() {
             window.request_redraw();
             None
         } else if self.loading.is_some() {
@@ -440,6 +456,16 @@ impl App {
         } else {
             now.checked_add(repaint_delay)
         };
+    }
+}
+
+impl App {
+    /// Drops the renderer (a new one starts on the next frame) and egui's textures with it.
+    fn restart_renderer(&mut self, window: &Window) {
+        self.renderer = None;
+        // egui must upload its font texture again to the new device.
+        self.egui_context = egui::Context::default();
+        self.egui_state = Some(new_egui_state(&self.egui_context, window));
     }
 }
 

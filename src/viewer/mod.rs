@@ -21,13 +21,18 @@ use anyhow::Context as _;
 pub struct ViewerOptions {
     /// Files to open as characters; none shows the demo clip.
     pub files: Vec<PathBuf>,
-    /// Turn on the Vulkan validation layer (debug builds do by default).
+    /// Turn on the Vulkan validation layer (required: starting fails without it).
     pub validation: bool,
     /// Pick the first device whose name contains this text.
     pub preferred_device: Option<String>,
     /// Make the first renderer report a lost device after this many frames (to test that
     /// the window recovers).
     pub simulate_device_loss_after_frames: Option<u64>,
+    /// Make the first renderer's construction fail at this step (to test its failure paths).
+    pub fail_at_step: Option<u64>,
+    /// Make the first renderer fail one frame after this many, between acquiring its image
+    /// and submitting it (to test that drawing goes on).
+    pub simulate_frame_failure_after_frames: Option<u64>,
 }
 
 /// Opens the window and runs until it is closed.
@@ -42,7 +47,11 @@ pub fn run(options: ViewerOptions) -> anyhow::Result<()> {
         .context("the window's event loop failed")?;
     let messages = app.validation_messages();
     if let Some(error) = app.fatal.take() {
-        return Err(error);
+        // What the layer saw on the way to the error (a renderer that failed to start).
+        return match crate::render::validation_failure(messages) {
+            Err(problems) if validation => Err(error.context(problems.to_string())),
+            _ => Err(error),
+        };
     }
     if validation {
         crate::render::validation_failure(messages)?;
