@@ -16,6 +16,12 @@ use x11rb::rust_connection::RustConnection;
 /// How long the program may take to show its first frame (debug build, validation, lavapipe).
 pub const START_TIMEOUT: Duration = Duration::from_secs(90);
 
+/// The device the window tests draw on: `BVH_STUDIO_GPU`, or lavapipe (`llvmpipe`), where
+/// the screenshots' expectations were measured.
+pub fn test_device() -> String {
+    std::env::var("BVH_STUDIO_GPU").unwrap_or_else(|_| "llvmpipe".to_owned())
+}
+
 /// Window tests take turns: each runs the program under lavapipe, which wants both cores.
 static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
 /// Display numbers already tried by this process.
@@ -86,6 +92,17 @@ impl Display {
         format!(":{}", self.number)
     }
 
+    /// Runs xdotool on this display and returns its output, empty when it fails (as
+    /// `search` does when nothing matches).
+    pub fn xdotool_may_fail(&self, args: &[&str]) -> String {
+        Command::new("xdotool")
+            .args(args)
+            .env("DISPLAY", self.name())
+            .output()
+            .map(|output| String::from_utf8_lossy(&output.stdout).into_owned())
+            .unwrap_or_default()
+    }
+
     /// Runs xdotool on this display and returns its output.
     pub fn xdotool(&self, args: &[&str]) -> String {
         let output = Command::new("xdotool")
@@ -151,6 +168,7 @@ impl<'a> Viewer<'a> {
             .env_remove("WAYLAND_DISPLAY")
             .env("XDG_CONFIG_HOME", config.path())
             .env("BVH_STUDIO_VALIDATION", "1")
+            .env("BVH_STUDIO_GPU", test_device())
             .envs(environment.iter().copied())
             .stdout(Stdio::null())
             .stderr(stderr)

@@ -1,0 +1,144 @@
+//! The viewer under Xvfb on lavapipe with faults injected into its renderer: a start that
+//! fails at any of its steps (including the window surface and the swapchain) exits with a
+//! clear error and leaves no Vulkan object behind, and a frame that fails after acquiring its
+//! swapchain image costs only that frame: drawing goes on and validation stays silent.
+
+mod desktop;
+
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use desktop::{Display, Viewer, changed_fraction, test_device};
+
+/// How a run with `BVH_STUDIO_FAIL_AT_STEP=step` went.
+enum Start {
+    /// It exited with this status and stderr.
+    Failed(std::process::ExitStatus, String),
+    /// It was still running well after its window appeared: its renderer started.
+    Started,
+}
+
+fn start_failing_at(display: &Display, step: u64) -> Start {
+    let config = tempfile::tempdir().expect("temp folder");
+    let stderr_path = config.path().join("stderr.txt");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_bvh-studio"))
+        .env("DISPLAY", display.name())
+        .env_remove("WAYLAND_DISPLAY")
+        .env("XDG_CONFIG_HOME", config.path())
+        .env("BVH_STUDIO_VALIDATION", "1")
+        .env("BVH_STUDIO_GPU", test_device())
+        .env("BVH_STUDIO_FAIL_AT_STEP", step.to_string())
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&stderr_path).expect("stderr file"))
+        .spawn()
+        .expect("the program starts");
+    let started = Instant::now();
+    let mut window_seen: Option<Instant> = None;
+    loop {
+        if let Ok(Some(status)) = child.try_wait() {
+            let stderr = std::fs::read_to_string(&stderr_path).unwrap_or_default();
+            return Start::Failed(status, stderr);
+        }
+        if window_seen.is_none()
+            && !display
+                .xdotool_may_fail(&["search", "--onlyvisible", "--name", "^bvh-studio"])
+                .trim()
+                .is_empty()
+        {
+            window_seen = Some(Instant::now());
+        }
+        // The renderer starts right after the window opens; a failed start exits at once.
+        if window_seen.is_some_and(|seen| seen.elapsed() > Duration::from_secs(12)) {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Start::Started;
+        }
+        assert!(
+            started.elapsed() < desktop::START_TIMEOUT,
+            "step {step}: no window and no exit"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// Asserts that the run failing at `step` exited 1 saying so, with nothing from validation;
+/// returns whether the renderer started instead (the step is past its construction).
+fn check_failed_start(display: &Display, step: u64) -> bool {
+    match start_failing_at(display, step) {
+        Start::Started => true,
+        Start::Failed(status, stderr) => {
+            assert_eq!(status.code(), Some(1), "step {step}: {stderr}");
+            assert!(
+                stderr.contains(&format!("simulated failure of step {step} (")),
+                "step {step}: {stderr}"
+            );
+            assert!(!stderr.contains("validation"), "step {step}: {stderr}");
+            assert!(!stderr.contains("panicked"), "step {step}: {stderr}");
+            false
+        }
+    }
+}
+
+#[test]
+fn a_renderer_start_that_fails_at_any_step_says_why_and_leaks_nothing() {
+    let display = Display::start(1024, 768);
+    // Every tenth step, then each of the last ones (the swapchain's) one by one.
+    const STRIDE: u64 = 10;
+    let mut step = 1;
+    while !check_failed_start(&display, step) {
+        step += STRIDE;
+    }
+    assert!(step > 40, "the renderer started after {step} steps");
+    let mut last = step - STRIDE + 1;
+    while !check_failed_start(&display, last) {
+        last += 1;
+    }
+    // The window surface is step 5: loader, layers, instance, messenger, surface.
+    assert!(!check_failed_start(&display, 5));
+}
+
+#[test]
+fn a_frame_that_fails_after_acquiring_its_image_costs_only_that_frame() {
+    let display = Display::start(1024, 768);
+    let config = tempfile::tempdir().expect("temp folder");
+    let folder = config.path().join("bvh-studio");
+    std::fs::create_dir_all(&folder).expect("settings folder");
+    std::fs::write(
+        folder.join("settings.json"),
+        r#"{"window_size": [800, 600], "show_editor_panel": false}"#,
+    )
+    .expect("settings written");
+    let viewer = Viewer::start_with_env(
+        &display,
+        &[],
+        config,
+        &[("BVH_STUDIO_SIMULATE_FRAME_FAILURE", "10")],
+    );
+    // Playing draws frame after frame; the eleventh fails between acquire and submit.
+    viewer.key("space");
+    let started = Instant::now();
+    while !viewer.stderr().contains("a frame could not be drawn") {
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "no frame failed: {}",
+            viewer.stderr()
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    let a = viewer.screenshot();
+    std::thread::sleep(Duration::from_millis(800));
+    let b = viewer.screenshot();
+    assert!(
+        changed_fraction(&a, &b, 8) > 0.001,
+        "playback stopped after the failed frame"
+    );
+    let (stderr, _config) = viewer.close();
+    // The same renderer went on: the next frames reused the failed frame's semaphore.
+    assert!(!stderr.contains("starting the renderer again"), "{stderr}");
+    assert!(
+        !stderr.contains("validation"),
+        "validation messages:\n{stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
