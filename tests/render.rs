@@ -659,3 +659,51 @@ fn a_context_dropped_while_memory_is_owned_keeps_its_device_and_its_log() {
     drop(handle);
     assert_eq!(log.messages().len(), 1, "{:?}", log.messages());
 }
+
+#[test]
+fn without_the_validation_layer_a_debug_build_warns_once_and_a_required_layer_fails_loudly() {
+    let directory = tempfile::tempdir().expect("temporary folder");
+    let output = directory.path().join("demo.png");
+    // The loader hides every layer, as on a machine without vulkan-validationlayers.
+    let run = |validation: Option<&str>| {
+        let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_bvh-studio"));
+        command
+            .env("VK_LOADER_LAYERS_DISABLE", "~all~")
+            .env("BVH_STUDIO_GPU", test_device())
+            .env_remove("BVH_STUDIO_VALIDATION")
+            .args(["render", "--size", "64x48", "-o"])
+            .arg(&output);
+        if let Some(value) = validation {
+            command.env("BVH_STUDIO_VALIDATION", value);
+        }
+        let run = command.output().expect("the program runs");
+        (
+            run.status,
+            String::from_utf8_lossy(&run.stderr).into_owned(),
+        )
+    };
+    let (status, stderr) = run(None);
+    assert!(status.success(), "{stderr}");
+    if cfg!(debug_assertions) {
+        assert_eq!(
+            stderr.trim_end(),
+            "warning: the Vulkan validation layer is not installed (package \
+             vulkan-validationlayers); running without it"
+        );
+    } else {
+        assert_eq!(stderr, "");
+    }
+    let (status, stderr) = run(Some("0"));
+    assert!(status.success() && stderr.is_empty(), "{stderr}");
+    let (status, stderr) = run(Some("1"));
+    assert_eq!(
+        status.code(),
+        Some(1),
+        "with every layer hidden (a loader that honours VK_LOADER_LAYERS_DISABLE, 1.3.234 or \
+         later, is needed), a required layer must fail: {stderr}"
+    );
+    assert!(
+        stderr.contains("VK_LAYER_KHRONOS_validation is not installed"),
+        "{stderr}"
+    );
+}
