@@ -38,7 +38,8 @@ device_child!(vk::ImageView, destroy_image_view);
 device_child!(vk::ShaderModule, destroy_shader_module);
 
 /// A handle of `device`, destroyed on drop. The owner must drop it only once no pending GPU
-/// work uses it (after waiting for the frames that used it, or before it was ever used).
+/// work uses it (after waiting for the frames that used it, or before it was ever used), and
+/// before the context that owns the device.
 pub struct Owned<H: DeviceChild> {
     raw: H,
     device: ash::Device,
