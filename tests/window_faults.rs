@@ -61,11 +61,12 @@ fn start_failing_at(display: &Display, step: u64) -> Start {
     }
 }
 
-/// Asserts that the run failing at `step` exited 1 saying so, with nothing from validation;
-/// returns whether the renderer started instead (the step is past its construction).
-fn check_failed_start(display: &Display, step: u64) -> bool {
+/// Asserts that the run failing at `step` exited 1 saying so, with nothing from validation,
+/// and returns its stderr; `None` when the renderer started instead (the step is past its
+/// construction).
+fn check_failed_start(display: &Display, step: u64) -> Option<String> {
     match start_failing_at(display, step) {
-        Start::Started => true,
+        Start::Started => None,
         Start::Failed(status, stderr) => {
             assert_eq!(status.code(), Some(1), "step {step}: {stderr}");
             assert!(
@@ -74,7 +75,7 @@ fn check_failed_start(display: &Display, step: u64) -> bool {
             );
             assert!(!stderr.contains("validation"), "step {step}: {stderr}");
             assert!(!stderr.contains("panicked"), "step {step}: {stderr}");
-            false
+            Some(stderr)
         }
     }
 }
@@ -82,19 +83,33 @@ fn check_failed_start(display: &Display, step: u64) -> bool {
 #[test]
 fn a_renderer_start_that_fails_at_any_step_says_why_and_leaks_nothing() {
     let display = Display::start(1024, 768);
-    // Every tenth step, then each of the last ones (the swapchain's) one by one.
+    // Every tenth step, then each of the last ones (the swapchain's and what is sized with
+    // it) one by one.
     const STRIDE: u64 = 10;
     let mut step = 1;
-    while !check_failed_start(&display, step) {
+    while check_failed_start(&display, step).is_some() {
         step += STRIDE;
     }
     assert!(step > 40, "the renderer started after {step} steps");
-    let mut last = step - STRIDE + 1;
-    while !check_failed_start(&display, last) {
-        last += 1;
+    // Back from the last step that failed, every step down to the swapchain's creation.
+    let mut last = step - STRIDE;
+    loop {
+        let stderr = check_failed_start(&display, last).expect("a step of the start fails");
+        if stderr.contains("(creating the swapchain)") {
+            break;
+        }
+        assert!(
+            last > step - 6 * STRIDE,
+            "no swapchain among the last steps"
+        );
+        last -= 1;
     }
     // The window surface is step 5: loader, layers, instance, messenger, surface.
-    assert!(!check_failed_start(&display, 5));
+    let surface = check_failed_start(&display, 5).expect("step 5 fails");
+    assert!(
+        surface.contains("(creating the window surface)"),
+        "{surface}"
+    );
 }
 
 #[test]
