@@ -181,8 +181,12 @@ fn corpus_characters_render_upright_and_whole() {
         clip_height,
     };
     let (width, height) = (320, 240);
+    // On lavapipe unless BVH_STUDIO_GPU names another device, as the other render tests.
     let options = ContextOptions {
         validation: true,
+        preferred_device: Some(
+            std::env::var("BVH_STUDIO_GPU").unwrap_or_else(|_| "llvmpipe".to_owned()),
+        ),
         ..ContextOptions::default()
     };
     let mut renderer = HeadlessRenderer::new(&options, width, height)

@@ -18,6 +18,15 @@ enum Start {
     Started,
 }
 
+/// Whether the program's window is on `display` (xdotool's search fails when it is not).
+fn window_shown(display: &Display) -> bool {
+    Command::new("xdotool")
+        .args(["search", "--onlyvisible", "--name", "^bvh-studio"])
+        .env("DISPLAY", display.name())
+        .output()
+        .is_ok_and(|output| !String::from_utf8_lossy(&output.stdout).trim().is_empty())
+}
+
 fn start_failing_at(display: &Display, step: u64) -> Start {
     let config = tempfile::tempdir().expect("temp folder");
     let stderr_path = config.path().join("stderr.txt");
@@ -39,12 +48,7 @@ fn start_failing_at(display: &Display, step: u64) -> Start {
             let stderr = std::fs::read_to_string(&stderr_path).unwrap_or_default();
             return Start::Failed(status, stderr);
         }
-        if window_seen.is_none()
-            && !display
-                .xdotool_may_fail(&["search", "--onlyvisible", "--name", "^bvh-studio"])
-                .trim()
-                .is_empty()
-        {
+        if window_seen.is_none() && window_shown(display) {
             window_seen = Some(Instant::now());
         }
         // The renderer starts right after the window opens; a failed start exits at once.

@@ -92,17 +92,6 @@ impl Display {
         format!(":{}", self.number)
     }
 
-    /// Runs xdotool on this display and returns its output, empty when it fails (as
-    /// `search` does when nothing matches).
-    pub fn xdotool_may_fail(&self, args: &[&str]) -> String {
-        Command::new("xdotool")
-            .args(args)
-            .env("DISPLAY", self.name())
-            .output()
-            .map(|output| String::from_utf8_lossy(&output.stdout).into_owned())
-            .unwrap_or_default()
-    }
-
     /// Runs xdotool on this display and returns its output.
     pub fn xdotool(&self, args: &[&str]) -> String {
         let output = Command::new("xdotool")
