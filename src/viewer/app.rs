@@ -1,6 +1,7 @@
 //! The window's event loop: winit events go to egui, each frame advances the clock, runs the
 //! interface, applies the commands it sent, and draws the scene with the interface on top.
-//! A lost GPU device is rebuilt; settings are saved when the window closes.
+//! A lost GPU device is rebuilt, a frame that fails is reported and drawing goes on, a window
+//! without area asks for no redraws; settings are saved when the window closes.
 
 use std::path::PathBuf;
 use std::sync::Arc;
