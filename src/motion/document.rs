@@ -16,6 +16,10 @@
 //! The previous clip is kept in the undo step (one copy of the motion per skeleton step).
 //! Joint ids change with the skeleton: find joints again by name ([`Document::find_joint`]),
 //! and rebuild what depends on the skeleton when [`Document::structure_revision`] changes.
+//!
+//! Every call that changes a document is written down in its [`Journal`]: replaying the
+//! journal on the clip the document started from ([`Document::replay`]) rebuilds it exactly,
+//! undo and redo history included (what a recovery copy keeps).
 #![forbid(unsafe_code)]
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -31,6 +35,51 @@ use crate::motion::skeleton::{
 };
 use crate::motion::structure::{self, Tree};
 use crate::motion::templates::{self, Template, Timing};
+
+/// Gives every document made by this process its own number.
+static NEXT_DOCUMENT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+
+/// One call that changed a document, in the order it was made.
+#[derive(Clone, Debug, PartialEq)]
+pub enum JournalEntry {
+    /// [`Document::apply`] that was not refused.
+    Apply(EditCommand),
+    /// [`Document::begin_group`].
+    BeginGroup,
+    /// [`Document::end_group`] with a group open.
+    EndGroup,
+    /// [`Document::undo`] that changed something (or closed an open group).
+    Undo,
+    /// [`Document::redo`] that changed something (or closed an open group).
+    Redo,
+    /// [`Document::mark_saved`].
+    MarkSaved,
+}
+
+/// What a document was made from, besides a clip given to it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DocumentOrigin {
+    /// A clip given to [`Document::new`] or [`Document::with_falloff`] (a file, the demo).
+    Clip,
+    /// [`Document::new_character`] from this template and timing.
+    Template {
+        /// The skeleton it started from.
+        template: Template,
+        /// Its frames and frame time.
+        timing: Timing,
+    },
+}
+
+/// How a document started and every change made to it since, in order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Journal {
+    /// What it was made from.
+    pub origin: DocumentOrigin,
+    /// Its falloff when it was made.
+    pub initial_falloff: Falloff,
+    /// The changes, first to last.
+    pub entries: Vec<JournalEntry>,
+}
 
 /// Most channel values (frames times channels) a [`EditCommand::SetFrameCount`] or a new
 /// character may make: 1 GiB of `f32`.
@@ -414,6 +463,10 @@ pub struct Document {
     group_changes: Vec<Change>,
     /// Row buffer reused by [`Document::evaluate_frame`].
     scratch_row: Vec<f32>,
+    /// Every change since the document was made.
+    journal: Journal,
+    /// This process's number for the document (a clone keeps it).
+    id: u64,
 }
 
 impl Document {
@@ -441,6 +494,12 @@ impl Document {
             group_depth: 0,
             group_changes: Vec::new(),
             scratch_row: Vec::new(),
+            journal: Journal {
+                origin: DocumentOrigin::Clip,
+                initial_falloff: falloff,
+                entries: Vec::new(),
+            },
+            id: NEXT_DOCUMENT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         }
     }
 
@@ -448,10 +507,50 @@ impl Document {
     /// [`Falloff::Hold`] falloff, so that keys interpolate between each other and hold beyond
     /// the outer ones (plain keyframe animation). Nothing to undo, and clean.
     pub fn new_character(template: Template, timing: Timing) -> Result<Document, EditError> {
-        Ok(Document::with_falloff(
-            templates::template_clip(template, timing)?,
-            Falloff::Hold,
-        ))
+        let mut document =
+            Document::with_falloff(templates::template_clip(template, timing)?, Falloff::Hold);
+        document.journal.origin = DocumentOrigin::Template { template, timing };
+        Ok(document)
+    }
+
+    /// How the document started and every change since.
+    pub fn journal(&self) -> &Journal {
+        &self.journal
+    }
+
+    /// A number for this document, unique in this process (a clone keeps it).
+    pub fn id(&self) -> u64 {
+        self.id
+    }
+
+    /// Makes the call `entry` records, as it was made: replaying a document's journal
+    /// entries in order on a document made the same way (same clip, origin and initial
+    /// falloff) rebuilds it exactly, undo and redo history included. A refused command is an
+    /// error, and means the journal belongs to another document.
+    pub fn replay(&mut self, entry: &JournalEntry) -> Result<(), EditError> {
+        match entry {
+            JournalEntry::Apply(command) => self.apply(command.clone()),
+            JournalEntry::BeginGroup => {
+                self.begin_group();
+                Ok(())
+            }
+            JournalEntry::EndGroup => {
+                self.end_group();
+                Ok(())
+            }
+            JournalEntry::Undo => {
+                self.undo();
+                Ok(())
+            }
+            JournalEntry::Redo => {
+                self.redo();
+                Ok(())
+            }
+            JournalEntry::MarkSaved => {
+                self.mark_saved();
+                Ok(())
+            }
+        }
     }
 
     /// The captured motion without the edit layer: the clip as loaded, or, after skeleton
@@ -578,6 +677,7 @@ impl Document {
         if reverting.is_empty() {
             return Ok(());
         }
+        self.journal.entries.push(JournalEntry::Apply(command));
         self.redo_steps.clear();
         if self.group_depth > 0 {
             for change in reverting {
@@ -605,16 +705,18 @@ impl Document {
     /// undo step (a whole slider drag). Groups nest; the outermost one makes the step.
     pub fn begin_group(&mut self) {
         self.group_depth += 1;
+        self.journal.entries.push(JournalEntry::BeginGroup);
     }
 
     /// Ends the innermost open group; ending the outermost records its changes as one undo
     /// step (none when nothing changed). Without an open group it does nothing.
     pub fn end_group(&mut self) {
         match self.group_depth {
-            0 => {}
+            0 => return,
             1 => self.close_groups(),
             _ => self.group_depth -= 1,
         }
+        self.journal.entries.push(JournalEntry::EndGroup);
     }
 
     /// Whether a group is open.
@@ -624,24 +726,34 @@ impl Document {
 
     /// Reverts the last undo step, closing any open group first. False when there is none.
     pub fn undo(&mut self) -> bool {
+        let was_grouping = self.is_grouping();
         self.close_groups();
         let Some(step) = self.undo_steps.pop() else {
+            if was_grouping {
+                self.journal.entries.push(JournalEntry::Undo);
+            }
             return false;
         };
-        let redo = self.replay(step);
+        let redo = self.replay_step(step);
         self.redo_steps.push(redo);
+        self.journal.entries.push(JournalEntry::Undo);
         true
     }
 
     /// Performs the last undone step again, closing any open group first. False when there is
     /// none.
     pub fn redo(&mut self) -> bool {
+        let was_grouping = self.is_grouping();
         self.close_groups();
         let Some(step) = self.redo_steps.pop() else {
+            if was_grouping {
+                self.journal.entries.push(JournalEntry::Redo);
+            }
             return false;
         };
-        let undo = self.replay(step);
+        let undo = self.replay_step(step);
         self.undo_steps.push(undo);
+        self.journal.entries.push(JournalEntry::Redo);
         true
     }
 
@@ -678,6 +790,7 @@ impl Document {
     pub fn mark_saved(&mut self) {
         self.saved = self.layer.clone();
         self.saved_clip_version = self.clip_version;
+        self.journal.entries.push(JournalEntry::MarkSaved);
     }
 
     /// Keys of one channel, in frame order; empty when it has none or does not exist.
@@ -859,7 +972,7 @@ impl Document {
     }
 
     /// Performs a step's changes last to first, returning the step that reverts that.
-    fn replay(&mut self, step: Step) -> Step {
+    fn replay_step(&mut self, step: Step) -> Step {
         let mut reverting = Vec::with_capacity(step.changes.len());
         for change in step.changes.into_iter().rev() {
             if let Some(reverse) = self.perform_change(change) {

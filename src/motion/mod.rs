@@ -27,7 +27,9 @@ pub mod templates;
 
 pub use clip::{Clip, Motion, MotionError};
 pub use clock::PlaybackClock;
-pub use document::{Document, EditCommand, EditError, MAX_MOTION_VALUES};
+pub use document::{
+    Document, DocumentOrigin, EditCommand, EditError, Journal, JournalEntry, MAX_MOTION_VALUES,
+};
 pub use edit::{ChannelKeys, Falloff, Interpolation, Key, KeyListError};
 pub use mirror::{Mirror, opposite_name};
 pub use pose::{ForwardKinematics, Pose, PositionChannels, RigidTransform, Sampling};

@@ -5,6 +5,7 @@
 
 mod camera_rig;
 mod editing;
+pub mod recovery;
 
 use std::path::PathBuf;
 
@@ -309,6 +310,9 @@ pub enum Command {
     Undo,
     /// Redo it.
     Redo,
+    /// Put a document brought back from a recovery copy on stage, beside the characters
+    /// there (in place of the demo when that is all there is, untouched).
+    Restore(Box<recovery::RestoredDocument>),
     /// A character's document was saved to `path` (which becomes its file).
     Saved {
         /// Character index.
@@ -597,6 +601,7 @@ impl Session {
                     self.change_document(character, Document::redo);
                 }
             }
+            Command::Restore(restored) => self.restore(*restored),
             Command::Saved { character, path } => {
                 if let Some(state) = self.characters.get_mut(character) {
                     state.document.mark_saved();
@@ -670,6 +675,22 @@ impl Session {
     pub fn character_frame(&self, character: usize) -> Option<usize> {
         let state = self.characters.get(character)?;
         Some(state.frame_at(self.clock.time_secs()))
+    }
+
+    /// Puts a recovered document on stage.
+    fn restore(&mut self, restored: recovery::RestoredDocument) {
+        let only_the_demo = matches!(
+            self.characters.as_slice(),
+            [only] if only.path.is_none()
+                && only.source.is_none()
+                && only.name == "demo"
+                && only.document.journal().entries.is_empty()
+        );
+        let mut state =
+            CharacterState::with_document(restored.name, restored.document, self.file_up);
+        state.path = restored.path;
+        state.source = restored.source;
+        self.add_states(only_the_demo, vec![state]);
     }
 
     fn add_characters(&mut self, replace: bool, characters: Vec<NewCharacter>) {

@@ -1,0 +1,816 @@
+//! Recovery copies: what is kept of a document with unsaved edits so that a crash or a kill
+//! loses none of them. A copy holds the document's [`Journal`] (every change since it was
+//! made, so undo and redo come back too) and what it was made from: a file, named by its path
+//! and a fingerprint of its bytes (or a copy of those bytes beside the recovery copy, once the
+//! file on disk no longer holds them), a template, or the demo. This module knows the format,
+//! writes copies atomically, and reads, checks and replays them; when and where they are
+//! written is the viewer's business.
+#![forbid(unsafe_code)]
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+use crate::bvh::{SourceText, read_bvh};
+use crate::motion::{
+    ChannelLayout, Document, DocumentOrigin, EditCommand, Falloff, Interpolation, JointId,
+    Journal, JournalEntry, RotationOrder, Template, Timing,
+};
+
+/// The format this program writes and reads; a copy with another is set aside.
+pub const FORMAT_VERSION: u32 = 1;
+/// The first field of every copy.
+const MAGIC: &str = "bvh-studio recovery copy";
+/// How a recovery copy's file name ends.
+pub const COPY_SUFFIX: &str = ".recovery.json";
+/// How the file holding a copy's source bytes ends (beside the copy, same stem).
+pub const BASE_SUFFIX: &str = ".base.bvh";
+/// What a copy that cannot be used is renamed to end with (it is kept, not deleted).
+pub const SET_ASIDE_SUFFIX: &str = ".unreadable";
+
+/// Why a recovery copy cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum RecoveryError {
+    /// The copy could not be read from disk.
+    #[error("cannot read the recovery copy: {0}")]
+    Io(#[from] std::io::Error),
+    /// Not JSON, cut short, or not in the shape of a copy.
+    #[error("the recovery copy is damaged (cut short or not a recovery copy): {0}")]
+    Damaged(String),
+    /// Written by a program with another format.
+    #[error(
+        "the recovery copy has format version {found}; this program reads version {FORMAT_VERSION}"
+    )]
+    WrongVersion {
+        /// The copy's version.
+        found: u32,
+    },
+    /// The source file is gone or its bytes are not the ones the edits were made on.
+    #[error("the file {path} changed since the edits were made (or is gone), so they no longer apply")]
+    SourceChanged {
+        /// The source file.
+        path: PathBuf,
+    },
+    /// The source file no longer reads as BVH.
+    #[error("the file {path} no longer reads: {message}")]
+    SourceUnreadable {
+        /// The source file.
+        path: PathBuf,
+        /// The reader's error.
+        message: String,
+    },
+    /// Replaying the edits did not give the document that was kept.
+    #[error("the edits do not replay on their document: {0}")]
+    Replay(String),
+}
+
+/// A cheap, stable fingerprint of a file's bytes: their length and their FNV-1a hash.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SourceFingerprint {
+    /// Bytes in the file.
+    pub len: u64,
+    /// 64-bit FNV-1a hash of them.
+    pub hash: u64,
+}
+
+impl SourceFingerprint {
+    /// The fingerprint of `bytes`.
+    pub fn of(bytes: &[u8]) -> SourceFingerprint {
+        let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+        for &byte in bytes {
+            hash ^= u64::from(byte);
+            hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        SourceFingerprint {
+            len: bytes.len() as u64,
+            hash,
+        }
+    }
+}
+
+/// What a copy's document was made from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RecoveryBase {
+    /// The file read from `path`, whose bytes had `fingerprint`.
+    File {
+        /// Where it was read from.
+        path: PathBuf,
+        /// Its bytes then.
+        fingerprint: SourceFingerprint,
+    },
+    /// A new character from a template (the journal's origin says which).
+    Template,
+    /// The demo clip.
+    Demo,
+}
+
+/// Everything a recovery copy holds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecoveryCopy {
+    /// The name the characters list showed.
+    pub name: String,
+    /// The document's file now (where Save writes), if it has one.
+    pub path: Option<PathBuf>,
+    /// What the document was made from.
+    pub base: RecoveryBase,
+    /// When the last change was made, in seconds since 1970 (UTC).
+    pub last_change_unix_secs: u64,
+    /// Undo steps the document had (an open group not counted).
+    pub undo_steps: usize,
+    /// Redo steps it had.
+    pub redo_steps: usize,
+    /// How it started and every change since.
+    pub journal: Journal,
+}
+
+/// A document brought back from a copy, ready to go on stage.
+#[derive(Clone, Debug)]
+pub struct RestoredDocument {
+    /// List name.
+    pub name: String,
+    /// Its file, if it has one.
+    pub path: Option<PathBuf>,
+    /// The source text, for faithful saving.
+    pub source: Option<Arc<SourceText>>,
+    /// The document, with its keys, skeleton changes and undo and redo history.
+    pub document: Document,
+}
+
+impl PartialEq for RestoredDocument {
+    fn eq(&self, other: &RestoredDocument) -> bool {
+        let same_source = match (&self.source, &other.source) {
+            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+            (None, None) => true,
+            _ => false,
+        };
+        same_source
+            && (&self.name, &self.path, self.document.journal())
+                == (&other.name, &other.path, other.document.journal())
+    }
+}
+
+impl RecoveryCopy {
+    /// The copy as the bytes of its file (JSON; floating-point numbers as their bits, so that
+    /// they come back exactly).
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let stored = StoredCopy::from(self);
+        // Plain data without maps keyed by non-strings always serialises.
+        serde_json::to_vec(&stored).unwrap_or_default()
+    }
+
+    /// Reads a copy from its file's bytes, checking its format.
+    pub fn from_bytes(bytes: &[u8]) -> Result<RecoveryCopy, RecoveryError> {
+        let header: StoredHeader = serde_json::from_slice(bytes)
+            .map_err(|error| RecoveryError::Damaged(error.to_string()))?;
+        if header.magic != MAGIC {
+            return Err(RecoveryError::Damaged(format!(
+                "it starts with {:?}, not {MAGIC:?}",
+                header.magic
+            )));
+        }
+        if header.version != FORMAT_VERSION {
+            return Err(RecoveryError::WrongVersion {
+                found: header.version,
+            });
+        }
+        let stored: StoredCopy = serde_json::from_slice(bytes)
+            .map_err(|error| RecoveryError::Damaged(error.to_string()))?;
+        RecoveryCopy::try_from(stored)
+    }
+
+    /// Reads a copy from `path`.
+    pub fn read(path: &Path) -> Result<RecoveryCopy, RecoveryError> {
+        RecoveryCopy::from_bytes(&std::fs::read(path)?)
+    }
+
+    /// Writes the copy to `path` atomically (a new file beside it, flushed to disk, renamed
+    /// over it).
+    pub fn write(&self, path: &Path) -> std::io::Result<()> {
+        crate::bvh::save_atomically(path, &self.to_bytes())
+    }
+
+    /// Number of changes in the history: undo steps and redo steps.
+    pub fn edit_count(&self) -> usize {
+        self.undo_steps + self.redo_steps
+    }
+
+    /// Rebuilds the document: reads what it was made from (for a file, `stored_base` when
+    /// that holds the source bytes, else the file itself, either checked against the
+    /// fingerprint), replays the journal on it, and checks the history it gives.
+    pub fn restore(&self, stored_base: Option<&Path>) -> Result<RestoredDocument, RecoveryError> {
+        let journal = &self.journal;
+        let (mut document, source) = match &self.base {
+            RecoveryBase::File { path, fingerprint } => {
+                let bytes = source_bytes(path, *fingerprint, stored_base)?;
+                let loaded = read_bvh(bytes).map_err(|error| RecoveryError::SourceUnreadable {
+                    path: path.clone(),
+                    message: error.to_string(),
+                })?;
+                (
+                    Document::with_falloff(loaded.clip, journal.initial_falloff),
+                    Some(Arc::new(loaded.source)),
+                )
+            }
+            RecoveryBase::Template => match journal.origin {
+                DocumentOrigin::Template { template, timing } => (
+                    Document::new_character(template, timing)
+                        .map_err(|error| RecoveryError::Replay(error.to_string()))?,
+                    None,
+                ),
+                DocumentOrigin::Clip => {
+                    return Err(RecoveryError::Damaged(
+                        "a template copy without its template".to_owned(),
+                    ));
+                }
+            },
+            RecoveryBase::Demo => (
+                Document::with_falloff(crate::motion::demo::demo_clip(), journal.initial_falloff),
+                None,
+            ),
+        };
+        if document.falloff() != journal.initial_falloff {
+            return Err(RecoveryError::Replay(
+                "the document starts with another falloff".to_owned(),
+            ));
+        }
+        for (index, entry) in journal.entries.iter().enumerate() {
+            document.replay(entry).map_err(|error| {
+                RecoveryError::Replay(format!("change {} of {}: {error}", index + 1, {
+                    journal.entries.len()
+                }))
+            })?;
+        }
+        if (document.undo_step_count(), document.redo_step_count())
+            != (self.undo_steps, self.redo_steps)
+        {
+            return Err(RecoveryError::Replay(format!(
+                "the history has {} undo and {} redo steps, not {} and {}",
+                document.undo_step_count(),
+                document.redo_step_count(),
+                self.undo_steps,
+                self.redo_steps
+            )));
+        }
+        // A drag cut short by the crash ends here.
+        while document.is_grouping() {
+            document.end_group();
+        }
+        Ok(RestoredDocument {
+            name: self.name.clone(),
+            path: self.path.clone(),
+            source,
+            document,
+        })
+    }
+}
+
+/// The source bytes the edits were made on: `stored_base` or the file at `path`, whichever
+/// has `fingerprint`.
+fn source_bytes(
+    path: &Path,
+    fingerprint: SourceFingerprint,
+    stored_base: Option<&Path>,
+) -> Result<Vec<u8>, RecoveryError> {
+    for candidate in stored_base.into_iter().chain([path]) {
+        // Only a file of the right length is read in full.
+        let right_length = std::fs::metadata(candidate)
+            .is_ok_and(|metadata| metadata.is_file() && metadata.len() == fingerprint.len);
+        if right_length
+            && let Ok(bytes) = std::fs::read(candidate)
+            && SourceFingerprint::of(&bytes) == fingerprint
+        {
+            return Ok(bytes);
+        }
+    }
+    Err(RecoveryError::SourceChanged {
+        path: path.to_owned(),
+    })
+}
+
+/// Renames a copy that cannot be used (and the source bytes stored beside it) so that it is
+/// kept but not offered again; returns its new path.
+pub fn set_aside(copy: &Path) -> std::io::Result<PathBuf> {
+    let mut aside = copy.as_os_str().to_owned();
+    aside.push(SET_ASIDE_SUFFIX);
+    let aside = PathBuf::from(aside);
+    std::fs::rename(copy, &aside)?;
+    if let Some(base) = base_path_of(copy)
+        && base.exists()
+    {
+        let mut base_aside = base.as_os_str().to_owned();
+        base_aside.push(SET_ASIDE_SUFFIX);
+        // The copy is set aside already; a base left behind is only a spare file.
+        let _ = std::fs::rename(&base, PathBuf::from(base_aside));
+    }
+    Ok(aside)
+}
+
+/// Removes a copy and the source bytes stored beside it; a copy already gone is fine.
+pub fn remove_copy(copy: &Path) -> std::io::Result<()> {
+    if let Some(base) = base_path_of(copy) {
+        match std::fs::remove_file(base) {
+            Err(error) if error.kind() != std::io::ErrorKind::NotFound => return Err(error),
+            _ => {}
+        }
+    }
+    match std::fs::remove_file(copy) {
+        Err(error) if error.kind() != std::io::ErrorKind::NotFound => Err(error),
+        _ => Ok(()),
+    }
+}
+
+/// Where the source bytes of the copy at `copy` are stored: the same name with
+/// [`BASE_SUFFIX`] for [`COPY_SUFFIX`].
+pub fn base_path_of(copy: &Path) -> Option<PathBuf> {
+    let name = copy.file_name()?.to_str()?;
+    let stem = name.strip_suffix(COPY_SUFFIX)?;
+    Some(copy.with_file_name(format!("{stem}{BASE_SUFFIX}")))
+}
+
+// The stored shape: plain data, floats as bits.
+
+#[derive(Deserialize)]
+struct StoredHeader {
+    magic: String,
+    version: u32,
+}
+
+#[derive(Serialize, Deserialize)]
+struct StoredCopy {
+    magic: String,
+    version: u32,
+    name: String,
+    path: Option<PathBuf>,
+    base: StoredBase,
+    last_change_unix_secs: u64,
+    undo_steps: usize,
+    redo_steps: usize,
+    origin: StoredOrigin,
+    initial_falloff: StoredFalloff,
+    entries: Vec<StoredEntry>,
+}
+
+#[derive(Serialize, Deserialize)]
+enum StoredBase {
+    File {
+        path: PathBuf,
+        fingerprint: SourceFingerprint,
+    },
+    Template,
+    Demo,
+}
+
+#[derive(Serialize, Deserialize)]
+enum StoredOrigin {
+    Clip,
+    Template {
+        template: StoredTemplate,
+        frame_count: usize,
+        frame_time_bits: u64,
+    },
+}
+
+#[derive(Clone, Copy, Serialize, Deserialize)]
+enum StoredTemplate {
+    Root,
+    Humanoid,
+    Chain,
+}
+
+#[derive(Clone, Copy, Serialize, Deserialize)]
+enum StoredFalloff {
+    Frames(usize),
+    Hold,
+}
+
+#[derive(Clone, Copy, Serialize, Deserialize)]
+enum StoredInterpolation {
+    Linear,
+    Smooth,
+}
+
+#[derive(Clone, Copy, Serialize, Deserialize)]
+struct StoredLayout {
+    positions: bool,
+    /// The rotation channels' order, as in a CHANNELS line: "ZXY"...
+    rotation_order: StoredOrder,
+}
+
+#[derive(Clone, Copy, Serialize, Deserialize)]
+enum StoredOrder {
+    Xyz,
+    Xzy,
+    Yxz,
+    Yzx,
+    Zxy,
+    Zyx,
+}
+
+#[derive(Serialize, Deserialize)]
+enum StoredEntry {
+    Apply(StoredCommand),
+    BeginGroup,
+    EndGroup,
+    Undo,
+    Redo,
+    MarkSaved,
+}
+
+#[derive(Serialize, Deserialize)]
+enum StoredCommand {
+    SetKey {
+        channel: usize,
+        frame: usize,
+        value_bits: u32,
+        interpolation: StoredInterpolation,
+    },
+    MoveKey {
+        channel: usize,
+        from_frame: usize,
+        to_frame: usize,
+    },
+    DeleteKey {
+        channel: usize,
+        frame: usize,
+    },
+    SetKeyInterpolation {
+        channel: usize,
+        frame: usize,
+        interpolation: StoredInterpolation,
+    },
+    SetFalloff(StoredFalloff),
+    RenameJoint {
+        joint: u32,
+        name: String,
+    },
+    AddJoint {
+        parent: u32,
+        name: String,
+        offset_bits: [u32; 3],
+        channels: StoredLayout,
+    },
+    InsertJoint {
+        above: u32,
+        name: String,
+    },
+    DeleteJoint {
+        joint: u32,
+    },
+    SetOffset {
+        joint: u32,
+        offset_bits: [u32; 3],
+    },
+    SetChannels {
+        joint: u32,
+        channels: StoredLayout,
+    },
+    MoveJoint {
+        joint: u32,
+        to_index: usize,
+    },
+    SetFrameCount(usize),
+    SetFrameTime {
+        secs_bits: u64,
+    },
+    Batch(Vec<StoredCommand>),
+}
+
+fn vec3_bits(vector: Vec3) -> [u32; 3] {
+    vector.to_array().map(f32::to_bits)
+}
+
+fn vec3_of(bits: [u32; 3]) -> Vec3 {
+    Vec3::from_array(bits.map(f32::from_bits))
+}
+
+impl From<Falloff> for StoredFalloff {
+    fn from(falloff: Falloff) -> StoredFalloff {
+        match falloff {
+            Falloff::Frames(frames) => StoredFalloff::Frames(frames),
+            Falloff::Hold => StoredFalloff::Hold,
+        }
+    }
+}
+
+impl From<StoredFalloff> for Falloff {
+    fn from(falloff: StoredFalloff) -> Falloff {
+        match falloff {
+            StoredFalloff::Frames(frames) => Falloff::Frames(frames),
+            StoredFalloff::Hold => Falloff::Hold,
+        }
+    }
+}
+
+impl From<Interpolation> for StoredInterpolation {
+    fn from(interpolation: Interpolation) -> StoredInterpolation {
+        match interpolation {
+            Interpolation::Linear => StoredInterpolation::Linear,
+            Interpolation::Smooth => StoredInterpolation::Smooth,
+        }
+    }
+}
+
+impl From<StoredInterpolation> for Interpolation {
+    fn from(interpolation: StoredInterpolation) -> Interpolation {
+        match interpolation {
+            StoredInterpolation::Linear => Interpolation::Linear,
+            StoredInterpolation::Smooth => Interpolation::Smooth,
+        }
+    }
+}
+
+impl From<ChannelLayout> for StoredLayout {
+    fn from(layout: ChannelLayout) -> StoredLayout {
+        StoredLayout {
+            positions: layout.positions,
+            rotation_order: match layout.rotation_order {
+                RotationOrder::Xyz => StoredOrder::Xyz,
+                RotationOrder::Xzy => StoredOrder::Xzy,
+                RotationOrder::Yxz => StoredOrder::Yxz,
+                RotationOrder::Yzx => StoredOrder::Yzx,
+                RotationOrder::Zxy => StoredOrder::Zxy,
+                RotationOrder::Zyx => StoredOrder::Zyx,
+            },
+        }
+    }
+}
+
+impl From<StoredLayout> for ChannelLayout {
+    fn from(layout: StoredLayout) -> ChannelLayout {
+        ChannelLayout {
+            positions: layout.positions,
+            rotation_order: match layout.rotation_order {
+                StoredOrder::Xyz => RotationOrder::Xyz,
+                StoredOrder::Xzy => RotationOrder::Xzy,
+                StoredOrder::Yxz => RotationOrder::Yxz,
+                StoredOrder::Yzx => RotationOrder::Yzx,
+                StoredOrder::Zxy => RotationOrder::Zxy,
+                StoredOrder::Zyx => RotationOrder::Zyx,
+            },
+        }
+    }
+}
+
+impl From<&EditCommand> for StoredCommand {
+    fn from(command: &EditCommand) -> StoredCommand {
+        match command {
+            &EditCommand::SetKey {
+                channel,
+                frame,
+                value,
+                interpolation,
+            } => StoredCommand::SetKey {
+                channel,
+                frame,
+                value_bits: value.to_bits(),
+                interpolation: interpolation.into(),
+            },
+            &EditCommand::MoveKey {
+                channel,
+                from_frame,
+                to_frame,
+            } => StoredCommand::MoveKey {
+                channel,
+                from_frame,
+                to_frame,
+            },
+            &EditCommand::DeleteKey { channel, frame } => {
+                StoredCommand::DeleteKey { channel, frame }
+            }
+            &EditCommand::SetKeyInterpolation {
+                channel,
+                frame,
+                interpolation,
+            } => StoredCommand::SetKeyInterpolation {
+                channel,
+                frame,
+                interpolation: interpolation.into(),
+            },
+            &EditCommand::SetFalloff(falloff) => StoredCommand::SetFalloff(falloff.into()),
+            EditCommand::RenameJoint { joint, name } => StoredCommand::RenameJoint {
+                joint: joint.0,
+                name: name.clone(),
+            },
+            EditCommand::AddJoint {
+                parent,
+                name,
+                offset,
+                channels,
+            } => StoredCommand::AddJoint {
+                parent: parent.0,
+                name: name.clone(),
+                offset_bits: vec3_bits(*offset),
+                channels: (*channels).into(),
+            },
+            EditCommand::InsertJoint { above, name } => StoredCommand::InsertJoint {
+                above: above.0,
+                name: name.clone(),
+            },
+            &EditCommand::DeleteJoint { joint } => StoredCommand::DeleteJoint { joint: joint.0 },
+            &EditCommand::SetOffset { joint, offset } => StoredCommand::SetOffset {
+                joint: joint.0,
+                offset_bits: vec3_bits(offset),
+            },
+            &EditCommand::SetChannels { joint, channels } => StoredCommand::SetChannels {
+                joint: joint.0,
+                channels: channels.into(),
+            },
+            &EditCommand::MoveJoint { joint, to_index } => StoredCommand::MoveJoint {
+                joint: joint.0,
+                to_index,
+            },
+            &EditCommand::SetFrameCount(frames) => StoredCommand::SetFrameCount(frames),
+            &EditCommand::SetFrameTime(secs) => StoredCommand::SetFrameTime {
+                secs_bits: secs.to_bits(),
+            },
+            EditCommand::Batch(commands) => {
+                StoredCommand::Batch(commands.iter().map(StoredCommand::from).collect())
+            }
+        }
+    }
+}
+
+impl From<StoredCommand> for EditCommand {
+    fn from(command: StoredCommand) -> EditCommand {
+        match command {
+            StoredCommand::SetKey {
+                channel,
+                frame,
+                value_bits,
+                interpolation,
+            } => EditCommand::SetKey {
+                channel,
+                frame,
+                value: f32::from_bits(value_bits),
+                interpolation: interpolation.into(),
+            },
+            StoredCommand::MoveKey {
+                channel,
+                from_frame,
+                to_frame,
+            } => EditCommand::MoveKey {
+                channel,
+                from_frame,
+                to_frame,
+            },
+            StoredCommand::DeleteKey { channel, frame } => {
+                EditCommand::DeleteKey { channel, frame }
+            }
+            StoredCommand::SetKeyInterpolation {
+                channel,
+                frame,
+                interpolation,
+            } => EditCommand::SetKeyInterpolation {
+                channel,
+                frame,
+                interpolation: interpolation.into(),
+            },
+            StoredCommand::SetFalloff(falloff) => EditCommand::SetFalloff(falloff.into()),
+            StoredCommand::RenameJoint { joint, name } => EditCommand::RenameJoint {
+                joint: JointId(joint),
+                name,
+            },
+            StoredCommand::AddJoint {
+                parent,
+                name,
+                offset_bits,
+                channels,
+            } => EditCommand::AddJoint {
+                parent: JointId(parent),
+                name,
+                offset: vec3_of(offset_bits),
+                channels: channels.into(),
+            },
+            StoredCommand::InsertJoint { above, name } => EditCommand::InsertJoint {
+                above: JointId(above),
+                name,
+            },
+            StoredCommand::DeleteJoint { joint } => EditCommand::DeleteJoint {
+                joint: JointId(joint),
+            },
+            StoredCommand::SetOffset { joint, offset_bits } => EditCommand::SetOffset {
+                joint: JointId(joint),
+                offset: vec3_of(offset_bits),
+            },
+            StoredCommand::SetChannels { joint, channels } => EditCommand::SetChannels {
+                joint: JointId(joint),
+                channels: channels.into(),
+            },
+            StoredCommand::MoveJoint { joint, to_index } => EditCommand::MoveJoint {
+                joint: JointId(joint),
+                to_index,
+            },
+            StoredCommand::SetFrameCount(frames) => EditCommand::SetFrameCount(frames),
+            StoredCommand::SetFrameTime { secs_bits } => {
+                EditCommand::SetFrameTime(f64::from_bits(secs_bits))
+            }
+            StoredCommand::Batch(commands) => {
+                EditCommand::Batch(commands.into_iter().map(EditCommand::from).collect())
+            }
+        }
+    }
+}
+
+impl From<&RecoveryCopy> for StoredCopy {
+    fn from(copy: &RecoveryCopy) -> StoredCopy {
+        let journal = &copy.journal;
+        StoredCopy {
+            magic: MAGIC.to_owned(),
+            version: FORMAT_VERSION,
+            name: copy.name.clone(),
+            path: copy.path.clone(),
+            base: match &copy.base {
+                RecoveryBase::File { path, fingerprint } => StoredBase::File {
+                    path: path.clone(),
+                    fingerprint: *fingerprint,
+                },
+                RecoveryBase::Template => StoredBase::Template,
+                RecoveryBase::Demo => StoredBase::Demo,
+            },
+            last_change_unix_secs: copy.last_change_unix_secs,
+            undo_steps: copy.undo_steps,
+            redo_steps: copy.redo_steps,
+            origin: match journal.origin {
+                DocumentOrigin::Clip => StoredOrigin::Clip,
+                DocumentOrigin::Template { template, timing } => StoredOrigin::Template {
+                    template: match template {
+                        Template::Root => StoredTemplate::Root,
+                        Template::Humanoid => StoredTemplate::Humanoid,
+                        Template::Chain => StoredTemplate::Chain,
+                    },
+                    frame_count: timing.frame_count,
+                    frame_time_bits: timing.frame_time_secs.to_bits(),
+                },
+            },
+            initial_falloff: journal.initial_falloff.into(),
+            entries: journal
+                .entries
+                .iter()
+                .map(|entry| match entry {
+                    JournalEntry::Apply(command) => StoredEntry::Apply(command.into()),
+                    JournalEntry::BeginGroup => StoredEntry::BeginGroup,
+                    JournalEntry::EndGroup => StoredEntry::EndGroup,
+                    JournalEntry::Undo => StoredEntry::Undo,
+                    JournalEntry::Redo => StoredEntry::Redo,
+                    JournalEntry::MarkSaved => StoredEntry::MarkSaved,
+                })
+                .collect(),
+        }
+    }
+}
+
+impl TryFrom<StoredCopy> for RecoveryCopy {
+    type Error = RecoveryError;
+
+    fn try_from(stored: StoredCopy) -> Result<RecoveryCopy, RecoveryError> {
+        let origin = match stored.origin {
+            StoredOrigin::Clip => DocumentOrigin::Clip,
+            StoredOrigin::Template {
+                template,
+                frame_count,
+                frame_time_bits,
+            } => DocumentOrigin::Template {
+                template: match template {
+                    StoredTemplate::Root => Template::Root,
+                    StoredTemplate::Humanoid => Template::Humanoid,
+                    StoredTemplate::Chain => Template::Chain,
+                },
+                timing: Timing {
+                    frame_count,
+                    frame_time_secs: f64::from_bits(frame_time_bits),
+                },
+            },
+        };
+        let base = match stored.base {
+            StoredBase::File { path, fingerprint } => RecoveryBase::File { path, fingerprint },
+            StoredBase::Template => RecoveryBase::Template,
+            StoredBase::Demo => RecoveryBase::Demo,
+        };
+        Ok(RecoveryCopy {
+            name: stored.name,
+            path: stored.path,
+            base,
+            last_change_unix_secs: stored.last_change_unix_secs,
+            undo_steps: stored.undo_steps,
+            redo_steps: stored.redo_steps,
+            journal: Journal {
+                origin,
+                initial_falloff: stored.initial_falloff.into(),
+                entries: stored
+                    .entries
+                    .into_iter()
+                    .map(|entry| match entry {
+                        StoredEntry::Apply(command) => JournalEntry::Apply(command.into()),
+                        StoredEntry::BeginGroup => JournalEntry::BeginGroup,
+                        StoredEntry::EndGroup => JournalEntry::EndGroup,
+                        StoredEntry::Undo => JournalEntry::Undo,
+                        StoredEntry::Redo => JournalEntry::Redo,
+                        StoredEntry::MarkSaved => JournalEntry::MarkSaved,
+                    })
+                    .collect(),
+            },
+        })
+    }
+}
