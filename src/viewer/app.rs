@@ -1,6 +1,8 @@
 //! The window's event loop: winit events go to egui, each frame advances the clock, runs the
 //! interface, applies the commands it sent, and draws the scene with the interface on top.
-//! A lost GPU device is rebuilt; settings are saved when the window closes.
+//! A lost GPU device is rebuilt; settings are saved when the window closes. Recovery copies of
+//! unsaved work are kept as documents change and offered after a crash
+//! ([`crate::viewer::recovery`]); a save that panics is an error in the window.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -20,6 +22,7 @@ use crate::session::{NewCharacter, Session};
 use crate::viewer::ViewerOptions;
 use crate::viewer::loading::{LoadJob, LoadOutcome};
 use crate::viewer::panels::{Action, FrameInfo, Interface, Question};
+use crate::viewer::recovery::{Choice, RecoveryKeeper};
 use crate::viewer::settings::Settings;
 
 /// How long to wait before trying again to start a renderer after the device was lost.
@@ -47,14 +50,23 @@ pub struct App {
     was_animating: bool,
     stopping: bool,
     save_failed: bool,
+    /// Recovery copies of unsaved work (none without a folder for them).
+    recovery: Option<RecoveryKeeper>,
+    /// Whether a problem with recovery copies was shown already (later ones go to stderr).
+    recovery_problem_shown: bool,
     title: String,
     /// Why the program stopped, when it stopped on an error.
     pub fatal: Option<anyhow::Error>,
 }
 
 impl App {
-    /// A viewer for `options`, with the settings from `settings_path`.
-    pub fn new(options: ViewerOptions, settings_path: Option<PathBuf>) -> App {
+    /// A viewer for `options`, with the settings from `settings_path`, keeping recovery
+    /// copies in `recovery_folder`.
+    pub fn new(
+        options: ViewerOptions,
+        settings_path: Option<PathBuf>,
+        recovery_folder: Option<PathBuf>,
+    ) -> App {
         let settings = settings_path
             .as_deref()
             .map(Settings::load)
@@ -104,6 +116,8 @@ impl App {
             was_animating: false,
             stopping: false,
             save_failed: false,
+            recovery: recovery_folder.map(RecoveryKeeper::start),
+            recovery_problem_shown: false,
             title: String::new(),
             fatal: None,
         }
@@ -150,6 +164,11 @@ impl App {
             self.fatal = error;
         }
         self.save_settings();
+        if let Some(keeper) = self.recovery.as_mut() {
+            // Copies go only when the program stops of the user's accord: every document
+            // saved, or its edits given up.
+            keeper.finish(self.fatal.is_none());
+        }
         // The renderer goes before the window it draws into, and no frame follows.
         self.renderer = None;
         self.stopping = true;
@@ -263,8 +282,12 @@ impl App {
         let Some(state) = self.session.characters.get(character) else {
             return;
         };
-        let bytes = state.saved_bytes();
-        match crate::bvh::save_atomically(&path, &bytes) {
+        let saved = crate::viewer::loading::run_guarded(
+            &format!("saving {}", path.display()),
+            || crate::bvh::save_atomically(&path, &state.saved_bytes()),
+        )
+        .unwrap_or_else(|message| Err(std::io::Error::other(message)));
+        match saved {
             Ok(()) => {
                 self.settings.remember(&path);
                 self.session
@@ -364,6 +387,8 @@ impl App {
         let interface = &mut self.interface;
         let session = &self.session;
         let recent_files = &self.settings.recent_files;
+        let recovery = &self.recovery;
+        let mut choices = Vec::new();
         let mut output = self.egui_context.run_ui(input, |ui| {
             viewport_points = interface.show(
                 ui,
@@ -373,10 +398,14 @@ impl App {
                 &mut commands,
                 &mut actions,
             );
+            if let Some(keeper) = recovery {
+                keeper.show(ui.ctx(), &mut choices);
+            }
         });
         for command in commands {
             self.session.apply(command);
         }
+        self.carry_out_recovery(choices, now);
         self.save_failed = false;
         for action in actions {
             self.carry_out(action, event_loop);
@@ -440,6 +469,38 @@ impl App {
         } else {
             now.checked_add(repaint_delay)
         };
+        // A copy due is written on time even when nothing else wakes the window.
+        if let Some(due) = self.recovery.as_ref().and_then(|keeper| keeper.next_due(now))
+            && self.next_repaint.is_some_and(|at| due < at)
+        {
+            self.next_repaint = Some(due);
+        }
+    }
+
+    /// Recovers or discards what the recovery window was answered with, then writes or
+    /// removes the copies whose documents changed.
+    fn carry_out_recovery(&mut self, choices: Vec<Choice>, now: Instant) {
+        let Some(keeper) = self.recovery.as_mut() else {
+            return;
+        };
+        // Later choices name offers by their place before earlier ones were taken.
+        for choice in choices.into_iter().take(1) {
+            if let Some(restored) = keeper.choose(choice) {
+                self.session
+                    .apply(crate::session::Command::Restore(Box::new(restored)));
+            }
+        }
+        for message in keeper.tick(&self.session, now) {
+            eprintln!("{message}");
+            if !self.recovery_problem_shown {
+                self.recovery_problem_shown = true;
+                self.interface.show_error(
+                    "Recovery copies",
+                    format!("{message}
+The edits are still here; save them to be safe."),
+                );
+            }
+        }
     }
 }
 

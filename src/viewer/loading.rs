@@ -1,6 +1,7 @@
 //! Opening files off the interface thread: a job reads each file in chunks (reporting the
 //! bytes read so far), parses it, and hands back characters or the first error. The window
-//! keeps drawing meanwhile, shows a progress bar, and can cancel the job.
+//! keeps drawing meanwhile, shows a progress bar, and can cancel the job. A job that panics
+//! reports an error instead ([`run_guarded`]), so the window and its scene stay.
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -13,6 +14,32 @@ use crate::session::NewCharacter;
 
 /// Bytes read between progress updates and cancellation checks.
 const CHUNK_BYTES: usize = 4 << 20;
+
+/// Environment variable naming a file whose loading panics, to test that a panicking job
+/// becomes an error in the window.
+pub const PANIC_ON_LOAD_VARIABLE: &str = "BVH_STUDIO_PANIC_ON_LOAD";
+
+/// Runs `job`, catching a panic in it: `Err` then says `what` stopped and why (the panic's
+/// message), so that the caller can show it and carry on.
+pub fn run_guarded<T>(what: &str, job: impl FnOnce() -> T) -> Result<T, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(job)).map_err(|payload| {
+        format!(
+            "error: {what} stopped on an internal error: {}",
+            panic_message(payload.as_ref())
+        )
+    })
+}
+
+/// The text a panic was raised with, when it has one.
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(text) = payload.downcast_ref::<&str>() {
+        (*text).to_owned()
+    } else if let Some(text) = payload.downcast_ref::<String>() {
+        text.clone()
+    } else {
+        "no message".to_owned()
+    }
+}
 
 /// What a finished job produced.
 #[derive(Debug)]
@@ -52,7 +79,14 @@ impl LoadJob {
         let job_bytes = Arc::clone(&bytes_read);
         let job_cancel = Arc::clone(&cancel);
         std::thread::spawn(move || {
-            let result = load_all(&job_paths, &job_bytes, &job_cancel);
+            let names: Vec<String> = job_paths
+                .iter()
+                .map(|path| path.display().to_string())
+                .collect();
+            let result = run_guarded("loading", || load_all(&job_paths, &job_bytes, &job_cancel))
+                .unwrap_or_else(|message| {
+                    LoadOutcome::Failed(format!("{}: {message}", names.join(", ")))
+                });
             // The window may have gone; nobody is waiting then.
             let _ = sender.send(result);
         });
@@ -123,6 +157,11 @@ fn load_one(
         path: path.to_owned(),
         source,
     };
+    if let Some(name) = std::env::var_os(PANIC_ON_LOAD_VARIABLE)
+        && path.file_name() == Some(name.as_os_str())
+    {
+        panic!("{PANIC_ON_LOAD_VARIABLE} names {}", path.display());
+    }
     let mut file = std::fs::File::open(path).map_err(io_error)?;
     let mut bytes = Vec::new();
     if let Ok(metadata) = file.metadata() {
@@ -204,6 +243,23 @@ mod tests {
         assert!(
             matches!(missing.wait(), LoadOutcome::Failed(message) if message.contains("cannot read"))
         );
+    }
+
+    #[test]
+    fn a_panicking_job_becomes_an_error_with_its_message() {
+        assert_eq!(run_guarded("adding", || 2 + 2), Ok(4));
+        let message = run_guarded("saving walk.bvh", || -> u32 { panic!("index out of range") })
+            .expect_err("a panic is an error");
+        assert_eq!(
+            message,
+            "error: saving walk.bvh stopped on an internal error: index out of range"
+        );
+        let number = 7;
+        let formatted =
+            run_guarded("loading", || -> u32 { panic!("bad joint {number}") }).expect_err("");
+        assert!(formatted.ends_with("bad joint 7"), "{formatted}");
+        let odd = run_guarded("loading", || std::panic::panic_any(5u8)).expect_err("");
+        assert!(odd.ends_with("no message"), "{odd}");
     }
 
     #[test]

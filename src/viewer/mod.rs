@@ -8,6 +8,7 @@ pub mod handle_overlay;
 pub mod input;
 pub mod loading;
 pub mod panels;
+pub mod recovery;
 pub mod settings;
 pub mod skeleton_panel;
 pub mod timeline;
@@ -36,7 +37,11 @@ pub fn run(options: ViewerOptions) -> anyhow::Result<()> {
         "cannot open a window: no display was found (is DISPLAY or WAYLAND_DISPLAY set?)",
     )?;
     let validation = options.validation;
-    let mut app = app::App::new(options, settings::Settings::default_path());
+    let mut app = app::App::new(
+        options,
+        settings::Settings::migrated_path(),
+        settings::recovery_folder(),
+    );
     event_loop
         .run_app(&mut app)
         .context("the window's event loop failed")?;

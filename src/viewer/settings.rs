@@ -1,6 +1,8 @@
 //! What the viewer remembers between runs: recently opened files, the window's size and which
-//! panels are shown, as JSON in the user's configuration folder
-//! (`$XDG_CONFIG_HOME/bvh-studio/settings.json`, else `~/.config/bvh-studio/settings.json`).
+//! panels are shown, as JSON in the platform's configuration folder for the program (found
+//! with the `directories` crate: `$XDG_CONFIG_HOME/bvh-studio/settings.json` on Linux), and
+//! where its recovery copies go (the platform's state folder, else its local data folder).
+//! A settings file where earlier versions kept it is moved there on the first start.
 
 use std::path::{Path, PathBuf};
 
@@ -37,14 +39,68 @@ impl Default for Settings {
     }
 }
 
+/// The program's folders on this platform, if a home folder can be found.
+fn project_folders() -> Option<directories::ProjectDirs> {
+    directories::ProjectDirs::from("org", "bvh-studio", "bvh-studio")
+}
+
+/// Where recovery copies of unsaved work are kept: `recovery` in the platform's state folder
+/// for the program (`$XDG_STATE_HOME/bvh-studio` on Linux), else in its local data folder.
+pub fn recovery_folder() -> Option<PathBuf> {
+    let folders = project_folders()?;
+    let base = folders
+        .state_dir()
+        .unwrap_or_else(|| folders.data_local_dir());
+    Some(base.join("recovery"))
+}
+
 impl Settings {
     /// Where the settings live, if a configuration folder can be found.
     pub fn default_path() -> Option<PathBuf> {
+        Some(project_folders()?.config_dir().join("settings.json"))
+    }
+
+    /// Where earlier versions kept the settings: `$XDG_CONFIG_HOME/bvh-studio/settings.json`,
+    /// else `~/.config/bvh-studio/settings.json`.
+    pub fn legacy_path() -> Option<PathBuf> {
         let base = std::env::var_os("XDG_CONFIG_HOME")
             .filter(|value| !value.is_empty())
             .map(PathBuf::from)
             .or_else(|| std::env::var_os("HOME").map(|home| PathBuf::from(home).join(".config")))?;
         Some(base.join("bvh-studio").join("settings.json"))
+    }
+
+    /// Moves the settings file at `legacy` to `path` when there is none at `path` yet (the
+    /// first start of a version that keeps them there); says whether it moved one. The same
+    /// path, or no legacy file, moves nothing.
+    pub fn migrate(legacy: &Path, path: &Path) -> std::io::Result<bool> {
+        if legacy == path || path.exists() || !legacy.is_file() {
+            return Ok(false);
+        }
+        let bytes = std::fs::read(legacy)?;
+        if let Some(folder) = path.parent() {
+            std::fs::create_dir_all(folder)?;
+        }
+        crate::bvh::save_atomically(path, &bytes)?;
+        // The settings are safe in their new place; an old copy left behind is harmless.
+        let _ = std::fs::remove_file(legacy);
+        Ok(true)
+    }
+
+    /// [`Settings::default_path`], after moving a settings file from
+    /// [`Settings::legacy_path`] there (a failed move is reported and the old file kept).
+    pub fn migrated_path() -> Option<PathBuf> {
+        let path = Settings::default_path()?;
+        if let Some(legacy) = Settings::legacy_path()
+            && let Err(error) = Settings::migrate(&legacy, &path)
+        {
+            eprintln!(
+                "{}: warning: cannot move the settings to {}: {error}",
+                legacy.display(),
+                path.display()
+            );
+        }
+        Some(path)
     }
 
     /// The settings in `path`; defaults when it is missing or unreadable (a damaged file is
@@ -129,6 +185,29 @@ mod tests {
             Settings::load(&folder.path().join("missing")),
             Settings::default()
         );
+    }
+
+    #[test]
+    fn settings_move_from_the_old_place_once() {
+        let folder = tempfile::tempdir().expect("temp");
+        let legacy = folder.path().join("old").join("settings.json");
+        let path = folder.path().join("new").join("bvh-studio").join("settings.json");
+        let settings = Settings {
+            window_size: [900.0, 700.0],
+            ..Settings::default()
+        };
+        settings.save(&legacy).expect("saved");
+        assert!(Settings::migrate(&legacy, &path).expect("moved"));
+        assert_eq!(Settings::load(&path), settings);
+        assert!(!legacy.exists(), "the old file stayed");
+        // Settings already in the new place are not replaced by an old file.
+        Settings::default().save(&legacy).expect("saved");
+        assert!(!Settings::migrate(&legacy, &path).expect("nothing to do"));
+        assert_eq!(Settings::load(&path), settings);
+        // The same place, or nothing to move, moves nothing.
+        assert!(!Settings::migrate(&path, &path).expect("same"));
+        let nowhere = folder.path().join("missing.json");
+        assert!(!Settings::migrate(&nowhere, &folder.path().join("x.json")).expect("none"));
     }
 
     #[test]
