@@ -814,3 +814,291 @@ impl TryFrom<StoredCopy> for RecoveryCopy {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bvh::{FrameOrigin, write_bvh};
+    use crate::motion::Interpolation;
+
+    /// A small take: a root with positions and an arm of two joints, ten frames of numbers in
+    /// several forms.
+    fn take_text() -> String {
+        let mut text = String::from(
+            "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n  JOINT Arm\n  {\n    OFFSET 1.5 0 0\n    CHANNELS 3 Zrotation Xrotation Yrotation\n    JOINT Hand\n    {\n      OFFSET 1 0 0\n      CHANNELS 3 Zrotation Xrotation Yrotation\n      End Site\n      {\n        OFFSET 0.5 0 0\n      }\n    }\n  }\n}\nMOTION\nFrames: 10\nFrame Time: 0.0333333\n",
+        );
+        for frame in 0..10 {
+            let row: Vec<String> = (0..12)
+                .map(|channel| format!("{:.4}", frame as f32 * 0.7 - channel as f32 * 1.25))
+                .collect();
+            text.push_str(&row.join(" "));
+            text.push('\n');
+        }
+        text
+    }
+
+    fn key(channel: usize, frame: usize, value: f32) -> EditCommand {
+        EditCommand::SetKey {
+            channel,
+            frame,
+            value,
+            interpolation: Interpolation::Smooth,
+        }
+    }
+
+    /// A document with keys, a drag group, a rename, skeleton changes, a save, and undone
+    /// steps left to redo.
+    fn edited(document: &mut Document) {
+        document.apply(key(3, 2, 12.5)).expect("key");
+        document.begin_group();
+        for value in [1.0, 2.0, 3.1] {
+            document.apply(key(7, 5, value)).expect("drag");
+        }
+        document.end_group();
+        let arm = document.find_joint("Arm").expect("arm");
+        document
+            .apply(EditCommand::RenameJoint {
+                joint: arm,
+                name: "LeftArm".to_owned(),
+            })
+            .expect("rename");
+        document.mark_saved();
+        let hand = document.find_joint("Hand").expect("hand");
+        document
+            .apply(EditCommand::AddJoint {
+                parent: hand,
+                name: "Finger".to_owned(),
+                offset: Vec3::new(0.25, -0.0, 0.1),
+                channels: ChannelLayout::ROOT,
+            })
+            .expect("add");
+        let finger = document.find_joint("Finger").expect("finger");
+        document
+            .apply(EditCommand::SetOffset {
+                joint: finger,
+                offset: Vec3::new(0.3, 0.1, -0.2),
+            })
+            .expect("offset");
+        document
+            .apply(EditCommand::Batch(vec![
+                key(0, 9, -4.0),
+                EditCommand::SetFalloff(Falloff::Frames(3)),
+            ]))
+            .expect("batch");
+        document.apply(EditCommand::SetFrameTime(0.04)).expect("time");
+        assert!(document.undo());
+        assert!(document.undo());
+    }
+
+    fn saved(document: &Document, source: Option<&SourceText>) -> Vec<u8> {
+        match source {
+            Some(source) => write_bvh(&document.baked_clip(), Some(source), FrameOrigin::Same),
+            None => write_bvh(&document.baked_clip(), None, FrameOrigin::New),
+        }
+    }
+
+    fn copy_of(document: &Document, base: RecoveryBase, path: Option<PathBuf>) -> RecoveryCopy {
+        RecoveryCopy {
+            name: "take.bvh".to_owned(),
+            path,
+            base,
+            last_change_unix_secs: 1_800_000_000,
+            undo_steps: document.undo_step_count(),
+            redo_steps: document.redo_step_count(),
+            journal: document.journal().clone(),
+        }
+    }
+
+    /// Saves, undoes and redoes both documents step by step, checking they stay the same.
+    fn assert_same_history(
+        original: &mut Document,
+        restored: &mut Document,
+        source: Option<&SourceText>,
+    ) {
+        original.end_group();
+        assert_eq!(saved(original, source), saved(restored, source));
+        assert_eq!(original.is_dirty(), restored.is_dirty());
+        let mut undone = 0;
+        while original.can_undo() {
+            assert!(original.undo() && restored.undo());
+            assert_eq!(saved(original, source), saved(restored, source));
+            assert_eq!(original.is_dirty(), restored.is_dirty(), "after {undone} undos");
+            undone += 1;
+        }
+        assert!(!restored.can_undo());
+        while original.can_redo() {
+            assert!(original.redo() && restored.redo());
+            assert_eq!(saved(original, source), saved(restored, source));
+        }
+        assert!(!restored.can_redo());
+        assert!(undone >= 5, "{undone}");
+    }
+
+    #[test]
+    fn a_copy_of_a_file_brings_back_the_document_and_its_history() {
+        let folder = tempfile::tempdir().expect("temp");
+        let path = folder.path().join("take.bvh");
+        std::fs::write(&path, take_text()).expect("written");
+        let loaded = read_bvh(std::fs::read(&path).expect("read")).expect("reads");
+        let mut document = Document::new(loaded.clip);
+        edited(&mut document);
+        let fingerprint = SourceFingerprint::of(loaded.source.bytes());
+        let base = RecoveryBase::File {
+            path: path.clone(),
+            fingerprint,
+        };
+        let copy = copy_of(&document, base, Some(folder.path().join("later.bvh")));
+        let copy_path = folder.path().join(format!("1-2-d0{COPY_SUFFIX}"));
+        copy.write(&copy_path).expect("written");
+        let read = RecoveryCopy::read(&copy_path).expect("reads back");
+        assert_eq!(read, copy);
+        assert_eq!((read.undo_steps, read.redo_steps), (5, 2));
+        let mut restored = read.restore(None).expect("restores");
+        assert_eq!(restored.name, "take.bvh");
+        assert_eq!(restored.path, Some(folder.path().join("later.bvh")));
+        let source = restored.source.clone().expect("the file's text");
+        assert_eq!(source.bytes(), loaded.source.bytes());
+        assert_same_history(&mut document, &mut restored.document, Some(&source));
+    }
+
+    #[test]
+    fn a_new_character_and_the_demo_are_recoverable_without_a_file() {
+        let timing = Timing {
+            frame_count: 24,
+            frame_time_secs: 1.0 / 24.0,
+        };
+        let mut document = Document::new_character(Template::Humanoid, timing).expect("new");
+        document.apply(key(5, 3, 30.0)).expect("key");
+        let toe = document.find_joint("LeftToeBase").expect("toe");
+        document
+            .apply(EditCommand::InsertJoint {
+                above: toe,
+                name: "Ball".to_owned(),
+            })
+            .expect("insert");
+        document.apply(EditCommand::SetFrameCount(30)).expect("longer");
+        assert!(document.undo());
+        // A drag cut short by the crash.
+        document.begin_group();
+        document.apply(key(1, 1, 0.125)).expect("dragging");
+        let copy = copy_of(&document, RecoveryBase::Template, None);
+        let read = RecoveryCopy::from_bytes(&copy.to_bytes()).expect("reads");
+        let mut restored = read.restore(None).expect("restores");
+        assert!(restored.source.is_none());
+        assert!(!restored.document.is_grouping(), "the cut-short drag ends");
+        assert_eq!(restored.document.key_at(1, 1).map(|key| key.value), Some(0.125));
+        assert_eq!(restored.document.undo_step_count(), 3);
+        assert_eq!(restored.document.frame_count(), 24);
+        document.apply(key(8, 1, 2.0)).expect("key");
+        restored.document.apply(key(8, 1, 2.0)).expect("key");
+        let mut rows = (Vec::new(), Vec::new());
+        document.evaluated_row(1, &mut rows.0);
+        restored.document.evaluated_row(1, &mut rows.1);
+        assert_eq!(rows.0, rows.1);
+        assert_eq!(saved(&document, None), saved(&restored.document, None));
+
+        let mut demo = Document::new(crate::motion::demo::demo_clip());
+        demo.apply(key(10, 40, 15.0)).expect("key");
+        let copy = copy_of(&demo, RecoveryBase::Demo, None);
+        let restored = RecoveryCopy::from_bytes(&copy.to_bytes())
+            .expect("reads")
+            .restore(None)
+            .expect("restores");
+        assert_eq!(saved(&demo, None), saved(&restored.document, None));
+    }
+
+    #[test]
+    fn damaged_foreign_and_outdated_copies_are_refused_with_a_reason() {
+        let mut document = Document::new(crate::motion::demo::demo_clip());
+        document.apply(key(10, 40, 15.0)).expect("key");
+        let bytes = copy_of(&document, RecoveryBase::Demo, None).to_bytes();
+        for cut in [0, 1, bytes.len() / 2, bytes.len() - 1] {
+            let error = RecoveryCopy::from_bytes(&bytes[..cut]).expect_err("cut short");
+            assert!(matches!(error, RecoveryError::Damaged(_)), "{error}");
+            assert!(error.to_string().contains("damaged"), "{error}");
+        }
+        let text = String::from_utf8(bytes.clone()).expect("JSON text");
+        let newer = text.replace(
+            &format!("\"version\":{FORMAT_VERSION}"),
+            "\"version\":99",
+        );
+        assert_ne!(newer, text);
+        let error = RecoveryCopy::from_bytes(newer.as_bytes()).expect_err("another version");
+        assert!(matches!(error, RecoveryError::WrongVersion { found: 99 }));
+        assert!(error.to_string().contains("version 99"), "{error}");
+        let foreign = text.replace(MAGIC, "some other program");
+        assert!(matches!(
+            RecoveryCopy::from_bytes(foreign.as_bytes()),
+            Err(RecoveryError::Damaged(_))
+        ));
+        assert!(matches!(
+            RecoveryCopy::from_bytes(br#"{"magic": "bvh-studio recovery copy", "version": 1}"#),
+            Err(RecoveryError::Damaged(_))
+        ));
+        // A journal that does not fit its document: a key on a channel the demo lacks.
+        let mut alien = copy_of(&document, RecoveryBase::Demo, None);
+        alien.journal.entries.push(JournalEntry::Apply(key(100_000, 0, 1.0)));
+        let error = alien.restore(None).expect_err("does not replay");
+        assert!(matches!(error, RecoveryError::Replay(_)), "{error}");
+        let mut miscounted = copy_of(&document, RecoveryBase::Demo, None);
+        miscounted.undo_steps += 1;
+        assert!(matches!(
+            miscounted.restore(None),
+            Err(RecoveryError::Replay(_))
+        ));
+    }
+
+    #[test]
+    fn a_changed_source_is_refused_unless_its_bytes_were_kept() {
+        let folder = tempfile::tempdir().expect("temp");
+        let path = folder.path().join("take.bvh");
+        std::fs::write(&path, take_text()).expect("written");
+        let original = std::fs::read(&path).expect("read");
+        let loaded = read_bvh(original.clone()).expect("reads");
+        let mut document = Document::new(loaded.clip);
+        document.apply(key(3, 2, 12.5)).expect("key");
+        let base = RecoveryBase::File {
+            path: path.clone(),
+            fingerprint: SourceFingerprint::of(&original),
+        };
+        let copy = copy_of(&document, base, Some(path.clone()));
+        // Saved over (the same length, one digit changed), then gone.
+        let mut changed = original.clone();
+        let last_digit = changed
+            .iter()
+            .rposition(u8::is_ascii_digit)
+            .expect("a digit");
+        changed[last_digit] = if changed[last_digit] == b'9' { b'8' } else { b'9' };
+        std::fs::write(&path, &changed).expect("changed");
+        let error = copy.restore(None).expect_err("changed");
+        assert!(matches!(error, RecoveryError::SourceChanged { .. }), "{error}");
+        assert!(error.to_string().contains("take.bvh"), "{error}");
+        std::fs::remove_file(&path).expect("removed");
+        assert!(matches!(
+            copy.restore(None),
+            Err(RecoveryError::SourceChanged { .. })
+        ));
+        // The bytes kept beside the copy bring it back.
+        let copy_path = folder.path().join(format!("1-2-d0{COPY_SUFFIX}"));
+        let kept = base_path_of(&copy_path).expect("a base name");
+        std::fs::write(&kept, &original).expect("kept");
+        let restored = copy.restore(Some(&kept)).expect("restores from the kept bytes");
+        assert_eq!(
+            saved(&document, Some(&loaded.source)),
+            saved(&restored.document, restored.source.as_deref())
+        );
+        // A copy set aside keeps its name with a suffix, and its base with it.
+        copy.write(&copy_path).expect("written");
+        let aside = set_aside(&copy_path).expect("set aside");
+        assert!(aside.to_string_lossy().ends_with(SET_ASIDE_SUFFIX));
+        assert!(aside.exists() && !copy_path.exists() && !kept.exists());
+        assert!(RecoveryCopy::read(&aside).is_ok(), "set aside, not changed");
+    }
+
+    #[test]
+    fn fingerprints_tell_bytes_apart() {
+        assert_eq!(SourceFingerprint::of(b"abc"), SourceFingerprint::of(b"abc"));
+        assert_ne!(SourceFingerprint::of(b"abc"), SourceFingerprint::of(b"abd"));
+        assert_eq!(SourceFingerprint::of(b"").hash, 0xcbf2_9ce4_8422_2325);
+    }
+}

@@ -377,8 +377,8 @@ pub fn scan(folder: &Path, own_instance: &str) -> Vec<Found> {
                 },
                 restored,
             }))),
-            Ok(Err(error)) => found.push(unreadable(name, &claimed, error.to_string())),
-            Err(message) => found.push(unreadable(name, &claimed, message)),
+            Ok(Err(error)) => found.push(unreadable(name, &original, &claimed, error.to_string())),
+            Err(message) => found.push(unreadable(name, &original, &claimed, message)),
         }
     }
     for alive in dead_instances {
@@ -387,9 +387,17 @@ pub fn scan(folder: &Path, own_instance: &str) -> Vec<Found> {
     found
 }
 
-/// Sets a claimed copy aside and says why.
-fn unreadable(name: &str, claimed: &Path, why: String) -> Found {
-    let message = match set_aside(claimed) {
+/// Sets a claimed copy aside under its first name and says why.
+fn unreadable(name: &str, original: &Path, claimed: &Path, why: String) -> Found {
+    let named_back = std::fs::rename(claimed, original).is_ok();
+    if named_back
+        && let (Some(claimed_base), Some(base)) = (base_path_of(claimed), base_path_of(original))
+        && claimed_base.exists()
+    {
+        let _ = std::fs::rename(claimed_base, base);
+    }
+    let copy = if named_back { original } else { claimed };
+    let message = match set_aside(copy) {
         Ok(aside) => format!("{why}\nIt was set aside as {}.", aside.display()),
         Err(error) => format!(
             "{why}\nIt could not be set aside ({error}); it stays as {}.",
@@ -812,6 +820,153 @@ mod tests {
         assert_eq!(instance_of("notes.txt"), None);
         assert_eq!(instance_of("12-ab-d0.recovery.json"), None);
         assert_eq!(BASE_SUFFIX, ".base.bvh");
+    }
+
+    fn demo_session() -> Session {
+        Session::new(
+            vec![crate::session::NewCharacter {
+                name: "demo".to_owned(),
+                path: None,
+                clip: crate::motion::demo::demo_clip(),
+                source: None,
+                warnings: Vec::new(),
+            }],
+            1.0,
+        )
+    }
+
+    fn key_command(value: f32) -> crate::session::Command {
+        crate::session::Command::Edit {
+            character: 0,
+            command: crate::motion::EditCommand::SetKey {
+                channel: 10,
+                frame: 3,
+                value,
+                interpolation: crate::motion::Interpolation::Smooth,
+            },
+        }
+    }
+
+    fn copies_in(folder: &Path) -> Vec<PathBuf> {
+        let mut copies: Vec<PathBuf> = std::fs::read_dir(folder)
+            .map(|entries| {
+                entries
+                    .filter_map(Result::ok)
+                    .map(|entry| entry.path())
+                    .filter(|path| path.to_string_lossy().ends_with(COPY_SUFFIX))
+                    .collect()
+            })
+            .unwrap_or_default();
+        copies.sort();
+        copies
+    }
+
+    /// Ticks the keeper (as frames do, time moving on) until `done` holds.
+    fn tick_until(
+        keeper: &mut RecoveryKeeper,
+        session: &Session,
+        done: impl Fn(&RecoveryKeeper) -> bool,
+    ) {
+        let started = Instant::now();
+        let mut now = Instant::now();
+        while !done(keeper) {
+            assert!(started.elapsed() < Duration::from_secs(20), "timed out");
+            now += Duration::from_millis(500);
+            let errors = keeper.tick(session, now);
+            assert!(errors.is_empty(), "{errors:?}");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    #[test]
+    fn a_copy_is_written_after_a_change_and_removed_once_saved() {
+        let folder = tempfile::tempdir().expect("temp");
+        let recovery = folder.path().join("recovery");
+        let mut session = demo_session();
+        let mut keeper = RecoveryKeeper::start(recovery.clone());
+        tick_until(&mut keeper, &session, |keeper| !keeper.is_scanning());
+        let now = Instant::now();
+        assert!(keeper.tick(&session, now).is_empty());
+        assert_eq!(keeper.next_due(now), None, "nothing to write while clean");
+        session.apply(key_command(5.0));
+        assert!(keeper.tick(&session, now).is_empty());
+        assert!(keeper.next_due(now).is_some_and(|due| due > now));
+        std::thread::sleep(Duration::from_millis(200));
+        assert!(copies_in(&recovery).is_empty(), "written before the change settled");
+        let folder_path = recovery.clone();
+        tick_until(&mut keeper, &session, move |_| copies_in(&folder_path).len() == 1);
+        let copy = RecoveryCopy::read(&copies_in(&recovery)[0]).expect("a copy");
+        assert_eq!((copy.name.as_str(), copy.undo_steps), ("demo", 1));
+        assert_eq!(copy.base, RecoveryBase::Demo);
+        // Saving removes it; the next change writes it again; a clean stop removes it.
+        session.apply(crate::session::Command::Saved {
+            character: 0,
+            path: folder.path().join("demo.bvh"),
+        });
+        let folder_path = recovery.clone();
+        tick_until(&mut keeper, &session, move |_| copies_in(&folder_path).is_empty());
+        session.apply(key_command(6.0));
+        let folder_path = recovery.clone();
+        tick_until(&mut keeper, &session, move |_| copies_in(&folder_path).len() == 1);
+        keeper.finish(true);
+        assert!(copies_in(&recovery).is_empty());
+        let leftovers: Vec<_> = std::fs::read_dir(&recovery).expect("folder").collect();
+        assert!(leftovers.is_empty(), "{leftovers:?}");
+    }
+
+    #[test]
+    fn the_start_offers_copies_of_processes_that_are_gone_and_sets_aside_bad_ones() {
+        let folder = tempfile::tempdir().expect("temp");
+        let recovery = folder.path().to_owned();
+        let mut document = crate::motion::Document::new(crate::motion::demo::demo_clip());
+        document
+            .apply(crate::motion::EditCommand::SetFalloff(
+                crate::motion::Falloff::Hold,
+            ))
+            .expect("an edit");
+        let copy = RecoveryCopy {
+            name: "demo".to_owned(),
+            path: None,
+            base: RecoveryBase::Demo,
+            last_change_unix_secs: 1_800_000_000,
+            undo_steps: 1,
+            redo_steps: 0,
+            journal: document.journal().clone(),
+        };
+        // A process that is gone (no .alive file), one still running (this one, under
+        // another start time), and a damaged copy of a gone one.
+        let gone = recovery.join(format!("4000000000-1-d0{COPY_SUFFIX}"));
+        copy.write(&gone).expect("written");
+        let running_instance = format!("{}-5", std::process::id());
+        std::fs::write(recovery.join(format!("{running_instance}{ALIVE_SUFFIX}")), b"")
+            .expect("alive");
+        let running = recovery.join(format!("{running_instance}-d0{COPY_SUFFIX}"));
+        copy.write(&running).expect("written");
+        let damaged = recovery.join(format!("4000000000-1-d1{COPY_SUFFIX}"));
+        std::fs::write(&damaged, &copy.to_bytes()[..40]).expect("written");
+
+        let found = scan(&recovery, "7-8");
+        assert_eq!(found.len(), 2);
+        let Found::Offer(offer) = &found[0] else {
+            panic!("no offer first");
+        };
+        assert_eq!((offer.name.as_str(), offer.edit_count), ("demo", 1));
+        assert_eq!(offer.restored.document.falloff(), crate::motion::Falloff::Hold);
+        assert!(offer.file.starts_with(&recovery) && offer.file.exists());
+        assert_eq!(instance_of(&offer.file.file_name().expect("name").to_string_lossy()), Some("7-8"));
+        assert!(!gone.exists(), "claimed under the new name");
+        let Found::Unreadable { file, message } = &found[1] else {
+            panic!("no problem second");
+        };
+        assert_eq!(file, &format!("4000000000-1-d1{COPY_SUFFIX}"));
+        assert!(message.contains("damaged") && message.contains("set aside"), "{message}");
+        assert!(recovery.join(format!("4000000000-1-d1{COPY_SUFFIX}.unreadable")).exists());
+        assert!(running.exists(), "a running instance's copy was taken");
+        // The copy claimed by "7-8", which is not running either, is offered again; the
+        // running instance's and the one set aside are not.
+        let again = scan(&recovery, "9-10");
+        assert_eq!(again.len(), 1);
+        assert!(matches!(&again[0], Found::Offer(_)));
     }
 
     #[test]
