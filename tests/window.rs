@@ -706,3 +706,108 @@ fn clicking_a_limb_in_the_view_selects_its_joint() {
     );
     assert_clean_exit(viewer);
 }
+
+/// The recovery folder of a settings folder made by the harness (Linux: the state folder).
+fn recovery_folder(config: &std::path::Path) -> PathBuf {
+    config.join("state/bvh-studio/recovery")
+}
+
+/// The recovery copies (not those set aside) in `folder`.
+fn recovery_copies(folder: &std::path::Path) -> Vec<PathBuf> {
+    let mut copies: Vec<PathBuf> = std::fs::read_dir(folder)
+        .map(|entries| {
+            entries
+                .filter_map(Result::ok)
+                .map(|entry| entry.path())
+                .filter(|path| path.to_string_lossy().ends_with(".recovery.json"))
+                .collect()
+        })
+        .unwrap_or_default();
+    copies.sort();
+    copies
+}
+
+/// Waits until `done` holds, for up to 30 s.
+fn wait_until(what: &str, viewer: &Viewer<'_>, done: impl Fn() -> bool) {
+    let started = std::time::Instant::now();
+    while !done() {
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "{what}: {}",
+            viewer.stderr()
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}
+
+/// Where the recovery window's buttons are for one offer: Recover, Discard (window points
+/// from the centre).
+const RECOVER_BUTTON: (i32, i32) = (96, 26);
+const DISCARD_BUTTON: (i32, i32) = (157, 26);
+/// Its OK button under the copies that cannot be used, with one offer above them.
+const PROBLEMS_OK_BUTTON: (i32, i32) = (-171, 94);
+
+fn from_centre(viewer: &Viewer<'_>, (dx, dy): (i32, i32)) -> (u32, u32) {
+    let picture = viewer.screenshot();
+    (
+        (picture.width as i32 / 2 + dx) as u32,
+        (picture.height as i32 / 2 + dy) as u32,
+    )
+}
+
+#[test]
+fn the_recovery_window_discards_a_copy_and_sets_aside_an_unreadable_one() {
+    use bvh_studio::session::recovery::{RecoveryBase, RecoveryCopy};
+    let display = Display::start(1280, 800);
+    let (width, height) = EDITOR_WINDOW;
+    let config = editor_config(width, height);
+    let folder = recovery_folder(config.path());
+    std::fs::create_dir_all(&folder).expect("recovery folder");
+    // A copy of the demo with one key, left by a process that is gone, and a damaged one.
+    let mut document = bvh_studio::motion::Document::new(bvh_studio::motion::demo::demo_clip());
+    document
+        .apply(bvh_studio::motion::EditCommand::SetKey {
+            channel: 10,
+            frame: 3,
+            value: 20.0,
+            interpolation: bvh_studio::motion::Interpolation::Smooth,
+        })
+        .expect("a key");
+    let copy = RecoveryCopy {
+        name: "demo".to_owned(),
+        path: None,
+        base: RecoveryBase::Demo,
+        last_change_unix_secs: 1_800_000_000,
+        undo_steps: 1,
+        redo_steps: 0,
+        journal: document.journal().clone(),
+    };
+    copy.write(&folder.join("4000000000-1-d0.recovery.json"))
+        .expect("written");
+    let damaged = folder.join("4000000000-1-d1.recovery.json");
+    std::fs::write(&damaged, &copy.to_bytes()[..60]).expect("written");
+
+    let viewer = Viewer::start_with_config(&display, &[], config);
+    wait_for_name(&viewer, "bvh-studio — demo");
+    let asked = viewer.settled_screenshot(SETTLE);
+    viewer.keep(&asked, "recovery_window");
+    let aside = folder.join("4000000000-1-d1.recovery.json.unreadable");
+    wait_until("the damaged copy was not set aside", &viewer, || {
+        aside.exists()
+    });
+    assert!(!damaged.exists());
+    let ok = from_centre(&viewer, PROBLEMS_OK_BUTTON);
+    viewer.click(ok.0, ok.1, 1);
+    let dismissed = viewer.wait_for_change(&asked, 0.001);
+    viewer.keep(&dismissed, "recovery_window_dismissed");
+    let discard = from_centre(&viewer, DISCARD_BUTTON);
+    viewer.click(discard.0, discard.1, 1);
+    wait_until("Discard left the copy", &viewer, || {
+        recovery_copies(&folder).is_empty()
+    });
+    let discarded = viewer.wait_for_change(&dismissed, 0.005);
+    viewer.keep(&discarded, "recovery_window_discarded");
+    assert_eq!(window_name(&viewer), "bvh-studio — demo");
+    assert!(aside.exists(), "the unreadable copy was deleted");
+    assert_clean_exit(viewer);
+}

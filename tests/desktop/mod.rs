@@ -150,6 +150,9 @@ impl<'a> Viewer<'a> {
             .env("DISPLAY", display.name())
             .env_remove("WAYLAND_DISPLAY")
             .env("XDG_CONFIG_HOME", config.path())
+            // Recovery copies go to the state folder (the data folder where there is none).
+            .env("XDG_STATE_HOME", config.path().join("state"))
+            .env("XDG_DATA_HOME", config.path().join("data"))
             .env("BVH_STUDIO_VALIDATION", "1")
             .envs(environment.iter().copied())
             .stdout(Stdio::null())
@@ -427,6 +430,16 @@ impl<'a> Viewer<'a> {
     pub fn close(self) -> (String, tempfile::TempDir) {
         self.request_close();
         self.wait_for_exit()
+    }
+
+    /// Kills the program at once (SIGKILL, as a crash would stop it) and returns its stderr and
+    /// its settings folder.
+    pub fn kill(mut self) -> (String, tempfile::TempDir) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        let stderr = self.stderr();
+        let config = std::mem::replace(&mut self.config, tempfile::tempdir().expect("temp"));
+        (stderr, config)
     }
 
     /// Waits for the program to exit on its own; returns its stderr and its settings folder,
