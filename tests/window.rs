@@ -740,8 +740,8 @@ fn wait_until(what: &str, viewer: &Viewer<'_>, done: impl Fn() -> bool) {
     }
 }
 
-/// Where the recovery window's buttons are for one offer: Recover, Discard (window points
-/// from the centre).
+/// Where the recovery window's buttons are when it offers one document: Recover, Discard
+/// (window points from the window's centre).
 const RECOVER_BUTTON: (i32, i32) = (96, 26);
 const DISCARD_BUTTON: (i32, i32) = (157, 26);
 /// Its OK button under the copies that cannot be used, with one offer above them.
@@ -810,4 +810,116 @@ fn the_recovery_window_discards_a_copy_and_sets_aside_an_unreadable_one() {
     assert_eq!(window_name(&viewer), "bvh-studio — demo");
     assert!(aside.exists(), "the unreadable copy was deleted");
     assert_clean_exit(viewer);
+}
+
+/// Makes the same edits in a window showing `take.bvh` (the demo's skeleton): types a value
+/// into LeftUpLeg's X rotation and keys it, adds a joint under LeftToeBase from the tree's
+/// menu, and undoes that, leaving it to redo.
+fn edit_take(viewer: &Viewer<'_>) {
+    let (width, height) = EDITOR_WINDOW;
+    let before = viewer.settled_screenshot(SETTLE);
+    viewer.click(width - TREE_LEFT_UP_LEG.0, TREE_LEFT_UP_LEG.1, 1);
+    let selected = viewer.wait_for_change(&before, 0.001);
+    // A click on the drag value edits it as text.
+    viewer.click(width - X_ROTATION_RESULT.0, X_ROTATION_RESULT.1, 1);
+    let editing = viewer.wait_for_change(&selected, 0.0001);
+    viewer.key("ctrl+a");
+    viewer.type_text("37.25");
+    viewer.wait_for_change(&editing, 0.0001);
+    viewer.key("Return");
+    viewer.click(400, height - 10, 1);
+    viewer.key("k");
+    wait_for_name(viewer, "bvh-studio — take.bvh •");
+    let keyed = viewer.settled_screenshot(SETTLE);
+    let (toe_x, toe_y) = (width - 270, 214);
+    viewer.click(toe_x, toe_y, 3);
+    let menu = viewer.wait_for_change(&keyed, 0.0005);
+    viewer.click(toe_x + 35, toe_y + 16, 1);
+    let added = viewer.wait_for_change(&menu, 0.0005);
+    viewer.keep(&added, "recovery_edits");
+    viewer.click(400, height - 10, 1);
+    viewer.key("ctrl+z");
+    viewer.wait_for_change(&added, 0.0005);
+}
+
+#[test]
+fn unsaved_edits_survive_a_kill_and_come_back_exactly() {
+    let display = Display::start(1280, 800);
+    let (width, height) = EDITOR_WINDOW;
+    let folder = tempfile::tempdir().expect("temp");
+    let take = bvh_studio::bvh::write_bvh(
+        &bvh_studio::motion::demo::demo_clip(),
+        None,
+        bvh_studio::bvh::FrameOrigin::New,
+    );
+    for run in ["crashed", "direct"] {
+        std::fs::create_dir_all(folder.path().join(run)).expect("folder");
+        std::fs::write(folder.path().join(run).join("take.bvh"), &take).expect("written");
+    }
+
+    // Edited, then killed once the copy holds the undo.
+    let crashed_take = folder.path().join("crashed/take.bvh");
+    let viewer = Viewer::start_with_config(
+        &display,
+        &[&crashed_take.display().to_string()],
+        editor_config(width, height),
+    );
+    wait_for_name(&viewer, "bvh-studio — take.bvh");
+    edit_take(&viewer);
+    let copies = recovery_folder(viewer.config.path());
+    wait_until("no recovery copy with the undo", &viewer, || {
+        recovery_copies(&copies).iter().any(|copy| {
+            std::fs::read_to_string(copy).is_ok_and(|text| text.contains("\"Undo\""))
+        })
+    });
+    let (_, config) = viewer.kill();
+    assert_eq!(recovery_copies(&copies).len(), 1, "the copy went with the process");
+
+    // Started again: recovered in place of the demo, the undone joint redone, saved.
+    let viewer = Viewer::start_with_config(&display, &[], config);
+    wait_for_name(&viewer, "bvh-studio — demo");
+    let offered = viewer.settled_screenshot(SETTLE);
+    viewer.keep(&offered, "recovery_offer");
+    let recover = from_centre(&viewer, RECOVER_BUTTON);
+    viewer.click(recover.0, recover.1, 1);
+    wait_for_name(&viewer, "bvh-studio — take.bvh •");
+    viewer.click(400, height - 10, 1);
+    let recovered = viewer.settled_screenshot(SETTLE);
+    viewer.key("ctrl+y");
+    let redone = viewer.wait_for_change(&recovered, 0.0005);
+    let recovered_file = folder.path().join("recovered.bvh");
+    save_as(&viewer, &recovered_file, &redone);
+    wait_until("the copy stayed after the save", &viewer, || {
+        recovery_copies(&copies).is_empty()
+    });
+    assert_clean_exit(viewer);
+
+    // The same edits without the crash, saved directly.
+    let direct_take = folder.path().join("direct/take.bvh");
+    let viewer = Viewer::start_with_config(
+        &display,
+        &[&direct_take.display().to_string()],
+        editor_config(width, height),
+    );
+    wait_for_name(&viewer, "bvh-studio — take.bvh");
+    edit_take(&viewer);
+    let undone = viewer.settled_screenshot(SETTLE);
+    viewer.key("ctrl+y");
+    let redone = viewer.wait_for_change(&undone, 0.0005);
+    let direct_file = folder.path().join("direct.bvh");
+    save_as(&viewer, &direct_file, &redone);
+    assert_clean_exit(viewer);
+
+    let recovered = std::fs::read(&recovered_file).expect("recovered save");
+    let direct = std::fs::read(&direct_file).expect("direct save");
+    assert!(recovered == direct, "the recovered save differs from the direct one");
+    let reread = bvh_studio::bvh::read_bvh(recovered).expect("the saved file reads");
+    let skeleton = &reread.clip.skeleton;
+    let added = skeleton.find("Joint").expect("the added joint came back with redo");
+    assert_eq!(skeleton.joint(added).parent, skeleton.find("LeftToeBase"));
+    let thigh = skeleton.find("LeftUpLeg").expect("thigh");
+    let channel = skeleton
+        .channel_index(thigh, bvh_studio::motion::Channel::RotationX)
+        .expect("channel");
+    assert_eq!(reread.clip.motion.frame(0)[channel], 37.25, "the key came back");
 }

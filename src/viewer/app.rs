@@ -467,14 +467,16 @@ impl App {
             window.request_redraw();
             None
         } else {
-            now.checked_add(repaint_delay)
+            // A copy due is written on time even when nothing else wakes the window.
+            let recovery_due = self
+                .recovery
+                .as_ref()
+                .and_then(|keeper| keeper.next_due(now));
+            [now.checked_add(repaint_delay), recovery_due]
+                .into_iter()
+                .flatten()
+                .min()
         };
-        // A copy due is written on time even when nothing else wakes the window.
-        if let Some(due) = self.recovery.as_ref().and_then(|keeper| keeper.next_due(now))
-            && self.next_repaint.is_some_and(|at| due < at)
-        {
-            self.next_repaint = Some(due);
-        }
     }
 
     /// Recovers or discards what the recovery window was answered with, then writes or
