@@ -923,3 +923,34 @@ fn unsaved_edits_survive_a_kill_and_come_back_exactly() {
         .expect("channel");
     assert_eq!(reread.clip.motion.frame(0)[channel], 37.25, "the key came back");
 }
+
+#[test]
+fn a_load_that_panics_is_an_error_and_the_scene_stays() {
+    let display = Display::start(1024, 768);
+    let viewer = Viewer::start_with_env(
+        &display,
+        &[],
+        sized_config(800, 600),
+        &[("BVH_STUDIO_PANIC_ON_LOAD", "z_up_figure.bvh")],
+    );
+    wait_for_name(&viewer, "bvh-studio — demo");
+    let before = viewer.settled_screenshot(SETTLE);
+    choose_in_dialog(&viewer, CHOOSE_FILE_BUTTON, &data("z_up_figure.bvh"));
+    wait_until("no error for the panic", &viewer, || {
+        viewer.stderr().contains("stopped on an internal error")
+    });
+    let with_error = viewer.wait_for_change(&before, 0.005);
+    viewer.keep(&with_error, "load_panic_error");
+    let stderr = viewer.stderr();
+    assert!(
+        stderr.contains("z_up_figure.bvh: error: loading stopped on an internal error"),
+        "{stderr}"
+    );
+    assert_eq!(window_name(&viewer), "bvh-studio — demo");
+    viewer.key("Escape");
+    // The window carries on: another file opens.
+    choose_in_dialog(&viewer, CHOOSE_FILE_BUTTON, &data("channel_orders.bvh"));
+    wait_for_name(&viewer, "bvh-studio — channel_orders.bvh");
+    let (stderr, _) = viewer.close();
+    assert!(!stderr.contains("validation"), "{stderr}");
+}
