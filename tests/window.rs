@@ -868,12 +868,16 @@ fn unsaved_edits_survive_a_kill_and_come_back_exactly() {
     edit_take(&viewer);
     let copies = recovery_folder(viewer.config.path());
     wait_until("no recovery copy with the undo", &viewer, || {
-        recovery_copies(&copies).iter().any(|copy| {
-            std::fs::read_to_string(copy).is_ok_and(|text| text.contains("\"Undo\""))
-        })
+        recovery_copies(&copies)
+            .iter()
+            .any(|copy| std::fs::read_to_string(copy).is_ok_and(|text| text.contains("\"Undo\"")))
     });
     let (_, config) = viewer.kill();
-    assert_eq!(recovery_copies(&copies).len(), 1, "the copy went with the process");
+    assert_eq!(
+        recovery_copies(&copies).len(),
+        1,
+        "the copy went with the process"
+    );
 
     // Started again: recovered in place of the demo, the undone joint redone, saved.
     let viewer = Viewer::start_with_config(&display, &[], config);
@@ -912,16 +916,25 @@ fn unsaved_edits_survive_a_kill_and_come_back_exactly() {
 
     let recovered = std::fs::read(&recovered_file).expect("recovered save");
     let direct = std::fs::read(&direct_file).expect("direct save");
-    assert!(recovered == direct, "the recovered save differs from the direct one");
+    assert!(
+        recovered == direct,
+        "the recovered save differs from the direct one"
+    );
     let reread = bvh_studio::bvh::read_bvh(recovered).expect("the saved file reads");
     let skeleton = &reread.clip.skeleton;
-    let added = skeleton.find("Joint").expect("the added joint came back with redo");
+    let added = skeleton
+        .find("Joint")
+        .expect("the added joint came back with redo");
     assert_eq!(skeleton.joint(added).parent, skeleton.find("LeftToeBase"));
     let thigh = skeleton.find("LeftUpLeg").expect("thigh");
     let channel = skeleton
         .channel_index(thigh, bvh_studio::motion::Channel::RotationX)
         .expect("channel");
-    assert_eq!(reread.clip.motion.frame(0)[channel], 37.25, "the key came back");
+    assert_eq!(
+        reread.clip.motion.frame(0)[channel],
+        37.25,
+        "the key came back"
+    );
 }
 
 #[test]

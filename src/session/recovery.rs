@@ -15,8 +15,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::bvh::{SourceText, read_bvh};
 use crate::motion::{
-    ChannelLayout, Document, DocumentOrigin, EditCommand, Falloff, Interpolation, JointId,
-    Journal, JournalEntry, RotationOrder, Template, Timing,
+    ChannelLayout, Document, DocumentOrigin, EditCommand, Falloff, Interpolation, JointId, Journal,
+    JournalEntry, RotationOrder, Template, Timing,
 };
 
 /// The format this program writes and reads; a copy with another is set aside.
@@ -48,7 +48,9 @@ pub enum RecoveryError {
         found: u32,
     },
     /// The source file is gone or its bytes are not the ones the edits were made on.
-    #[error("the file {path} changed since the edits were made (or is gone), so they no longer apply")]
+    #[error(
+        "the file {path} changed since the edits were made (or is gone), so they no longer apply"
+    )]
     SourceChanged {
         /// The source file.
         path: PathBuf,
@@ -885,7 +887,9 @@ mod tests {
                 EditCommand::SetFalloff(Falloff::Frames(3)),
             ]))
             .expect("batch");
-        document.apply(EditCommand::SetFrameTime(0.04)).expect("time");
+        document
+            .apply(EditCommand::SetFrameTime(0.04))
+            .expect("time");
         assert!(document.undo());
         assert!(document.undo());
     }
@@ -922,7 +926,11 @@ mod tests {
         while original.can_undo() {
             assert!(original.undo() && restored.undo());
             assert_eq!(saved(original, source), saved(restored, source));
-            assert_eq!(original.is_dirty(), restored.is_dirty(), "after {undone} undos");
+            assert_eq!(
+                original.is_dirty(),
+                restored.is_dirty(),
+                "after {undone} undos"
+            );
             undone += 1;
         }
         assert!(!restored.can_undo());
@@ -976,7 +984,9 @@ mod tests {
                 name: "Ball".to_owned(),
             })
             .expect("insert");
-        document.apply(EditCommand::SetFrameCount(30)).expect("longer");
+        document
+            .apply(EditCommand::SetFrameCount(30))
+            .expect("longer");
         assert!(document.undo());
         // A drag cut short by the crash.
         document.begin_group();
@@ -986,7 +996,10 @@ mod tests {
         let mut restored = read.restore(None).expect("restores");
         assert!(restored.source.is_none());
         assert!(!restored.document.is_grouping(), "the cut-short drag ends");
-        assert_eq!(restored.document.key_at(1, 1).map(|key| key.value), Some(0.125));
+        assert_eq!(
+            restored.document.key_at(1, 1).map(|key| key.value),
+            Some(0.125)
+        );
         assert_eq!(restored.document.undo_step_count(), 3);
         assert_eq!(restored.document.frame_count(), 24);
         document.apply(key(8, 1, 2.0)).expect("key");
@@ -1018,10 +1031,7 @@ mod tests {
             assert!(error.to_string().contains("damaged"), "{error}");
         }
         let text = String::from_utf8(bytes.clone()).expect("JSON text");
-        let newer = text.replace(
-            &format!("\"version\":{FORMAT_VERSION}"),
-            "\"version\":99",
-        );
+        let newer = text.replace(&format!("\"version\":{FORMAT_VERSION}"), "\"version\":99");
         assert_ne!(newer, text);
         let error = RecoveryCopy::from_bytes(newer.as_bytes()).expect_err("another version");
         assert!(matches!(error, RecoveryError::WrongVersion { found: 99 }));
@@ -1037,7 +1047,10 @@ mod tests {
         ));
         // A journal that does not fit its document: a key on a channel the demo lacks.
         let mut alien = copy_of(&document, RecoveryBase::Demo, None);
-        alien.journal.entries.push(JournalEntry::Apply(key(100_000, 0, 1.0)));
+        alien
+            .journal
+            .entries
+            .push(JournalEntry::Apply(key(100_000, 0, 1.0)));
         let error = alien.restore(None).expect_err("does not replay");
         assert!(matches!(error, RecoveryError::Replay(_)), "{error}");
         let mut miscounted = copy_of(&document, RecoveryBase::Demo, None);
@@ -1068,10 +1081,17 @@ mod tests {
             .iter()
             .rposition(u8::is_ascii_digit)
             .expect("a digit");
-        changed[last_digit] = if changed[last_digit] == b'9' { b'8' } else { b'9' };
+        changed[last_digit] = if changed[last_digit] == b'9' {
+            b'8'
+        } else {
+            b'9'
+        };
         std::fs::write(&path, &changed).expect("changed");
         let error = copy.restore(None).expect_err("changed");
-        assert!(matches!(error, RecoveryError::SourceChanged { .. }), "{error}");
+        assert!(
+            matches!(error, RecoveryError::SourceChanged { .. }),
+            "{error}"
+        );
         assert!(error.to_string().contains("take.bvh"), "{error}");
         std::fs::remove_file(&path).expect("removed");
         assert!(matches!(
@@ -1082,7 +1102,9 @@ mod tests {
         let copy_path = folder.path().join(format!("1-2-d0{COPY_SUFFIX}"));
         let kept = base_path_of(&copy_path).expect("a base name");
         std::fs::write(&kept, &original).expect("kept");
-        let restored = copy.restore(Some(&kept)).expect("restores from the kept bytes");
+        let restored = copy
+            .restore(Some(&kept))
+            .expect("restores from the kept bytes");
         assert_eq!(
             saved(&document, Some(&loaded.source)),
             saved(&restored.document, restored.source.as_deref())

@@ -282,11 +282,11 @@ impl App {
         let Some(state) = self.session.characters.get(character) else {
             return;
         };
-        let saved = crate::viewer::loading::run_guarded(
-            &format!("saving {}", path.display()),
-            || crate::bvh::save_atomically(&path, &state.saved_bytes()),
-        )
-        .unwrap_or_else(|message| Err(std::io::Error::other(message)));
+        let saved =
+            crate::viewer::loading::run_guarded(&format!("saving {}", path.display()), || {
+                crate::bvh::save_atomically(&path, &state.saved_bytes())
+            })
+            .unwrap_or_else(|message| Err(std::io::Error::other(message)));
         match saved {
             Ok(()) => {
                 self.settings.remember(&path);
@@ -498,8 +498,10 @@ impl App {
                 self.recovery_problem_shown = true;
                 self.interface.show_error(
                     "Recovery copies",
-                    format!("{message}
-The edits are still here; save them to be safe."),
+                    format!(
+                        "{message}
+The edits are still here; save them to be safe."
+                    ),
                 );
             }
         }

@@ -248,8 +248,10 @@ mod tests {
     #[test]
     fn a_panicking_job_becomes_an_error_with_its_message() {
         assert_eq!(run_guarded("adding", || 2 + 2), Ok(4));
-        let message = run_guarded("saving walk.bvh", || -> u32 { panic!("index out of range") })
-            .expect_err("a panic is an error");
+        let message = run_guarded("saving walk.bvh", || -> u32 {
+            panic!("index out of range")
+        })
+        .expect_err("a panic is an error");
         assert_eq!(
             message,
             "error: saving walk.bvh stopped on an internal error: index out of range"

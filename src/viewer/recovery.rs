@@ -17,8 +17,8 @@ use std::time::{Duration, Instant, SystemTime};
 use crate::bvh::SourceText;
 use crate::motion::{DocumentOrigin, Journal};
 use crate::session::recovery::{
-    COPY_SUFFIX, RecoveryBase, RecoveryCopy, RestoredDocument, SourceFingerprint,
-    base_path_of, remove_copy, set_aside,
+    COPY_SUFFIX, RecoveryBase, RecoveryCopy, RestoredDocument, SourceFingerprint, base_path_of,
+    remove_copy, set_aside,
 };
 use crate::session::{CharacterState, Session};
 use crate::viewer::loading::run_guarded;
@@ -31,11 +31,7 @@ pub const LONGEST_WAIT: Duration = Duration::from_secs(3);
 const HEARTBEAT: Duration = Duration::from_secs(10);
 /// An `.alive` file untouched for this long belongs to a process that is gone (or, on Linux,
 /// to one whose number was taken by another).
-const ALIVE_STALE: Duration = Duration::from_secs(if cfg!(target_os = "linux") {
-    600
-} else {
-    60
-});
+const ALIVE_STALE: Duration = Duration::from_secs(if cfg!(target_os = "linux") { 600 } else { 60 });
 /// How an instance's liveness file ends.
 const ALIVE_SUFFIX: &str = ".alive";
 
@@ -499,7 +495,10 @@ impl RecoveryKeeper {
     /// When the next frame should come so that a pending copy is written on time (or the
     /// start's look for copies is taken in).
     pub fn next_due(&self, now: Instant) -> Option<Instant> {
-        let scanning = self.scan.is_some().then(|| now + Duration::from_millis(100));
+        let scanning = self
+            .scan
+            .is_some()
+            .then(|| now + Duration::from_millis(100));
         self.tracked
             .values()
             .filter_map(|tracked| {
@@ -760,7 +759,9 @@ impl RecoveryKeeper {
                 if !self.problems.is_empty() {
                     ui.separator();
                     for (file, message) in &self.problems {
-                        ui.label(format!("The recovery copy {file} cannot be used: {message}"));
+                        ui.label(format!(
+                            "The recovery copy {file} cannot be used: {message}"
+                        ));
                     }
                     if ui.button("OK").clicked() {
                         choices.push(Choice::Dismiss);
@@ -892,9 +893,14 @@ mod tests {
         assert!(keeper.tick(&session, now).is_empty());
         assert!(keeper.next_due(now).is_some_and(|due| due > now));
         std::thread::sleep(Duration::from_millis(200));
-        assert!(copies_in(&recovery).is_empty(), "written before the change settled");
+        assert!(
+            copies_in(&recovery).is_empty(),
+            "written before the change settled"
+        );
         let folder_path = recovery.clone();
-        tick_until(&mut keeper, &session, move |_| copies_in(&folder_path).len() == 1);
+        tick_until(&mut keeper, &session, move |_| {
+            copies_in(&folder_path).len() == 1
+        });
         let copy = RecoveryCopy::read(&copies_in(&recovery)[0]).expect("a copy");
         assert_eq!((copy.name.as_str(), copy.undo_steps), ("demo", 1));
         assert_eq!(copy.base, RecoveryBase::Demo);
@@ -904,14 +910,77 @@ mod tests {
             path: folder.path().join("demo.bvh"),
         });
         let folder_path = recovery.clone();
-        tick_until(&mut keeper, &session, move |_| copies_in(&folder_path).is_empty());
+        tick_until(&mut keeper, &session, move |_| {
+            copies_in(&folder_path).is_empty()
+        });
         session.apply(key_command(6.0));
         let folder_path = recovery.clone();
-        tick_until(&mut keeper, &session, move |_| copies_in(&folder_path).len() == 1);
+        tick_until(&mut keeper, &session, move |_| {
+            copies_in(&folder_path).len() == 1
+        });
         keeper.finish(true);
         assert!(copies_in(&recovery).is_empty());
         let leftovers: Vec<_> = std::fs::read_dir(&recovery).expect("folder").collect();
         assert!(leftovers.is_empty(), "{leftovers:?}");
+    }
+
+    #[test]
+    fn a_file_saved_over_keeps_its_bytes_beside_the_copy() {
+        let folder = tempfile::tempdir().expect("temp");
+        let recovery = folder.path().join("recovery");
+        let take = folder.path().join("take.bvh");
+        let text = crate::bvh::write_bvh(
+            &crate::motion::demo::demo_clip(),
+            None,
+            crate::bvh::FrameOrigin::New,
+        );
+        std::fs::write(&take, &text).expect("written");
+        let loaded = crate::bvh::read_bvh(text.clone()).expect("reads");
+        let mut session = Session::new(
+            vec![crate::session::NewCharacter {
+                name: "take.bvh".to_owned(),
+                path: Some(take.clone()),
+                clip: loaded.clip,
+                source: Some(Arc::new(loaded.source)),
+                warnings: Vec::new(),
+            }],
+            1.0,
+        );
+        let mut keeper = RecoveryKeeper::start(recovery.clone());
+        session.apply(key_command(5.0));
+        let folder_path = recovery.clone();
+        tick_until(&mut keeper, &session, move |_| {
+            copies_in(&folder_path).len() == 1
+        });
+        let base = base_path_of(&copies_in(&recovery)[0]).expect("a base name");
+        assert!(!base.exists(), "the file still holds its bytes");
+        // Saved over with other bytes, then edited again.
+        std::fs::write(&take, b"HIERARCHY\n").expect("saved over");
+        session.apply(key_command(6.0));
+        let kept = base.clone();
+        tick_until(&mut keeper, &session, move |_| kept.exists());
+        let folder_path = recovery.clone();
+        tick_until(&mut keeper, &session, move |_| {
+            copies_in(&folder_path)
+                .first()
+                .and_then(|copy| RecoveryCopy::read(copy).ok())
+                .is_some_and(|copy| copy.journal.entries.len() == 2)
+        });
+        // Stopped without a clean close, as a crash would leave it.
+        keeper.finish(false);
+        let found = scan(&recovery, "1-2");
+        let [Found::Offer(offer)] = found.as_slice() else {
+            panic!("one offer expected");
+        };
+        assert_eq!(offer.base_path.as_deref(), Some(take.as_path()));
+        let restored = &offer.restored;
+        let mut state = CharacterState::with_document(
+            restored.name.clone(),
+            restored.document.clone(),
+            crate::scene::UpAxis::Y,
+        );
+        state.source = restored.source.clone();
+        assert_eq!(state.saved_bytes(), session.characters[0].saved_bytes());
     }
 
     #[test]
@@ -938,8 +1007,11 @@ mod tests {
         let gone = recovery.join(format!("4000000000-1-d0{COPY_SUFFIX}"));
         copy.write(&gone).expect("written");
         let running_instance = format!("{}-5", std::process::id());
-        std::fs::write(recovery.join(format!("{running_instance}{ALIVE_SUFFIX}")), b"")
-            .expect("alive");
+        std::fs::write(
+            recovery.join(format!("{running_instance}{ALIVE_SUFFIX}")),
+            b"",
+        )
+        .expect("alive");
         let running = recovery.join(format!("{running_instance}-d0{COPY_SUFFIX}"));
         copy.write(&running).expect("written");
         let damaged = recovery.join(format!("4000000000-1-d1{COPY_SUFFIX}"));
@@ -951,16 +1023,29 @@ mod tests {
             panic!("no offer first");
         };
         assert_eq!((offer.name.as_str(), offer.edit_count), ("demo", 1));
-        assert_eq!(offer.restored.document.falloff(), crate::motion::Falloff::Hold);
+        assert_eq!(
+            offer.restored.document.falloff(),
+            crate::motion::Falloff::Hold
+        );
         assert!(offer.file.starts_with(&recovery) && offer.file.exists());
-        assert_eq!(instance_of(&offer.file.file_name().expect("name").to_string_lossy()), Some("7-8"));
+        assert_eq!(
+            instance_of(&offer.file.file_name().expect("name").to_string_lossy()),
+            Some("7-8")
+        );
         assert!(!gone.exists(), "claimed under the new name");
         let Found::Unreadable { file, message } = &found[1] else {
             panic!("no problem second");
         };
         assert_eq!(file, &format!("4000000000-1-d1{COPY_SUFFIX}"));
-        assert!(message.contains("damaged") && message.contains("set aside"), "{message}");
-        assert!(recovery.join(format!("4000000000-1-d1{COPY_SUFFIX}.unreadable")).exists());
+        assert!(
+            message.contains("damaged") && message.contains("set aside"),
+            "{message}"
+        );
+        assert!(
+            recovery
+                .join(format!("4000000000-1-d1{COPY_SUFFIX}.unreadable"))
+                .exists()
+        );
         assert!(running.exists(), "a running instance's copy was taken");
         // The copy claimed by "7-8", which is not running either, is offered again; the
         // running instance's and the one set aside are not.

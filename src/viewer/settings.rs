@@ -191,7 +191,11 @@ mod tests {
     fn settings_move_from_the_old_place_once() {
         let folder = tempfile::tempdir().expect("temp");
         let legacy = folder.path().join("old").join("settings.json");
-        let path = folder.path().join("new").join("bvh-studio").join("settings.json");
+        let path = folder
+            .path()
+            .join("new")
+            .join("bvh-studio")
+            .join("settings.json");
         let settings = Settings {
             window_size: [900.0, 700.0],
             ..Settings::default()
