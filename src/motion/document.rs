@@ -2665,6 +2665,44 @@ mod tests {
         }
 
         #[test]
+        fn replaying_the_journal_rebuilds_the_document_and_its_history(
+            clip in random_capture(),
+            actions in proptest::collection::vec(action(), 0..30),
+            save_after in 0usize..30,
+        ) {
+            let mut document = Document::new(clip.clone());
+            for (index, action) in actions.iter().enumerate() {
+                perform(&mut document, action);
+                if index == save_after {
+                    document.mark_saved();
+                }
+            }
+            let mut replayed = Document::new(clip);
+            for entry in &document.journal().entries {
+                prop_assert_eq!(replayed.replay(entry), Ok(()));
+            }
+            prop_assert_eq!(replayed.journal(), document.journal());
+            prop_assert_eq!(replayed.is_grouping(), document.is_grouping());
+            document.end_group();
+            replayed.end_group();
+            prop_assert_eq!(snapshot(&replayed), snapshot(&document));
+            prop_assert_eq!(replayed.is_dirty(), document.is_dirty());
+            prop_assert_eq!(replayed.redo_step_count(), document.redo_step_count());
+            // Every state of the history, back and forth, is the same in both.
+            while document.undo() {
+                prop_assert!(replayed.undo());
+                prop_assert_eq!(snapshot(&replayed), snapshot(&document));
+                prop_assert_eq!(replayed.is_dirty(), document.is_dirty());
+            }
+            prop_assert!(!replayed.can_undo());
+            while document.redo() {
+                prop_assert!(replayed.redo());
+                prop_assert_eq!(snapshot(&replayed), snapshot(&document));
+            }
+            prop_assert!(!replayed.can_redo());
+        }
+
+        #[test]
         fn skeleton_commands_keep_end_sites_on_leaves_and_names_unique(
             clip in random_capture(),
             actions in proptest::collection::vec(action(), 0..30),
