@@ -15,7 +15,7 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant, SystemTime};
 
 use crate::bvh::SourceText;
-use crate::motion::{DocumentOrigin, Journal};
+use crate::motion::{DocumentOrigin, Falloff, Journal, JournalEntry};
 use crate::session::recovery::{
     COPY_SUFFIX, RecoveryBase, RecoveryCopy, RestoredDocument, SourceFingerprint, base_path_of,
     remove_copy, set_aside,
@@ -130,14 +130,23 @@ struct WriteJob {
     last_change_unix_secs: u64,
     undo_steps: usize,
     redo_steps: usize,
-    journal: Journal,
+    origin: DocumentOrigin,
+    initial_falloff: Falloff,
+    /// The journal entries made since the last job for this document (the worker keeps the
+    /// ones before), so that the window copies only what is new.
+    new_entries: Vec<JournalEntry>,
     /// A claimed copy this one takes over from, removed once this one is written.
     replaces: Option<PathBuf>,
 }
 
 enum Job {
     Write(Box<WriteJob>),
-    Remove { document_id: u64, file: PathBuf },
+    /// Removes a copy; `forget` when the document is gone (not only clean).
+    Remove {
+        document_id: u64,
+        file: PathBuf,
+        forget: bool,
+    },
     Stop,
 }
 
@@ -156,6 +165,8 @@ struct Worker {
     folder: PathBuf,
     alive: PathBuf,
     checks: BTreeMap<u64, SourceCheck>,
+    /// Each document's journal as sent so far.
+    journals: BTreeMap<u64, Journal>,
     reports: mpsc::Sender<String>,
 }
 
@@ -197,8 +208,15 @@ impl Worker {
     fn carry_out(&mut self, job: Job) -> Result<(), String> {
         match job {
             Job::Write(job) => self.write(*job),
-            Job::Remove { document_id, file } => {
-                self.checks.remove(&document_id);
+            Job::Remove {
+                document_id,
+                file,
+                forget,
+            } => {
+                if forget {
+                    self.checks.remove(&document_id);
+                    self.journals.remove(&document_id);
+                }
                 remove_copy(&file).map_err(|error| {
                     format!(
                         "{}: error: cannot remove the recovery copy: {error}",
@@ -217,6 +235,16 @@ impl Worker {
                 job.file.display()
             )
         };
+        let journal = self
+            .journals
+            .entry(job.document_id)
+            .or_insert_with(|| Journal {
+                origin: job.origin,
+                initial_falloff: job.initial_falloff,
+                entries: Vec::new(),
+            });
+        journal.entries.extend(job.new_entries);
+        let journal = journal.clone();
         std::fs::create_dir_all(&self.folder).map_err(failed)?;
         let base = match &job.base {
             PendingBase::File { path, source } => {
@@ -248,7 +276,7 @@ impl Worker {
             last_change_unix_secs: job.last_change_unix_secs,
             undo_steps: job.undo_steps,
             redo_steps: job.redo_steps,
-            journal: job.journal,
+            journal,
         };
         copy.write(&job.file).map_err(failed)?;
         if let Some(old) = job.replaces {
@@ -412,6 +440,8 @@ struct Tracked {
     /// Where the document's source was read from.
     base_path: Option<PathBuf>,
     journal_len: usize,
+    /// Journal entries sent to the worker so far.
+    sent_len: usize,
     last_change_at: Instant,
     last_change_unix_secs: u64,
     /// The first change not yet written, if any.
@@ -458,6 +488,7 @@ impl RecoveryKeeper {
             alive: folder.join(format!("{instance}{ALIVE_SUFFIX}")),
             folder: folder.clone(),
             checks: BTreeMap::new(),
+            journals: BTreeMap::new(),
             reports: report_sender,
         };
         let worker = std::thread::Builder::new()
@@ -566,6 +597,7 @@ impl RecoveryKeeper {
                     tracked.pending_since = None;
                     tracked.has_copy = true;
                     let job = write_job(character, tracked);
+                    tracked.sent_len = journal_len;
                     // The worker removes the copy this one takes over from once it is written.
                     tracked.replaces = None;
                     if self.jobs.send(Job::Write(Box::new(job))).is_err() {
@@ -578,11 +610,13 @@ impl RecoveryKeeper {
                 let _ = self.jobs.send(Job::Remove {
                     document_id: id,
                     file: tracked.file.clone(),
+                    forget: false,
                 });
                 if let Some(old) = tracked.replaces.take() {
                     let _ = self.jobs.send(Job::Remove {
                         document_id: id,
                         file: old,
+                        forget: false,
                     });
                 }
             }
@@ -602,18 +636,19 @@ impl RecoveryKeeper {
     }
 
     fn remove_copies(&self, id: u64, tracked: Tracked) {
-        if tracked.has_copy {
-            let _ = self.jobs.send(Job::Remove {
-                document_id: id,
-                file: tracked.file,
-            });
-        }
         if let Some(old) = tracked.replaces {
             let _ = self.jobs.send(Job::Remove {
                 document_id: id,
                 file: old,
+                forget: false,
             });
         }
+        // The worker forgets the document even when it had no copy.
+        let _ = self.jobs.send(Job::Remove {
+            document_id: id,
+            file: tracked.file,
+            forget: true,
+        });
     }
 
     fn new_tracked(
@@ -633,6 +668,7 @@ impl RecoveryKeeper {
             file,
             base_path: base_path.or_else(|| character.path.clone()),
             journal_len: character.document.journal().entries.len(),
+            sent_len: 0,
             last_change_at: now,
             last_change_unix_secs: unix_secs_now(),
             pending_since: dirty.then_some(now),
@@ -661,6 +697,7 @@ impl RecoveryKeeper {
                 file,
                 base_path: offer.base_path,
                 journal_len: restored.document.journal().entries.len(),
+                sent_len: 0,
                 last_change_at: now,
                 last_change_unix_secs: offer.last_change_unix_secs,
                 // Written at once, under this process's name.
@@ -679,6 +716,7 @@ impl RecoveryKeeper {
             let _ = self.jobs.send(Job::Remove {
                 document_id: 0,
                 file: offer.file,
+                forget: false,
             });
         }
     }
@@ -803,7 +841,14 @@ fn write_job(character: &CharacterState, tracked: &Tracked) -> WriteJob {
         last_change_unix_secs: tracked.last_change_unix_secs,
         undo_steps: document.undo_step_count(),
         redo_steps: document.redo_step_count(),
-        journal: document.journal().clone(),
+        origin: document.journal().origin,
+        initial_falloff: document.journal().initial_falloff,
+        new_entries: document
+            .journal()
+            .entries
+            .get(tracked.sent_len..)
+            .unwrap_or_default()
+            .to_vec(),
         replaces: tracked.replaces.clone(),
     }
 }
