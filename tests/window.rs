@@ -652,6 +652,10 @@ fn closing_with_unsaved_edits_asks_first() {
     // Key every channel of the selected joint: an edit, though no value changed.
     viewer.key("k");
     wait_for_name(&viewer, "bvh-studio — demo •");
+    let copies = recovery_folder(viewer.config.path());
+    wait_until("no recovery copy of the edit", &viewer, || {
+        recovery_copies(&copies).len() == 1
+    });
     let edited = viewer.settled_screenshot(SETTLE);
     viewer.request_close();
     let asked = viewer.wait_for_change(&edited, 0.005);
@@ -660,8 +664,12 @@ fn closing_with_unsaved_edits_asks_first() {
     assert!(viewer.is_running(), "the window closed without asking");
     // The question's buttons: Save and go on (no file yet), Discard edits, Cancel.
     viewer.click(width / 2 - 20, height / 2 + 26, 1);
-    let (stderr, _) = viewer.wait_for_exit();
+    let (stderr, _config) = viewer.wait_for_exit();
     assert!(!stderr.contains("validation"), "{stderr}");
+    assert!(
+        recovery_copies(&copies).is_empty(),
+        "Discard left the recovery copy"
+    );
 }
 
 #[test]
