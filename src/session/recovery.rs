@@ -237,11 +237,10 @@ impl RecoveryCopy {
                 "the document starts with another falloff".to_owned(),
             ));
         }
+        let change_count = journal.entries.len();
         for (index, entry) in journal.entries.iter().enumerate() {
             document.replay(entry).map_err(|error| {
-                RecoveryError::Replay(format!("change {} of {}: {error}", index + 1, {
-                    journal.entries.len()
-                }))
+                RecoveryError::Replay(format!("change {} of {change_count}: {error}", index + 1))
             })?;
         }
         if (document.undo_step_count(), document.redo_step_count())
