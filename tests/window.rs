@@ -653,6 +653,10 @@ fn closing_with_unsaved_edits_asks_first() {
     // Key every channel of the selected joint: an edit, though no value changed.
     viewer.key("k");
     wait_for_name(&viewer, "bvh-studio — demo •");
+    let copies = recovery_folder(viewer.config.path());
+    wait_until("no recovery copy of the edit", &viewer, || {
+        recovery_copies(&copies).len() == 1
+    });
     let edited = viewer.settled_screenshot(SETTLE);
     viewer.request_close();
     let asked = viewer.wait_for_change(&edited, 0.005);
@@ -661,8 +665,12 @@ fn closing_with_unsaved_edits_asks_first() {
     assert!(viewer.is_running(), "the window closed without asking");
     // The question's buttons: Save and go on (no file yet), Discard edits, Cancel.
     viewer.click(width / 2 - 20, height / 2 + 26, 1);
-    let (stderr, _) = viewer.wait_for_exit();
+    let (stderr, _config) = viewer.wait_for_exit();
     assert!(!stderr.contains("validation"), "{stderr}");
+    assert!(
+        recovery_copies(&copies).is_empty(),
+        "Discard left the recovery copy"
+    );
 }
 
 #[test]
@@ -842,4 +850,265 @@ fn hostile_files_added_beside_unsaved_edits_leave_the_edits_intact() {
     assert_eq!(reread.clip.motion.frame(100), demo.motion.frame(100));
     // Saved, nothing is left unsaved: the window closes without asking.
     assert_clean_exit(viewer);
+}
+
+/// The recovery folder of a settings folder made by the harness (Linux: the state folder).
+fn recovery_folder(config: &std::path::Path) -> PathBuf {
+    config.join("state/bvh-studio/recovery")
+}
+
+/// The recovery copies (not those set aside) in `folder`.
+fn recovery_copies(folder: &std::path::Path) -> Vec<PathBuf> {
+    let mut copies: Vec<PathBuf> = std::fs::read_dir(folder)
+        .map(|entries| {
+            entries
+                .filter_map(Result::ok)
+                .map(|entry| entry.path())
+                .filter(|path| path.to_string_lossy().ends_with(".recovery.json"))
+                .collect()
+        })
+        .unwrap_or_default();
+    copies.sort();
+    copies
+}
+
+/// Waits until `done` holds, for up to 30 s.
+fn wait_until(what: &str, viewer: &Viewer<'_>, done: impl Fn() -> bool) {
+    let started = std::time::Instant::now();
+    while !done() {
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "{what}: {}",
+            viewer.stderr()
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}
+
+/// Where the recovery window's buttons are when it offers one document: Recover, Discard
+/// (window points from the window's centre).
+const RECOVER_BUTTON: (i32, i32) = (96, 26);
+const DISCARD_BUTTON: (i32, i32) = (157, 26);
+/// Its OK button under the copies that cannot be used, with one offer above them.
+const PROBLEMS_OK_BUTTON: (i32, i32) = (-171, 94);
+
+fn from_centre(viewer: &Viewer<'_>, (dx, dy): (i32, i32)) -> (u32, u32) {
+    let picture = viewer.screenshot();
+    (
+        (picture.width as i32 / 2 + dx) as u32,
+        (picture.height as i32 / 2 + dy) as u32,
+    )
+}
+
+#[test]
+fn the_recovery_window_discards_a_copy_and_sets_aside_an_unreadable_one() {
+    use bvh_studio::session::recovery::{RecoveryBase, RecoveryCopy};
+    let display = Display::start(1280, 800);
+    let (width, height) = EDITOR_WINDOW;
+    let config = editor_config(width, height);
+    let folder = recovery_folder(config.path());
+    std::fs::create_dir_all(&folder).expect("recovery folder");
+    // A copy of the demo with one key, left by a process that is gone, and a damaged one.
+    let mut document = bvh_studio::motion::Document::new(bvh_studio::motion::demo::demo_clip());
+    document
+        .apply(bvh_studio::motion::EditCommand::SetKey {
+            channel: 10,
+            frame: 3,
+            value: 20.0,
+            interpolation: bvh_studio::motion::Interpolation::Smooth,
+        })
+        .expect("a key");
+    let copy = RecoveryCopy {
+        name: "demo".to_owned(),
+        path: None,
+        base: RecoveryBase::Demo,
+        last_change_unix_secs: 1_800_000_000,
+        undo_steps: 1,
+        redo_steps: 0,
+        journal: document.journal().clone(),
+    };
+    copy.write(&folder.join("4000000000-1-d0.recovery.json"))
+        .expect("written");
+    let damaged = folder.join("4000000000-1-d1.recovery.json");
+    std::fs::write(&damaged, &copy.to_bytes()[..60]).expect("written");
+
+    let viewer = Viewer::start_with_config(&display, &[], config);
+    wait_for_name(&viewer, "bvh-studio — demo");
+    let asked = viewer.settled_screenshot(SETTLE);
+    viewer.keep(&asked, "recovery_window");
+    let aside = folder.join("4000000000-1-d1.recovery.json.unreadable");
+    wait_until("the damaged copy was not set aside", &viewer, || {
+        aside.exists()
+    });
+    assert!(!damaged.exists());
+    let ok = from_centre(&viewer, PROBLEMS_OK_BUTTON);
+    viewer.click(ok.0, ok.1, 1);
+    let dismissed = viewer.wait_for_change(&asked, 0.001);
+    viewer.keep(&dismissed, "recovery_window_dismissed");
+    let discard = from_centre(&viewer, DISCARD_BUTTON);
+    viewer.click(discard.0, discard.1, 1);
+    wait_until("Discard left the copy", &viewer, || {
+        recovery_copies(&folder).is_empty()
+    });
+    let discarded = viewer.wait_for_change(&dismissed, 0.005);
+    viewer.keep(&discarded, "recovery_window_discarded");
+    assert_eq!(window_name(&viewer), "bvh-studio — demo");
+    assert!(aside.exists(), "the unreadable copy was deleted");
+    assert_clean_exit(viewer);
+}
+
+/// Makes the same edits in a window showing `take.bvh` (the demo's skeleton): types a value
+/// into LeftUpLeg's X rotation and keys it, adds a joint under LeftToeBase from the tree's
+/// menu, and undoes that, leaving it to redo.
+fn edit_take(viewer: &Viewer<'_>) {
+    let (width, height) = EDITOR_WINDOW;
+    let before = viewer.settled_screenshot(SETTLE);
+    viewer.click(width - TREE_LEFT_UP_LEG.0, TREE_LEFT_UP_LEG.1, 1);
+    let selected = viewer.wait_for_change(&before, 0.001);
+    // A click on the drag value edits it as text.
+    viewer.click(width - X_ROTATION_RESULT.0, X_ROTATION_RESULT.1, 1);
+    let editing = viewer.wait_for_change(&selected, 0.0001);
+    viewer.key("ctrl+a");
+    viewer.type_text("37.25");
+    viewer.wait_for_change(&editing, 0.0001);
+    viewer.key("Return");
+    viewer.click(400, height - 10, 1);
+    viewer.key("k");
+    wait_for_name(viewer, "bvh-studio — take.bvh •");
+    let keyed = viewer.settled_screenshot(SETTLE);
+    let (toe_x, toe_y) = (width - 270, 214);
+    viewer.click(toe_x, toe_y, 3);
+    let menu = viewer.wait_for_change(&keyed, 0.0005);
+    viewer.click(toe_x + 35, toe_y + 16, 1);
+    let added = viewer.wait_for_change(&menu, 0.0005);
+    viewer.keep(&added, "recovery_edits");
+    viewer.click(400, height - 10, 1);
+    viewer.key("ctrl+z");
+    viewer.wait_for_change(&added, 0.0005);
+}
+
+#[test]
+fn unsaved_edits_survive_a_kill_and_come_back_exactly() {
+    let display = Display::start(1280, 800);
+    let (width, height) = EDITOR_WINDOW;
+    let folder = tempfile::tempdir().expect("temp");
+    let take = bvh_studio::bvh::write_bvh(
+        &bvh_studio::motion::demo::demo_clip(),
+        None,
+        bvh_studio::bvh::FrameOrigin::New,
+    );
+    for run in ["crashed", "direct"] {
+        std::fs::create_dir_all(folder.path().join(run)).expect("folder");
+        std::fs::write(folder.path().join(run).join("take.bvh"), &take).expect("written");
+    }
+
+    // Edited, then killed once the copy holds the undo.
+    let crashed_take = folder.path().join("crashed/take.bvh");
+    let viewer = Viewer::start_with_config(
+        &display,
+        &[&crashed_take.display().to_string()],
+        editor_config(width, height),
+    );
+    wait_for_name(&viewer, "bvh-studio — take.bvh");
+    edit_take(&viewer);
+    let copies = recovery_folder(viewer.config.path());
+    wait_until("no recovery copy with the undo", &viewer, || {
+        recovery_copies(&copies)
+            .iter()
+            .any(|copy| std::fs::read_to_string(copy).is_ok_and(|text| text.contains("\"Undo\"")))
+    });
+    let (_, config) = viewer.kill();
+    assert_eq!(
+        recovery_copies(&copies).len(),
+        1,
+        "the copy went with the process"
+    );
+
+    // Started again: recovered in place of the demo, the undone joint redone, saved.
+    let viewer = Viewer::start_with_config(&display, &[], config);
+    wait_for_name(&viewer, "bvh-studio — demo");
+    let offered = viewer.settled_screenshot(SETTLE);
+    viewer.keep(&offered, "recovery_offer");
+    let recover = from_centre(&viewer, RECOVER_BUTTON);
+    viewer.click(recover.0, recover.1, 1);
+    wait_for_name(&viewer, "bvh-studio — take.bvh •");
+    viewer.click(400, height - 10, 1);
+    let recovered = viewer.settled_screenshot(SETTLE);
+    viewer.key("ctrl+y");
+    let redone = viewer.wait_for_change(&recovered, 0.0005);
+    let recovered_file = folder.path().join("recovered.bvh");
+    save_as(&viewer, &recovered_file, &redone);
+    wait_until("the copy stayed after the save", &viewer, || {
+        recovery_copies(&copies).is_empty()
+    });
+    assert_clean_exit(viewer);
+
+    // The same edits without the crash, saved directly.
+    let direct_take = folder.path().join("direct/take.bvh");
+    let viewer = Viewer::start_with_config(
+        &display,
+        &[&direct_take.display().to_string()],
+        editor_config(width, height),
+    );
+    wait_for_name(&viewer, "bvh-studio — take.bvh");
+    edit_take(&viewer);
+    let undone = viewer.settled_screenshot(SETTLE);
+    viewer.key("ctrl+y");
+    let redone = viewer.wait_for_change(&undone, 0.0005);
+    let direct_file = folder.path().join("direct.bvh");
+    save_as(&viewer, &direct_file, &redone);
+    assert_clean_exit(viewer);
+
+    let recovered = std::fs::read(&recovered_file).expect("recovered save");
+    let direct = std::fs::read(&direct_file).expect("direct save");
+    assert!(
+        recovered == direct,
+        "the recovered save differs from the direct one"
+    );
+    let reread = bvh_studio::bvh::read_bvh(recovered).expect("the saved file reads");
+    let skeleton = &reread.clip.skeleton;
+    let added = skeleton
+        .find("Joint")
+        .expect("the added joint came back with redo");
+    assert_eq!(skeleton.joint(added).parent, skeleton.find("LeftToeBase"));
+    let thigh = skeleton.find("LeftUpLeg").expect("thigh");
+    let channel = skeleton
+        .channel_index(thigh, bvh_studio::motion::Channel::RotationX)
+        .expect("channel");
+    assert_eq!(
+        reread.clip.motion.frame(0)[channel],
+        37.25,
+        "the key came back"
+    );
+}
+
+#[test]
+fn a_load_that_panics_is_an_error_and_the_scene_stays() {
+    let display = Display::start(1024, 768);
+    let viewer = Viewer::start_with_env(
+        &display,
+        &[],
+        sized_config(800, 600),
+        &[("BVH_STUDIO_PANIC_ON_LOAD", "z_up_figure.bvh")],
+    );
+    wait_for_name(&viewer, "bvh-studio — demo");
+    let before = viewer.settled_screenshot(SETTLE);
+    choose_in_dialog(&viewer, CHOOSE_FILE_BUTTON, &data("z_up_figure.bvh"));
+    wait_until("no error for the panic", &viewer, || {
+        viewer.stderr().contains("stopped on an internal error")
+    });
+    let with_error = viewer.wait_for_change(&before, 0.005);
+    viewer.keep(&with_error, "load_panic_error");
+    let stderr = viewer.stderr();
+    assert!(
+        stderr.contains("z_up_figure.bvh: error: loading stopped on an internal error"),
+        "{stderr}"
+    );
+    assert_eq!(window_name(&viewer), "bvh-studio — demo");
+    viewer.key("Escape");
+    // The window carries on: another file opens.
+    choose_in_dialog(&viewer, CHOOSE_FILE_BUTTON, &data("channel_orders.bvh"));
+    wait_for_name(&viewer, "bvh-studio — channel_orders.bvh");
+    let (stderr, _) = viewer.close();
+    assert!(!stderr.contains("validation"), "{stderr}");
 }
