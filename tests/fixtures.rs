@@ -2,6 +2,8 @@
 //! the exact `line:col` of every warning and error, forward kinematics against hand-computed
 //! poses, and a read → write → read round trip of every fixture.
 
+mod hostile_files;
+
 use std::path::{Path, PathBuf};
 
 use bvh_studio::bvh::{FrameOrigin, LoadedBvh, read_bvh, read_file, write_bvh};
@@ -358,19 +360,7 @@ fn unrecoverable_input_names_the_file_line_column_and_what_was_expected() {
 #[test]
 fn two_hundred_thousand_nested_joints_neither_overflow_the_stack_nor_hang() {
     let depth = 200_000;
-    let mut text = String::from("HIERARCHY\nROOT J0\n{\nOFFSET 0 0 0\nCHANNELS 1 Zrotation\n");
-    for level in 1..depth {
-        text.push_str(&format!(
-            "JOINT J{level}\n{{\nOFFSET 0 1 0\nCHANNELS 1 Zrotation\n"
-        ));
-    }
-    text.push_str("End Site\n{\nOFFSET 0 1 0\n}\n");
-    for _ in 0..depth {
-        text.push_str("}\n");
-    }
-    text.push_str("MOTION\nFrames: 1\nFrame Time: 0.1\n");
-    text.push_str(&"0 ".repeat(depth));
-    text.push('\n');
+    let text = String::from_utf8(hostile_files::deep_skeleton(depth).bytes).expect("UTF-8");
     let loaded = read_bvh(text.clone()).expect("deep but valid");
     assert_eq!(loaded.clip.skeleton.joints().len(), depth + 1);
     let world = positions(&loaded, 0, PositionChannels::Replace);

@@ -402,6 +402,37 @@ fn editing_left_thigh(display: &Display) -> (Viewer<'_>, bvh_studio::render::Pic
     (viewer, selected)
 }
 
+/// Drags the selected joint's Xrotation result in the inspector of an [`EDITOR_WINDOW`]
+/// showing `selected`, then moves the pointer away, onto the status line (a click in the view
+/// would pick).
+fn tweak_thigh_x_rotation(viewer: &Viewer<'_>, selected: &bvh_studio::render::Picture) {
+    let (width, height) = EDITOR_WINDOW;
+    viewer.drag(
+        (width - X_ROTATION_RESULT.0, X_ROTATION_RESULT.1),
+        (width - X_ROTATION_RESULT.0 + 80, X_ROTATION_RESULT.1),
+        1,
+    );
+    viewer.wait_for_change(selected, 0.001);
+    viewer.click(400, height - 10, 1);
+}
+
+/// Asserts that `saved` is the demo with LeftUpLeg's Xrotation keyed away from the capture at
+/// frame 0, and the capture past the falloff.
+fn assert_thigh_keyed_at_frame_zero(saved: &std::path::Path) {
+    let reread = bvh_studio::bvh::read_file(saved).expect("the saved file reads");
+    let demo = bvh_studio::motion::demo::demo_clip();
+    let skeleton = &reread.clip.skeleton;
+    let joint = skeleton.find("LeftUpLeg").expect("joint");
+    let channel = skeleton
+        .channel_index(joint, bvh_studio::motion::Channel::RotationX)
+        .expect("channel");
+    assert!(
+        (reread.clip.motion.frame(0)[channel] - demo.motion.frame(0)[channel]).abs() > 1.0,
+        "the key did not reach the file"
+    );
+    assert_eq!(reread.clip.motion.frame(100), demo.motion.frame(100));
+}
+
 /// Saves the active character with Ctrl+Shift+S through the file dialog to `path`, from a
 /// window showing `shown`, and waits until the title names the new file.
 fn save_as(viewer: &Viewer<'_>, path: &std::path::Path, shown: &bvh_studio::render::Picture) {
@@ -596,16 +627,9 @@ fn a_new_character_gets_a_joint_from_the_tree_and_is_saved() {
 #[test]
 fn a_joint_is_edited_keyed_undone_redone_and_saved_as_a_new_file() {
     let display = Display::start(1280, 800);
-    let (width, height) = EDITOR_WINDOW;
+    let (_, height) = EDITOR_WINDOW;
     let (viewer, selected) = editing_left_thigh(&display);
-    viewer.drag(
-        (width - X_ROTATION_RESULT.0, X_ROTATION_RESULT.1),
-        (width - X_ROTATION_RESULT.0 + 80, X_ROTATION_RESULT.1),
-        1,
-    );
-    viewer.wait_for_change(&selected, 0.001);
-    // Away from the drag value, onto the status line (a click in the view would pick).
-    viewer.click(400, height - 10, 1);
+    tweak_thigh_x_rotation(&viewer, &selected);
     let unkeyed = viewer.settled_screenshot(SETTLE);
     // The start of the timeline, where frame 0's key marker goes.
     let marker_area = (0, height - 50, 60, height - 20);
@@ -628,19 +652,7 @@ fn a_joint_is_edited_keyed_undone_redone_and_saved_as_a_new_file() {
     let folder = tempfile::tempdir().expect("temp");
     let saved = folder.path().join("edited.bvh");
     save_as(&viewer, &saved, &keyed);
-    let reread = bvh_studio::bvh::read_file(&saved).expect("the saved file reads");
-    let demo = bvh_studio::motion::demo::demo_clip();
-    let skeleton = &reread.clip.skeleton;
-    let joint = skeleton.find("LeftUpLeg").expect("joint");
-    let channel = skeleton
-        .channel_index(joint, bvh_studio::motion::Channel::RotationX)
-        .expect("channel");
-    assert!(
-        (reread.clip.motion.frame(0)[channel] - demo.motion.frame(0)[channel]).abs() > 1.0,
-        "the key did not reach the file"
-    );
-    // Past the falloff the motion is the demo's.
-    assert_eq!(reread.clip.motion.frame(100), demo.motion.frame(100));
+    assert_thigh_keyed_at_frame_zero(&saved);
     assert_clean_exit(viewer);
 }
 
@@ -783,15 +795,9 @@ fn hostile_files_on_the_command_line_open_or_show_an_error_and_the_window_draws_
 #[test]
 fn hostile_files_added_beside_unsaved_edits_leave_the_edits_intact() {
     let display = Display::start(1280, 800);
-    let (width, height) = EDITOR_WINDOW;
+    let (width, _) = EDITOR_WINDOW;
     let (viewer, selected) = editing_left_thigh(&display);
-    viewer.drag(
-        (width - X_ROTATION_RESULT.0, X_ROTATION_RESULT.1),
-        (width - X_ROTATION_RESULT.0 + 80, X_ROTATION_RESULT.1),
-        1,
-    );
-    viewer.wait_for_change(&selected, 0.001);
-    viewer.click(400, height - 10, 1);
+    tweak_thigh_x_rotation(&viewer, &selected);
     viewer.key("k");
     wait_for_name(&viewer, "bvh-studio — demo •");
 
@@ -836,18 +842,7 @@ fn hostile_files_added_beside_unsaved_edits_leave_the_edits_intact() {
     viewer.key("Return");
     title_names[0] = "edited.bvh".to_owned();
     wait_for_name(&viewer, &format!("bvh-studio — {}", title_names.join(", ")));
-    let reread = bvh_studio::bvh::read_file(&saved).expect("the saved file reads");
-    let demo = bvh_studio::motion::demo::demo_clip();
-    let skeleton = &reread.clip.skeleton;
-    let joint = skeleton.find("LeftUpLeg").expect("joint");
-    let channel = skeleton
-        .channel_index(joint, bvh_studio::motion::Channel::RotationX)
-        .expect("channel");
-    assert!(
-        (reread.clip.motion.frame(0)[channel] - demo.motion.frame(0)[channel]).abs() > 1.0,
-        "the key was lost"
-    );
-    assert_eq!(reread.clip.motion.frame(100), demo.motion.frame(100));
+    assert_thigh_keyed_at_frame_zero(&saved);
     // Saved, nothing is left unsaved: the window closes without asking.
     assert_clean_exit(viewer);
 }

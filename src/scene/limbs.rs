@@ -137,7 +137,9 @@ pub fn limb_instances_coloured(
 /// Site) that no box and no varying link touches (a lone joint, such as a tracked object
 /// whose End Site has a zero offset, or one whose bones all have zero length) gets a marker
 /// instead: a cube of side [`MARKER_FRACTION`] of the height (at least the limb thickness)
-/// centred on it and turned with it, belonging to the joint itself.
+/// centred on it and turned with it, belonging to the joint itself. Joints within half a
+/// marker of their parent's marker share it, so a chain of negligible bones gets one marker
+/// every half marker of its length, however many joints it has.
 pub fn limb_boxes(
     skeleton: &Skeleton,
     pose: &Pose,
@@ -188,20 +190,30 @@ pub fn limb_boxes(
         }
     }
     let marker_side = (height * MARKER_FRACTION).max(thickness);
+    // Where the marker that stands for each joint is: a joint within half a marker of its
+    // parent's marker shares it, so that a long chain of negligible bones gets a marker every
+    // half marker of its length rather than a cube on each of its joints.
+    let mut marker_at: Vec<Option<Vec3>> = vec![None; skeleton.joints().len()];
     for ((index, joint), transform) in skeleton.joints().iter().enumerate().zip(transforms) {
         if shown[index] || joint.is_end_site {
             continue;
         }
+        let position = Vec3::from(transform.translation);
+        let parent_marker = joint.parent.and_then(|parent| marker_at[parent.index()]);
+        if let Some(shared) = parent_marker
+            && shared.distance(position) < marker_side * 0.5
+        {
+            marker_at[index] = Some(shared);
+            continue;
+        }
+        marker_at[index] = Some(position);
         let rotation = if transform.rotation.is_finite() {
             transform.rotation.normalize()
         } else {
             Quat::IDENTITY
         };
-        let marker = Mat4::from_scale_rotation_translation(
-            Vec3::splat(marker_side),
-            rotation,
-            Vec3::from(transform.translation),
-        );
+        let marker =
+            Mat4::from_scale_rotation_translation(Vec3::splat(marker_side), rotation, position);
         if marker.is_finite() {
             out.push((JointId(index as u32), marker));
         }
@@ -482,6 +494,38 @@ mod tests {
                 "{height}"
             );
         }
+    }
+
+    #[test]
+    fn a_long_chain_of_negligible_bones_gets_a_marker_every_half_marker_not_one_per_joint() {
+        let depth = 20_000;
+        let mut joints = vec![joint("J0", None, Vec3::ZERO, rotations())];
+        for level in 1..depth {
+            joints.push(joint(
+                &format!("J{level}"),
+                Some(level as u32 - 1),
+                Vec3::new(0.0, 0.0001, 0.0),
+                rotations(),
+            ));
+        }
+        let skeleton = Skeleton::new(joints).expect("valid chain");
+        let pose = pose_of(&skeleton, &vec![0.0; 3 * depth]);
+        // Two units long in a figure 20 units tall: every bone is negligible, and a marker is
+        // a unit.
+        let boxes = limb_boxes(
+            &skeleton,
+            &pose,
+            20.0,
+            &LimbStyle::default(),
+            FigureLinks::rigid(),
+        );
+        assert!(
+            (4..=6).contains(&boxes.len()),
+            "{} markers for a chain two markers long",
+            boxes.len()
+        );
+        let top = boxes.iter().map(|(_, m)| m.w_axis.y).fold(0.0, f32::max);
+        assert!(top > 1.5, "the markers reach the chain's top: {top}");
     }
 
     #[test]

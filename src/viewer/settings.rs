@@ -1,8 +1,9 @@
 //! What the viewer remembers between runs: recently opened files, the window's size and which
-//! panels are shown, as JSON in the platform's configuration folder for the program (found
-//! with the `directories` crate: `$XDG_CONFIG_HOME/bvh-studio/settings.json` on Linux), and
-//! where its recovery copies go (the platform's state folder, else its local data folder).
-//! A settings file where earlier versions kept it is moved there on the first start.
+//! panels are shown, as JSON in the platform's state folder for the program (found with the
+//! `directories` crate: `$XDG_STATE_HOME/bvh-studio/settings.json` on Linux, the local data
+//! folder on platforms without one), and beside it the recovery copies of unsaved work. A
+//! settings file where earlier versions kept it (`$XDG_CONFIG_HOME/bvh-studio/`) is moved
+//! there on the first start.
 
 use std::path::{Path, PathBuf};
 
@@ -44,20 +45,28 @@ fn project_folders() -> Option<directories::ProjectDirs> {
     directories::ProjectDirs::from("org", "bvh-studio", "bvh-studio")
 }
 
-/// Where recovery copies of unsaved work are kept: `recovery` in the platform's state folder
-/// for the program (`$XDG_STATE_HOME/bvh-studio` on Linux), else in its local data folder.
-pub fn recovery_folder() -> Option<PathBuf> {
+/// The program's state folder: `$XDG_STATE_HOME/bvh-studio` on Linux (what the program
+/// remembers and the copies of unsaved work are state, not configuration), else its local data
+/// folder.
+fn state_folder() -> Option<PathBuf> {
     let folders = project_folders()?;
-    let base = folders
-        .state_dir()
-        .unwrap_or_else(|| folders.data_local_dir());
-    Some(base.join("recovery"))
+    Some(
+        folders
+            .state_dir()
+            .unwrap_or_else(|| folders.data_local_dir())
+            .to_owned(),
+    )
+}
+
+/// Where recovery copies of unsaved work are kept: `recovery` beside the settings.
+pub fn recovery_folder() -> Option<PathBuf> {
+    Some(state_folder()?.join("recovery"))
 }
 
 impl Settings {
-    /// Where the settings live, if a configuration folder can be found.
+    /// Where the settings live, if a home folder can be found.
     pub fn default_path() -> Option<PathBuf> {
-        Some(project_folders()?.config_dir().join("settings.json"))
+        Some(state_folder()?.join("settings.json"))
     }
 
     /// Where earlier versions kept the settings: `$XDG_CONFIG_HOME/bvh-studio/settings.json`,

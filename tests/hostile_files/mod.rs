@@ -23,15 +23,20 @@ impl HostileFile {
     }
 }
 
-/// A chain of `depth` joints, each the only child of the one before, one frame.
+/// A hip joint with an End Site and one frame of three rotations, up to the first value.
+const SMALL_SKELETON_TO_FIRST_VALUE: &str = "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\n\
+    CHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 10 0\n}\n}\nMOTION\n\
+    Frames: 1\nFrame Time: 0.1\n";
+
+/// A chain of `depth` joints one unit apart, each the only child of the one before, one frame.
 pub fn deep_skeleton(depth: usize) -> HostileFile {
     let mut text = String::from("HIERARCHY\nROOT J0\n{\nOFFSET 0 0 0\nCHANNELS 1 Zrotation\n");
     for level in 1..depth {
         text.push_str(&format!(
-            "JOINT J{level}\n{{\nOFFSET 0 0.01 0\nCHANNELS 1 Zrotation\n"
+            "JOINT J{level}\n{{\nOFFSET 0 1 0\nCHANNELS 1 Zrotation\n"
         ));
     }
-    text.push_str("End Site\n{\nOFFSET 0 0.01 0\n}\n");
+    text.push_str("End Site\n{\nOFFSET 0 1 0\n}\n");
     for _ in 0..depth {
         text.push_str("}\n");
     }
@@ -72,10 +77,7 @@ pub fn wide_header_over_near_empty_rows(joints: usize, lines: usize) -> HostileF
 
 /// A small valid skeleton whose first frame holds one number `length` bytes long.
 pub fn long_number_token(length: usize) -> HostileFile {
-    let mut text = String::from(
-        "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n\
-         End Site\n{\nOFFSET 0 10 0\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n1",
-    );
+    let mut text = format!("{SMALL_SKELETON_TO_FIRST_VALUE}1");
     text.push_str(&"7".repeat(length));
     text.push_str(" 0 0\n");
     HostileFile {
@@ -111,10 +113,7 @@ pub fn long_keyword_token(length: usize) -> HostileFile {
 
 /// A small skeleton followed by `lines` lines of text that are not numbers.
 pub fn junk_after_frames(lines: usize) -> HostileFile {
-    let mut text = String::from(
-        "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n\
-         End Site\n{\nOFFSET 0 10 0\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0\n",
-    );
+    let mut text = format!("{SMALL_SKELETON_TO_FIRST_VALUE}0 0 0\n");
     for _ in 0..lines {
         text.push_str("junk 1 2\n");
     }
