@@ -6,9 +6,8 @@
 mod common;
 
 use bvh_studio::bvh::{FrameOrigin, read_bvh, save_atomically, write_bvh};
-use bvh_studio::motion::{
-    ChannelLayout, Document, EditCommand, ForwardKinematics, Interpolation, Pose, PositionChannels,
-};
+use bvh_studio::edit::{Document, EditCommand, Interpolation};
+use bvh_studio::motion::{ChannelLayout, ForwardKinematics, Pose, PositionChannels};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 /// A hundred keys: five on each of twenty channels, spread over the clip.

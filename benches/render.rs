@@ -21,7 +21,7 @@ fn sample_clip() -> Clip {
         });
     bvh_studio::bvh::read_file(&corpus.join(CMU_FILE))
         .map(|loaded| loaded.clip)
-        .unwrap_or_else(|_| bvh_studio::motion::demo::demo_clip())
+        .unwrap_or_else(|_| bvh_studio::demo::demo_clip())
 }
 
 /// `count` characters side by side, each with its evaluator and pose.

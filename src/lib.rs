@@ -11,6 +11,8 @@
 
 pub mod bvh;
 pub mod cli;
+pub mod demo;
+pub mod edit;
 pub mod motion;
 pub mod render;
 pub mod scene;

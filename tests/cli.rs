@@ -330,7 +330,7 @@ fn without_a_display_the_viewer_says_so_and_fails() {
 fn edit_sets_keys_as_the_editor_does_and_reports_bad_keys() {
     let folder = tempfile::tempdir().expect("temp");
     let input = folder.path().join("walk.bvh");
-    let clip = bvh_studio::motion::demo::demo_clip();
+    let clip = bvh_studio::demo::demo_clip();
     std::fs::write(
         &input,
         bvh_studio::bvh::write_bvh(&clip, None, bvh_studio::bvh::FrameOrigin::New),

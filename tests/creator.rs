@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use bvh_studio::bvh::{FrameOrigin, read_bvh, read_file, write_bvh};
+use bvh_studio::edit::{Document, EditCommand, Falloff, Interpolation, Template, Timing};
 use bvh_studio::motion::{
-    Channel, ChannelLayout, Clip, Document, EditCommand, Falloff, ForwardKinematics, Interpolation,
-    JointId, Pose, PositionChannels, Skeleton, Template, Timing,
+    Channel, ChannelLayout, Clip, ForwardKinematics, JointId, Pose, PositionChannels, Skeleton,
 };
 use glam::Vec3;
 
@@ -318,10 +318,7 @@ fn the_humanoid_template_round_trips_with_its_skeleton_and_rest_pose() {
     let document =
         Document::new_character(Template::Humanoid, Timing::default()).expect("a new character");
     let clip = document.baked_clip();
-    assert_eq!(
-        clip.skeleton,
-        bvh_studio::motion::demo::demo_clip().skeleton
-    );
+    assert_eq!(clip.skeleton, bvh_studio::demo::demo_clip().skeleton);
     let text = write_bvh(&clip, None, FrameOrigin::New);
     let names = assert_strict_bvh(std::str::from_utf8(&text).expect("text"));
     assert_eq!(names.len(), 21);

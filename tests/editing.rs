@@ -2,13 +2,12 @@
 //! text, edited values read back exactly, and the saved file poses like the editor did.
 
 use bvh_studio::bvh::{FrameOrigin, read_bvh, write_bvh};
-use bvh_studio::motion::{
-    Document, EditCommand, Falloff, ForwardKinematics, Interpolation, Pose, PositionChannels,
-};
+use bvh_studio::edit::{Document, EditCommand, Falloff, Interpolation};
+use bvh_studio::motion::{ForwardKinematics, Pose, PositionChannels};
 
 /// The demo walk as a BVH file, read back with its source text.
 fn demo_file() -> (Vec<u8>, bvh_studio::bvh::LoadedBvh) {
-    let clip = bvh_studio::motion::demo::demo_clip();
+    let clip = bvh_studio::demo::demo_clip();
     let bytes = write_bvh(&clip, None, FrameOrigin::New);
     let loaded = read_bvh(bytes.clone()).expect("the written demo reads back");
     (bytes, loaded)

@@ -169,7 +169,7 @@ fn differing_rectangle(a: &Picture, b: &Picture) -> Option<(u32, u32, u32, u32)>
 #[test]
 fn the_demo_clip_renders_as_its_golden_image() {
     let mut renderer = renderer();
-    let clip = bvh_studio::motion::demo::demo_clip();
+    let clip = bvh_studio::demo::demo_clip();
     let picture = renderer.render(&view_of(&clip, 0)).expect("renders");
     assert_eq!((picture.width, picture.height), (WIDTH, HEIGHT));
     assert_matches_golden("demo_boxes", &picture);
@@ -179,7 +179,7 @@ fn the_demo_clip_renders_as_its_golden_image() {
 #[test]
 fn two_renders_of_the_same_frame_are_identical() {
     let mut renderer = renderer();
-    let clip = bvh_studio::motion::demo::demo_clip();
+    let clip = bvh_studio::demo::demo_clip();
     let first = renderer.render(&view_of(&clip, 30)).expect("renders");
     let second = renderer.render(&view_of(&clip, 30)).expect("renders");
     assert!(first == second, "the same frame rendered twice differs");
@@ -194,7 +194,7 @@ fn two_renders_of_the_same_frame_are_identical() {
 #[test]
 fn the_characters_pixels_fall_inside_its_projected_bounds() {
     let mut renderer = renderer();
-    let clip = bvh_studio::motion::demo::demo_clip();
+    let clip = bvh_studio::demo::demo_clip();
     let frame = 90;
     let with = renderer.render(&view_of(&clip, frame)).expect("renders");
     let mut empty = view_of(&clip, frame);
@@ -238,7 +238,7 @@ fn the_characters_pixels_fall_inside_its_projected_bounds() {
 #[test]
 fn metres_centimetres_and_inches_render_the_same_picture() {
     let mut renderer = renderer();
-    let centimetres = bvh_studio::motion::demo::demo_clip();
+    let centimetres = bvh_studio::demo::demo_clip();
     let reference = renderer
         .render(&view_of(&centimetres, 45))
         .expect("renders");
@@ -325,7 +325,7 @@ fn brightness(picture: &Picture, (x, y): (u32, u32)) -> f32 {
 #[test]
 fn the_floor_is_darker_in_the_characters_shadow_and_the_shadow_follows_the_sun() {
     let mut renderer = renderer();
-    let clip = bvh_studio::motion::demo::demo_clip();
+    let clip = bvh_studio::demo::demo_clip();
     let frame = 0;
     let sun_a = bvh_studio::scene::view::DEFAULT_SUN_DIRECTION;
     let sun_b = Vec3::new(0.6, 0.8, -0.3);
@@ -388,7 +388,7 @@ fn view_of_characters(clips: &[(&Clip, usize)], options: &DrawOptions) -> SceneV
 #[test]
 fn the_stick_figure_renders_as_its_golden_image() {
     let mut renderer = renderer();
-    let clip = bvh_studio::motion::demo::demo_clip();
+    let clip = bvh_studio::demo::demo_clip();
     let options = DrawOptions {
         figure: bvh_studio::scene::FigureStyle::Stick,
         ..DrawOptions::default()
@@ -406,7 +406,7 @@ fn the_stick_figure_renders_as_its_golden_image() {
 #[test]
 fn two_characters_render_in_their_own_colours() {
     let mut renderer = renderer();
-    let first = bvh_studio::motion::demo::demo_clip();
+    let first = bvh_studio::demo::demo_clip();
     let second = operations::scale(&first, 0.9).expect("scales");
     let view = view_of_characters(&[(&first, 0), (&second, 180)], &DrawOptions::default());
     let picture = renderer.render(&view).expect("renders");
@@ -439,7 +439,7 @@ fn two_characters_render_in_their_own_colours() {
 #[test]
 fn a_selected_joint_is_highlighted() {
     let mut renderer = renderer();
-    let clip = bvh_studio::motion::demo::demo_clip();
+    let clip = bvh_studio::demo::demo_clip();
     let joint = clip
         .skeleton
         .find("LeftForeArm")
@@ -476,7 +476,7 @@ fn a_selected_joint_is_highlighted() {
 #[test]
 fn a_sequence_with_frames_in_flight_gives_the_pictures_of_single_renders_in_order() {
     let mut renderer = renderer();
-    let clip = bvh_studio::motion::demo::demo_clip();
+    let clip = bvh_studio::demo::demo_clip();
     let frames = [0, 40, 80, 120, 160];
     let mut sequence: Vec<(usize, Picture)> = Vec::new();
     renderer
@@ -511,7 +511,7 @@ fn a_sequence_with_frames_in_flight_gives_the_pictures_of_single_renders_in_orde
 fn the_egui_layer_is_drawn_over_the_scene_in_the_same_frame() {
     use bvh_studio::render::OverlayFrame;
     let mut renderer = renderer();
-    let clip = bvh_studio::motion::demo::demo_clip();
+    let clip = bvh_studio::demo::demo_clip();
     let view = view_of(&clip, 0);
     let plain = renderer.render(&view).expect("renders");
     let egui_context = egui::Context::default();
@@ -586,7 +586,7 @@ fn a_z_up_file_stands_upright_with_the_z_up_option() {
 #[test]
 fn dropping_the_renderer_destroys_every_vulkan_object() {
     let mut renderer = renderer();
-    let clip = bvh_studio::motion::demo::demo_clip();
+    let clip = bvh_studio::demo::demo_clip();
     renderer.render(&view_of(&clip, 0)).expect("renders");
     let log = renderer.validation_log();
     drop(renderer);

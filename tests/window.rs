@@ -420,7 +420,7 @@ fn tweak_thigh_x_rotation(viewer: &Viewer<'_>, selected: &bvh_studio::render::Pi
 /// frame 0, and the capture past the falloff.
 fn assert_thigh_keyed_at_frame_zero(saved: &std::path::Path) {
     let reread = bvh_studio::bvh::read_file(saved).expect("the saved file reads");
-    let demo = bvh_studio::motion::demo::demo_clip();
+    let demo = bvh_studio::demo::demo_clip();
     let skeleton = &reread.clip.skeleton;
     let joint = skeleton.find("LeftUpLeg").expect("joint");
     let channel = skeleton
@@ -537,7 +537,7 @@ fn the_rotation_handle_turns_a_joint_and_its_key_moves_along_the_timeline() {
     let saved = folder.path().join("turned.bvh");
     save_as(&viewer, &saved, &moved);
     let reread = bvh_studio::bvh::read_file(&saved).expect("the saved file reads");
-    let demo = bvh_studio::motion::demo::demo_clip();
+    let demo = bvh_studio::demo::demo_clip();
     let skeleton = &reread.clip.skeleton;
     let thigh = skeleton.find("LeftUpLeg").expect("joint");
     let first = skeleton.first_channel(thigh);
@@ -602,7 +602,7 @@ fn a_new_character_gets_a_joint_from_the_tree_and_is_saved() {
     save_as(&viewer, &saved, &added);
     let reread = bvh_studio::bvh::read_file(&saved).expect("the saved file reads");
     let skeleton = &reread.clip.skeleton;
-    let template = bvh_studio::motion::Template::Humanoid.skeleton();
+    let template = bvh_studio::edit::Template::Humanoid.skeleton();
     assert_eq!(skeleton.joints().len(), template.joints().len() + 1);
     let joint = skeleton.find("Joint").expect("the added joint");
     let toe = skeleton.find("LeftToeBase").expect("the toe");
@@ -904,13 +904,13 @@ fn the_recovery_window_discards_a_copy_and_sets_aside_an_unreadable_one() {
     let folder = recovery_folder(config.path());
     std::fs::create_dir_all(&folder).expect("recovery folder");
     // A copy of the demo with one key, left by a process that is gone, and a damaged one.
-    let mut document = bvh_studio::motion::Document::new(bvh_studio::motion::demo::demo_clip());
+    let mut document = bvh_studio::edit::Document::new(bvh_studio::demo::demo_clip());
     document
-        .apply(bvh_studio::motion::EditCommand::SetKey {
+        .apply(bvh_studio::edit::EditCommand::SetKey {
             channel: 10,
             frame: 3,
             value: 20.0,
-            interpolation: bvh_studio::motion::Interpolation::Smooth,
+            interpolation: bvh_studio::edit::Interpolation::Smooth,
         })
         .expect("a key");
     let copy = RecoveryCopy {
@@ -988,7 +988,7 @@ fn unsaved_edits_survive_a_kill_and_come_back_exactly() {
     let (width, height) = EDITOR_WINDOW;
     let folder = tempfile::tempdir().expect("temp");
     let take = bvh_studio::bvh::write_bvh(
-        &bvh_studio::motion::demo::demo_clip(),
+        &bvh_studio::demo::demo_clip(),
         None,
         bvh_studio::bvh::FrameOrigin::New,
     );

@@ -5,7 +5,8 @@ use std::path::Path;
 use std::str::FromStr;
 
 use crate::bvh::{self, FrameOrigin, LoadedBvh};
-use crate::motion::{Channel, Document, EditCommand, Falloff, Interpolation};
+use crate::edit::{Document, EditCommand, Falloff, Interpolation};
+use crate::motion::Channel;
 
 /// One `--key JOINT.CHANNEL@FRAME=VALUE`.
 #[derive(Clone, Debug, PartialEq)]

@@ -111,7 +111,7 @@ enum Command {
         #[arg(long, value_enum)]
         template: new::TemplateArg,
         /// Number of frames (at least 1).
-        #[arg(long, default_value_t = crate::motion::templates::DEFAULT_FRAME_COUNT)]
+        #[arg(long, default_value_t = crate::edit::templates::DEFAULT_FRAME_COUNT)]
         frames: usize,
         /// Frames per second (a positive number).
         #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
@@ -344,8 +344,8 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             &keys,
             falloff.0,
             match interpolation {
-                InterpolationArg::Linear => crate::motion::Interpolation::Linear,
-                InterpolationArg::Smooth => crate::motion::Interpolation::Smooth,
+                InterpolationArg::Linear => crate::edit::Interpolation::Linear,
+                InterpolationArg::Smooth => crate::edit::Interpolation::Smooth,
             },
         )?,
         Some(Command::New {

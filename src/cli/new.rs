@@ -6,7 +6,7 @@ use std::path::Path;
 use clap::ValueEnum;
 
 use crate::bvh::{self, FrameOrigin};
-use crate::motion::{Document, Template, Timing};
+use crate::edit::{Document, Template, Timing};
 
 /// The templates the command line offers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]

@@ -115,10 +115,7 @@ struct Loaded {
 pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
     let mut characters: Vec<Loaded> = Vec::new();
     if request.files.is_empty() {
-        characters.push(prepare(
-            crate::motion::demo::demo_clip(),
-            request.up_override,
-        ));
+        characters.push(prepare(crate::demo::demo_clip(), request.up_override));
     }
     for file in &request.files {
         let loaded = load(file)?;

@@ -1,6 +1,6 @@
-//! The motion model: skeletons, channel values, forward kinematics, sampling and the playback
-//! clock, the editor's document and the character creator's templates. It knows nothing of
-//! files, Vulkan, egui or winit.
+//! The motion model: skeletons, channel values, forward kinematics, sampling, whole-clip
+//! operations (trim, scale, resample), the up-axis guess and the playback clock. It knows
+//! nothing of files, editing, Vulkan, egui or winit.
 //!
 //! Conventions, shared by everything built on this model:
 //! - Y is up, the coordinate system is right-handed, lengths are in the file's own units.
@@ -14,28 +14,16 @@
 
 pub mod clip;
 pub mod clock;
-pub mod demo;
-pub mod document;
-pub mod edit;
-pub mod mirror;
 pub mod operations;
 pub mod pose;
 pub mod rotation;
 pub mod skeleton;
-mod structure;
-pub mod templates;
 pub mod up_axis;
 
 pub use clip::{Clip, Motion, MotionError};
 pub use clock::PlaybackClock;
-pub use document::{
-    Document, DocumentOrigin, EditCommand, EditError, Journal, JournalEntry, MAX_MOTION_VALUES,
-};
-pub use edit::{ChannelKeys, Falloff, Interpolation, Key, KeyListError};
-pub use mirror::{Mirror, opposite_name};
 pub use pose::{ForwardKinematics, Pose, PositionChannels, RigidTransform, Sampling};
 pub use skeleton::{
     Channel, ChannelLayout, Joint, JointId, RotationOrder, Skeleton, SkeletonError,
 };
-pub use templates::{Template, Timing};
 pub use up_axis::{UpAxis, UpGuess, UpReason, guess_up_axis};

@@ -422,7 +422,7 @@ fn head_joint(skeleton: &Skeleton) -> Option<JointId> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::motion::demo::demo_clip;
+    use crate::demo::demo_clip;
     use crate::motion::{Channel, Joint, Motion};
 
     /// The demo's skeleton turned so that +Z is up (+90° about x), in its rest pose.

@@ -232,7 +232,7 @@ pub(crate) fn sampled_frames(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::motion::demo::demo_clip;
+    use crate::demo::demo_clip;
     use crate::motion::{Channel, Joint, JointId, Motion, Skeleton};
 
     #[test]

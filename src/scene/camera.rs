@@ -307,8 +307,8 @@ fn sane_aspect(aspect: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::demo::demo_clip;
     use crate::motion::PositionChannels;
-    use crate::motion::demo::demo_clip;
     use crate::scene::bounds::clip_bounds;
 
     fn assert_close(actual: Vec3, expected: Vec3) {

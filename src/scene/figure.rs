@@ -214,7 +214,7 @@ fn detached_pieces(clip: &Clip, varying: &[bool]) -> Vec<bool> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::motion::demo::demo_clip;
+    use crate::demo::demo_clip;
     use crate::motion::{Channel, Joint, JointId, Motion, Skeleton};
 
     /// A ground root at the origin whose child carries the motion through position channels

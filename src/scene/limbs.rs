@@ -291,7 +291,7 @@ fn cross_section_axis(rotation: Quat, along: Vec3, rest_direction: Vec3) -> Vec3
 #[cfg(test)]
 mod clip_height_tests {
     use super::*;
-    use crate::motion::demo::demo_clip;
+    use crate::demo::demo_clip;
 
     #[test]
     fn a_clip_is_as_tall_as_its_poses_not_its_stray_rest_offsets() {
@@ -310,7 +310,7 @@ mod clip_height_tests {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::motion::demo::demo_clip;
+    use crate::demo::demo_clip;
     use crate::motion::{Channel, ForwardKinematics, Joint, JointId, Motion, PositionChannels};
 
     const WHITE: Vec4 = Vec4::ONE;

@@ -5,7 +5,8 @@
 
 use glam::Vec2;
 
-use crate::motion::{Document, EditCommand, JointId, Mirror, Skeleton, Template, Timing};
+use crate::edit::{Document, EditCommand, Mirror, Template, Timing};
+use crate::motion::{JointId, Skeleton};
 use crate::scene::handle::{
     OffsetHandle, RotationChannel, RotationHandle, world_from_parent_rotation,
 };
@@ -451,7 +452,8 @@ impl Session {
 
 #[cfg(test)]
 mod tests {
-    use crate::motion::{Channel, demo::demo_clip};
+    use crate::demo::demo_clip;
+    use crate::motion::Channel;
     use crate::session::{Command, NewCharacter, Session};
 
     fn demo_session() -> Session {
@@ -477,7 +479,8 @@ mod tests {
 
     #[test]
     fn skeleton_changes_rebuild_the_character_and_keep_the_selection() {
-        use crate::motion::{ChannelLayout, EditCommand, Falloff, JointId, Template, Timing};
+        use crate::edit::{EditCommand, Falloff, Template, Timing};
+        use crate::motion::{ChannelLayout, JointId};
         let mut session = demo_session();
         session.apply(Command::CreateCharacter {
             template: Template::Chain,
@@ -700,7 +703,7 @@ mod tests {
         let offset = handle.dragged_offset(axis, from, to);
         session.apply(Command::Edit {
             character: 0,
-            command: crate::motion::EditCommand::SetOffset {
+            command: crate::edit::EditCommand::SetOffset {
                 joint: shoulder,
                 offset,
             },

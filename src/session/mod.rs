@@ -12,9 +12,10 @@ use std::path::PathBuf;
 use glam::{Vec3, Vec4};
 
 use crate::bvh::{FrameOrigin, SourceText, write_bvh};
+use crate::edit::{Document, EditCommand, Template, Timing};
 use crate::motion::{
-    Clip, Document, EditCommand, ForwardKinematics, JointId, PlaybackClock, Pose, PositionChannels,
-    RigidTransform, Template, Timing, UpGuess, guess_up_axis,
+    Clip, ForwardKinematics, JointId, PlaybackClock, Pose, PositionChannels, RigidTransform,
+    UpGuess, guess_up_axis,
 };
 use crate::scene::{
     Bounds, Character, ClipFigure, DrawOptions, FigureLinks, FigureStyle, OrbitCamera, SceneView,
@@ -905,7 +906,7 @@ impl Session {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::motion::demo::demo_clip;
+    use crate::demo::demo_clip;
 
     fn demo(name: &str) -> NewCharacter {
         NewCharacter {

@@ -14,10 +14,11 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use crate::bvh::{SourceText, read_bvh};
-use crate::motion::{
-    ChannelLayout, Document, DocumentOrigin, EditCommand, Falloff, Interpolation, JointId, Journal,
-    JournalEntry, RotationOrder, Template, Timing,
+use crate::edit::{
+    Document, DocumentOrigin, EditCommand, Falloff, Interpolation, Journal, JournalEntry, Template,
+    Timing,
 };
+use crate::motion::{ChannelLayout, JointId, RotationOrder};
 
 /// The format this program writes and reads; a copy with another is set aside.
 pub const FORMAT_VERSION: u32 = 1;
@@ -228,7 +229,7 @@ impl RecoveryCopy {
                 }
             },
             RecoveryBase::Demo => (
-                Document::with_falloff(crate::motion::demo::demo_clip(), journal.initial_falloff),
+                Document::with_falloff(crate::demo::demo_clip(), journal.initial_falloff),
                 None,
             ),
         };
@@ -820,7 +821,7 @@ impl TryFrom<StoredCopy> for RecoveryCopy {
 mod tests {
     use super::*;
     use crate::bvh::{FrameOrigin, write_bvh};
-    use crate::motion::Interpolation;
+    use crate::edit::Interpolation;
 
     /// A small take: a root with positions and an arm of two joints, ten frames of numbers in
     /// several forms.
@@ -1009,7 +1010,7 @@ mod tests {
         assert_eq!(rows.0, rows.1);
         assert_eq!(saved(&document, None), saved(&restored.document, None));
 
-        let mut demo = Document::new(crate::motion::demo::demo_clip());
+        let mut demo = Document::new(crate::demo::demo_clip());
         demo.apply(key(10, 40, 15.0)).expect("key");
         let copy = copy_of(&demo, RecoveryBase::Demo, None);
         let restored = RecoveryCopy::from_bytes(&copy.to_bytes())
@@ -1021,7 +1022,7 @@ mod tests {
 
     #[test]
     fn damaged_foreign_and_outdated_copies_are_refused_with_a_reason() {
-        let mut document = Document::new(crate::motion::demo::demo_clip());
+        let mut document = Document::new(crate::demo::demo_clip());
         document.apply(key(10, 40, 15.0)).expect("key");
         let bytes = copy_of(&document, RecoveryBase::Demo, None).to_bytes();
         for cut in [0, 1, bytes.len() / 2, bytes.len() - 1] {

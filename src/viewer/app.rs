@@ -78,7 +78,7 @@ impl App {
             vec![NewCharacter {
                 name: "demo".to_owned(),
                 path: None,
-                clip: crate::motion::demo::demo_clip(),
+                clip: crate::demo::demo_clip(),
                 source: None,
                 warnings: Vec::new(),
             }]

@@ -4,7 +4,8 @@
 
 use egui::Ui;
 
-use crate::motion::{Channel, EditCommand, Falloff, Interpolation, JointId};
+use crate::edit::{EditCommand, Falloff, Interpolation};
+use crate::motion::{Channel, JointId};
 use crate::session::{Command, HandleMode, Session};
 use crate::viewer::{joint_tree, skeleton_panel};
 

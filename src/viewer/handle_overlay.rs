@@ -5,7 +5,8 @@
 use egui::{Color32, Painter, Rect, Stroke, Ui, pos2};
 use glam::Vec2;
 
-use crate::motion::{EditCommand, JointId};
+use crate::edit::EditCommand;
+use crate::motion::JointId;
 use crate::scene::handle::{OffsetHandle, Ring, RotationHandle};
 use crate::session::{Command, Session};
 

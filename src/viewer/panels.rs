@@ -7,7 +7,8 @@ use std::path::PathBuf;
 use egui::{Align, Layout, RichText, Sense, Ui};
 use egui_file_dialog::FileDialog;
 
-use crate::motion::{JointId, Template, Timing};
+use crate::edit::{Template, Timing};
+use crate::motion::JointId;
 use crate::scene::{FigureStyle, UpAxis};
 use crate::session::{Command, Session};
 use crate::viewer::input::{self, CameraKey, HeldKeys};
@@ -1176,7 +1177,7 @@ pub fn status_line(session: &Session, info: &FrameInfo) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::motion::demo::demo_clip;
+    use crate::demo::demo_clip;
     use crate::session::NewCharacter;
 
     #[derive(Debug)]

@@ -15,7 +15,7 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant, SystemTime};
 
 use crate::bvh::SourceText;
-use crate::motion::{DocumentOrigin, Falloff, Journal, JournalEntry};
+use crate::edit::{DocumentOrigin, Falloff, Journal, JournalEntry};
 use crate::session::recovery::{
     COPY_SUFFIX, RecoveryBase, RecoveryCopy, RestoredDocument, SourceFingerprint, base_path_of,
     remove_copy, set_aside,
@@ -873,7 +873,7 @@ mod tests {
             vec![crate::session::NewCharacter {
                 name: "demo".to_owned(),
                 path: None,
-                clip: crate::motion::demo::demo_clip(),
+                clip: crate::demo::demo_clip(),
                 source: None,
                 warnings: Vec::new(),
             }],
@@ -884,11 +884,11 @@ mod tests {
     fn key_command(value: f32) -> crate::session::Command {
         crate::session::Command::Edit {
             character: 0,
-            command: crate::motion::EditCommand::SetKey {
+            command: crate::edit::EditCommand::SetKey {
                 channel: 10,
                 frame: 3,
                 value,
-                interpolation: crate::motion::Interpolation::Smooth,
+                interpolation: crate::edit::Interpolation::Smooth,
             },
         }
     }
@@ -975,7 +975,7 @@ mod tests {
         let recovery = folder.path().join("recovery");
         let take = folder.path().join("take.bvh");
         let text = crate::bvh::write_bvh(
-            &crate::motion::demo::demo_clip(),
+            &crate::demo::demo_clip(),
             None,
             crate::bvh::FrameOrigin::New,
         );
@@ -1029,10 +1029,10 @@ mod tests {
     fn the_start_offers_copies_of_processes_that_are_gone_and_sets_aside_bad_ones() {
         let folder = tempfile::tempdir().expect("temp");
         let recovery = folder.path().to_owned();
-        let mut document = crate::motion::Document::new(crate::motion::demo::demo_clip());
+        let mut document = crate::edit::Document::new(crate::demo::demo_clip());
         document
-            .apply(crate::motion::EditCommand::SetFalloff(
-                crate::motion::Falloff::Hold,
+            .apply(crate::edit::EditCommand::SetFalloff(
+                crate::edit::Falloff::Hold,
             ))
             .expect("an edit");
         let copy = RecoveryCopy {
@@ -1067,7 +1067,7 @@ mod tests {
         assert_eq!((offer.name.as_str(), offer.edit_count), ("demo", 1));
         assert_eq!(
             offer.restored.document.falloff(),
-            crate::motion::Falloff::Hold
+            crate::edit::Falloff::Hold
         );
         assert!(offer.file.starts_with(&recovery) && offer.file.exists());
         assert_eq!(

@@ -5,7 +5,8 @@
 use egui::Ui;
 use glam::Vec3;
 
-use crate::motion::{ChannelLayout, EditCommand, JointId, RotationOrder};
+use crate::edit::EditCommand;
+use crate::motion::{ChannelLayout, JointId, RotationOrder};
 use crate::session::{Command, Session};
 
 /// The joint the skeleton controls act on.
@@ -21,7 +22,7 @@ pub struct JointTarget<'a> {
 
 impl<'a> JointTarget<'a> {
     /// The character's index, the joint and the character's document.
-    fn parts(self) -> (usize, JointId, &'a crate::motion::Document) {
+    fn parts(self) -> (usize, JointId, &'a crate::edit::Document) {
         let document = &self.session.characters[self.character].document;
         (self.character, self.joint, document)
     }

@@ -17,6 +17,7 @@
 //! last frame flows into the first. The one channel that cannot be periodic is the root's
 //! `Yrotation`: it winds once through 360° on the way round, so frame 0 holds the same
 //! rotation as "one frame after the last" but a value 360° less.
+#![forbid(unsafe_code)]
 
 use std::f32::consts::TAU;
 

@@ -12,8 +12,8 @@ use std::collections::BTreeMap;
 
 use glam::Vec3;
 
+use crate::edit::keys::ChannelKeys;
 use crate::motion::clip::{Clip, Motion};
-use crate::motion::edit::ChannelKeys;
 use crate::motion::skeleton::{Joint, JointId, Skeleton};
 
 /// Length of an End Site made for a joint whose own offset gives no direction, in a skeleton
@@ -358,14 +358,14 @@ mod tests {
 
     use glam::Vec3;
 
+    use crate::edit::document::{Document, EditCommand, EditError};
+    use crate::edit::keys::{Falloff, Interpolation};
+    use crate::edit::templates::{Template, Timing};
     use crate::motion::clip::{Clip, Motion};
-    use crate::motion::document::{Document, EditCommand, EditError};
-    use crate::motion::edit::{Falloff, Interpolation};
     use crate::motion::pose::{ForwardKinematics, Pose, PositionChannels};
     use crate::motion::skeleton::{
         Channel, ChannelLayout, Joint, JointId, RotationOrder, Skeleton,
     };
-    use crate::motion::templates::{Template, Timing};
 
     const FRAMES: usize = 40;
     const HIPS: JointId = JointId(0);

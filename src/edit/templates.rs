@@ -6,9 +6,9 @@
 
 use glam::Vec3;
 
+use crate::demo;
+use crate::edit::document::{EditError, check_frame_count, check_frame_time};
 use crate::motion::clip::{Clip, Motion};
-use crate::motion::demo;
-use crate::motion::document::{EditError, check_frame_count, check_frame_time};
 use crate::motion::skeleton::{Channel, ChannelLayout, Joint, JointId, Skeleton};
 
 /// Frames of a new character when nothing else is chosen: 2 s at 30 frames per second.
@@ -113,7 +113,7 @@ pub fn template_clip(template: Template, timing: Timing) -> Result<Clip, EditErr
 /// `skeleton` standing still in its rest pose: every frame has rotations at zero and position
 /// channels at the joint's OFFSET (they replace it, this program's convention), except each
 /// root's `Yposition`, which lifts its skeleton until the lowest joint or End Site is at
-/// y = 0. Refuses a frame count of zero, more than [`crate::motion::MAX_MOTION_VALUES`]
+/// y = 0. Refuses a frame count of zero, more than [`crate::edit::MAX_MOTION_VALUES`]
 /// values, a skeleton without channels and a frame time that is not a positive number.
 pub fn rest_clip(skeleton: Skeleton, timing: Timing) -> Result<Clip, EditError> {
     let channel_count = skeleton.channel_count();

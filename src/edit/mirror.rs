@@ -139,7 +139,7 @@ impl Mirror {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::motion::demo::demo_clip;
+    use crate::demo::demo_clip;
 
     #[test]
     fn names_swap_sides_in_every_exporter_style() {

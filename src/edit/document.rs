@@ -4,7 +4,7 @@
 //! layer into a new clip ([`Document::baked_clip`]) for the BVH writer.
 //!
 //! Keys are per channel, a channel being identified by its column in a motion row
-//! (`skeleton.first_channel(joint) + k`); see [`crate::motion::edit`] for how they change the
+//! (`skeleton.first_channel(joint) + k`); see [`crate::edit::keys`] for how they change the
 //! captured motion.
 //!
 //! Skeleton commands (adding, inserting, deleting and moving joints, offsets, channels, the
@@ -27,14 +27,14 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
+use crate::edit::keys::{ChannelKeys, Falloff, Interpolation, Key, KeySampler};
+use crate::edit::structure::{self, Tree};
+use crate::edit::templates::{self, Template, Timing};
 use crate::motion::clip::Clip;
-use crate::motion::edit::{ChannelKeys, Falloff, Interpolation, Key, KeySampler};
 use crate::motion::pose::{ForwardKinematics, Pose};
 use crate::motion::skeleton::{
     ChannelLayout, Joint, JointId, RotationOrder, Skeleton, is_writable_name,
 };
-use crate::motion::structure::{self, Tree};
-use crate::motion::templates::{self, Template, Timing};
 
 /// Gives every document made by this process its own number.
 static NEXT_DOCUMENT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
@@ -1454,8 +1454,8 @@ pub(crate) fn check_frame_time(secs: f64) -> Result<(), EditError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::edit::keys::smoothstep;
     use crate::motion::clip::Motion;
-    use crate::motion::edit::smoothstep;
     use crate::motion::pose::PositionChannels;
     use crate::motion::skeleton::{Channel, Joint};
     use glam::Vec3;
