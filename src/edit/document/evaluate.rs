@@ -1,0 +1,293 @@
+//! The captured motion with the edit layer applied, one value, row or pose at a time.
+
+use super::Document;
+use crate::motion::pose::{ForwardKinematics, Pose};
+
+impl Document {
+    /// The loaded value of a channel at a frame; `None` outside the clip.
+    pub fn captured_value(&self, channel: usize, frame: usize) -> Option<f32> {
+        if channel >= self.channel_count() || frame >= self.frame_count() {
+            return None;
+        }
+        Some(self.clip.motion.frame(frame)[channel])
+    }
+
+    /// A channel's value at a frame with the edit layer applied; `None` outside the clip.
+    pub fn value_at(&self, channel: usize, frame: usize) -> Option<f32> {
+        let captured = self.captured_value(channel, frame)?;
+        Some(match self.layer.keys.get(&channel) {
+            Some(keys) => keys.value_at(frame, self.layer.falloff, self.captured_column(channel)),
+            None => captured,
+        })
+    }
+
+    /// How much the edit layer changes a channel at a frame (edited minus loaded value, in
+    /// degrees or file units); `None` outside the clip.
+    pub fn delta_at(&self, channel: usize, frame: usize) -> Option<f32> {
+        let captured = self.captured_value(channel, frame)?;
+        let value = self.value_at(channel, frame)?;
+        Some((f64::from(value) - f64::from(captured)) as f32)
+    }
+
+    /// Fills `row` with a frame's channel values, edit layer applied. Frames past the end give
+    /// the last frame; a clip without frames gives zeros. Costs one binary search per keyed
+    /// channel and allocates only if `row` must grow.
+    pub fn evaluated_row(&self, frame: usize, row: &mut Vec<f32>) {
+        row.clear();
+        let Some(last_frame) = self.frame_count().checked_sub(1) else {
+            row.resize(self.channel_count(), 0.0);
+            return;
+        };
+        let frame = frame.min(last_frame);
+        row.extend_from_slice(self.clip.motion.frame(frame));
+        for (&channel, keys) in &self.layer.keys {
+            row[channel] = keys.value_at(frame, self.layer.falloff, self.captured_column(channel));
+        }
+    }
+
+    /// Poses a frame with the edit layer applied, using a row buffer kept in the document.
+    /// `kinematics` must have been made for [`Document::skeleton`].
+    pub fn evaluate_frame(
+        &mut self,
+        frame: usize,
+        kinematics: &mut ForwardKinematics,
+        pose: &mut Pose,
+    ) {
+        let mut row = std::mem::take(&mut self.scratch_row);
+        self.evaluate_frame_with_row(frame, kinematics, pose, &mut row);
+        self.scratch_row = row;
+    }
+
+    /// [`Document::evaluate_frame`] for a shared document, with the caller's row buffer.
+    pub fn evaluate_frame_with_row(
+        &self,
+        frame: usize,
+        kinematics: &mut ForwardKinematics,
+        pose: &mut Pose,
+        row: &mut Vec<f32>,
+    ) {
+        self.evaluated_row(frame, row);
+        kinematics.evaluate_row(row, pose);
+    }
+
+    /// The loaded values of one column, by frame (frames are checked before they get here).
+    fn captured_column(&self, channel: usize) -> impl Fn(usize) -> f32 + '_ {
+        let values = self.clip.motion.values();
+        let channel_count = self.channel_count();
+        move |frame| values[frame * channel_count + channel]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::fixtures::*;
+    use crate::edit::document::{Document, EditCommand, EditError};
+    use crate::edit::keys::{Falloff, Interpolation, smoothstep};
+    use crate::motion::pose::{ForwardKinematics, Pose, PositionChannels};
+
+    #[test]
+    fn a_key_gives_its_exact_value_on_its_frame() {
+        let mut document = Document::new(captured_clip());
+        document
+            .apply(set_key(2, 10, 0.3, Interpolation::Smooth))
+            .expect("valid key");
+        assert_eq!(value(&document, 2, 10), 0.3);
+        assert_eq!(document.key_at(2, 10).map(|key| key.value), Some(0.3));
+        assert_close(
+            document.delta_at(2, 10).expect("inside"),
+            0.3 - f64::from(captured(&document, 2, 10)),
+        );
+        // The loaded clip itself is untouched.
+        assert_eq!(captured(&document, 2, 10), 210.1);
+    }
+
+    #[test]
+    fn linear_keys_blend_the_change_between_them() {
+        let mut document = Document::with_falloff(captured_clip(), Falloff::Frames(0));
+        let base = |frame: usize| frame as f64 + 100.0 + 0.1;
+        document
+            .apply(EditCommand::Batch(vec![
+                set_key(1, 10, (base(10) + 10.0) as f32, Interpolation::Linear),
+                set_key(1, 20, (base(20) + 30.0) as f32, Interpolation::Linear),
+            ]))
+            .expect("valid keys");
+        assert_close(value(&document, 1, 15), base(15) + 20.0);
+        assert_close(value(&document, 1, 12), base(12) + 14.0);
+        assert_close(document.delta_at(1, 18).expect("inside"), 26.0);
+    }
+
+    #[test]
+    fn smooth_keys_follow_smoothstep_between_them() {
+        let mut document = Document::with_falloff(captured_clip(), Falloff::Frames(0));
+        let base = |frame: usize| frame as f64 + 0.1;
+        document
+            .apply(EditCommand::Batch(vec![
+                set_key(0, 0, base(0) as f32, Interpolation::Smooth),
+                set_key(0, 8, (base(8) + 16.0) as f32, Interpolation::Smooth),
+            ]))
+            .expect("valid keys");
+        assert_close(value(&document, 0, 2), base(2) + 16.0 * smoothstep(0.25));
+        assert_close(value(&document, 0, 4), base(4) + 8.0);
+        assert_close(value(&document, 0, 6), base(6) + 16.0 * smoothstep(0.75));
+    }
+
+    #[test]
+    fn the_falloff_fades_the_change_before_and_after_the_keys() {
+        let mut document = Document::with_falloff(captured_clip(), Falloff::Frames(4));
+        let base = |frame: usize| frame as f64 + 400.0 + 0.1;
+        document
+            .apply(set_key(
+                4,
+                20,
+                (base(20) + 8.0) as f32,
+                Interpolation::Linear,
+            ))
+            .expect("valid key");
+        assert_close(value(&document, 4, 19), base(19) + 8.0 * smoothstep(0.75));
+        assert_close(value(&document, 4, 18), base(18) + 4.0);
+        assert_close(value(&document, 4, 22), base(22) + 4.0);
+        for frame in [0, 15, 16, 24, 25, 39] {
+            assert_eq!(value(&document, 4, frame), captured(&document, 4, frame));
+        }
+        // A wider falloff reaches further.
+        document
+            .apply(EditCommand::SetFalloff(Falloff::Frames(8)))
+            .expect("valid falloff");
+        assert_close(value(&document, 4, 16), base(16) + 4.0);
+    }
+
+    #[test]
+    fn falloff_zero_changes_only_the_key_frame() {
+        let mut document = Document::with_falloff(captured_clip(), Falloff::Frames(0));
+        document
+            .apply(set_key(3, 20, 1000.0, Interpolation::Smooth))
+            .expect("valid key");
+        assert_eq!(value(&document, 3, 20), 1000.0);
+        for frame in [0, 19, 21, 39] {
+            assert_eq!(
+                value(&document, 3, frame).to_bits(),
+                captured(&document, 3, frame).to_bits()
+            );
+        }
+    }
+
+    #[test]
+    fn hold_keeps_the_outer_keys_changes() {
+        let mut document = Document::with_falloff(captured_clip(), Falloff::Hold);
+        let base = |frame: usize| frame as f64 + 0.1;
+        document
+            .apply(EditCommand::Batch(vec![
+                set_key(0, 10, (base(10) + 5.0) as f32, Interpolation::Linear),
+                set_key(0, 20, (base(20) - 7.0) as f32, Interpolation::Linear),
+            ]))
+            .expect("valid keys");
+        assert_close(value(&document, 0, 0), base(0) + 5.0);
+        assert_close(value(&document, 0, 9), base(9) + 5.0);
+        assert_close(value(&document, 0, 21), base(21) - 7.0);
+        assert_close(value(&document, 0, 39), base(39) - 7.0);
+    }
+
+    #[test]
+    fn keys_on_a_rest_motion_with_hold_are_keyframe_animation() {
+        let mut document = Document::with_falloff(rest_clip(), Falloff::Hold);
+        document
+            .apply(EditCommand::Batch(vec![
+                set_key(2, 5, 30.0, Interpolation::Linear),
+                set_key(2, 15, 90.0, Interpolation::Smooth),
+                set_key(2, 25, -10.0, Interpolation::Linear),
+            ]))
+            .expect("valid keys");
+        let expected = |frame: usize| -> f64 {
+            match frame {
+                0..=5 => 30.0,
+                6..=15 => 30.0 + 60.0 * (frame - 5) as f64 / 10.0,
+                16..=25 => 90.0 - 100.0 * smoothstep((frame - 15) as f64 / 10.0),
+                _ => -10.0,
+            }
+        };
+        for frame in 0..FRAMES {
+            assert_close(value(&document, 2, frame), expected(frame));
+        }
+        // The other channels stay at rest.
+        let mut row = Vec::new();
+        document.evaluated_row(12, &mut row);
+        assert_eq!(row[..2], [0.0, 0.0]);
+        assert_eq!(row[3..], [0.0, 0.0]);
+    }
+
+    #[test]
+    fn keys_on_several_channels_change_only_their_channels() {
+        let mut document = Document::with_falloff(captured_clip(), Falloff::Frames(3));
+        document
+            .apply(EditCommand::Batch(vec![
+                set_key(0, 10, 50.0, Interpolation::Smooth),
+                set_key(4, 10, -50.0, Interpolation::Smooth),
+                set_key(4, 30, 0.0, Interpolation::Linear),
+            ]))
+            .expect("valid keys");
+        let mut row = Vec::new();
+        document.evaluated_row(10, &mut row);
+        assert_eq!(row[0], 50.0);
+        assert_eq!(row[4], -50.0);
+        for (channel, edited) in row.iter().enumerate().take(4).skip(1) {
+            assert_eq!(edited.to_bits(), captured(&document, channel, 10).to_bits());
+        }
+        for frame in 0..FRAMES {
+            document.evaluated_row(frame, &mut row);
+            for (channel, edited) in row.iter().enumerate() {
+                assert_eq!(edited.to_bits(), value(&document, channel, frame).to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn rows_past_the_end_are_the_last_frame_and_outside_values_are_none() {
+        let mut document = Document::new(captured_clip());
+        document
+            .apply(set_key(1, FRAMES - 1, 7.0, Interpolation::Smooth))
+            .expect("valid key");
+        let mut row = Vec::new();
+        document.evaluated_row(FRAMES + 100, &mut row);
+        assert_eq!(row.len(), CHANNELS);
+        assert_eq!(row[1], 7.0);
+        assert_eq!(document.value_at(CHANNELS, 0), None);
+        assert_eq!(document.value_at(0, FRAMES), None);
+        assert_eq!(document.captured_value(0, FRAMES), None);
+        assert_eq!(document.delta_at(CHANNELS, 0), None);
+    }
+
+    #[test]
+    fn evaluating_a_frame_poses_the_evaluated_row() {
+        let mut document = Document::new(captured_clip());
+        document
+            .apply(set_key(2, 12, 45.0, Interpolation::Smooth))
+            .expect("valid key");
+        let mut kinematics = ForwardKinematics::new(document.skeleton(), PositionChannels::Replace);
+        let mut pose = Pose::default();
+        document.evaluate_frame(12, &mut kinematics, &mut pose);
+        let mut row = Vec::new();
+        document.evaluated_row(12, &mut row);
+        let mut expected = Pose::default();
+        kinematics.evaluate_row(&row, &mut expected);
+        assert_eq!(pose.world_from_joint, expected.world_from_joint);
+        let mut unedited = Pose::default();
+        kinematics.evaluate_frame(&document.captured().motion, 12, &mut unedited);
+        assert_ne!(pose.world_from_joint, unedited.world_from_joint);
+    }
+
+    #[test]
+    fn a_clip_without_frames_takes_no_keys_and_evaluates_to_zeros() {
+        let mut document = Document::new(clip_of(0, |_, _| 1.0));
+        assert_eq!(
+            document.apply(set_key(0, 0, 1.0, Interpolation::Smooth)),
+            Err(EditError::FrameOutOfRange {
+                frame: 0,
+                frame_count: 0
+            })
+        );
+        let mut row = vec![5.0; 2];
+        document.evaluated_row(3, &mut row);
+        assert_eq!(row, vec![0.0; CHANNELS]);
+        assert_eq!(document.baked_clip(), *document.captured());
+    }
+}
