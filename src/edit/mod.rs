@@ -1,6 +1,6 @@
 //! The editor's document over the motion model: keys per channel that blend into the captured
 //! motion with a falloff or hold (`keys.rs`), commands with undo, redo, grouping, dirty
-//! tracking and a journal, baked into a new clip for saving (`document.rs`), skeleton edits
+//! tracking and a journal, baked into a new clip for saving (`document/`), skeleton edits
 //! that carry the motion and keys over to a new skeleton (`structure.rs`), Left/Right pairing
 //! and reflection for mirrored edits (`mirror.rs`), and new characters' templates
 //! (`templates.rs`). It knows nothing of files, the scene, the session, Vulkan, egui or winit.

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use super::commands::{check_frame_count, check_frame_time, check_offset};
-use super::layer::BaseState;
+use super::edit_layer::BaseState;
 use super::{Change, Document, EditCommand, EditError};
 use crate::edit::keys::{ChannelKeys, Falloff, Interpolation, Key};
 use crate::edit::structure::{self, Tree};

@@ -264,6 +264,7 @@ pub enum EditError {
     },
 }
 
+/// The checks commands pass before they change anything.
 impl Document {
     /// The joint, or why there is none.
     pub(super) fn existing_joint(&self, joint: JointId) -> Result<&Joint, EditError> {

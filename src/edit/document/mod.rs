@@ -21,19 +21,21 @@
 //! journal on the clip the document started from ([`Document::replay`]) rebuilds it exactly,
 //! undo and redo history included (what a recovery copy keeps).
 //!
-//! The files of this module, for a reader: the commands and their checks (`commands.rs`),
-//! applying them, one function per command grouped by family (`apply.rs`), the edit layer
-//! and the reversible changes commands are made of (`layer.rs`), undo, redo, groups, dirty
-//! tracking and the journal (`history.rs`), the layer applied to the capture frame by frame
-//! (`evaluate.rs`) and baked into a new clip (`bake.rs`).
+//! Where to read what: the commands and the checks they pass (`commands.rs`); applying
+//! them, one function per command, grouped by family (`apply.rs`); the edit layer and the
+//! reversible changes commands are made of (`edit_layer.rs`); undo, redo, groups, dirty
+//! tracking and the journal (`history.rs`); the layer applied to the capture, frame by frame
+//! (`evaluate.rs`) and baked into a new clip (`bake.rs`). Each file's tests sit at its end,
+//! sharing a small capture (`fixtures.rs`); the property tests mixing every command are in
+//! `properties.rs`.
 #![forbid(unsafe_code)]
 
 mod apply;
 mod bake;
 mod commands;
+mod edit_layer;
 mod evaluate;
 mod history;
-mod layer;
 
 use std::collections::BTreeSet;
 use std::sync::Arc;
@@ -45,9 +47,9 @@ use crate::motion::skeleton::{ChannelLayout, JointId, Skeleton, is_writable_name
 
 pub use commands::{EditCommand, EditError, MAX_MOTION_VALUES};
 pub(crate) use commands::{check_frame_count, check_frame_time};
+use edit_layer::{Change, Layer};
 use history::Step;
 pub use history::{DocumentOrigin, Journal, JournalEntry};
-use layer::{Change, Layer};
 
 /// Gives every document made by this process its own number.
 static NEXT_DOCUMENT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
