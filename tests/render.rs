@@ -8,9 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use bvh_studio::motion::{Clip, ForwardKinematics, Pose, PositionChannels, operations};
-use bvh_studio::render::{
-    ContextOptions, GpuContext, HeadlessRenderer, Picture, RenderError, ValidationLog,
-};
+use bvh_studio::render::{ContextOptions, HeadlessRenderer, Picture, RenderError, ValidationLog};
 use glam::Vec3;
 
 use bvh_studio::scene::{
@@ -726,22 +724,6 @@ fn a_headless_renderer_that_fails_at_any_step_of_its_construction_leaks_nothing(
     });
     // The instance, the device, the pipelines, the shadow map, the target, the ring...
     assert!(steps > 40, "only {steps} steps were failed");
-}
-
-#[test]
-fn a_context_dropped_while_memory_is_owned_keeps_its_device_and_its_log() {
-    let context = GpuContext::new(&test_options()).expect("a context");
-    let log = context.validation_log().clone();
-    let handle = context.handle();
-    drop(context);
-    assert_eq!(
-        log.messages(),
-        ["the context was dropped while GPU memory was still owned"]
-    );
-    // The allocator and the device it frees memory on live on with their last holder.
-    assert!(handle.allocator().is_ok());
-    drop(handle);
-    assert_eq!(log.messages().len(), 1, "{:?}", log.messages());
 }
 
 #[test]

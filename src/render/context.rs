@@ -91,32 +91,42 @@ impl FaultPlan {
     }
 }
 
-/// What a Vulkan object needs to destroy itself: the device and the memory allocator. Cloned
-/// into every object that owns memory, so that it can free itself in `Drop`.
+/// A clone of the device owner, held by every object made from the device so that the device
+/// (and the instance under it) is destroyed only once the last such object is gone, whatever
+/// order things drop in.
 #[derive(Clone)]
-pub struct GpuHandle {
-    /// The logical device.
-    pub device: ash::Device,
-    /// The allocator its memory comes from.
-    pub allocator: Arc<Mutex<Allocator>>,
-}
+pub(crate) struct GpuHandle(Arc<DeviceOwner>);
 
 impl GpuHandle {
+    /// The logical device, alive for as long as this handle.
+    pub(crate) fn device(&self) -> &ash::Device {
+        &self.0.device.device
+    }
+
     /// The allocator, locked.
-    pub fn allocator(&self) -> Result<std::sync::MutexGuard<'_, Allocator>, RenderError> {
-        self.allocator
+    pub(crate) fn allocator(&self) -> Result<std::sync::MutexGuard<'_, Allocator>, RenderError> {
+        self.0
+            .allocator
             .lock()
             .map_err(|_| RenderError::Allocation("the allocator lock was poisoned".into()))
     }
+
+    /// The owner itself, to check in tests when it is gone.
+    #[cfg(test)]
+    fn downgrade(&self) -> std::sync::Weak<DeviceOwner> {
+        Arc::downgrade(&self.0)
+    }
 }
 
-/// The loader, the instance, its debug messenger and its surface, and the log the messenger
-/// writes into: destroyed together once the device is gone, or all kept alive (leaked) when
-/// objects of the instance are still alive.
+/// The loader, the instance, its debug messenger and its surface, the window the surface
+/// belongs to, and the log the messenger writes into: destroyed together once the device is
+/// gone, or all kept alive (leaked) when objects of the instance are still alive.
 struct InstanceOwner {
     instance: ash::Instance,
     messenger: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
     surface: Option<PendingSurface>,
+    // Released only after the surface made for it is destroyed.
+    window: ManuallyDrop<Option<Arc<dyn SurfaceSource>>>,
     // Boxed so its address stays fixed while the messengers point at it.
     log_for_callback: ManuallyDrop<Box<ValidationLog>>,
     // Unloading the library under live objects would pull their functions away.
@@ -128,12 +138,14 @@ impl Drop for InstanceOwner {
     fn drop(&mut self) {
         if self.leak {
             // Something made from this instance lives on: the instance, the messenger, the
-            // log it writes into and the loader all stay (the `ManuallyDrop`s are not dropped).
+            // log it writes into, the window and the loader all stay (the `ManuallyDrop`s
+            // are not dropped).
             return;
         }
         // SAFETY: the device and everything made from it are gone; the surface and the
         // messenger belong to this instance; the instance's own messenger (chained at its
-        // creation) still writes into the boxed log, which is dropped only after it.
+        // creation) still writes into the boxed log, which is dropped only after it; the
+        // window is released only after its surface is destroyed.
         unsafe {
             if let Some((functions, surface)) = self.surface.take() {
                 functions.destroy_surface(surface, None);
@@ -142,6 +154,7 @@ impl Drop for InstanceOwner {
                 loader.destroy_debug_utils_messenger(messenger, None);
             }
             self.instance.destroy_instance(None);
+            ManuallyDrop::drop(&mut self.window);
             ManuallyDrop::drop(&mut self.log_for_callback);
             ManuallyDrop::drop(&mut self.entry);
         }
@@ -149,19 +162,19 @@ impl Drop for InstanceOwner {
 }
 
 /// The logical device and the command pool made from it, destroyed on drop unless leaked.
-struct DeviceOwner {
+struct LogicalDevice {
     device: ash::Device,
     command_pool: vk::CommandPool,
     leak: bool,
 }
 
-impl Drop for DeviceOwner {
+impl Drop for LogicalDevice {
     fn drop(&mut self) {
         if self.leak {
             return;
         }
-        // SAFETY: the context waited for the device to be idle and every object made from it
-        // has been dropped; destroying a null pool is allowed.
+        // SAFETY: the device is idle and every object made from it has been dropped (each
+        // holds the device owner, which drops this); destroying a null pool is allowed.
         unsafe {
             self.device.destroy_command_pool(self.command_pool, None);
             self.device.destroy_device(None);
@@ -169,49 +182,79 @@ impl Drop for DeviceOwner {
     }
 }
 
-/// The instance, device, queue, command pool and allocator of one renderer.
+/// The one owner of the device: the allocator, then the device and its command pool, then
+/// the instance (with its surface and window), destroyed in that order when the last
+/// [`GpuHandle`] (and so the last object made from the device) is gone.
+struct DeviceOwner {
+    allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
+    log: ValidationLog,
+    // Dropped in this order, after the allocator: the device, then the instance.
+    device: LogicalDevice,
+    instance: InstanceOwner,
+}
+
+impl Drop for DeviceOwner {
+    fn drop(&mut self) {
+        // SAFETY: no object made from the device is left (each holds this owner); waiting for
+        // idle makes destroying the device itself safe.
+        unsafe {
+            let _ = self.device.device.device_wait_idle();
+        }
+        if Arc::strong_count(&self.allocator) > 1 {
+            // A library still holds the allocator (and so memory of this device): destroying
+            // the device would pull it from under that holder, so the device, the instance,
+            // the loader and the log the messengers write into are leaked rather than
+            // destroyed under it.
+            self.log
+                .push("the device was dropped while GPU memory was still owned".to_owned());
+            self.device.leak = true;
+            self.instance.leak = true;
+        }
+        // SAFETY: the allocator is not used again through this owner; its last holder frees
+        // it (and its memory) while the device still exists.
+        unsafe { ManuallyDrop::drop(&mut self.allocator) };
+        // The device, then the instance, are destroyed (or leaked) as the fields drop.
+    }
+}
+
+/// The instance, device, queue, command pool and allocator of one renderer. Objects made on
+/// it keep the device alive, so it may be dropped before them.
 pub struct GpuContext {
     /// The Vulkan instance.
-    pub instance: ash::Instance,
+    pub(crate) instance: ash::Instance,
     log: ValidationLog,
     faults: FaultPlan,
     /// The chosen physical device.
-    pub physical_device: vk::PhysicalDevice,
-    /// Its name, as the driver reports it.
-    pub device_name: String,
-    /// The logical device.
-    pub device: ash::Device,
+    pub(crate) physical_device: vk::PhysicalDevice,
+    device_name: String,
+    /// The logical device (owned by `gpu`, which this context holds).
+    pub(crate) device: ash::Device,
     /// A queue that supports graphics and transfers.
-    pub queue: vk::Queue,
-    /// The family of [`GpuContext::queue`].
-    pub queue_family_index: u32,
+    pub(crate) queue: vk::Queue,
     /// Pool for short-lived command buffers (uploads, headless frames).
-    pub command_pool: vk::CommandPool,
+    pub(crate) command_pool: vk::CommandPool,
     /// Whether anisotropic filtering was enabled on the device (never on a CPU device).
-    pub anisotropy: bool,
+    pub(crate) anisotropy: bool,
     /// The window surface and the swapchain functions, for a context made for a window.
-    pub presentation: Option<Presentation>,
-    allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
-    // Dropped in this order, after the allocator: the device, then the instance.
-    device_owner: DeviceOwner,
-    instance_owner: InstanceOwner,
+    pub(crate) presentation: Option<Presentation>,
+    gpu: GpuHandle,
 }
 
 /// What a context made for a window has besides: the window's surface and the functions of
-/// `VK_KHR_surface` and `VK_KHR_swapchain`. The surface is destroyed with the context.
-pub struct Presentation {
+/// `VK_KHR_surface` and `VK_KHR_swapchain`. The surface is destroyed with the instance.
+pub(crate) struct Presentation {
     /// The window's surface.
-    pub surface: vk::SurfaceKHR,
+    pub(crate) surface: vk::SurfaceKHR,
     /// `VK_KHR_surface` functions.
-    pub surface_functions: ash::khr::surface::Instance,
+    pub(crate) surface_functions: ash::khr::surface::Instance,
     /// `VK_KHR_swapchain` functions.
-    pub swapchain_functions: ash::khr::swapchain::Device,
+    pub(crate) swapchain_functions: ash::khr::swapchain::Device,
 }
 
 /// Something a surface can be made for: a window that also names its display.
-pub trait SurfaceSource: HasWindowHandle + HasDisplayHandle {}
+pub trait SurfaceSource: HasWindowHandle + HasDisplayHandle + Send + Sync {}
 
-impl<T: HasWindowHandle + HasDisplayHandle> SurfaceSource for T {}
+impl<T: HasWindowHandle + HasDisplayHandle + Send + Sync> SurfaceSource for T {}
 
 /// A surface before the device exists: destroyed with the instance on a failed start.
 type PendingSurface = (ash::khr::surface::Instance, vk::SurfaceKHR);
@@ -274,23 +317,23 @@ impl GpuContext {
 
     /// As [`GpuContext::new`], for drawing into `window`: the instance gets the surface
     /// extensions, the device must be able to present to the window's surface, and the
-    /// context owns that surface. `window` must outlive the context.
-    pub fn for_window(
+    /// device owner keeps the window until that surface is destroyed.
+    pub(crate) fn for_window(
         options: &ContextOptions,
-        window: &dyn SurfaceSource,
+        window: Arc<dyn SurfaceSource>,
     ) -> Result<GpuContext, RenderError> {
         Self::create(options, Some(window))
     }
 
     /// Counts one fallible step of building something on this context; fails the step that
     /// [`ContextOptions::fail_at_step`] names. Call it just before the step.
-    pub fn step(&self, doing: &'static str) -> Result<(), RenderError> {
+    pub(crate) fn step(&self, doing: &'static str) -> Result<(), RenderError> {
         self.faults.step(doing)
     }
 
     fn create(
         options: &ContextOptions,
-        window: Option<&dyn SurfaceSource>,
+        window: Option<Arc<dyn SurfaceSource>>,
     ) -> Result<GpuContext, RenderError> {
         let faults = FaultPlan {
             fail_at_step: options.fail_at_step,
@@ -316,7 +359,7 @@ impl GpuContext {
             layers.push(VALIDATION_LAYER.as_ptr());
             extensions.push(ash::ext::debug_utils::NAME.as_ptr());
         }
-        let handles = match window {
+        let handles = match &window {
             Some(window) => {
                 let display = window
                     .display_handle()
@@ -365,6 +408,7 @@ impl GpuContext {
             instance: instance.clone(),
             messenger: None,
             surface: None,
+            window: ManuallyDrop::new(window),
             log_for_callback: ManuallyDrop::new(log_for_callback),
             entry: ManuallyDrop::new(entry),
             leak: false,
@@ -391,8 +435,8 @@ impl GpuContext {
         let surface = match handles {
             Some((display, window)) => {
                 faults.step("creating the window surface")?;
-                // SAFETY: the handles come from a live window, which the caller keeps alive
-                // for as long as the context (and so the surface) lives.
+                // SAFETY: the handles come from a live window, which the instance's owner
+                // keeps alive until the surface is destroyed.
                 let surface =
                     unsafe { ash_window::create_surface(entry, &instance, display, window, None) }
                         .map_err(|result| {
@@ -440,7 +484,7 @@ impl GpuContext {
         // SAFETY: the physical device belongs to this instance and the infos outlive the call.
         let device = unsafe { instance.create_device(physical_device, &device_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating the logical device"))?;
-        let mut device_owner = DeviceOwner {
+        let mut logical_device = LogicalDevice {
             device: device.clone(),
             command_pool: vk::CommandPool::null(),
             leak: false,
@@ -454,7 +498,7 @@ impl GpuContext {
         // SAFETY: a valid device and create info.
         let command_pool = unsafe { device.create_command_pool(&pool_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating a command pool"))?;
-        device_owner.command_pool = command_pool;
+        logical_device.command_pool = command_pool;
         faults.step("creating the memory allocator")?;
         let allocator = Allocator::new(&AllocatorCreateDesc {
             instance: instance.clone(),
@@ -470,6 +514,12 @@ impl GpuContext {
             surface_functions,
             swapchain_functions: ash::khr::swapchain::Device::new(&instance, &device),
         });
+        let gpu = GpuHandle(Arc::new(DeviceOwner {
+            allocator: ManuallyDrop::new(Arc::new(Mutex::new(allocator))),
+            log: log.clone(),
+            device: logical_device,
+            instance: instance_owner,
+        }));
         Ok(GpuContext {
             instance,
             log,
@@ -478,13 +528,10 @@ impl GpuContext {
             device_name,
             device,
             queue,
-            queue_family_index,
             command_pool,
             anisotropy,
             presentation,
-            allocator: ManuallyDrop::new(Arc::new(Mutex::new(allocator))),
-            device_owner,
-            instance_owner,
+            gpu,
         })
     }
 
@@ -565,30 +612,26 @@ impl GpuContext {
         &self.log
     }
 
-    /// The memory allocator.
-    pub fn allocator(&self) -> Result<std::sync::MutexGuard<'_, Allocator>, RenderError> {
-        self.allocator
-            .lock()
-            .map_err(|_| RenderError::Allocation("the allocator lock was poisoned".into()))
+    /// The name of the chosen device, as the driver reports it.
+    pub fn device_name(&self) -> &str {
+        &self.device_name
     }
 
-    /// The allocator, for libraries that allocate through it (the egui renderer). Everything
-    /// they allocate must be freed before the context is dropped.
-    pub fn shared_allocator(&self) -> Arc<Mutex<Allocator>> {
-        Arc::clone(&self.allocator)
+    /// The allocator, for libraries that allocate through it (the egui renderer). The
+    /// holder must also hold a [`GpuHandle`] and free everything, and drop the allocator,
+    /// before it drops that handle.
+    pub(crate) fn shared_allocator(&self) -> Arc<Mutex<Allocator>> {
+        Arc::clone(&self.gpu.0.allocator)
     }
 
-    /// The device and allocator, for objects that destroy themselves. Every such object must
-    /// be dropped before the context.
-    pub fn handle(&self) -> GpuHandle {
-        GpuHandle {
-            device: self.device.clone(),
-            allocator: self.shared_allocator(),
-        }
+    /// The device owner, for objects that destroy themselves: the device lives until the
+    /// last handle is gone.
+    pub(crate) fn handle(&self) -> GpuHandle {
+        self.gpu.clone()
     }
 
     /// Records commands with `record`, submits them and waits until the GPU has run them.
-    pub fn submit_and_wait(
+    pub(crate) fn submit_and_wait(
         &self,
         record: impl FnOnce(&ash::Device, vk::CommandBuffer),
     ) -> Result<(), RenderError> {
@@ -640,25 +683,58 @@ impl GpuContext {
     }
 }
 
-impl Drop for GpuContext {
-    fn drop(&mut self) {
-        // SAFETY: the renderers that own objects made from this device drop them before the
-        // context; waiting for idle makes destroying the device itself safe.
-        unsafe {
-            let _ = self.device.device_wait_idle();
+#[cfg(test)]
+mod tests {
+    use gpu_allocator::MemoryLocation;
+
+    use super::*;
+    use crate::render::memory::Buffer;
+
+    /// Validation required, on lavapipe unless `BVH_STUDIO_GPU` names another device (as in
+    /// `tests/render.rs`), writing into `log`.
+    fn test_options(log: &ValidationLog) -> ContextOptions {
+        ContextOptions {
+            validation: true,
+            preferred_device: Some(
+                std::env::var("BVH_STUDIO_GPU").unwrap_or_else(|_| "llvmpipe".to_owned()),
+            ),
+            validation_log: Some(log.clone()),
+            fail_at_step: None,
         }
-        if Arc::strong_count(&self.allocator) > 1 {
-            // Something still holds memory of this device: destroying the device would pull
-            // it from under that object, so the device, the instance, the loader and the log
-            // the messengers write into are leaked rather than destroyed under a live object.
-            self.log
-                .push("the context was dropped while GPU memory was still owned".to_owned());
-            self.device_owner.leak = true;
-            self.instance_owner.leak = true;
-        }
-        // SAFETY: the allocator is not used again through this context; the last holder
-        // frees it (and its memory) while the device still exists.
-        unsafe { ManuallyDrop::drop(&mut self.allocator) };
-        // The device, then the instance, are destroyed (or leaked) as the fields drop.
+    }
+
+    #[test]
+    fn a_context_dropped_before_an_object_made_on_it_keeps_the_device_until_that_object_goes() {
+        let log = ValidationLog::default();
+        let context = GpuContext::new(&test_options(&log))
+            .unwrap_or_else(|error| panic!("a Vulkan device with validation is required: {error}"));
+        let mut buffer = Buffer::new(
+            &context,
+            16,
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            MemoryLocation::CpuToGpu,
+            "outliving its context",
+        )
+        .expect("a buffer");
+        let owner = context.handle().downgrade();
+        drop(context);
+        // The buffer's memory, and the device it lives on, are still there.
+        buffer.write(&[7u32, 8, 9, 10]).expect("a mapped buffer");
+        let bytes = buffer.bytes().expect("a mapped buffer");
+        assert_eq!(bytes.get(..4), Some(&7u32.to_ne_bytes()[..]));
+        assert!(
+            owner.upgrade().is_some(),
+            "the device lives on with the buffer"
+        );
+        assert!(log.messages().is_empty(), "{:?}", log.messages());
+        drop(buffer);
+        // The device went with the last object made on it, and was destroyed, not leaked:
+        // anything left alive would have been reported at vkDestroyDevice or
+        // vkDestroyInstance.
+        assert!(
+            owner.upgrade().is_none(),
+            "the device outlived its last object"
+        );
+        assert!(log.messages().is_empty(), "{:?}", log.messages());
     }
 }

@@ -12,7 +12,7 @@ use crate::scene::SceneView;
 
 /// Where the scene pass of a frame draws.
 #[derive(Clone, Copy, Debug)]
-pub struct SceneTarget {
+pub(crate) struct SceneTarget {
     /// The scene render pass the pipelines were made for (or one compatible with it).
     pub render_pass: vk::RenderPass,
     /// The framebuffer of this frame's images.
@@ -26,7 +26,7 @@ pub struct SceneTarget {
 
 impl SceneTarget {
     /// A target drawn over all of `extent`.
-    pub fn whole(
+    pub(crate) fn whole(
         render_pass: vk::RenderPass,
         framebuffer: vk::Framebuffer,
         extent: vk::Extent2D,
@@ -45,7 +45,7 @@ impl SceneTarget {
 
 /// Uploads `view` into ring slot `index` (begun, its frame finished) and records its shadow
 /// and scene passes into the slot's command buffer, which is returned.
-pub fn record_scene(
+pub(crate) fn record_scene(
     context: &GpuContext,
     ring: &mut FrameRing,
     index: usize,

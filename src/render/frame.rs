@@ -16,7 +16,7 @@ use crate::scene::LimbInstance;
 const INITIAL_INSTANCES: usize = 256;
 
 /// The per-frame resources of one slot of the ring.
-pub struct FrameSlot {
+pub(crate) struct RingSlot {
     /// The slot's command buffer, recording between [`FrameRing::begin`] and
     /// [`FrameRing::submit`].
     pub command_buffer: vk::CommandBuffer,
@@ -32,16 +32,16 @@ pub struct FrameSlot {
     retired: Vec<Buffer>,
 }
 
-impl FrameSlot {
+impl RingSlot {
     /// Keeps `buffer` alive until this slot's frame has finished, then destroys it.
-    pub fn retire(&mut self, buffer: Buffer) {
+    pub(crate) fn retire(&mut self, buffer: Buffer) {
         self.retired.push(buffer);
     }
 }
 
-/// A ring of [`FrameSlot`]s used in turn; dropping it waits for every frame in flight.
-pub struct FrameRing {
-    slots: Vec<FrameSlot>,
+/// A ring of [`RingSlot`]s used in turn; dropping it waits for every frame in flight.
+pub(crate) struct FrameRing {
+    slots: Vec<RingSlot>,
     next: usize,
     command_pool: vk::CommandPool,
     gpu: GpuHandle,
@@ -59,7 +59,7 @@ fn instance_buffer(context: &GpuContext, count: usize, name: &str) -> Result<Buf
 
 impl FrameRing {
     /// A ring of `count` slots; with `readback_bytes`, each slot gets a readback buffer.
-    pub fn new(
+    pub(crate) fn new(
         context: &GpuContext,
         count: usize,
         readback_bytes: Option<u64>,
@@ -80,7 +80,7 @@ impl FrameRing {
     fn new_slot(
         context: &GpuContext,
         readback_bytes: Option<u64>,
-    ) -> Result<FrameSlot, RenderError> {
+    ) -> Result<RingSlot, RenderError> {
         let device = &context.device;
         // Each object is owned as soon as it exists, so a failure destroys what came before.
         let limbs = instance_buffer(context, INITIAL_INSTANCES, "limb instances")?;
@@ -100,7 +100,7 @@ impl FrameRing {
         // SAFETY: a valid device and create info.
         let fence = unsafe { device.create_fence(&fence_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating a fence"))?;
-        let fence = Owned::new(device, fence);
+        let fence = Owned::new(context, fence);
         let allocate_info = vk::CommandBufferAllocateInfo::default()
             .command_pool(context.command_pool)
             .level(vk::CommandBufferLevel::PRIMARY)
@@ -110,7 +110,7 @@ impl FrameRing {
         // ring frees the buffer (the last step: nothing can fail after it).
         let command_buffer = unsafe { device.allocate_command_buffers(&allocate_info) }
             .map_err(|result| RenderError::vulkan(result, "allocating a command buffer"))?[0];
-        Ok(FrameSlot {
+        Ok(RingSlot {
             command_buffer,
             fence,
             limbs,
@@ -122,33 +122,28 @@ impl FrameRing {
     }
 
     /// Number of slots.
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.slots.len()
     }
 
-    /// Whether the ring has no slots (never: it has at least one).
-    pub fn is_empty(&self) -> bool {
-        self.slots.is_empty()
-    }
-
     /// The slot [`FrameRing::begin`] will use next.
-    pub fn next_index(&self) -> usize {
+    pub(crate) fn next_index(&self) -> usize {
         self.next
     }
 
     /// One slot.
-    pub fn slot(&self, index: usize) -> &FrameSlot {
+    pub(crate) fn slot(&self, index: usize) -> &RingSlot {
         &self.slots[index]
     }
 
     /// One slot, for writing its buffers (only when its frame has finished).
-    pub fn slot_mut(&mut self, index: usize) -> &mut FrameSlot {
+    pub(crate) fn slot_mut(&mut self, index: usize) -> &mut RingSlot {
         &mut self.slots[index]
     }
 
     /// Waits until the frame in slot `index` has finished (if one is in flight) and destroys
     /// what it retired. Returns the finished frame's tag.
-    pub fn wait_for(
+    pub(crate) fn wait_for(
         &mut self,
         context: &GpuContext,
         index: usize,
@@ -170,7 +165,7 @@ impl FrameRing {
     }
 
     /// Waits for the next slot to be free and begins recording its command buffer.
-    pub fn begin(&mut self, context: &GpuContext) -> Result<usize, RenderError> {
+    pub(crate) fn begin(&mut self, context: &GpuContext) -> Result<usize, RenderError> {
         let index = self.next;
         self.wait_for(context, index)?;
         let slot = &self.slots[index];
@@ -193,7 +188,7 @@ impl FrameRing {
     }
 
     /// Ends recording of slot `index` and submits it, tagged `tag`; the ring moves on.
-    pub fn submit(
+    pub(crate) fn submit(
         &mut self,
         context: &GpuContext,
         index: usize,
@@ -204,7 +199,7 @@ impl FrameRing {
 
     /// As [`FrameRing::submit`], for a frame drawn into a swapchain image: its colour output
     /// waits for `image_acquired`, and `rendered` is signalled for presentation.
-    pub fn submit_presenting(
+    pub(crate) fn submit_presenting(
         &mut self,
         context: &GpuContext,
         index: usize,
@@ -257,7 +252,7 @@ impl FrameRing {
     /// (so it is unsignalled again before its next acquire) and signals the slot's fence,
     /// which the slot's next use waits for. The slot's command buffer is reset when next
     /// begun. No frame may be in flight in the slot.
-    pub fn abandon_acquired(
+    pub(crate) fn abandon_acquired(
         &mut self,
         context: &GpuContext,
         index: usize,
@@ -285,7 +280,7 @@ impl FrameRing {
 
 impl Drop for FrameRing {
     fn drop(&mut self) {
-        let device = &self.gpu.device;
+        let device = self.gpu.device();
         // SAFETY: waiting for every slot's fence makes its objects unused.
         unsafe {
             for slot in &self.slots {
@@ -304,10 +299,10 @@ impl Drop for FrameRing {
 
 /// Writes instances into `buffer`, replacing it by a larger one when needed (the old one is
 /// retired to `slot`); returns how many were written. The slot's frame must have finished.
-pub fn upload_instances(
+pub(crate) fn upload_instances(
     context: &GpuContext,
-    slot: &mut FrameSlot,
-    which: fn(&mut FrameSlot) -> &mut Buffer,
+    slot: &mut RingSlot,
+    which: fn(&mut RingSlot) -> &mut Buffer,
     instances: &[LimbInstance],
 ) -> Result<u32, RenderError> {
     let gpu: Vec<GpuLimb> = instances

@@ -6,7 +6,7 @@ use ash::vk;
 
 use crate::render::context::{ContextOptions, GpuContext};
 use crate::render::draw::{SceneTarget, record_scene};
-use crate::render::frame::{FrameRing, FrameSlot};
+use crate::render::frame::{FrameRing, RingSlot};
 use crate::render::offscreen::{OFFSCREEN_COLOR_FORMAT, OffscreenTarget};
 use crate::render::overlay::{Overlay, OverlayFrame, OverlayTargets};
 use crate::render::picture::Picture;
@@ -73,7 +73,7 @@ impl HeadlessRenderer {
 
     /// The device rendering the pictures.
     pub fn device_name(&self) -> &str {
-        &self.context.device_name
+        self.context.device_name()
     }
 
     /// Validation messages reported so far (empty unless validation is on).
@@ -212,7 +212,7 @@ impl HeadlessRenderer {
     }
 }
 
-fn read_picture(target: &OffscreenTarget, slot: &FrameSlot) -> Result<Picture, RenderError> {
+fn read_picture(target: &OffscreenTarget, slot: &RingSlot) -> Result<Picture, RenderError> {
     let readback = slot.readback.as_ref().ok_or(RenderError::Unsupported(
         "a headless frame without readback",
     ))?;

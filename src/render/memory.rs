@@ -29,18 +29,18 @@ fn allocate(
 }
 
 /// A buffer and its memory, freed on drop (the GPU must be done with it by then).
-pub struct Buffer {
+pub(crate) struct Buffer {
     /// The Vulkan handle.
-    pub raw: vk::Buffer,
+    pub(crate) raw: vk::Buffer,
     /// Size in bytes.
-    pub size: u64,
+    pub(crate) size: u64,
     allocation: Option<Allocation>,
     gpu: GpuHandle,
 }
 
 impl Buffer {
     /// A buffer of `size` bytes (at least one) for `usage`, in `location`.
-    pub fn new(
+    pub(crate) fn new(
         context: &GpuContext,
         size: u64,
         usage: vk::BufferUsageFlags,
@@ -85,7 +85,7 @@ impl Buffer {
     }
 
     /// Copies `data` to the start of a host-visible buffer.
-    pub fn write<T: bytemuck::Pod>(&mut self, data: &[T]) -> Result<(), RenderError> {
+    pub(crate) fn write<T: bytemuck::Pod>(&mut self, data: &[T]) -> Result<(), RenderError> {
         let bytes: &[u8] = bytemuck::cast_slice(data);
         let mapped = self
             .allocation
@@ -100,7 +100,7 @@ impl Buffer {
     }
 
     /// The contents of a host-visible buffer.
-    pub fn bytes(&self) -> Result<&[u8], RenderError> {
+    pub(crate) fn bytes(&self) -> Result<&[u8], RenderError> {
         self.allocation
             .as_ref()
             .and_then(Allocation::mapped_slice)
@@ -112,7 +112,7 @@ impl Drop for Buffer {
     fn drop(&mut self) {
         // SAFETY: the owner drops a buffer only once the GPU no longer uses it (frames keep
         // theirs in their ring slot until the slot's fence has passed).
-        unsafe { self.gpu.device.destroy_buffer(self.raw, None) };
+        unsafe { self.gpu.device().destroy_buffer(self.raw, None) };
         if let (Some(allocation), Ok(mut allocator)) =
             (self.allocation.take(), self.gpu.allocator())
         {
@@ -122,7 +122,7 @@ impl Drop for Buffer {
 }
 
 /// What an [`Image`] is made for.
-pub struct ImageDescription {
+pub(crate) struct ImageDescription {
     /// Width and height in pixels.
     pub extent: vk::Extent2D,
     /// Pixel format.
@@ -138,18 +138,18 @@ pub struct ImageDescription {
 }
 
 /// A 2D image, its memory and a view of all its mip levels, freed on drop.
-pub struct Image {
+pub(crate) struct Image {
     /// The Vulkan handle.
-    pub raw: vk::Image,
+    pub(crate) raw: vk::Image,
     /// A view of the whole image.
-    pub view: vk::ImageView,
+    pub(crate) view: vk::ImageView,
     allocation: Option<Allocation>,
     gpu: GpuHandle,
 }
 
 impl Image {
     /// A device-local image.
-    pub fn new(
+    pub(crate) fn new(
         context: &GpuContext,
         description: &ImageDescription,
         name: &str,
@@ -223,8 +223,8 @@ impl Drop for Image {
         // SAFETY: the owner drops an image only once the GPU no longer uses it; destroying a
         // null view is allowed.
         unsafe {
-            self.gpu.device.destroy_image_view(self.view, None);
-            self.gpu.device.destroy_image(self.raw, None);
+            self.gpu.device().destroy_image_view(self.view, None);
+            self.gpu.device().destroy_image(self.raw, None);
         }
         if let (Some(allocation), Ok(mut allocator)) =
             (self.allocation.take(), self.gpu.allocator())

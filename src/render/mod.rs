@@ -1,21 +1,24 @@
 //! The renderer: explicit Vulkan through `ash`, shared by the window and the headless path.
 //! It owns every `unsafe` block of the program, each behind a safe type that destroys what it
-//! owns; it reads the scene (`crate::scene`) and never changes the document.
+//! owns; it reads the scene (`crate::scene`) and never changes the document. Its modules are
+//! private: outside it only the types re-exported here can be named, none of which lets safe
+//! code break a GPU-lifetime rule (every object made from the device holds the device's owner,
+//! so the device goes last whatever order things drop in).
 #![allow(unsafe_code)]
 
-pub mod context;
-pub mod draw;
-pub mod frame;
-pub mod headless;
-pub mod memory;
-pub mod offscreen;
-pub mod overlay;
-pub mod owned;
-pub mod picture;
-pub mod pipelines;
-pub mod shadow;
-pub mod swapchain;
-pub mod window;
+mod context;
+mod draw;
+mod frame;
+mod headless;
+mod memory;
+mod offscreen;
+mod overlay;
+mod owned;
+mod picture;
+mod pipelines;
+mod shadow;
+mod swapchain;
+mod window;
 
 use ash::vk;
 use glam::Vec3;
@@ -25,7 +28,7 @@ pub use context::{
 };
 pub use headless::HeadlessRenderer;
 pub use overlay::OverlayFrame;
-pub use picture::Picture;
+pub use picture::{Picture, PictureError};
 pub use window::{FrameOutcome, PixelRect, WindowRenderer};
 
 use crate::scene::SceneView;
@@ -91,7 +94,7 @@ pub enum RenderError {
 
 impl RenderError {
     /// A failed call, with what was being done.
-    pub fn vulkan(result: vk::Result, doing: &'static str) -> RenderError {
+    pub(crate) fn vulkan(result: vk::Result, doing: &'static str) -> RenderError {
         match result {
             vk::Result::ERROR_DEVICE_LOST => RenderError::DeviceLost,
             result => RenderError::Vulkan { result, doing },
@@ -116,7 +119,7 @@ pub fn validation_failure(messages: Vec<String>) -> Result<(), RenderError> {
 }
 
 /// The uniforms of a view.
-pub fn frame_uniforms(view: &SceneView) -> pipelines::FrameUniforms {
+pub(crate) fn frame_uniforms(view: &SceneView) -> pipelines::FrameUniforms {
     let floor = &view.floor;
     pipelines::FrameUniforms {
         clip_from_world: view.clip_from_world.to_cols_array(),

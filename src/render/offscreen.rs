@@ -8,13 +8,13 @@ use crate::render::context::{GpuContext, GpuHandle};
 use crate::render::memory::{Buffer, Image, ImageDescription};
 
 /// Samples per pixel the renderer asks for.
-pub const WANTED_SAMPLES: vk::SampleCountFlags = vk::SampleCountFlags::TYPE_4;
+pub(crate) const WANTED_SAMPLES: vk::SampleCountFlags = vk::SampleCountFlags::TYPE_4;
 
 /// The colour format of offscreen renders (sRGB, so shaders write linear values).
-pub const OFFSCREEN_COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
+pub(crate) const OFFSCREEN_COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
 
 /// The best supported sample count up to [`WANTED_SAMPLES`] for colour and depth together.
-pub fn choose_samples(context: &GpuContext) -> vk::SampleCountFlags {
+pub(crate) fn choose_samples(context: &GpuContext) -> vk::SampleCountFlags {
     // SAFETY: a plain query on the context's physical device.
     let limits = unsafe {
         context
@@ -30,7 +30,7 @@ pub fn choose_samples(context: &GpuContext) -> vk::SampleCountFlags {
 }
 
 /// The first depth format the device can use as a depth attachment.
-pub fn choose_depth_format(context: &GpuContext) -> Result<vk::Format, RenderError> {
+pub(crate) fn choose_depth_format(context: &GpuContext) -> Result<vk::Format, RenderError> {
     [
         vk::Format::D32_SFLOAT,
         vk::Format::X8_D24_UNORM_PACK32,
@@ -52,7 +52,7 @@ pub fn choose_depth_format(context: &GpuContext) -> Result<vk::Format, RenderErr
 }
 
 /// A framebuffer of `views` (which must match the pass's attachments and outlive it).
-pub fn create_framebuffer(
+pub(crate) fn create_framebuffer(
     context: &GpuContext,
     render_pass: vk::RenderPass,
     views: &[vk::ImageView],
@@ -72,7 +72,7 @@ pub fn create_framebuffer(
 
 /// The dependency that makes a pass's colour output visible to the copy or presentation
 /// that follows it.
-pub fn output_written_dependency() -> vk::SubpassDependency {
+pub(crate) fn output_written_dependency() -> vk::SubpassDependency {
     vk::SubpassDependency::default()
         .src_subpass(0)
         .dst_subpass(vk::SUBPASS_EXTERNAL)
@@ -84,7 +84,7 @@ pub fn output_written_dependency() -> vk::SubpassDependency {
 
 /// The scene's render pass: cleared colour and depth, multisampled when `samples` > 1 and then
 /// resolved; the output ends in `final_layout`.
-pub fn scene_render_pass(
+pub(crate) fn scene_render_pass(
     context: &GpuContext,
     color_format: vk::Format,
     depth_format: vk::Format,
@@ -183,7 +183,7 @@ pub fn scene_render_pass(
 
 /// The scene pass's own images for one output size: the multisampled colour image (when
 /// multisampling) and the depth image. Their contents never outlive a frame.
-pub struct SceneAttachments {
+pub(crate) struct SceneAttachments {
     /// The multisampled colour image, resolved into the output.
     pub multisampled_color: Option<Image>,
     /// The depth image.
@@ -192,7 +192,7 @@ pub struct SceneAttachments {
 
 impl SceneAttachments {
     /// Attachments of `extent` for an output of `color_format` drawn with `samples`.
-    pub fn new(
+    pub(crate) fn new(
         context: &GpuContext,
         extent: vk::Extent2D,
         color_format: vk::Format,
@@ -236,7 +236,7 @@ impl SceneAttachments {
     }
 
     /// The framebuffer views, in the scene pass's attachment order, drawing into `output`.
-    pub fn views(&self, output: vk::ImageView) -> Vec<vk::ImageView> {
+    pub(crate) fn views(&self, output: vk::ImageView) -> Vec<vk::ImageView> {
         match &self.multisampled_color {
             Some(color) => vec![color.view, self.depth.view, output],
             None => vec![output, self.depth.view],
@@ -245,18 +245,18 @@ impl SceneAttachments {
 }
 
 /// A render pass, destroyed on drop (pipelines made for it do not need it to live on).
-pub struct RenderPass {
+pub(crate) struct RenderPass {
     /// The Vulkan handle.
     pub raw: vk::RenderPass,
-    device: ash::Device,
+    gpu: GpuHandle,
 }
 
 impl RenderPass {
     /// Takes ownership of `raw`, made on `context`'s device.
-    pub fn new(context: &GpuContext, raw: vk::RenderPass) -> RenderPass {
+    pub(crate) fn new(context: &GpuContext, raw: vk::RenderPass) -> RenderPass {
         RenderPass {
             raw,
-            device: context.device.clone(),
+            gpu: context.handle(),
         }
     }
 }
@@ -264,12 +264,12 @@ impl RenderPass {
 impl Drop for RenderPass {
     fn drop(&mut self) {
         // SAFETY: the owner drops the pass once no framebuffer or pending frame uses it.
-        unsafe { self.device.destroy_render_pass(self.raw, None) };
+        unsafe { self.gpu.device().destroy_render_pass(self.raw, None) };
     }
 }
 
 /// Colour and depth images, render pass and framebuffer of an offscreen render.
-pub struct OffscreenTarget {
+pub(crate) struct OffscreenTarget {
     /// Size in pixels.
     pub extent: vk::Extent2D,
     /// Samples per pixel.
@@ -285,7 +285,10 @@ pub struct OffscreenTarget {
 
 impl OffscreenTarget {
     /// A target of `extent` pixels.
-    pub fn new(context: &GpuContext, extent: vk::Extent2D) -> Result<OffscreenTarget, RenderError> {
+    pub(crate) fn new(
+        context: &GpuContext,
+        extent: vk::Extent2D,
+    ) -> Result<OffscreenTarget, RenderError> {
         if extent.width == 0 || extent.height == 0 || extent.width > 16384 || extent.height > 16384
         {
             return Err(RenderError::BadSize(extent.width, extent.height));
@@ -339,22 +342,22 @@ impl OffscreenTarget {
     }
 
     /// The scene render pass for this target.
-    pub fn render_pass(&self) -> vk::RenderPass {
+    pub(crate) fn render_pass(&self) -> vk::RenderPass {
         self.render_pass.raw
     }
 
     /// The single-sampled image the frame ends in (for layers drawn after the scene).
-    pub fn output_view(&self) -> vk::ImageView {
+    pub(crate) fn output_view(&self) -> vk::ImageView {
         self.output.view
     }
 
     /// Bytes of one RGBA picture of this target.
-    pub fn picture_bytes(&self) -> u64 {
+    pub(crate) fn picture_bytes(&self) -> u64 {
         u64::from(self.extent.width) * u64::from(self.extent.height) * 4
     }
 
     /// Records the copy of the rendered image into `readback` (after the render pass).
-    pub fn cmd_copy_to(
+    pub(crate) fn cmd_copy_to(
         &self,
         device: &ash::Device,
         command_buffer: vk::CommandBuffer,
@@ -402,7 +405,7 @@ impl OffscreenTarget {
     }
 
     /// The pixels copied into `readback`, as RGBA rows from the top (once the GPU is done).
-    pub fn read_rgba(&self, readback: &Buffer) -> Result<Vec<u8>, RenderError> {
+    pub(crate) fn read_rgba(&self, readback: &Buffer) -> Result<Vec<u8>, RenderError> {
         let length = self.picture_bytes() as usize;
         readback
             .bytes()?
@@ -416,6 +419,10 @@ impl Drop for OffscreenTarget {
     fn drop(&mut self) {
         // SAFETY: the owner drops the target only once the GPU is done with it; the images
         // and the pass the framebuffer refers to are dropped after it.
-        unsafe { self.gpu.device.destroy_framebuffer(self.framebuffer, None) };
+        unsafe {
+            self.gpu
+                .device()
+                .destroy_framebuffer(self.framebuffer, None)
+        };
     }
 }

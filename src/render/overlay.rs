@@ -5,7 +5,7 @@ use ash::vk;
 use egui_ash_renderer::allocator::GpuAllocator;
 
 use crate::render::RenderError;
-use crate::render::context::GpuContext;
+use crate::render::context::{GpuContext, GpuHandle};
 use crate::render::offscreen::{create_framebuffer, output_written_dependency};
 
 /// What egui produced for one frame.
@@ -72,16 +72,16 @@ fn egui_error(error: egui_ash_renderer::RendererError) -> RenderError {
 
 /// The egui renderer, the render pass it draws in and a framebuffer for each image it can
 /// draw onto (one offscreen image, or every image of a swapchain).
-pub struct Overlay {
+pub(crate) struct Overlay {
     renderer: egui_ash_renderer::Renderer<GpuAllocator>,
     render_pass: vk::RenderPass,
     framebuffers: Vec<vk::Framebuffer>,
     extent: vk::Extent2D,
-    device: ash::Device,
+    gpu: GpuHandle,
 }
 
 /// The images an [`Overlay`] draws onto: views of sRGB colour images of one format and size.
-pub struct OverlayTargets<'a> {
+pub(crate) struct OverlayTargets<'a> {
     /// One view per image.
     pub views: &'a [vk::ImageView],
     /// Their format.
@@ -96,7 +96,7 @@ pub struct OverlayTargets<'a> {
 
 impl Overlay {
     /// An overlay drawing onto `targets`, with `frames_in_flight`.
-    pub fn new(
+    pub(crate) fn new(
         context: &GpuContext,
         targets: &OverlayTargets<'_>,
         frames_in_flight: usize,
@@ -167,7 +167,7 @@ impl Overlay {
             render_pass,
             framebuffers: Vec::new(),
             extent: targets.extent,
-            device: device.clone(),
+            gpu: context.handle(),
         };
         // On failure the overlay drops and destroys what it made.
         overlay.set_targets(context, targets.views, targets.extent)?;
@@ -176,7 +176,7 @@ impl Overlay {
 
     /// Draws onto `views` of `extent` from now on (same format and layouts as before), as
     /// after a swapchain was recreated. No frame in flight may use the old framebuffers.
-    pub fn set_targets(
+    pub(crate) fn set_targets(
         &mut self,
         context: &GpuContext,
         views: &[vk::ImageView],
@@ -194,12 +194,12 @@ impl Overlay {
     fn destroy_framebuffers(&mut self) {
         for framebuffer in self.framebuffers.drain(..) {
             // SAFETY: the caller guarantees no pending command buffer uses the framebuffers.
-            unsafe { self.device.destroy_framebuffer(framebuffer, None) };
+            unsafe { self.gpu.device().destroy_framebuffer(framebuffer, None) };
         }
     }
 
     /// Uploads the frame's new textures. It waits on the queue, so call it before recording.
-    pub fn upload_textures(
+    pub(crate) fn upload_textures(
         &mut self,
         context: &GpuContext,
         frame: &OverlayFrame,
@@ -215,7 +215,7 @@ impl Overlay {
     }
 
     /// Records the overlay pass drawing `frame` onto target `target` (after the scene pass).
-    pub fn cmd_draw(
+    pub(crate) fn cmd_draw(
         &mut self,
         device: &ash::Device,
         command_buffer: vk::CommandBuffer,
@@ -254,14 +254,14 @@ impl Overlay {
     }
 
     /// Frees the textures egui no longer needs; call once the frame has finished.
-    pub fn free_textures(&mut self, frame: &mut OverlayFrame) -> Result<(), RenderError> {
+    pub(crate) fn free_textures(&mut self, frame: &mut OverlayFrame) -> Result<(), RenderError> {
         frame.textures_delta.set.clear();
         let ids: Vec<egui::TextureId> = frame.textures_delta.free.drain().collect();
         self.free_texture_ids(&ids)
     }
 
     /// Frees textures by id; call once no frame in flight draws them.
-    pub fn free_texture_ids(&mut self, ids: &[egui::TextureId]) -> Result<(), RenderError> {
+    pub(crate) fn free_texture_ids(&mut self, ids: &[egui::TextureId]) -> Result<(), RenderError> {
         for id in ids {
             self.renderer.free_texture(*id).map_err(egui_error)?;
         }
@@ -275,6 +275,10 @@ impl Drop for Overlay {
         // SAFETY: the owner drops the overlay only once no pending command buffer uses it;
         // pipelines made for a render pass do not need it to live on, and egui's renderer is
         // dropped after this.
-        unsafe { self.device.destroy_render_pass(self.render_pass, None) };
+        unsafe {
+            self.gpu
+                .device()
+                .destroy_render_pass(self.render_pass, None)
+        };
     }
 }

@@ -4,8 +4,10 @@
 
 use ash::vk;
 
+use crate::render::context::{GpuContext, GpuHandle};
+
 /// A handle that a device can destroy.
-pub trait DeviceChild: Copy {
+pub(crate) trait DeviceChild: Copy {
     /// Destroys `self` on `device`.
     ///
     /// # Safety
@@ -37,33 +39,33 @@ device_child!(vk::Framebuffer, destroy_framebuffer);
 device_child!(vk::ImageView, destroy_image_view);
 device_child!(vk::ShaderModule, destroy_shader_module);
 
-/// A handle of `device`, destroyed on drop. The owner must drop it only once no pending GPU
-/// work uses it (after waiting for the frames that used it, or before it was ever used), and
-/// before the context that owns the device.
-pub struct Owned<H: DeviceChild> {
+/// A handle of the context's device, destroyed on drop. The owner must drop it only once no
+/// pending GPU work uses it (after waiting for the frames that used it, or before it was ever
+/// used); the guard keeps the device alive until then.
+pub(crate) struct Owned<H: DeviceChild> {
     raw: H,
-    device: ash::Device,
+    gpu: GpuHandle,
 }
 
 impl<H: DeviceChild> Owned<H> {
-    /// Takes ownership of `raw`, made from `device`.
-    pub fn new(device: &ash::Device, raw: H) -> Owned<H> {
+    /// Takes ownership of `raw`, made from `context`'s device.
+    pub(crate) fn new(context: &GpuContext, raw: H) -> Owned<H> {
         Owned {
             raw,
-            device: device.clone(),
+            gpu: context.handle(),
         }
     }
 
     /// The handle (still owned by the guard).
-    pub fn raw(&self) -> H {
+    pub(crate) fn raw(&self) -> H {
         self.raw
     }
 }
 
 impl<H: DeviceChild> Drop for Owned<H> {
     fn drop(&mut self) {
-        // SAFETY: the handle was made from this device, and the owner drops the guard only
-        // once no pending GPU work uses it.
-        unsafe { self.raw.destroy(&self.device) };
+        // SAFETY: the handle was made from this device, which the guard keeps alive, and the
+        // owner drops the guard only once no pending GPU work uses it.
+        unsafe { self.raw.destroy(self.gpu.device()) };
     }
 }

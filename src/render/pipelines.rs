@@ -15,7 +15,7 @@ use crate::render::shadow::{SHADOW_MAP_SIZE, ShadowMap};
 /// Per-frame values every shader reads (`shaders/frame.glsl`), as a uniform buffer (std140).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct FrameUniforms {
+pub(crate) struct FrameUniforms {
     /// Column-major `clip_from_world`.
     pub clip_from_world: [f32; 16],
     /// Column-major transform into the shadow map's clip space.
@@ -35,7 +35,7 @@ pub struct FrameUniforms {
 /// One limb box as the vertex shader reads it: column-major `world_from_box`, then colour.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct GpuLimb {
+pub(crate) struct GpuLimb {
     /// Column-major transform of the unit cube.
     pub world_from_box: [f32; 16],
     /// Linear RGBA.
@@ -109,7 +109,7 @@ fn sphere_mesh(segments: u16, rings: u16) -> (Vec<CubeVertex>, Vec<u16>) {
 
 /// The meshes limb and joint instances are drawn with.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Mesh {
+pub(crate) enum Mesh {
     /// The unit cube [-0.5, 0.5]^3.
     Cube,
     /// The sphere of diameter 1.
@@ -154,7 +154,7 @@ impl MeshBuffers {
 }
 
 /// Instances of one mesh to draw: the mesh, the instance buffer and how many.
-pub struct InstanceBatch<'a> {
+pub(crate) struct InstanceBatch<'a> {
     /// Which mesh.
     pub mesh: Mesh,
     /// `GpuLimb` instances.
@@ -234,7 +234,7 @@ fn shader_module(
     // SAFETY: the words are SPIR-V compiled by build.rs for this renderer.
     let module = unsafe { context.device.create_shader_module(&info, None) }
         .map_err(|result| RenderError::vulkan(result, "creating a shader module"))?;
-    Ok(Owned::new(&context.device, module))
+    Ok(Owned::new(context, module))
 }
 
 macro_rules! spirv {
@@ -255,7 +255,7 @@ struct PipelineRecipe<'a> {
 }
 
 /// The uniform buffer and descriptor set of one frame in flight.
-struct FrameSlot {
+struct UniformSlot {
     uniforms: Buffer,
     set: vk::DescriptorSet,
 }
@@ -263,7 +263,7 @@ struct FrameSlot {
 /// The sky, floor, limb and shadow pipelines, and the resources they draw with. Every
 /// object is owned by a field that destroys it; they drop in this order once no pending
 /// command buffer uses them.
-pub struct ScenePipelines {
+pub(crate) struct ScenePipelines {
     sky: Owned<vk::Pipeline>,
     floor: Owned<vk::Pipeline>,
     limbs: Owned<vk::Pipeline>,
@@ -272,7 +272,7 @@ pub struct ScenePipelines {
     // Frees the slots' descriptor sets.
     _descriptor_pool: Owned<vk::DescriptorPool>,
     _set_layout: Owned<vk::DescriptorSetLayout>,
-    slots: Vec<FrameSlot>,
+    slots: Vec<UniformSlot>,
     shadow_map: ShadowMap,
     cube: MeshBuffers,
     sphere: MeshBuffers,
@@ -284,7 +284,7 @@ pub struct ScenePipelines {
 impl ScenePipelines {
     /// Builds the pipelines for `render_pass` drawn with `samples` per pixel, with
     /// `frame_slots` frames in flight (each has its own uniform buffer and descriptor set).
-    pub fn new(
+    pub(crate) fn new(
         context: &GpuContext,
         render_pass: vk::RenderPass,
         samples: vk::SampleCountFlags,
@@ -321,14 +321,14 @@ impl ScenePipelines {
         let set_layout = unsafe { device.create_descriptor_set_layout(&set_layout_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating a descriptor set layout"))?;
         // Owned from here on: a failure below destroys it, and so on for each object.
-        let set_layout = Owned::new(device, set_layout);
+        let set_layout = Owned::new(context, set_layout);
         let set_layouts = [set_layout.raw()];
         let layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
         context.step("creating the pipeline layout")?;
         // SAFETY: a valid device; the set layout lives as long as the pipeline layout.
         let layout = unsafe { device.create_pipeline_layout(&layout_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating the pipeline layout"))?;
-        let layout = Owned::new(device, layout);
+        let layout = Owned::new(context, layout);
 
         let per_vertex = vk::VertexInputBindingDescription {
             binding: 0,
@@ -435,7 +435,7 @@ impl ScenePipelines {
         // SAFETY: a valid device; anisotropy is enabled only when the device feature is on.
         let sampler = unsafe { device.create_sampler(&sampler_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating a sampler"))?;
-        let sampler = Owned::new(device, sampler);
+        let sampler = Owned::new(context, sampler);
         let slot_count = frame_slots.max(1) as u32;
         let pool_sizes = [
             vk::DescriptorPoolSize {
@@ -454,7 +454,7 @@ impl ScenePipelines {
         // SAFETY: a valid device and create info.
         let descriptor_pool = unsafe { device.create_descriptor_pool(&pool_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating a descriptor pool"))?;
-        let descriptor_pool = Owned::new(device, descriptor_pool);
+        let descriptor_pool = Owned::new(context, descriptor_pool);
         let mut slots = Vec::with_capacity(slot_count as usize);
         for _ in 0..slot_count {
             let uniforms = Buffer::new(
@@ -505,7 +505,7 @@ impl ScenePipelines {
             ];
             // SAFETY: the new set is not in use by any command buffer.
             unsafe { device.update_descriptor_sets(&writes, &[]) };
-            slots.push(FrameSlot { uniforms, set });
+            slots.push(UniformSlot { uniforms, set });
         }
 
         let mut pipelines = pipelines.into_iter();
@@ -618,7 +618,7 @@ impl ScenePipelines {
         match created {
             Ok(pipelines) => pipelines
                 .first()
-                .map(|&pipeline| Owned::new(device, pipeline))
+                .map(|&pipeline| Owned::new(context, pipeline))
                 .ok_or(RenderError::Unsupported(
                     "a pipeline the driver did not return",
                 )),
@@ -628,7 +628,7 @@ impl ScenePipelines {
                     pipelines
                         .into_iter()
                         .filter(|pipeline| *pipeline != vk::Pipeline::null())
-                        .map(|pipeline| Owned::new(device, pipeline))
+                        .map(|pipeline| Owned::new(context, pipeline))
                         .collect::<Vec<_>>(),
                 );
                 Err(RenderError::vulkan(result, "creating a pipeline"))
@@ -745,13 +745,8 @@ impl ScenePipelines {
         result.map(|()| image)
     }
 
-    /// How many frames in flight the pipelines have uniform slots for.
-    pub fn frame_slots(&self) -> usize {
-        self.slots.len()
-    }
-
     /// Writes the uniforms of frame slot `slot` (whose previous frame must have finished).
-    pub fn write_frame(
+    pub(crate) fn write_frame(
         &mut self,
         slot: usize,
         uniforms: &FrameUniforms,
@@ -834,7 +829,7 @@ impl ScenePipelines {
 
     /// Records the whole shadow pass: the limbs drawn from the sun into the shadow map. Must be
     /// recorded outside a render pass, before [`ScenePipelines::cmd_draw`].
-    pub fn cmd_draw_shadows(
+    pub(crate) fn cmd_draw_shadows(
         &self,
         device: &ash::Device,
         command_buffer: vk::CommandBuffer,
@@ -861,7 +856,7 @@ impl ScenePipelines {
 
     /// Records the sky, the floor and the instance batches into `viewport`, inside the scene
     /// render pass.
-    pub fn cmd_draw(
+    pub(crate) fn cmd_draw(
         &self,
         device: &ash::Device,
         command_buffer: vk::CommandBuffer,

@@ -9,19 +9,17 @@ use crate::render::memory::{Image, ImageDescription};
 use crate::render::owned::Owned;
 
 /// Texels along each side of the shadow map.
-pub const SHADOW_MAP_SIZE: u32 = 2048;
+pub(crate) const SHADOW_MAP_SIZE: u32 = 2048;
 
 /// The shadow map image, its render pass, framebuffer and the sampler that reads it, each
 /// destroyed as it drops (in this order) once no pending command buffer uses them.
-pub struct ShadowMap {
+pub(crate) struct ShadowMap {
     /// Nearest-texel sampler (filtering happens in the shader).
     pub sampler: Owned<vk::Sampler>,
     /// The framebuffer of the image.
     pub framebuffer: Owned<vk::Framebuffer>,
     /// Clears depth, draws casters, leaves the image ready for sampling.
     pub render_pass: Owned<vk::RenderPass>,
-    /// Depth format of the image.
-    pub format: vk::Format,
     /// The depth image (sampled after the shadow pass).
     pub image: Image,
 }
@@ -49,7 +47,7 @@ fn sampled_depth_format(context: &GpuContext) -> Result<vk::Format, RenderError>
 
 impl ShadowMap {
     /// A square shadow map of [`SHADOW_MAP_SIZE`] texels.
-    pub fn new(context: &GpuContext) -> Result<ShadowMap, RenderError> {
+    pub(crate) fn new(context: &GpuContext) -> Result<ShadowMap, RenderError> {
         let device = &context.device;
         let format = sampled_depth_format(context)?;
         let extent = vk::Extent2D {
@@ -121,7 +119,7 @@ impl ShadowMap {
         let render_pass = unsafe { device.create_render_pass(&pass_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating the shadow pass"))?;
         // Each object is owned as soon as it exists, so a failure destroys what came before.
-        let render_pass = Owned::new(device, render_pass);
+        let render_pass = Owned::new(context, render_pass);
         let views = [image.view];
         let framebuffer_info = vk::FramebufferCreateInfo::default()
             .render_pass(render_pass.raw())
@@ -133,22 +131,21 @@ impl ShadowMap {
         // SAFETY: the view matches the render pass's attachment and outlives the framebuffer.
         let framebuffer = unsafe { device.create_framebuffer(&framebuffer_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating the shadow framebuffer"))?;
-        let framebuffer = Owned::new(device, framebuffer);
+        let framebuffer = Owned::new(context, framebuffer);
         context.step("creating the shadow sampler")?;
         // SAFETY: a valid device and create info.
         let sampler = unsafe { device.create_sampler(&sampler_info, None) }
             .map_err(|result| RenderError::vulkan(result, "creating the shadow sampler"))?;
         Ok(ShadowMap {
-            sampler: Owned::new(device, sampler),
+            sampler: Owned::new(context, sampler),
             framebuffer,
             render_pass,
-            format,
             image,
         })
     }
 
     /// Records the start of the shadow pass (depth cleared to the far plane).
-    pub fn cmd_begin(&self, device: &ash::Device, command_buffer: vk::CommandBuffer) {
+    pub(crate) fn cmd_begin(&self, device: &ash::Device, command_buffer: vk::CommandBuffer) {
         let clear = [vk::ClearValue {
             depth_stencil: vk::ClearDepthStencilValue {
                 depth: 1.0,

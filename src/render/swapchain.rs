@@ -22,7 +22,9 @@ fn presentation(context: &GpuContext) -> Result<&Presentation, RenderError> {
 }
 
 /// The sRGB format of the window's surface the renderer will draw into.
-pub fn choose_surface_format(context: &GpuContext) -> Result<vk::SurfaceFormatKHR, RenderError> {
+pub(crate) fn choose_surface_format(
+    context: &GpuContext,
+) -> Result<vk::SurfaceFormatKHR, RenderError> {
     let presentation = presentation(context)?;
     // SAFETY: a plain query; the surface belongs to the context's instance.
     let formats = unsafe {
@@ -43,7 +45,7 @@ pub fn choose_surface_format(context: &GpuContext) -> Result<vk::SurfaceFormatKH
 
 /// How the swapchain's images are laid out and drawn.
 #[derive(Clone, Copy, Debug)]
-pub struct SwapchainLayout {
+pub(crate) struct SwapchainLayout {
     /// The surface format of the images.
     pub surface_format: vk::SurfaceFormatKHR,
     /// The depth format of the scene pass.
@@ -55,7 +57,7 @@ pub struct SwapchainLayout {
 }
 
 /// A swapchain with its per-image views, framebuffers and semaphores.
-pub struct Swapchain {
+pub(crate) struct Swapchain {
     /// The Vulkan handle.
     pub raw: vk::SwapchainKHR,
     /// Size of its images in pixels.
@@ -74,7 +76,7 @@ pub struct Swapchain {
 impl Swapchain {
     /// A swapchain for the context's window at `wanted` pixels (the surface may insist on
     /// another size), replacing `old` if given. `None` when the window has no area (minimised).
-    pub fn new(
+    pub(crate) fn new(
         context: &GpuContext,
         layout: &SwapchainLayout,
         wanted: vk::Extent2D,
@@ -223,14 +225,14 @@ impl Swapchain {
     }
 
     /// The functions of `VK_KHR_swapchain` on this device.
-    pub fn functions(&self) -> &ash::khr::swapchain::Device {
+    pub(crate) fn functions(&self) -> &ash::khr::swapchain::Device {
         &self.functions
     }
 }
 
 impl Drop for Swapchain {
     fn drop(&mut self) {
-        let device = &self.gpu.device;
+        let device = self.gpu.device();
         // SAFETY: the owner drops the swapchain once the device is idle, so no frame uses
         // its framebuffers, views or semaphores; the attachments are dropped after this.
         unsafe {

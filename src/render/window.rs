@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::render::context::{ContextOptions, GpuContext, SurfaceSource};
+use crate::render::context::{ContextOptions, GpuContext, GpuHandle, SurfaceSource};
 use crate::render::draw::{SceneTarget, record_scene};
 use crate::render::frame::FrameRing;
 use crate::render::offscreen::{
@@ -76,14 +76,14 @@ impl PixelRect {
 /// One "image acquired" semaphore per ring slot, destroyed on drop.
 struct AcquireSemaphores {
     semaphores: Vec<vk::Semaphore>,
-    device: ash::Device,
+    gpu: GpuHandle,
 }
 
 impl AcquireSemaphores {
     fn new(context: &GpuContext, count: usize) -> Result<AcquireSemaphores, RenderError> {
         let mut owned = AcquireSemaphores {
             semaphores: Vec::with_capacity(count),
-            device: context.device.clone(),
+            gpu: context.handle(),
         };
         for _ in 0..count {
             context.step("creating a semaphore")?;
@@ -104,7 +104,7 @@ impl Drop for AcquireSemaphores {
     fn drop(&mut self) {
         for &semaphore in &self.semaphores {
             // SAFETY: the owner drops these once the device is idle.
-            unsafe { self.device.destroy_semaphore(semaphore, None) };
+            unsafe { self.gpu.device().destroy_semaphore(semaphore, None) };
         }
     }
 }
@@ -161,8 +161,6 @@ pub struct WindowRenderer {
     frames_until_simulated_failure: Option<u64>,
     /// How many times the swapchain was (re)built, or found to have no area.
     swapchain_builds: u64,
-    // Dropped last: the surface in the context refers to the window.
-    _window: Arc<dyn SurfaceSource>,
 }
 
 impl WindowRenderer {
@@ -173,13 +171,12 @@ impl WindowRenderer {
         width: u32,
         height: u32,
     ) -> Result<WindowRenderer, RenderError> {
-        let context = GpuContext::for_window(options, window.as_ref())?;
-        Self::with_context(window, context, width, height)
+        // The context's device owner keeps the window until its surface is destroyed.
+        let context = GpuContext::for_window(options, window)?;
+        Self::with_context(context, width, height)
     }
 
-    // `window` comes first so that, on failure, it drops after the context.
     fn with_context(
-        window: Arc<dyn SurfaceSource>,
         context: GpuContext,
         width: u32,
         height: u32,
@@ -193,9 +190,9 @@ impl WindowRenderer {
             frames_until_simulated_loss: None,
             frames_until_simulated_failure: None,
             swapchain_builds: 0,
-            _window: window,
         };
-        // On failure the renderer drops: its resources, then the context, then the window.
+        // On failure the renderer drops: its resources, then the context; the device, its
+        // surface and the window go with the last of them.
         renderer.rebuild_swapchain()?;
         Ok(renderer)
     }

@@ -386,7 +386,7 @@ impl App {
             device_name: self
                 .renderer
                 .as_ref()
-                .map(|renderer| renderer.context().device_name.clone())
+                .map(|renderer| renderer.context().device_name().to_owned())
                 .unwrap_or_default(),
         };
         let mut commands = Vec::new();
