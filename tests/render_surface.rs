@@ -80,7 +80,7 @@ fn the_renderer_exposes_no_module_and_only_the_expected_items() {
         .filter_map(|line| line.strip_prefix("pub "))
         .filter(|rest| !rest.starts_with("use ") && !rest.starts_with("mod "))
         .map(|rest| {
-            rest.split(|c: char| c == '(' || c == '<' || c == ' ' || c == '{')
+            rest.split(['(', '<', ' ', '{'])
                 .take(2)
                 .collect::<Vec<_>>()
                 .join(" ")
