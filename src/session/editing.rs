@@ -454,7 +454,9 @@ impl Session {
 mod tests {
     use crate::demo::demo_clip;
     use crate::motion::Channel;
-    use crate::session::{Command, NewCharacter, Session};
+    use crate::session::{
+        CharactersCommand, EditingCommand, NewCharacter, PlaybackCommand, SelectionCommand, Session,
+    };
 
     fn demo_session() -> Session {
         let mut session = Session::new(
@@ -482,7 +484,7 @@ mod tests {
         use crate::edit::{EditCommand, Falloff, Template, Timing};
         use crate::motion::{ChannelLayout, JointId};
         let mut session = demo_session();
-        session.apply(Command::CreateCharacter {
+        session.apply(CharactersCommand::CreateCharacter {
             template: Template::Chain,
             timing: Timing::default(),
             replace: false,
@@ -502,9 +504,9 @@ mod tests {
                 .expect("the joint")
         };
         let segment = find(&session, "Segment2");
-        session.apply(Command::SelectJoint(Some((1, segment))));
+        session.apply(SelectionCommand::SelectJoint(Some((1, segment))));
         let name = session.characters[1].document.free_joint_name("Joint");
-        session.apply(Command::Edit {
+        session.apply(EditingCommand::Edit {
             character: 1,
             command: EditCommand::AddJoint {
                 parent: segment,
@@ -532,14 +534,14 @@ mod tests {
             "{apart}"
         );
         // Deleting the selected joint selects its parent.
-        session.apply(Command::Edit {
+        session.apply(EditingCommand::Edit {
             character: 1,
             command: EditCommand::DeleteJoint { joint: segment },
         });
         session.update_poses();
         assert_eq!(session.draw.selected, Some((1, find(&session, "Segment1"))));
-        session.apply(Command::Undo);
-        session.apply(Command::Undo);
+        session.apply(EditingCommand::Undo);
+        session.apply(EditingCommand::Undo);
         session.update_poses();
         assert_eq!(
             session.characters[1].document.skeleton().joints().len(),
@@ -548,7 +550,7 @@ mod tests {
         assert_eq!(session.draw.selected, Some((1, find(&session, "Segment1"))));
         // A longer clip makes the shared clock longer: 300 frames at 30 fps is 10 s, 600 of
         // the demo's 60 fps frames.
-        session.apply(Command::Edit {
+        session.apply(EditingCommand::Edit {
             character: 1,
             command: EditCommand::SetFrameCount(300),
         });
@@ -558,7 +560,7 @@ mod tests {
     #[test]
     fn mirroring_keys_the_opposite_side_with_the_reflected_change() {
         let mut session = demo_session();
-        session.apply(Command::SetMirror(true));
+        session.apply(EditingCommand::SetMirror(true));
         let left_z = column(&session, "LeftArm", Channel::RotationZ);
         let right_z = column(&session, "RightArm", Channel::RotationZ);
         let left_x = column(&session, "LeftArm", Channel::RotationX);
@@ -576,7 +578,7 @@ mod tests {
             (left_z, left_z_before + 30.0),
             (left_x, left_x_before - 12.0),
         ] {
-            session.apply(Command::Tweak {
+            session.apply(EditingCommand::Tweak {
                 character: 0,
                 channel,
                 value,
@@ -585,7 +587,7 @@ mod tests {
         // The preview shows both sides at once.
         let shown = session.shown_value(0, right_z).expect("a value");
         assert!((shown - (right_z_before - 30.0)).abs() < 1e-4, "{shown}");
-        session.apply(Command::KeyTweaks);
+        session.apply(EditingCommand::KeyTweaks);
         let document = &session.characters[0].document;
         assert_eq!(document.key_count(), 4);
         let right_z_key = document.key_at(right_z, 0).expect("a mirrored key").value;
@@ -593,16 +595,16 @@ mod tests {
         let right_x_key = document.key_at(right_x, 0).expect("a mirrored key").value;
         assert!((right_x_key - (right_x_before - 12.0)).abs() < 1e-4);
         // One undo step for both sides.
-        session.apply(Command::Undo);
+        session.apply(EditingCommand::Undo);
         assert_eq!(session.characters[0].document.key_count(), 0);
         // Without mirroring only the tweaked side is keyed.
-        session.apply(Command::SetMirror(false));
-        session.apply(Command::Tweak {
+        session.apply(EditingCommand::SetMirror(false));
+        session.apply(EditingCommand::Tweak {
             character: 0,
             channel: left_z,
             value: 5.0,
         });
-        session.apply(Command::KeyTweaks);
+        session.apply(EditingCommand::KeyTweaks);
         assert_eq!(session.characters[0].document.key_count(), 1);
     }
 
@@ -613,14 +615,14 @@ mod tests {
         let knee = skeleton.find("LeftLeg").expect("LeftLeg");
         let knee_x = column(&session, "LeftLeg", Channel::RotationX);
         let hips_y = column(&session, "Hips", Channel::RotationY);
-        session.apply(Command::SelectJoint(Some((0, knee))));
-        session.apply(Command::KeyJoint {
+        session.apply(SelectionCommand::SelectJoint(Some((0, knee))));
+        session.apply(EditingCommand::KeyJoint {
             character: 0,
             joint: knee,
         });
-        session.apply(Command::SeekFrame(20));
+        session.apply(PlaybackCommand::SeekFrame(20));
         session.update_poses();
-        session.apply(Command::KeyJoint {
+        session.apply(EditingCommand::KeyJoint {
             character: 0,
             joint: knee,
         });
@@ -629,25 +631,25 @@ mod tests {
             session.characters[0].document.key_count(),
             2 * keys_per_frame
         );
-        session.apply(Command::Tweak {
+        session.apply(EditingCommand::Tweak {
             character: 0,
             channel: hips_y,
             value: 10.0,
         });
-        session.apply(Command::KeyTweaks);
+        session.apply(EditingCommand::KeyTweaks);
         let steps_before = session.characters[0].document.undo_step_count();
-        session.apply(Command::BeginKeyDrag {
+        session.apply(EditingCommand::BeginKeyDrag {
             character: 0,
             joint: Some(knee),
             frame: 0,
         });
         for frame in [1, 3, 7] {
-            session.apply(Command::DragKeyTo(frame));
+            session.apply(EditingCommand::DragKeyTo(frame));
         }
         // Frame 20 holds the knee's other keys: the drag stops short of them.
-        session.apply(Command::DragKeyTo(20));
+        session.apply(EditingCommand::DragKeyTo(20));
         assert_eq!(session.key_drag.map(|drag| drag.frame), Some(7));
-        session.apply(Command::EndKeyDrag);
+        session.apply(EditingCommand::EndKeyDrag);
         let document = &session.characters[0].document;
         assert_eq!(document.undo_step_count(), steps_before + 1);
         assert!(document.key_at(knee_x, 0).is_none());
@@ -655,10 +657,10 @@ mod tests {
         assert!(document.key_at(knee_x, 20).is_some());
         // The hips' key at frame 20 did not move with the knee's.
         assert!(document.key_at(hips_y, 20).is_some());
-        session.apply(Command::Undo);
+        session.apply(EditingCommand::Undo);
         assert!(session.characters[0].document.key_at(knee_x, 0).is_some());
         // Deleting every joint's keys on a frame.
-        session.apply(Command::DeleteKeys {
+        session.apply(EditingCommand::DeleteKeys {
             character: 0,
             joint: None,
             frame: 20,
@@ -677,13 +679,13 @@ mod tests {
         assert!(session.rotation_handle(size).is_none());
         let skeleton = session.characters[0].document.skeleton().clone();
         let shoulder = skeleton.find("LeftArm").expect("LeftArm");
-        session.apply(Command::SelectJoint(Some((0, shoulder))));
+        session.apply(SelectionCommand::SelectJoint(Some((0, shoulder))));
         let handle = session.rotation_handle(size).expect("a handle");
         assert_eq!(handle.channels.len(), 3);
         assert!(handle.has_view_ring());
         let values = handle.turn_about_view(0.4).expect("a view turn");
         for (channel, value) in values {
-            session.apply(Command::Tweak {
+            session.apply(EditingCommand::Tweak {
                 character: 0,
                 channel,
                 value,
@@ -693,15 +695,15 @@ mod tests {
         session.update_poses();
         let after = session.characters[0].pose.world_from_joint[shoulder.index()].rotation;
         assert!(before.angle_between(after) > 0.3);
-        session.apply(Command::SetHandleMode(super::HandleMode::Off));
+        session.apply(EditingCommand::SetHandleMode(super::HandleMode::Off));
         assert!(session.rotation_handle(size).is_none());
         // The offset handle moves the joint along its parent's axes.
-        session.apply(Command::SetHandleMode(super::HandleMode::Offset));
+        session.apply(EditingCommand::SetHandleMode(super::HandleMode::Offset));
         assert!(session.rotation_handle(size).is_none());
         let handle = session.offset_handle(size).expect("an offset handle");
         let (axis, from, to) = handle.arrows()[1];
         let offset = handle.dragged_offset(axis, from, to);
-        session.apply(Command::Edit {
+        session.apply(EditingCommand::Edit {
             character: 0,
             command: crate::edit::EditCommand::SetOffset {
                 joint: shoulder,

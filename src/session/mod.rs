@@ -4,386 +4,26 @@
 #![forbid(unsafe_code)]
 
 mod camera_rig;
+mod character;
+mod command;
 mod editing;
 pub mod recovery;
 
-use std::path::PathBuf;
+use glam::Vec3;
 
-use glam::{Vec3, Vec4};
-
-use crate::bvh::{FrameOrigin, SourceText, write_bvh};
-use crate::edit::{Document, EditCommand, Template, Timing};
-use crate::motion::{
-    Clip, ForwardKinematics, JointId, PlaybackClock, Pose, PositionChannels, RigidTransform,
-    UpGuess, guess_up_axis,
-};
+use crate::edit::Document;
+use crate::motion::{JointId, PlaybackClock, RigidTransform};
 use crate::scene::{
-    Bounds, Character, ClipFigure, DrawOptions, FigureLinks, FigureStyle, OrbitCamera, SceneView,
-    UpAxis, character_color, clip_figure, framed_clip_bounds,
+    Bounds, Character, DrawOptions, OrbitCamera, SceneView, UpAxis, character_color,
 };
 
 pub use camera_rig::CameraRig;
+pub use character::{CharacterState, NewCharacter};
+pub use command::{
+    CameraCommand, CharactersCommand, Command, DisplayCommand, EditingCommand, PlaybackCommand,
+    SelectionCommand,
+};
 pub use editing::{HandleMode, KeyDrag};
-
-/// One file on stage.
-pub struct CharacterState {
-    /// What the list shows: the file name, or "demo".
-    pub name: String,
-    /// Where it was read from (none for the demo).
-    pub path: Option<PathBuf>,
-    /// The motion as read and the edits on it.
-    pub document: Document,
-    /// The file's text, so that saving rewrites only what the edits change.
-    pub source: Option<std::sync::Arc<SourceText>>,
-    /// The reader's warnings, as `LINE:COL: warning: ...` lines.
-    pub warnings: Vec<String>,
-    /// Linear RGBA colour of its limbs.
-    pub color: Vec4,
-    /// Whether it is drawn.
-    pub visible: bool,
-    /// Sideways shift in the file's units, to compare overlapping takes.
-    pub side_offset: f32,
-    /// Its height in motion, for limb thickness and the offset slider's range.
-    pub height: f32,
-    /// The up axis guessed from the clip when it came on stage.
-    pub up_guess: UpGuess,
-    /// The up axis it is shown with: the guess, or the View menu's override.
-    pub up: UpAxis,
-    /// Which of its links are limbs.
-    links: FigureLinks,
-    /// Bounds of its body over the whole clip, shown Y up, without the side offset.
-    bounds: Bounds,
-    kinematics: ForwardKinematics,
-    /// The document's structure revision that `kinematics`, `height` and `bounds` were built
-    /// for.
-    seen_structure_revision: u64,
-    pose: Pose,
-}
-
-impl CharacterState {
-    /// A character for `new`, shown with its guessed up axis, or `up_override`, turned to Y up.
-    pub fn new(new: NewCharacter, up_override: Option<UpAxis>) -> CharacterState {
-        let mut state =
-            CharacterState::with_document(new.name, Document::new(new.clip), up_override);
-        state.path = new.path;
-        state.source = new.source;
-        state.warnings = new.warnings;
-        state
-    }
-
-    /// A character named `name` for `document` (no file yet), shown with its guessed up axis,
-    /// or `up_override`, turned to Y up.
-    pub fn with_document(
-        name: String,
-        document: Document,
-        up_override: Option<UpAxis>,
-    ) -> CharacterState {
-        let clip = document.captured();
-        let up_guess = guess_up_axis(clip, PositionChannels::Replace);
-        let up = up_override.unwrap_or(up_guess.up);
-        let figure = clip_figure(clip, PositionChannels::Replace);
-        CharacterState {
-            name,
-            path: None,
-            kinematics: ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace),
-            height: figure.height,
-            up_guess,
-            up,
-            bounds: framed_clip_bounds(clip, PositionChannels::Replace, up, &figure),
-            links: figure.links,
-            seen_structure_revision: document.structure_revision(),
-            document,
-            source: None,
-            warnings: Vec::new(),
-            color: Vec4::ONE,
-            visible: true,
-            side_offset: 0.0,
-            pose: Pose::default(),
-        }
-    }
-
-    /// Rebuilds what depends on the skeleton and the clip's length when the document's
-    /// structure changed since the last call; says whether it did. The up axis stays as it
-    /// is, so that an edit never turns the character over.
-    fn refresh_structure(&mut self) -> bool {
-        let revision = self.document.structure_revision();
-        if revision == self.seen_structure_revision {
-            return false;
-        }
-        self.seen_structure_revision = revision;
-        let clip = self.document.captured();
-        self.kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
-        let figure = clip_figure(clip, PositionChannels::Replace);
-        self.refresh_figure(figure);
-        true
-    }
-
-    /// Takes on `figure` (height, links and bounds shown with [`CharacterState::up`]).
-    fn refresh_figure(&mut self, figure: ClipFigure) {
-        let clip = self.document.captured();
-        self.height = figure.height;
-        self.bounds = framed_clip_bounds(clip, PositionChannels::Replace, self.up, &figure);
-        self.links = figure.links;
-    }
-
-    /// Shows the character with `up` turned to Y up.
-    fn set_up(&mut self, up: UpAxis) {
-        if up != self.up {
-            self.up = up;
-            let figure = ClipFigure {
-                height: self.height,
-                links: std::mem::take(&mut self.links),
-            };
-            self.refresh_figure(figure);
-        }
-    }
-
-    /// What the characters panel says of its up axis: `Z up, guessed from the legs`, or
-    /// with `up_override` set, `Y up (View menu; guessed Z from the legs)`.
-    pub fn up_description(&self, up_override: Option<UpAxis>) -> String {
-        let guess = self.up_guess;
-        let guessed = guess.reason.describe();
-        match up_override {
-            None => format!(
-                "{} up, guessed {guessed}",
-                guess.up.name().to_ascii_uppercase()
-            ),
-            Some(up) => format!(
-                "{} up (View menu; guessed {} {guessed})",
-                up.name().to_ascii_uppercase(),
-                guess.up.name().to_ascii_uppercase()
-            ),
-        }
-    }
-
-    /// Which of its links are limbs (a link that changes length is not).
-    pub fn links(&self) -> &FigureLinks {
-        &self.links
-    }
-
-    /// The motion as read (edits not applied).
-    pub fn clip(&self) -> &Clip {
-        self.document.captured()
-    }
-
-    /// The text a save writes: the edits baked into the frames, through the faithful writer
-    /// when the file's text is known (so untouched frames keep it).
-    pub fn saved_bytes(&self) -> Vec<u8> {
-        let baked = self.document.baked_clip();
-        match &self.source {
-            Some(source) => write_bvh(&baked, Some(source), FrameOrigin::Same),
-            None => write_bvh(&baked, None, FrameOrigin::New),
-        }
-    }
-
-    /// Bounds over the whole clip as shown, side offset included.
-    pub fn bounds(&self) -> Bounds {
-        if self.bounds.is_empty() {
-            return self.bounds;
-        }
-        let shift = Vec3::X * self.side_offset;
-        Bounds {
-            min: self.bounds.min + shift,
-            max: self.bounds.max + shift,
-        }
-    }
-
-    /// The frame shown at `time_secs`: frame `n` from `n * frame_time` until the next.
-    pub fn frame_at(&self, time_secs: f64) -> usize {
-        let motion = &self.clip().motion;
-        let last = motion.frame_count().saturating_sub(1);
-        let position = time_secs / motion.frame_time_secs();
-        if position.is_finite() && position > 0.0 {
-            (position.floor() as usize).min(last)
-        } else {
-            0
-        }
-    }
-
-    /// The pose last computed by [`Session::update_poses`].
-    pub fn pose(&self) -> &Pose {
-        &self.pose
-    }
-}
-
-/// Everything the viewer can be asked to do.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Command {
-    /// Play if paused, pause if playing.
-    TogglePlaying,
-    /// Playback speed factor (clamped to 0.1..=4).
-    SetSpeed(f64),
-    /// Loop at the end, or stop there.
-    SetLooping(bool),
-    /// Move by whole frames (negative goes back); pauses.
-    StepFrames(i64),
-    /// Jump to a frame of the timeline.
-    SeekFrame(usize),
-    /// Jump to a time in seconds.
-    SeekTime(f64),
-    /// Jump to the first frame.
-    JumpToStart,
-    /// Jump to the last frame.
-    JumpToEnd,
-    /// Turn the camera about the orbit centre, in degrees.
-    Orbit {
-        /// Change of azimuth (positive moves the camera to its right).
-        azimuth_degrees: f32,
-        /// Change of elevation (positive moves it up).
-        elevation_degrees: f32,
-    },
-    /// Multiply the camera's distance (below 1 zooms in).
-    Zoom(f32),
-    /// Slide the orbit centre across the view, in fractions of the camera's distance.
-    Pan {
-        /// To the right of the screen.
-        right: f32,
-        /// Up the screen.
-        up: f32,
-    },
-    /// Fit the whole scene in view, keeping the direction of view.
-    FrameAll,
-    /// Back to the starting view.
-    ResetView,
-    /// Keep the followed joint as the orbit centre while it moves.
-    SetFollow(bool),
-    /// Which character's joint to follow.
-    SetFollowJoint {
-        /// Character index.
-        character: usize,
-        /// The joint.
-        joint: JointId,
-    },
-    /// Put these characters on stage, replacing the current ones (`replace`) or beside them.
-    AddCharacters {
-        /// Replace what is on stage.
-        replace: bool,
-        /// The characters, in order.
-        characters: Vec<NewCharacter>,
-    },
-    /// Put a new character built from a template on stage, replacing the characters there
-    /// (`replace`) or beside them, and select its root.
-    CreateCharacter {
-        /// The skeleton to start from.
-        template: Template,
-        /// Its frame count and Frame Time.
-        timing: Timing,
-        /// Replace what is on stage.
-        replace: bool,
-    },
-    /// Take a character off stage.
-    RemoveCharacter(usize),
-    /// Show or hide a character.
-    SetVisible(usize, bool),
-    /// A character's colour (linear RGBA).
-    SetColor(usize, Vec4),
-    /// A character's sideways shift in its file's units.
-    SetSideOffset(usize, f32),
-    /// Boxes or stick figure.
-    SetFigure(FigureStyle),
-    /// Spheres at the joints.
-    SetShowJoints(bool),
-    /// Bones to End Sites.
-    SetShowEndSites(bool),
-    /// Joint axes.
-    SetShowAxes(bool),
-    /// Show every character with this up axis turned to stand up, or (`None`) each with the
-    /// axis guessed from its clip.
-    SetUpOverride(Option<UpAxis>),
-    /// Select a joint of a character (highlighted, shown in the inspector), or nothing.
-    SelectJoint(Option<(usize, JointId)>),
-    /// Select a character's joint by its name in the document (a joint just made).
-    SelectJointNamed {
-        /// Character index.
-        character: usize,
-        /// The joint's name.
-        name: String,
-    },
-    /// Select the joint whose limb is under this point of the last view drawn (normalised
-    /// device coordinates: x -1 left to 1 right, y -1 top to 1 bottom); nothing there clears
-    /// the selection.
-    PickAt {
-        /// Across the view.
-        x: f32,
-        /// Down the view.
-        y: f32,
-    },
-    /// Change a character's document (keys, falloff, renames).
-    Edit {
-        /// Character index.
-        character: usize,
-        /// The change.
-        command: EditCommand,
-    },
-    /// Preview a channel's value at the current frame (or key it at once with auto-key).
-    Tweak {
-        /// Character index.
-        character: usize,
-        /// Column of the channel in a motion row.
-        channel: usize,
-        /// The value to show there.
-        value: f32,
-    },
-    /// Turn the previewed values into keys at their frame, as one undo step.
-    KeyTweaks,
-    /// Key every channel of a joint at the current frame with the values shown.
-    KeyJoint {
-        /// Character index.
-        character: usize,
-        /// The joint.
-        joint: JointId,
-    },
-    /// Forget the previewed values.
-    DiscardTweaks,
-    /// Key every tweak at once.
-    SetAutoKey(bool),
-    /// Mirror every tweak and key to the joint on the other side (Left/Right names).
-    SetMirror(bool),
-    /// Which handle the selected joint shows in the view.
-    SetHandleMode(HandleMode),
-    /// Start dragging the keys on a frame along the timeline (one undo step until
-    /// [`Command::EndKeyDrag`]).
-    BeginKeyDrag {
-        /// Character index.
-        character: usize,
-        /// The joint whose keys move; `None` moves every channel's keys on that frame.
-        joint: Option<JointId>,
-        /// The frame the keys are on (the character's frames).
-        frame: usize,
-    },
-    /// Move the dragged keys to this frame of their character (they stay put where another
-    /// key is in the way).
-    DragKeyTo(usize),
-    /// Finish the key drag.
-    EndKeyDrag,
-    /// Delete the keys on a frame, as one undo step.
-    DeleteKeys {
-        /// Character index.
-        character: usize,
-        /// The joint whose keys go; `None` deletes every channel's keys on that frame.
-        joint: Option<JointId>,
-        /// The frame (the character's frames).
-        frame: usize,
-    },
-    /// Start one undo step of a character's document (a slider drag begins).
-    BeginEditGroup(usize),
-    /// End it.
-    EndEditGroup(usize),
-    /// Undo the last change of the active character (the selected one, else the first).
-    Undo,
-    /// Redo it.
-    Redo,
-    /// Put a document brought back from a recovery copy on stage, beside the characters
-    /// there (in place of the demo when that is all there is, untouched).
-    Restore(Box<recovery::RestoredDocument>),
-    /// A character's document was saved to `path` (which becomes its file).
-    Saved {
-        /// Character index.
-        character: usize,
-        /// Where it went.
-        path: PathBuf,
-    },
-}
 
 /// Values previewed on one character's channels at one frame, not yet keys.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -396,59 +36,31 @@ pub struct Tweaks {
     pub values: std::collections::BTreeMap<usize, f32>,
 }
 
-/// A character to put on stage: what the loader produced.
-#[derive(Clone, Debug)]
-pub struct NewCharacter {
-    /// List name.
-    pub name: String,
-    /// Source file.
-    pub path: Option<PathBuf>,
-    /// Skeleton and motion.
-    pub clip: Clip,
-    /// The file's text, for faithful saving.
-    pub source: Option<std::sync::Arc<SourceText>>,
-    /// Reader warnings as text.
-    pub warnings: Vec<String>,
-}
-
-impl PartialEq for NewCharacter {
-    fn eq(&self, other: &NewCharacter) -> bool {
-        let same_source = match (&self.source, &other.source) {
-            (Some(a), Some(b)) => std::sync::Arc::ptr_eq(a, b),
-            (None, None) => true,
-            _ => false,
-        };
-        same_source
-            && (&self.name, &self.path, &self.clip, &self.warnings)
-                == (&other.name, &other.path, &other.clip, &other.warnings)
-    }
-}
-
 /// The viewer's state.
 pub struct Session {
     /// The characters on stage, in list order.
-    pub characters: Vec<CharacterState>,
+    characters: Vec<CharacterState>,
     /// The shared clock, in the first character's frames, spanning the longest clip.
-    pub clock: PlaybackClock,
+    clock: PlaybackClock,
     /// The camera and its orbit centre.
-    pub camera: CameraRig,
+    camera: CameraRig,
     /// What is drawn of each character.
-    pub draw: DrawOptions,
+    draw: DrawOptions,
     /// The up axis every character is shown with, overriding the guess of each; `None`
     /// shows each with its own guess.
-    pub up_override: Option<UpAxis>,
+    up_override: Option<UpAxis>,
     /// Values previewed but not keyed.
-    pub tweaks: Option<Tweaks>,
+    tweaks: Option<Tweaks>,
     /// Whether every tweak becomes a key at once.
-    pub auto_key: bool,
+    auto_key: bool,
     /// Whether tweaks and keys are mirrored to the other side.
-    pub mirror: bool,
+    mirror: bool,
     /// Which handle the selected joint shows in the view.
-    pub handle_mode: HandleMode,
+    handle_mode: HandleMode,
     /// The keys being dragged along the timeline.
-    pub key_drag: Option<KeyDrag>,
+    key_drag: Option<KeyDrag>,
     /// Why the last edit was refused, for the interface to show.
-    pub last_edit_error: Option<String>,
+    last_edit_error: Option<String>,
     /// Characters added so far, for picking the next colour.
     colors_used: usize,
     row: Vec<f32>,
@@ -475,11 +87,71 @@ impl Session {
             row: Vec::new(),
             last_view: None,
         };
-        session.apply(Command::AddCharacters {
+        session.apply(CharactersCommand::AddCharacters {
             replace: true,
             characters,
         });
         session
+    }
+
+    /// The characters on stage, in list order.
+    pub fn characters(&self) -> &[CharacterState] {
+        &self.characters
+    }
+
+    /// The shared clock, in the first character's frames, spanning the longest clip.
+    pub fn clock(&self) -> &PlaybackClock {
+        &self.clock
+    }
+
+    /// The camera and its orbit centre.
+    pub fn camera(&self) -> &CameraRig {
+        &self.camera
+    }
+
+    /// What is drawn of each character, and the selected joint.
+    pub fn draw(&self) -> &DrawOptions {
+        &self.draw
+    }
+
+    /// The selected joint: a character index and one of its joints.
+    pub fn selected(&self) -> Option<(usize, JointId)> {
+        self.draw.selected
+    }
+
+    /// The up axis every character is shown with, or `None` when each has its own guess.
+    pub fn up_override(&self) -> Option<UpAxis> {
+        self.up_override
+    }
+
+    /// Values previewed but not keyed.
+    pub fn tweaks(&self) -> Option<&Tweaks> {
+        self.tweaks.as_ref()
+    }
+
+    /// Whether every tweak becomes a key at once.
+    pub fn auto_key(&self) -> bool {
+        self.auto_key
+    }
+
+    /// Whether tweaks and keys are mirrored to the other side.
+    pub fn mirror(&self) -> bool {
+        self.mirror
+    }
+
+    /// Which handle the selected joint shows in the view.
+    pub fn handle_mode(&self) -> HandleMode {
+        self.handle_mode
+    }
+
+    /// The keys being dragged along the timeline.
+    pub fn key_drag(&self) -> Option<KeyDrag> {
+        self.key_drag
+    }
+
+    /// Why the last edit was refused, for the interface to show.
+    pub fn last_edit_error(&self) -> Option<&str> {
+        self.last_edit_error.as_deref()
     }
 
     /// Bounds over the whole clip of every visible character (all of them when none is).
@@ -510,163 +182,103 @@ impl Session {
         self.clock.advance(elapsed_secs);
     }
 
-    /// Carries out `command`.
-    pub fn apply(&mut self, command: Command) {
+    /// Carries out `command` (a group's command converts into one): the one place the
+    /// session changes, each group by its own function.
+    pub fn apply(&mut self, command: impl Into<Command>) {
+        match command.into() {
+            Command::Playback(command) => self.apply_playback(command),
+            Command::Camera(command) => self.apply_camera(command),
+            Command::Display(command) => self.apply_display(command),
+            Command::Characters(command) => self.apply_characters(command),
+            Command::Selection(command) => self.apply_selection(command),
+            Command::Editing(command) => self.apply_editing(command),
+        }
+    }
+
+    fn apply_playback(&mut self, command: PlaybackCommand) {
         match command {
-            Command::TogglePlaying => self.clock.toggle_playing(),
-            Command::SetSpeed(speed) => self.clock.set_speed(speed),
-            Command::SetLooping(looping) => self.clock.set_looping(looping),
-            Command::StepFrames(frames) => self.clock.step(frames),
-            Command::SeekFrame(frame) => self.clock.seek_frame(frame),
-            Command::SeekTime(time_secs) => self.clock.seek_time(time_secs),
-            Command::JumpToStart => self.clock.seek_frame(0),
-            Command::JumpToEnd => self.clock.seek_frame(usize::MAX),
-            Command::Orbit {
+            PlaybackCommand::TogglePlaying => self.clock.toggle_playing(),
+            PlaybackCommand::SetSpeed(speed) => self.clock.set_speed(speed),
+            PlaybackCommand::SetLooping(looping) => self.clock.set_looping(looping),
+            PlaybackCommand::StepFrames(frames) => self.clock.step(frames),
+            PlaybackCommand::SeekFrame(frame) => self.clock.seek_frame(frame),
+            PlaybackCommand::SeekTime(time_secs) => self.clock.seek_time(time_secs),
+            PlaybackCommand::JumpToStart => self.clock.seek_frame(0),
+            PlaybackCommand::JumpToEnd => self.clock.seek_frame(usize::MAX),
+        }
+    }
+
+    fn apply_camera(&mut self, command: CameraCommand) {
+        match command {
+            CameraCommand::Orbit {
                 azimuth_degrees,
                 elevation_degrees,
             } => self.camera.orbit(azimuth_degrees, elevation_degrees),
-            Command::Zoom(factor) => self.camera.zoom(factor),
-            Command::Pan { right, up } => self.camera.pan(right, up),
-            Command::FrameAll => {
+            CameraCommand::Zoom(factor) => self.camera.zoom(factor),
+            CameraCommand::Pan { right, up } => self.camera.pan(right, up),
+            CameraCommand::FrameAll => {
                 let bounds = self.bounds();
                 self.camera.frame(&bounds);
             }
-            Command::ResetView => {
-                let bounds = self.bounds();
-                let aspect = self.camera.aspect;
-                self.camera = CameraRig::new(&bounds, aspect);
-            }
-            Command::SetFollow(follow) => self.camera.follow = follow,
-            Command::SetFollowJoint { character, joint } => {
-                let valid = self
-                    .characters
-                    .get(character)
-                    .is_some_and(|state| joint.index() < state.clip().skeleton.joints().len());
-                if valid {
+            CameraCommand::ResetView => self.reset_camera(),
+            CameraCommand::SetFollow(follow) => self.camera.follow = follow,
+            CameraCommand::SetFollowJoint { character, joint } => {
+                if self.has_joint(character, joint) {
                     self.camera.followed = (character, joint);
                 }
             }
-            Command::AddCharacters {
+        }
+    }
+
+    fn apply_display(&mut self, command: DisplayCommand) {
+        match command {
+            DisplayCommand::SetFigure(figure) => self.draw.figure = figure,
+            DisplayCommand::SetShowJoints(show) => self.draw.joints = show,
+            DisplayCommand::SetShowEndSites(show) => self.draw.end_sites = show,
+            DisplayCommand::SetShowAxes(show) => self.draw.axes = show,
+            DisplayCommand::SetUpOverride(up_override) => {
+                if up_override != self.up_override {
+                    self.up_override = up_override;
+                    for character in &mut self.characters {
+                        character.set_up(up_override.unwrap_or(character.up_guess.up));
+                    }
+                    self.reset_camera();
+                }
+            }
+        }
+    }
+
+    fn apply_characters(&mut self, command: CharactersCommand) {
+        match command {
+            CharactersCommand::AddCharacters {
                 replace,
                 characters,
             } => self.add_characters(replace, characters),
-            Command::RemoveCharacter(index) => {
-                if index < self.characters.len() {
-                    self.end_key_drag();
-                    self.characters.remove(index);
-                    self.tweaks = None;
-                    let (followed, _) = self.camera.followed;
-                    if followed >= index && followed > 0 {
-                        self.camera.followed.0 -= 1;
-                    }
-                    if followed == index {
-                        self.camera.followed = (self.camera.followed.0, JointId::ROOT);
-                    }
-                    if let Some((selected, _)) = self.draw.selected {
-                        if selected == index {
-                            self.draw.selected = None;
-                        } else if selected > index {
-                            self.draw.selected = self.draw.selected.map(|(c, j)| (c - 1, j));
-                        }
-                    }
-                    self.restart_clock(true);
-                }
-            }
-            Command::SetVisible(index, visible) => {
+            CharactersCommand::CreateCharacter {
+                template,
+                timing,
+                replace,
+            } => self.create_character(template, timing, replace),
+            CharactersCommand::RemoveCharacter(index) => self.remove_character(index),
+            CharactersCommand::SetVisible(index, visible) => {
                 if let Some(character) = self.characters.get_mut(index) {
                     character.visible = visible;
                 }
             }
-            Command::SetColor(index, color) => {
+            CharactersCommand::SetColor(index, color) => {
                 if let Some(character) = self.characters.get_mut(index) {
                     character.color = color;
                 }
             }
-            Command::SetSideOffset(index, offset) => {
+            CharactersCommand::SetSideOffset(index, offset) => {
                 if let Some(character) = self.characters.get_mut(index)
                     && offset.is_finite()
                 {
                     character.side_offset = offset;
                 }
             }
-            Command::SetFigure(figure) => self.draw.figure = figure,
-            Command::SetShowJoints(show) => self.draw.joints = show,
-            Command::SetShowEndSites(show) => self.draw.end_sites = show,
-            Command::SetShowAxes(show) => self.draw.axes = show,
-            Command::SelectJoint(selection) => {
-                self.draw.selected = selection.filter(|(character, joint)| {
-                    self.characters
-                        .get(*character)
-                        .is_some_and(|state| joint.index() < state.clip().skeleton.joints().len())
-                });
-            }
-            Command::SelectJointNamed { character, name } => {
-                if let Some(joint) = self
-                    .characters
-                    .get(character)
-                    .and_then(|state| state.document.find_joint(&name))
-                {
-                    self.draw.selected = Some((character, joint));
-                }
-            }
-            Command::PickAt { x, y } => self.draw.selected = self.pick_at(glam::Vec2::new(x, y)),
-            Command::Edit { character, command } => self.edit(character, command),
-            Command::Tweak {
-                character,
-                channel,
-                value,
-            } => self.tweak(character, channel, value),
-            Command::KeyTweaks => self.key_tweaks(),
-            Command::KeyJoint { character, joint } => self.key_joint(character, joint),
-            Command::DiscardTweaks => self.tweaks = None,
-            Command::SetAutoKey(auto_key) => self.auto_key = auto_key,
-            Command::SetMirror(mirror) => self.mirror = mirror,
-            Command::SetHandleMode(mode) => self.handle_mode = mode,
-            Command::BeginKeyDrag {
-                character,
-                joint,
-                frame,
-            } => self.begin_key_drag(character, joint, frame),
-            Command::DragKeyTo(frame) => self.drag_key_to(frame),
-            Command::EndKeyDrag => self.end_key_drag(),
-            Command::DeleteKeys {
-                character,
-                joint,
-                frame,
-            } => self.delete_keys(character, joint, frame),
-            Command::BeginEditGroup(character) => {
-                if let Some(state) = self.characters.get_mut(character) {
-                    state.document.begin_group();
-                }
-            }
-            Command::EndEditGroup(character) => {
-                if let Some(state) = self.characters.get_mut(character) {
-                    state.document.end_group();
-                }
-            }
-            Command::CreateCharacter {
-                template,
-                timing,
-                replace,
-            } => self.create_character(template, timing, replace),
-            Command::Undo => {
-                self.tweaks = None;
-                // Undo closes any open group, a key drag's included.
-                self.key_drag = None;
-                if let Some(character) = self.active_character() {
-                    self.change_document(character, Document::undo);
-                }
-            }
-            Command::Redo => {
-                self.tweaks = None;
-                // Undo closes any open group, a key drag's included.
-                self.key_drag = None;
-                if let Some(character) = self.active_character() {
-                    self.change_document(character, Document::redo);
-                }
-            }
-            Command::Restore(restored) => self.restore(*restored),
-            Command::Saved { character, path } => {
+            CharactersCommand::Restore(restored) => self.restore(*restored),
+            CharactersCommand::Saved { character, path } => {
                 if let Some(state) = self.characters.get_mut(character) {
                     state.document.mark_saved();
                     if state.path.as_ref() != Some(&path) {
@@ -678,18 +290,119 @@ impl Session {
                     }
                 }
             }
-            Command::SetUpOverride(up_override) => {
-                if up_override != self.up_override {
-                    self.up_override = up_override;
-                    for character in &mut self.characters {
-                        character.set_up(up_override.unwrap_or(character.up_guess.up));
-                    }
-                    let bounds = self.bounds();
-                    let aspect = self.camera.aspect;
-                    self.camera = CameraRig::new(&bounds, aspect);
+        }
+    }
+
+    fn apply_selection(&mut self, command: SelectionCommand) {
+        match command {
+            SelectionCommand::SelectJoint(selection) => {
+                self.draw.selected =
+                    selection.filter(|&(character, joint)| self.has_joint(character, joint));
+            }
+            SelectionCommand::SelectJointNamed { character, name } => {
+                if let Some(joint) = self
+                    .characters
+                    .get(character)
+                    .and_then(|state| state.document.find_joint(&name))
+                {
+                    self.draw.selected = Some((character, joint));
                 }
             }
+            SelectionCommand::PickAt { x, y } => {
+                self.draw.selected = self.pick_at(glam::Vec2::new(x, y))
+            }
         }
+    }
+
+    fn apply_editing(&mut self, command: EditingCommand) {
+        match command {
+            EditingCommand::Edit { character, command } => self.edit(character, command),
+            EditingCommand::Tweak {
+                character,
+                channel,
+                value,
+            } => self.tweak(character, channel, value),
+            EditingCommand::KeyTweaks => self.key_tweaks(),
+            EditingCommand::KeyJoint { character, joint } => self.key_joint(character, joint),
+            EditingCommand::DiscardTweaks => self.tweaks = None,
+            EditingCommand::SetAutoKey(auto_key) => self.auto_key = auto_key,
+            EditingCommand::SetMirror(mirror) => self.mirror = mirror,
+            EditingCommand::SetHandleMode(mode) => self.handle_mode = mode,
+            EditingCommand::BeginKeyDrag {
+                character,
+                joint,
+                frame,
+            } => self.begin_key_drag(character, joint, frame),
+            EditingCommand::DragKeyTo(frame) => self.drag_key_to(frame),
+            EditingCommand::EndKeyDrag => self.end_key_drag(),
+            EditingCommand::DeleteKeys {
+                character,
+                joint,
+                frame,
+            } => self.delete_keys(character, joint, frame),
+            EditingCommand::BeginEditGroup(character) => {
+                if let Some(state) = self.characters.get_mut(character) {
+                    state.document.begin_group();
+                }
+            }
+            EditingCommand::EndEditGroup(character) => {
+                if let Some(state) = self.characters.get_mut(character) {
+                    state.document.end_group();
+                }
+            }
+            EditingCommand::Undo => self.undo_or_redo(Document::undo),
+            EditingCommand::Redo => self.undo_or_redo(Document::redo),
+        }
+    }
+
+    /// Undoes or redoes the active character's last change; previews and any open group (a
+    /// key drag's included) end first.
+    fn undo_or_redo(&mut self, step: fn(&mut Document) -> bool) {
+        self.tweaks = None;
+        self.key_drag = None;
+        if let Some(character) = self.active_character() {
+            self.change_document(character, step);
+        }
+    }
+
+    /// Whether `character` is on stage and has `joint`.
+    fn has_joint(&self, character: usize, joint: JointId) -> bool {
+        self.characters
+            .get(character)
+            .is_some_and(|state| joint.index() < state.clip().skeleton.joints().len())
+    }
+
+    /// The starting view of what is on stage, for the view's aspect now.
+    fn reset_camera(&mut self) {
+        let bounds = self.bounds();
+        let aspect = self.camera.aspect;
+        self.camera = CameraRig::new(&bounds, aspect);
+    }
+
+    /// Takes a character off stage; the selection and the followed joint stay on the same
+    /// characters.
+    fn remove_character(&mut self, index: usize) {
+        if index >= self.characters.len() {
+            return;
+        }
+        self.end_key_drag();
+        self.characters.remove(index);
+        self.tweaks = None;
+        let (followed, _) = self.camera.followed;
+        if followed >= index && followed > 0 {
+            self.camera.followed.0 -= 1;
+        }
+        if followed == index {
+            self.camera.followed = (self.camera.followed.0, JointId::ROOT);
+        }
+        if let Some((selected, _)) = self.draw.selected {
+            if selected == index {
+                self.draw.selected = None;
+            } else if selected > index {
+                self.draw.selected = self.draw.selected.map(|(c, j)| (c - 1, j));
+            }
+        }
+        self.restart_clock(true);
     }
 
     /// The joint whose limb is under `ndc` in the last view drawn.
@@ -907,6 +620,9 @@ impl Session {
 mod tests {
     use super::*;
     use crate::demo::demo_clip;
+    use crate::edit::EditCommand;
+    use crate::motion::Clip;
+    use std::path::PathBuf;
 
     fn demo(name: &str) -> NewCharacter {
         NewCharacter {
@@ -944,11 +660,11 @@ mod tests {
     #[test]
     fn space_plays_and_playback_follows_the_frame_time() {
         let mut session = Session::new(vec![demo("demo")], 1.0);
-        session.apply(Command::TogglePlaying);
+        session.apply(PlaybackCommand::TogglePlaying);
         session.advance(0.5);
         // 60 frames per second: half a second is frame 30.
         assert_eq!(session.frame(), 30);
-        session.apply(Command::TogglePlaying);
+        session.apply(PlaybackCommand::TogglePlaying);
         session.advance(1.0);
         assert_eq!(session.frame(), 30);
     }
@@ -956,7 +672,7 @@ mod tests {
     #[test]
     fn playback_loops_at_the_end() {
         let mut session = Session::new(vec![demo("demo")], 1.0);
-        session.apply(Command::TogglePlaying);
+        session.apply(PlaybackCommand::TogglePlaying);
         session.advance(6.0 + 0.25);
         assert_eq!(session.frame(), 15);
         assert!(session.clock.is_playing());
@@ -967,7 +683,7 @@ mod tests {
         // The demo at 60 fps for 6 s, and 30 frames at 10 fps (3 s).
         let mut session = Session::new(vec![demo("a"), shortened(30, 0.1)], 1.0);
         assert_eq!(session.clock.frame_count(), 360);
-        session.apply(Command::SeekTime(1.05));
+        session.apply(PlaybackCommand::SeekTime(1.05));
         session.update_poses();
         assert_eq!(
             session.characters[0].frame_at(session.clock.time_secs()),
@@ -978,7 +694,7 @@ mod tests {
             10
         );
         // Past the short clip's end it holds its last frame.
-        session.apply(Command::SeekTime(5.0));
+        session.apply(PlaybackCommand::SeekTime(5.0));
         assert_eq!(
             session.characters[1].frame_at(session.clock.time_secs()),
             29
@@ -994,16 +710,16 @@ mod tests {
     #[test]
     fn adding_keeps_the_time_and_opening_restarts_paused() {
         let mut session = Session::new(vec![demo("a")], 1.0);
-        session.apply(Command::SeekFrame(100));
-        session.apply(Command::TogglePlaying);
-        session.apply(Command::AddCharacters {
+        session.apply(PlaybackCommand::SeekFrame(100));
+        session.apply(PlaybackCommand::TogglePlaying);
+        session.apply(CharactersCommand::AddCharacters {
             replace: false,
             characters: vec![demo("b")],
         });
         assert_eq!(session.frame(), 100);
         assert!(session.clock.is_playing());
         assert_ne!(session.characters[0].color, session.characters[1].color);
-        session.apply(Command::AddCharacters {
+        session.apply(CharactersCommand::AddCharacters {
             replace: true,
             characters: vec![demo("c")],
         });
@@ -1016,15 +732,15 @@ mod tests {
     fn hidden_and_offset_characters_move_the_bounds() {
         let mut session = Session::new(vec![demo("a"), demo("b")], 1.0);
         let together = session.bounds();
-        session.apply(Command::SetSideOffset(1, 3.0));
+        session.apply(CharactersCommand::SetSideOffset(1, 3.0));
         let apart = session.bounds();
         assert!((apart.max.x - (together.max.x + 3.0)).abs() < 1e-4);
-        session.apply(Command::SetVisible(1, false));
+        session.apply(CharactersCommand::SetVisible(1, false));
         assert!((session.bounds().max.x - together.max.x).abs() < 1e-4);
         session.update_poses();
         let view = session.scene_view(1.0);
         let one = view.limbs.len();
-        session.apply(Command::SetVisible(1, true));
+        session.apply(CharactersCommand::SetVisible(1, true));
         assert_eq!(session.scene_view(1.0).limbs.len(), one * 2);
     }
 
@@ -1032,11 +748,11 @@ mod tests {
     fn removing_characters_keeps_the_selection_on_the_same_one() {
         let mut session = Session::new(vec![demo("a"), demo("b"), demo("c")], 1.0);
         session.draw.selected = Some((2, JointId::ROOT));
-        session.apply(Command::RemoveCharacter(0));
+        session.apply(CharactersCommand::RemoveCharacter(0));
         assert_eq!(session.draw.selected, Some((1, JointId::ROOT)));
-        session.apply(Command::RemoveCharacter(1));
+        session.apply(CharactersCommand::RemoveCharacter(1));
         assert_eq!(session.draw.selected, None);
-        session.apply(Command::RemoveCharacter(7));
+        session.apply(CharactersCommand::RemoveCharacter(7));
         assert_eq!(session.characters.len(), 1);
     }
 
@@ -1053,11 +769,11 @@ mod tests {
     fn a_tweak_previews_the_pose_and_key_makes_it_one_undo_step() {
         let mut session = Session::new(vec![demo("demo")], 1.0);
         let (joint, channel) = left_forearm_x(&session);
-        session.apply(Command::SeekFrame(40));
+        session.apply(PlaybackCommand::SeekFrame(40));
         session.update_poses();
         let before = session.characters[0].pose().world_from_joint.clone();
         let captured = session.shown_value(0, channel).expect("a value");
-        session.apply(Command::Tweak {
+        session.apply(EditingCommand::Tweak {
             character: 0,
             channel,
             value: captured + 30.0,
@@ -1066,15 +782,15 @@ mod tests {
         assert_ne!(session.characters[0].pose().world_from_joint, before);
         assert_eq!(session.shown_value(0, channel), Some(captured + 30.0));
         assert!(!session.has_unsaved_edits(), "a preview is not an edit");
-        session.apply(Command::KeyTweaks);
+        session.apply(EditingCommand::KeyTweaks);
         assert!(session.tweaks.is_none());
         assert!(session.has_unsaved_edits());
         assert_eq!(session.characters[0].document.key_count(), 1);
-        session.apply(Command::SelectJoint(Some((0, joint))));
-        session.apply(Command::Undo);
+        session.apply(SelectionCommand::SelectJoint(Some((0, joint))));
+        session.apply(EditingCommand::Undo);
         assert_eq!(session.characters[0].document.key_count(), 0);
         assert!(!session.has_unsaved_edits());
-        session.apply(Command::Redo);
+        session.apply(EditingCommand::Redo);
         assert_eq!(session.shown_value(0, channel), Some(captured + 30.0));
     }
 
@@ -1082,28 +798,28 @@ mod tests {
     fn a_preview_is_dropped_when_the_frame_changes_and_auto_key_keys_at_once() {
         let mut session = Session::new(vec![demo("demo")], 1.0);
         let (joint, channel) = left_forearm_x(&session);
-        session.apply(Command::Tweak {
+        session.apply(EditingCommand::Tweak {
             character: 0,
             channel,
             value: 12.0,
         });
-        session.apply(Command::StepFrames(1));
+        session.apply(PlaybackCommand::StepFrames(1));
         session.update_poses();
         assert!(session.tweaks.is_none());
-        session.apply(Command::SetAutoKey(true));
-        session.apply(Command::BeginEditGroup(0));
+        session.apply(EditingCommand::SetAutoKey(true));
+        session.apply(EditingCommand::BeginEditGroup(0));
         for value in [1.0, 2.0, 3.0] {
-            session.apply(Command::Tweak {
+            session.apply(EditingCommand::Tweak {
                 character: 0,
                 channel,
                 value,
             });
         }
-        session.apply(Command::EndEditGroup(0));
+        session.apply(EditingCommand::EndEditGroup(0));
         let document = &session.characters[0].document;
         assert_eq!(document.key_at(channel, 1).map(|key| key.value), Some(3.0));
         assert_eq!(document.undo_step_count(), 1, "a whole drag is one step");
-        session.apply(Command::KeyJoint {
+        session.apply(EditingCommand::KeyJoint {
             character: 0,
             joint,
         });
@@ -1119,7 +835,7 @@ mod tests {
     #[test]
     fn refused_edits_say_why_and_saving_marks_the_document_clean() {
         let mut session = Session::new(vec![demo("demo")], 1.0);
-        session.apply(Command::Edit {
+        session.apply(EditingCommand::Edit {
             character: 0,
             command: EditCommand::DeleteKey {
                 channel: 0,
@@ -1128,17 +844,17 @@ mod tests {
         });
         assert!(session.last_edit_error.is_some());
         let (_, channel) = left_forearm_x(&session);
-        session.apply(Command::Tweak {
+        session.apply(EditingCommand::Tweak {
             character: 0,
             channel,
             value: 5.0,
         });
-        session.apply(Command::KeyTweaks);
+        session.apply(EditingCommand::KeyTweaks);
         assert!(session.last_edit_error.is_none());
         let bytes = session.characters[0].saved_bytes();
         let reread = crate::bvh::read_bvh(bytes).expect("the saved text reads");
         assert_eq!(reread.clip.motion.frame(0)[channel], 5.0);
-        session.apply(Command::Saved {
+        session.apply(CharactersCommand::Saved {
             character: 0,
             path: PathBuf::from("/takes/walk-edited.bvh"),
         });
@@ -1159,9 +875,9 @@ mod tests {
             + glam::Vec3::from(pose.world_from_joint[knee.index()].translation))
             * 0.5;
         let ndc = view.clip_from_world.project_point3(middle);
-        session.apply(Command::PickAt { x: ndc.x, y: ndc.y });
+        session.apply(SelectionCommand::PickAt { x: ndc.x, y: ndc.y });
         assert_eq!(session.draw.selected, Some((0, thigh)));
-        session.apply(Command::PickAt { x: -0.98, y: -0.98 });
+        session.apply(SelectionCommand::PickAt { x: -0.98, y: -0.98 });
         assert_eq!(session.draw.selected, None);
     }
 
@@ -1218,7 +934,7 @@ mod tests {
         }
         // The bounds hold the standing figure.
         assert!(session.characters[1].bounds().size().y > 150.0);
-        session.apply(Command::SetUpOverride(Some(UpAxis::Y)));
+        session.apply(DisplayCommand::SetUpOverride(Some(UpAxis::Y)));
         assert_eq!(session.characters[1].up, UpAxis::Y);
         assert_eq!(
             session.characters[1].up_description(session.up_override),
@@ -1227,12 +943,12 @@ mod tests {
         session.update_poses();
         assert!(shown_height(&session, 1) < 100.0, "forced Y up, it lies");
         assert!(session.characters[1].bounds().size().y < 100.0);
-        session.apply(Command::SetUpOverride(None));
+        session.apply(DisplayCommand::SetUpOverride(None));
         session.update_poses();
         assert!(shown_height(&session, 1) > 150.0);
         // Characters added later follow the override.
-        session.apply(Command::SetUpOverride(Some(UpAxis::Z)));
-        session.apply(Command::AddCharacters {
+        session.apply(DisplayCommand::SetUpOverride(Some(UpAxis::Z)));
+        session.apply(CharactersCommand::AddCharacters {
             replace: false,
             characters: vec![demo("added")],
         });
@@ -1256,7 +972,7 @@ mod tests {
             }],
             1.0,
         );
-        session.apply(Command::SeekFrame(1));
+        session.apply(PlaybackCommand::SeekFrame(1));
         session.update_poses();
         let view = session.scene_view(1.0);
         assert_eq!(view.limbs.len(), 1, "a marker");
@@ -1265,7 +981,7 @@ mod tests {
         let bounds = session.bounds();
         assert!(bounds.size().x >= 100.0, "the path is framed: {bounds:?}");
         let ndc = view.clip_from_world.project_point3(centre);
-        session.apply(Command::PickAt { x: ndc.x, y: ndc.y });
+        session.apply(SelectionCommand::PickAt { x: ndc.x, y: ndc.y });
         assert_eq!(session.draw.selected, Some((0, JointId::ROOT)));
     }
 

@@ -217,10 +217,11 @@ impl App {
                         eprintln!("{warning}");
                     }
                 }
-                self.session.apply(crate::session::Command::AddCharacters {
-                    replace,
-                    characters,
-                });
+                self.session
+                    .apply(crate::session::CharactersCommand::AddCharacters {
+                        replace,
+                        characters,
+                    });
                 self.save_settings();
             }
             LoadOutcome::Failed(message) => {
@@ -264,7 +265,7 @@ impl App {
                     return;
                 }
                 self.session
-                    .apply(crate::session::Command::CreateCharacter {
+                    .apply(crate::session::CharactersCommand::CreateCharacter {
                         template,
                         timing,
                         replace,
@@ -287,7 +288,7 @@ impl App {
 
     /// Writes a character's edited motion to `path` (atomically), or shows why it could not.
     fn save(&mut self, character: usize, path: PathBuf) {
-        let Some(state) = self.session.characters.get(character) else {
+        let Some(state) = self.session.characters().get(character) else {
             return;
         };
         let saved =
@@ -299,7 +300,7 @@ impl App {
             Ok(()) => {
                 self.settings.remember(&path);
                 self.session
-                    .apply(crate::session::Command::Saved { character, path });
+                    .apply(crate::session::CharactersCommand::Saved { character, path });
             }
             Err(error) => {
                 self.save_failed = true;
@@ -316,7 +317,7 @@ impl App {
     fn update_title(&mut self, window: &Window) {
         let names: Vec<&str> = self
             .session
-            .characters
+            .characters()
             .iter()
             .map(|character| character.name.as_str())
             .collect();
@@ -469,7 +470,7 @@ impl App {
             }
         }
 
-        let animating = self.session.clock.is_playing() || self.interface.held_keys.any();
+        let animating = self.session.clock().is_playing() || self.interface.held_keys.any();
         self.was_animating = animating;
         self.next_repaint = if no_area {
             // Nothing to draw into: wait for the Resized event that gives the window an area
@@ -506,7 +507,9 @@ impl App {
         for choice in choices.into_iter().take(1) {
             if let Some(restored) = keeper.choose(choice) {
                 self.session
-                    .apply(crate::session::Command::Restore(Box::new(restored)));
+                    .apply(crate::session::CharactersCommand::Restore(Box::new(
+                        restored,
+                    )));
             }
         }
         for message in keeper.tick(&self.session, now) {

@@ -7,6 +7,7 @@ use egui::Ui;
 use crate::edit::{EditCommand, Falloff, Interpolation};
 use crate::motion::{Channel, JointId};
 use crate::session::{Command, HandleMode, Session};
+use crate::session::{EditingCommand, PlaybackCommand};
 use crate::viewer::{joint_tree, skeleton_panel};
 
 /// Draws the panel for `session`'s active character.
@@ -15,9 +16,9 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
         ui.weak("Open a file to edit it.");
         return;
     };
-    let state = &session.characters[character];
+    let state = &session.characters()[character];
     let selected = session
-        .draw
+        .draw()
         .selected
         .filter(|(index, _)| *index == character)
         .map(|(_, joint)| joint);
@@ -28,26 +29,26 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
             .on_hover_text("Ctrl+Z")
             .clicked()
         {
-            commands.push(Command::Undo);
+            commands.push(Command::Editing(EditingCommand::Undo));
         }
         if ui
             .add_enabled(document.can_redo(), egui::Button::new("⟳ Redo"))
             .on_hover_text("Ctrl+Shift+Z or Ctrl+Y")
             .clicked()
         {
-            commands.push(Command::Redo);
+            commands.push(Command::Editing(EditingCommand::Redo));
         }
-        let mut auto_key = session.auto_key;
+        let mut auto_key = session.auto_key();
         if ui
             .checkbox(&mut auto_key, "Auto-key")
             .on_hover_text("Key every change at once")
             .changed()
         {
-            commands.push(Command::SetAutoKey(auto_key));
+            commands.push(Command::Editing(EditingCommand::SetAutoKey(auto_key)));
         }
     });
     ui.horizontal(|ui| {
-        let mut mirror = session.mirror;
+        let mut mirror = session.mirror();
         if ui
             .checkbox(&mut mirror, "Mirror L/R")
             .on_hover_text(
@@ -55,11 +56,11 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
             )
             .changed()
         {
-            commands.push(Command::SetMirror(mirror));
+            commands.push(Command::Editing(EditingCommand::SetMirror(mirror)));
         }
         ui.separator();
         ui.label("Handle");
-        let mut mode = session.handle_mode;
+        let mut mode = session.handle_mode();
         ui.selectable_value(&mut mode, HandleMode::Rotate, "Rotate")
             .on_hover_text(
                 "R: rings on the selected joint; the outer ring turns it about the view, a \
@@ -69,12 +70,12 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
             .on_hover_text("G: arrows on the selected joint that move its offset along an axis");
         ui.selectable_value(&mut mode, HandleMode::Off, "Off")
             .on_hover_text("H: no handle");
-        if mode != session.handle_mode {
-            commands.push(Command::SetHandleMode(mode));
+        if mode != session.handle_mode() {
+            commands.push(Command::Editing(EditingCommand::SetHandleMode(mode)));
         }
     });
     falloff(ui, session, character, commands);
-    if let Some(error) = &session.last_edit_error {
+    if let Some(error) = session.last_edit_error() {
         ui.colored_label(ui.visuals().error_fg_color, error);
     }
     ui.separator();
@@ -92,7 +93,7 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
 }
 
 fn falloff(ui: &mut Ui, session: &Session, character: usize, commands: &mut Vec<Command>) {
-    let current = session.characters[character].document.falloff();
+    let current = session.characters()[character].document.falloff();
     ui.horizontal(|ui| {
         ui.label("Falloff").on_hover_text(
             "How a change fades back to the capture before the first and after the last key",
@@ -117,10 +118,10 @@ fn falloff(ui: &mut Ui, session: &Session, character: usize, commands: &mut Vec<
             } else {
                 Falloff::Frames(frames)
             };
-            commands.push(Command::Edit {
+            commands.push(Command::Editing(EditingCommand::Edit {
                 character,
                 command: EditCommand::SetFalloff(falloff),
-            });
+            }));
         }
     });
 }
@@ -132,7 +133,7 @@ fn inspector(
     joint: JointId,
     commands: &mut Vec<Command>,
 ) {
-    let state = &session.characters[character];
+    let state = &session.characters()[character];
     let skeleton = &state.clip().skeleton;
     let document = &state.document;
     let Some(frame) = session.character_frame(character) else {
@@ -160,13 +161,13 @@ fn inspector(
         ui.label("Name");
         let response = ui.text_edit_singleline(&mut new_name);
         if response.lost_focus() && new_name != name {
-            commands.push(Command::Edit {
+            commands.push(Command::Editing(EditingCommand::Edit {
                 character,
                 command: EditCommand::RenameJoint {
                     joint,
                     name: new_name.clone(),
                 },
-            });
+            }));
         }
         if response.has_focus() {
             ui.data_mut(|data| data.insert_temp(rename_id, new_name.clone()));
@@ -191,7 +192,9 @@ fn inspector(
             .clicked()
             && let Some(key) = previous
         {
-            commands.push(Command::SeekFrame(to_timeline(key)));
+            commands.push(Command::Playback(PlaybackCommand::SeekFrame(to_timeline(
+                key,
+            ))));
         }
         ui.label(format!("Frame {frame}"));
         if ui
@@ -200,7 +203,9 @@ fn inspector(
             .clicked()
             && let Some(key) = next
         {
-            commands.push(Command::SeekFrame(to_timeline(key)));
+            commands.push(Command::Playback(PlaybackCommand::SeekFrame(to_timeline(
+                key,
+            ))));
         }
     });
     let first = skeleton.first_channel(joint);
@@ -228,25 +233,27 @@ fn inspector(
         });
     ui.horizontal(|ui| {
         let has_tweaks = session
-            .tweaks
-            .as_ref()
+            .tweaks()
             .is_some_and(|tweaks| tweaks.character == character && !tweaks.values.is_empty());
         if ui
             .add_enabled(has_tweaks, egui::Button::new("Key (K)"))
             .on_hover_text("Key the changed channels at this frame")
             .clicked()
         {
-            commands.push(Command::KeyTweaks);
+            commands.push(Command::Editing(EditingCommand::KeyTweaks));
         }
         if ui
             .button("Key all channels")
             .on_hover_text("Key every channel of this joint at this frame")
             .clicked()
         {
-            commands.push(Command::KeyJoint { character, joint });
+            commands.push(Command::Editing(EditingCommand::KeyJoint {
+                character,
+                joint,
+            }));
         }
         if has_tweaks && ui.button("Discard").clicked() {
-            commands.push(Command::DiscardTweaks);
+            commands.push(Command::Editing(EditingCommand::DiscardTweaks));
         }
     });
     skeleton_panel::section(ui, target, commands);
@@ -268,7 +275,7 @@ fn channel_row(
     frame: usize,
     commands: &mut Vec<Command>,
 ) {
-    let document = &session.characters[character].document;
+    let document = &session.characters()[character].document;
     let captured = document.captured_value(channel, frame).unwrap_or(0.0);
     let mut shown = session.shown_value(character, channel).unwrap_or(captured);
     let unit = if kind.is_rotation() { "°" } else { "" };
@@ -283,17 +290,17 @@ fn channel_row(
             .suffix(unit),
     );
     if response.drag_started() {
-        commands.push(Command::BeginEditGroup(character));
+        commands.push(Command::Editing(EditingCommand::BeginEditGroup(character)));
     }
     if response.changed() {
-        commands.push(Command::Tweak {
+        commands.push(Command::Editing(EditingCommand::Tweak {
             character,
             channel,
             value: shown,
-        });
+        }));
     }
     if response.drag_stopped() {
-        commands.push(Command::EndEditGroup(character));
+        commands.push(Command::Editing(EditingCommand::EndEditGroup(character)));
     }
     match document.key_at(channel, frame) {
         Some(key) => {
@@ -314,24 +321,24 @@ fn channel_row(
                     .response
                     .on_hover_text("How the change blends from this key to the next");
                 if interpolation != key.interpolation {
-                    commands.push(Command::Edit {
+                    commands.push(Command::Editing(EditingCommand::Edit {
                         character,
                         command: EditCommand::SetKeyInterpolation {
                             channel,
                             frame,
                             interpolation,
                         },
-                    });
+                    }));
                 }
                 if ui
                     .small_button("delete")
                     .on_hover_text("Delete this channel's key at this frame")
                     .clicked()
                 {
-                    commands.push(Command::Edit {
+                    commands.push(Command::Editing(EditingCommand::Edit {
                         character,
                         command: EditCommand::DeleteKey { channel, frame },
-                    });
+                    }));
                 }
             });
         }

@@ -8,6 +8,7 @@ use glam::Vec2;
 use crate::edit::EditCommand;
 use crate::motion::JointId;
 use crate::scene::handle::{OffsetHandle, Ring, RotationHandle};
+use crate::session::EditingCommand;
 use crate::session::{Command, Session};
 
 /// The colour of axis `axis`: x red, y green, z blue.
@@ -43,7 +44,7 @@ impl OffsetDrag {
         commands: &mut Vec<Command>,
     ) -> Option<OffsetDrag> {
         let axis = handle.axis_at(start_px)?;
-        commands.push(Command::BeginEditGroup(character));
+        commands.push(Command::Editing(EditingCommand::BeginEditGroup(character)));
         Some(OffsetDrag {
             handle: handle.clone(),
             character,
@@ -64,19 +65,21 @@ impl OffsetDrag {
             .handle
             .dragged_offset(self.axis, self.start_px, pointer_px);
         if offset.is_finite() {
-            commands.push(Command::Edit {
+            commands.push(Command::Editing(EditingCommand::Edit {
                 character: self.character,
                 command: EditCommand::SetOffset {
                     joint: self.joint,
                     offset,
                 },
-            });
+            }));
         }
     }
 
     /// Ends the drag: the undo group closes.
     pub fn finish(self, commands: &mut Vec<Command>) {
-        commands.push(Command::EndEditGroup(self.character));
+        commands.push(Command::Editing(EditingCommand::EndEditGroup(
+            self.character,
+        )));
     }
 }
 
@@ -135,7 +138,7 @@ impl HandleDrag {
         commands: &mut Vec<Command>,
     ) -> Option<HandleDrag> {
         let ring = handle.ring_at(start_px)?;
-        commands.push(Command::BeginEditGroup(character));
+        commands.push(Command::Editing(EditingCommand::BeginEditGroup(character)));
         Some(HandleDrag {
             handle: handle.clone(),
             character,
@@ -176,16 +179,20 @@ impl HandleDrag {
                 self.handle.turn_channel(index, radians)
             }
         };
-        commands.extend(values.into_iter().map(|(channel, value)| Command::Tweak {
-            character: self.character,
-            channel,
-            value,
+        commands.extend(values.into_iter().map(|(channel, value)| {
+            Command::Editing(EditingCommand::Tweak {
+                character: self.character,
+                channel,
+                value,
+            })
         }));
     }
 
     /// Ends the drag: the undo group closes.
     pub fn finish(self, commands: &mut Vec<Command>) {
-        commands.push(Command::EndEditGroup(self.character));
+        commands.push(Command::Editing(EditingCommand::EndEditGroup(
+            self.character,
+        )));
     }
 }
 
@@ -275,7 +282,7 @@ pub fn interact(
     let rotation = session.rotation_handle(size);
     let offset = session.offset_handle(size);
     if response.drag_started_by(egui::PointerButton::Primary)
-        && let Some(selected) = session.draw.selected
+        && let Some(selected) = session.draw().selected
         && let Some(origin) = ui.input(|input| input.pointer.press_origin())
     {
         let start = in_view(origin);

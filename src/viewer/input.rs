@@ -2,6 +2,7 @@
 //! of the frame rate (a short tap still moves a visible step), the other shortcuts drive
 //! playback and the view, and drags and the wheel orbit, pan and zoom.
 
+use crate::session::{CameraCommand, EditingCommand, PlaybackCommand};
 use crate::session::{Command, HandleMode};
 
 /// Degrees the camera turns per second while Left or Right is held.
@@ -56,16 +57,20 @@ impl CameraKey {
     pub fn command(self, secs: f64) -> Command {
         let secs = secs as f32;
         match self {
-            CameraKey::ZoomIn => Command::Zoom(ZOOM_FACTOR_PER_SEC.powf(secs)),
-            CameraKey::ZoomOut => Command::Zoom(ZOOM_FACTOR_PER_SEC.powf(-secs)),
-            CameraKey::OrbitCameraLeft => Command::Orbit {
+            CameraKey::ZoomIn => {
+                Command::Camera(CameraCommand::Zoom(ZOOM_FACTOR_PER_SEC.powf(secs)))
+            }
+            CameraKey::ZoomOut => {
+                Command::Camera(CameraCommand::Zoom(ZOOM_FACTOR_PER_SEC.powf(-secs)))
+            }
+            CameraKey::OrbitCameraLeft => Command::Camera(CameraCommand::Orbit {
                 azimuth_degrees: -ORBIT_DEGREES_PER_SEC * secs,
                 elevation_degrees: 0.0,
-            },
-            CameraKey::OrbitCameraRight => Command::Orbit {
+            }),
+            CameraKey::OrbitCameraRight => Command::Camera(CameraCommand::Orbit {
                 azimuth_degrees: ORBIT_DEGREES_PER_SEC * secs,
                 elevation_degrees: 0.0,
-            },
+            }),
         }
     }
 
@@ -141,17 +146,25 @@ impl HeldKeys {
 /// The command of a playback, view or handle shortcut (not the arrows).
 pub fn shortcut(key: egui::Key, speed: f64) -> Option<Command> {
     match key {
-        egui::Key::Space => Some(Command::TogglePlaying),
-        egui::Key::Comma => Some(Command::StepFrames(-1)),
-        egui::Key::Period => Some(Command::StepFrames(1)),
-        egui::Key::Home => Some(Command::JumpToStart),
-        egui::Key::End => Some(Command::JumpToEnd),
-        egui::Key::F => Some(Command::FrameAll),
-        egui::Key::OpenBracket => Some(Command::SetSpeed(slower(speed))),
-        egui::Key::CloseBracket => Some(Command::SetSpeed(faster(speed))),
-        egui::Key::R => Some(Command::SetHandleMode(HandleMode::Rotate)),
-        egui::Key::G => Some(Command::SetHandleMode(HandleMode::Offset)),
-        egui::Key::H => Some(Command::SetHandleMode(HandleMode::Off)),
+        egui::Key::Space => Some(Command::Playback(PlaybackCommand::TogglePlaying)),
+        egui::Key::Comma => Some(Command::Playback(PlaybackCommand::StepFrames(-1))),
+        egui::Key::Period => Some(Command::Playback(PlaybackCommand::StepFrames(1))),
+        egui::Key::Home => Some(Command::Playback(PlaybackCommand::JumpToStart)),
+        egui::Key::End => Some(Command::Playback(PlaybackCommand::JumpToEnd)),
+        egui::Key::F => Some(Command::Camera(CameraCommand::FrameAll)),
+        egui::Key::OpenBracket => Some(Command::Playback(PlaybackCommand::SetSpeed(slower(speed)))),
+        egui::Key::CloseBracket => {
+            Some(Command::Playback(PlaybackCommand::SetSpeed(faster(speed))))
+        }
+        egui::Key::R => Some(Command::Editing(EditingCommand::SetHandleMode(
+            HandleMode::Rotate,
+        ))),
+        egui::Key::G => Some(Command::Editing(EditingCommand::SetHandleMode(
+            HandleMode::Offset,
+        ))),
+        egui::Key::H => Some(Command::Editing(EditingCommand::SetHandleMode(
+            HandleMode::Off,
+        ))),
         _ => None,
     }
 }
@@ -178,10 +191,10 @@ pub fn faster(speed: f64) -> f64 {
 /// A left-button drag of `dx`, `dy` points: dragging right turns the scene right (the camera
 /// goes left), dragging down raises the camera.
 pub fn drag_orbit(dx: f32, dy: f32) -> Command {
-    Command::Orbit {
+    Command::Camera(CameraCommand::Orbit {
         azimuth_degrees: -dx * DRAG_DEGREES_PER_POINT,
         elevation_degrees: dy * DRAG_DEGREES_PER_POINT,
-    }
+    })
 }
 
 /// A right- or middle-button drag of `dx`, `dy` points over a view `height_points` tall with
@@ -189,16 +202,16 @@ pub fn drag_orbit(dx: f32, dy: f32) -> Command {
 /// centre's depth stays under the cursor.
 pub fn drag_pan(dx: f32, dy: f32, height_points: f32, vertical_fov_degrees: f32) -> Command {
     let per_point = 2.0 * (vertical_fov_degrees.to_radians() * 0.5).tan() / height_points.max(1.0);
-    Command::Pan {
+    Command::Camera(CameraCommand::Pan {
         right: -dx * per_point,
         up: dy * per_point,
-    }
+    })
 }
 
 /// Scrolling the wheel by `points` (positive away from the user) zooms in.
 pub fn wheel_zoom(points: f32) -> Option<Command> {
     (points != 0.0 && points.is_finite())
-        .then(|| Command::Zoom((-WHEEL_ZOOM_PER_POINT * points).exp()))
+        .then(|| Command::Camera(CameraCommand::Zoom((-WHEEL_ZOOM_PER_POINT * points).exp())))
 }
 
 #[cfg(test)]
@@ -215,12 +228,12 @@ mod tests {
 
     fn apply(rig: &mut CameraRig, command: Command) {
         match command {
-            Command::Zoom(factor) => rig.zoom(factor),
-            Command::Orbit {
+            Command::Camera(CameraCommand::Zoom(factor)) => rig.zoom(factor),
+            Command::Camera(CameraCommand::Orbit {
                 azimuth_degrees,
                 elevation_degrees,
-            } => rig.orbit(azimuth_degrees, elevation_degrees),
-            Command::Pan { right, up } => rig.pan(right, up),
+            }) => rig.orbit(azimuth_degrees, elevation_degrees),
+            Command::Camera(CameraCommand::Pan { right, up }) => rig.pan(right, up),
             other => panic!("not a camera command: {other:?}"),
         }
     }
@@ -270,9 +283,9 @@ mod tests {
         commands
             .iter()
             .map(|command| match command {
-                Command::Orbit {
+                Command::Camera(CameraCommand::Orbit {
                     azimuth_degrees, ..
-                } => *azimuth_degrees,
+                }) => *azimuth_degrees,
                 _ => 0.0,
             })
             .sum()
@@ -316,37 +329,49 @@ mod tests {
     fn shortcuts_drive_playback() {
         assert_eq!(
             shortcut(egui::Key::Space, 1.0),
-            Some(Command::TogglePlaying)
+            Some(Command::Playback(PlaybackCommand::TogglePlaying))
         );
         assert_eq!(
             shortcut(egui::Key::Period, 1.0),
-            Some(Command::StepFrames(1))
+            Some(Command::Playback(PlaybackCommand::StepFrames(1)))
         );
         assert_eq!(
             shortcut(egui::Key::Comma, 1.0),
-            Some(Command::StepFrames(-1))
+            Some(Command::Playback(PlaybackCommand::StepFrames(-1)))
         );
-        assert_eq!(shortcut(egui::Key::Home, 1.0), Some(Command::JumpToStart));
-        assert_eq!(shortcut(egui::Key::End, 1.0), Some(Command::JumpToEnd));
+        assert_eq!(
+            shortcut(egui::Key::Home, 1.0),
+            Some(Command::Playback(PlaybackCommand::JumpToStart))
+        );
+        assert_eq!(
+            shortcut(egui::Key::End, 1.0),
+            Some(Command::Playback(PlaybackCommand::JumpToEnd))
+        );
         assert_eq!(
             shortcut(egui::Key::CloseBracket, 1.0),
-            Some(Command::SetSpeed(1.5))
+            Some(Command::Playback(PlaybackCommand::SetSpeed(1.5)))
         );
         assert_eq!(
             shortcut(egui::Key::OpenBracket, 1.0),
-            Some(Command::SetSpeed(0.75))
+            Some(Command::Playback(PlaybackCommand::SetSpeed(0.75)))
         );
         assert_eq!(
             shortcut(egui::Key::R, 1.0),
-            Some(Command::SetHandleMode(HandleMode::Rotate))
+            Some(Command::Editing(EditingCommand::SetHandleMode(
+                HandleMode::Rotate
+            )))
         );
         assert_eq!(
             shortcut(egui::Key::G, 1.0),
-            Some(Command::SetHandleMode(HandleMode::Offset))
+            Some(Command::Editing(EditingCommand::SetHandleMode(
+                HandleMode::Offset
+            )))
         );
         assert_eq!(
             shortcut(egui::Key::H, 1.0),
-            Some(Command::SetHandleMode(HandleMode::Off))
+            Some(Command::Editing(EditingCommand::SetHandleMode(
+                HandleMode::Off
+            )))
         );
         assert_eq!(faster(4.0), 4.0);
         assert_eq!(slower(0.1), 0.1);
@@ -368,7 +393,7 @@ mod tests {
         apply(&mut rig, drag_pan(50.0, 0.0, 100.0, 90.0));
         let camera = rig.camera();
         assert!((camera.target.x + camera.distance).abs() < 1e-3);
-        let Some(Command::Zoom(factor)) = wheel_zoom(100.0) else {
+        let Some(Command::Camera(CameraCommand::Zoom(factor))) = wheel_zoom(100.0) else {
             panic!("no zoom")
         };
         assert!(factor < 1.0);

@@ -8,6 +8,7 @@ use std::collections::HashMap;
 use egui::{RichText, Ui};
 
 use crate::motion::{JointId, Skeleton};
+use crate::session::SelectionCommand;
 use crate::session::{Command, Session};
 use crate::viewer::skeleton_panel;
 
@@ -101,7 +102,7 @@ pub fn joint_tree_ui(
 ) {
     let memory_id = ui.make_persistent_id("open joint branches");
     let mut branches: OpenBranches = ui.data(|data| data.get_temp(memory_id).unwrap_or_default());
-    let state = &session.characters[character];
+    let state = &session.characters()[character];
     let skeleton = &state.clip().skeleton;
     let rows = visible_rows(skeleton, |joint, depth| {
         branches.is_open(character, joint, depth)
@@ -157,7 +158,7 @@ fn joint_label_ui(
     selected: Option<JointId>,
     commands: &mut Vec<Command>,
 ) {
-    let document = &session.characters[character].document;
+    let document = &session.characters()[character].document;
     let name = document.joint_name(joint).unwrap_or_default();
     let label = if document.keys_of_joint(joint).next().is_some() {
         RichText::new(format!("{name} (keyed)"))
@@ -166,7 +167,9 @@ fn joint_label_ui(
     };
     let response = ui.selectable_label(selected == Some(joint), label);
     if response.clicked() {
-        commands.push(Command::SelectJoint(Some((character, joint))));
+        commands.push(Command::Selection(SelectionCommand::SelectJoint(Some((
+            character, joint,
+        )))));
     }
     response.context_menu(|ui| {
         skeleton_panel::joint_commands(

@@ -10,6 +10,10 @@ use egui_file_dialog::FileDialog;
 use crate::edit::{Template, Timing};
 use crate::motion::JointId;
 use crate::scene::{FigureStyle, UpAxis};
+use crate::session::{
+    CameraCommand, CharactersCommand, DisplayCommand, EditingCommand, PlaybackCommand,
+    SelectionCommand,
+};
 use crate::session::{Command, Session};
 use crate::viewer::input::{self, CameraKey, HeldKeys};
 use crate::viewer::{handle_overlay, timeline};
@@ -253,7 +257,7 @@ impl Interface {
         let Some(character) = session.active_character() else {
             return;
         };
-        match &session.characters[character].path {
+        match &session.characters()[character].path {
             Some(path) if self.confirmed_overwrites.contains(path) => actions.push(Action::Save {
                 character,
                 path: path.clone(),
@@ -358,7 +362,7 @@ impl Interface {
         };
         let ctx = ui.ctx().clone();
         let unsaved: Vec<&str> = session
-            .characters
+            .characters()
             .iter()
             .filter(|character| character.document.is_dirty())
             .map(|character| character.name.as_str())
@@ -374,7 +378,7 @@ impl Interface {
                 | Question::CreateOverUnsavedEdits { .. } => {
                     ui.label(format!("Unsaved edits in {}.", unsaved.join(", ")));
                     let unnamed = session
-                        .characters
+                        .characters()
                         .iter()
                         .any(|character| character.document.is_dirty() && character.path.is_none());
                     ui.horizontal(|ui| {
@@ -382,7 +386,7 @@ impl Interface {
                             .add_enabled(!unnamed, egui::Button::new("Save and go on"))
                             .on_disabled_hover_text("A character has no file yet: use Save As");
                         if save.clicked() {
-                            for (character, state) in session.characters.iter().enumerate() {
+                            for (character, state) in session.characters().iter().enumerate() {
                                 if let (true, Some(path)) = (state.document.is_dirty(), &state.path)
                                 {
                                     actions.push(Action::Save {
@@ -474,10 +478,10 @@ impl Interface {
                 )
             });
             if undo {
-                commands.push(Command::Undo);
+                commands.push(Command::Editing(EditingCommand::Undo));
             }
             if redo {
-                commands.push(Command::Redo);
+                commands.push(Command::Editing(EditingCommand::Redo));
             }
             if save {
                 self.save(session, actions);
@@ -487,13 +491,15 @@ impl Interface {
             }
             if key {
                 let has_tweaks = session
-                    .tweaks
-                    .as_ref()
+                    .tweaks()
                     .is_some_and(|tweaks| !tweaks.values.is_empty());
                 if has_tweaks {
-                    commands.push(Command::KeyTweaks);
-                } else if let Some((character, joint)) = session.draw.selected {
-                    commands.push(Command::KeyJoint { character, joint });
+                    commands.push(Command::Editing(EditingCommand::KeyTweaks));
+                } else if let Some((character, joint)) = session.draw().selected {
+                    commands.push(Command::Editing(EditingCommand::KeyJoint {
+                        character,
+                        joint,
+                    }));
                 }
             }
         }
@@ -504,7 +510,7 @@ impl Interface {
                 self.save_dialog.state(),
                 egui_file_dialog::DialogState::Open
             );
-        let speed = session.clock.speed();
+        let speed = session.clock().speed();
         let error_shown = self.error.is_some();
         let mut dismiss_error = false;
         let held_keys = &mut self.held_keys;
@@ -608,7 +614,7 @@ impl Interface {
                 });
                 let dirty = session
                     .active_character()
-                    .is_some_and(|character| session.characters[character].document.is_dirty());
+                    .is_some_and(|character| session.characters()[character].document.is_dirty());
                 if ui
                     .add_enabled(dirty, egui::Button::new("Save"))
                     .on_hover_text("Save the active character (Ctrl+S)")
@@ -631,15 +637,15 @@ impl Interface {
                 ui.toggle_value(&mut self.show_characters_panel, "Characters");
                 ui.toggle_value(&mut self.show_editor_panel, "Edit");
                 if ui.button("Reset view").clicked() {
-                    commands.push(Command::ResetView);
+                    commands.push(Command::Camera(CameraCommand::ResetView));
                 }
-                let mut follow = session.camera.follow;
+                let mut follow = session.camera().follow;
                 if ui
                     .checkbox(&mut follow, "Follow")
                     .on_hover_text("Keep the followed joint as the centre of rotation")
                     .changed()
                 {
-                    commands.push(Command::SetFollow(follow));
+                    commands.push(Command::Camera(CameraCommand::SetFollow(follow)));
                 }
                 self.follow_joint(ui, session, commands);
                 ui.with_layout(Layout::right_to_left(Align::Center), |ui| {
@@ -651,47 +657,47 @@ impl Interface {
 
     fn view_menu(&mut self, ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
         ui.menu_button("View", |ui| {
-            let draw = session.draw;
+            let draw = session.draw();
             let mut figure = draw.figure;
             ui.radio_value(&mut figure, FigureStyle::Boxes, "Limb boxes");
             ui.radio_value(&mut figure, FigureStyle::Stick, "Stick figure");
             if figure != draw.figure {
-                commands.push(Command::SetFigure(figure));
+                commands.push(Command::Display(DisplayCommand::SetFigure(figure)));
             }
             ui.separator();
             let mut joints = draw.joints;
             if ui.checkbox(&mut joints, "Joints").changed() {
-                commands.push(Command::SetShowJoints(joints));
+                commands.push(Command::Display(DisplayCommand::SetShowJoints(joints)));
             }
             let mut end_sites = draw.end_sites;
             if ui.checkbox(&mut end_sites, "End Sites").changed() {
-                commands.push(Command::SetShowEndSites(end_sites));
+                commands.push(Command::Display(DisplayCommand::SetShowEndSites(end_sites)));
             }
             let mut axes = draw.axes;
             if ui.checkbox(&mut axes, "Joint axes").changed() {
-                commands.push(Command::SetShowAxes(axes));
+                commands.push(Command::Display(DisplayCommand::SetShowAxes(axes)));
             }
             ui.separator();
             ui.label("Up axis");
-            let mut up_override = session.up_override;
+            let mut up_override = session.up_override();
             ui.radio_value(&mut up_override, None, "Guessed per file")
                 .on_hover_text(
                     "Stand each file up by the axis guessed from its skeleton and motion",
                 );
             ui.radio_value(&mut up_override, Some(UpAxis::Y), "Y up (all files)");
             ui.radio_value(&mut up_override, Some(UpAxis::Z), "Z up (all files)");
-            if up_override != session.up_override {
-                commands.push(Command::SetUpOverride(up_override));
+            if up_override != session.up_override() {
+                commands.push(Command::Display(DisplayCommand::SetUpOverride(up_override)));
             }
             if ui.button("Frame all (F)").clicked() {
-                commands.push(Command::FrameAll);
+                commands.push(Command::Camera(CameraCommand::FrameAll));
             }
         });
     }
 
     fn follow_joint(&mut self, ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
-        let (character_index, joint) = session.camera.followed;
-        let Some(character) = session.characters.get(character_index) else {
+        let (character_index, joint) = session.camera().followed;
+        let Some(character) = session.characters().get(character_index) else {
             return;
         };
         let skeleton = &character.clip().skeleton;
@@ -708,7 +714,7 @@ impl Interface {
                 // Character headings and their joints, as rows: only those in view are laid
                 // out, so a skeleton of 200 000 joints opens the list at once.
                 let rows: Vec<(usize, Option<JointId>)> = session
-                    .characters
+                    .characters()
                     .iter()
                     .enumerate()
                     .flat_map(|(index, state)| {
@@ -726,19 +732,19 @@ impl Interface {
                     .max_height(FOLLOW_LIST_HEIGHT)
                     .show_rows(ui, row_height, rows.len(), |ui, visible| {
                         for &(index, joint) in &rows[visible] {
-                            let state = &session.characters[index];
+                            let state = &session.characters()[index];
                             let Some(id) = joint else {
                                 ui.label(RichText::new(&state.name).strong());
                                 continue;
                             };
                             let chosen =
-                                (index, id) == (character_index, session.camera.followed.1);
+                                (index, id) == (character_index, session.camera().followed.1);
                             let name = &state.clip().skeleton.joint(id).name;
                             if ui.selectable_label(chosen, format!("  {name}")).clicked() {
-                                commands.push(Command::SetFollowJoint {
+                                commands.push(Command::Camera(CameraCommand::SetFollowJoint {
                                     character: index,
                                     joint: id,
-                                });
+                                }));
                             }
                         }
                     });
@@ -754,17 +760,17 @@ impl Interface {
     ) {
         egui::Panel::bottom("transport").show(ui, |ui| {
             ui.add_space(4.0);
-            let clock = &session.clock;
+            let clock = &session.clock();
             ui.horizontal(|ui| {
                 if ui.button("⏮").on_hover_text("First frame (Home)").clicked() {
-                    commands.push(Command::JumpToStart);
+                    commands.push(Command::Playback(PlaybackCommand::JumpToStart));
                 }
                 if ui
                     .button("◀|")
                     .on_hover_text("One frame back (,)")
                     .clicked()
                 {
-                    commands.push(Command::StepFrames(-1));
+                    commands.push(Command::Playback(PlaybackCommand::StepFrames(-1)));
                 }
                 let play_label = if clock.is_playing() {
                     "⏸ Pause"
@@ -776,26 +782,28 @@ impl Interface {
                     .on_hover_text("Play or pause (Space)")
                     .clicked()
                 {
-                    commands.push(Command::TogglePlaying);
+                    commands.push(Command::Playback(PlaybackCommand::TogglePlaying));
                 }
                 if ui
                     .button("|▶")
                     .on_hover_text("One frame forward (.)")
                     .clicked()
                 {
-                    commands.push(Command::StepFrames(1));
+                    commands.push(Command::Playback(PlaybackCommand::StepFrames(1)));
                 }
                 if ui.button("⏭").on_hover_text("Last frame (End)").clicked() {
-                    commands.push(Command::JumpToEnd);
+                    commands.push(Command::Playback(PlaybackCommand::JumpToEnd));
                 }
                 let mut looping = clock.is_looping();
                 if ui.toggle_value(&mut looping, "🔁 Loop").changed() {
-                    commands.push(Command::SetLooping(looping));
+                    commands.push(Command::Playback(PlaybackCommand::SetLooping(looping)));
                 }
                 ui.separator();
                 ui.label("Speed");
                 if ui.small_button("−").on_hover_text("Slower ([)").clicked() {
-                    commands.push(Command::SetSpeed(input::slower(clock.speed())));
+                    commands.push(Command::Playback(PlaybackCommand::SetSpeed(input::slower(
+                        clock.speed(),
+                    ))));
                 }
                 let mut speed = clock.speed();
                 let slider = egui::Slider::new(&mut speed, 0.1..=4.0)
@@ -803,13 +811,15 @@ impl Interface {
                     .max_decimals(2)
                     .suffix("×");
                 if ui.add(slider).changed() {
-                    commands.push(Command::SetSpeed(speed));
+                    commands.push(Command::Playback(PlaybackCommand::SetSpeed(speed)));
                 }
                 if ui.small_button("+").on_hover_text("Faster (])").clicked() {
-                    commands.push(Command::SetSpeed(input::faster(clock.speed())));
+                    commands.push(Command::Playback(PlaybackCommand::SetSpeed(input::faster(
+                        clock.speed(),
+                    ))));
                 }
                 if ui.small_button("1×").clicked() {
-                    commands.push(Command::SetSpeed(1.0));
+                    commands.push(Command::Playback(PlaybackCommand::SetSpeed(1.0)));
                 }
             });
             let markers = key_markers(session);
@@ -826,11 +836,11 @@ impl Interface {
             .default_size(self.characters_panel_width)
             .show(ui, |ui| {
                 ui.heading("Characters");
-                if session.characters.is_empty() {
+                if session.characters().is_empty() {
                     ui.weak("Nothing on stage. Choose or drop a BVH file.");
                 }
                 egui::ScrollArea::vertical().show(ui, |ui| {
-                    for (index, character) in session.characters.iter().enumerate() {
+                    for (index, character) in session.characters().iter().enumerate() {
                         ui.push_id(index, |ui| {
                             ui.horizontal(|ui| {
                                 let mut visible = character.visible;
@@ -839,7 +849,9 @@ impl Interface {
                                     .on_hover_text("Show or hide")
                                     .changed()
                                 {
-                                    commands.push(Command::SetVisible(index, visible));
+                                    commands.push(Command::Characters(
+                                        CharactersCommand::SetVisible(index, visible),
+                                    ));
                                 }
                                 let color = character.color;
                                 let mut rgba = egui::Rgba::from_rgb(color.x, color.y, color.z);
@@ -850,9 +862,11 @@ impl Interface {
                                 )
                                 .changed()
                                 {
-                                    commands.push(Command::SetColor(
-                                        index,
-                                        glam::Vec4::new(rgba.r(), rgba.g(), rgba.b(), 1.0),
+                                    commands.push(Command::Characters(
+                                        CharactersCommand::SetColor(
+                                            index,
+                                            glam::Vec4::new(rgba.r(), rgba.g(), rgba.b(), 1.0),
+                                        ),
                                     ));
                                 }
                                 let label = ui.label(RichText::new(&character.name).strong());
@@ -873,7 +887,9 @@ impl Interface {
                                     .on_hover_text("Sideways shift, in the file's units")
                                     .changed()
                                 {
-                                    commands.push(Command::SetSideOffset(index, offset));
+                                    commands.push(Command::Characters(
+                                        CharactersCommand::SetSideOffset(index, offset),
+                                    ));
                                 }
                                 if !character.warnings.is_empty()
                                     && ui
@@ -884,7 +900,9 @@ impl Interface {
                                     self.warnings_of = Some(index);
                                 }
                                 if ui.button("Remove").clicked() {
-                                    commands.push(Command::RemoveCharacter(index));
+                                    commands.push(Command::Characters(
+                                        CharactersCommand::RemoveCharacter(index),
+                                    ));
                                 }
                             });
                             let motion = &character.clip().motion;
@@ -900,7 +918,7 @@ impl Interface {
                                 motion.frame_count(),
                                 1.0 / motion.frame_time_secs()
                             ));
-                            ui.weak(character.up_description(session.up_override));
+                            ui.weak(character.up_description(session.up_override()));
                             ui.separator();
                         });
                     }
@@ -934,10 +952,10 @@ impl Interface {
             && rect.width() > 0.0
             && rect.height() > 0.0
         {
-            commands.push(Command::PickAt {
+            commands.push(Command::Selection(SelectionCommand::PickAt {
                 x: (pointer.x - rect.left()) / rect.width() * 2.0 - 1.0,
                 y: (pointer.y - rect.top()) / rect.height() * 2.0 - 1.0,
-            });
+            }));
         }
         let delta = response.drag_delta();
         if response.dragged_by(egui::PointerButton::Primary)
@@ -954,14 +972,14 @@ impl Interface {
                 delta.x,
                 delta.y,
                 rect.height(),
-                session.camera.orbit.vertical_fov_degrees,
+                session.camera().orbit.vertical_fov_degrees,
             ));
         }
         if response.hovered() {
             let scroll = ui.input(|input| input.smooth_scroll_delta.y);
             commands.extend(input::wheel_zoom(scroll));
         }
-        if session.characters.is_empty() {
+        if session.characters().is_empty() {
             ui.painter().text(
                 rect.center(),
                 egui::Align2::CENTER_CENTER,
@@ -1001,7 +1019,7 @@ impl Interface {
         }
         if let Some(index) = self.warnings_of {
             let mut open = true;
-            if let Some(character) = session.characters.get(index) {
+            if let Some(character) = session.characters().get(index) {
                 egui::Window::new(format!("Warnings: {}", character.name))
                     .open(&mut open)
                     .default_size([560.0, 260.0])
@@ -1112,7 +1130,7 @@ pub fn key_markers(session: &Session) -> timeline::KeyTrack {
     let Some(character) = session.active_character() else {
         return timeline::KeyTrack::default();
     };
-    let state = &session.characters[character];
+    let state = &session.characters()[character];
     let scale = state.clip().motion.frame_time_secs() / session.frame_time_secs();
     let marker = |key_frame: usize, selected: bool| timeline::KeyMarker {
         frame: (key_frame as f64 * scale).round() as usize,
@@ -1120,7 +1138,7 @@ pub fn key_markers(session: &Session) -> timeline::KeyTrack {
         selected,
     };
     let selected_joint = session
-        .draw
+        .draw()
         .selected
         .filter(|(index, _)| *index == character)
         .map(|(_, joint)| joint);
@@ -1144,16 +1162,16 @@ pub fn key_markers(session: &Session) -> timeline::KeyTrack {
         selected_joint,
         key_frames_per_frame: if scale > 0.0 { 1.0 / scale } else { 1.0 },
         dragging: session
-            .key_drag
+            .key_drag()
             .is_some_and(|drag| drag.character == character),
     }
 }
 
 /// `walk.bvh · frame 12 / 360 · 0.20 s / 6.00 s · 60 fps data · 58 fps render · 1×`.
 pub fn status_line(session: &Session, info: &FrameInfo) -> String {
-    let clock = &session.clock;
+    let clock = &session.clock();
     let names: Vec<&str> = session
-        .characters
+        .characters()
         .iter()
         .map(|character| character.name.as_str())
         .collect();
@@ -1348,12 +1366,18 @@ mod tests {
             ..Default::default()
         });
         assert!(actions.is_empty());
-        assert_eq!(commands[0], Command::TogglePlaying);
+        assert_eq!(
+            commands[0],
+            Command::Playback(PlaybackCommand::TogglePlaying)
+        );
         assert!(matches!(
             commands[1],
-            Command::Orbit { azimuth_degrees, .. } if azimuth_degrees < 0.0
+            Command::Camera(CameraCommand::Orbit { azimuth_degrees, .. }) if azimuth_degrees < 0.0
         ));
-        assert_eq!(commands[2], Command::StepFrames(1));
+        assert_eq!(
+            commands[2],
+            Command::Playback(PlaybackCommand::StepFrames(1))
+        );
         assert_eq!(commands.len(), 3);
         // The characters panel on the left, the editor on the right, the bars above and below.
         assert!(
@@ -1378,7 +1402,7 @@ mod tests {
             }],
             1.0,
         );
-        session.apply(Command::SeekFrame(12));
+        session.apply(PlaybackCommand::SeekFrame(12));
         let info = FrameInfo {
             render_fps: 58.4,
             ..FrameInfo::default()

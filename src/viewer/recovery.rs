@@ -570,8 +570,8 @@ impl RecoveryKeeper {
                 Err(mpsc::TryRecvError::Disconnected) => self.scan = None,
             }
         }
-        let mut on_stage = Vec::with_capacity(session.characters.len());
-        for character in &session.characters {
+        let mut on_stage = Vec::with_capacity(session.characters().len());
+        for character in session.characters() {
             let id = character.document.id();
             on_stage.push(id);
             if !self.tracked.contains_key(&id) {
@@ -882,7 +882,7 @@ mod tests {
     }
 
     fn key_command(value: f32) -> crate::session::Command {
-        crate::session::Command::Edit {
+        crate::session::Command::Editing(crate::session::EditingCommand::Edit {
             character: 0,
             command: crate::edit::EditCommand::SetKey {
                 channel: 10,
@@ -890,7 +890,7 @@ mod tests {
                 value,
                 interpolation: crate::edit::Interpolation::Smooth,
             },
-        }
+        })
     }
 
     fn copies_in(folder: &Path) -> Vec<PathBuf> {
@@ -950,7 +950,7 @@ mod tests {
         assert_eq!((copy.name.as_str(), copy.undo_steps), ("demo", 1));
         assert_eq!(copy.base, RecoveryBase::Demo);
         // Saving removes it; the next change writes it again; a clean stop removes it.
-        session.apply(crate::session::Command::Saved {
+        session.apply(crate::session::CharactersCommand::Saved {
             character: 0,
             path: folder.path().join("demo.bvh"),
         });
@@ -1022,7 +1022,7 @@ mod tests {
         let mut state =
             CharacterState::with_document(restored.name.clone(), restored.document.clone(), None);
         state.source = restored.source.clone();
-        assert_eq!(state.saved_bytes(), session.characters[0].saved_bytes());
+        assert_eq!(state.saved_bytes(), session.characters()[0].saved_bytes());
     }
 
     #[test]

@@ -8,6 +8,7 @@ use glam::Vec3;
 use crate::edit::EditCommand;
 use crate::motion::{ChannelLayout, JointId, RotationOrder};
 use crate::session::{Command, Session};
+use crate::session::{EditingCommand, SelectionCommand};
 
 /// The joint the skeleton controls act on.
 #[derive(Clone, Copy)]
@@ -23,7 +24,7 @@ pub struct JointTarget<'a> {
 impl<'a> JointTarget<'a> {
     /// The character's index, the joint and the character's document.
     fn parts(self) -> (usize, JointId, &'a crate::edit::Document) {
-        let document = &self.session.characters[self.character].document;
+        let document = &self.session.characters()[self.character].document;
         (self.character, self.joint, document)
     }
 }
@@ -136,13 +137,13 @@ fn channels_row(ui: &mut Ui, target: JointTarget<'_>, commands: &mut Vec<Command
             .response
             .on_hover_text("The order the rotation channels are listed and applied in");
         if changed && Some(layout) != current {
-            commands.push(Command::Edit {
+            commands.push(Command::Editing(EditingCommand::Edit {
                 character,
                 command: EditCommand::SetChannels {
                     joint,
                     channels: layout,
                 },
-            });
+            }));
         }
     });
 }
@@ -151,7 +152,7 @@ fn channels_row(ui: &mut Ui, target: JointTarget<'_>, commands: &mut Vec<Command
 /// as its own offset, else a tenth of the character's height up.
 fn new_child_offset(target: JointTarget<'_>) -> Vec3 {
     let (character, joint, document) = target.parts();
-    let height = target.session.characters[character].height;
+    let height = target.session.characters()[character].height;
     let skeleton = document.skeleton();
     if let Some(end_site) = document.end_site_of(joint) {
         let offset = skeleton.joint(end_site).offset;
@@ -185,7 +186,7 @@ pub fn joint_commands(ui: &mut Ui, target: JointTarget<'_>, commands: &mut Vec<C
         let rotation_order = document
             .channel_layout(joint)
             .map_or(RotationOrder::default(), |layout| layout.rotation_order);
-        commands.push(Command::Edit {
+        commands.push(Command::Editing(EditingCommand::Edit {
             character,
             command: EditCommand::AddJoint {
                 parent: joint,
@@ -196,8 +197,11 @@ pub fn joint_commands(ui: &mut Ui, target: JointTarget<'_>, commands: &mut Vec<C
                     rotation_order,
                 },
             },
-        });
-        commands.push(Command::SelectJointNamed { character, name });
+        }));
+        commands.push(Command::Selection(SelectionCommand::SelectJointNamed {
+            character,
+            name,
+        }));
         clicked = true;
     }
     if ui
@@ -206,14 +210,17 @@ pub fn joint_commands(ui: &mut Ui, target: JointTarget<'_>, commands: &mut Vec<C
         .clicked()
     {
         let name = document.free_joint_name("Joint");
-        commands.push(Command::Edit {
+        commands.push(Command::Editing(EditingCommand::Edit {
             character,
             command: EditCommand::InsertJoint {
                 above: joint,
                 name: name.clone(),
             },
-        });
-        commands.push(Command::SelectJointNamed { character, name });
+        }));
+        commands.push(Command::Selection(SelectionCommand::SelectJointNamed {
+            character,
+            name,
+        }));
         clicked = true;
     }
     if ui
@@ -221,10 +228,10 @@ pub fn joint_commands(ui: &mut Ui, target: JointTarget<'_>, commands: &mut Vec<C
         .on_hover_text("Remove this joint; its children move up to its parent, where they are")
         .clicked()
     {
-        commands.push(Command::Edit {
+        commands.push(Command::Editing(EditingCommand::Edit {
             character,
             command: EditCommand::DeleteJoint { joint },
-        });
+        }));
         clicked = true;
     }
     if let Some((place, count)) = document.sibling_place(joint) {
@@ -233,13 +240,13 @@ pub fn joint_commands(ui: &mut Ui, target: JointTarget<'_>, commands: &mut Vec<C
             .on_hover_text("Before the previous sibling")
             .clicked()
         {
-            commands.push(Command::Edit {
+            commands.push(Command::Editing(EditingCommand::Edit {
                 character,
                 command: EditCommand::MoveJoint {
                     joint,
                     to_index: place - 1,
                 },
-            });
+            }));
             clicked = true;
         }
         if ui
@@ -247,13 +254,13 @@ pub fn joint_commands(ui: &mut Ui, target: JointTarget<'_>, commands: &mut Vec<C
             .on_hover_text("After the next sibling")
             .clicked()
         {
-            commands.push(Command::Edit {
+            commands.push(Command::Editing(EditingCommand::Edit {
                 character,
                 command: EditCommand::MoveJoint {
                     joint,
                     to_index: place + 1,
                 },
-            });
+            }));
             clicked = true;
         }
     }
@@ -270,21 +277,24 @@ fn grouped_edit(
     commands: &mut Vec<Command>,
 ) {
     if response.drag_started() {
-        commands.push(Command::BeginEditGroup(character));
+        commands.push(Command::Editing(EditingCommand::BeginEditGroup(character)));
     }
     if response.changed()
         && let Some(command) = command
     {
-        commands.push(Command::Edit { character, command });
+        commands.push(Command::Editing(EditingCommand::Edit {
+            character,
+            command,
+        }));
     }
     if response.drag_stopped() {
-        commands.push(Command::EndEditGroup(character));
+        commands.push(Command::Editing(EditingCommand::EndEditGroup(character)));
     }
 }
 
 /// The clip's length: frames and frames per second, editable.
 pub fn clip_row(ui: &mut Ui, session: &Session, character: usize, commands: &mut Vec<Command>) {
-    let motion = &session.characters[character].document.captured().motion;
+    let motion = &session.characters()[character].document.captured().motion;
     let mut frames = motion.frame_count();
     let mut fps = 1.0 / motion.frame_time_secs();
     ui.horizontal(|ui| {

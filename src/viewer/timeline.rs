@@ -7,6 +7,7 @@ use egui::{Color32, CursorIcon, Rect, Sense, Stroke, StrokeKind, Ui, pos2, vec2}
 
 use crate::motion::JointId;
 use crate::session::Command;
+use crate::session::{EditingCommand, PlaybackCommand};
 
 /// Height of the track in points.
 pub const TRACK_HEIGHT: f32 = 26.0;
@@ -126,27 +127,29 @@ pub fn show(
         && let Some(origin) = ui.input(|input| input.pointer.press_origin())
         && let Some(marker) = marker_at(origin.x, rect, frame_count, track)
     {
-        commands.push(Command::BeginKeyDrag {
+        commands.push(Command::Editing(EditingCommand::BeginKeyDrag {
             character: track.character,
             joint: track.joint_of(&marker),
             frame: marker.key_frame,
-        });
+        }));
     } else if track.dragging {
         if response.dragged()
             && let Some(pointer) = response.interact_pointer_pos()
         {
             let target = frame_at_x(pointer.x, rect.left(), rect.width(), frame_count);
-            commands.push(Command::DragKeyTo(track.key_frame_at(target)));
+            commands.push(Command::Editing(EditingCommand::DragKeyTo(
+                track.key_frame_at(target),
+            )));
         }
         if response.drag_stopped() || !response.dragged() {
-            commands.push(Command::EndKeyDrag);
+            commands.push(Command::Editing(EditingCommand::EndKeyDrag));
         }
     } else if (response.dragged_by(egui::PointerButton::Primary) || response.clicked())
         && let Some(pointer) = response.interact_pointer_pos()
     {
         let target = frame_at_x(pointer.x, rect.left(), rect.width(), frame_count);
         if target != frame {
-            commands.push(Command::SeekFrame(target));
+            commands.push(Command::Playback(PlaybackCommand::SeekFrame(target)));
         }
     }
     let menu_id = response.id.with("key menu");
@@ -166,15 +169,15 @@ pub fn show(
             };
             ui.label(format!("Frame {}: {whose}", marker.key_frame));
             if ui.button("Go to the keys").clicked() {
-                commands.push(Command::SeekFrame(marker.frame));
+                commands.push(Command::Playback(PlaybackCommand::SeekFrame(marker.frame)));
                 ui.close();
             }
             if ui.button("Delete the keys").clicked() {
-                commands.push(Command::DeleteKeys {
+                commands.push(Command::Editing(EditingCommand::DeleteKeys {
                     character: track.character,
                     joint: track.joint_of(&marker),
                     frame: marker.key_frame,
-                });
+                }));
                 ui.close();
             }
         });

@@ -1,0 +1,270 @@
+//! The session's vocabulary: every change the interface can ask for is a [`Command`], one
+//! variant per group of state it changes, each group an enum of its own.
+#![forbid(unsafe_code)]
+
+use std::path::PathBuf;
+
+use glam::Vec4;
+
+use crate::edit::{EditCommand, Template, Timing};
+use crate::motion::JointId;
+use crate::scene::{FigureStyle, UpAxis};
+use crate::session::{HandleMode, NewCharacter, recovery};
+
+/// Everything the session can be asked to do, by the group of state it changes; carried out
+/// by [`crate::session::Session::apply`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    /// The shared clock: play, pause, speed, looping and seeking.
+    Playback(PlaybackCommand),
+    /// The camera: orbit, zoom, pan, framing and following a joint.
+    Camera(CameraCommand),
+    /// What is drawn of every character: the figure, joints, End Sites, axes and the up axis.
+    Display(DisplayCommand),
+    /// The characters on stage: adding, creating, removing, restoring, and how each is shown.
+    Characters(CharactersCommand),
+    /// Which joint is selected.
+    Selection(SelectionCommand),
+    /// Changes to a character's document: edits, previewed tweaks and keying them, key drags, undo groups, undo and redo, and the editing tools (auto-key, mirror, the handle).
+    Editing(EditingCommand),
+}
+
+/// The shared clock: play, pause, speed, looping and seeking.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PlaybackCommand {
+    /// Play if paused, pause if playing.
+    TogglePlaying,
+    /// Playback speed factor (clamped to 0.1..=4).
+    SetSpeed(f64),
+    /// Loop at the end, or stop there.
+    SetLooping(bool),
+    /// Move by whole frames (negative goes back); pauses.
+    StepFrames(i64),
+    /// Jump to a frame of the timeline.
+    SeekFrame(usize),
+    /// Jump to a time in seconds.
+    SeekTime(f64),
+    /// Jump to the first frame.
+    JumpToStart,
+    /// Jump to the last frame.
+    JumpToEnd,
+}
+
+impl From<PlaybackCommand> for Command {
+    fn from(command: PlaybackCommand) -> Command {
+        Command::Playback(command)
+    }
+}
+
+/// The camera: orbit, zoom, pan, framing and following a joint.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CameraCommand {
+    /// Turn the camera about the orbit centre, in degrees.
+    Orbit {
+        /// Change of azimuth (positive moves the camera to its right).
+        azimuth_degrees: f32,
+        /// Change of elevation (positive moves it up).
+        elevation_degrees: f32,
+    },
+    /// Multiply the camera's distance (below 1 zooms in).
+    Zoom(f32),
+    /// Slide the orbit centre across the view, in fractions of the camera's distance.
+    Pan {
+        /// To the right of the screen.
+        right: f32,
+        /// Up the screen.
+        up: f32,
+    },
+    /// Fit the whole scene in view, keeping the direction of view.
+    FrameAll,
+    /// Back to the starting view.
+    ResetView,
+    /// Keep the followed joint as the orbit centre while it moves.
+    SetFollow(bool),
+    /// Which character's joint to follow.
+    SetFollowJoint {
+        /// Character index.
+        character: usize,
+        /// The joint.
+        joint: JointId,
+    },
+}
+
+impl From<CameraCommand> for Command {
+    fn from(command: CameraCommand) -> Command {
+        Command::Camera(command)
+    }
+}
+
+/// What is drawn of every character: the figure, joints, End Sites, axes and the up axis.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DisplayCommand {
+    /// Boxes or stick figure.
+    SetFigure(FigureStyle),
+    /// Spheres at the joints.
+    SetShowJoints(bool),
+    /// Bones to End Sites.
+    SetShowEndSites(bool),
+    /// Joint axes.
+    SetShowAxes(bool),
+    /// Show every character with this up axis turned to stand up, or (`None`) each with the
+    /// axis guessed from its clip.
+    SetUpOverride(Option<UpAxis>),
+}
+
+impl From<DisplayCommand> for Command {
+    fn from(command: DisplayCommand) -> Command {
+        Command::Display(command)
+    }
+}
+
+/// The characters on stage: adding, creating, removing, restoring, and how each is shown.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CharactersCommand {
+    /// Put these characters on stage, replacing the current ones (`replace`) or beside them.
+    AddCharacters {
+        /// Replace what is on stage.
+        replace: bool,
+        /// The characters, in order.
+        characters: Vec<NewCharacter>,
+    },
+    /// Put a new character built from a template on stage, replacing the characters there
+    /// (`replace`) or beside them, and select its root.
+    CreateCharacter {
+        /// The skeleton to start from.
+        template: Template,
+        /// Its frame count and Frame Time.
+        timing: Timing,
+        /// Replace what is on stage.
+        replace: bool,
+    },
+    /// Take a character off stage.
+    RemoveCharacter(usize),
+    /// Show or hide a character.
+    SetVisible(usize, bool),
+    /// A character's colour (linear RGBA).
+    SetColor(usize, Vec4),
+    /// A character's sideways shift in its file's units.
+    SetSideOffset(usize, f32),
+    /// Put a document brought back from a recovery copy on stage, beside the characters
+    /// there (in place of the demo when that is all there is, untouched).
+    Restore(Box<recovery::RestoredDocument>),
+    /// A character's document was saved to `path` (which becomes its file).
+    Saved {
+        /// Character index.
+        character: usize,
+        /// Where it went.
+        path: PathBuf,
+    },
+}
+
+impl From<CharactersCommand> for Command {
+    fn from(command: CharactersCommand) -> Command {
+        Command::Characters(command)
+    }
+}
+
+/// Which joint is selected.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SelectionCommand {
+    /// Select a joint of a character (highlighted, shown in the inspector), or nothing.
+    SelectJoint(Option<(usize, JointId)>),
+    /// Select a character's joint by its name in the document (a joint just made).
+    SelectJointNamed {
+        /// Character index.
+        character: usize,
+        /// The joint's name.
+        name: String,
+    },
+    /// Select the joint whose limb is under this point of the last view drawn (normalised
+    /// device coordinates: x -1 left to 1 right, y -1 top to 1 bottom); nothing there clears
+    /// the selection.
+    PickAt {
+        /// Across the view.
+        x: f32,
+        /// Down the view.
+        y: f32,
+    },
+}
+
+impl From<SelectionCommand> for Command {
+    fn from(command: SelectionCommand) -> Command {
+        Command::Selection(command)
+    }
+}
+
+/// Changes to a character's document: edits, previewed tweaks and keying them, key drags, undo groups, undo and redo, and the editing tools (auto-key, mirror, the handle).
+#[derive(Clone, Debug, PartialEq)]
+pub enum EditingCommand {
+    /// Change a character's document (keys, falloff, renames).
+    Edit {
+        /// Character index.
+        character: usize,
+        /// The change.
+        command: EditCommand,
+    },
+    /// Preview a channel's value at the current frame (or key it at once with auto-key).
+    Tweak {
+        /// Character index.
+        character: usize,
+        /// Column of the channel in a motion row.
+        channel: usize,
+        /// The value to show there.
+        value: f32,
+    },
+    /// Turn the previewed values into keys at their frame, as one undo step.
+    KeyTweaks,
+    /// Key every channel of a joint at the current frame with the values shown.
+    KeyJoint {
+        /// Character index.
+        character: usize,
+        /// The joint.
+        joint: JointId,
+    },
+    /// Forget the previewed values.
+    DiscardTweaks,
+    /// Key every tweak at once.
+    SetAutoKey(bool),
+    /// Mirror every tweak and key to the joint on the other side (Left/Right names).
+    SetMirror(bool),
+    /// Which handle the selected joint shows in the view.
+    SetHandleMode(HandleMode),
+    /// Start dragging the keys on a frame along the timeline (one undo step until
+    /// [`EditingCommand::EndKeyDrag`]).
+    BeginKeyDrag {
+        /// Character index.
+        character: usize,
+        /// The joint whose keys move; `None` moves every channel's keys on that frame.
+        joint: Option<JointId>,
+        /// The frame the keys are on (the character's frames).
+        frame: usize,
+    },
+    /// Move the dragged keys to this frame of their character (they stay put where another
+    /// key is in the way).
+    DragKeyTo(usize),
+    /// Finish the key drag.
+    EndKeyDrag,
+    /// Delete the keys on a frame, as one undo step.
+    DeleteKeys {
+        /// Character index.
+        character: usize,
+        /// The joint whose keys go; `None` deletes every channel's keys on that frame.
+        joint: Option<JointId>,
+        /// The frame (the character's frames).
+        frame: usize,
+    },
+    /// Start one undo step of a character's document (a slider drag begins).
+    BeginEditGroup(usize),
+    /// End it.
+    EndEditGroup(usize),
+    /// Undo the last change of the active character (the selected one, else the first).
+    Undo,
+    /// Redo it.
+    Redo,
+}
+
+impl From<EditingCommand> for Command {
+    fn from(command: EditingCommand) -> Command {
+        Command::Editing(command)
+    }
+}
