@@ -2,8 +2,8 @@
 //! of the frame rate (a short tap still moves a visible step), the other shortcuts drive
 //! playback and the view, and drags and the wheel orbit, pan and zoom.
 
-use crate::session::{CameraCommand, EditingCommand, PlaybackCommand};
-use crate::session::{Command, HandleMode};
+use crate::session::{CameraCommand, Command, EditingCommand, HandleMode, PlaybackCommand};
+use crate::viewer::shortcuts::{self, ShortcutAction};
 
 /// Degrees the camera turns per second while Left or Right is held.
 pub const ORBIT_DEGREES_PER_SEC: f32 = 90.0;
@@ -41,13 +41,18 @@ impl CameraKey {
         CameraKey::OrbitCameraRight,
     ];
 
-    /// The movement an egui key is bound to.
+    /// The movement an egui key is bound to in [`shortcuts::SHORTCUTS`].
     pub fn from_key(key: egui::Key) -> Option<CameraKey> {
-        match key {
-            egui::Key::ArrowUp => Some(CameraKey::ZoomIn),
-            egui::Key::ArrowDown => Some(CameraKey::ZoomOut),
-            egui::Key::ArrowRight => Some(CameraKey::OrbitCameraLeft),
-            egui::Key::ArrowLeft => Some(CameraKey::OrbitCameraRight),
+        shortcuts::view_action(key).and_then(CameraKey::from_action)
+    }
+
+    /// The movement of a shortcut held down.
+    pub fn from_action(action: ShortcutAction) -> Option<CameraKey> {
+        match action {
+            ShortcutAction::ZoomIn => Some(CameraKey::ZoomIn),
+            ShortcutAction::ZoomOut => Some(CameraKey::ZoomOut),
+            ShortcutAction::OrbitCameraLeft => Some(CameraKey::OrbitCameraLeft),
+            ShortcutAction::OrbitCameraRight => Some(CameraKey::OrbitCameraRight),
             _ => None,
         }
     }
@@ -143,30 +148,37 @@ impl HeldKeys {
     }
 }
 
-/// The command of a playback, view or handle shortcut (not the arrows).
+/// The command of a playback, view or handle shortcut key (not the arrows, which are held,
+/// nor the document's shortcuts).
 pub fn shortcut(key: egui::Key, speed: f64) -> Option<Command> {
-    match key {
-        egui::Key::Space => Some(Command::Playback(PlaybackCommand::TogglePlaying)),
-        egui::Key::Comma => Some(Command::Playback(PlaybackCommand::StepFrames(-1))),
-        egui::Key::Period => Some(Command::Playback(PlaybackCommand::StepFrames(1))),
-        egui::Key::Home => Some(Command::Playback(PlaybackCommand::JumpToStart)),
-        egui::Key::End => Some(Command::Playback(PlaybackCommand::JumpToEnd)),
-        egui::Key::F => Some(Command::Camera(CameraCommand::FrameAll)),
-        egui::Key::OpenBracket => Some(Command::Playback(PlaybackCommand::SetSpeed(slower(speed)))),
-        egui::Key::CloseBracket => {
-            Some(Command::Playback(PlaybackCommand::SetSpeed(faster(speed))))
-        }
-        egui::Key::R => Some(Command::Editing(EditingCommand::SetHandleMode(
-            HandleMode::Rotate,
-        ))),
-        egui::Key::G => Some(Command::Editing(EditingCommand::SetHandleMode(
-            HandleMode::Offset,
-        ))),
-        egui::Key::H => Some(Command::Editing(EditingCommand::SetHandleMode(
-            HandleMode::Off,
-        ))),
-        _ => None,
-    }
+    shortcuts::view_action(key).and_then(|action| view_command(action, speed))
+}
+
+/// The command of a view shortcut pressed once, at playback speed `speed`.
+pub fn view_command(action: ShortcutAction, speed: f64) -> Option<Command> {
+    let command: Command = match action {
+        ShortcutAction::TogglePlaying => PlaybackCommand::TogglePlaying.into(),
+        ShortcutAction::StepBack => PlaybackCommand::StepFrames(-1).into(),
+        ShortcutAction::StepForward => PlaybackCommand::StepFrames(1).into(),
+        ShortcutAction::JumpToStart => PlaybackCommand::JumpToStart.into(),
+        ShortcutAction::JumpToEnd => PlaybackCommand::JumpToEnd.into(),
+        ShortcutAction::FrameAll => CameraCommand::FrameAll.into(),
+        ShortcutAction::Slower => PlaybackCommand::SetSpeed(slower(speed)).into(),
+        ShortcutAction::Faster => PlaybackCommand::SetSpeed(faster(speed)).into(),
+        ShortcutAction::RotateHandle => EditingCommand::SetHandleMode(HandleMode::Rotate).into(),
+        ShortcutAction::OffsetHandle => EditingCommand::SetHandleMode(HandleMode::Offset).into(),
+        ShortcutAction::NoHandle => EditingCommand::SetHandleMode(HandleMode::Off).into(),
+        ShortcutAction::ZoomIn
+        | ShortcutAction::ZoomOut
+        | ShortcutAction::OrbitCameraLeft
+        | ShortcutAction::OrbitCameraRight
+        | ShortcutAction::KeyChanges
+        | ShortcutAction::Undo
+        | ShortcutAction::Redo
+        | ShortcutAction::Save
+        | ShortcutAction::SaveAs => return None,
+    };
+    Some(command)
 }
 
 /// The next speed step below `speed`.

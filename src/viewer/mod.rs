@@ -11,6 +11,7 @@ pub mod loading;
 pub mod panels;
 pub mod recovery;
 pub mod settings;
+pub mod shortcuts;
 pub mod skeleton_panel;
 pub mod timeline;
 

@@ -16,6 +16,7 @@ use crate::session::{
 };
 use crate::session::{Command, Session};
 use crate::viewer::input::{self, CameraKey, HeldKeys};
+use crate::viewer::shortcuts::{self, ShortcutAction};
 use crate::viewer::{handle_overlay, timeline};
 
 /// What the interface asks of the application (things outside the session).
@@ -143,32 +144,6 @@ pub struct Interface {
 
 /// Height of the Follow list in points; longer lists scroll.
 const FOLLOW_LIST_HEIGHT: f32 = 360.0;
-
-/// The controls, for the help window (and the README's table).
-pub const CONTROLS: [(&str, &str); 19] = [
-    ("Space", "play / pause"),
-    ("Up / Down", "zoom in / out"),
-    (
-        "Right / Left",
-        "orbit the camera left / right about the y axis",
-    ),
-    ("[ / ]", "slower / faster (0.1x to 4x)"),
-    (", / .", "one frame back / forward"),
-    ("Home / End", "first / last frame"),
-    ("F", "frame the whole clip"),
-    ("Left drag", "orbit"),
-    ("Right or middle drag", "pan"),
-    ("Wheel", "zoom"),
-    ("Drop files", "open them (hold Shift to add)"),
-    ("Choose file…", "open a file, replacing the scene"),
-    ("Add file…", "add a character to the scene"),
-    ("Timeline", "click or drag to seek, also while playing"),
-    ("Drag a key", "move it in time (right-click: delete)"),
-    ("Drag a ring", "turn the selected joint"),
-    ("R / G / H", "rotation handle / offset handle / no handle"),
-    ("Follow", "keep a joint as the centre of rotation"),
-    ("Reset view", "back to the starting view"),
-];
 
 fn file_dialog(initial_directory: Option<PathBuf>) -> FileDialog {
     let dialog = FileDialog::new()
@@ -450,6 +425,34 @@ impl Interface {
         }
     }
 
+    /// Carries out a document shortcut (undo, redo, save, save as, key).
+    fn document_shortcut(
+        &mut self,
+        action: ShortcutAction,
+        session: &Session,
+        commands: &mut Vec<Command>,
+        actions: &mut Vec<Action>,
+    ) {
+        match action {
+            ShortcutAction::Undo => commands.push(EditingCommand::Undo.into()),
+            ShortcutAction::Redo => commands.push(EditingCommand::Redo.into()),
+            ShortcutAction::Save => self.save(session, actions),
+            ShortcutAction::SaveAs => self.save_as(session),
+            ShortcutAction::KeyChanges => {
+                let has_tweaks = session
+                    .tweaks()
+                    .is_some_and(|tweaks| !tweaks.values.is_empty());
+                if has_tweaks {
+                    commands.push(EditingCommand::KeyTweaks.into());
+                } else if let Some((character, joint)) = session.selected() {
+                    commands.push(EditingCommand::KeyJoint { character, joint }.into());
+                }
+            }
+            // The view's shortcuts go through `input::shortcut` and the held keys.
+            _ => {}
+        }
+    }
+
     /// Shortcuts, taken out of egui's input so widgets do not also act on them.
     fn keyboard(
         &mut self,
@@ -460,47 +463,21 @@ impl Interface {
     ) {
         let typing_text = ui.ctx().egui_wants_keyboard_input();
         if !typing_text {
-            let (undo, redo, save, save_as, key) = ui.input_mut(|input| {
-                let redo = input.consume_key(
-                    egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
-                    egui::Key::Z,
-                ) || input.consume_key(egui::Modifiers::COMMAND, egui::Key::Y);
-                let save_as = input.consume_key(
-                    egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
-                    egui::Key::S,
-                );
-                (
-                    input.consume_key(egui::Modifiers::COMMAND, egui::Key::Z),
-                    redo,
-                    input.consume_key(egui::Modifiers::COMMAND, egui::Key::S),
-                    save_as,
-                    input.consume_key(egui::Modifiers::NONE, egui::Key::K),
-                )
-            });
-            if undo {
-                commands.push(Command::Editing(EditingCommand::Undo));
-            }
-            if redo {
-                commands.push(Command::Editing(EditingCommand::Redo));
-            }
-            if save {
-                self.save(session, actions);
-            }
-            if save_as {
-                self.save_as(session);
-            }
-            if key {
-                let has_tweaks = session
-                    .tweaks()
-                    .is_some_and(|tweaks| !tweaks.values.is_empty());
-                if has_tweaks {
-                    commands.push(Command::Editing(EditingCommand::KeyTweaks));
-                } else if let Some((character, joint)) = session.draw().selected {
-                    commands.push(Command::Editing(EditingCommand::KeyJoint {
-                        character,
-                        joint,
-                    }));
+            // In the table's order, so that Ctrl+Shift+Z is not taken for Ctrl+Z.
+            let pressed: Vec<ShortcutAction> = ui.input_mut(|input| {
+                let mut pressed = Vec::new();
+                for shortcut in shortcuts::SHORTCUTS {
+                    if shortcut.action.acts_on_document()
+                        && input.consume_key(shortcut.modifiers, shortcut.key)
+                        && !pressed.contains(&shortcut.action)
+                    {
+                        pressed.push(shortcut.action);
+                    }
                 }
+                pressed
+            });
+            for action in pressed {
+                self.document_shortcut(action, session, commands, actions);
             }
         }
         // The file dialog and text fields have the keyboard while they are open.
@@ -1059,9 +1036,9 @@ impl Interface {
                 .open(&mut self.show_controls)
                 .show(&ctx, |ui| {
                     egui::Grid::new("controls").striped(true).show(ui, |ui| {
-                        for (control, effect) in CONTROLS {
-                            ui.label(RichText::new(control).strong());
-                            ui.label(effect);
+                        for row in shortcuts::control_rows() {
+                            ui.label(RichText::new(row.control).strong());
+                            ui.label(row.help);
                             ui.end_row();
                         }
                     });
@@ -1319,6 +1296,57 @@ mod tests {
             pressed,
             repeat: false,
             modifiers: egui::Modifiers::NONE,
+        }
+    }
+
+    #[test]
+    fn every_shortcut_in_the_table_does_something() {
+        for shortcut in shortcuts::SHORTCUTS {
+            let context = egui::Context::default();
+            let mut session = demo_session();
+            session.apply(crate::session::SelectionCommand::SelectJoint(Some((
+                0,
+                JointId::ROOT,
+            ))));
+            let mut interface = Interface::new(None, true, 230.0);
+            let mut commands = Vec::new();
+            let mut actions = Vec::new();
+            let event = egui::Event::Key {
+                key: shortcut.key,
+                physical_key: None,
+                pressed: true,
+                repeat: false,
+                modifiers: shortcut.modifiers,
+            };
+            let input = egui::RawInput {
+                screen_rect: Some(egui::Rect::from_min_size(
+                    egui::Pos2::ZERO,
+                    egui::vec2(1200.0, 800.0),
+                )),
+                focused: true,
+                events: vec![egui::Event::ModifiersChanged(shortcut.modifiers), event],
+                ..Default::default()
+            };
+            let mut output = context.run_ui(input, |ui| {
+                interface.show(
+                    ui,
+                    &session,
+                    &FrameInfo::default(),
+                    &[],
+                    &mut commands,
+                    &mut actions,
+                );
+            });
+            output.textures_delta.clear();
+            // Save and Save as ask where to write the demo, which has no file yet.
+            let asked_where = matches!(
+                interface.save_dialog.state(),
+                egui_file_dialog::DialogState::Open
+            );
+            assert!(
+                !commands.is_empty() || !actions.is_empty() || asked_where,
+                "{shortcut:?} did nothing"
+            );
         }
     }
 
