@@ -22,7 +22,7 @@ use crate::render::{
 use crate::session::{NewCharacter, Session};
 use crate::viewer::ViewerOptions;
 use crate::viewer::loading::{LoadJob, LoadOutcome};
-use crate::viewer::panels::{Action, FrameInfo, Interface, Question};
+use crate::viewer::panels::{AppRequest, FrameInfo, Interface, Question, Request};
 use crate::viewer::recovery::{Choice, RecoveryKeeper};
 use crate::viewer::settings::Settings;
 
@@ -235,9 +235,36 @@ impl App {
         }
     }
 
-    fn carry_out(&mut self, action: Action, event_loop: &ActiveEventLoop) {
-        match action {
-            Action::Load {
+    /// The one place the interface's requests are carried out: the session's commands in
+    /// order, then the recovery window's choices, then the application's requests (so a save
+    /// or a quit sees the session as the commands left it).
+    fn carry_out_requests(
+        &mut self,
+        requests: Vec<Request>,
+        choices: Vec<Choice>,
+        now: Instant,
+        event_loop: &ActiveEventLoop,
+    ) {
+        let mut app_requests = Vec::new();
+        for request in requests {
+            match request {
+                Request::Session(command) => self.session.apply(command),
+                Request::App(request) => app_requests.push(request),
+            }
+        }
+        self.carry_out_recovery(choices, now);
+        self.save_failed = false;
+        for request in app_requests {
+            self.carry_out(request, event_loop);
+            if self.stopping {
+                return;
+            }
+        }
+    }
+
+    fn carry_out(&mut self, request: AppRequest, event_loop: &ActiveEventLoop) {
+        match request {
+            AppRequest::Load {
                 paths,
                 replace,
                 discard_edits,
@@ -253,7 +280,7 @@ impl App {
                     self.loading = Some(LoadJob::start(paths, replace));
                 }
             }
-            Action::Create {
+            AppRequest::Create {
                 template,
                 timing,
                 replace,
@@ -271,13 +298,13 @@ impl App {
                         replace,
                     });
             }
-            Action::CancelLoading => {
+            AppRequest::CancelLoading => {
                 if let Some(job) = self.loading.take() {
                     job.cancel();
                 }
             }
-            Action::Save { character, path } => self.save(character, path),
-            Action::Quit => {
+            AppRequest::Save { character, path } => self.save(character, path),
+            AppRequest::Quit => {
                 // Only when every save asked for with it went through.
                 if !self.save_failed {
                     self.stop(event_loop, None);
@@ -390,8 +417,7 @@ impl App {
                 .map(|renderer| renderer.context().device_name.clone())
                 .unwrap_or_default(),
         };
-        let mut commands = Vec::new();
-        let mut actions = Vec::new();
+        let mut requests = Vec::new();
         let mut viewport_points = egui::Rect::NOTHING;
         let interface = &mut self.interface;
         let session = &self.session;
@@ -399,28 +425,14 @@ impl App {
         let recovery = &self.recovery;
         let mut choices = Vec::new();
         let mut output = self.egui_context.run_ui(input, |ui| {
-            viewport_points = interface.show(
-                ui,
-                session,
-                &info,
-                recent_files,
-                &mut commands,
-                &mut actions,
-            );
+            viewport_points = interface.show(ui, session, &info, recent_files, &mut requests);
             if let Some(keeper) = recovery {
                 keeper.show(ui.ctx(), &mut choices);
             }
         });
-        for command in commands {
-            self.session.apply(command);
-        }
-        self.carry_out_recovery(choices, now);
-        self.save_failed = false;
-        for action in actions {
-            self.carry_out(action, event_loop);
-            if self.stopping {
-                return;
-            }
+        self.carry_out_requests(requests, choices, now, event_loop);
+        if self.stopping {
+            return;
         }
         egui_state.handle_platform_output(&window, std::mem::take(&mut output.platform_output));
         self.egui_state = Some(egui_state);

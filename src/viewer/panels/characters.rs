@@ -1,0 +1,111 @@
+//! The characters panel on the left: each character's visibility, colour, side offset,
+//! warnings, removal and what it is.
+
+use egui::{RichText, Ui};
+
+use crate::session::{CharactersCommand, Command, Session};
+use crate::viewer::panels::Interface;
+
+impl Interface {
+    pub(super) fn characters_panel_ui(
+        &mut self,
+        ui: &mut Ui,
+        session: &Session,
+        commands: &mut Vec<Command>,
+    ) {
+        let panel = egui::Panel::left("characters")
+            .resizable(true)
+            .default_size(self.characters_panel_width)
+            .show(ui, |ui| {
+                ui.heading("Characters");
+                if session.characters().is_empty() {
+                    ui.weak("Nothing on stage. Choose or drop a BVH file.");
+                }
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    for (index, character) in session.characters().iter().enumerate() {
+                        ui.push_id(index, |ui| {
+                            ui.horizontal(|ui| {
+                                let mut visible = character.visible;
+                                if ui
+                                    .checkbox(&mut visible, "")
+                                    .on_hover_text("Show or hide")
+                                    .changed()
+                                {
+                                    commands.push(Command::Characters(
+                                        CharactersCommand::SetVisible(index, visible),
+                                    ));
+                                }
+                                let color = character.color;
+                                let mut rgba = egui::Rgba::from_rgb(color.x, color.y, color.z);
+                                if egui::color_picker::color_edit_button_rgba(
+                                    ui,
+                                    &mut rgba,
+                                    egui::color_picker::Alpha::Opaque,
+                                )
+                                .changed()
+                                {
+                                    commands.push(Command::Characters(
+                                        CharactersCommand::SetColor(
+                                            index,
+                                            glam::Vec4::new(rgba.r(), rgba.g(), rgba.b(), 1.0),
+                                        ),
+                                    ));
+                                }
+                                let label = ui.label(RichText::new(&character.name).strong());
+                                if let Some(path) = &character.path {
+                                    label.on_hover_text(path.display().to_string());
+                                }
+                            });
+                            ui.horizontal(|ui| {
+                                ui.label("Offset");
+                                let mut offset = character.side_offset;
+                                let height = character.height.max(f32::MIN_POSITIVE);
+                                let drag = egui::DragValue::new(&mut offset)
+                                    .speed(height * 0.01)
+                                    .range(-10.0 * height..=10.0 * height)
+                                    .max_decimals(2);
+                                if ui
+                                    .add(drag)
+                                    .on_hover_text("Sideways shift, in the file's units")
+                                    .changed()
+                                {
+                                    commands.push(Command::Characters(
+                                        CharactersCommand::SetSideOffset(index, offset),
+                                    ));
+                                }
+                                if !character.warnings.is_empty()
+                                    && ui
+                                        .button(format!("⚠ {}", character.warnings.len()))
+                                        .on_hover_text("Show the reader's warnings")
+                                        .clicked()
+                                {
+                                    self.warnings_of = Some(index);
+                                }
+                                if ui.button("Remove").clicked() {
+                                    commands.push(Command::Characters(
+                                        CharactersCommand::RemoveCharacter(index),
+                                    ));
+                                }
+                            });
+                            let motion = &character.clip().motion;
+                            ui.weak(format!(
+                                "{} joints · {} frames · {:.0} fps",
+                                character
+                                    .clip()
+                                    .skeleton
+                                    .joints()
+                                    .iter()
+                                    .filter(|joint| !joint.is_end_site)
+                                    .count(),
+                                motion.frame_count(),
+                                1.0 / motion.frame_time_secs()
+                            ));
+                            ui.weak(character.up_description(session.up_override()));
+                            ui.separator();
+                        });
+                    }
+                });
+            });
+        self.characters_panel_width = panel.response.rect.width();
+    }
+}

@@ -1,0 +1,219 @@
+//! The top bar: files (choose, add, new, recent, save), the View menu, the panels' toggles,
+//! the camera's reset and follow, and the Controls toggle.
+
+use std::path::PathBuf;
+
+use egui::{Align, Layout, RichText, Ui};
+
+use super::dialogs::{DialogPurpose, NewCharacterForm};
+use crate::motion::JointId;
+use crate::scene::{FigureStyle, UpAxis};
+use crate::session::{CameraCommand, Command, DisplayCommand, Session};
+use crate::viewer::panels::{AppRequest, Interface};
+
+/// Height of the Follow list in points; longer lists scroll.
+const FOLLOW_LIST_HEIGHT: f32 = 360.0;
+
+impl Interface {
+    pub(super) fn top_bar_ui(
+        &mut self,
+        ui: &mut Ui,
+        session: &Session,
+        recent_files: &[PathBuf],
+        app_requests: &mut Vec<AppRequest>,
+        commands: &mut Vec<Command>,
+    ) {
+        egui::Panel::top("top bar").show(ui, |ui| {
+            ui.horizontal(|ui| {
+                if ui
+                    .button("Choose file…")
+                    .on_hover_text("Open a BVH file, replacing the scene")
+                    .clicked()
+                {
+                    self.dialog_purpose = DialogPurpose::Open;
+                    self.dialog.pick_file();
+                }
+                if ui
+                    .button("Add file…")
+                    .on_hover_text("Add a BVH file as another character")
+                    .clicked()
+                {
+                    self.dialog_purpose = DialogPurpose::Add;
+                    self.dialog.pick_file();
+                }
+                if ui
+                    .button("New…")
+                    .on_hover_text("Build a new character from a template")
+                    .clicked()
+                {
+                    self.new_character = Some(NewCharacterForm::default());
+                }
+                ui.menu_button("Recent", |ui| {
+                    if recent_files.is_empty() {
+                        ui.weak("No files opened yet");
+                    }
+                    for file in recent_files {
+                        let name = file
+                            .file_name()
+                            .map(|name| name.to_string_lossy().into_owned())
+                            .unwrap_or_default();
+                        let response = ui.button(name).on_hover_text(file.display().to_string());
+                        if response.clicked() {
+                            app_requests.push(AppRequest::Load {
+                                paths: vec![file.clone()],
+                                replace: true,
+                                discard_edits: false,
+                            });
+                            ui.close();
+                        }
+                    }
+                });
+                let dirty = session
+                    .active_character()
+                    .is_some_and(|character| session.characters()[character].document.is_dirty());
+                if ui
+                    .add_enabled(dirty, egui::Button::new("Save"))
+                    .on_hover_text("Save the active character (Ctrl+S)")
+                    .clicked()
+                {
+                    self.save(session, app_requests);
+                }
+                if ui
+                    .add_enabled(
+                        session.active_character().is_some(),
+                        egui::Button::new("Save as…"),
+                    )
+                    .on_hover_text("Save the active character to a new file (Ctrl+Shift+S)")
+                    .clicked()
+                {
+                    self.save_as(session);
+                }
+                ui.separator();
+                self.view_menu_ui(ui, session, commands);
+                ui.toggle_value(&mut self.show_characters_panel, "Characters");
+                ui.toggle_value(&mut self.show_editor_panel, "Edit");
+                if ui.button("Reset view").clicked() {
+                    commands.push(Command::Camera(CameraCommand::ResetView));
+                }
+                let mut follow = session.camera().follow;
+                if ui
+                    .checkbox(&mut follow, "Follow")
+                    .on_hover_text("Keep the followed joint as the centre of rotation")
+                    .changed()
+                {
+                    commands.push(Command::Camera(CameraCommand::SetFollow(follow)));
+                }
+                self.follow_joint_ui(ui, session, commands);
+                ui.with_layout(Layout::right_to_left(Align::Center), |ui| {
+                    ui.toggle_value(&mut self.show_controls, "Controls");
+                });
+            });
+        });
+    }
+
+    pub(super) fn view_menu_ui(
+        &mut self,
+        ui: &mut Ui,
+        session: &Session,
+        commands: &mut Vec<Command>,
+    ) {
+        ui.menu_button("View", |ui| {
+            let draw = session.draw();
+            let mut figure = draw.figure;
+            ui.radio_value(&mut figure, FigureStyle::Boxes, "Limb boxes");
+            ui.radio_value(&mut figure, FigureStyle::Stick, "Stick figure");
+            if figure != draw.figure {
+                commands.push(Command::Display(DisplayCommand::SetFigure(figure)));
+            }
+            ui.separator();
+            let mut joints = draw.joints;
+            if ui.checkbox(&mut joints, "Joints").changed() {
+                commands.push(Command::Display(DisplayCommand::SetShowJoints(joints)));
+            }
+            let mut end_sites = draw.end_sites;
+            if ui.checkbox(&mut end_sites, "End Sites").changed() {
+                commands.push(Command::Display(DisplayCommand::SetShowEndSites(end_sites)));
+            }
+            let mut axes = draw.axes;
+            if ui.checkbox(&mut axes, "Joint axes").changed() {
+                commands.push(Command::Display(DisplayCommand::SetShowAxes(axes)));
+            }
+            ui.separator();
+            ui.label("Up axis");
+            let mut up_override = session.up_override();
+            ui.radio_value(&mut up_override, None, "Guessed per file")
+                .on_hover_text(
+                    "Stand each file up by the axis guessed from its skeleton and motion",
+                );
+            ui.radio_value(&mut up_override, Some(UpAxis::Y), "Y up (all files)");
+            ui.radio_value(&mut up_override, Some(UpAxis::Z), "Z up (all files)");
+            if up_override != session.up_override() {
+                commands.push(Command::Display(DisplayCommand::SetUpOverride(up_override)));
+            }
+            if ui.button("Frame all (F)").clicked() {
+                commands.push(Command::Camera(CameraCommand::FrameAll));
+            }
+        });
+    }
+
+    pub(super) fn follow_joint_ui(
+        &mut self,
+        ui: &mut Ui,
+        session: &Session,
+        commands: &mut Vec<Command>,
+    ) {
+        let (character_index, joint) = session.camera().followed;
+        let Some(character) = session.characters().get(character_index) else {
+            return;
+        };
+        let skeleton = &character.clip().skeleton;
+        let joint_name = |joint: JointId| skeleton.joint(joint).name.clone();
+        let selected = if joint.index() < skeleton.joints().len() {
+            format!("{}: {}", character.name, joint_name(joint))
+        } else {
+            character.name.clone()
+        };
+        egui::ComboBox::from_id_salt("followed joint")
+            .selected_text(selected)
+            .width(180.0)
+            .show_ui(ui, |ui| {
+                // Character headings and their joints, as rows: only those in view are laid
+                // out, so a skeleton of 200 000 joints opens the list at once.
+                let rows: Vec<(usize, Option<JointId>)> = session
+                    .characters()
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(index, state)| {
+                        let skeleton = &state.clip().skeleton;
+                        std::iter::once((index, None)).chain(
+                            skeleton
+                                .ids()
+                                .filter(|&id| !skeleton.joint(id).is_end_site)
+                                .map(move |id| (index, Some(id))),
+                        )
+                    })
+                    .collect();
+                let row_height = ui.spacing().interact_size.y;
+                egui::ScrollArea::vertical()
+                    .max_height(FOLLOW_LIST_HEIGHT)
+                    .show_rows(ui, row_height, rows.len(), |ui, visible| {
+                        for &(index, joint) in &rows[visible] {
+                            let state = &session.characters()[index];
+                            let Some(id) = joint else {
+                                ui.label(RichText::new(&state.name).strong());
+                                continue;
+                            };
+                            let chosen =
+                                (index, id) == (character_index, session.camera().followed.1);
+                            let name = &state.clip().skeleton.joint(id).name;
+                            if ui.selectable_label(chosen, format!("  {name}")).clicked() {
+                                commands.push(Command::Camera(CameraCommand::SetFollowJoint {
+                                    character: index,
+                                    joint: id,
+                                }));
+                            }
+                        }
+                    });
+            });
+    }
+}

@@ -1,0 +1,158 @@
+//! The transport bar at the bottom: play, step, loop and speed, the timeline with the active
+//! character's keys, and the status line.
+
+use egui::Ui;
+
+use crate::session::{Command, PlaybackCommand, Session};
+use crate::viewer::input;
+use crate::viewer::panels::{FrameInfo, Interface};
+use crate::viewer::timeline;
+
+impl Interface {
+    pub(super) fn transport_ui(
+        &mut self,
+        ui: &mut Ui,
+        session: &Session,
+        info: &FrameInfo,
+        commands: &mut Vec<Command>,
+    ) {
+        egui::Panel::bottom("transport").show(ui, |ui| {
+            ui.add_space(4.0);
+            let clock = &session.clock();
+            ui.horizontal(|ui| {
+                if ui.button("⏮").on_hover_text("First frame (Home)").clicked() {
+                    commands.push(Command::Playback(PlaybackCommand::JumpToStart));
+                }
+                if ui
+                    .button("◀|")
+                    .on_hover_text("One frame back (,)")
+                    .clicked()
+                {
+                    commands.push(Command::Playback(PlaybackCommand::StepFrames(-1)));
+                }
+                let play_label = if clock.is_playing() {
+                    "⏸ Pause"
+                } else {
+                    "▶ Play"
+                };
+                if ui
+                    .add(egui::Button::new(play_label).min_size(egui::vec2(72.0, 0.0)))
+                    .on_hover_text("Play or pause (Space)")
+                    .clicked()
+                {
+                    commands.push(Command::Playback(PlaybackCommand::TogglePlaying));
+                }
+                if ui
+                    .button("|▶")
+                    .on_hover_text("One frame forward (.)")
+                    .clicked()
+                {
+                    commands.push(Command::Playback(PlaybackCommand::StepFrames(1)));
+                }
+                if ui.button("⏭").on_hover_text("Last frame (End)").clicked() {
+                    commands.push(Command::Playback(PlaybackCommand::JumpToEnd));
+                }
+                let mut looping = clock.is_looping();
+                if ui.toggle_value(&mut looping, "🔁 Loop").changed() {
+                    commands.push(Command::Playback(PlaybackCommand::SetLooping(looping)));
+                }
+                ui.separator();
+                ui.label("Speed");
+                if ui.small_button("−").on_hover_text("Slower ([)").clicked() {
+                    commands.push(Command::Playback(PlaybackCommand::SetSpeed(input::slower(
+                        clock.speed(),
+                    ))));
+                }
+                let mut speed = clock.speed();
+                let slider = egui::Slider::new(&mut speed, 0.1..=4.0)
+                    .logarithmic(true)
+                    .max_decimals(2)
+                    .suffix("×");
+                if ui.add(slider).changed() {
+                    commands.push(Command::Playback(PlaybackCommand::SetSpeed(speed)));
+                }
+                if ui.small_button("+").on_hover_text("Faster (])").clicked() {
+                    commands.push(Command::Playback(PlaybackCommand::SetSpeed(input::faster(
+                        clock.speed(),
+                    ))));
+                }
+                if ui.small_button("1×").clicked() {
+                    commands.push(Command::Playback(PlaybackCommand::SetSpeed(1.0)));
+                }
+            });
+            let markers = key_markers(session);
+            timeline::show(ui, clock.frame(), clock.frame_count(), &markers, commands);
+            ui.horizontal(|ui| {
+                ui.label(status_line(session, info));
+            });
+        });
+    }
+}
+
+/// The active character's keys on the timeline (in the timeline's frames): the selected
+/// joint's bright, the others' dim.
+pub fn key_markers(session: &Session) -> timeline::KeyTrack {
+    let Some(character) = session.active_character() else {
+        return timeline::KeyTrack::default();
+    };
+    let state = &session.characters()[character];
+    let scale = state.clip().motion.frame_time_secs() / session.frame_time_secs();
+    let marker = |key_frame: usize, selected: bool| timeline::KeyMarker {
+        frame: (key_frame as f64 * scale).round() as usize,
+        key_frame,
+        selected,
+    };
+    let selected_joint = session
+        .draw()
+        .selected
+        .filter(|(index, _)| *index == character)
+        .map(|(_, joint)| joint);
+    let mut selected_frames = std::collections::BTreeSet::new();
+    if let Some(joint) = selected_joint {
+        for (_, keys) in state.document.keys_of_joint(joint) {
+            selected_frames.extend(keys.keys().iter().map(|key| key.frame));
+        }
+    }
+    let mut markers: Vec<timeline::KeyMarker> = state
+        .document
+        .keyed_frames()
+        .into_iter()
+        .filter(|frame| !selected_frames.contains(frame))
+        .map(|frame| marker(frame, false))
+        .collect();
+    markers.extend(selected_frames.into_iter().map(|frame| marker(frame, true)));
+    timeline::KeyTrack {
+        markers,
+        character,
+        selected_joint,
+        key_frames_per_frame: if scale > 0.0 { 1.0 / scale } else { 1.0 },
+        dragging: session
+            .key_drag()
+            .is_some_and(|drag| drag.character == character),
+    }
+}
+
+/// `walk.bvh · frame 12 / 360 · 0.20 s / 6.00 s · 60 fps data · 58 fps render · 1×`.
+pub fn status_line(session: &Session, info: &FrameInfo) -> String {
+    let clock = &session.clock();
+    let names: Vec<&str> = session
+        .characters()
+        .iter()
+        .map(|character| character.name.as_str())
+        .collect();
+    let names = if names.is_empty() {
+        "no file".to_owned()
+    } else {
+        names.join(", ")
+    };
+    format!(
+        "{names} · frame {} / {} · {:.2} s / {:.2} s · {:.0} fps data · {:.0} fps render · {}×",
+        clock.frame(),
+        clock.frame_count(),
+        clock.time_secs(),
+        clock.duration_secs(),
+        1.0 / clock.frame_time_secs(),
+        info.render_fps,
+        (clock.speed() * 100.0).round() / 100.0,
+    )
+}
