@@ -29,14 +29,14 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
             .on_hover_text("Ctrl+Z")
             .clicked()
         {
-            commands.push(Command::Editing(EditingCommand::Undo));
+            commands.push(EditingCommand::Undo.into());
         }
         if ui
             .add_enabled(document.can_redo(), egui::Button::new("⟳ Redo"))
             .on_hover_text("Ctrl+Shift+Z or Ctrl+Y")
             .clicked()
         {
-            commands.push(Command::Editing(EditingCommand::Redo));
+            commands.push(EditingCommand::Redo.into());
         }
         let mut auto_key = session.auto_key();
         if ui
@@ -44,7 +44,7 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
             .on_hover_text("Key every change at once")
             .changed()
         {
-            commands.push(Command::Editing(EditingCommand::SetAutoKey(auto_key)));
+            commands.push(EditingCommand::SetAutoKey(auto_key).into());
         }
     });
     ui.horizontal(|ui| {
@@ -56,7 +56,7 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
             )
             .changed()
         {
-            commands.push(Command::Editing(EditingCommand::SetMirror(mirror)));
+            commands.push(EditingCommand::SetMirror(mirror).into());
         }
         ui.separator();
         ui.label("Handle");
@@ -71,7 +71,7 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
         ui.selectable_value(&mut mode, HandleMode::Off, "Off")
             .on_hover_text("H: no handle");
         if mode != session.handle_mode() {
-            commands.push(Command::Editing(EditingCommand::SetHandleMode(mode)));
+            commands.push(EditingCommand::SetHandleMode(mode).into());
         }
     });
     falloff(ui, session, character, commands);
@@ -118,10 +118,13 @@ fn falloff(ui: &mut Ui, session: &Session, character: usize, commands: &mut Vec<
             } else {
                 Falloff::Frames(frames)
             };
-            commands.push(Command::Editing(EditingCommand::Edit {
-                character,
-                command: EditCommand::SetFalloff(falloff),
-            }));
+            commands.push(
+                EditingCommand::Edit {
+                    character,
+                    command: EditCommand::SetFalloff(falloff),
+                }
+                .into(),
+            );
         }
     });
 }
@@ -161,13 +164,16 @@ fn inspector(
         ui.label("Name");
         let response = ui.text_edit_singleline(&mut new_name);
         if response.lost_focus() && new_name != name {
-            commands.push(Command::Editing(EditingCommand::Edit {
-                character,
-                command: EditCommand::RenameJoint {
-                    joint,
-                    name: new_name.clone(),
-                },
-            }));
+            commands.push(
+                EditingCommand::Edit {
+                    character,
+                    command: EditCommand::RenameJoint {
+                        joint,
+                        name: new_name.clone(),
+                    },
+                }
+                .into(),
+            );
         }
         if response.has_focus() {
             ui.data_mut(|data| data.insert_temp(rename_id, new_name.clone()));
@@ -192,9 +198,7 @@ fn inspector(
             .clicked()
             && let Some(key) = previous
         {
-            commands.push(Command::Playback(PlaybackCommand::SeekFrame(to_timeline(
-                key,
-            ))));
+            commands.push(PlaybackCommand::SeekFrame(to_timeline(key)).into());
         }
         ui.label(format!("Frame {frame}"));
         if ui
@@ -203,9 +207,7 @@ fn inspector(
             .clicked()
             && let Some(key) = next
         {
-            commands.push(Command::Playback(PlaybackCommand::SeekFrame(to_timeline(
-                key,
-            ))));
+            commands.push(PlaybackCommand::SeekFrame(to_timeline(key)).into());
         }
     });
     let first = skeleton.first_channel(joint);
@@ -240,20 +242,17 @@ fn inspector(
             .on_hover_text("Key the changed channels at this frame")
             .clicked()
         {
-            commands.push(Command::Editing(EditingCommand::KeyTweaks));
+            commands.push(EditingCommand::KeyTweaks.into());
         }
         if ui
             .button("Key all channels")
             .on_hover_text("Key every channel of this joint at this frame")
             .clicked()
         {
-            commands.push(Command::Editing(EditingCommand::KeyJoint {
-                character,
-                joint,
-            }));
+            commands.push(EditingCommand::KeyJoint { character, joint }.into());
         }
         if has_tweaks && ui.button("Discard").clicked() {
-            commands.push(Command::Editing(EditingCommand::DiscardTweaks));
+            commands.push(EditingCommand::DiscardTweaks.into());
         }
     });
     skeleton_panel::section(ui, target, commands);
@@ -290,17 +289,20 @@ fn channel_row(
             .suffix(unit),
     );
     if response.drag_started() {
-        commands.push(Command::Editing(EditingCommand::BeginEditGroup(character)));
+        commands.push(EditingCommand::BeginEditGroup(character).into());
     }
     if response.changed() {
-        commands.push(Command::Editing(EditingCommand::Tweak {
-            character,
-            channel,
-            value: shown,
-        }));
+        commands.push(
+            EditingCommand::Tweak {
+                character,
+                channel,
+                value: shown,
+            }
+            .into(),
+        );
     }
     if response.drag_stopped() {
-        commands.push(Command::Editing(EditingCommand::EndEditGroup(character)));
+        commands.push(EditingCommand::EndEditGroup(character).into());
     }
     match document.key_at(channel, frame) {
         Some(key) => {
@@ -321,24 +323,30 @@ fn channel_row(
                     .response
                     .on_hover_text("How the change blends from this key to the next");
                 if interpolation != key.interpolation {
-                    commands.push(Command::Editing(EditingCommand::Edit {
-                        character,
-                        command: EditCommand::SetKeyInterpolation {
-                            channel,
-                            frame,
-                            interpolation,
-                        },
-                    }));
+                    commands.push(
+                        EditingCommand::Edit {
+                            character,
+                            command: EditCommand::SetKeyInterpolation {
+                                channel,
+                                frame,
+                                interpolation,
+                            },
+                        }
+                        .into(),
+                    );
                 }
                 if ui
                     .small_button("delete")
                     .on_hover_text("Delete this channel's key at this frame")
                     .clicked()
                 {
-                    commands.push(Command::Editing(EditingCommand::Edit {
-                        character,
-                        command: EditCommand::DeleteKey { channel, frame },
-                    }));
+                    commands.push(
+                        EditingCommand::Edit {
+                            character,
+                            command: EditCommand::DeleteKey { channel, frame },
+                        }
+                        .into(),
+                    );
                 }
             });
         }

@@ -44,7 +44,7 @@ impl OffsetDrag {
         commands: &mut Vec<Command>,
     ) -> Option<OffsetDrag> {
         let axis = handle.axis_at(start_px)?;
-        commands.push(Command::Editing(EditingCommand::BeginEditGroup(character)));
+        commands.push(EditingCommand::BeginEditGroup(character).into());
         Some(OffsetDrag {
             handle: handle.clone(),
             character,
@@ -65,21 +65,22 @@ impl OffsetDrag {
             .handle
             .dragged_offset(self.axis, self.start_px, pointer_px);
         if offset.is_finite() {
-            commands.push(Command::Editing(EditingCommand::Edit {
-                character: self.character,
-                command: EditCommand::SetOffset {
-                    joint: self.joint,
-                    offset,
-                },
-            }));
+            commands.push(
+                EditingCommand::Edit {
+                    character: self.character,
+                    command: EditCommand::SetOffset {
+                        joint: self.joint,
+                        offset,
+                    },
+                }
+                .into(),
+            );
         }
     }
 
     /// Ends the drag: the undo group closes.
     pub fn finish(self, commands: &mut Vec<Command>) {
-        commands.push(Command::Editing(EditingCommand::EndEditGroup(
-            self.character,
-        )));
+        commands.push(EditingCommand::EndEditGroup(self.character).into());
     }
 }
 
@@ -138,7 +139,7 @@ impl HandleDrag {
         commands: &mut Vec<Command>,
     ) -> Option<HandleDrag> {
         let ring = handle.ring_at(start_px)?;
-        commands.push(Command::Editing(EditingCommand::BeginEditGroup(character)));
+        commands.push(EditingCommand::BeginEditGroup(character).into());
         Some(HandleDrag {
             handle: handle.clone(),
             character,
@@ -190,9 +191,7 @@ impl HandleDrag {
 
     /// Ends the drag: the undo group closes.
     pub fn finish(self, commands: &mut Vec<Command>) {
-        commands.push(Command::Editing(EditingCommand::EndEditGroup(
-            self.character,
-        )));
+        commands.push(EditingCommand::EndEditGroup(self.character).into());
     }
 }
 

@@ -167,9 +167,7 @@ fn joint_label_ui(
     };
     let response = ui.selectable_label(selected == Some(joint), label);
     if response.clicked() {
-        commands.push(Command::Selection(SelectionCommand::SelectJoint(Some((
-            character, joint,
-        )))));
+        commands.push(SelectionCommand::SelectJoint(Some((character, joint))).into());
     }
     response.context_menu(|ui| {
         skeleton_panel::joint_commands(

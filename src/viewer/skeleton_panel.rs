@@ -137,13 +137,16 @@ fn channels_row(ui: &mut Ui, target: JointTarget<'_>, commands: &mut Vec<Command
             .response
             .on_hover_text("The order the rotation channels are listed and applied in");
         if changed && Some(layout) != current {
-            commands.push(Command::Editing(EditingCommand::Edit {
-                character,
-                command: EditCommand::SetChannels {
-                    joint,
-                    channels: layout,
-                },
-            }));
+            commands.push(
+                EditingCommand::Edit {
+                    character,
+                    command: EditCommand::SetChannels {
+                        joint,
+                        channels: layout,
+                    },
+                }
+                .into(),
+            );
         }
     });
 }
@@ -186,22 +189,22 @@ pub fn joint_commands(ui: &mut Ui, target: JointTarget<'_>, commands: &mut Vec<C
         let rotation_order = document
             .channel_layout(joint)
             .map_or(RotationOrder::default(), |layout| layout.rotation_order);
-        commands.push(Command::Editing(EditingCommand::Edit {
-            character,
-            command: EditCommand::AddJoint {
-                parent: joint,
-                name: name.clone(),
-                offset: new_child_offset(target),
-                channels: ChannelLayout {
-                    positions: false,
-                    rotation_order,
+        commands.push(
+            EditingCommand::Edit {
+                character,
+                command: EditCommand::AddJoint {
+                    parent: joint,
+                    name: name.clone(),
+                    offset: new_child_offset(target),
+                    channels: ChannelLayout {
+                        positions: false,
+                        rotation_order,
+                    },
                 },
-            },
-        }));
-        commands.push(Command::Selection(SelectionCommand::SelectJointNamed {
-            character,
-            name,
-        }));
+            }
+            .into(),
+        );
+        commands.push(SelectionCommand::SelectJointNamed { character, name }.into());
         clicked = true;
     }
     if ui
@@ -210,17 +213,17 @@ pub fn joint_commands(ui: &mut Ui, target: JointTarget<'_>, commands: &mut Vec<C
         .clicked()
     {
         let name = document.free_joint_name("Joint");
-        commands.push(Command::Editing(EditingCommand::Edit {
-            character,
-            command: EditCommand::InsertJoint {
-                above: joint,
-                name: name.clone(),
-            },
-        }));
-        commands.push(Command::Selection(SelectionCommand::SelectJointNamed {
-            character,
-            name,
-        }));
+        commands.push(
+            EditingCommand::Edit {
+                character,
+                command: EditCommand::InsertJoint {
+                    above: joint,
+                    name: name.clone(),
+                },
+            }
+            .into(),
+        );
+        commands.push(SelectionCommand::SelectJointNamed { character, name }.into());
         clicked = true;
     }
     if ui
@@ -228,10 +231,13 @@ pub fn joint_commands(ui: &mut Ui, target: JointTarget<'_>, commands: &mut Vec<C
         .on_hover_text("Remove this joint; its children move up to its parent, where they are")
         .clicked()
     {
-        commands.push(Command::Editing(EditingCommand::Edit {
-            character,
-            command: EditCommand::DeleteJoint { joint },
-        }));
+        commands.push(
+            EditingCommand::Edit {
+                character,
+                command: EditCommand::DeleteJoint { joint },
+            }
+            .into(),
+        );
         clicked = true;
     }
     if let Some((place, count)) = document.sibling_place(joint) {
@@ -240,13 +246,16 @@ pub fn joint_commands(ui: &mut Ui, target: JointTarget<'_>, commands: &mut Vec<C
             .on_hover_text("Before the previous sibling")
             .clicked()
         {
-            commands.push(Command::Editing(EditingCommand::Edit {
-                character,
-                command: EditCommand::MoveJoint {
-                    joint,
-                    to_index: place - 1,
-                },
-            }));
+            commands.push(
+                EditingCommand::Edit {
+                    character,
+                    command: EditCommand::MoveJoint {
+                        joint,
+                        to_index: place - 1,
+                    },
+                }
+                .into(),
+            );
             clicked = true;
         }
         if ui
@@ -254,13 +263,16 @@ pub fn joint_commands(ui: &mut Ui, target: JointTarget<'_>, commands: &mut Vec<C
             .on_hover_text("After the next sibling")
             .clicked()
         {
-            commands.push(Command::Editing(EditingCommand::Edit {
-                character,
-                command: EditCommand::MoveJoint {
-                    joint,
-                    to_index: place + 1,
-                },
-            }));
+            commands.push(
+                EditingCommand::Edit {
+                    character,
+                    command: EditCommand::MoveJoint {
+                        joint,
+                        to_index: place + 1,
+                    },
+                }
+                .into(),
+            );
             clicked = true;
         }
     }
@@ -277,18 +289,15 @@ fn grouped_edit(
     commands: &mut Vec<Command>,
 ) {
     if response.drag_started() {
-        commands.push(Command::Editing(EditingCommand::BeginEditGroup(character)));
+        commands.push(EditingCommand::BeginEditGroup(character).into());
     }
     if response.changed()
         && let Some(command) = command
     {
-        commands.push(Command::Editing(EditingCommand::Edit {
-            character,
-            command,
-        }));
+        commands.push(EditingCommand::Edit { character, command }.into());
     }
     if response.drag_stopped() {
-        commands.push(Command::Editing(EditingCommand::EndEditGroup(character)));
+        commands.push(EditingCommand::EndEditGroup(character).into());
     }
 }
 

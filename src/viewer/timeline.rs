@@ -127,29 +127,30 @@ pub fn show(
         && let Some(origin) = ui.input(|input| input.pointer.press_origin())
         && let Some(marker) = marker_at(origin.x, rect, frame_count, track)
     {
-        commands.push(Command::Editing(EditingCommand::BeginKeyDrag {
-            character: track.character,
-            joint: track.joint_of(&marker),
-            frame: marker.key_frame,
-        }));
+        commands.push(
+            EditingCommand::BeginKeyDrag {
+                character: track.character,
+                joint: track.joint_of(&marker),
+                frame: marker.key_frame,
+            }
+            .into(),
+        );
     } else if track.dragging {
         if response.dragged()
             && let Some(pointer) = response.interact_pointer_pos()
         {
             let target = frame_at_x(pointer.x, rect.left(), rect.width(), frame_count);
-            commands.push(Command::Editing(EditingCommand::DragKeyTo(
-                track.key_frame_at(target),
-            )));
+            commands.push(EditingCommand::DragKeyTo(track.key_frame_at(target)).into());
         }
         if response.drag_stopped() || !response.dragged() {
-            commands.push(Command::Editing(EditingCommand::EndKeyDrag));
+            commands.push(EditingCommand::EndKeyDrag.into());
         }
     } else if (response.dragged_by(egui::PointerButton::Primary) || response.clicked())
         && let Some(pointer) = response.interact_pointer_pos()
     {
         let target = frame_at_x(pointer.x, rect.left(), rect.width(), frame_count);
         if target != frame {
-            commands.push(Command::Playback(PlaybackCommand::SeekFrame(target)));
+            commands.push(PlaybackCommand::SeekFrame(target).into());
         }
     }
     let menu_id = response.id.with("key menu");
@@ -169,15 +170,18 @@ pub fn show(
             };
             ui.label(format!("Frame {}: {whose}", marker.key_frame));
             if ui.button("Go to the keys").clicked() {
-                commands.push(Command::Playback(PlaybackCommand::SeekFrame(marker.frame)));
+                commands.push(PlaybackCommand::SeekFrame(marker.frame).into());
                 ui.close();
             }
             if ui.button("Delete the keys").clicked() {
-                commands.push(Command::Editing(EditingCommand::DeleteKeys {
-                    character: track.character,
-                    joint: track.joint_of(&marker),
-                    frame: marker.key_frame,
-                }));
+                commands.push(
+                    EditingCommand::DeleteKeys {
+                        character: track.character,
+                        joint: track.joint_of(&marker),
+                        frame: marker.key_frame,
+                    }
+                    .into(),
+                );
                 ui.close();
             }
         });

@@ -31,9 +31,8 @@ impl Interface {
                                     .on_hover_text("Show or hide")
                                     .changed()
                                 {
-                                    commands.push(Command::Characters(
-                                        CharactersCommand::SetVisible(index, visible),
-                                    ));
+                                    commands
+                                        .push(CharactersCommand::SetVisible(index, visible).into());
                                 }
                                 let color = character.color;
                                 let mut rgba = egui::Rgba::from_rgb(color.x, color.y, color.z);
@@ -44,12 +43,13 @@ impl Interface {
                                 )
                                 .changed()
                                 {
-                                    commands.push(Command::Characters(
+                                    commands.push(
                                         CharactersCommand::SetColor(
                                             index,
                                             glam::Vec4::new(rgba.r(), rgba.g(), rgba.b(), 1.0),
-                                        ),
-                                    ));
+                                        )
+                                        .into(),
+                                    );
                                 }
                                 let label = ui.label(RichText::new(&character.name).strong());
                                 if let Some(path) = &character.path {
@@ -69,9 +69,9 @@ impl Interface {
                                     .on_hover_text("Sideways shift, in the file's units")
                                     .changed()
                                 {
-                                    commands.push(Command::Characters(
-                                        CharactersCommand::SetSideOffset(index, offset),
-                                    ));
+                                    commands.push(
+                                        CharactersCommand::SetSideOffset(index, offset).into(),
+                                    );
                                 }
                                 if !character.warnings.is_empty()
                                     && ui
@@ -82,9 +82,7 @@ impl Interface {
                                     self.warnings_of = Some(index);
                                 }
                                 if ui.button("Remove").clicked() {
-                                    commands.push(Command::Characters(
-                                        CharactersCommand::RemoveCharacter(index),
-                                    ));
+                                    commands.push(CharactersCommand::RemoveCharacter(index).into());
                                 }
                             });
                             let motion = &character.clip().motion;

@@ -93,7 +93,7 @@ impl Interface {
                 ui.toggle_value(&mut self.show_characters_panel, "Characters");
                 ui.toggle_value(&mut self.show_editor_panel, "Edit");
                 if ui.button("Reset view").clicked() {
-                    commands.push(Command::Camera(CameraCommand::ResetView));
+                    commands.push(CameraCommand::ResetView.into());
                 }
                 let mut follow = session.camera().follow;
                 if ui
@@ -101,7 +101,7 @@ impl Interface {
                     .on_hover_text("Keep the followed joint as the centre of rotation")
                     .changed()
                 {
-                    commands.push(Command::Camera(CameraCommand::SetFollow(follow)));
+                    commands.push(CameraCommand::SetFollow(follow).into());
                 }
                 self.follow_joint_ui(ui, session, commands);
                 ui.with_layout(Layout::right_to_left(Align::Center), |ui| {
@@ -123,20 +123,20 @@ impl Interface {
             ui.radio_value(&mut figure, FigureStyle::Boxes, "Limb boxes");
             ui.radio_value(&mut figure, FigureStyle::Stick, "Stick figure");
             if figure != draw.figure {
-                commands.push(Command::Display(DisplayCommand::SetFigure(figure)));
+                commands.push(DisplayCommand::SetFigure(figure).into());
             }
             ui.separator();
             let mut joints = draw.joints;
             if ui.checkbox(&mut joints, "Joints").changed() {
-                commands.push(Command::Display(DisplayCommand::SetShowJoints(joints)));
+                commands.push(DisplayCommand::SetShowJoints(joints).into());
             }
             let mut end_sites = draw.end_sites;
             if ui.checkbox(&mut end_sites, "End Sites").changed() {
-                commands.push(Command::Display(DisplayCommand::SetShowEndSites(end_sites)));
+                commands.push(DisplayCommand::SetShowEndSites(end_sites).into());
             }
             let mut axes = draw.axes;
             if ui.checkbox(&mut axes, "Joint axes").changed() {
-                commands.push(Command::Display(DisplayCommand::SetShowAxes(axes)));
+                commands.push(DisplayCommand::SetShowAxes(axes).into());
             }
             ui.separator();
             ui.label("Up axis");
@@ -148,10 +148,10 @@ impl Interface {
             ui.radio_value(&mut up_override, Some(UpAxis::Y), "Y up (all files)");
             ui.radio_value(&mut up_override, Some(UpAxis::Z), "Z up (all files)");
             if up_override != session.up_override() {
-                commands.push(Command::Display(DisplayCommand::SetUpOverride(up_override)));
+                commands.push(DisplayCommand::SetUpOverride(up_override).into());
             }
             if ui.button("Frame all (F)").clicked() {
-                commands.push(Command::Camera(CameraCommand::FrameAll));
+                commands.push(CameraCommand::FrameAll.into());
             }
         });
     }
@@ -207,10 +207,13 @@ impl Interface {
                                 (index, id) == (character_index, session.camera().followed.1);
                             let name = &state.clip().skeleton.joint(id).name;
                             if ui.selectable_label(chosen, format!("  {name}")).clicked() {
-                                commands.push(Command::Camera(CameraCommand::SetFollowJoint {
-                                    character: index,
-                                    joint: id,
-                                }));
+                                commands.push(
+                                    CameraCommand::SetFollowJoint {
+                                        character: index,
+                                        joint: id,
+                                    }
+                                    .into(),
+                                );
                             }
                         }
                     });

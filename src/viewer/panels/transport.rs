@@ -21,14 +21,14 @@ impl Interface {
             let clock = &session.clock();
             ui.horizontal(|ui| {
                 if ui.button("⏮").on_hover_text("First frame (Home)").clicked() {
-                    commands.push(Command::Playback(PlaybackCommand::JumpToStart));
+                    commands.push(PlaybackCommand::JumpToStart.into());
                 }
                 if ui
                     .button("◀|")
                     .on_hover_text("One frame back (,)")
                     .clicked()
                 {
-                    commands.push(Command::Playback(PlaybackCommand::StepFrames(-1)));
+                    commands.push(PlaybackCommand::StepFrames(-1).into());
                 }
                 let play_label = if clock.is_playing() {
                     "⏸ Pause"
@@ -40,28 +40,26 @@ impl Interface {
                     .on_hover_text("Play or pause (Space)")
                     .clicked()
                 {
-                    commands.push(Command::Playback(PlaybackCommand::TogglePlaying));
+                    commands.push(PlaybackCommand::TogglePlaying.into());
                 }
                 if ui
                     .button("|▶")
                     .on_hover_text("One frame forward (.)")
                     .clicked()
                 {
-                    commands.push(Command::Playback(PlaybackCommand::StepFrames(1)));
+                    commands.push(PlaybackCommand::StepFrames(1).into());
                 }
                 if ui.button("⏭").on_hover_text("Last frame (End)").clicked() {
-                    commands.push(Command::Playback(PlaybackCommand::JumpToEnd));
+                    commands.push(PlaybackCommand::JumpToEnd.into());
                 }
                 let mut looping = clock.is_looping();
                 if ui.toggle_value(&mut looping, "🔁 Loop").changed() {
-                    commands.push(Command::Playback(PlaybackCommand::SetLooping(looping)));
+                    commands.push(PlaybackCommand::SetLooping(looping).into());
                 }
                 ui.separator();
                 ui.label("Speed");
                 if ui.small_button("−").on_hover_text("Slower ([)").clicked() {
-                    commands.push(Command::Playback(PlaybackCommand::SetSpeed(input::slower(
-                        clock.speed(),
-                    ))));
+                    commands.push(PlaybackCommand::SetSpeed(input::slower(clock.speed())).into());
                 }
                 let mut speed = clock.speed();
                 let slider = egui::Slider::new(&mut speed, 0.1..=4.0)
@@ -69,15 +67,13 @@ impl Interface {
                     .max_decimals(2)
                     .suffix("×");
                 if ui.add(slider).changed() {
-                    commands.push(Command::Playback(PlaybackCommand::SetSpeed(speed)));
+                    commands.push(PlaybackCommand::SetSpeed(speed).into());
                 }
                 if ui.small_button("+").on_hover_text("Faster (])").clicked() {
-                    commands.push(Command::Playback(PlaybackCommand::SetSpeed(input::faster(
-                        clock.speed(),
-                    ))));
+                    commands.push(PlaybackCommand::SetSpeed(input::faster(clock.speed())).into());
                 }
                 if ui.small_button("1×").clicked() {
-                    commands.push(Command::Playback(PlaybackCommand::SetSpeed(1.0)));
+                    commands.push(PlaybackCommand::SetSpeed(1.0).into());
                 }
             });
             let markers = key_markers(session);

@@ -34,10 +34,13 @@ impl Interface {
             && rect.width() > 0.0
             && rect.height() > 0.0
         {
-            commands.push(Command::Selection(SelectionCommand::PickAt {
-                x: (pointer.x - rect.left()) / rect.width() * 2.0 - 1.0,
-                y: (pointer.y - rect.top()) / rect.height() * 2.0 - 1.0,
-            }));
+            commands.push(
+                SelectionCommand::PickAt {
+                    x: (pointer.x - rect.left()) / rect.width() * 2.0 - 1.0,
+                    y: (pointer.y - rect.top()) / rect.height() * 2.0 - 1.0,
+                }
+                .into(),
+            );
         }
         let delta = response.drag_delta();
         if response.dragged_by(egui::PointerButton::Primary)
