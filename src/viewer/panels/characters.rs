@@ -7,6 +7,7 @@ use crate::session::{CharactersCommand, Command, Session};
 use crate::viewer::panels::Interface;
 
 impl Interface {
+    /// The characters panel, remembering the width the user left it at.
     pub(super) fn characters_panel_ui(
         &mut self,
         ui: &mut Ui,

@@ -9,7 +9,7 @@ use egui_file_dialog::FileDialog;
 use crate::edit::{Template, Timing};
 use crate::session::Session;
 use crate::viewer::panels::{AppRequest, FrameInfo, Interface, Question};
-use crate::viewer::shortcuts::{self};
+use crate::viewer::shortcuts;
 
 /// What the New character window has chosen so far.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -30,12 +30,16 @@ impl Default for NewCharacterForm {
     }
 }
 
+/// What the file dialog's pick is for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum DialogPurpose {
+    /// Open, replacing the scene.
     Open,
+    /// Add beside the characters on stage.
     Add,
 }
 
+/// The dialog that picks BVH files, starting in `initial_directory` when it exists.
 pub(super) fn file_dialog(initial_directory: Option<PathBuf>) -> FileDialog {
     let dialog = FileDialog::new()
         .add_file_filter_extensions("BVH motion capture", vec!["bvh", "BVH", "Bvh"])
@@ -158,6 +162,7 @@ impl Interface {
         }
     }
 
+    /// The unsaved-edits question, while one is waiting: save and go on, discard, or cancel.
     pub(super) fn question_window_ui(
         &mut self,
         ui: &mut Ui,
@@ -240,7 +245,7 @@ impl Interface {
     }
 
     /// What to do once unsaved edits are saved or given up.
-    pub(super) fn go_on(&self, question: &Question) -> AppRequest {
+    fn go_on(&self, question: &Question) -> AppRequest {
         match question {
             Question::CreateOverUnsavedEdits { template, timing } => AppRequest::Create {
                 template: *template,
@@ -257,6 +262,7 @@ impl Interface {
         }
     }
 
+    /// The error, warnings, loading and Controls windows, and the file dialogs.
     pub(super) fn windows_ui(
         &mut self,
         ui: &mut Ui,

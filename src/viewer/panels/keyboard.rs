@@ -10,7 +10,7 @@ use crate::viewer::shortcuts::{self, ShortcutAction};
 
 impl Interface {
     /// Carries out a document shortcut (undo, redo, save, save as, key).
-    pub(super) fn document_shortcut(
+    fn document_shortcut(
         &mut self,
         action: ShortcutAction,
         session: &Session,

@@ -15,6 +15,7 @@ use crate::viewer::panels::{AppRequest, Interface};
 const FOLLOW_LIST_HEIGHT: f32 = 360.0;
 
 impl Interface {
+    /// The top bar: files, the View menu, the panels' toggles, Reset view, Follow, Controls.
     pub(super) fn top_bar_ui(
         &mut self,
         ui: &mut Ui,
@@ -111,6 +112,7 @@ impl Interface {
         });
     }
 
+    /// The View menu: figure style, joints, End Sites, axes, the up axis, frame all.
     pub(super) fn view_menu_ui(
         &mut self,
         ui: &mut Ui,
@@ -156,6 +158,7 @@ impl Interface {
         });
     }
 
+    /// The list of the joints the camera can follow.
     pub(super) fn follow_joint_ui(
         &mut self,
         ui: &mut Ui,

@@ -9,6 +9,7 @@ use crate::viewer::panels::{FrameInfo, Interface};
 use crate::viewer::timeline;
 
 impl Interface {
+    /// The transport bar: buttons, speed, the timeline and the status line.
     pub(super) fn transport_ui(
         &mut self,
         ui: &mut Ui,

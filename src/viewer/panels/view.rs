@@ -76,6 +76,7 @@ impl Interface {
         rect
     }
 
+    /// Files dragged over the window: a hint while they hover, a load when dropped.
     pub(super) fn dropped_files_ui(&mut self, ui: &mut Ui, app_requests: &mut Vec<AppRequest>) {
         let (hovering, dropped, shift) = ui.input(|input| {
             (
