@@ -22,7 +22,7 @@ use crate::render::{
 use crate::session::{NewCharacter, Session};
 use crate::viewer::ViewerOptions;
 use crate::viewer::loading::{LoadJob, LoadOutcome};
-use crate::viewer::panels::{Action, FrameInfo, Interface, Question};
+use crate::viewer::panels::{AppRequest, FrameInfo, Interface, Question, Request};
 use crate::viewer::recovery::{Choice, RecoveryKeeper};
 use crate::viewer::settings::Settings;
 
@@ -217,10 +217,11 @@ impl App {
                         eprintln!("{warning}");
                     }
                 }
-                self.session.apply(crate::session::Command::AddCharacters {
-                    replace,
-                    characters,
-                });
+                self.session
+                    .apply(crate::session::CharactersCommand::AddCharacters {
+                        replace,
+                        characters,
+                    });
                 self.save_settings();
             }
             LoadOutcome::Failed(message) => {
@@ -234,9 +235,36 @@ impl App {
         }
     }
 
-    fn carry_out(&mut self, action: Action, event_loop: &ActiveEventLoop) {
-        match action {
-            Action::Load {
+    /// The one place the interface's requests are carried out: the session's commands in
+    /// order, then the recovery window's choices, then the application's requests (so a save
+    /// or a quit sees the session as the commands left it).
+    fn carry_out_requests(
+        &mut self,
+        requests: Vec<Request>,
+        choices: Vec<Choice>,
+        now: Instant,
+        event_loop: &ActiveEventLoop,
+    ) {
+        let mut app_requests = Vec::new();
+        for request in requests {
+            match request {
+                Request::Session(command) => self.session.apply(command),
+                Request::App(request) => app_requests.push(request),
+            }
+        }
+        self.carry_out_recovery(choices, now);
+        self.save_failed = false;
+        for request in app_requests {
+            self.carry_out(request, event_loop);
+            if self.stopping {
+                return;
+            }
+        }
+    }
+
+    fn carry_out(&mut self, request: AppRequest, event_loop: &ActiveEventLoop) {
+        match request {
+            AppRequest::Load {
                 paths,
                 replace,
                 discard_edits,
@@ -252,7 +280,7 @@ impl App {
                     self.loading = Some(LoadJob::start(paths, replace));
                 }
             }
-            Action::Create {
+            AppRequest::Create {
                 template,
                 timing,
                 replace,
@@ -264,19 +292,19 @@ impl App {
                     return;
                 }
                 self.session
-                    .apply(crate::session::Command::CreateCharacter {
+                    .apply(crate::session::CharactersCommand::CreateCharacter {
                         template,
                         timing,
                         replace,
                     });
             }
-            Action::CancelLoading => {
+            AppRequest::CancelLoading => {
                 if let Some(job) = self.loading.take() {
                     job.cancel();
                 }
             }
-            Action::Save { character, path } => self.save(character, path),
-            Action::Quit => {
+            AppRequest::Save { character, path } => self.save(character, path),
+            AppRequest::Quit => {
                 // Only when every save asked for with it went through.
                 if !self.save_failed {
                     self.stop(event_loop, None);
@@ -287,7 +315,7 @@ impl App {
 
     /// Writes a character's edited motion to `path` (atomically), or shows why it could not.
     fn save(&mut self, character: usize, path: PathBuf) {
-        let Some(state) = self.session.characters.get(character) else {
+        let Some(state) = self.session.characters().get(character) else {
             return;
         };
         let saved =
@@ -299,7 +327,7 @@ impl App {
             Ok(()) => {
                 self.settings.remember(&path);
                 self.session
-                    .apply(crate::session::Command::Saved { character, path });
+                    .apply(crate::session::CharactersCommand::Saved { character, path });
             }
             Err(error) => {
                 self.save_failed = true;
@@ -316,7 +344,7 @@ impl App {
     fn update_title(&mut self, window: &Window) {
         let names: Vec<&str> = self
             .session
-            .characters
+            .characters()
             .iter()
             .map(|character| character.name.as_str())
             .collect();
@@ -389,8 +417,7 @@ impl App {
                 .map(|renderer| renderer.context().device_name().to_owned())
                 .unwrap_or_default(),
         };
-        let mut commands = Vec::new();
-        let mut actions = Vec::new();
+        let mut requests = Vec::new();
         let mut viewport_points = egui::Rect::NOTHING;
         let interface = &mut self.interface;
         let session = &self.session;
@@ -398,28 +425,14 @@ impl App {
         let recovery = &self.recovery;
         let mut choices = Vec::new();
         let mut output = self.egui_context.run_ui(input, |ui| {
-            viewport_points = interface.show(
-                ui,
-                session,
-                &info,
-                recent_files,
-                &mut commands,
-                &mut actions,
-            );
+            viewport_points = interface.show(ui, session, &info, recent_files, &mut requests);
             if let Some(keeper) = recovery {
                 keeper.show(ui.ctx(), &mut choices);
             }
         });
-        for command in commands {
-            self.session.apply(command);
-        }
-        self.carry_out_recovery(choices, now);
-        self.save_failed = false;
-        for action in actions {
-            self.carry_out(action, event_loop);
-            if self.stopping {
-                return;
-            }
+        self.carry_out_requests(requests, choices, now, event_loop);
+        if self.stopping {
+            return;
         }
         egui_state.handle_platform_output(&window, std::mem::take(&mut output.platform_output));
         self.egui_state = Some(egui_state);
@@ -469,7 +482,7 @@ impl App {
             }
         }
 
-        let animating = self.session.clock.is_playing() || self.interface.held_keys.any();
+        let animating = self.session.clock().is_playing() || self.interface.held_keys.any();
         self.was_animating = animating;
         self.next_repaint = if no_area {
             // Nothing to draw into: wait for the Resized event that gives the window an area
@@ -506,7 +519,9 @@ impl App {
         for choice in choices.into_iter().take(1) {
             if let Some(restored) = keeper.choose(choice) {
                 self.session
-                    .apply(crate::session::Command::Restore(Box::new(restored)));
+                    .apply(crate::session::CharactersCommand::Restore(Box::new(
+                        restored,
+                    )));
             }
         }
         for message in keeper.tick(&self.session, now) {
