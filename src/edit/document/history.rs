@@ -54,6 +54,13 @@ pub(super) struct Step {
     pub(super) changes: Vec<Change>,
 }
 
+/// Which way [`Document::undo`] and [`Document::redo`] move through the history.
+#[derive(Clone, Copy)]
+enum HistoryDirection {
+    Back,
+    Forward,
+}
+
 impl Document {
     /// How the document started and every change since.
     pub fn journal(&self) -> &Journal {
@@ -145,34 +152,36 @@ impl Document {
 
     /// Reverts the last undo step, closing any open group first. False when there is none.
     pub fn undo(&mut self) -> bool {
-        let was_grouping = self.is_grouping();
-        self.close_groups();
-        let Some(step) = self.undo_steps.pop() else {
-            if was_grouping {
-                self.journal.entries.push(JournalEntry::Undo);
-            }
-            return false;
-        };
-        let redo = self.replay_step(step);
-        self.redo_steps.push(redo);
-        self.journal.entries.push(JournalEntry::Undo);
-        true
+        self.step_through_history(HistoryDirection::Back)
     }
 
     /// Performs the last undone step again, closing any open group first. False when there is
     /// none.
     pub fn redo(&mut self) -> bool {
+        self.step_through_history(HistoryDirection::Forward)
+    }
+
+    /// Undo (back) or redo (forward): replays the step on top of one stack and puts its
+    /// reverse on the other, journalled either way (an open group closed is a change too).
+    fn step_through_history(&mut self, direction: HistoryDirection) -> bool {
         let was_grouping = self.is_grouping();
         self.close_groups();
-        let Some(step) = self.redo_steps.pop() else {
+        let (entry, step) = match direction {
+            HistoryDirection::Back => (JournalEntry::Undo, self.undo_steps.pop()),
+            HistoryDirection::Forward => (JournalEntry::Redo, self.redo_steps.pop()),
+        };
+        let Some(step) = step else {
             if was_grouping {
-                self.journal.entries.push(JournalEntry::Redo);
+                self.journal.entries.push(entry);
             }
             return false;
         };
-        let undo = self.replay_step(step);
-        self.undo_steps.push(undo);
-        self.journal.entries.push(JournalEntry::Redo);
+        let reverse = self.replay_step(step);
+        match direction {
+            HistoryDirection::Back => self.redo_steps.push(reverse),
+            HistoryDirection::Forward => self.undo_steps.push(reverse),
+        }
+        self.journal.entries.push(entry);
         true
     }
 
