@@ -140,6 +140,13 @@ fn load_one(
         bytes.extend_from_slice(&chunk[..count]);
         bytes_read.fetch_add(count as u64, Ordering::Relaxed);
     }
+    character_from_bytes(path, bytes).map(Some)
+}
+
+/// The character an Open or Add puts on stage for `bytes` read from `path`: the clip, the
+/// text kept for faithful saving, and the reader's warnings as `PATH:LINE:COL: warning: ...`.
+/// A file that does not read gives its `PATH:LINE:COL: error: ...`.
+pub fn character_from_bytes(path: &Path, bytes: Vec<u8>) -> Result<NewCharacter, ReadFileError> {
     let loaded = read_bvh(bytes).map_err(|error| ReadFileError::Bvh {
         path: path.to_owned(),
         error,
@@ -148,7 +155,7 @@ fn load_one(
         .file_name()
         .map(|name| name.to_string_lossy().into_owned())
         .unwrap_or_else(|| path.display().to_string());
-    Ok(Some(NewCharacter {
+    Ok(NewCharacter {
         name,
         path: Some(path.to_owned()),
         warnings: loaded
@@ -158,7 +165,7 @@ fn load_one(
             .collect(),
         clip: loaded.clip,
         source: Some(std::sync::Arc::new(loaded.source)),
-    }))
+    })
 }
 
 #[cfg(test)]
@@ -204,6 +211,31 @@ mod tests {
         assert!(
             matches!(missing.wait(), LoadOutcome::Failed(message) if message.contains("cannot read"))
         );
+    }
+
+    #[test]
+    fn bytes_become_the_character_a_job_loads() {
+        let path = fixture("channel_orders.bvh");
+        let bytes = std::fs::read(&path).expect("fixture");
+        let character = character_from_bytes(&path, bytes).expect("reads");
+        match LoadJob::start(vec![path.clone()], true).wait() {
+            LoadOutcome::Loaded(loaded) => {
+                let job = &loaded[0];
+                assert_eq!(
+                    (&character.name, &character.path, &character.clip),
+                    (&job.name, &job.path, &job.clip)
+                );
+                assert_eq!(character.warnings, job.warnings);
+            }
+            other => panic!("{other:?}"),
+        }
+        let bad = Path::new("bad.bvh");
+        let error = character_from_bytes(
+            bad,
+            b"HIERARCHY\nROOT Hips\n{\n  OFFSET 0 zero 0\n".to_vec(),
+        )
+        .expect_err("not a number");
+        assert!(error.to_string().starts_with("bad.bvh:4:"), "{error}");
     }
 
     #[test]
