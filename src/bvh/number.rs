@@ -14,7 +14,7 @@ pub(crate) enum Scanned {
 /// Whether a number may end right before this byte: whitespace, a brace, or the sign that
 /// starts the next number of a glued pair.
 #[inline(always)]
-fn ends_number(byte: u8) -> bool {
+pub(crate) fn ends_number(byte: u8) -> bool {
     matches!(
         byte,
         b' ' | b'\t' | b'\r' | b'\n' | b'-' | b'+' | b'{' | b'}' | 0x0b | 0x0c

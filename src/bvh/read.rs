@@ -13,7 +13,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::bvh::error::{BvhError, Location, ReadFileError, Warning};
-use crate::bvh::number::{Scanned, is_inline_space, scan_number, word_end};
+use crate::bvh::number::{Scanned, ends_number, is_inline_space, scan_number, word_end};
 use crate::bvh::source::{JointText, LineEnding, SourceText};
 use crate::motion::{Channel, Clip, Joint, JointId, Motion, Skeleton};
 
@@ -282,6 +282,27 @@ impl<'a> Cursor<'a> {
         }
     }
 
+    /// A finite number with `f64`'s precision and range (a frame time beyond `f32`'s is still
+    /// finite), possibly after line breaks.
+    fn number_f64(&mut self, what: &str) -> Result<(f64, Range<usize>), BvhError> {
+        self.skip_space();
+        let start = self.position;
+        if let Ok((value, length)) = fast_float2::parse_partial::<f64, _>(&self.bytes[start..])
+            && length > 0
+            && value.is_finite()
+            && self
+                .bytes
+                .get(start + length)
+                .is_none_or(|&byte| ends_number(byte))
+        {
+            self.position = start + length;
+            return Ok((value, start..start + length));
+        }
+        // Not a finite number: the `f32` reading says why.
+        self.number(what)
+            .map(|(value, text)| (f64::from(value), text))
+    }
+
     /// A whole number such as a frame or channel count (saturating at `u64::MAX`).
     fn whole_number(&mut self, what: &str) -> Result<(u64, Range<usize>), BvhError> {
         self.skip_inline_space();
@@ -425,10 +446,8 @@ fn parse_header(bytes: &[u8], warnings: &mut Warnings) -> Result<Header, BvhErro
         }
         cursor.skip_inline_space();
         let location = cursor.location();
-        let (value, text) = cursor.number("the frame time in seconds")?;
-        let value = f64::from(value);
-        // Reparse as f64: frame times like 0.0083333 deserve full precision.
-        let precise = fast_float2::parse::<f64, _>(&bytes[text.clone()]).unwrap_or(value);
+        // Read as f64: frame times like 0.0083333 deserve full precision.
+        let (precise, text) = cursor.number_f64("the frame time in seconds")?;
         if precise > 0.0 && precise.is_finite() {
             frame_time_secs = precise;
         } else {
@@ -1129,6 +1148,22 @@ mod tests {
         assert_eq!(loaded.clip.motion.frame_time_secs(), 0.5);
         assert!(skeleton.joints()[2].is_end_site);
         assert_eq!(loaded.source.frame_text(1), b"10 11 12 13 14 15 16 17 18\n");
+    }
+
+    #[test]
+    fn a_frame_time_beyond_f32_reads_back_as_written() {
+        // The editor takes any positive finite Frame Time; a saved file must read back.
+        let mut clip = read_bvh(SIMPLE).expect("valid").clip;
+        clip.motion.set_frame_time_secs(1.0e300).expect("finite");
+        let written = crate::bvh::write_bvh(&clip, None, crate::bvh::FrameOrigin::New);
+        let reread = read_bvh(written).expect("a written file reads back");
+        assert_eq!(reread.clip, clip);
+        let text = SIMPLE.replace("Frame Time: 0.5", "Frame Time: 1e39");
+        let loaded = read_bvh(text).expect("finite in f64");
+        assert_eq!(loaded.clip.motion.frame_time_secs(), 1.0e39);
+        let text = SIMPLE.replace("Frame Time: 0.5", "Frame Time: 1e400");
+        let error = read_bvh(text).expect_err("not finite");
+        assert!(error.to_string().contains("not a finite number"), "{error}");
     }
 
     #[test]
