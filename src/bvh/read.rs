@@ -936,8 +936,15 @@ fn parse_chunk_fast(
         let mut position = line_start;
         if let Some(row) = row {
             loop {
-                while position < line_end && matches!(bytes[position], b' ' | b'\t' | b'\r') {
-                    position += 1;
+                while position < line_end {
+                    match bytes[position] {
+                        b' ' | b'\t' => position += 1,
+                        // The CR of a CRLF, or of a last line without LF.
+                        b'\r' if position + 1 == line_end => position += 1,
+                        // A lone CR is a line break, as in the tolerant parser: leave it that.
+                        b'\r' => return None,
+                        _ => break,
+                    }
                 }
                 if position >= line_end {
                     break;
@@ -1164,6 +1171,32 @@ mod tests {
         let text = SIMPLE.replace("Frame Time: 0.5", "Frame Time: 1e400");
         let error = read_bvh(text).expect_err("not finite");
         assert!(error.to_string().contains("not a finite number"), "{error}");
+    }
+
+    #[test]
+    fn a_lone_carriage_return_in_frame_rows_is_a_line_break() {
+        // Clean rows take the fast parser; a CR inside one must not read as a space there.
+        let header = SIMPLE.split("1 2 3").next().expect("header");
+        let text = format!("{header}1 2 3 4 5 6 7 8 9\n10 11 12 13 14 15\r16 17 18\n")
+            .replace("Frames: 2", "Frames: 1");
+        let loaded = read_bvh(text.clone()).expect("valid");
+        assert_eq!(
+            loaded.clip.motion.frame_count(),
+            1,
+            "the rest is text after the frames"
+        );
+        assert!(
+            loaded.warnings[0]
+                .to_string()
+                .contains("text after the last frame"),
+            "{:?}",
+            loaded.warnings
+        );
+        // With two frames declared, the two lines are one wrapped frame.
+        let two = read_bvh(text.replace("Frames: 1", "Frames: 2")).expect("valid");
+        assert!(two.warnings.is_empty(), "{:?}", two.warnings);
+        let second: Vec<f32> = (10..19).map(|value| value as f32).collect();
+        assert_eq!(two.clip.motion.frame(1), &second[..]);
     }
 
     #[test]
