@@ -95,6 +95,7 @@ pub fn read_bvh_with(bytes: Vec<u8>, options: &ReadOptions) -> Result<LoadedBvh,
         frame_time_text: header.frame_time_text,
         frame_time_secs: header.frame_time_secs,
         frame_starts: rows.frame_starts,
+        rows_start: header.rows_start,
         line_ending,
         bytes,
     };

@@ -68,6 +68,9 @@ pub struct SourceText {
     pub(crate) frame_time_text: Option<Range<usize>>,
     pub(crate) frame_time_secs: f64,
     pub(crate) frame_starts: Vec<usize>,
+    /// Where the frame rows begin (after the Frame Time line and blank lines); up to
+    /// `frame_starts[0]` lie only rows the reader ignored, which go with frame 0.
+    pub(crate) rows_start: usize,
     pub(crate) line_ending: LineEnding,
 }
 
@@ -95,6 +98,12 @@ impl SourceText {
     /// Where the frame rows start (the end of the header).
     pub fn header_end(&self) -> usize {
         self.frame_starts[0]
+    }
+
+    /// Where the text before the frames ends when frame 0 is not written from the file: the
+    /// rows the reader ignored before frame 0 go with it (they would join other rows).
+    pub fn rows_start(&self) -> usize {
+        self.rows_start.min(self.frame_starts[0])
     }
 
     /// The line break the file uses most.

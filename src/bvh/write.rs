@@ -133,7 +133,18 @@ impl<'a> FaithfulPlan<'a> {
         let source = self.source;
         let bytes = source.bytes();
         let mut out = Vec::with_capacity(bytes.len());
-        let header_end = source.header_end();
+        let motion = &clip.motion;
+        let frame_count = motion.frame_count();
+        // Rows ignored before frame 0 stay only before frame 0 itself (before another frame
+        // they would join its rows).
+        let first_is_source_first = frame_count > 0
+            && source.frame_count > 0
+            && matches!(origin, FrameOrigin::Same | FrameOrigin::From(0));
+        let header_end = if first_is_source_first {
+            source.header_end()
+        } else {
+            source.rows_start()
+        };
         let mut copied_to = 0;
         for (range, text) in &self.header_patches {
             out.extend_from_slice(&bytes[copied_to..range.start]);
@@ -143,8 +154,6 @@ impl<'a> FaithfulPlan<'a> {
         out.extend_from_slice(&bytes[copied_to..header_end]);
 
         let line_ending = source.line_ending().as_str().as_bytes();
-        let motion = &clip.motion;
-        let frame_count = motion.frame_count();
         for frame in 0..frame_count {
             let source_frame = match origin {
                 FrameOrigin::Same => Some(frame),
@@ -378,6 +387,31 @@ mod tests {
             text.ends_with("Frames: 1\r\nFrame Time: .5\r\n4.0\t5.0 6.0"),
             "{text}"
         );
+    }
+
+    #[test]
+    fn rows_ignored_before_the_first_frame_go_with_it_when_trimmed() {
+        // `1 2` is a short row the reader ignores (the next row overflows it); before the
+        // wrapped second frame it would join that frame's rows.
+        let file = FILE.replace(
+            "Frames: 2\r\nFrame Time: .5\r\n1.000 2.000 -0\r\n4.0\t5.0 6.0",
+            "Frames: 3\r\nFrame Time: .5\r\n1 2\r\n1 2 3\r\n4\r\n5 6\r\n7 8 9\r\n",
+        );
+        let loaded = read_bvh(file.clone()).expect("valid");
+        assert_eq!(
+            loaded.clip.motion.values(),
+            [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]
+        );
+        let unedited = write_bvh(&loaded.clip, Some(&loaded.source), FrameOrigin::Same);
+        assert_eq!(String::from_utf8_lossy(&unedited), file);
+        let trimmed = crate::motion::operations::trim(&loaded.clip, 1..3);
+        let written = write_bvh(&trimmed, Some(&loaded.source), FrameOrigin::From(1));
+        let text = String::from_utf8_lossy(&written).into_owned();
+        assert!(
+            text.ends_with("Frames: 2\r\nFrame Time: .5\r\n4\r\n5 6\r\n7 8 9\r\n"),
+            "{text}"
+        );
+        assert_eq!(read_bvh(written).expect("reads back").clip, trimmed);
     }
 
     #[test]
