@@ -238,7 +238,8 @@ pub enum EditError {
         /// The End Site's name.
         name: String,
     },
-    /// An offset with a NaN or infinite coordinate.
+    /// An offset with a NaN or infinite coordinate, given or made (deleting a joint adds its
+    /// offset to its children's).
     #[error("the offset for {name:?} is not three finite numbers")]
     OffsetNotFinite {
         /// The joint's (or new joint's) name.
@@ -1070,6 +1071,16 @@ impl Document {
             }
             EditCommand::DeleteJoint { joint } => {
                 let loaded = self.movable_joint(joint)?;
+                // Its children's offsets gain its offset, which must stay finite.
+                let (offset, skeleton) = (loaded.offset, &self.clip.skeleton);
+                if skeleton
+                    .children(joint)
+                    .any(|child| !(skeleton.joint(child).offset + offset).is_finite())
+                {
+                    return Err(EditError::OffsetNotFinite {
+                        name: self.document_name(joint),
+                    });
+                }
                 let mut tree = self.tree();
                 if loaded.parent.is_none() {
                     let joint_children = tree.joint_children(joint.index()).len();

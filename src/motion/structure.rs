@@ -1256,4 +1256,21 @@ mod tests {
         assert_end_sites_on_leaves(document.skeleton());
         assert_eq!(document.find_joint("Segment4"), Some(JointId(4)));
     }
+
+    #[test]
+    fn deleting_a_joint_refuses_offsets_that_would_add_up_to_infinity() {
+        let mut document = document();
+        let far = Vec3::new(0.0, f32::MAX, 0.0);
+        document
+            .apply(add(SPINE, "Arm", far, ChannelLayout::JOINT))
+            .expect("a finite offset");
+        // Deleting Arm would move its End Site to 2 * f32::MAX.
+        let arm = document.find_joint("Arm").expect("added");
+        let before = document.skeleton().clone();
+        assert_eq!(
+            document.apply(EditCommand::DeleteJoint { joint: arm }),
+            Err(EditError::OffsetNotFinite { name: "Arm".into() })
+        );
+        assert_eq!(document.skeleton(), &before);
+    }
 }
