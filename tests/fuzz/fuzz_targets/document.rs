@@ -344,6 +344,8 @@ fuzz_target!(|data: &[u8]| {
         assert!(original == *bytes, "an unedited file saves differently");
     }
 
+    // `FUZZ_TRACE=1` prints the commands (to read a crash's input).
+    let trace = std::env::var_os("FUZZ_TRACE").is_some();
     let mut saved_once = false;
     for _ in 0..MAX_COMMANDS {
         if input.is_empty() {
@@ -420,6 +422,9 @@ fuzz_target!(|data: &[u8]| {
             }
         };
         let saving = matches!(command, Command::Saved { .. });
+        if trace {
+            eprintln!("{command:?}");
+        }
         session.apply(command);
         assert_eq!(session.characters.len(), 1);
         if saving {
