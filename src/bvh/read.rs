@@ -13,7 +13,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::bvh::error::{BvhError, Location, ReadFileError, Warning, excerpt, quoted_excerpt};
-use crate::bvh::number::{Scanned, is_inline_space, scan_number, word_end};
+use crate::bvh::number::{Scanned, ends_number, is_inline_space, scan_number, word_end};
 use crate::bvh::source::{JointText, LineEnding, SourceText};
 use crate::motion::{Channel, Clip, Joint, JointId, Motion, Skeleton};
 
@@ -99,6 +99,7 @@ pub fn read_bvh_with(bytes: Vec<u8>, options: &ReadOptions) -> Result<LoadedBvh,
         frame_time_text: header.frame_time_text,
         frame_time_secs: header.frame_time_secs,
         frame_starts: rows.frame_starts,
+        rows_start: header.rows_start,
         line_ending,
         bytes,
     };
@@ -282,6 +283,27 @@ impl<'a> Cursor<'a> {
         }
     }
 
+    /// A finite number with `f64`'s precision and range (a frame time beyond `f32`'s is still
+    /// finite), possibly after line breaks.
+    fn number_f64(&mut self, what: &str) -> Result<(f64, Range<usize>), BvhError> {
+        self.skip_space();
+        let start = self.position;
+        if let Ok((value, length)) = fast_float2::parse_partial::<f64, _>(&self.bytes[start..])
+            && length > 0
+            && value.is_finite()
+            && self
+                .bytes
+                .get(start + length)
+                .is_none_or(|&byte| ends_number(byte))
+        {
+            self.position = start + length;
+            return Ok((value, start..start + length));
+        }
+        // Not a finite number: the `f32` reading says why.
+        self.number(what)
+            .map(|(value, text)| (f64::from(value), text))
+    }
+
     /// A whole number such as a frame or channel count (saturating at `u64::MAX`).
     fn whole_number(&mut self, what: &str) -> Result<(u64, Range<usize>), BvhError> {
         self.skip_inline_space();
@@ -428,10 +450,8 @@ fn parse_header(bytes: &[u8], warnings: &mut Warnings) -> Result<Header, BvhErro
         }
         cursor.skip_inline_space();
         let location = cursor.location();
-        let (value, text) = cursor.number("the frame time in seconds")?;
-        let value = f64::from(value);
-        // Reparse as f64: frame times like 0.0083333 deserve full precision.
-        let precise = fast_float2::parse::<f64, _>(&bytes[text.clone()]).unwrap_or(value);
+        // Read as f64: frame times like 0.0083333 deserve full precision.
+        let (precise, text) = cursor.number_f64("the frame time in seconds")?;
         if precise > 0.0 && precise.is_finite() {
             frame_time_secs = precise;
         } else {
@@ -981,8 +1001,15 @@ fn parse_chunk_fast(
         let mut position = line_start;
         if let Some(row) = row {
             loop {
-                while position < line_end && matches!(bytes[position], b' ' | b'\t' | b'\r') {
-                    position += 1;
+                while position < line_end {
+                    match bytes[position] {
+                        b' ' | b'\t' => position += 1,
+                        // The CR of a CRLF, or of a last line without LF.
+                        b'\r' if position + 1 == line_end => position += 1,
+                        // A lone CR is a line break, as in the tolerant parser: leave it that.
+                        b'\r' => return None,
+                        _ => break,
+                    }
                 }
                 if position >= line_end {
                     break;
@@ -1193,6 +1220,48 @@ mod tests {
         assert_eq!(loaded.clip.motion.frame_time_secs(), 0.5);
         assert!(skeleton.joints()[2].is_end_site);
         assert_eq!(loaded.source.frame_text(1), b"10 11 12 13 14 15 16 17 18\n");
+    }
+
+    #[test]
+    fn a_frame_time_beyond_f32_reads_back_as_written() {
+        // The editor takes any positive finite Frame Time; a saved file must read back.
+        let mut clip = read_bvh(SIMPLE).expect("valid").clip;
+        clip.motion.set_frame_time_secs(1.0e300).expect("finite");
+        let written = crate::bvh::write_bvh(&clip, None, crate::bvh::FrameOrigin::New);
+        let reread = read_bvh(written).expect("a written file reads back");
+        assert_eq!(reread.clip, clip);
+        let text = SIMPLE.replace("Frame Time: 0.5", "Frame Time: 1e39");
+        let loaded = read_bvh(text).expect("finite in f64");
+        assert_eq!(loaded.clip.motion.frame_time_secs(), 1.0e39);
+        let text = SIMPLE.replace("Frame Time: 0.5", "Frame Time: 1e400");
+        let error = read_bvh(text).expect_err("not finite");
+        assert!(error.to_string().contains("not a finite number"), "{error}");
+    }
+
+    #[test]
+    fn a_lone_carriage_return_in_frame_rows_is_a_line_break() {
+        // Clean rows take the fast parser; a CR inside one must not read as a space there.
+        let header = SIMPLE.split("1 2 3").next().expect("header");
+        let text = format!("{header}1 2 3 4 5 6 7 8 9\n10 11 12 13 14 15\r16 17 18\n")
+            .replace("Frames: 2", "Frames: 1");
+        let loaded = read_bvh(text.clone()).expect("valid");
+        assert_eq!(
+            loaded.clip.motion.frame_count(),
+            1,
+            "the rest is text after the frames"
+        );
+        assert!(
+            loaded.warnings[0]
+                .to_string()
+                .contains("text after the last frame"),
+            "{:?}",
+            loaded.warnings
+        );
+        // With two frames declared, the two lines are one wrapped frame.
+        let two = read_bvh(text.replace("Frames: 1", "Frames: 2")).expect("valid");
+        assert!(two.warnings.is_empty(), "{:?}", two.warnings);
+        let second: Vec<f32> = (10..19).map(|value| value as f32).collect();
+        assert_eq!(two.clip.motion.frame(1), &second[..]);
     }
 
     #[test]

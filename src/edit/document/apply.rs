@@ -278,6 +278,16 @@ impl Document {
         reverting: &mut Vec<Change>,
     ) -> Result<(), EditError> {
         let loaded = self.movable_joint(joint)?;
+        // Its children's offsets gain its offset, which must stay finite.
+        let (offset, skeleton) = (loaded.offset, &self.clip.skeleton);
+        if skeleton
+            .children(joint)
+            .any(|child| !(skeleton.joint(child).offset + offset).is_finite())
+        {
+            return Err(EditError::OffsetNotFinite {
+                name: self.document_name(joint),
+            });
+        }
         let mut tree = self.tree();
         if loaded.parent.is_none() {
             let joint_children = tree.joint_children(joint.index()).len();

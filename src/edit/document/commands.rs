@@ -213,7 +213,8 @@ pub enum EditError {
         /// The End Site's name.
         name: String,
     },
-    /// An offset with a NaN or infinite coordinate.
+    /// An offset with a NaN or infinite coordinate, given or made (deleting a joint adds its
+    /// offset to its children's).
     #[error("the offset for {name:?} is not three finite numbers")]
     OffsetNotFinite {
         /// The joint's (or new joint's) name.
