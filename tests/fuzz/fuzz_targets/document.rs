@@ -10,11 +10,9 @@
 use std::path::{Path, PathBuf};
 
 use bvh_studio::bvh::{FrameOrigin, read_bvh, write_bvh};
-use bvh_studio::motion::{
-    ChannelLayout, EditCommand, Falloff, Interpolation, JointId, RotationOrder, Skeleton, Template,
-    Timing,
-};
-use bvh_studio::session::{Command, Session};
+use bvh_studio::motion::{ChannelLayout, JointId, RotationOrder, Skeleton};
+use bvh_studio::edit::{EditCommand, Falloff, Interpolation, Template, Timing};
+use bvh_studio::session::{CharactersCommand, Command, EditingCommand, PlaybackCommand, SelectionCommand, Session};
 use bvh_studio::viewer::loading::character_from_bytes;
 use glam::Vec3;
 use libfuzzer_sys::fuzz_target;
@@ -121,7 +119,7 @@ impl Input<'_> {
     }
 
     fn name(&mut self, session: &Session) -> String {
-        let document = &session.characters[0].document;
+        let document = &session.characters()[0].document;
         match self.byte() % 4 {
             // A name already there.
             0 => {
@@ -137,7 +135,7 @@ impl Input<'_> {
         match self.byte() {
             0 => usize::MAX,
             1 => 1 << 40,
-            2 => bvh_studio::motion::MAX_MOTION_VALUES + 1,
+            2 => bvh_studio::edit::MAX_MOTION_VALUES + 1,
             _ => self.below(MAX_FRAMES + 1),
         }
     }
@@ -168,7 +166,7 @@ struct Extent {
 
 impl Extent {
     fn of(session: &Session) -> Extent {
-        let document = &session.characters[0].document;
+        let document = &session.characters()[0].document;
         Extent {
             joints: document.skeleton().joints().len() + 2,
             channels: document.channel_count() + 2,
@@ -263,7 +261,7 @@ fn character(input: &mut Input<'_>) -> usize {
 /// The file a save writes now, checked: it reads back to the baked clip, and saving the file
 /// read back, unedited, gives the same bytes.
 fn save(session: &mut Session) -> Vec<u8> {
-    let state = &session.characters[0];
+    let state = &session.characters()[0];
     let bytes = state.saved_bytes();
     let baked = state.document.baked_clip();
     let text = || String::from_utf8_lossy(&bytes).into_owned();
@@ -308,7 +306,7 @@ fn same_file_skeleton(a: &Skeleton, b: &Skeleton) -> bool {
 fn draw(session: &mut Session) {
     session.update_poses();
     let view = session.scene_view(ASPECT);
-    let joints = session.characters[0].document.skeleton().joints().len();
+    let joints = session.characters()[0].document.skeleton().joints().len();
     assert!(view.limbs.len() <= 4 * joints, "{} limbs", view.limbs.len());
 }
 
@@ -327,7 +325,7 @@ fuzz_target!(|data: &[u8]| {
         }
         None => {
             let mut session = Session::new(Vec::new(), ASPECT);
-            session.apply(Command::CreateCharacter {
+            session.apply(CharactersCommand::CreateCharacter {
                 template: Template::ALL[start - FILES.len()],
                 timing: Timing {
                     frame_count: 1 + input.below(8),
@@ -338,7 +336,7 @@ fuzz_target!(|data: &[u8]| {
             session
         }
     };
-    assert_eq!(session.characters.len(), 1);
+    assert_eq!(session.characters().len(), 1);
     let original = save(&mut session);
     if let Some((_, bytes)) = FILES.get(start) {
         assert!(original == *bytes, "an unedited file saves differently");
@@ -352,95 +350,102 @@ fuzz_target!(|data: &[u8]| {
             break;
         }
         let extent = Extent::of(&session);
-        let command = match input.byte() % 20 {
-            0..=5 => Command::Edit {
+        let command: Command = match input.byte() % 20 {
+            0..=5 => EditingCommand::Edit {
                 character: character(&mut input),
                 command: edit_command(&mut input, &session, 0),
-            },
-            6 => Command::Tweak {
+            }
+            .into(),
+            6 => EditingCommand::Tweak {
                 character: character(&mut input),
                 channel: input.below(extent.channels),
                 value: input.value(),
-            },
-            7 => Command::KeyTweaks,
-            8 => Command::KeyJoint {
+            }
+            .into(),
+            7 => EditingCommand::KeyTweaks.into(),
+            8 => EditingCommand::KeyJoint {
                 character: character(&mut input),
                 joint: JointId(input.below(extent.joints) as u32),
-            },
+            }
+            .into(),
             9 => match input.byte() % 4 {
-                0 => Command::DiscardTweaks,
-                1 => Command::SetAutoKey(input.flag()),
-                2 => Command::SetMirror(input.flag()),
-                _ => Command::SelectJoint(Some((
+                0 => EditingCommand::DiscardTweaks.into(),
+                1 => EditingCommand::SetAutoKey(input.flag()).into(),
+                2 => EditingCommand::SetMirror(input.flag()).into(),
+                _ => SelectionCommand::SelectJoint(Some((
                     character(&mut input),
                     JointId(input.below(extent.joints) as u32),
-                ))),
+                )))
+                .into(),
             },
-            10 => Command::BeginKeyDrag {
+            10 => EditingCommand::BeginKeyDrag {
                 character: character(&mut input),
                 joint: input
                     .flag()
                     .then(|| JointId(input.below(extent.joints) as u32)),
                 frame: input.below(extent.frames),
-            },
-            11 => Command::DragKeyTo(input.below(extent.frames)),
-            12 => Command::EndKeyDrag,
-            13 => Command::DeleteKeys {
+            }
+            .into(),
+            11 => EditingCommand::DragKeyTo(input.below(extent.frames)).into(),
+            12 => EditingCommand::EndKeyDrag.into(),
+            13 => EditingCommand::DeleteKeys {
                 character: character(&mut input),
                 joint: input
                     .flag()
                     .then(|| JointId(input.below(extent.joints) as u32)),
                 frame: input.below(extent.frames),
-            },
+            }
+            .into(),
             14 => {
                 if input.flag() {
-                    Command::BeginEditGroup(character(&mut input))
+                    EditingCommand::BeginEditGroup(character(&mut input)).into()
                 } else {
-                    Command::EndEditGroup(character(&mut input))
+                    EditingCommand::EndEditGroup(character(&mut input)).into()
                 }
             }
-            15 => Command::Undo,
-            16 => Command::Redo,
+            15 => EditingCommand::Undo.into(),
+            16 => EditingCommand::Redo.into(),
             17 => {
                 if input.flag() {
-                    Command::SeekFrame(input.below(extent.frames))
+                    PlaybackCommand::SeekFrame(input.below(extent.frames)).into()
                 } else {
-                    Command::StepFrames(i64::from(input.byte() as i8))
+                    PlaybackCommand::StepFrames(i64::from(input.byte() as i8)).into()
                 }
             }
             18 => {
                 save(&mut session);
                 saved_once = true;
-                Command::Saved {
+                CharactersCommand::Saved {
                     character: 0,
                     path: PathBuf::from("saved.bvh"),
                 }
+                .into()
             }
             _ => {
                 draw(&mut session);
                 continue;
             }
         };
-        let saving = matches!(command, Command::Saved { .. });
+        let saving = matches!(command, Command::Characters(CharactersCommand::Saved { .. }));
         if trace {
             eprintln!("{command:?}");
         }
         session.apply(command);
-        assert_eq!(session.characters.len(), 1);
+        assert_eq!(session.characters().len(), 1);
         if saving {
             assert!(!session.has_unsaved_edits(), "dirty right after a save");
         }
     }
     draw(&mut session);
-    session.apply(Command::EndKeyDrag);
+    session.apply(EditingCommand::EndKeyDrag);
     let edited = save(&mut session);
 
     // Undo everything: the original bytes come back.
-    let redo_before = session.characters[0].document.redo_step_count();
+    let redo_before = session.characters()[0].document.redo_step_count();
     let mut undone = 0;
-    while session.characters[0].document.can_undo() {
+    while session.characters()[0].document.can_undo() {
         assert!(undone <= 4 * MAX_COMMANDS, "undo does not end");
-        session.apply(Command::Undo);
+        session.apply(EditingCommand::Undo);
         undone += 1;
     }
     let after_undo = save(&mut session);
@@ -461,13 +466,13 @@ fuzz_target!(|data: &[u8]| {
     // Redo what was undone: the edited bytes come back, and the steps undone before too.
     for _ in 0..undone {
         assert!(
-            session.characters[0].document.can_redo(),
+            session.characters()[0].document.can_redo(),
             "a redo step is missing"
         );
-        session.apply(Command::Redo);
+        session.apply(EditingCommand::Redo);
     }
     assert_eq!(
-        session.characters[0].document.redo_step_count(),
+        session.characters()[0].document.redo_step_count(),
         redo_before,
         "the redo steps there before undoing everything"
     );

@@ -8,7 +8,7 @@
 use std::path::Path;
 
 use bvh_studio::scene::UpAxis;
-use bvh_studio::session::{Command, Session};
+use bvh_studio::session::{Command, DisplayCommand, PlaybackCommand, Session};
 use bvh_studio::viewer::loading::character_from_bytes;
 use libfuzzer_sys::fuzz_target;
 
@@ -30,16 +30,16 @@ fuzz_target!(|data: &[u8]| {
     };
     let joint_count = character.clip.skeleton.joints().len();
     let mut session = Session::new(vec![character], ASPECT);
-    assert_eq!(session.characters.len(), 1);
+    assert_eq!(session.characters().len(), 1);
     // The second pass also draws joint spheres and axes.
     for (up, extras) in [(UpAxis::Y, false), (UpAxis::Z, true)] {
-        session.apply(Command::SetFileUp(up));
-        session.apply(Command::SetShowJoints(extras));
-        session.apply(Command::SetShowAxes(extras));
-        for jump in [Command::JumpToStart, Command::JumpToEnd] {
+        session.apply(DisplayCommand::SetUpOverride(Some(up)));
+        session.apply(DisplayCommand::SetShowJoints(extras));
+        session.apply(DisplayCommand::SetShowAxes(extras));
+        for jump in [PlaybackCommand::JumpToStart, PlaybackCommand::JumpToEnd] {
             session.apply(jump);
             session.update_poses();
-            let pose = session.characters[0].pose();
+            let pose = session.characters()[0].pose();
             assert_eq!(
                 pose.world_from_joint.len(),
                 joint_count,
