@@ -15,6 +15,7 @@ use rayon::prelude::*;
 use crate::bvh::error::{BvhError, Location, ReadFileError, Warning, excerpt, quoted_excerpt};
 use crate::bvh::number::{Scanned, ends_number, is_inline_space, scan_number, word_end};
 use crate::bvh::source::{JointText, LineEnding, SourceText};
+use crate::motion::skeleton::MAX_JOINT_NAME_BYTES;
 use crate::motion::{Channel, Clip, Joint, JointId, Motion, Skeleton};
 
 /// Frame time used when a file gives none, or zero.
@@ -22,10 +23,6 @@ pub const DEFAULT_FRAME_TIME_SECS: f64 = 1.0 / 30.0;
 
 /// Most warnings kept for one file; the rest are counted in a last warning.
 const MAX_WARNINGS: usize = 100;
-
-/// Longest joint name read, in bytes (real names are a few dozen): a longer one is an error
-/// rather than a name too long to show.
-const MAX_NAME_BYTES: usize = 1024;
 
 /// Motion blocks smaller than this are parsed on one thread.
 const PARALLEL_MIN_BYTES: usize = 256 * 1024;
@@ -521,15 +518,17 @@ fn read_joint_name(
     while end > start && cursor.bytes[end - 1].is_ascii_whitespace() {
         end -= 1;
     }
-    if end - start > MAX_NAME_BYTES {
-        return Err(BvhError {
-            location: start_location,
-            message: format!(
-                "a joint name of {} bytes ({}); names are at most {MAX_NAME_BYTES} bytes",
-                end - start,
-                quoted_excerpt(&cursor.bytes[start..end]),
-            ),
-        });
+    // The limit holds for the name as kept (invalid UTF-8 becomes longer `U+FFFD`s), so that
+    // the name a clean save writes reads back; a longer raw name cannot be shorter as kept.
+    let too_long = |length: usize| BvhError {
+        location: start_location,
+        message: format!(
+            "a joint name of {length} bytes ({}); names are at most {MAX_JOINT_NAME_BYTES} bytes",
+            quoted_excerpt(&cursor.bytes[start..end]),
+        ),
+    };
+    if end - start > MAX_JOINT_NAME_BYTES {
+        return Err(too_long(end - start));
     }
     if end == start {
         let name = format!("Joint{joint_index}");
@@ -539,7 +538,11 @@ fn read_joint_name(
         );
         return Ok((name, None));
     }
-    Ok((cursor.text(&(start..end)), Some(start..end)))
+    let name = cursor.text(&(start..end));
+    if name.len() > MAX_JOINT_NAME_BYTES {
+        return Err(too_long(name.len()));
+    }
+    Ok((name, Some(start..end)))
 }
 
 fn expect_open_brace(cursor: &mut Cursor, after: &str) -> Result<(), BvhError> {
@@ -1220,6 +1223,29 @@ mod tests {
         assert_eq!(loaded.clip.motion.frame_time_secs(), 0.5);
         assert!(skeleton.joints()[2].is_end_site);
         assert_eq!(loaded.source.frame_text(1), b"10 11 12 13 14 15 16 17 18\n");
+    }
+
+    #[test]
+    fn a_joint_name_is_at_most_a_kibibyte_as_kept_so_a_clean_save_reads_back() {
+        let file = |name: &[u8]| {
+            let mut bytes = b"HIERARCHY\nROOT ".to_vec();
+            bytes.extend_from_slice(name);
+            bytes.extend_from_slice(
+                b"\n{\nOFFSET 0 0 0\nCHANNELS 1 Zrotation\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n\
+                  MOTION\nFrames: 1\nFrame Time: 0.1\n5\n",
+            );
+            bytes
+        };
+        let longest = read_bvh(file(&[b'N'; 1024])).expect("1024 bytes is a name");
+        let clean = crate::bvh::write_bvh(&longest.clip, None, crate::bvh::FrameOrigin::New);
+        assert_eq!(read_bvh(clean).expect("reads back").clip, longest.clip);
+        assert!(read_bvh(file(&[b'N'; 1025])).is_err());
+        // 400 bytes of invalid UTF-8 are 1200 bytes of U+FFFD as kept: too long to write back.
+        let error = read_bvh(file(&[0xFF; 400])).expect_err("too long as kept");
+        assert!(
+            error.message.contains("a joint name of 1200 bytes"),
+            "{error}"
+        );
     }
 
     #[test]

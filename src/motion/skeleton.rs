@@ -278,7 +278,8 @@ impl Skeleton {
         // Ancestors of the joint being checked, innermost last.
         let mut open: Vec<usize> = Vec::new();
         for (index, joint) in joints.iter().enumerate() {
-            if !is_writable_name(&joint.name) {
+            // An End Site's name (`<parent> End`) is never written, so only joints' names count.
+            if !joint.is_end_site && !is_writable_name(&joint.name) {
                 return Err(SkeletonError::UnwritableName {
                     name: joint.name.clone(),
                 });
@@ -437,14 +438,32 @@ impl Skeleton {
     }
 }
 
+/// Longest joint name, in bytes (real names are a few dozen): the reader refuses a longer one,
+/// and the editor does not give one, so that a saved file always reads back and a name is
+/// never too long to show.
+pub const MAX_JOINT_NAME_BYTES: usize = 1024;
+
 /// Whether a BVH file can hold this joint name on its `JOINT` line.
 pub fn is_writable_name(name: &str) -> bool {
-    !name.is_empty() && name.trim() == name && !name.contains(['\n', '\r', '{', '}'])
+    !name.is_empty()
+        && name.len() <= MAX_JOINT_NAME_BYTES
+        && name.trim() == name
+        && !name.contains(['\n', '\r', '{', '}'])
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_writable_name_is_one_line_without_braces_and_at_most_a_kibibyte() {
+        assert!(is_writable_name("mixamorig:LeftArm"));
+        assert!(is_writable_name(&"N".repeat(MAX_JOINT_NAME_BYTES)));
+        assert!(!is_writable_name(&"N".repeat(MAX_JOINT_NAME_BYTES + 1)));
+        for bad in ["", " Hips", "Hi{ps", "Hips\nJOINT"] {
+            assert!(!is_writable_name(bad), "{bad:?}");
+        }
+    }
 
     fn joint(name: &str, parent: Option<u32>, channels: Vec<Channel>) -> Joint {
         Joint {

@@ -43,7 +43,9 @@ use std::sync::Arc;
 use crate::edit::keys::{ChannelKeys, Falloff, Key};
 use crate::edit::templates::{self, Template, Timing};
 use crate::motion::clip::Clip;
-use crate::motion::skeleton::{ChannelLayout, JointId, Skeleton, is_writable_name};
+use crate::motion::skeleton::{
+    ChannelLayout, JointId, MAX_JOINT_NAME_BYTES, Skeleton, is_writable_name,
+};
 
 pub use commands::{EditCommand, EditError, MAX_MOTION_VALUES};
 pub(crate) use commands::{check_frame_count, check_frame_time};
@@ -208,7 +210,8 @@ impl Document {
     /// that makes it free (`Joint2`, `Joint3`...): a default name for a new joint. A stem a
     /// BVH file cannot hold becomes `Joint`.
     pub fn free_joint_name(&self, stem: &str) -> String {
-        let stem = if is_writable_name(stem) {
+        // Room for the number a taken name gets.
+        let stem = if is_writable_name(stem) && stem.len() + 20 <= MAX_JOINT_NAME_BYTES {
             stem
         } else {
             "Joint"

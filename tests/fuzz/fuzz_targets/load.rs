@@ -8,7 +8,7 @@
 use std::path::Path;
 
 use bvh_studio::scene::UpAxis;
-use bvh_studio::session::{Command, DisplayCommand, PlaybackCommand, Session};
+use bvh_studio::session::{DisplayCommand, PlaybackCommand, Session};
 use bvh_studio::viewer::loading::character_from_bytes;
 use libfuzzer_sys::fuzz_target;
 
