@@ -913,15 +913,13 @@ fn the_recovery_window_discards_a_copy_and_sets_aside_an_unreadable_one() {
             interpolation: bvh_studio::edit::Interpolation::Smooth,
         })
         .expect("a key");
-    let copy = RecoveryCopy {
-        name: "demo".to_owned(),
-        path: None,
-        base: RecoveryBase::Demo,
-        last_change_unix_secs: 1_800_000_000,
-        undo_steps: 1,
-        redo_steps: 0,
-        journal: document.journal().clone(),
-    };
+    let copy = RecoveryCopy::of_document(
+        "demo".to_owned(),
+        None,
+        RecoveryBase::Demo,
+        &document,
+        1_800_000_000,
+    );
     copy.write(&folder.join("4000000000-1-d0.recovery.json"))
         .expect("written");
     let damaged = folder.join("4000000000-1-d1.recovery.json");

@@ -155,6 +155,25 @@ impl PartialEq for RestoredDocument {
 }
 
 impl RecoveryCopy {
+    /// A copy of `document` as it is now: its journal and its undo and redo counts.
+    pub fn of_document(
+        name: String,
+        path: Option<PathBuf>,
+        base: RecoveryBase,
+        document: &Document,
+        last_change_unix_secs: u64,
+    ) -> RecoveryCopy {
+        RecoveryCopy {
+            name,
+            path,
+            base,
+            last_change_unix_secs,
+            undo_steps: document.undo_step_count(),
+            redo_steps: document.redo_step_count(),
+            journal: document.journal().clone(),
+        }
+    }
+
     /// The copy as the bytes of its file (JSON; floating-point numbers as their bits, so that
     /// they come back exactly).
     pub fn to_bytes(&self) -> Vec<u8> {
@@ -902,15 +921,7 @@ mod tests {
     }
 
     fn copy_of(document: &Document, base: RecoveryBase, path: Option<PathBuf>) -> RecoveryCopy {
-        RecoveryCopy {
-            name: "take.bvh".to_owned(),
-            path,
-            base,
-            last_change_unix_secs: 1_800_000_000,
-            undo_steps: document.undo_step_count(),
-            redo_steps: document.redo_step_count(),
-            journal: document.journal().clone(),
-        }
+        RecoveryCopy::of_document("take.bvh".to_owned(), path, base, document, 1_800_000_000)
     }
 
     /// Saves, undoes and redoes both documents step by step, checking they stay the same.

@@ -1035,15 +1035,13 @@ mod tests {
                 crate::edit::Falloff::Hold,
             ))
             .expect("an edit");
-        let copy = RecoveryCopy {
-            name: "demo".to_owned(),
-            path: None,
-            base: RecoveryBase::Demo,
-            last_change_unix_secs: 1_800_000_000,
-            undo_steps: 1,
-            redo_steps: 0,
-            journal: document.journal().clone(),
-        };
+        let copy = RecoveryCopy::of_document(
+            "demo".to_owned(),
+            None,
+            RecoveryBase::Demo,
+            &document,
+            1_800_000_000,
+        );
         // A process that is gone (no .alive file), one still running (this one, under
         // another start time), and a damaged copy of a gone one.
         let gone = recovery.join(format!("4000000000-1-d0{COPY_SUFFIX}"));
