@@ -638,38 +638,32 @@ fn a_ground_root_draws_no_long_box_and_a_tracked_object_draws_its_marker() {
     // The pictures are kept for looking at.
     let pictures = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("odd-file-renders");
     std::fs::create_dir_all(&pictures).expect("a folder for the pictures");
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    // `bvh-studio render` of a fixture's frame at 320x240, kept as `picture.png`.
+    let render_frame = |fixture: &str, frame: &str, picture: &str| {
+        let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data")
+            .join(fixture);
+        let out = pictures.join(picture);
+        run_render(
+            &[
+                file.to_str().expect("UTF-8"),
+                "--size",
+                "320x240",
+                "--frame",
+                frame,
+            ],
+            &out,
+        );
+        Picture::read_png(&out).expect("a PNG")
+    };
     // Frame 30: the hips are 4 m from the ground root at the origin.
-    let ground = pictures.join("ground_root.png");
-    let file = data.join("ground_root.bvh");
-    run_render(
-        &[
-            file.to_str().expect("UTF-8"),
-            "--size",
-            "320x240",
-            "--frame",
-            "30",
-        ],
-        &ground,
-    );
-    let (left, top, right, bottom) = blue_rectangle(&Picture::read_png(&ground).expect("a PNG"));
+    let (left, top, right, bottom) =
+        blue_rectangle(&render_frame("ground_root.bvh", "30", "ground_root.png"));
     assert!(
         bottom - top > right - left,
         "only the walker is drawn, standing: {left},{top}-{right},{bottom}"
     );
-    let cup = pictures.join("trajectory.png");
-    let file = data.join("trajectory.bvh");
-    run_render(
-        &[
-            file.to_str().expect("UTF-8"),
-            "--size",
-            "320x240",
-            "--frame",
-            "20",
-        ],
-        &cup,
-    );
-    let picture = Picture::read_png(&cup).expect("a PNG");
+    let picture = render_frame("trajectory.bvh", "20", "trajectory.png");
     let count = blue_pixels(&picture);
     assert!(count > 20, "the cup's marker shows ({count} pixels)");
     let (left, top, right, bottom) = blue_rectangle(&picture);
