@@ -570,10 +570,10 @@ impl RecoveryKeeper {
                 Err(mpsc::TryRecvError::Disconnected) => self.scan = None,
             }
         }
-        let mut on_stage = Vec::with_capacity(session.characters().len());
+        let mut on_stage = std::collections::HashSet::with_capacity(session.characters().len());
         for character in session.characters() {
             let id = character.document.id();
-            on_stage.push(id);
+            on_stage.insert(id);
             if !self.tracked.contains_key(&id) {
                 let tracked = self.new_tracked(character, None, None, now);
                 self.tracked.insert(id, tracked);
