@@ -75,6 +75,29 @@ fn info_lists_warnings_with_their_location() {
 }
 
 #[test]
+fn info_prints_the_frame_time_as_written_and_the_rate_as_people_say_it() {
+    let file = data("number_forms.bvh");
+    let text = run_str(&["info", path_str(&file)]);
+    assert_eq!(text.status.code(), Some(0), "{}", stderr(&text));
+    assert!(
+        stdout(&text).contains("frame time       .0333 s (30 fps)\n"),
+        "{}",
+        stdout(&text)
+    );
+    let json = run_str(&["info", path_str(&file), "--json"]);
+    let json: serde_json::Value = serde_json::from_slice(&json.stdout).expect("JSON");
+    assert_eq!(json["frame_time_text"], ".0333");
+    assert_eq!(json["frame_rate_text"], "30 fps");
+    // A Frame Time the reader replaced is printed as the value used.
+    let zero = run_str(&["info", path_str(&data("zero_frame_time.bvh"))]);
+    assert!(
+        stdout(&zero).contains(&format!("frame time       {} s (30 fps)\n", 1.0 / 30.0)),
+        "{}",
+        stdout(&zero)
+    );
+}
+
+#[test]
 fn check_reports_every_file_and_fails_if_any_has_an_error() {
     let good = data("two_roots.bvh");
     let warned = data("duplicate_names.bvh");

@@ -80,6 +80,12 @@ impl SourceText {
         &self.bytes
     }
 
+    /// The `Frame Time:` value as the file wrote it (`0.0333333`), when it wrote one.
+    pub fn frame_time_text(&self) -> Option<&str> {
+        let range = self.frame_time_text.clone()?;
+        std::str::from_utf8(self.bytes.get(range)?).ok()
+    }
+
     /// The skeleton as it was read.
     pub fn skeleton(&self) -> &Skeleton {
         &self.skeleton

@@ -259,7 +259,13 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Some(Command::Info { file, json }) => {
             let loaded = load(&file)?;
-            let summary = summarise(&loaded.clip, &loaded.warnings);
+            let mut summary = summarise(&loaded.clip, &loaded.warnings);
+            // As written, unless the reader replaced a bad value.
+            if let Some(written) = loaded.source.frame_time_text()
+                && written.parse::<f64>().ok() == Some(loaded.clip.motion.frame_time_secs())
+            {
+                summary.frame_time_text = written.to_owned();
+            }
             if json {
                 serde_json::to_writer_pretty(&mut out, &summary)?;
                 writeln!(out)?;
@@ -456,7 +462,11 @@ struct Summary {
     channels: usize,
     frames: usize,
     frame_time: f64,
+    /// The Frame Time as the file wrote it (or as the shortest text of the value).
+    frame_time_text: String,
     fps: f64,
+    /// The rate as people say it: `60 fps` for 0.016667.
+    frame_rate_text: String,
     duration: f64,
     rotation_orders: Vec<(String, usize)>,
     height: f32,
@@ -511,7 +521,9 @@ fn summarise(clip: &Clip, warnings: &[Warning]) -> Summary {
         channels: skeleton.channel_count(),
         frames: clip.motion.frame_count(),
         frame_time: clip.motion.frame_time_secs(),
+        frame_time_text: clip.motion.frame_time_secs().to_string(),
         fps: 1.0 / clip.motion.frame_time_secs(),
+        frame_rate_text: crate::motion::frame_rate_text(clip.motion.frame_time_secs()),
         duration: clip.motion.duration_secs(),
         rotation_orders,
         height: skeleton.rest_height(),
@@ -548,8 +560,8 @@ fn write_summary(out: &mut impl Write, summary: &Summary) -> std::io::Result<()>
     writeln!(out, "  frames           {}", summary.frames)?;
     writeln!(
         out,
-        "  frame time       {} s ({:.3} fps)",
-        summary.frame_time, summary.fps
+        "  frame time       {} s ({})",
+        summary.frame_time_text, summary.frame_rate_text
     )?;
     writeln!(out, "  duration         {:.3} s", summary.duration)?;
     writeln!(

@@ -140,6 +140,35 @@ impl Clip {
     }
 }
 
+/// The frame rate as people say it: `60 fps` when `frame_time_secs` is 1/60 to within the
+/// last decimal it is written with (0.016667 gives 60, not 59.999), else the rate to two
+/// decimals at most (`29.97 fps`, `30.3 fps` for 0.033).
+pub fn frame_rate_text(frame_time_secs: f64) -> String {
+    let frames_per_second = 1.0 / frame_time_secs;
+    if !(frames_per_second.is_finite() && frames_per_second > 0.0) {
+        return "no frame rate".to_owned();
+    }
+    let whole = frames_per_second.round();
+    if whole >= 1.0 {
+        // The shortest text that reads back as this value: what a file wrote, or as many
+        // decimals as a computed value needs.
+        let written = frame_time_secs.to_string();
+        let decimals = written
+            .split_once('.')
+            .map_or(0, |(_, digits)| digits.len());
+        let half_last_decimal = 0.5 * 10f64.powi(-(decimals.min(300) as i32));
+        let within_rounding =
+            (frame_time_secs - 1.0 / whole).abs() <= half_last_decimal * 1.000_001;
+        let near = ((frames_per_second - whole) / whole).abs() <= 2e-3;
+        if within_rounding && near {
+            return format!("{whole:.0} fps");
+        }
+    }
+    let text = format!("{frames_per_second:.2}");
+    let text = text.trim_end_matches('0').trim_end_matches('.');
+    format!("{text} fps")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -163,5 +192,21 @@ mod tests {
         ));
         assert!(Motion::new(0.0, 1, vec![]).is_err());
         assert!(Motion::new(f64::INFINITY, 1, vec![]).is_err());
+    }
+
+    #[test]
+    fn a_frame_time_written_to_six_decimals_reads_as_a_whole_rate() {
+        assert_eq!(frame_rate_text(0.016667), "60 fps");
+        assert_eq!(frame_rate_text(1.0 / 60.0), "60 fps");
+        assert_eq!(frame_rate_text(0.033333), "30 fps");
+        assert_eq!(frame_rate_text(0.0333333333), "30 fps");
+        assert_eq!(frame_rate_text(0.008333), "120 fps");
+        assert_eq!(frame_rate_text(0.04), "25 fps");
+        assert_eq!(frame_rate_text(1.0 / 29.97), "29.97 fps");
+        assert_eq!(frame_rate_text(0.033367), "29.97 fps");
+        assert_eq!(frame_rate_text(0.033), "30.3 fps");
+        assert_eq!(frame_rate_text(0.0166), "60.24 fps");
+        assert_eq!(frame_rate_text(2.0), "0.5 fps");
+        assert_eq!(frame_rate_text(0.0), "no frame rate");
     }
 }

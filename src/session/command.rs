@@ -185,6 +185,9 @@ pub enum SelectionCommand {
         /// Down the view.
         y: f32,
     },
+    /// Make a character the one the Edit panel, Save and Undo act on (a selected joint of
+    /// another character is let go).
+    SetActiveCharacter(usize),
 }
 
 impl From<SelectionCommand> for Command {

@@ -192,7 +192,7 @@ impl Session {
         }
         self.add_states(replace, vec![state]);
         self.last_edit_error = None;
-        self.draw.selected = Some((self.characters.len() - 1, JointId::ROOT));
+        self.select(Some((self.characters.len() - 1, JointId::ROOT)));
     }
 
     /// Which joints of `character` mirror which, by their names in the document.

@@ -61,6 +61,9 @@ pub struct Session {
     key_drag: Option<KeyDrag>,
     /// Why the last edit was refused, for the interface to show.
     last_edit_error: Option<String>,
+    /// The character the Edit panel, Save and Undo act on (an index into `characters`). A
+    /// joint selected on a character makes it active; clearing the selection keeps it.
+    active: usize,
     /// Characters added so far, for picking the next colour.
     colors_used: usize,
     row: Vec<f32>,
@@ -83,6 +86,7 @@ impl Session {
             handle_mode: HandleMode::Rotate,
             key_drag: None,
             last_edit_error: None,
+            active: 0,
             colors_used: 0,
             row: Vec::new(),
             last_view: None,
@@ -296,8 +300,9 @@ impl Session {
     fn apply_selection(&mut self, command: SelectionCommand) {
         match command {
             SelectionCommand::SelectJoint(selection) => {
-                self.draw.selected =
+                let selection =
                     selection.filter(|&(character, joint)| self.has_joint(character, joint));
+                self.select(selection);
             }
             SelectionCommand::SelectJointNamed { character, name } => {
                 if let Some(joint) = self
@@ -305,12 +310,27 @@ impl Session {
                     .get(character)
                     .and_then(|state| state.document.find_joint(&name))
                 {
-                    self.draw.selected = Some((character, joint));
+                    self.select(Some((character, joint)));
                 }
             }
-            SelectionCommand::PickAt { x, y } => {
-                self.draw.selected = self.pick_at(glam::Vec2::new(x, y))
+            SelectionCommand::PickAt { x, y } => self.select(self.pick_at(glam::Vec2::new(x, y))),
+            SelectionCommand::SetActiveCharacter(character) => {
+                if character < self.characters.len() && character != self.active {
+                    self.end_key_drag();
+                    self.tweaks = None;
+                    self.active = character;
+                    self.draw.selected = None;
+                }
             }
+        }
+    }
+
+    /// Selects `selection` (a joint known to exist, or nothing); a joint makes its character
+    /// the active one, nothing keeps the active character as it is.
+    pub(super) fn select(&mut self, selection: Option<(usize, JointId)>) {
+        self.draw.selected = selection;
+        if let Some((character, _)) = selection {
+            self.active = character;
         }
     }
 
@@ -402,6 +422,10 @@ impl Session {
                 self.draw.selected = self.draw.selected.map(|(c, j)| (c - 1, j));
             }
         }
+        // The active character stays the same one; removing it makes the one before active.
+        if self.active >= index && self.active > 0 {
+            self.active -= 1;
+        }
         self.restart_clock(true);
     }
 
@@ -435,10 +459,10 @@ impl Session {
             .map(|(shown_index, joint, _)| (indices[shown_index], joint))
     }
 
-    /// The character undo and redo act on: the selected one, else the first.
+    /// The character the Edit panel, Save and Undo act on: the one whose joint was selected
+    /// last, or chosen in the characters panel; the first at the start.
     pub fn active_character(&self) -> Option<usize> {
-        let index = self.draw.selected.map_or(0, |(character, _)| character);
-        (index < self.characters.len()).then_some(index)
+        (self.active < self.characters.len()).then_some(self.active)
     }
 
     /// Whether any character has edits not saved.
@@ -486,6 +510,7 @@ impl Session {
             self.characters.clear();
             self.colors_used = 0;
             self.draw.selected = None;
+            self.active = 0;
             self.tweaks = None;
         }
         let was_empty = self.characters.is_empty();
@@ -754,6 +779,56 @@ mod tests {
         assert_eq!(session.draw.selected, None);
         session.apply(CharactersCommand::RemoveCharacter(7));
         assert_eq!(session.characters.len(), 1);
+    }
+
+    #[test]
+    fn a_click_on_nothing_keeps_the_active_character_and_its_edits_in_reach() {
+        let mut session = Session::new(vec![demo("a"), demo("b")], 1.5);
+        session.update_poses();
+        session.scene_view(1.5);
+        assert_eq!(session.active_character(), Some(0));
+        // Edit the second character: selecting its joint makes it active.
+        let skeleton = &session.characters[1].clip().skeleton;
+        let (arm, arm_x) = {
+            let joint = skeleton.find("LeftForeArm").expect("a forearm");
+            let channel = skeleton
+                .channel_index(joint, crate::motion::Channel::RotationX)
+                .expect("an x rotation");
+            (joint, channel)
+        };
+        session.apply(SelectionCommand::SelectJoint(Some((1, arm))));
+        assert_eq!(session.active_character(), Some(1));
+        session.apply(EditingCommand::Tweak {
+            character: 1,
+            channel: arm_x,
+            value: 40.0,
+        });
+        session.apply(EditingCommand::KeyTweaks);
+        assert!(session.characters[1].document.is_dirty());
+        // A click on the sky clears the joint but keeps the character being edited.
+        session.apply(SelectionCommand::PickAt { x: -0.98, y: -0.98 });
+        assert_eq!(session.draw.selected, None);
+        assert_eq!(session.active_character(), Some(1));
+        session.apply(SelectionCommand::SelectJoint(None));
+        assert_eq!(session.active_character(), Some(1));
+        // Undo acts on it, not on the first.
+        session.apply(EditingCommand::Undo);
+        assert!(!session.characters[1].document.is_dirty());
+        session.apply(EditingCommand::Redo);
+        // Choosing the first in the characters panel lets the other's joint go.
+        session.apply(SelectionCommand::SelectJoint(Some((1, arm))));
+        session.apply(SelectionCommand::SetActiveCharacter(0));
+        assert_eq!(session.active_character(), Some(0));
+        assert_eq!(session.draw.selected, None);
+        session.apply(SelectionCommand::SetActiveCharacter(9));
+        assert_eq!(session.active_character(), Some(0));
+        // Removing a character before the active one keeps the same one active.
+        session.apply(SelectionCommand::SetActiveCharacter(1));
+        session.apply(CharactersCommand::RemoveCharacter(0));
+        assert_eq!(session.active_character(), Some(0));
+        assert!(session.characters[0].document.is_dirty());
+        session.apply(CharactersCommand::RemoveCharacter(0));
+        assert_eq!(session.active_character(), None);
     }
 
     fn left_forearm_x(session: &Session) -> (JointId, usize) {

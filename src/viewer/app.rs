@@ -326,6 +326,8 @@ impl App {
         match saved {
             Ok(()) => {
                 self.settings.remember(&path);
+                self.interface
+                    .show_notice(format!("Saved {} to {}", state.name, path.display()));
                 self.session
                     .apply(crate::session::CharactersCommand::Saved { character, path });
             }

@@ -7,33 +7,40 @@ use egui::Ui;
 use crate::edit::{EditCommand, Falloff, Interpolation};
 use crate::motion::{Channel, JointId};
 use crate::session::{Command, HandleMode, Session};
-use crate::session::{EditingCommand, PlaybackCommand};
-use crate::viewer::{joint_tree, skeleton_panel};
+use crate::session::{EditingCommand, PlaybackCommand, SelectionCommand};
+use crate::viewer::{joint_tree, numbers, skeleton_panel};
 
 /// Draws the panel for `session`'s active character.
 pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
     let Some(character) = session.active_character() else {
+        ui.heading("Edit");
         ui.weak("Open a file to edit it.");
         return;
     };
+    heading(ui, session, character, commands);
     let state = &session.characters()[character];
     let selected = session
         .draw()
         .selected
         .filter(|(index, _)| *index == character)
         .map(|(_, joint)| joint);
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         let document = &state.document;
         if ui
             .add_enabled(document.can_undo(), egui::Button::new("⟲ Undo"))
-            .on_hover_text("Ctrl+Z")
+            .on_hover_text(format!("Undo the last change to {} (Ctrl+Z)", state.name))
+            .on_disabled_hover_text(format!("No change to {} to undo", state.name))
             .clicked()
         {
             commands.push(EditingCommand::Undo.into());
         }
         if ui
             .add_enabled(document.can_redo(), egui::Button::new("⟳ Redo"))
-            .on_hover_text("Ctrl+Shift+Z or Ctrl+Y")
+            .on_hover_text(format!(
+                "Redo the change to {} undone last (Ctrl+Shift+Z or Ctrl+Y)",
+                state.name
+            ))
+            .on_disabled_hover_text(format!("No change to {} to redo", state.name))
             .clicked()
         {
             commands.push(EditingCommand::Redo.into());
@@ -47,7 +54,7 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
             commands.push(EditingCommand::SetAutoKey(auto_key).into());
         }
     });
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         let mut mirror = session.mirror();
         if ui
             .checkbox(&mut mirror, "Mirror L/R")
@@ -84,12 +91,68 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
     skeleton_panel::clip_row(ui, session, character, commands);
     ui.separator();
     if let Some(joint) = selected {
-        egui::ScrollArea::vertical()
+        egui::ScrollArea::both()
             .id_salt("inspector")
             .show(ui, |ui| inspector(ui, session, character, joint, commands));
     } else {
         ui.weak("Select a joint in the tree to edit its channels.");
     }
+}
+
+/// `Edit ■ walk.bvh •`: the character edited, in its colour, with `•` while it has unsaved
+/// edits; with several on stage, a list to edit another.
+fn heading(ui: &mut Ui, session: &Session, character: usize, commands: &mut Vec<Command>) {
+    ui.horizontal(|ui| {
+        ui.heading("Edit");
+        let characters = session.characters();
+        if characters.len() > 1 {
+            let mut chosen = character;
+            egui::ComboBox::from_id_salt("edited character")
+                .selected_text(character_label(session, character))
+                .show_ui(ui, |ui| {
+                    for index in 0..characters.len() {
+                        ui.selectable_value(&mut chosen, index, character_label(session, index));
+                    }
+                })
+                .response
+                .on_hover_text("The character the Edit panel, Save and Undo act on");
+            if chosen != character {
+                commands.push(SelectionCommand::SetActiveCharacter(chosen).into());
+            }
+        } else {
+            ui.label(character_label(session, character));
+        }
+    });
+}
+
+/// A character's name in its colour, with `•` while it has unsaved edits.
+pub fn character_label(session: &Session, character: usize) -> egui::WidgetText {
+    let Some(state) = session.characters().get(character) else {
+        return egui::WidgetText::default();
+    };
+    let color = state.color;
+    let swatch = egui::Color32::from(egui::Rgba::from_rgb(color.x, color.y, color.z));
+    let mut job = egui::text::LayoutJob::default();
+    let style = egui::TextFormat {
+        font_id: egui::FontId::proportional(14.0),
+        color: swatch,
+        ..Default::default()
+    };
+    job.append("■ ", 0.0, style.clone());
+    let name = if state.document.is_dirty() {
+        format!("{} •", state.name)
+    } else {
+        state.name.clone()
+    };
+    job.append(
+        &name,
+        0.0,
+        egui::TextFormat {
+            color: egui::Color32::PLACEHOLDER,
+            ..style
+        },
+    );
+    job.into()
 }
 
 fn falloff(ui: &mut Ui, session: &Session, character: usize, commands: &mut Vec<Command>) {
@@ -104,12 +167,15 @@ fn falloff(ui: &mut Ui, session: &Session, character: usize, commands: &mut Vec<
             Falloff::Hold => 10,
         };
         let mut changed = ui
-            .add_enabled(
-                !hold,
-                egui::DragValue::new(&mut frames)
-                    .range(0..=100_000)
-                    .suffix(" frames"),
-            )
+            .add_enabled_ui(!hold, |ui| {
+                numbers::whole_number_field(
+                    ui,
+                    egui::DragValue::new(&mut frames)
+                        .range(0..=100_000)
+                        .suffix(" frames"),
+                )
+            })
+            .inner
             .changed();
         changed |= ui.checkbox(&mut hold, "Hold").changed();
         if changed {
@@ -200,7 +266,7 @@ fn inspector(
         {
             commands.push(PlaybackCommand::SeekFrame(to_timeline(key)).into());
         }
-        ui.label(format!("Frame {frame}"));
+        ui.label(frame_label(session, character, frame));
         if ui
             .add_enabled(next.is_some(), egui::Button::new("key ▶"))
             .on_hover_text("Next key of this joint")
@@ -258,6 +324,22 @@ fn inspector(
     skeleton_panel::section(ui, target, commands);
 }
 
+/// `Frame 12`, or when the character's frames are not the timeline's (another Frame Time than
+/// the first character's), `Frame 12 of walk.bvh (timeline 24)`.
+fn frame_label(session: &Session, character: usize, frame: usize) -> String {
+    let state = &session.characters()[character];
+    let own_frame_time_secs = state.clip().motion.frame_time_secs();
+    if own_frame_time_secs == session.frame_time_secs() {
+        format!("Frame {frame}")
+    } else {
+        format!(
+            "Frame {frame} of {} (timeline {})",
+            state.name,
+            session.frame()
+        )
+    }
+}
+
 fn interpolation_name(interpolation: Interpolation) -> &'static str {
     match interpolation {
         Interpolation::Smooth => "smooth",
@@ -279,14 +361,20 @@ fn channel_row(
     let mut shown = session.shown_value(character, channel).unwrap_or(captured);
     let unit = if kind.is_rotation() { "°" } else { "" };
     ui.label(kind.bvh_name());
-    ui.label(format!("{captured:.3}{unit}"));
-    ui.label(format!("{:+.3}{unit}", shown - captured));
+    let decimals = numbers::VALUE_DECIMALS;
+    ui.label(format!(
+        "{}{unit}",
+        numbers::fixed(f64::from(captured), decimals)
+    ));
+    ui.label(format!(
+        "{}{unit}",
+        numbers::signed_fixed(f64::from(shown - captured), decimals)
+    ));
     let speed = if kind.is_rotation() { 0.5 } else { 0.01 };
-    let response = ui.add(
-        egui::DragValue::new(&mut shown)
-            .speed(speed)
-            .max_decimals(4)
-            .suffix(unit),
+    let response = numbers::number_field(
+        ui,
+        egui::DragValue::new(&mut shown).speed(speed).suffix(unit),
+        decimals,
     );
     if response.drag_started() {
         commands.push(EditingCommand::BeginEditGroup(character).into());

@@ -89,6 +89,41 @@ impl OpenBranches {
             .copied()
             .unwrap_or(depth < DEFAULT_OPEN_DEPTH)
     }
+
+    /// Opens every closed branch above `joint` so that its row shows; says whether any was
+    /// closed. Walks up the parents once (no recursion).
+    fn open_ancestors(&mut self, skeleton: &Skeleton, character: usize, joint: JointId) -> bool {
+        let joints = skeleton.joints();
+        let mut ancestors = Vec::new();
+        let mut parent = joints.get(joint.index()).and_then(|joint| joint.parent);
+        while let Some(id) = parent {
+            ancestors.push(id);
+            parent = joints.get(id.index()).and_then(|joint| joint.parent);
+        }
+        let mut opened = false;
+        // The root is at depth 0, its child at 1, and so on.
+        for (depth, &id) in ancestors.iter().rev().enumerate() {
+            if !self.is_open(character, id, depth) {
+                self.chosen.insert((character, id.0), true);
+                opened = true;
+            }
+        }
+        opened
+    }
+}
+
+/// The document and the selected joint the tree showed last frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct TreeShows {
+    document_id: u64,
+    selected: Option<JointId>,
+}
+
+/// Where the tree scrolls to this frame.
+#[derive(Clone, Copy, Debug)]
+enum ScrollTarget {
+    Top,
+    Joint(JointId),
 }
 
 /// Draws the active character's tree in a scroll area of at most `max_height` points.
@@ -104,10 +139,46 @@ pub fn joint_tree_ui(
     let mut branches: OpenBranches = ui.data(|data| data.get_temp(memory_id).unwrap_or_default());
     let state = &session.characters()[character];
     let skeleton = &state.clip().skeleton;
+    // What the tree showed last frame: a new document starts at the top, a newly selected
+    // joint (picked in the view, say) is brought into view with its branch opened.
+    let shown_id = ui.make_persistent_id("joint tree shows");
+    let shown_now = TreeShows {
+        document_id: state.document.id(),
+        selected,
+    };
+    let shown_before: Option<TreeShows> = ui.data(|data| data.get_temp(shown_id));
+    let mut scroll_to: Option<ScrollTarget> = None;
+    if shown_before != Some(shown_now) {
+        ui.data_mut(|data| data.insert_temp(shown_id, shown_now));
+        let new_document =
+            shown_before.is_none_or(|before| before.document_id != shown_now.document_id);
+        if let Some(joint) = selected {
+            if branches.open_ancestors(skeleton, character, joint) {
+                ui.data_mut(|data| data.insert_temp(memory_id, branches.clone()));
+            }
+            scroll_to = Some(ScrollTarget::Joint(joint));
+        } else if new_document {
+            scroll_to = Some(ScrollTarget::Top);
+        }
+    }
     let rows = visible_rows(skeleton, |joint, depth| {
         branches.is_open(character, joint, depth)
     });
     let row_height = ui.spacing().interact_size.y;
+    let row_pitch = row_height + ui.spacing().item_spacing.y;
+    let scroll_id = ui.make_persistent_id("joint tree");
+    let offset_now =
+        egui::scroll_area::State::load(ui.ctx(), scroll_id).map_or(0.0, |scroll| scroll.offset.y);
+    let scroll_offset = scroll_to.and_then(|target| match target {
+        ScrollTarget::Top => Some(0.0),
+        // A row out of view comes to the middle of the tree's area (the scroll area clamps at
+        // its ends); a row in view stays where it is.
+        ScrollTarget::Joint(joint) => {
+            let top = rows.iter().position(|row| row.joint == joint)? as f32 * row_pitch;
+            let in_view = top >= offset_now && top + row_pitch <= offset_now + max_height;
+            (!in_view).then(|| (top - 0.5 * (max_height - row_pitch)).max(0.0))
+        }
+    });
     // Deep trees indent less per level so that the names stay in the panel; past the
     // narrowest indentation, rows say their depth.
     let deepest_row = rows.iter().map(|row| row.depth).max().unwrap_or(0).max(1);
@@ -115,34 +186,37 @@ pub fn joint_tree_ui(
     let indent = (indent_room / deepest_row as f32).clamp(MIN_INDENT, ui.spacing().indent);
     let max_indented_depth = (indent_room / indent).floor().max(1.0) as usize;
     let mut toggled: Option<(JointId, bool)> = None;
-    egui::ScrollArea::vertical()
+    let mut scroll_area = egui::ScrollArea::vertical()
         .id_salt("joint tree")
         .max_height(max_height)
-        .auto_shrink([false, true])
-        .show_rows(ui, row_height, rows.len(), |ui, visible| {
-            for row in &rows[visible] {
-                ui.horizontal(|ui| {
-                    ui.set_height(row_height);
-                    ui.add_space(row.depth.min(max_indented_depth) as f32 * indent);
-                    if row.depth > max_indented_depth {
-                        ui.weak(format!("{}", row.depth));
+        .auto_shrink([false, true]);
+    if let Some(offset) = scroll_offset {
+        scroll_area = scroll_area.vertical_scroll_offset(offset);
+    }
+    scroll_area.show_rows(ui, row_height, rows.len(), |ui, visible| {
+        for row in &rows[visible] {
+            ui.horizontal(|ui| {
+                ui.set_height(row_height);
+                ui.add_space(row.depth.min(max_indented_depth) as f32 * indent);
+                if row.depth > max_indented_depth {
+                    ui.weak(format!("{}", row.depth));
+                }
+                if row.has_children {
+                    let open = branches.is_open(character, row.joint, row.depth);
+                    let icon = if open { "⏷" } else { "⏵" };
+                    let hint = if open { "Close" } else { "Open" };
+                    if ui
+                        .add(egui::Button::new(icon).frame(false).small())
+                        .on_hover_text(hint)
+                        .clicked()
+                    {
+                        toggled = Some((row.joint, !open));
                     }
-                    if row.has_children {
-                        let open = branches.is_open(character, row.joint, row.depth);
-                        let icon = if open { "⏷" } else { "⏵" };
-                        let hint = if open { "Close" } else { "Open" };
-                        if ui
-                            .add(egui::Button::new(icon).frame(false).small())
-                            .on_hover_text(hint)
-                            .clicked()
-                        {
-                            toggled = Some((row.joint, !open));
-                        }
-                    }
-                    joint_label_ui(ui, session, character, row.joint, selected, commands);
-                });
-            }
-        });
+                }
+                joint_label_ui(ui, session, character, row.joint, selected, commands);
+            });
+        }
+    });
     if let Some((joint, open)) = toggled {
         branches.chosen.insert((character, joint.0), open);
         ui.data_mut(|data| data.insert_temp(memory_id, branches));

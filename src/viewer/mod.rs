@@ -8,6 +8,7 @@ pub mod handle_overlay;
 pub mod input;
 pub mod joint_tree;
 pub mod loading;
+pub mod numbers;
 pub mod panels;
 pub mod recovery;
 pub mod settings;

@@ -6,6 +6,8 @@
 
 mod characters;
 mod dialogs;
+#[cfg(test)]
+mod everyday_tests;
 mod keyboard;
 mod top_bar;
 mod transport;
@@ -105,6 +107,72 @@ pub struct FrameInfo {
     pub device_name: String,
 }
 
+/// The Edit panel's width at first, in points.
+const EDITOR_PANEL_WIDTH: f32 = 390.0;
+/// The narrowest the Edit panel gets before the characters panel folds away.
+const EDITOR_PANEL_MIN_WIDTH: f32 = 260.0;
+/// The narrowest the characters panel gets.
+pub(crate) const CHARACTERS_PANEL_MIN_WIDTH: f32 = 150.0;
+/// The share of the window the side panels may take together: the view keeps the rest.
+const SIDE_PANELS_SHARE: f32 = 0.5;
+
+/// How wide the side panels may be in a window, so that the 3D view keeps at least half of
+/// it: the characters panel shrinks to its narrowest and the Edit panel takes the rest; when
+/// even that leaves the Edit panel too narrow, the characters panel folds away until the
+/// window is wider again.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SidePanelLimits {
+    /// The characters panel's widest, or `None` when it is not drawn.
+    pub characters_max_width: Option<f32>,
+    /// Whether the characters panel is open but folded away for lack of room.
+    pub characters_folded: bool,
+    /// The Edit panel's widest.
+    pub editor_max_width: f32,
+}
+
+impl SidePanelLimits {
+    /// The limits for a window `window_width` points wide with the panels shown as asked,
+    /// the characters panel last left `characters_width` wide.
+    pub fn for_window(
+        window_width: f32,
+        show_characters: bool,
+        characters_width: f32,
+        show_editor: bool,
+    ) -> SidePanelLimits {
+        let budget = (window_width * SIDE_PANELS_SHARE).max(0.0);
+        if !show_characters {
+            return SidePanelLimits {
+                characters_max_width: None,
+                characters_folded: false,
+                editor_max_width: budget,
+            };
+        }
+        if !show_editor {
+            return SidePanelLimits {
+                characters_max_width: Some(budget),
+                characters_folded: false,
+                editor_max_width: budget,
+            };
+        }
+        let characters_max = (budget * 0.4).max(CHARACTERS_PANEL_MIN_WIDTH);
+        let characters = characters_width.clamp(CHARACTERS_PANEL_MIN_WIDTH, characters_max);
+        let editor_max = budget - characters;
+        if editor_max < EDITOR_PANEL_MIN_WIDTH {
+            SidePanelLimits {
+                characters_max_width: None,
+                characters_folded: true,
+                editor_max_width: budget,
+            }
+        } else {
+            SidePanelLimits {
+                characters_max_width: Some(characters_max),
+                characters_folded: false,
+                editor_max_width: editor_max,
+            }
+        }
+    }
+}
+
 /// The interface's own state (what is open, what is held), not the session's.
 pub struct Interface {
     dialog: FileDialog,
@@ -125,12 +193,18 @@ pub struct Interface {
     pub show_characters_panel: bool,
     /// Its width in points, as the user left it.
     pub characters_panel_width: f32,
+    /// Whether it is open but folded away: the window is too narrow for it beside the Edit
+    /// panel.
+    characters_panel_folded: bool,
     /// Arrow keys held now.
     pub held_keys: HeldKeys,
     /// The New character window's choices, while it is open.
     new_character: Option<NewCharacterForm>,
     /// A drag on the rotation handle going on.
     handle_drag: Option<handle_overlay::ActiveDrag>,
+    /// A short notice (a finished save), and the interface's time in seconds when it was
+    /// first shown.
+    notice: Option<(String, Option<f64>)>,
 }
 
 impl Interface {
@@ -143,6 +217,7 @@ impl Interface {
     ) -> Interface {
         Interface {
             characters_panel_width,
+            characters_panel_folded: false,
             dialog: file_dialog(initial_directory),
             dialog_purpose: DialogPurpose::Open,
             error: None,
@@ -160,6 +235,7 @@ impl Interface {
             held_keys: HeldKeys::default(),
             handle_drag: None,
             new_character: None,
+            notice: None,
         }
     }
 
@@ -200,17 +276,25 @@ impl Interface {
         app_requests: &mut Vec<AppRequest>,
     ) -> egui::Rect {
         self.keyboard_ui(ui, session, commands, app_requests);
+        let limits = SidePanelLimits::for_window(
+            ui.ctx().content_rect().width(),
+            self.show_characters_panel,
+            self.characters_panel_width,
+            self.show_editor_panel,
+        );
+        self.characters_panel_folded = limits.characters_folded;
         self.top_bar_ui(ui, session, recent_files, app_requests, commands);
         self.transport_ui(ui, session, info, commands);
-        if self.show_characters_panel {
-            self.characters_panel_ui(ui, session, commands);
+        if let Some(max_width) = limits.characters_max_width {
+            self.characters_panel_ui(ui, session, max_width, commands);
         }
         if self.show_editor_panel {
             egui::Panel::right("editor")
                 .resizable(true)
-                .default_size(390.0)
+                .default_size(EDITOR_PANEL_WIDTH)
+                .min_size(EDITOR_PANEL_MIN_WIDTH.min(limits.editor_max_width))
+                .max_size(limits.editor_max_width)
                 .show(ui, |ui| {
-                    ui.heading("Edit");
                     crate::viewer::editor_panel::show(ui, session, commands);
                 });
         }
@@ -227,6 +311,16 @@ impl Interface {
     /// Shows `message` under `title` until dismissed.
     pub fn show_error(&mut self, title: &str, message: String) {
         self.error = Some((title.to_owned(), message));
+    }
+
+    /// Shows `text` for a few seconds above the transport bar (`Saved walk.bvh to …`).
+    pub fn show_notice(&mut self, text: String) {
+        self.notice = Some((text, None));
+    }
+
+    /// The notice shown now, if any.
+    pub fn notice(&self) -> Option<&str> {
+        self.notice.as_ref().map(|(text, _)| text.as_str())
     }
 }
 

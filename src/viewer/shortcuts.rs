@@ -153,12 +153,13 @@ pub const KEY_ROWS: [(&[ShortcutAction], ControlRow); 13] = [
         ],
         row(
             "Right / Left",
-            "orbit the camera left / right about the y axis",
+            "orbit the camera to its left / right about the y axis, so the scene seems to turn \
+             right / left",
         ),
     ),
     (
         &[ShortcutAction::Slower, ShortcutAction::Faster],
-        row("[ / ]", "slower / faster (0.1x to 4x)"),
+        row("[ / ]", "slower / faster, from 0.1x to 4x"),
     ),
     (
         &[ShortcutAction::StepBack, ShortcutAction::StepForward],
@@ -184,7 +185,8 @@ pub const KEY_ROWS: [(&[ShortcutAction], ControlRow); 13] = [
         &[ShortcutAction::KeyChanges],
         row(
             "K",
-            "key the changed channels (or every channel of the selected joint)",
+            "key the changed channels (or, with none changed, every channel of the selected \
+             joint)",
         ),
     ),
     (&[ShortcutAction::Undo], row("Ctrl+Z", "undo")),
@@ -194,7 +196,7 @@ pub const KEY_ROWS: [(&[ShortcutAction], ControlRow); 13] = [
     ),
     (
         &[ShortcutAction::Save],
-        row("Ctrl+S", "save the active character"),
+        row("Ctrl+S", "save the character edited"),
     ),
     (
         &[ShortcutAction::SaveAs],
@@ -203,17 +205,61 @@ pub const KEY_ROWS: [(&[ShortcutAction], ControlRow); 13] = [
 ];
 
 /// The mouse and button rows of the controls, after the keys.
-pub const POINTER_ROWS: [ControlRow; 12] = [
-    row("Left drag", "orbit"),
-    row("Right or middle drag", "pan"),
-    row("Wheel", "zoom"),
-    row("Drop files", "open them (hold Shift to add)"),
+pub const POINTER_ROWS: [ControlRow; 19] = [
+    row(
+        "left click in the view",
+        "select the joint whose limb is under the pointer (on nothing: let the joint go; the \
+         character edited stays)",
+    ),
+    row("left drag", "orbit"),
+    row(
+        "right or middle drag",
+        "pan the centre of rotation across the view",
+    ),
+    row("wheel", "zoom"),
+    row(
+        "timeline",
+        "click or drag to move through the clip, also while playing",
+    ),
+    row(
+        "drag a key on the timeline",
+        "move its keys to another frame; right-click: go to it or delete it",
+    ),
+    row(
+        "drag a ring of the handle",
+        "turn the selected joint (outer ring: about the line of sight)",
+    ),
     row("Choose file…", "open a file, replacing the scene"),
-    row("Add file…", "add a character to the scene"),
-    row("Timeline", "click or drag to seek, also while playing"),
-    row("Drag a key", "move it in time (right-click: delete)"),
-    row("Drag a ring", "turn the selected joint"),
-    row("Follow", "keep a joint as the centre of rotation"),
+    row("Add file…", "add a file as another character"),
+    row(
+        "New…",
+        "build a new character from a root joint, a humanoid or a chain",
+    ),
+    row("Recent", "reopen one of the last ten files"),
+    row(
+        "drop files on the window",
+        "open them (hold Shift to add them)",
+    ),
+    row(
+        "Save / Save as…",
+        "save the character edited, named in the Edit panel",
+    ),
+    row(
+        "View",
+        "limb boxes or stick figure, joints, End Sites, joint axes, up axis, frame all",
+    ),
+    row(
+        "Characters",
+        "the list: hide, recolour, offset sideways, warnings, remove",
+    ),
+    row(
+        "a character's name",
+        "edit that character: the Edit panel, Save and Undo act on it (• marks unsaved edits)",
+    ),
+    row(
+        "Follow",
+        "keep a chosen joint as the centre of rotation while it moves",
+    ),
     row("Reset view", "back to the starting view"),
     row("Controls", "this table"),
 ];
@@ -312,10 +358,11 @@ mod tests {
     }
 
     #[test]
-    fn the_readme_lists_every_key_row() {
+    fn the_readme_lists_every_row_of_the_controls_window() {
+        // The README's row starts with the window's words and may say more.
         let readme = include_str!("../../README.md");
-        for (_, row) in KEY_ROWS {
-            let in_table = format!("| {} |", row.control);
+        for row in control_rows() {
+            let in_table = format!("| {} | {}", row.control, row.help);
             assert!(readme.contains(&in_table), "README lacks {in_table:?}");
         }
     }

@@ -9,6 +9,10 @@ use crate::edit::EditCommand;
 use crate::motion::{ChannelLayout, JointId, RotationOrder};
 use crate::session::{Command, Session};
 use crate::session::{EditingCommand, SelectionCommand};
+use crate::viewer::numbers;
+
+/// Decimals of a joint's offset in its fields.
+const OFFSET_DECIMALS: usize = 4;
 
 /// The joint the skeleton controls act on.
 #[derive(Clone, Copy)]
@@ -40,11 +44,12 @@ fn vector_editor(
 ) {
     for (axis, label) in ["x", "y", "z"].into_iter().enumerate() {
         let mut edited = value;
-        let response = ui.add(
+        let response = numbers::number_field(
+            ui,
             egui::DragValue::new(&mut edited[axis])
                 .speed(0.05)
-                .max_decimals(4)
                 .prefix(format!("{label} ")),
+            OFFSET_DECIMALS,
         );
         let edit = edited.is_finite().then(|| command(edited));
         grouped_edit(&response, character, edit, commands);
@@ -311,7 +316,8 @@ pub fn clip_row(ui: &mut Ui, session: &Session, character: usize, commands: &mut
             "Frames and frame rate; a longer clip repeats its last frame, a shorter one drops \
              the frames (and keys) past its end",
         );
-        let response = ui.add(
+        let response = numbers::whole_number_field(
+            ui,
             egui::DragValue::new(&mut frames)
                 .range(1..=10_000_000)
                 .suffix(" frames"),
@@ -319,7 +325,8 @@ pub fn clip_row(ui: &mut Ui, session: &Session, character: usize, commands: &mut
         let command =
             (frames != motion.frame_count()).then_some(EditCommand::SetFrameCount(frames));
         grouped_edit(&response, character, command, commands);
-        let response = ui.add(
+        let response = numbers::whole_number_field(
+            ui,
             egui::DragValue::new(&mut fps)
                 .range(0.01..=100_000.0)
                 .max_decimals(3)

@@ -1,22 +1,27 @@
 //! The characters panel on the left: each character's visibility, colour, side offset,
 //! warnings, removal and what it is.
 
-use egui::{RichText, Ui};
+use egui::Ui;
 
-use crate::session::{CharactersCommand, Command, Session};
+use crate::session::{CharactersCommand, Command, SelectionCommand, Session};
+use crate::viewer::editor_panel;
 use crate::viewer::panels::Interface;
 
 impl Interface {
-    /// The characters panel, remembering the width the user left it at.
+    /// The characters panel, at most `max_width` wide, remembering the width the user left
+    /// it at.
     pub(super) fn characters_panel_ui(
         &mut self,
         ui: &mut Ui,
         session: &Session,
+        max_width: f32,
         commands: &mut Vec<Command>,
     ) {
         let panel = egui::Panel::left("characters")
             .resizable(true)
-            .default_size(self.characters_panel_width)
+            .default_size(self.characters_panel_width.min(max_width))
+            .min_size(super::CHARACTERS_PANEL_MIN_WIDTH.min(max_width))
+            .max_size(max_width)
             .show(ui, |ui| {
                 ui.heading("Characters");
                 if session.characters().is_empty() {
@@ -52,10 +57,7 @@ impl Interface {
                                         .into(),
                                     );
                                 }
-                                let label = ui.label(RichText::new(&character.name).strong());
-                                if let Some(path) = &character.path {
-                                    label.on_hover_text(path.display().to_string());
-                                }
+                                self.character_name_ui(ui, session, index, commands);
                             });
                             ui.horizontal(|ui| {
                                 ui.label("Offset");
@@ -88,7 +90,7 @@ impl Interface {
                             });
                             let motion = &character.clip().motion;
                             ui.weak(format!(
-                                "{} joints · {} frames · {:.0} fps",
+                                "{} joints · {} frames · {}",
                                 character
                                     .clip()
                                     .skeleton
@@ -97,7 +99,7 @@ impl Interface {
                                     .filter(|joint| !joint.is_end_site)
                                     .count(),
                                 motion.frame_count(),
-                                1.0 / motion.frame_time_secs()
+                                crate::motion::frame_rate_text(motion.frame_time_secs())
                             ));
                             ui.weak(character.up_description(session.up_override()));
                             ui.separator();
@@ -105,6 +107,44 @@ impl Interface {
                     }
                 });
             });
-        self.characters_panel_width = panel.response.rect.width();
+        // A panel held narrow by a narrow window keeps the width the user chose for later.
+        let width = panel.response.rect.width();
+        if width < max_width - 1.0 || width > self.characters_panel_width {
+            self.characters_panel_width = width;
+        }
+    }
+
+    /// A character's name, marked `•` while it has unsaved edits and highlighted while it is
+    /// the one edited; a click makes it the one edited.
+    fn character_name_ui(
+        &mut self,
+        ui: &mut Ui,
+        session: &Session,
+        index: usize,
+        commands: &mut Vec<Command>,
+    ) {
+        let character = &session.characters()[index];
+        let active = session.active_character() == Some(index);
+        let mut hover = match &character.path {
+            Some(path) => path.display().to_string(),
+            None => "Not saved to a file yet".to_owned(),
+        };
+        if character.document.is_dirty() {
+            hover.push_str("\n• unsaved edits");
+        }
+        hover.push_str(if active {
+            "\nThe character edited: the Edit panel, Save and Undo act on it"
+        } else {
+            "\nClick to edit this character"
+        });
+        let label = editor_panel::character_label(session, index);
+        if ui
+            .selectable_label(active, label)
+            .on_hover_text(hover)
+            .clicked()
+            && !active
+        {
+            commands.push(SelectionCommand::SetActiveCharacter(index).into());
+        }
     }
 }

@@ -9,7 +9,10 @@ use egui_file_dialog::FileDialog;
 use crate::edit::{Template, Timing};
 use crate::session::Session;
 use crate::viewer::panels::{AppRequest, FrameInfo, Interface, Question};
-use crate::viewer::shortcuts;
+use crate::viewer::{numbers, shortcuts};
+
+/// How long a notice stays up, in seconds.
+const NOTICE_SECS: f64 = 4.0;
 
 /// What the New character window has chosen so far.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -37,6 +40,61 @@ pub(super) enum DialogPurpose {
     Open,
     /// Add beside the characters on stage.
     Add,
+}
+
+impl DialogPurpose {
+    /// The file dialog's title for this purpose.
+    pub(super) fn title(self) -> &'static str {
+        match self {
+            DialogPurpose::Open => "Open a BVH file (replaces the scene)",
+            DialogPurpose::Add => "Add a BVH file as another character",
+        }
+    }
+}
+
+/// The folder a file dialog starts in: that of the character edited, else of another
+/// character on stage, else of the file opened last; `None` when none is known.
+pub(super) fn starting_folder(session: &Session, recent_files: &[PathBuf]) -> Option<PathBuf> {
+    let active = session
+        .active_character()
+        .and_then(|character| session.characters()[character].path.as_ref());
+    let others = session
+        .characters()
+        .iter()
+        .filter_map(|character| character.path.as_ref());
+    active
+        .into_iter()
+        .chain(others)
+        .chain(recent_files)
+        .filter_map(|file| file.parent())
+        .find(|folder| folder.is_dir())
+        .map(PathBuf::from)
+}
+
+/// Makes a dialog start in `folder` when one is known, else where the user picked last.
+fn start_in(config: &mut egui_file_dialog::FileDialogConfig, folder: Option<PathBuf>) {
+    match folder {
+        Some(folder) => {
+            config.initial_directory = folder;
+            config.opening_mode = egui_file_dialog::OpeningMode::AlwaysInitialDir;
+        }
+        None => config.opening_mode = egui_file_dialog::OpeningMode::LastPickedDir,
+    }
+}
+
+/// The name Save As suggests for a character: its file's name, else its name with `.bvh`.
+pub(super) fn suggested_file_name(name: &str, path: Option<&std::path::Path>) -> String {
+    if let Some(file_name) = path.and_then(|path| path.file_name()) {
+        return file_name.to_string_lossy().into_owned();
+    }
+    let has_extension = std::path::Path::new(name)
+        .extension()
+        .is_some_and(|extension| extension.eq_ignore_ascii_case("bvh"));
+    if has_extension {
+        name.to_owned()
+    } else {
+        format!("{name}.bvh")
+    }
 }
 
 /// The dialog that picks BVH files, starting in `initial_directory` when it exists.
@@ -74,12 +132,34 @@ impl Interface {
         }
     }
 
-    /// Asks where to save the active character.
+    /// Asks where to save the active character, in its file's folder, suggesting its file's
+    /// name.
     pub(super) fn save_as(&mut self, session: &Session) {
-        if let Some(character) = session.active_character() {
-            self.save_dialog_character = character;
-            self.save_dialog.save_file();
-        }
+        let Some(character) = session.active_character() else {
+            return;
+        };
+        let state = &session.characters()[character];
+        self.save_dialog_character = character;
+        start_in(self.save_dialog.config_mut(), starting_folder(session, &[]));
+        let config = self.save_dialog.config_mut();
+        config.default_file_name = suggested_file_name(&state.name, state.path.as_deref());
+        config.title = Some(format!("Save {} as", state.name));
+        self.save_dialog.save_file();
+    }
+
+    /// Opens the file dialog for `purpose`, titled for it, in the folder of the character
+    /// edited (or of the last file opened).
+    pub(super) fn open_file_dialog(
+        &mut self,
+        purpose: DialogPurpose,
+        session: &Session,
+        recent_files: &[PathBuf],
+    ) {
+        self.dialog_purpose = purpose;
+        let config = self.dialog.config_mut();
+        start_in(config, starting_folder(session, recent_files));
+        config.title = Some(purpose.title().to_owned());
+        self.dialog.pick_file();
     }
 
     /// The New character window: a template, the frame count and rate, and whether the new
@@ -116,10 +196,14 @@ impl Interface {
                         });
                         ui.end_row();
                         ui.label("Frames");
-                        ui.add(egui::DragValue::new(&mut form.frame_count).range(1..=1_000_000));
+                        numbers::whole_number_field(
+                            ui,
+                            egui::DragValue::new(&mut form.frame_count).range(1..=1_000_000),
+                        );
                         ui.end_row();
                         ui.label("Frame rate");
-                        ui.add(
+                        numbers::whole_number_field(
+                            ui,
                             egui::DragValue::new(&mut form.frames_per_second)
                                 .range(0.1..=10_000.0)
                                 .max_decimals(3)
@@ -244,6 +328,30 @@ impl Interface {
         }
     }
 
+    /// The notice, for [`NOTICE_SECS`] from when it was first drawn, then gone.
+    fn notice_ui(&mut self, ctx: &egui::Context) {
+        let Some((text, shown_since)) = &mut self.notice else {
+            return;
+        };
+        let now = ctx.input(|input| input.time);
+        let since = *shown_since.get_or_insert(now);
+        let left_secs = NOTICE_SECS - (now - since);
+        if left_secs <= 0.0 {
+            self.notice = None;
+            return;
+        }
+        egui::Area::new(egui::Id::new("notice"))
+            .anchor(egui::Align2::CENTER_BOTTOM, [0.0, -96.0])
+            .interactable(false)
+            .order(egui::Order::Foreground)
+            .show(ctx, |ui| {
+                egui::Frame::popup(ui.style()).show(ui, |ui| {
+                    ui.label(RichText::new(text.as_str()).strong());
+                });
+            });
+        ctx.request_repaint_after(std::time::Duration::from_secs_f64(left_secs));
+    }
+
     /// What to do once unsaved edits are saved or given up.
     fn go_on(&self, question: &Question) -> AppRequest {
         match question {
@@ -309,6 +417,7 @@ impl Interface {
                 self.warnings_of = None;
             }
         }
+        self.notice_ui(&ctx);
         if let Some((fraction, names)) = &info.loading {
             egui::Window::new("Loading")
                 .collapsible(false)

@@ -3,13 +3,16 @@
 
 use std::path::PathBuf;
 
-use egui::{Align, Layout, RichText, Ui};
+use egui::{RichText, Ui};
 
 use super::dialogs::{DialogPurpose, NewCharacterForm};
 use crate::motion::JointId;
 use crate::scene::{FigureStyle, UpAxis};
 use crate::session::{CameraCommand, Command, DisplayCommand, Session};
 use crate::viewer::panels::{AppRequest, Interface};
+
+/// The room, in points, the Controls toggle takes at the end of the bar's row.
+const CONTROLS_BUTTON_ROOM: f32 = 64.0;
 
 /// Height of the Follow list in points; longer lists scroll.
 const FOLLOW_LIST_HEIGHT: f32 = 360.0;
@@ -25,22 +28,21 @@ impl Interface {
         commands: &mut Vec<Command>,
     ) {
         egui::Panel::top("top bar").show(ui, |ui| {
-            ui.horizontal(|ui| {
+            // A narrow window wraps the bar onto a second row rather than overlapping it.
+            ui.horizontal_wrapped(|ui| {
                 if ui
                     .button("Choose file…")
                     .on_hover_text("Open a BVH file, replacing the scene")
                     .clicked()
                 {
-                    self.dialog_purpose = DialogPurpose::Open;
-                    self.dialog.pick_file();
+                    self.open_file_dialog(DialogPurpose::Open, session, recent_files);
                 }
                 if ui
                     .button("Add file…")
                     .on_hover_text("Add a BVH file as another character")
                     .clicked()
                 {
-                    self.dialog_purpose = DialogPurpose::Add;
-                    self.dialog.pick_file();
+                    self.open_file_dialog(DialogPurpose::Add, session, recent_files);
                 }
                 if ui
                     .button("New…")
@@ -69,29 +71,39 @@ impl Interface {
                         }
                     }
                 });
-                let dirty = session
+                let active = session
                     .active_character()
-                    .is_some_and(|character| session.characters()[character].document.is_dirty());
+                    .map(|character| &session.characters()[character]);
+                let dirty = active.is_some_and(|state| state.document.is_dirty());
+                let active_name = active.map_or("", |state| state.name.as_str());
                 if ui
                     .add_enabled(dirty, egui::Button::new("Save"))
-                    .on_hover_text("Save the active character (Ctrl+S)")
+                    .on_hover_text(format!("Save {active_name}, the character edited (Ctrl+S)"))
+                    .on_disabled_hover_text(format!(
+                        "{active_name}, the character edited, has no unsaved edits"
+                    ))
                     .clicked()
                 {
                     self.save(session, app_requests);
                 }
                 if ui
-                    .add_enabled(
-                        session.active_character().is_some(),
-                        egui::Button::new("Save as…"),
-                    )
-                    .on_hover_text("Save the active character to a new file (Ctrl+Shift+S)")
+                    .add_enabled(active.is_some(), egui::Button::new("Save as…"))
+                    .on_hover_text(format!(
+                        "Save {active_name}, the character edited, to a new file (Ctrl+Shift+S)"
+                    ))
                     .clicked()
                 {
                     self.save_as(session);
                 }
                 ui.separator();
                 self.view_menu_ui(ui, session, commands);
-                ui.toggle_value(&mut self.show_characters_panel, "Characters");
+                let characters = ui.toggle_value(&mut self.show_characters_panel, "Characters");
+                if self.characters_panel_folded {
+                    characters.on_hover_text(
+                        "Folded away: the window is too narrow for it beside the Edit panel \
+                         (widen the window or close Edit)",
+                    );
+                }
                 ui.toggle_value(&mut self.show_editor_panel, "Edit");
                 if ui.button("Reset view").clicked() {
                     commands.push(CameraCommand::ResetView.into());
@@ -105,9 +117,12 @@ impl Interface {
                     commands.push(CameraCommand::SetFollow(follow).into());
                 }
                 self.follow_joint_ui(ui, session, commands);
-                ui.with_layout(Layout::right_to_left(Align::Center), |ui| {
-                    ui.toggle_value(&mut self.show_controls, "Controls");
-                });
+                // At the right end of the row when it has room, else next in the row.
+                let spare = ui.available_width() - CONTROLS_BUTTON_ROOM;
+                if spare > 0.0 {
+                    ui.add_space(spare);
+                }
+                ui.toggle_value(&mut self.show_controls, "Controls");
             });
         });
     }

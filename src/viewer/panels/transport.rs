@@ -143,12 +143,12 @@ pub fn status_line(session: &Session, info: &FrameInfo) -> String {
         names.join(", ")
     };
     format!(
-        "{names} · frame {} / {} · {:.2} s / {:.2} s · {:.0} fps data · {:.0} fps render · {}×",
+        "{names} · frame {} / {} · {:.2} s / {:.2} s · {} data · {:.0} fps render · {}×",
         clock.frame(),
         clock.frame_count(),
         clock.time_secs(),
         clock.duration_secs(),
-        1.0 / clock.frame_time_secs(),
+        crate::motion::frame_rate_text(clock.frame_time_secs()),
         info.render_fps,
         (clock.speed() * 100.0).round() / 100.0,
     )

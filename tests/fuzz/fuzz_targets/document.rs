@@ -368,10 +368,12 @@ fuzz_target!(|data: &[u8]| {
                 joint: JointId(input.below(extent.joints) as u32),
             }
             .into(),
-            9 => match input.byte() % 4 {
+            9 => match input.byte() % 6 {
                 0 => EditingCommand::DiscardTweaks.into(),
                 1 => EditingCommand::SetAutoKey(input.flag()).into(),
                 2 => EditingCommand::SetMirror(input.flag()).into(),
+                3 => SelectionCommand::SetActiveCharacter(character(&mut input)).into(),
+                4 => SelectionCommand::SelectJoint(None).into(),
                 _ => SelectionCommand::SelectJoint(Some((
                     character(&mut input),
                     JointId(input.below(extent.joints) as u32),

@@ -1,0 +1,322 @@
+//! Interface tests of the everyday details: which character the Edit panel edits and says it
+//! does, the hierarchy tree's scrolling, the file dialogs, the save notice and a narrow window.
+
+use std::path::PathBuf;
+
+use super::*;
+use crate::demo::demo_clip;
+use crate::edit::EditCommand;
+use crate::motion::JointId;
+use crate::session::{CharactersCommand, EditingCommand, NewCharacter, SelectionCommand};
+
+/// An interface on one egui context, run frame by frame on a screen of a given size.
+struct Screen {
+    context: egui::Context,
+    interface: Interface,
+    size: egui::Vec2,
+    time_secs: f64,
+}
+
+/// What one frame painted: each text with its rectangle, and the view's rectangle.
+struct Painted {
+    texts: Vec<(String, egui::Rect)>,
+    viewport: egui::Rect,
+    requests: Vec<Request>,
+}
+
+impl Painted {
+    fn find(&self, text: &str) -> Option<egui::Rect> {
+        self.texts
+            .iter()
+            .find(|(painted, _)| painted == text)
+            .map(|(_, rect)| *rect)
+    }
+
+    fn contains(&self, text: &str) -> bool {
+        self.texts.iter().any(|(painted, _)| painted.contains(text))
+    }
+}
+
+impl Screen {
+    fn new(width: f32, height: f32) -> Screen {
+        Screen {
+            context: egui::Context::default(),
+            interface: Interface::new(None, true, 230.0),
+            size: egui::vec2(width, height),
+            time_secs: 0.0,
+        }
+    }
+
+    /// One frame a tenth of a second after the last, over `events`.
+    fn frame(&mut self, session: &Session, events: Vec<egui::Event>) -> Painted {
+        self.time_secs += 0.1;
+        let input = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(egui::Pos2::ZERO, self.size)),
+            focused: true,
+            time: Some(self.time_secs),
+            events,
+            ..Default::default()
+        };
+        let mut requests = Vec::new();
+        let mut viewport = egui::Rect::NOTHING;
+        let interface = &mut self.interface;
+        let mut output = self.context.run_ui(input, |ui| {
+            viewport = interface.show(ui, session, &FrameInfo::default(), &[], &mut requests);
+        });
+        output.textures_delta.clear();
+        let mut texts = Vec::new();
+        let mut shapes: Vec<egui::Shape> = output
+            .shapes
+            .into_iter()
+            .map(|clipped| clipped.shape)
+            .collect();
+        while let Some(shape) = shapes.pop() {
+            match shape {
+                egui::Shape::Vec(inner) => shapes.extend(inner),
+                egui::Shape::Text(text) => {
+                    let rect = text.visual_bounding_rect();
+                    texts.push((text.galley.text().to_owned(), rect));
+                }
+                _ => {}
+            }
+        }
+        Painted {
+            texts,
+            viewport,
+            requests,
+        }
+    }
+
+    /// A click at the middle of `rect`.
+    fn click(&mut self, session: &Session, rect: egui::Rect) -> Painted {
+        let at = rect.center();
+        let button = |pressed| egui::Event::PointerButton {
+            pos: at,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        };
+        self.frame(session, vec![egui::Event::PointerMoved(at)]);
+        self.frame(session, vec![button(true), button(false)])
+    }
+}
+
+fn character(name: &str, path: Option<PathBuf>) -> NewCharacter {
+    NewCharacter {
+        name: name.to_owned(),
+        path,
+        clip: demo_clip(),
+        source: None,
+        warnings: Vec::new(),
+    }
+}
+
+/// Two characters, the second edited (a key on its forearm) and active.
+fn second_edited() -> Session {
+    let mut session = Session::new(
+        vec![character("walk.bvh", None), character("run.bvh", None)],
+        1.5,
+    );
+    let skeleton = &session.characters()[1].clip().skeleton;
+    let arm = skeleton.find("LeftForeArm").expect("a forearm");
+    let channel = skeleton.first_channel(arm);
+    session.apply(SelectionCommand::SelectJoint(Some((1, arm))));
+    session.apply(EditingCommand::Edit {
+        character: 1,
+        command: EditCommand::SetKey {
+            channel,
+            frame: 0,
+            value: 25.0,
+            interpolation: crate::edit::Interpolation::Smooth,
+        },
+    });
+    session.apply(SelectionCommand::SelectJoint(None));
+    session
+}
+
+#[test]
+fn the_edit_panel_names_the_character_it_edits_and_the_list_marks_unsaved_ones() {
+    let session = second_edited();
+    assert_eq!(session.active_character(), Some(1));
+    let mut screen = Screen::new(1280.0, 800.0);
+    screen.frame(&session, Vec::new());
+    let painted = screen.frame(&session, Vec::new());
+    let edit = painted.find("Edit").expect("the Edit heading");
+    // The heading names the character edited, with its colour swatch and unsaved mark.
+    let named = painted
+        .texts
+        .iter()
+        .find(|(text, rect)| {
+            text == "■ run.bvh •" && (rect.center().y - edit.center().y).abs() < 12.0
+        })
+        .map(|(_, rect)| *rect);
+    assert!(named.is_some(), "{:?}", painted.texts);
+    // The characters panel marks the unsaved one and not the other.
+    assert!(painted.contains("■ walk.bvh"));
+    assert!(!painted.contains("walk.bvh •"));
+    // Clicking the first's name in the characters panel makes it the one edited.
+    let walk = painted.find("■ walk.bvh").expect("the first's name");
+    let painted = screen.click(&session, walk);
+    assert!(
+        painted.requests.contains(&Request::Session(
+            SelectionCommand::SetActiveCharacter(0).into()
+        )),
+        "{:?}",
+        painted.requests
+    );
+}
+
+#[test]
+fn the_tree_scrolls_to_a_joint_picked_in_the_view_and_a_new_file_starts_at_the_top() {
+    let chain = |depth: usize| {
+        use crate::motion::{Channel, Clip, Joint, Motion, Skeleton};
+        let joints = (0..depth)
+            .map(|level| Joint {
+                name: format!("J{level}"),
+                parent: (level > 0).then(|| JointId(level as u32 - 1)),
+                offset: glam::Vec3::Y,
+                channels: vec![Channel::RotationZ],
+                is_end_site: false,
+            })
+            .collect();
+        let skeleton = Skeleton::new(joints).expect("a chain");
+        let motion = Motion::new(1.0 / 30.0, depth, vec![0.0; depth]).expect("one frame");
+        NewCharacter {
+            name: "chain.bvh".to_owned(),
+            path: None,
+            clip: Clip { skeleton, motion },
+            source: None,
+            warnings: Vec::new(),
+        }
+    };
+    let mut session = Session::new(vec![chain(400)], 1.5);
+    let mut screen = Screen::new(1280.0, 800.0);
+    let painted = screen.frame(&session, Vec::new());
+    assert!(painted.find("J0").is_some());
+    assert!(painted.find("J300").is_none(), "deep in a closed branch");
+    // A pick in the view selects a joint far down (and inside a branch that starts closed).
+    session.apply(SelectionCommand::SelectJoint(Some((0, JointId(300)))));
+    screen.frame(&session, Vec::new());
+    let painted = screen.frame(&session, Vec::new());
+    assert!(
+        painted.find("J300").is_some(),
+        "the picked joint is in view: {:?}",
+        painted
+            .texts
+            .iter()
+            .map(|(text, _)| text)
+            .collect::<Vec<_>>()
+    );
+    assert!(painted.find("J0").is_none(), "scrolled down to it");
+    // A new file starts at its top.
+    let session = Session::new(vec![chain(400)], 1.5);
+    screen.frame(&session, Vec::new());
+    let painted = screen.frame(&session, Vec::new());
+    assert!(
+        painted.find("J0").is_some(),
+        "a new file's tree starts at the top"
+    );
+}
+
+#[test]
+fn file_dialogs_start_in_the_files_folder_with_their_purpose_and_name() {
+    let folder = tempfile::tempdir().expect("a folder");
+    let walk = folder.path().join("walk.bvh");
+    let mut session = Session::new(vec![character("walk.bvh", Some(walk.clone()))], 1.5);
+    session.apply(CharactersCommand::CreateCharacter {
+        template: crate::edit::Template::Humanoid,
+        timing: crate::edit::Timing::default(),
+        replace: false,
+    });
+    let mut screen = Screen::new(1280.0, 800.0);
+    let painted = screen.frame(&session, Vec::new());
+    let add = painted.find("Add file…").expect("the Add file button");
+    screen.click(&session, add);
+    let config = screen.interface.dialog.config_mut();
+    assert_eq!(
+        config.title.as_deref(),
+        Some("Add a BVH file as another character")
+    );
+    assert_eq!(config.initial_directory, folder.path());
+    // Save As of the new character (the one edited) suggests its name, in the folder of
+    // the other file on stage.
+    assert_eq!(session.active_character(), Some(1));
+    screen.interface.save_as(&session);
+    let config = screen.interface.save_dialog.config_mut();
+    assert_eq!(config.default_file_name, "new humanoid.bvh");
+    assert_eq!(config.initial_directory, folder.path());
+    // Save As of a character read from a file suggests that file's name.
+    session.apply(SelectionCommand::SetActiveCharacter(0));
+    screen.interface.save_as(&session);
+    assert_eq!(
+        screen.interface.save_dialog.config_mut().default_file_name,
+        "walk.bvh"
+    );
+}
+
+#[test]
+fn a_finished_save_shows_a_notice_for_a_few_seconds() {
+    let session = second_edited();
+    let mut screen = Screen::new(1280.0, 800.0);
+    screen
+        .interface
+        .show_notice("Saved run.bvh to /takes/run.bvh".to_owned());
+    // A new area is laid out unseen on its first frame.
+    screen.frame(&session, Vec::new());
+    let painted = screen.frame(&session, Vec::new());
+    assert!(painted.find("Saved run.bvh to /takes/run.bvh").is_some());
+    for _ in 0..45 {
+        screen.frame(&session, Vec::new());
+    }
+    let painted = screen.frame(&session, Vec::new());
+    assert!(!painted.contains("Saved run.bvh"));
+    assert_eq!(screen.interface.notice(), None);
+}
+
+#[test]
+fn at_900_by_600_the_bar_does_not_overlap_and_the_view_keeps_half_the_window() {
+    let session = second_edited();
+    let mut screen = Screen::new(900.0, 600.0);
+    screen.frame(&session, Vec::new());
+    let painted = screen.frame(&session, Vec::new());
+    assert!(
+        painted.viewport.width() >= 450.0,
+        "the view is {} wide",
+        painted.viewport.width()
+    );
+    let follow = painted.find("Follow").expect("Follow");
+    let controls = painted.find("Controls").expect("Controls");
+    assert!(!follow.intersects(controls), "{follow:?} {controls:?}");
+    for (text, rect) in &painted.texts {
+        if rect.top() < painted.viewport.top() {
+            assert!(
+                rect.right() <= 900.5,
+                "{text:?} runs off the bar at {rect:?}"
+            );
+        }
+    }
+    // Both panels are still there, narrower.
+    assert!(painted.contains("Characters"));
+    assert!(painted.find("■ walk.bvh").is_some(), "the characters panel");
+    // Narrower still, the characters panel folds away before the view gets smaller.
+    let mut screen = Screen::new(700.0, 500.0);
+    screen.frame(&session, Vec::new());
+    let painted = screen.frame(&session, Vec::new());
+    assert!(painted.viewport.width() >= 350.0, "{:?}", painted.viewport);
+}
+
+#[test]
+fn side_panels_shrink_then_fold_to_leave_the_view_half_the_window() {
+    let wide = SidePanelLimits::for_window(1600.0, true, 230.0, true);
+    assert_eq!(wide.characters_max_width, Some(320.0));
+    assert_eq!(wide.editor_max_width, 800.0 - 230.0);
+    let narrow = SidePanelLimits::for_window(900.0, true, 230.0, true);
+    assert_eq!(narrow.characters_max_width, Some(180.0));
+    assert_eq!(narrow.editor_max_width, 270.0);
+    let folded = SidePanelLimits::for_window(700.0, true, 230.0, true);
+    assert_eq!(folded.characters_max_width, None);
+    assert!(folded.characters_folded);
+    assert_eq!(folded.editor_max_width, 350.0);
+    let alone = SidePanelLimits::for_window(700.0, true, 230.0, false);
+    assert_eq!(alone.characters_max_width, Some(350.0));
+}
