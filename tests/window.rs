@@ -345,21 +345,22 @@ fn the_characters_panel_hides_and_removes_a_character() {
     let view = (240, 40, 540, 460);
     let shown = viewer.settled_screenshot(SETTLE);
     assert!(character_pixels(&shown, view) > 200);
-    // The panel's first row: the visibility box, then the Remove button below it.
-    viewer.click(15, 58, 1);
+    // The panel's first row: the visibility box, then the Remove button below it (under a
+    // top bar of two rows at this width).
+    viewer.click(15, 79, 1);
     let hidden = viewer.wait_for_change(&shown, 0.001);
     assert_eq!(
         character_pixels(&hidden, view),
         0,
         "still drawn when hidden"
     );
-    viewer.click(15, 58, 1);
+    viewer.click(15, 79, 1);
     let again = viewer.wait_for_change(&hidden, 0.001);
     assert!(
         character_pixels(&again, view) > 200,
         "not drawn when shown again"
     );
-    viewer.click(129, 79, 1);
+    viewer.click(129, 100, 1);
     wait_for_name(&viewer, "bvh-studio");
     let removed = viewer.settled_screenshot(SETTLE);
     assert_eq!(character_pixels(&removed, view), 0);
@@ -653,6 +654,64 @@ fn a_joint_is_edited_keyed_undone_redone_and_saved_as_a_new_file() {
     let saved = folder.path().join("edited.bvh");
     save_as(&viewer, &saved, &keyed);
     assert_thigh_keyed_at_frame_zero(&saved);
+    assert_clean_exit(viewer);
+}
+
+/// Where the characters panel lists the second character's name, in an [`EDITOR_WINDOW`]:
+/// points right of the window's left edge and down from its top.
+const SECOND_CHARACTER_NAME: (u32, u32) = (105, 144);
+
+#[test]
+fn a_click_on_nothing_keeps_the_second_characters_edits_in_reach() {
+    let display = Display::start(1280, 800);
+    let (width, height) = EDITOR_WINDOW;
+    // Two takes of the demo as files, the second to be edited.
+    let folder = tempfile::tempdir().expect("temp");
+    let demo = bvh_studio::bvh::write_bvh(
+        &bvh_studio::demo::demo_clip(),
+        None,
+        bvh_studio::bvh::FrameOrigin::New,
+    );
+    let (first, second) = (folder.path().join("a.bvh"), folder.path().join("b.bvh"));
+    std::fs::write(&first, &demo).expect("written");
+    std::fs::write(&second, &demo).expect("written");
+    let viewer = Viewer::start_with_config(
+        &display,
+        &[&first.display().to_string(), &second.display().to_string()],
+        editor_config(width, height),
+    );
+    wait_for_name(&viewer, "bvh-studio — a.bvh, b.bvh");
+    let both = viewer.settled_screenshot(SETTLE);
+    // Edit the second: its name in the characters panel, its thigh in the tree, K.
+    viewer.click(SECOND_CHARACTER_NAME.0, SECOND_CHARACTER_NAME.1, 1);
+    let second_active = viewer.wait_for_change(&both, 0.0005);
+    viewer.click(width - TREE_LEFT_UP_LEG.0, TREE_LEFT_UP_LEG.1, 1);
+    viewer.wait_for_change(&second_active, 0.0005);
+    viewer.click(400, height - 10, 1);
+    viewer.key("k");
+    wait_for_name(&viewer, "bvh-studio — a.bvh, b.bvh •");
+    let keyed = viewer.settled_screenshot(SETTLE);
+    viewer.keep(&keyed, "second_character_edited");
+    // A click on the sky lets the joint go; the second stays the one edited, so Undo undoes
+    // its key (it once switched to the first, where Undo had nothing to do).
+    viewer.click(420, 60, 1);
+    viewer.wait_for_change(&keyed, 0.0005);
+    viewer.key("ctrl+z");
+    wait_for_name(&viewer, "bvh-studio — a.bvh, b.bvh");
+    viewer.key("ctrl+y");
+    wait_for_name(&viewer, "bvh-studio — a.bvh, b.bvh •");
+    let redone = viewer.settled_screenshot(SETTLE);
+    // Save As saves the second (the first keeps its name and its file).
+    let saved = folder.path().join("b edited.bvh");
+    viewer.key("ctrl+shift+s");
+    let dialog = viewer.wait_for_change(&redone, 0.05);
+    viewer.key("ctrl+a");
+    viewer.type_text(&saved.display().to_string());
+    viewer.wait_for_change(&dialog, 0.0005);
+    viewer.key("Return");
+    wait_for_name(&viewer, "bvh-studio — a.bvh, b edited.bvh");
+    assert_eq!(std::fs::read(&first).expect("a.bvh"), demo);
+    assert!(bvh_studio::bvh::read_file(&saved).is_ok());
     assert_clean_exit(viewer);
 }
 

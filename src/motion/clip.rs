@@ -144,9 +144,18 @@ impl Clip {
 /// last decimal it is written with (0.016667 gives 60, not 59.999), else the rate to two
 /// decimals at most (`29.97 fps`, `30.3 fps` for 0.033).
 pub fn frame_rate_text(frame_time_secs: f64) -> String {
+    match frame_rate_number_text(frame_time_secs) {
+        Some(number) => format!("{number} fps"),
+        None => "no frame rate".to_owned(),
+    }
+}
+
+/// The number of [`frame_rate_text`] (`60`, `29.97`), or `None` for a frame time that gives
+/// no rate (zero, negative, not finite).
+pub fn frame_rate_number_text(frame_time_secs: f64) -> Option<String> {
     let frames_per_second = 1.0 / frame_time_secs;
     if !(frames_per_second.is_finite() && frames_per_second > 0.0) {
-        return "no frame rate".to_owned();
+        return None;
     }
     let whole = frames_per_second.round();
     if whole >= 1.0 {
@@ -161,12 +170,11 @@ pub fn frame_rate_text(frame_time_secs: f64) -> String {
             (frame_time_secs - 1.0 / whole).abs() <= half_last_decimal * 1.000_001;
         let near = ((frames_per_second - whole) / whole).abs() <= 2e-3;
         if within_rounding && near {
-            return format!("{whole:.0} fps");
+            return Some(format!("{whole:.0}"));
         }
     }
     let text = format!("{frames_per_second:.2}");
-    let text = text.trim_end_matches('0').trim_end_matches('.');
-    format!("{text} fps")
+    Some(text.trim_end_matches('0').trim_end_matches('.').to_owned())
 }
 
 #[cfg(test)]

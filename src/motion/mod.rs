@@ -20,7 +20,7 @@ pub mod rotation;
 pub mod skeleton;
 pub mod up_axis;
 
-pub use clip::{Clip, Motion, MotionError, frame_rate_text};
+pub use clip::{Clip, Motion, MotionError, frame_rate_number_text, frame_rate_text};
 pub use clock::PlaybackClock;
 pub use pose::{ForwardKinematics, Pose, PositionChannels, RigidTransform, Sampling};
 pub use skeleton::{

@@ -108,10 +108,14 @@ fn heading(ui: &mut Ui, session: &Session, character: usize, commands: &mut Vec<
         if characters.len() > 1 {
             let mut chosen = character;
             egui::ComboBox::from_id_salt("edited character")
-                .selected_text(character_label(session, character))
+                .selected_text(character_label(session, character, true))
                 .show_ui(ui, |ui| {
                     for index in 0..characters.len() {
-                        ui.selectable_value(&mut chosen, index, character_label(session, index));
+                        ui.selectable_value(
+                            &mut chosen,
+                            index,
+                            character_label(session, index, true),
+                        );
                     }
                 })
                 .response
@@ -120,25 +124,28 @@ fn heading(ui: &mut Ui, session: &Session, character: usize, commands: &mut Vec<
                 commands.push(SelectionCommand::SetActiveCharacter(chosen).into());
             }
         } else {
-            ui.label(character_label(session, character));
+            ui.label(character_label(session, character, true));
         }
     });
 }
 
-/// A character's name in its colour, with `•` while it has unsaved edits.
-pub fn character_label(session: &Session, character: usize) -> egui::WidgetText {
+/// A character's name, after a square of its colour when `swatch`, with `•` while it has
+/// unsaved edits.
+pub fn character_label(session: &Session, character: usize, swatch: bool) -> egui::WidgetText {
     let Some(state) = session.characters().get(character) else {
         return egui::WidgetText::default();
     };
     let color = state.color;
-    let swatch = egui::Color32::from(egui::Rgba::from_rgb(color.x, color.y, color.z));
+    let own_color = egui::Color32::from(egui::Rgba::from_rgb(color.x, color.y, color.z));
     let mut job = egui::text::LayoutJob::default();
     let style = egui::TextFormat {
         font_id: egui::FontId::proportional(14.0),
-        color: swatch,
+        color: own_color,
         ..Default::default()
     };
-    job.append("■ ", 0.0, style.clone());
+    if swatch {
+        job.append("■ ", 0.0, style.clone());
+    }
     let name = if state.document.is_dirty() {
         format!("{} •", state.name)
     } else {

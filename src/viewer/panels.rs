@@ -117,7 +117,7 @@ pub(crate) const CHARACTERS_PANEL_MIN_WIDTH: f32 = 150.0;
 const SIDE_PANELS_SHARE: f32 = 0.5;
 
 /// How wide the side panels may be in a window, so that the 3D view keeps at least half of
-/// it: the characters panel shrinks to its narrowest and the Edit panel takes the rest; when
+/// it: the characters panel shrinks first, down to its narrowest, then the Edit panel; when
 /// even that leaves the Edit panel too narrow, the characters panel folds away until the
 /// window is wider again.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -131,44 +131,34 @@ pub struct SidePanelLimits {
 }
 
 impl SidePanelLimits {
-    /// The limits for a window `window_width` points wide with the panels shown as asked,
-    /// the characters panel last left `characters_width` wide.
+    /// The limits for a window `window_width` points wide, with the characters panel and
+    /// the Edit panel shown at these widths (`None`: closed).
     pub fn for_window(
         window_width: f32,
-        show_characters: bool,
-        characters_width: f32,
-        show_editor: bool,
+        characters_width: Option<f32>,
+        editor_width: Option<f32>,
     ) -> SidePanelLimits {
         let budget = (window_width * SIDE_PANELS_SHARE).max(0.0);
-        if !show_characters {
+        let (Some(_), Some(editor_width)) = (characters_width, editor_width) else {
             return SidePanelLimits {
-                characters_max_width: None,
+                characters_max_width: characters_width.map(|_| budget),
                 characters_folded: false,
                 editor_max_width: budget,
             };
-        }
-        if !show_editor {
+        };
+        if budget < CHARACTERS_PANEL_MIN_WIDTH + EDITOR_PANEL_MIN_WIDTH {
             return SidePanelLimits {
-                characters_max_width: Some(budget),
-                characters_folded: false,
-                editor_max_width: budget,
-            };
-        }
-        let characters_max = (budget * 0.4).max(CHARACTERS_PANEL_MIN_WIDTH);
-        let characters = characters_width.clamp(CHARACTERS_PANEL_MIN_WIDTH, characters_max);
-        let editor_max = budget - characters;
-        if editor_max < EDITOR_PANEL_MIN_WIDTH {
-            SidePanelLimits {
                 characters_max_width: None,
                 characters_folded: true,
                 editor_max_width: budget,
-            }
-        } else {
-            SidePanelLimits {
-                characters_max_width: Some(characters_max),
-                characters_folded: false,
-                editor_max_width: editor_max,
-            }
+            };
+        }
+        let editor_max = budget - CHARACTERS_PANEL_MIN_WIDTH;
+        let editor = editor_width.clamp(EDITOR_PANEL_MIN_WIDTH, editor_max);
+        SidePanelLimits {
+            characters_max_width: Some(budget - editor),
+            characters_folded: false,
+            editor_max_width: editor_max,
         }
     }
 }
@@ -276,11 +266,14 @@ impl Interface {
         app_requests: &mut Vec<AppRequest>,
     ) -> egui::Rect {
         self.keyboard_ui(ui, session, commands, app_requests);
+        let editor_width =
+            egui::containers::panel::PanelState::load(ui.ctx(), egui::Id::new("editor"))
+                .map_or(EDITOR_PANEL_WIDTH, |panel| panel.size().x);
         let limits = SidePanelLimits::for_window(
             ui.ctx().content_rect().width(),
-            self.show_characters_panel,
-            self.characters_panel_width,
-            self.show_editor_panel,
+            self.show_characters_panel
+                .then_some(self.characters_panel_width),
+            self.show_editor_panel.then_some(editor_width),
         );
         self.characters_panel_folded = limits.characters_folded;
         self.top_bar_ui(ui, session, recent_files, app_requests, commands);

@@ -331,6 +331,10 @@ pub fn clip_row(ui: &mut Ui, session: &Session, character: usize, commands: &mut
                 .range(0.01..=100_000.0)
                 .max_decimals(3)
                 .speed(0.1)
+                .custom_formatter(|fps, _| {
+                    crate::motion::frame_rate_number_text(1.0 / fps)
+                        .unwrap_or_else(|| fps.to_string())
+                })
                 .suffix(" fps"),
         );
         let command = (fps.is_finite() && fps > 0.0).then(|| EditCommand::SetFrameTime(1.0 / fps));

@@ -137,7 +137,7 @@ impl Interface {
         } else {
             "\nClick to edit this character"
         });
-        let label = editor_panel::character_label(session, index);
+        let label = editor_panel::character_label(session, index, false);
         if ui
             .selectable_label(active, label)
             .on_hover_text(hover)

@@ -152,10 +152,11 @@ fn the_edit_panel_names_the_character_it_edits_and_the_list_marks_unsaved_ones()
         .map(|(_, rect)| *rect);
     assert!(named.is_some(), "{:?}", painted.texts);
     // The characters panel marks the unsaved one and not the other.
-    assert!(painted.contains("■ walk.bvh"));
+    assert!(painted.find("run.bvh •").is_some());
+    assert!(painted.find("walk.bvh").is_some());
     assert!(!painted.contains("walk.bvh •"));
     // Clicking the first's name in the characters panel makes it the one edited.
-    let walk = painted.find("■ walk.bvh").expect("the first's name");
+    let walk = painted.find("walk.bvh").expect("the first's name");
     let painted = screen.click(&session, walk);
     assert!(
         painted.requests.contains(&Request::Session(
@@ -297,7 +298,7 @@ fn at_900_by_600_the_bar_does_not_overlap_and_the_view_keeps_half_the_window() {
     }
     // Both panels are still there, narrower.
     assert!(painted.contains("Characters"));
-    assert!(painted.find("■ walk.bvh").is_some(), "the characters panel");
+    assert!(painted.find("walk.bvh").is_some(), "the characters panel");
     // Narrower still, the characters panel folds away before the view gets smaller.
     let mut screen = Screen::new(700.0, 500.0);
     screen.frame(&session, Vec::new());
@@ -307,16 +308,22 @@ fn at_900_by_600_the_bar_does_not_overlap_and_the_view_keeps_half_the_window() {
 
 #[test]
 fn side_panels_shrink_then_fold_to_leave_the_view_half_the_window() {
-    let wide = SidePanelLimits::for_window(1600.0, true, 230.0, true);
-    assert_eq!(wide.characters_max_width, Some(320.0));
-    assert_eq!(wide.editor_max_width, 800.0 - 230.0);
-    let narrow = SidePanelLimits::for_window(900.0, true, 230.0, true);
-    assert_eq!(narrow.characters_max_width, Some(180.0));
-    assert_eq!(narrow.editor_max_width, 270.0);
-    let folded = SidePanelLimits::for_window(700.0, true, 230.0, true);
+    // Wide: both as they are.
+    let wide = SidePanelLimits::for_window(1600.0, Some(230.0), Some(390.0));
+    assert_eq!(wide.characters_max_width, Some(800.0 - 390.0));
+    assert!(wide.editor_max_width >= 390.0);
+    // The characters panel gives way first...
+    let narrower = SidePanelLimits::for_window(1200.0, Some(230.0), Some(390.0));
+    assert_eq!(narrower.characters_max_width, Some(210.0));
+    // ...down to its narrowest, then the Edit panel.
+    let narrow = SidePanelLimits::for_window(900.0, Some(230.0), Some(390.0));
+    assert_eq!(narrow.editor_max_width, 300.0);
+    assert_eq!(narrow.characters_max_width, Some(150.0));
+    // Too narrow for both: the characters panel folds away.
+    let folded = SidePanelLimits::for_window(700.0, Some(230.0), Some(390.0));
     assert_eq!(folded.characters_max_width, None);
     assert!(folded.characters_folded);
     assert_eq!(folded.editor_max_width, 350.0);
-    let alone = SidePanelLimits::for_window(700.0, true, 230.0, false);
+    let alone = SidePanelLimits::for_window(700.0, Some(230.0), None);
     assert_eq!(alone.characters_max_width, Some(350.0));
 }

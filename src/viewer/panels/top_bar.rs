@@ -14,6 +14,12 @@ use crate::viewer::panels::{AppRequest, Interface};
 /// The room, in points, the Controls toggle takes at the end of the bar's row.
 const CONTROLS_BUTTON_ROOM: f32 = 64.0;
 
+/// The room, in points, the Follow checkbox and its list take in the bar.
+const FOLLOW_ROOM: f32 = 80.0 + FOLLOW_LIST_WIDTH;
+
+/// Width of the Follow list's button in points.
+const FOLLOW_LIST_WIDTH: f32 = 180.0;
+
 /// Height of the Follow list in points; longer lists scroll.
 const FOLLOW_LIST_HEIGHT: f32 = 360.0;
 
@@ -108,6 +114,11 @@ impl Interface {
                 if ui.button("Reset view").clicked() {
                     commands.push(CameraCommand::ResetView.into());
                 }
+                // Follow and its list go to the next row together rather than the list
+                // running off the bar.
+                if ui.available_size_before_wrap().x < FOLLOW_ROOM {
+                    ui.end_row();
+                }
                 let mut follow = session.camera().follow;
                 if ui
                     .checkbox(&mut follow, "Follow")
@@ -118,7 +129,9 @@ impl Interface {
                 }
                 self.follow_joint_ui(ui, session, commands);
                 // At the right end of the row when it has room, else next in the row.
-                let spare = ui.available_width() - CONTROLS_BUTTON_ROOM;
+                let spare = ui.available_size_before_wrap().x
+                    - CONTROLS_BUTTON_ROOM
+                    - ui.spacing().item_spacing.x;
                 if spare > 0.0 {
                     ui.add_space(spare);
                 }
@@ -193,7 +206,7 @@ impl Interface {
         };
         egui::ComboBox::from_id_salt("followed joint")
             .selected_text(selected)
-            .width(180.0)
+            .width(FOLLOW_LIST_WIDTH)
             .show_ui(ui, |ui| {
                 // Character headings and their joints, as rows: only those in view are laid
                 // out, so a skeleton of 200 000 joints opens the list at once.
