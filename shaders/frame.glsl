@@ -7,10 +7,10 @@ layout(set = 0, binding = 0) uniform Frame {
     vec4 sun_direction;
     // xyz: camera position; w: distance at which the floor has faded into the horizon.
     vec4 camera_position;
-    // x: floor height; y: checker square size; z: floor half extent; w: unused.
+    // x: floor height; y: checker square size; zw: unused.
     vec4 floor_params;
-    // xyz: floor centre; w: unused.
-    vec4 floor_center;
+    // The inverse of clip_from_world, to cast the rays of the sky and the floor.
+    mat4 world_from_clip;
     // x: shadow map size in texels; y: depth bias in shadow-map depth units; zw: unused.
     vec4 shadow_params;
 } frame;
@@ -21,6 +21,12 @@ const vec3 SKY_ZENITH = vec3(0.20, 0.36, 0.66);
 const vec3 SKY_HORIZON = vec3(0.70, 0.78, 0.86);
 const vec3 GROUND_BOUNCE = vec3(0.30, 0.27, 0.23);
 const vec3 SUN_COLOR = vec3(1.00, 0.95, 0.86);
+
+// The sky's colour in the direction `direction` (unit): the horizon's colour at and below the
+// horizon, rising to the zenith's.
+vec3 sky_color(vec3 direction) {
+    return mix(SKY_HORIZON, SKY_ZENITH, sqrt(clamp(direction.y * 2.0, 0.0, 1.0)));
+}
 
 // How much of the sun reaches this point: 1 lit, 0 in shadow, soft in between. Percentage-
 // closer filtering by hand (depth formats cannot be filtered linearly everywhere): three by

@@ -98,6 +98,14 @@ impl Pose {
         }
     }
 
+    /// Scales the whole pose about the world origin by `factor` (to show it at another
+    /// size): every joint's position is multiplied, its rotation kept.
+    pub fn scale_world(&mut self, factor: f32) {
+        for transform in &mut self.world_from_joint {
+            transform.translation *= factor;
+        }
+    }
+
     /// World position of each joint (including End Sites), in skeleton order.
     pub fn positions(&self) -> impl Iterator<Item = Vec3> + '_ {
         self.world_from_joint

@@ -130,8 +130,8 @@ pub(crate) fn frame_uniforms(view: &SceneView) -> pipelines::FrameUniforms {
             .extend(1.0)
             .to_array(),
         camera_position: view.camera_position.extend(floor.fade_distance).to_array(),
-        floor_params: [floor.height, floor.square_size, floor.half_extent, 0.0],
-        floor_center: floor.center.extend(0.0).to_array(),
+        floor_params: [floor.height, floor.square_size, 0.0, 0.0],
+        world_from_clip: view.clip_from_world.inverse().to_cols_array(),
         shadow_params: [
             shadow::SHADOW_MAP_SIZE as f32,
             view.shadow_depth_bias,

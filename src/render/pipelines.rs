@@ -24,10 +24,10 @@ pub(crate) struct FrameUniforms {
     pub sun_direction: [f32; 4],
     /// Camera position (xyz) and the distance at which the floor fades out (w).
     pub camera_position: [f32; 4],
-    /// Floor height, checker square size, floor half extent, unused.
+    /// Floor height, checker square size, unused, unused.
     pub floor_params: [f32; 4],
-    /// Floor centre (xyz).
-    pub floor_center: [f32; 4],
+    /// Column-major inverse of `clip_from_world`, to cast the rays of the sky and the floor.
+    pub world_from_clip: [f32; 16],
     /// Shadow map size in texels, depth bias, unused, unused.
     pub shadow_params: [f32; 4],
 }
@@ -937,7 +937,7 @@ mod tests {
 
     #[test]
     fn gpu_structs_have_the_shaders_layout() {
-        assert_eq!(std::mem::size_of::<FrameUniforms>(), 208);
+        assert_eq!(std::mem::size_of::<FrameUniforms>(), 256);
         assert_eq!(std::mem::size_of::<GpuLimb>(), 80);
     }
 }

@@ -5,6 +5,7 @@ use glam::Vec3;
 use crate::motion::{Clip, ForwardKinematics, Pose, PositionChannels};
 use crate::scene::camera::UpAxis;
 use crate::scene::figure::{ClipFigure, FigureLinks};
+use crate::scene::placement::InPlace;
 
 /// The most frames [`clip_bounds`] evaluates; longer clips are sampled evenly.
 pub const MAX_BOUNDS_FRAMES: usize = 10_000;
@@ -121,6 +122,19 @@ impl Bounds {
         }
     }
 
+    /// The bounds of the box scaled about the origin by `factor` (positive) and then moved by
+    /// `shift`. Empty bounds stay empty.
+    pub fn scaled_and_moved(self, factor: f32, shift: Vec3) -> Bounds {
+        if self.is_empty() {
+            self
+        } else {
+            Bounds {
+                min: self.min * factor + shift,
+                max: self.max * factor + shift,
+            }
+        }
+    }
+
     /// The eight corners, `min` first and `max` last (bit 0 of the index picks x, bit 1 y,
     /// bit 2 z from `max`). Meaningless for empty bounds.
     pub fn corners(&self) -> [Vec3; 8] {
@@ -172,6 +186,18 @@ pub fn clip_bounds_of_body(
     file_up: UpAxis,
     links: &FigureLinks,
 ) -> Bounds {
+    clip_bounds_of_body_in_place(clip, position_channels, file_up, links, None)
+}
+
+/// [`clip_bounds_of_body`] of the clip shown in place by `in_place` (each pose shifted by it
+/// once turned Y up), or as it moves with `None`.
+pub fn clip_bounds_of_body_in_place(
+    clip: &Clip,
+    position_channels: PositionChannels,
+    file_up: UpAxis,
+    links: &FigureLinks,
+    in_place: Option<&InPlace>,
+) -> Bounds {
     let display_from_file = file_up.display_from_file();
     let mut kinematics = ForwardKinematics::new(&clip.skeleton, position_channels);
     let mut pose = Pose::default();
@@ -181,6 +207,9 @@ pub fn clip_bounds_of_body(
         kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
         if file_up != UpAxis::Y {
             pose.transform_world(&display_from_file);
+        }
+        if let Some(in_place) = in_place {
+            in_place.apply(&mut pose);
         }
         for (index, position) in pose.positions().enumerate() {
             if !links.is_detached(index) {
@@ -201,7 +230,20 @@ pub fn framed_clip_bounds(
     file_up: UpAxis,
     figure: &ClipFigure,
 ) -> Bounds {
-    let bounds = clip_bounds_of_body(clip, position_channels, file_up, &figure.links);
+    framed_clip_bounds_in_place(clip, position_channels, file_up, figure, None)
+}
+
+/// [`framed_clip_bounds`] of the clip shown in place by `in_place`, or as it moves with
+/// `None`.
+pub fn framed_clip_bounds_in_place(
+    clip: &Clip,
+    position_channels: PositionChannels,
+    file_up: UpAxis,
+    figure: &ClipFigure,
+    in_place: Option<&InPlace>,
+) -> Bounds {
+    let bounds =
+        clip_bounds_of_body_in_place(clip, position_channels, file_up, &figure.links, in_place);
     let marker = figure.height * crate::scene::limbs::MARKER_FRACTION;
     if !bounds.is_empty() && bounds.radius() < marker {
         bounds.expanded(marker)

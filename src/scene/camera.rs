@@ -257,6 +257,31 @@ impl OrbitCamera {
         }
     }
 
+    /// The camera at `eye` looking at `target`, with the field of view and up axis of
+    /// `like`; `like` itself moved to `target` when the eye is (nearly) there.
+    pub fn looking_at(eye: Vec3, target: Vec3, like: &OrbitCamera) -> OrbitCamera {
+        let back = eye - target;
+        let distance = back.length();
+        if !(distance.is_finite() && distance >= MIN_DISTANCE) {
+            return OrbitCamera { target, ..*like };
+        }
+        let back = back / distance;
+        let up = like.up;
+        let elevation = back.dot(up.up()).clamp(-1.0, 1.0).asin().to_degrees();
+        let azimuth = back
+            .dot(up.side())
+            .atan2(back.dot(up.front()))
+            .to_degrees()
+            .rem_euclid(360.0);
+        OrbitCamera {
+            target,
+            azimuth_degrees: azimuth,
+            elevation_degrees: elevation.clamp(MIN_ELEVATION_DEGREES, MAX_ELEVATION_DEGREES),
+            distance: sane_distance(distance),
+            ..*like
+        }
+    }
+
     /// Turns the camera about its target: azimuth by `delta_azimuth_degrees` (kept within
     /// 0..360°), elevation by `delta_elevation_degrees`, clamped to
     /// [`MIN_ELEVATION_DEGREES`]..=[`MAX_ELEVATION_DEGREES`] so the view never flips over the
@@ -487,6 +512,26 @@ mod tests {
         );
         let (near, far) = camera.near_far(&Bounds::empty());
         assert!(0.0 < near && near < far, "{near} {far}");
+    }
+
+    #[test]
+    fn a_camera_looking_at_a_point_from_an_eye_has_that_eye() {
+        for up in [UpAxis::Y, UpAxis::Z] {
+            let like = OrbitCamera {
+                up,
+                ..OrbitCamera::default()
+            };
+            let eye = Vec3::new(3.0, 2.0, -4.0);
+            let target = Vec3::new(-1.0, 0.5, 2.0);
+            let camera = OrbitCamera::looking_at(eye, target, &like);
+            assert_close(camera.eye(), eye);
+            assert_eq!(camera.target, target);
+            assert_eq!(camera.vertical_fov_degrees, like.vertical_fov_degrees);
+            // An eye at the target keeps the direction of `like`.
+            let same = OrbitCamera::looking_at(target, target, &like);
+            assert_eq!(same.azimuth_degrees, like.azimuth_degrees);
+            assert_eq!(same.target, target);
+        }
     }
 
     #[test]

@@ -10,6 +10,7 @@
 //!   projection;
 //! - [`view`]: one frame's scene as the renderer draws it;
 //! - [`pick`]: the ray under a point of the view and the joint whose limb it meets;
+//! - [`placement`]: a character's unit guess, display scale and in-place display;
 //! - [`handle`]: the rotation handle's rings around the selected joint, and what a drag on
 //!   one does to the joint's channels.
 //!
@@ -23,15 +24,19 @@ pub mod figure;
 pub mod handle;
 pub mod limbs;
 pub mod pick;
+pub mod placement;
 pub mod view;
 
 pub use bounds::{
-    Bounds, MAX_BOUNDS_FRAMES, clip_bounds, clip_bounds_of_body, clip_bounds_shown,
-    framed_clip_bounds,
+    Bounds, MAX_BOUNDS_FRAMES, clip_bounds, clip_bounds_of_body, clip_bounds_of_body_in_place,
+    clip_bounds_shown, framed_clip_bounds, framed_clip_bounds_in_place,
 };
 pub use camera::{OrbitCamera, UpAxis};
 pub use figure::{ClipFigure, FigureLinks, clip_figure};
 pub use limbs::{
     LimbInstance, LimbStyle, clip_height, limb_instances, limb_instances_coloured, skeleton_height,
 };
-pub use view::{Character, DrawOptions, FigureStyle, FloorPlacement, SceneView, character_color};
+pub use placement::{InPlace, UnitGuess, sane_display_scale};
+pub use view::{
+    Character, DrawOptions, FigureStyle, FloorPlacement, SceneView, Stage, character_color,
+};

@@ -30,15 +30,16 @@ pub fn character_color(index: usize) -> Vec4 {
     CHARACTER_COLORS[index % CHARACTER_COLORS.len()]
 }
 
-/// Where the floor lies and how it looks.
+/// How far past the camera's distance the floor has faded into the horizon, in multiples of
+/// the stage's reach (the larger of its radius and the characters' height).
+pub const FLOOR_FADE_REACHES: f32 = 7.2;
+
+/// Where the floor lies and how it looks. The floor is the whole plane: it reaches the
+/// horizon, fading into the sky's colour there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FloorPlacement {
     /// Height (y) of the floor plane, in world units.
     pub height: f32,
-    /// Centre of the floor square (its y is ignored).
-    pub center: Vec3,
-    /// Half the side of the floor square.
-    pub half_extent: f32,
     /// Side of one checker square.
     pub square_size: f32,
     /// Distance from the camera at which the floor has faded into the horizon.
@@ -46,19 +47,32 @@ pub struct FloorPlacement {
 }
 
 impl FloorPlacement {
-    /// A floor at the lowest point of `bounds`, reaching well past them, with checker squares
-    /// sized from the characters' height so that it looks the same in any unit.
-    pub fn under(bounds: &Bounds, character_height: f32, camera: &OrbitCamera) -> FloorPlacement {
-        let reach = bounds.radius().max(character_height);
-        let half_extent = reach * 12.0;
+    /// A floor at the lowest point of the stage's bounds with checker squares half the
+    /// characters' height, so that it looks the same in any unit, fading out
+    /// [`FLOOR_FADE_REACHES`] past the camera's distance.
+    pub fn under(stage: &Stage, camera: &OrbitCamera) -> FloorPlacement {
+        let character_height = stage.character_height.max(f32::MIN_POSITIVE);
+        let reach = stage.bounds.radius().max(character_height);
         FloorPlacement {
-            height: bounds.min.y,
-            center: bounds.center(),
-            half_extent,
+            height: if stage.bounds.is_empty() {
+                0.0
+            } else {
+                stage.bounds.min.y
+            },
             square_size: character_height * 0.5,
-            fade_distance: camera.distance + half_extent * 0.6,
+            fade_distance: camera.distance + reach * FLOOR_FADE_REACHES,
         }
     }
+}
+
+/// What the floor and the depth range are laid out by: every character on stage, shown or
+/// hidden, so that hiding one changes neither.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stage {
+    /// The characters' bounds over their whole clips.
+    pub bounds: Bounds,
+    /// The tallest character's height as shown (sets the checker size).
+    pub character_height: f32,
 }
 
 /// A character to draw: its skeleton, its pose this frame, its size and colour.
@@ -190,6 +204,15 @@ const AXIS_THICKNESS_FRACTION: f32 = 0.005;
 const VARYING_LINK_THICKNESS_FRACTION: f32 = 0.004;
 /// Colour of those lines (linear RGB): a mid grey.
 pub const VARYING_LINK_COLOR: Vec4 = Vec4::new(0.35, 0.35, 0.35, 1.0);
+
+/// The tallest of `characters` (a tiny positive number for none).
+fn tallest(characters: &[Character<'_>]) -> f32 {
+    characters
+        .iter()
+        .map(|character| character.height)
+        .fold(0.0f32, f32::max)
+        .max(f32::MIN_POSITIVE)
+}
 
 /// Depth (along the view direction) of the nearest floor point in view: where the ray along
 /// the bottom edge of the field of view meets the floor at `floor_height`. `None` when the
@@ -363,13 +386,44 @@ impl SceneView {
         options: &DrawOptions,
         towards_sun: Vec3,
     ) -> SceneView {
+        let stage = Stage {
+            bounds: *bounds,
+            character_height: tallest(characters),
+        };
+        Self::build(camera, aspect, &stage, characters, options, towards_sun)
+    }
+
+    /// The view of `characters` (those shown) from `camera` on a picture of `aspect`, with
+    /// the floor and depth range laid out by `stage` (every character, hidden ones too).
+    pub fn on_stage(
+        camera: &OrbitCamera,
+        aspect: f32,
+        stage: &Stage,
+        characters: &[Character<'_>],
+        options: &DrawOptions,
+    ) -> SceneView {
+        Self::build(
+            camera,
+            aspect,
+            stage,
+            characters,
+            options,
+            DEFAULT_SUN_DIRECTION,
+        )
+    }
+
+    fn build(
+        camera: &OrbitCamera,
+        aspect: f32,
+        stage: &Stage,
+        characters: &[Character<'_>],
+        options: &DrawOptions,
+        towards_sun: Vec3,
+    ) -> SceneView {
         let style = LimbStyle::default();
-        let tallest = characters
-            .iter()
-            .map(|character| character.height)
-            .fold(0.0f32, f32::max)
-            .max(f32::MIN_POSITIVE);
-        let floor = FloorPlacement::under(bounds, tallest, camera);
+        let tallest = tallest(characters);
+        let bounds = &stage.bounds;
+        let floor = FloorPlacement::under(stage, camera);
         let (near, far) = camera.near_far(bounds);
         // The floor reaches nearer and further than the characters: keep what is in view of
         // it inside the near and far planes.

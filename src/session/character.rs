@@ -8,8 +8,13 @@ use glam::{Vec3, Vec4};
 
 use crate::bvh::{FrameOrigin, SourceText, write_bvh};
 use crate::edit::Document;
-use crate::motion::{Clip, ForwardKinematics, Pose, PositionChannels, UpGuess, guess_up_axis};
-use crate::scene::{Bounds, ClipFigure, FigureLinks, UpAxis, clip_figure, framed_clip_bounds};
+use crate::motion::{
+    Clip, ForwardKinematics, Pose, PositionChannels, RigidTransform, UpGuess, guess_up_axis,
+};
+use crate::scene::{
+    Bounds, ClipFigure, FigureLinks, InPlace, UnitGuess, UpAxis, clip_figure,
+    framed_clip_bounds_in_place,
+};
 
 /// One file on stage.
 pub struct CharacterState {
@@ -27,17 +32,32 @@ pub struct CharacterState {
     pub color: Vec4,
     /// Whether it is drawn.
     pub visible: bool,
-    /// Sideways shift in the file's units, to compare overlapping takes.
+    /// Sideways shift in the view's units (after scaling), to compare overlapping takes.
     pub side_offset: f32,
-    /// Its height in motion, for limb thickness and the offset slider's range.
+    /// Its height in motion, in file units.
     pub height: f32,
+    /// The display scale the user gave it (1 shows the file's numbers as they are); display
+    /// only, never saved.
+    pub scale: f32,
+    /// The unit its file seems to be in, guessed from [`CharacterState::height`].
+    pub unit_guess: UnitGuess,
+    /// The scale it is shown at: [`CharacterState::scale`], times the factor that brings it
+    /// to the common height when that is on. Set by the session.
+    pub(super) display_scale: f32,
+    /// Whether it is shown in place (each root's travel hidden). Set by the session.
+    pub(super) in_place: bool,
+    /// How it is shown in place.
+    pub(super) in_place_rule: InPlace,
+    /// Bounds of its body over the whole clip shown in place, Y up, unscaled, without the side
+    /// offset.
+    pub(super) in_place_bounds: Bounds,
     /// The up axis guessed from the clip when it came on stage.
     pub up_guess: UpGuess,
     /// The up axis it is shown with: the guess, or the View menu's override.
     pub up: UpAxis,
     /// Which of its links are limbs.
     pub(super) links: FigureLinks,
-    /// Bounds of its body over the whole clip, shown Y up, without the side offset.
+    /// Bounds of its body over the whole clip, shown Y up, unscaled, without the side offset.
     pub(super) bounds: Bounds,
     pub(super) kinematics: ForwardKinematics,
     /// The document's structure revision that `kinematics`, `height` and `bounds` were built
@@ -68,15 +88,21 @@ impl CharacterState {
         let up_guess = guess_up_axis(clip, PositionChannels::Replace);
         let up = up_override.unwrap_or(up_guess.up);
         let figure = clip_figure(clip, PositionChannels::Replace);
-        CharacterState {
+        let mut state = CharacterState {
             name,
             path: None,
             kinematics: ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace),
             height: figure.height,
+            scale: 1.0,
+            unit_guess: UnitGuess::from_height(figure.height),
+            display_scale: 1.0,
+            in_place: false,
+            in_place_rule: InPlace::default(),
+            in_place_bounds: Bounds::empty(),
             up_guess,
             up,
-            bounds: framed_clip_bounds(clip, PositionChannels::Replace, up, &figure),
-            links: figure.links,
+            bounds: Bounds::empty(),
+            links: FigureLinks::RIGID,
             seen_structure_revision: document.structure_revision(),
             document,
             source: None,
@@ -85,7 +111,9 @@ impl CharacterState {
             visible: true,
             side_offset: 0.0,
             pose: Pose::default(),
-        }
+        };
+        state.refresh_figure(figure);
+        state
     }
 
     /// Rebuilds what depends on the skeleton and the clip's length when the document's
@@ -104,11 +132,21 @@ impl CharacterState {
         true
     }
 
-    /// Takes on `figure` (height, links and bounds shown with [`CharacterState::up`]).
+    /// Takes on `figure` (height, links, bounds and the in-place rule, shown with
+    /// [`CharacterState::up`]).
     fn refresh_figure(&mut self, figure: ClipFigure) {
         let clip = self.document.captured();
         self.height = figure.height;
-        self.bounds = framed_clip_bounds(clip, PositionChannels::Replace, self.up, &figure);
+        self.unit_guess = UnitGuess::from_height(figure.height);
+        let mut start = Pose::default();
+        self.kinematics.evaluate_frame(&clip.motion, 0, &mut start);
+        start.transform_world(&self.up.display_from_file());
+        self.in_place_rule = InPlace::new(&clip.skeleton, &figure.links, &start);
+        let placed = |in_place| {
+            framed_clip_bounds_in_place(clip, PositionChannels::Replace, self.up, &figure, in_place)
+        };
+        self.bounds = placed(None);
+        self.in_place_bounds = placed(Some(&self.in_place_rule));
         self.links = figure.links;
     }
 
@@ -162,15 +200,51 @@ impl CharacterState {
         }
     }
 
-    /// Bounds over the whole clip as shown, side offset included.
+    /// Bounds over the whole clip as shown: in place or not, scaled, side offset included.
     pub fn bounds(&self) -> Bounds {
-        if self.bounds.is_empty() {
-            return self.bounds;
+        self.bounds_without_offset()
+            .scaled_and_moved(1.0, Vec3::X * self.side_offset)
+    }
+
+    /// [`CharacterState::bounds`] before the side offset.
+    pub(super) fn bounds_without_offset(&self) -> Bounds {
+        let unscaled = if self.in_place {
+            self.in_place_bounds
+        } else {
+            self.bounds
+        };
+        unscaled.scaled_and_moved(self.display_scale, Vec3::ZERO)
+    }
+
+    /// The scale it is shown at: its Scale, times the common height's factor when that is on.
+    pub fn display_scale(&self) -> f32 {
+        self.display_scale
+    }
+
+    /// Its height as shown, in the view's units.
+    pub fn shown_height(&self) -> f32 {
+        self.height * self.display_scale
+    }
+
+    /// Places the pose forward kinematics left in [`CharacterState::pose`] (in the file's
+    /// frame) on stage, display only: turned Y up, in place when that is on, scaled about the
+    /// origin, then moved sideways by the side offset.
+    pub(super) fn place_pose(&mut self) {
+        if self.up != UpAxis::Y {
+            self.pose.transform_world(&self.up.display_from_file());
         }
-        let shift = Vec3::X * self.side_offset;
-        Bounds {
-            min: self.bounds.min + shift,
-            max: self.bounds.max + shift,
+        if self.in_place {
+            self.in_place_rule.apply(&mut self.pose);
+        }
+        if self.display_scale != 1.0 {
+            self.pose.scale_world(self.display_scale);
+        }
+        if self.side_offset != 0.0 {
+            let shift = RigidTransform {
+                translation: (Vec3::X * self.side_offset).into(),
+                ..RigidTransform::IDENTITY
+            };
+            self.pose.transform_world(&shift);
         }
     }
 

@@ -96,7 +96,8 @@ impl From<CameraCommand> for Command {
     }
 }
 
-/// What is drawn of every character: the figure, joints, End Sites, axes and the up axis.
+/// What is drawn of every character: the figure, joints, End Sites, axes, the up axis, the
+/// common height and in place.
 #[derive(Clone, Debug, PartialEq)]
 pub enum DisplayCommand {
     /// Boxes or stick figure.
@@ -110,6 +111,12 @@ pub enum DisplayCommand {
     /// Show every character with this up axis turned to stand up, or (`None`) each with the
     /// axis guessed from its clip.
     SetUpOverride(Option<UpAxis>),
+    /// Show every character as tall as the first (each then times its Scale), or each at its
+    /// Scale alone; display only.
+    SetCommonHeight(bool),
+    /// Hide each root's travel across the floor (keeping its height and turning), to watch a
+    /// walk on the spot; display only.
+    SetInPlace(bool),
 }
 
 impl From<DisplayCommand> for Command {
@@ -144,7 +151,10 @@ pub enum CharactersCommand {
     SetVisible(usize, bool),
     /// A character's colour (linear RGBA).
     SetColor(usize, Vec4),
-    /// A character's sideways shift in its file's units.
+    /// A character's display scale (1 shows the file's numbers as they are); display only,
+    /// never saved.
+    SetScale(usize, f32),
+    /// A character's sideways shift in the view's units.
     SetSideOffset(usize, f32),
     /// Put a document brought back from a recovery copy on stage, beside the characters
     /// there (in place of the demo when that is all there is, untouched).

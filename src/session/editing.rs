@@ -173,23 +173,11 @@ impl Session {
                 return;
             }
         };
-        let mut state = CharacterState::with_document(
+        let state = CharacterState::with_document(
             format!("new {}", template.name()),
             document,
             self.up_override,
         );
-        if !replace && !self.characters.is_empty() {
-            // Beside the others, a fifth of its height apart.
-            let others = self
-                .characters
-                .iter()
-                .map(CharacterState::bounds)
-                .fold(crate::scene::Bounds::empty(), crate::scene::Bounds::union);
-            let own = state.bounds();
-            if !others.is_empty() && !own.is_empty() {
-                state.side_offset = others.max.x - own.min.x + 0.2 * state.height;
-            }
-        }
         self.add_states(replace, vec![state]);
         self.last_edit_error = None;
         self.draw.selected = Some((self.characters.len() - 1, JointId::ROOT));
@@ -525,10 +513,11 @@ mod tests {
             pose.world_from_joint.len(),
             session.characters[1].document.skeleton().joints().len()
         );
+        // In the file's units: the chain is shown at the demo's height.
         let apart = glam::Vec3::from(
             pose.world_from_joint[added.index()].translation
                 - pose.world_from_joint[segment.index()].translation,
-        );
+        ) / session.characters[1].display_scale();
         assert!(
             (apart - glam::Vec3::new(5.0, 0.0, 0.0)).length() < 1e-4,
             "{apart}"

@@ -8,16 +8,17 @@ mod character;
 mod command;
 mod editing;
 pub mod recovery;
+mod stage;
 
 use glam::Vec3;
 
 use crate::edit::Document;
-use crate::motion::{JointId, PlaybackClock, RigidTransform};
+use crate::motion::{JointId, PlaybackClock};
 use crate::scene::{
     Bounds, Character, DrawOptions, OrbitCamera, SceneView, UpAxis, character_color,
 };
 
-pub use camera_rig::CameraRig;
+pub use camera_rig::{CameraRig, CentreMoved};
 pub use character::{CharacterState, NewCharacter};
 pub use command::{
     CameraCommand, CharactersCommand, Command, DisplayCommand, EditingCommand, PlaybackCommand,
@@ -49,6 +50,11 @@ pub struct Session {
     /// The up axis every character is shown with, overriding the guess of each; `None`
     /// shows each with its own guess.
     up_override: Option<UpAxis>,
+    /// Whether every character is shown as tall as the first, as the user chose; `None`
+    /// follows [`Session::heights_differ`].
+    common_height_choice: Option<bool>,
+    /// Whether each root's travel across the floor is hidden.
+    in_place: bool,
     /// Values previewed but not keyed.
     tweaks: Option<Tweaks>,
     /// Whether every tweak becomes a key at once.
@@ -77,6 +83,8 @@ impl Session {
             camera: CameraRig::new(&Bounds::empty(), aspect),
             draw: DrawOptions::default(),
             up_override: None,
+            common_height_choice: None,
+            in_place: false,
             tweaks: None,
             auto_key: false,
             mirror: false,
@@ -193,6 +201,7 @@ impl Session {
             Command::Selection(command) => self.apply_selection(command),
             Command::Editing(command) => self.apply_editing(command),
         }
+        self.refresh_placement();
     }
 
     fn apply_playback(&mut self, command: PlaybackCommand) {
@@ -216,10 +225,7 @@ impl Session {
             } => self.camera.orbit(azimuth_degrees, elevation_degrees),
             CameraCommand::Zoom(factor) => self.camera.zoom(factor),
             CameraCommand::Pan { right, up } => self.camera.pan(right, up),
-            CameraCommand::FrameAll => {
-                let bounds = self.bounds();
-                self.camera.frame(&bounds);
-            }
+            CameraCommand::FrameAll => self.frame_all(),
             CameraCommand::ResetView => self.reset_camera(),
             CameraCommand::SetFollow(follow) => self.camera.follow = follow,
             CameraCommand::SetFollowJoint { character, joint } => {
@@ -245,6 +251,20 @@ impl Session {
                     self.reset_camera();
                 }
             }
+            DisplayCommand::SetCommonHeight(common) => {
+                if common != self.common_height() {
+                    self.common_height_choice = Some(common);
+                    self.refresh_placement();
+                    self.frame_all();
+                }
+            }
+            DisplayCommand::SetInPlace(in_place) => {
+                if in_place != self.in_place {
+                    self.in_place = in_place;
+                    self.refresh_placement();
+                    self.frame_all();
+                }
+            }
         }
     }
 
@@ -268,6 +288,11 @@ impl Session {
             CharactersCommand::SetColor(index, color) => {
                 if let Some(character) = self.characters.get_mut(index) {
                     character.color = color;
+                }
+            }
+            CharactersCommand::SetScale(index, scale) => {
+                if let Some(character) = self.characters.get_mut(index) {
+                    character.scale = crate::scene::sane_display_scale(scale);
                 }
             }
             CharactersCommand::SetSideOffset(index, offset) => {
@@ -419,7 +444,7 @@ impl Session {
                     Character {
                         skeleton: character.document.skeleton(),
                         pose: &character.pose,
-                        height: character.height,
+                        height: character.shown_height(),
                         color: character.color,
                         links: &character.links,
                     },
@@ -479,7 +504,9 @@ impl Session {
         self.add_states(replace, states);
     }
 
-    /// Puts `states` on stage, replacing the characters there (`replace`) or beside them.
+    /// Puts `states` on stage, replacing the characters there (`replace`, each at its own
+    /// place, so that a scene split across files stays together) or beside them (each a step
+    /// to the right of those there, and the camera reframes to hold them).
     fn add_states(&mut self, replace: bool, states: Vec<CharacterState>) {
         if replace {
             self.end_key_drag();
@@ -493,11 +520,16 @@ impl Session {
             state.color = character_color(self.colors_used);
             self.colors_used += 1;
             self.characters.push(state);
+            if !replace && !was_empty {
+                self.place_beside_the_others();
+            }
         }
         if replace || was_empty {
             let bounds = self.bounds();
             let aspect = self.camera.aspect;
             self.camera = CameraRig::new(&bounds, aspect);
+        } else {
+            self.frame_all();
         }
         self.restart_clock(!replace && !was_empty);
     }
@@ -554,18 +586,7 @@ impl Session {
             character
                 .kinematics
                 .evaluate_row(&self.row, &mut character.pose);
-            if character.up != UpAxis::Y {
-                character
-                    .pose
-                    .transform_world(&character.up.display_from_file());
-            }
-            if character.side_offset != 0.0 {
-                let shift = RigidTransform {
-                    translation: (Vec3::X * character.side_offset).into(),
-                    ..RigidTransform::IDENTITY
-                };
-                character.pose.transform_world(&shift);
-            }
+            character.place_pose();
         }
         let (index, joint) = self.camera.followed;
         let followed = self
@@ -579,7 +600,7 @@ impl Session {
     /// The scene as posed by the last [`Session::update_poses`], for a view `aspect` wide.
     pub fn scene_view(&mut self, aspect: f32) -> SceneView {
         self.camera.aspect = aspect;
-        let bounds = self.bounds();
+        let stage = self.stage();
         let drawn: Vec<Character<'_>> = self
             .characters
             .iter()
@@ -587,7 +608,7 @@ impl Session {
             .map(|character| Character {
                 skeleton: character.document.skeleton(),
                 pose: &character.pose,
-                height: character.height,
+                height: character.shown_height(),
                 color: character.color,
                 links: &character.links,
             })
@@ -605,7 +626,7 @@ impl Session {
                 .map(|_| (visible_index, joint))
         });
         let camera: OrbitCamera = self.camera.camera();
-        let view = SceneView::new(&camera, aspect, &bounds, &drawn, &draw);
+        let view = SceneView::on_stage(&camera, aspect, &stage, &drawn, &draw);
         self.last_view = Some((view.camera_position, view.clip_from_world));
         view
     }
