@@ -25,7 +25,7 @@ const vec3 SUN_COLOR = vec3(1.00, 0.95, 0.86);
 // The sky's colour in the direction `direction` (unit): the horizon's colour at and below the
 // horizon, rising to the zenith's.
 vec3 sky_color(vec3 direction) {
-    return mix(SKY_HORIZON, SKY_ZENITH, sqrt(clamp(direction.y * 2.0, 0.0, 1.0)));
+    return mix(SKY_HORIZON, SKY_ZENITH, 1.0 - exp(-30.0 * max(direction.y, 0.0)));
 }
 
 // How much of the sun reaches this point: 1 lit, 0 in shadow, soft in between. Percentage-

@@ -767,3 +767,64 @@ fn without_the_validation_layer_a_debug_build_warns_once_and_a_required_layer_fa
         "{stderr}"
     );
 }
+
+#[test]
+fn zoomed_out_the_floor_reaches_the_horizon_and_fades_into_the_sky_without_an_edge() {
+    let mut renderer = renderer();
+    let clip = bvh_studio::demo::demo_clip();
+    let bounds = clip_bounds(&clip, PositionChannels::Replace);
+    let aspect = WIDTH as f32 / HEIGHT as f32;
+    let mut camera = OrbitCamera::framing(&bounds, aspect, UpAxis::Y);
+    // Far enough out that any floor of limited size would end well short of the horizon.
+    camera.distance *= 60.0;
+    camera.elevation_degrees = 6.0;
+    let mut kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
+    let mut pose = Pose::default();
+    kinematics.evaluate_frame(&clip.motion, 0, &mut pose);
+    let characters = [Character {
+        skeleton: &clip.skeleton,
+        pose: &pose,
+        height: clip_height(&clip, PositionChannels::Replace),
+        color: character_color(0),
+        links: FigureLinks::rigid(),
+    }];
+    let view = SceneView::new(
+        &camera,
+        aspect,
+        &bounds,
+        &characters,
+        &DrawOptions::default(),
+    );
+    let picture = renderer.render(&view).expect("renders");
+    // The horizon is where the view's level direction vanishes.
+    let forward = (camera.target - camera.eye()).with_y(0.0).normalize();
+    let vanishing = view.clip_from_world * forward.extend(0.0);
+    let horizon_row = ((vanishing.y / vanishing.w + 1.0) * 0.5 * HEIGHT as f32) as u32;
+    assert!((20..HEIGHT - 20).contains(&horizon_row), "{horizon_row}");
+    let level = |x: u32, y: u32| picture.pixel(x, y).map(i32::from);
+    for x in (0..WIDTH).step_by(7) {
+        // Across the horizon the picture changes smoothly: no row steps by more than the
+        // sky's own gradient does there (an edge of the floor against the sky steps by tens).
+        for y in horizon_row - 20..horizon_row + 20 {
+            let (above, below) = (level(x, y), level(x, y + 1));
+            let step = (0..3)
+                .map(|c| (above[c] - below[c]).abs())
+                .max()
+                .unwrap_or(0);
+            assert!(
+                step <= 10,
+                "an edge at ({x}, {y}): {above:?} then {below:?}"
+            );
+        }
+    }
+    // And it is the floor, not the sky, that reaches down to the bottom: its checker shows.
+    let bottom: Vec<i32> = (0..WIDTH).map(|x| level(x, HEIGHT - 1)[1]).collect();
+    let (darkest, lightest) = (bottom.iter().min(), bottom.iter().max());
+    assert!(
+        lightest
+            .zip(darkest)
+            .is_some_and(|(light, dark)| light - dark > 40),
+        "no checker at the bottom: {darkest:?}..{lightest:?}"
+    );
+    assert_no_validation_messages(&renderer);
+}

@@ -34,17 +34,13 @@ impl UnitGuess {
     /// The unit in which a figure `height` file units tall is a person; `AsIs` when no unit
     /// makes it one (or the height is not a positive number).
     pub fn from_height(height: f32) -> UnitGuess {
-        [
-            UnitGuess::Metres,
-            UnitGuess::Centimetres,
-            UnitGuess::Inches,
-        ]
-        .into_iter()
-        .find(|unit| {
-            let metres = height * unit.metres_per_unit();
-            height.is_finite() && UnitGuess::PERSON_METRES.contains(&metres)
-        })
-        .unwrap_or(UnitGuess::AsIs)
+        [UnitGuess::Metres, UnitGuess::Centimetres, UnitGuess::Inches]
+            .into_iter()
+            .find(|unit| {
+                let metres = height * unit.metres_per_unit();
+                height.is_finite() && UnitGuess::PERSON_METRES.contains(&metres)
+            })
+            .unwrap_or(UnitGuess::AsIs)
     }
 
     /// How many metres one unit is (1 for `AsIs`).
@@ -98,7 +94,10 @@ impl InPlace {
         // Whether each tree's anchor is still its root, waiting for a joint of the body.
         let mut anchor_is_detached: Vec<bool> = Vec::new();
         for (index, joint) in skeleton.joints().iter().enumerate() {
-            let tree = match joint.parent.and_then(|parent| tree_of_joint.get(parent.index())) {
+            let tree = match joint
+                .parent
+                .and_then(|parent| tree_of_joint.get(parent.index()))
+            {
                 Some(&tree) => tree,
                 None => {
                     anchors.push((index, Vec2::ZERO));
@@ -116,7 +115,9 @@ impl InPlace {
             *at_start = start
                 .world_from_joint
                 .get(*joint)
-                .map_or(Vec2::ZERO, |transform| floor_position(transform.translation.into()));
+                .map_or(Vec2::ZERO, |transform| {
+                    floor_position(transform.translation.into())
+                });
         }
         InPlace {
             tree_of_joint,
@@ -131,10 +132,12 @@ impl InPlace {
             .anchors
             .iter()
             .map(|&(joint, at_start)| {
-                pose.world_from_joint.get(joint).map_or(Vec3::ZERO, |transform| {
-                    let travel = floor_position(transform.translation.into()) - at_start;
-                    Vec3::new(-travel.x, 0.0, -travel.y)
-                })
+                pose.world_from_joint
+                    .get(joint)
+                    .map_or(Vec3::ZERO, |transform| {
+                        let travel = floor_position(transform.translation.into()) - at_start;
+                        Vec3::new(-travel.x, 0.0, -travel.y)
+                    })
             })
             .collect();
         for (transform, tree) in pose.world_from_joint.iter_mut().zip(&self.tree_of_joint) {

@@ -219,7 +219,13 @@ mod tests {
         // A clip about the origin is an ordinary orbit.
         let centred = Bounds::from_points([Vec3::new(-0.3, 0.0, -0.3), Vec3::new(0.3, 1.8, 0.3)]);
         let rig = CameraRig::new(&centred, 1.5);
-        assert_eq!(rig.camera(), OrbitCamera { target: rig.orbit.target, ..rig.orbit });
+        assert_eq!(
+            rig.camera(),
+            OrbitCamera {
+                target: rig.orbit.target,
+                ..rig.orbit
+            }
+        );
     }
 
     #[test]

@@ -71,10 +71,7 @@ impl Session {
         if others.is_empty() || own.is_empty() {
             return;
         }
-        let width = own
-            .size()
-            .x
-            .max(new.shown_height() * NARROW_WIDTH_FRACTION);
+        let width = own.size().x.max(new.shown_height() * NARROW_WIDTH_FRACTION);
         let offset = others.max.x - own.min.x + width * BESIDE_GAP_FRACTION;
         if offset.is_finite() {
             new.side_offset = offset;

@@ -22,7 +22,7 @@ use crate::viewer::handle_overlay;
 use crate::viewer::input::HeldKeys;
 
 use dialogs::{DialogPurpose, NewCharacterForm, file_dialog};
-pub use transport::{key_markers, status_line};
+pub use transport::{key_markers, orbit_centre_note, status_line};
 
 /// Everything the interface asks for, in the order asked: a change of the session, or
 /// something only the application can do.

@@ -1,9 +1,10 @@
-//! The characters panel on the left: each character's visibility, colour, side offset,
-//! warnings, removal and what it is.
+//! The characters panel on the left: each character's visibility, colour, scale (with the
+//! unit guess), side offset, warnings, removal and what it is; and the common height.
 
 use egui::{RichText, Ui};
 
-use crate::session::{CharactersCommand, Command, Session};
+use crate::scene::placement::{MAX_DISPLAY_SCALE, MIN_DISPLAY_SCALE};
+use crate::session::{CharactersCommand, Command, DisplayCommand, Session};
 use crate::viewer::panels::Interface;
 
 impl Interface {
@@ -22,6 +23,7 @@ impl Interface {
                 if session.characters().is_empty() {
                     ui.weak("Nothing on stage. Choose or drop a BVH file.");
                 }
+                common_height_checkbox(ui, session, commands);
                 egui::ScrollArea::vertical().show(ui, |ui| {
                     for (index, character) in session.characters().iter().enumerate() {
                         ui.push_id(index, |ui| {
@@ -57,17 +59,20 @@ impl Interface {
                                     label.on_hover_text(path.display().to_string());
                                 }
                             });
+                            scale_ui(ui, session, index, commands);
                             ui.horizontal(|ui| {
                                 ui.label("Offset");
                                 let mut offset = character.side_offset;
-                                let height = character.height.max(f32::MIN_POSITIVE);
+                                let height = character.shown_height().max(f32::MIN_POSITIVE);
                                 let drag = egui::DragValue::new(&mut offset)
                                     .speed(height * 0.01)
                                     .range(-10.0 * height..=10.0 * height)
                                     .max_decimals(2);
                                 if ui
                                     .add(drag)
-                                    .on_hover_text("Sideways shift, in the file's units")
+                                    .on_hover_text(
+                                        "Sideways shift, in the view's units (after scaling)",
+                                    )
                                     .changed()
                                 {
                                     commands.push(
@@ -106,5 +111,52 @@ impl Interface {
                 });
             });
         self.characters_panel_width = panel.response.rect.width();
+    }
+}
+
+/// The common-height checkbox (also in the View menu).
+pub(super) fn common_height_checkbox(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
+    let mut common = session.common_height();
+    if ui
+        .checkbox(&mut common, "Common height")
+        .on_hover_text(
+            "Show every character as tall as the first (each then at its Scale); display only, \
+             saving never rescales. On by itself when the heights differ by more than 3 times.",
+        )
+        .changed()
+    {
+        commands.push(DisplayCommand::SetCommonHeight(common).into());
+    }
+}
+
+/// A character's Scale, the unit its file seems to be in, and the scale it is shown at when
+/// the common height changes it.
+fn scale_ui(ui: &mut Ui, session: &Session, index: usize, commands: &mut Vec<Command>) {
+    let character = &session.characters()[index];
+    ui.horizontal(|ui| {
+        ui.label("Scale");
+        let mut scale = character.scale;
+        let drag = egui::DragValue::new(&mut scale)
+            .speed(character.scale * 0.005)
+            .range(MIN_DISPLAY_SCALE..=MAX_DISPLAY_SCALE)
+            .max_decimals(4);
+        if ui
+            .add(drag)
+            .on_hover_text("Display scale; saving never rescales")
+            .changed()
+        {
+            commands.push(CharactersCommand::SetScale(index, scale).into());
+        }
+        ui.weak(format!("units: {}", character.unit_guess.name()))
+            .on_hover_text(format!(
+                "Guessed from its height, {:.3} in the file's units",
+                character.height
+            ));
+    });
+    if session.common_height() && character.display_scale() != character.scale {
+        ui.weak(format!(
+            "shown ×{:.4} for the common height",
+            character.display_scale()
+        ));
     }
 }

@@ -112,7 +112,8 @@ impl Interface {
         });
     }
 
-    /// The View menu: figure style, joints, End Sites, axes, the up axis, frame all.
+    /// The View menu: figure style, joints, End Sites, axes, the up axis, the common height,
+    /// in place, frame all.
     pub(super) fn view_menu_ui(
         &mut self,
         ui: &mut Ui,
@@ -151,6 +152,19 @@ impl Interface {
             ui.radio_value(&mut up_override, Some(UpAxis::Z), "Z up (all files)");
             if up_override != session.up_override() {
                 commands.push(DisplayCommand::SetUpOverride(up_override).into());
+            }
+            ui.separator();
+            super::characters::common_height_checkbox(ui, session, commands);
+            let mut in_place = session.in_place();
+            if ui
+                .checkbox(&mut in_place, "In place")
+                .on_hover_text(
+                    "Hide each root's travel across the floor, keeping its height and turning; \
+                     display only",
+                )
+                .changed()
+            {
+                commands.push(DisplayCommand::SetInPlace(in_place).into());
             }
             if ui.button("Frame all (F)").clicked() {
                 commands.push(CameraCommand::FrameAll.into());

@@ -3,7 +3,7 @@
 
 use egui::Ui;
 
-use crate::session::{Command, PlaybackCommand, Session};
+use crate::session::{CentreMoved, Command, PlaybackCommand, Session};
 use crate::viewer::input;
 use crate::viewer::panels::{FrameInfo, Interface};
 use crate::viewer::timeline;
@@ -81,8 +81,22 @@ impl Interface {
             timeline::show(ui, clock.frame(), clock.frame_count(), &markers, commands);
             ui.horizontal(|ui| {
                 ui.label(status_line(session, info));
+                if let Some(note) = orbit_centre_note(session) {
+                    ui.label(egui::RichText::new(note).strong());
+                }
             });
         });
+    }
+}
+
+/// What the status line says when the centre of rotation is off the vertical axis through
+/// the origin (the arrow keys then orbit about it), and how to bring it back.
+pub fn orbit_centre_note(session: &Session) -> Option<&'static str> {
+    match session.camera().centre_moved()? {
+        CentreMoved::Follow => {
+            Some("· orbiting about the followed joint, not the origin (Follow off to return)")
+        }
+        CentreMoved::Pan => Some("· orbit centre panned off the origin (F to return)"),
     }
 }
 
