@@ -327,6 +327,8 @@ pub struct OffsetHandle {
     view: ViewProjection,
     /// World length that looks [`OFFSET_ARROW_LENGTH_PX`] long at the joint.
     arrow_length: f32,
+    /// World units per file unit: the character's display scale.
+    world_per_file_unit: f32,
 }
 
 impl OffsetHandle {
@@ -356,7 +358,17 @@ impl OffsetHandle {
             axes: Vec3::AXES.map(|axis| world_from_parent_rotation * axis),
             view,
             arrow_length: OFFSET_ARROW_LENGTH_PX / px_per_unit,
+            world_per_file_unit: 1.0,
         })
+    }
+
+    /// The handle of a character shown `scale` times its file's size (a positive number), so
+    /// that a drag moves the offset by the file units it covers on screen.
+    pub fn shown_at_scale(self, scale: f32) -> OffsetHandle {
+        OffsetHandle {
+            world_per_file_unit: crate::scene::placement::sane_display_scale(scale),
+            ..self
+        }
     }
 
     /// Each axis's arrow in view pixels: `(axis, from, to)`, x, y and z; an arrow whose tip is
@@ -403,7 +415,7 @@ impl OffsetHandle {
         let least = 0.2 * OFFSET_ARROW_LENGTH_PX / self.arrow_length;
         let distance = (now_px - start_px).dot(along) / along.length_squared().max(least * least);
         let mut offset = self.offset;
-        offset[axis] += distance;
+        offset[axis] += distance / self.world_per_file_unit;
         offset
     }
 }
@@ -603,6 +615,13 @@ mod tests {
         // Across the y arrow changes nothing.
         let across = handle.dragged_offset(1, from, from + Vec2::new(25.0, 0.0));
         assert!((across - handle.offset).length() < 1e-4);
+        // Shown twice its size, the same drag covers half as many file units.
+        let arrow_length = handle.arrow_length;
+        let moved = handle.shown_at_scale(2.0).dragged_offset(0, from, to);
+        assert!(
+            (moved.x - (1.0 + arrow_length * 0.5)).abs() < 1e-3,
+            "{moved}"
+        );
     }
 
     #[test]

@@ -402,6 +402,7 @@ impl Session {
             clip_from_world,
             view_size_px,
         )
+        .map(|handle| handle.shown_at_scale(state.display_scale()))
     }
 
     /// The rotation handle of the selected joint in the last view drawn, which is

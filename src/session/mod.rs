@@ -1006,6 +1006,255 @@ mod tests {
         assert_eq!(session.draw.selected, Some((0, JointId::ROOT)));
     }
 
+    /// The demo moved by `shift` (file units) and scaled by `factor` (its numbers, as a file
+    /// in another unit would have them).
+    fn demo_moved_and_scaled(name: &str, shift: Vec3, factor: f32) -> NewCharacter {
+        let clip = demo_clip();
+        let joints = clip
+            .skeleton
+            .joints()
+            .iter()
+            .map(|joint| crate::motion::Joint {
+                offset: joint.offset * factor,
+                ..joint.clone()
+            })
+            .collect();
+        let skeleton = crate::motion::Skeleton::new(joints).expect("same structure");
+        let channels = skeleton.channel_count();
+        let mut values = Vec::new();
+        for frame in 0..clip.motion.frame_count() {
+            let mut row = clip.motion.frame(frame).to_vec();
+            for (index, channel) in skeleton.joints()[0].channels.iter().take(3).enumerate() {
+                if !channel.is_rotation() {
+                    row[index] = row[index] * factor + shift[channel.axis()];
+                }
+            }
+            values.extend(row);
+        }
+        let motion = crate::motion::Motion::new(clip.motion.frame_time_secs(), channels, values)
+            .expect("rows");
+        NewCharacter {
+            name: name.to_owned(),
+            path: None,
+            clip: Clip::new(skeleton, motion).expect("fits"),
+            source: None,
+            warnings: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn a_character_s_scale_reaches_its_pose_bounds_limbs_and_picking_but_never_the_save() {
+        let mut session = Session::new(vec![demo("a")], 1.5);
+        assert_eq!(
+            session.characters[0].unit_guess,
+            crate::scene::UnitGuess::Centimetres
+        );
+        session.update_poses();
+        let saved = session.characters[0].saved_bytes();
+        let height = shown_height(&session, 0);
+        let bounds = session.bounds();
+        let thickness = session.scene_view(1.5).limbs[0]
+            .world_from_box
+            .x_axis
+            .length();
+        session.apply(CharactersCommand::SetScale(0, 0.01));
+        session.update_poses();
+        assert!((shown_height(&session, 0) - height * 0.01).abs() < 1e-3 * height);
+        let scaled = session.bounds();
+        assert!((scaled.max - bounds.max * 0.01).length() < 1e-3 * bounds.radius());
+        session.apply(CameraCommand::FrameAll);
+        let view = session.scene_view(1.5);
+        let scaled_thickness = view.limbs[0].world_from_box.x_axis.length();
+        assert!((scaled_thickness - thickness * 0.01).abs() < 1e-3 * thickness);
+        assert!((view.floor.square_size - session.characters[0].shown_height() * 0.5).abs() < 1e-6);
+        // Picking finds the limbs where they are drawn now.
+        let skeleton = &session.characters[0].clip().skeleton;
+        let thigh = skeleton.find("LeftUpLeg").expect("a thigh");
+        let knee = skeleton.find("LeftLeg").expect("a knee");
+        let pose = session.characters[0].pose();
+        let middle = (Vec3::from(pose.world_from_joint[thigh.index()].translation)
+            + Vec3::from(pose.world_from_joint[knee.index()].translation))
+            * 0.5;
+        let ndc = view.clip_from_world.project_point3(middle);
+        session.apply(SelectionCommand::PickAt { x: ndc.x, y: ndc.y });
+        assert_eq!(session.draw.selected, Some((0, thigh)));
+        // Display only.
+        assert_eq!(session.characters[0].saved_bytes(), saved);
+        // Nonsense scales are refused.
+        session.apply(CharactersCommand::SetScale(0, -1.0));
+        assert_eq!(session.characters[0].scale, 1.0);
+    }
+
+    #[test]
+    fn characters_of_very_different_heights_share_a_common_height_unless_turned_off() {
+        // The demo in centimetres beside the same take in metres: 100 times smaller.
+        let mut session = Session::new(vec![demo("cm")], 1.5);
+        assert!(!session.common_height());
+        session.apply(CharactersCommand::AddCharacters {
+            replace: false,
+            characters: vec![demo_moved_and_scaled("m", Vec3::ZERO, 0.01)],
+        });
+        assert_eq!(
+            session.characters[1].unit_guess,
+            crate::scene::UnitGuess::Metres
+        );
+        assert!(
+            session.heights_differ() && session.common_height(),
+            "on by default"
+        );
+        session.update_poses();
+        let (cm, m) = (shown_height(&session, 0), shown_height(&session, 1));
+        assert!((cm - m).abs() < 1e-3 * cm, "{cm} vs {m}");
+        assert!((session.characters[1].display_scale() - 100.0).abs() < 1e-2);
+        let saved = session.characters[1].saved_bytes();
+        // Each character's own Scale still applies on top.
+        session.apply(CharactersCommand::SetScale(1, 0.5));
+        session.update_poses();
+        assert!((shown_height(&session, 1) - cm * 0.5).abs() < 1e-3 * cm);
+        session.apply(DisplayCommand::SetCommonHeight(false));
+        session.update_poses();
+        assert!(!session.common_height());
+        assert!((shown_height(&session, 1) - cm * 0.005).abs() < 1e-3 * cm);
+        assert_eq!(
+            session.characters[1].saved_bytes(),
+            saved,
+            "saving never rescales"
+        );
+        // Similar heights leave it off.
+        let session = Session::new(
+            vec![demo("a"), demo_moved_and_scaled("b", Vec3::ZERO, 0.5)],
+            1.0,
+        );
+        assert!(!session.common_height());
+    }
+
+    #[test]
+    fn an_added_character_stands_beside_the_others_and_the_camera_takes_it_in() {
+        let mut session = Session::new(vec![demo("a")], 1.5);
+        session.apply(CharactersCommand::AddCharacters {
+            replace: false,
+            characters: vec![demo("b")],
+        });
+        let (a, b) = (
+            session.characters[0].bounds(),
+            session.characters[1].bounds(),
+        );
+        let width = b.size().x;
+        assert!(b.min.x > a.max.x, "beside, not inside: {a:?} {b:?}");
+        assert!((b.min.x - a.max.x - width * stage::BESIDE_GAP_FRACTION).abs() < 1e-3 * width);
+        // Both in view.
+        session.update_poses();
+        let view = session.scene_view(1.5);
+        for point in [a.min, a.max, b.min, b.max] {
+            let ndc = view.clip_from_world.project_point3(point);
+            assert!(
+                ndc.x.abs() < 1.0 && ndc.y.abs() < 1.0,
+                "{point} is off screen at {ndc}"
+            );
+        }
+        // A new character from a template goes beside both.
+        session.apply(CharactersCommand::CreateCharacter {
+            template: crate::edit::Template::Chain,
+            timing: crate::edit::Timing::default(),
+            replace: false,
+        });
+        let others = session.characters[0]
+            .bounds()
+            .union(session.characters[1].bounds());
+        assert!(session.characters[2].bounds().min.x > others.max.x);
+        // Files opened together keep their own places (a scene split across files).
+        let session = Session::new(vec![demo("a"), demo("b")], 1.5);
+        assert_eq!(session.characters[1].side_offset, 0.0);
+    }
+
+    #[test]
+    fn a_capture_far_from_the_origin_starts_in_the_middle_of_the_picture() {
+        let far = Vec3::new(4000.0, 0.0, -2500.0);
+        let mut session = Session::new(vec![demo_moved_and_scaled("far", far, 1.0)], 1.5);
+        session.update_poses();
+        let middle = session.bounds().center();
+        let centred = |session: &mut Session| {
+            let view = session.scene_view(1.5);
+            let ndc = view.clip_from_world.project_point3(middle);
+            assert!(
+                ndc.x.abs() < 1e-3 && ndc.y.abs() < 1e-3,
+                "the middle is at {ndc}"
+            );
+        };
+        centred(&mut session);
+        // The arrow keys still move the camera about the vertical axis through the origin.
+        let eye = session.camera.camera().eye();
+        session.apply(CameraCommand::Orbit {
+            azimuth_degrees: 40.0,
+            elevation_degrees: 0.0,
+        });
+        let turned = glam::Quat::from_rotation_y(40f32.to_radians()) * eye;
+        assert!((session.camera.camera().eye() - turned).length() < 1e-3 * eye.length());
+        assert_eq!(session.camera.centre_moved(), None);
+        // A pan across moves the centre of rotation off the origin; F brings it back.
+        session.apply(CameraCommand::Pan {
+            right: 0.2,
+            up: 0.0,
+        });
+        assert_eq!(session.camera.centre_moved(), Some(CentreMoved::Pan));
+        session.apply(CameraCommand::FrameAll);
+        assert_eq!(session.camera.centre_moved(), None);
+        centred(&mut session);
+        // Following a joint moves it too.
+        session.apply(CameraCommand::SetFollow(true));
+        session.update_poses();
+        assert_eq!(session.camera.centre_moved(), Some(CentreMoved::Follow));
+    }
+
+    #[test]
+    fn in_place_hides_the_travel_and_keeps_the_height() {
+        let mut session = Session::new(vec![demo("walk")], 1.5);
+        let root_at = |session: &mut Session, frame: usize| {
+            session.apply(PlaybackCommand::SeekFrame(frame));
+            session.update_poses();
+            Vec3::from(session.characters[0].pose().world_from_joint[0].translation)
+        };
+        let (start, later) = (root_at(&mut session, 0), root_at(&mut session, 180));
+        assert!(
+            start.with_y(0.0).distance(later.with_y(0.0)) > 10.0,
+            "the demo walks"
+        );
+        let saved = session.characters[0].saved_bytes();
+        let travelling = session.bounds();
+        session.apply(DisplayCommand::SetInPlace(true));
+        assert!(session.in_place());
+        let still = root_at(&mut session, 180);
+        assert!((still.x - start.x).abs() < 1e-3 && (still.z - start.z).abs() < 1e-3);
+        assert_eq!(still.y, later.y, "the height is kept");
+        let in_place = session.bounds();
+        assert!(in_place.size().with_y(0.0).length() < travelling.size().with_y(0.0).length());
+        assert_eq!(session.characters[0].saved_bytes(), saved, "display only");
+        session.apply(DisplayCommand::SetInPlace(false));
+        assert_eq!(root_at(&mut session, 180), later);
+    }
+
+    #[test]
+    fn hiding_a_character_changes_neither_the_floor_nor_the_horizon() {
+        let mut session = Session::new(vec![demo("a")], 1.5);
+        session.apply(CharactersCommand::AddCharacters {
+            replace: false,
+            characters: vec![demo_moved_and_scaled("big", Vec3::ZERO, 3.0)],
+        });
+        session.apply(DisplayCommand::SetCommonHeight(false));
+        session.update_poses();
+        let floor = session.scene_view(1.5).floor;
+        for hidden in [1, 0] {
+            session.apply(CharactersCommand::SetVisible(hidden, false));
+            assert_eq!(session.scene_view(1.5).floor, floor, "hiding {hidden}");
+            session.apply(CharactersCommand::SetVisible(hidden, true));
+        }
+        // The checker follows the characters' scale.
+        session.apply(CharactersCommand::SetScale(1, 0.1));
+        session.apply(CharactersCommand::SetScale(0, 0.1));
+        let smaller = session.scene_view(1.5).floor;
+        assert!((smaller.square_size - floor.square_size * 0.1).abs() < 1e-3 * floor.square_size);
+    }
+
     #[test]
     fn an_empty_stage_still_draws_a_floor() {
         let mut session = Session::new(Vec::new(), 1.0);

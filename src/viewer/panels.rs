@@ -235,7 +235,9 @@ mod tests {
     use super::*;
     use crate::demo::demo_clip;
     use crate::motion::JointId;
-    use crate::session::{CameraCommand, NewCharacter, PlaybackCommand};
+    use crate::session::{
+        CameraCommand, CharactersCommand, DisplayCommand, NewCharacter, PlaybackCommand,
+    };
     use crate::viewer::shortcuts;
 
     #[derive(Debug)]
@@ -470,6 +472,128 @@ mod tests {
             viewport.right() < 1000.0 && viewport.right() > 600.0,
             "{viewport:?}"
         );
+    }
+
+    /// Where the text that starts with `text` is drawn, if it is.
+    fn text_at(output: &egui::FullOutput, text: &str) -> Option<egui::Pos2> {
+        fn find(shape: &egui::Shape, text: &str) -> Option<egui::Pos2> {
+            match shape {
+                egui::Shape::Text(shape) if shape.galley.text().starts_with(text) => {
+                    Some(shape.pos + shape.galley.rect.center().to_vec2())
+                }
+                egui::Shape::Vec(shapes) => shapes.iter().find_map(|shape| find(shape, text)),
+                _ => None,
+            }
+        }
+        output
+            .shapes
+            .iter()
+            .find_map(|clipped| find(&clipped.shape, text))
+    }
+
+    /// Runs the interface on `session` for each list of events in turn (one frame each) on a
+    /// 1200 x 800 screen; the commands of all frames and the last frame's output.
+    fn frames(
+        session: &Session,
+        inputs: Vec<Vec<egui::Event>>,
+    ) -> (Vec<Command>, egui::FullOutput) {
+        let context = egui::Context::default();
+        let mut interface = Interface::new(None, true, 230.0);
+        let mut requests = Vec::new();
+        let mut last = None;
+        for events in inputs {
+            let input = egui::RawInput {
+                screen_rect: Some(egui::Rect::from_min_size(
+                    egui::Pos2::ZERO,
+                    egui::vec2(1200.0, 800.0),
+                )),
+                focused: true,
+                events,
+                ..Default::default()
+            };
+            let mut output = context.run_ui(input, |ui| {
+                interface.show(ui, session, &FrameInfo::default(), &[], &mut requests);
+            });
+            output.textures_delta.clear();
+            last = Some(output);
+        }
+        (split(requests).0, last.expect("a frame"))
+    }
+
+    fn pointer(position: egui::Pos2, pressed: bool) -> egui::Event {
+        egui::Event::PointerButton {
+            pos: position,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        }
+    }
+
+    #[test]
+    fn the_characters_panel_shows_each_scale_with_its_unit_and_the_common_height() {
+        let mut session = demo_session();
+        let (_, output) = frames(&session, vec![Vec::new()]);
+        let scale = text_at(&output, "Scale").expect("a Scale");
+        let units = text_at(&output, "units: cm").expect("the demo is in centimetres");
+        let common = text_at(&output, "Common height").expect("the common-height checkbox");
+        // Dragging the Scale to the right makes the character bigger.
+        let value = egui::pos2((scale.x + units.x) * 0.5, scale.y);
+        let (commands, _) = frames(
+            &session,
+            vec![
+                Vec::new(),
+                vec![egui::Event::PointerMoved(value), pointer(value, true)],
+                vec![egui::Event::PointerMoved(value + egui::vec2(40.0, 0.0))],
+                vec![pointer(value + egui::vec2(40.0, 0.0), false)],
+            ],
+        );
+        assert!(
+            commands
+                .iter()
+                .any(|command| matches!(command, Command::Characters(CharactersCommand::SetScale(0, scale)) if *scale > 1.0)),
+            "{commands:?}"
+        );
+        // A click on the checkbox turns the common height on.
+        let (commands, _) = frames(
+            &session,
+            vec![
+                Vec::new(),
+                vec![egui::Event::PointerMoved(common), pointer(common, true)],
+                vec![pointer(common, false)],
+            ],
+        );
+        assert_eq!(
+            commands,
+            vec![Command::Display(DisplayCommand::SetCommonHeight(true))]
+        );
+        // With it on, a character shown at another scale says so.
+        session.apply(CharactersCommand::AddCharacters {
+            replace: false,
+            characters: vec![chain_character(3)],
+        });
+        let (_, output) = frames(&session, vec![Vec::new()]);
+        assert!(text_at(&output, "units: m").is_some());
+        assert!(
+            text_at(&output, "shown ×").is_some(),
+            "the common height's factor"
+        );
+    }
+
+    #[test]
+    fn the_status_line_says_when_the_centre_of_rotation_left_the_origin() {
+        let mut session = demo_session();
+        let (_, output) = frames(&session, vec![Vec::new(), Vec::new()]);
+        assert!(text_at(&output, "· orbit").is_none());
+        session.apply(CameraCommand::Pan {
+            right: 0.3,
+            up: 0.0,
+        });
+        let (_, output) = frames(&session, vec![Vec::new(), Vec::new()]);
+        assert!(text_at(&output, "· orbit centre panned off the origin").is_some());
+        session.apply(CameraCommand::SetFollow(true));
+        session.update_poses();
+        let (_, output) = frames(&session, vec![Vec::new(), Vec::new()]);
+        assert!(text_at(&output, "· orbiting about the followed joint").is_some());
     }
 
     #[test]
