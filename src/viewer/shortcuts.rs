@@ -246,11 +246,12 @@ pub const POINTER_ROWS: [ControlRow; 19] = [
     ),
     row(
         "View",
-        "limb boxes or stick figure, joints, End Sites, joint axes, up axis, frame all",
+        "limb boxes or stick figure, joints, End Sites, joint axes, up axis, common height, \
+         in place, frame all",
     ),
     row(
         "Characters",
-        "the list: hide, recolour, offset sideways, warnings, remove",
+        "the list: hide, recolour, scale, common height, offset sideways, warnings, remove",
     ),
     row(
         "a character's name",
