@@ -21,7 +21,7 @@ pub mod skeleton;
 pub mod up_axis;
 
 pub use clip::{Clip, Motion, MotionError};
-pub use clock::PlaybackClock;
+pub use clock::{PlaybackClock, PlaybackRange};
 pub use pose::{ForwardKinematics, Pose, PositionChannels, RigidTransform, Sampling};
 pub use skeleton::{
     Channel, ChannelLayout, Joint, JointId, RotationOrder, Skeleton, SkeletonError,
