@@ -1,4 +1,5 @@
-//! Forward kinematics of every frame of a 50 MB CMU-style file (31 joints) on one core.
+//! Forward kinematics of every frame of a 50 MB CMU-style file (31 joints) on one core, and
+//! the pose halfway between every pair of frames (as playback between frames shows it).
 
 mod common;
 
@@ -28,6 +29,27 @@ fn forward_kinematics(c: &mut Criterion) {
             b.iter(|| {
                 for frame in 0..frames {
                     kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
+                    std::hint::black_box(&pose);
+                }
+            })
+        },
+    );
+    group.bench_function(
+        format!(
+            "halfway between every pair of frames of 50 MB ({frames} frames x {joints} joints)"
+        ),
+        |b| {
+            let mut kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
+            let mut pose = Pose::default();
+            b.iter(|| {
+                for frame in 0..frames {
+                    let next = (frame + 1).min(frames - 1);
+                    kinematics.evaluate_blend(
+                        clip.motion.frame(frame),
+                        clip.motion.frame(next),
+                        0.5,
+                        &mut pose,
+                    );
                     std::hint::black_box(&pose);
                 }
             })

@@ -360,6 +360,31 @@ impl ForwardKinematics {
         }
     }
 
+    /// Evaluates the pose `weight` of the way from row `before` to row `after` (both of the
+    /// skeleton's channel count): each joint's local translation mixed linearly and its local
+    /// rotation slerped, then composed down the skeleton. A weight of 0 gives `before`
+    /// exactly, 1 gives `after`.
+    pub fn evaluate_blend(&mut self, before: &[f32], after: &[f32], weight: f32, pose: &mut Pose) {
+        if weight <= 0.0 || !weight.is_finite() {
+            self.evaluate_row(before, pose);
+            return;
+        }
+        if weight >= 1.0 {
+            self.evaluate_row(after, pose);
+            return;
+        }
+        let mut before_locals = std::mem::take(&mut pose.parent_from_joint);
+        let mut after_locals = std::mem::take(&mut pose.blend_scratch);
+        self.fill_parent_from_joint(before, &mut before_locals);
+        self.fill_parent_from_joint(after, &mut after_locals);
+        for (local, target) in before_locals.iter_mut().zip(&after_locals) {
+            *local = local.blend(target, weight);
+        }
+        self.compose(&before_locals, &mut pose.world_from_joint);
+        pose.parent_from_joint = before_locals;
+        pose.blend_scratch = after_locals;
+    }
+
     /// Evaluates a whole frame of `motion` (clamped to the last frame). A motion without
     /// frames gives the rest pose.
     pub fn evaluate_frame(&mut self, motion: &Motion, frame: usize, pose: &mut Pose) {
@@ -392,16 +417,7 @@ impl ForwardKinematics {
                     self.evaluate_frame(motion, before, pose);
                     return;
                 }
-                let mut before_locals = std::mem::take(&mut pose.parent_from_joint);
-                let mut after_locals = std::mem::take(&mut pose.blend_scratch);
-                self.fill_parent_from_joint(motion.frame(before), &mut before_locals);
-                self.fill_parent_from_joint(motion.frame(after), &mut after_locals);
-                for (a, b) in before_locals.iter_mut().zip(&after_locals) {
-                    *a = a.blend(b, weight);
-                }
-                self.compose(&before_locals, &mut pose.world_from_joint);
-                pose.parent_from_joint = before_locals;
-                pose.blend_scratch = after_locals;
+                self.evaluate_blend(motion.frame(before), motion.frame(after), weight, pose);
             }
         }
     }
@@ -500,5 +516,53 @@ mod tests {
             pose.positions().next().expect("root"),
             Vec3::new(10.0, 2.0, 3.0),
         );
+    }
+
+    #[test]
+    fn a_blend_of_two_rows_is_exact_at_its_ends_and_slerps_between() {
+        let skeleton = chain(vec![
+            Channel::PositionX,
+            Channel::PositionY,
+            Channel::PositionZ,
+            Channel::RotationZ,
+            Channel::RotationX,
+        ]);
+        let before = [0.0, 0.0, 0.0, 0.0, 0.0];
+        // A quarter turn about z then x: halfway, mixing the angles would give 45 degrees
+        // about each, which is not on the shortest path that a slerp follows.
+        let after = [10.0, 20.0, 30.0, 90.0, 90.0];
+        let mut fk = ForwardKinematics::new(&skeleton, PositionChannels::Replace);
+        let mut exact = Pose::default();
+        let mut blended = Pose::default();
+        for (weight, row) in [(0.0, &before), (1.0, &after)] {
+            fk.evaluate_row(row, &mut exact);
+            fk.evaluate_blend(&before, &after, weight, &mut blended);
+            assert_eq!(blended.world_from_joint, exact.world_from_joint);
+        }
+        fk.evaluate_blend(&before, &after, 0.25, &mut blended);
+        let root = blended.world_from_joint[0];
+        assert_close(Vec3::from(root.translation), Vec3::new(2.5, 5.0, 7.5));
+        let full =
+            Quat::from_rotation_z(90f32.to_radians()) * Quat::from_rotation_x(90f32.to_radians());
+        let expected = Quat::IDENTITY.slerp(full, 0.25);
+        assert!(
+            root.rotation.dot(expected).abs() > 1.0 - 1e-6,
+            "{}",
+            root.rotation
+        );
+        let mixed_angles = Quat::from_rotation_z(22.5f32.to_radians())
+            * Quat::from_rotation_x(22.5f32.to_radians());
+        assert!(root.rotation.dot(mixed_angles).abs() < 1.0 - 1e-4);
+        // The tip follows its parent's blended transform.
+        let tip = Vec3::from(blended.world_from_joint[1].translation);
+        assert_close(tip, root.transform_point(Vec3::new(0.0, 10.0, 0.0)));
+        // Rotations nearly a whole turn apart in their angles go the short way.
+        let near_turn = [0.0, 0.0, 0.0, 350.0, 0.0];
+        // (halfway the long way would be 175 degrees)
+        fk.evaluate_blend(&before, &near_turn, 0.5, &mut blended);
+        let angle = blended.world_from_joint[0]
+            .rotation
+            .angle_between(Quat::IDENTITY);
+        assert!(angle.to_degrees() < 5.1, "{}", angle.to_degrees());
     }
 }
