@@ -186,6 +186,29 @@ impl CharacterState {
         }
     }
 
+    /// The frame shown at `time_secs` and, when `between_frames`, the next frame with how far
+    /// the time is towards it (0 to 1); none past the clip's last frame, which is held.
+    pub fn frames_at(&self, time_secs: f64, between_frames: bool) -> (usize, Option<(usize, f32)>) {
+        let frame = self.frame_at(time_secs);
+        if !between_frames {
+            return (frame, None);
+        }
+        let motion = &self.clip().motion;
+        let weight = (time_secs / motion.frame_time_secs() - frame as f64) as f32;
+        let next = (frame + 1 < motion.frame_count() && weight > 0.0 && weight.is_finite())
+            .then(|| (frame + 1, weight.min(1.0)));
+        (frame, next)
+    }
+
+    /// Clock seconds from `time_secs` until the next of this character's frames starts; none
+    /// when it holds its last frame.
+    pub fn secs_until_next_frame(&self, time_secs: f64) -> Option<f64> {
+        let motion = &self.clip().motion;
+        let next = self.frame_at(time_secs) + 1;
+        (next < motion.frame_count())
+            .then(|| (next as f64 * motion.frame_time_secs() - time_secs).max(0.0))
+    }
+
     /// The pose last computed by [`Session::update_poses`].
     pub fn pose(&self) -> &Pose {
         &self.pose

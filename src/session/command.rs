@@ -29,13 +29,16 @@ pub enum Command {
     Editing(EditingCommand),
 }
 
-/// The shared clock: play, pause, speed, looping and seeking.
+/// The shared clock: play, pause, speed, looping, seeking and the playback range.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PlaybackCommand {
     /// Play if paused, pause if playing.
     TogglePlaying,
     /// Playback speed factor (clamped to 0.1..=4).
     SetSpeed(f64),
+    /// Move the speed by whole steps of [`crate::motion::clock::SPEED_STEPS`] from where it
+    /// is when carried out (negative slower), so that quick presses each count.
+    StepSpeed(i32),
     /// Loop at the end, or stop there.
     SetLooping(bool),
     /// Move by whole frames (negative goes back); pauses.
@@ -48,6 +51,12 @@ pub enum PlaybackCommand {
     JumpToStart,
     /// Jump to the last frame.
     JumpToEnd,
+    /// Set the playback range's in point at the frame shown now.
+    SetRangeStartHere,
+    /// Set the playback range's out point at the frame shown now.
+    SetRangeEndHere,
+    /// Play the whole clip again.
+    ClearRange,
 }
 
 impl From<PlaybackCommand> for Command {
@@ -107,6 +116,9 @@ pub enum DisplayCommand {
     SetShowEndSites(bool),
     /// Joint axes.
     SetShowAxes(bool),
+    /// While playing, show poses interpolated between frames (`Linear`) or the raw frames
+    /// (`Nearest`: each frame until the next starts). A paused view shows whole frames.
+    SetSampling(crate::motion::Sampling),
     /// Show every character with this up axis turned to stand up, or (`None`) each with the
     /// axis guessed from its clip.
     SetUpOverride(Option<UpAxis>),

@@ -12,7 +12,7 @@ pub mod recovery;
 use glam::Vec3;
 
 use crate::edit::Document;
-use crate::motion::{JointId, PlaybackClock, RigidTransform};
+use crate::motion::{JointId, PlaybackClock, RigidTransform, Sampling};
 use crate::scene::{
     Bounds, Character, DrawOptions, OrbitCamera, SceneView, UpAxis, character_color,
 };
@@ -46,6 +46,9 @@ pub struct Session {
     camera: CameraRig,
     /// What is drawn of each character.
     draw: DrawOptions,
+    /// How poses between frames are shown while playing: interpolated (`Linear`), or the raw
+    /// frame shown now (`Nearest`).
+    sampling: Sampling,
     /// The up axis every character is shown with, overriding the guess of each; `None`
     /// shows each with its own guess.
     up_override: Option<UpAxis>,
@@ -64,6 +67,8 @@ pub struct Session {
     /// Characters added so far, for picking the next colour.
     colors_used: usize,
     row: Vec<f32>,
+    /// The next frame's row, when poses are interpolated.
+    next_row: Vec<f32>,
     /// The eye and `clip_from_world` of the last view drawn, for picking.
     last_view: Option<(glam::Vec3, glam::Mat4)>,
 }
@@ -76,6 +81,7 @@ impl Session {
             clock: PlaybackClock::new(1.0 / 30.0, 1),
             camera: CameraRig::new(&Bounds::empty(), aspect),
             draw: DrawOptions::default(),
+            sampling: Sampling::Linear,
             up_override: None,
             tweaks: None,
             auto_key: false,
@@ -85,6 +91,7 @@ impl Session {
             last_edit_error: None,
             colors_used: 0,
             row: Vec::new(),
+            next_row: Vec::new(),
             last_view: None,
         };
         session.apply(CharactersCommand::AddCharacters {
@@ -112,6 +119,12 @@ impl Session {
     /// What is drawn of each character, and the selected joint.
     pub fn draw(&self) -> &DrawOptions {
         &self.draw
+    }
+
+    /// How poses between frames are shown while playing: interpolated (`Linear`), or the raw
+    /// frames (`Nearest`).
+    pub fn sampling(&self) -> Sampling {
+        self.sampling
     }
 
     /// The selected joint: a character index and one of its joints.
@@ -199,12 +212,16 @@ impl Session {
         match command {
             PlaybackCommand::TogglePlaying => self.clock.toggle_playing(),
             PlaybackCommand::SetSpeed(speed) => self.clock.set_speed(speed),
+            PlaybackCommand::StepSpeed(steps) => self.clock.step_speed(steps),
             PlaybackCommand::SetLooping(looping) => self.clock.set_looping(looping),
             PlaybackCommand::StepFrames(frames) => self.clock.step(frames),
             PlaybackCommand::SeekFrame(frame) => self.clock.seek_frame(frame),
             PlaybackCommand::SeekTime(time_secs) => self.clock.seek_time(time_secs),
-            PlaybackCommand::JumpToStart => self.clock.seek_frame(0),
-            PlaybackCommand::JumpToEnd => self.clock.seek_frame(usize::MAX),
+            PlaybackCommand::JumpToStart => self.clock.seek_frame(self.clock.played_frames().first),
+            PlaybackCommand::JumpToEnd => self.clock.seek_frame(self.clock.played_frames().last),
+            PlaybackCommand::SetRangeStartHere => self.clock.set_range_start(self.clock.frame()),
+            PlaybackCommand::SetRangeEndHere => self.clock.set_range_end(self.clock.frame()),
+            PlaybackCommand::ClearRange => self.clock.clear_range(),
         }
     }
 
@@ -236,6 +253,7 @@ impl Session {
             DisplayCommand::SetShowJoints(show) => self.draw.joints = show,
             DisplayCommand::SetShowEndSites(show) => self.draw.end_sites = show,
             DisplayCommand::SetShowAxes(show) => self.draw.axes = show,
+            DisplayCommand::SetSampling(sampling) => self.sampling = sampling,
             DisplayCommand::SetUpOverride(up_override) => {
                 if up_override != self.up_override {
                     self.up_override = up_override;
@@ -521,6 +539,7 @@ impl Session {
         if keep {
             self.clock.set_speed(old.speed());
             self.clock.set_looping(old.is_looping());
+            self.clock.set_range(old.range());
             self.clock.seek_time(old.time_secs());
             if old.is_playing() {
                 self.clock.play();
@@ -528,7 +547,33 @@ impl Session {
         }
     }
 
-    /// Poses every character at the clock's time (and moves a following camera with them).
+    /// Whether poses between frames are interpolated now: while playing with `Linear`
+    /// sampling, except on the timeline's last played frame (the clip's last, or the out
+    /// point), which is held until playback wraps or stops, so that the end never blends into
+    /// the start. A paused clock always shows whole frames.
+    fn shows_between_frames(&self) -> bool {
+        self.sampling == Sampling::Linear
+            && self.clock.is_playing()
+            && self.clock.frame() < self.clock.played_frames().last
+    }
+
+    /// Wall-clock seconds until a visible character (or the timeline) shows its next frame
+    /// at the present speed; none when paused.
+    pub fn secs_until_shown_frame_changes(&self) -> Option<f64> {
+        let time_secs = self.clock.time_secs();
+        let clock_secs = self
+            .characters
+            .iter()
+            .filter(|character| character.visible)
+            .filter_map(|character| character.secs_until_next_frame(time_secs))
+            .chain(self.clock.secs_until_next_frame())
+            .fold(f64::INFINITY, f64::min);
+        (self.clock.is_playing() && clock_secs.is_finite()).then(|| clock_secs / self.clock.speed())
+    }
+
+    /// Poses every character at the clock's time (and moves a following camera with them):
+    /// whole frames, or while playing with `Linear` sampling the blend of a frame and the
+    /// next.
     pub fn update_poses(&mut self) {
         let time_secs = self.clock.time_secs();
         // A preview belongs to its frame: moving on without keying drops it.
@@ -538,22 +583,37 @@ impl Session {
             self.tweaks = None;
         }
         let tweaks = self.tweaks.clone();
+        let between_frames = self.shows_between_frames();
         for (index, character) in self.characters.iter_mut().enumerate() {
-            let frame = character.frame_at(time_secs);
+            let (frame, mut next) = character.frames_at(time_secs, between_frames);
             character.document.evaluated_row(frame, &mut self.row);
             if let Some(tweaks) = &tweaks
                 && tweaks.character == index
                 && tweaks.frame == frame
             {
+                // Tweaks belong to their exact frame.
+                next = None;
                 for (&channel, &value) in &tweaks.values {
                     if let Some(slot) = self.row.get_mut(channel) {
                         *slot = value;
                     }
                 }
             }
-            character
-                .kinematics
-                .evaluate_row(&self.row, &mut character.pose);
+            if let Some((next_frame, weight)) = next {
+                character
+                    .document
+                    .evaluated_row(next_frame, &mut self.next_row);
+                character.kinematics.evaluate_blend(
+                    &self.row,
+                    &self.next_row,
+                    weight,
+                    &mut character.pose,
+                );
+            } else {
+                character
+                    .kinematics
+                    .evaluate_row(&self.row, &mut character.pose);
+            }
             if character.up != UpAxis::Y {
                 character
                     .pose
@@ -992,5 +1052,204 @@ mod tests {
         let view = session.scene_view(1.5);
         assert!(view.limbs.is_empty());
         assert!(view.clip_from_world.is_finite());
+    }
+
+    /// Each joint's world position in the last pose.
+    fn positions(session: &Session, index: usize) -> Vec<Vec3> {
+        session.characters[index].pose().positions().collect()
+    }
+
+    /// The largest distance between the same joints of two poses.
+    fn farthest(a: &[Vec3], b: &[Vec3]) -> f32 {
+        a.iter()
+            .zip(b)
+            .map(|(a, b)| a.distance(*b))
+            .fold(0.0, f32::max)
+    }
+
+    /// The pose of `frame`, seen paused.
+    fn pose_of_frame(session: &mut Session, frame: usize) -> Vec<Vec3> {
+        session.apply(PlaybackCommand::SeekFrame(frame));
+        session.update_poses();
+        positions(session, 0)
+    }
+
+    #[test]
+    fn playing_interpolates_between_frames_and_raw_frames_or_pausing_show_whole_ones() {
+        // Ten frames a second, so that a frame lasts long enough to be seen between.
+        let mut session = Session::new(vec![shortened(40, 0.1)], 1.0);
+        let frame_3 = pose_of_frame(&mut session, 3);
+        let frame_4 = pose_of_frame(&mut session, 4);
+        assert!(farthest(&frame_3, &frame_4) > 0.5, "the frames differ");
+        session.apply(PlaybackCommand::SeekFrame(3));
+        session.apply(PlaybackCommand::TogglePlaying);
+        session.advance(0.05);
+        session.update_poses();
+        assert_eq!(session.frame(), 3, "the timeline stays on whole frames");
+        let between = positions(&session, 0);
+        let halfway: Vec<Vec3> = frame_3
+            .iter()
+            .zip(&frame_4)
+            .map(|(a, b)| a.lerp(*b, 0.5))
+            .collect();
+        // Rotations are slerped, so joints move on arcs: close to the chord's middle, and
+        // away from both frames.
+        assert!(farthest(&between, &halfway) < 0.1 * farthest(&frame_3, &frame_4));
+        assert!(farthest(&between, &frame_3) > 0.2 * farthest(&frame_3, &frame_4));
+        // The root's position is mixed linearly.
+        assert!((between[0] - halfway[0]).length() < 1e-3);
+        // Raw frames: the frame shown now, exactly.
+        session.apply(DisplayCommand::SetSampling(Sampling::Nearest));
+        session.update_poses();
+        assert_eq!(positions(&session, 0), frame_3);
+        session.apply(DisplayCommand::SetSampling(Sampling::Linear));
+        // Paused halfway through a frame: that frame, exactly.
+        session.apply(PlaybackCommand::TogglePlaying);
+        session.update_poses();
+        assert_eq!(positions(&session, 0), frame_3);
+    }
+
+    #[test]
+    fn the_last_frame_played_is_held_and_never_blends_into_the_first() {
+        let mut session = Session::new(vec![shortened(40, 0.1)], 1.0);
+        let last = pose_of_frame(&mut session, 39);
+        session.apply(PlaybackCommand::TogglePlaying);
+        session.advance(0.05);
+        session.update_poses();
+        assert_eq!(positions(&session, 0), last, "the clip's last frame");
+        // With a range, its out point is held the same way.
+        session.apply(PlaybackCommand::TogglePlaying);
+        let out_point = pose_of_frame(&mut session, 20);
+        session.apply(PlaybackCommand::SetRangeEndHere);
+        session.apply(PlaybackCommand::SeekFrame(5));
+        session.apply(PlaybackCommand::SetRangeStartHere);
+        session.apply(PlaybackCommand::SeekFrame(20));
+        session.apply(PlaybackCommand::TogglePlaying);
+        session.advance(0.08);
+        session.update_poses();
+        assert_eq!(session.frame(), 20);
+        assert_eq!(positions(&session, 0), out_point);
+        session.advance(0.04);
+        assert_eq!(session.frame(), 5, "it wraps to the in point");
+    }
+
+    #[test]
+    fn interpolation_shows_the_edits_and_a_tweak_shows_its_exact_frame() {
+        let mut session = Session::new(vec![shortened(40, 0.1)], 1.0);
+        let (_, channel) = left_forearm_x(&session);
+        for frame in [3, 4] {
+            session.apply(PlaybackCommand::SeekFrame(frame));
+            session.apply(EditingCommand::Tweak {
+                character: 0,
+                channel,
+                value: 80.0,
+            });
+            session.apply(EditingCommand::KeyTweaks);
+        }
+        let frame_3 = pose_of_frame(&mut session, 3);
+        session.apply(PlaybackCommand::TogglePlaying);
+        session.advance(0.05);
+        session.update_poses();
+        // Both frames keyed to 80 degrees: the interpolated forearm is bent the same way, so
+        // the hand sits where the edited frames put it relative to the elbow.
+        let shown = session.shown_value(0, channel);
+        assert_eq!(
+            shown,
+            Some(80.0),
+            "the inspector shows the whole frame's value"
+        );
+        let skeleton = &session.characters[0].clip().skeleton;
+        let forearm = skeleton.find("LeftForeArm").expect("a forearm");
+        let local = |pose: &crate::motion::Pose| {
+            let world = pose.world_from_joint[forearm.index()];
+            let parent = skeleton.joint(forearm).parent.expect("an elbow's parent");
+            pose.world_from_joint[parent.index()].rotation.inverse() * world.rotation
+        };
+        let bent = local(session.characters[0].pose());
+        let (axis, angle) = bent.to_axis_angle();
+        let x_part = axis.x.abs() * angle.to_degrees();
+        assert!(x_part > 60.0, "{axis} {}", angle.to_degrees());
+        // A tweak on the frame shown is its exact frame, not blended away.
+        session.apply(EditingCommand::Tweak {
+            character: 0,
+            channel,
+            value: -40.0,
+        });
+        session.update_poses();
+        let tweaked = positions(&session, 0);
+        session.apply(EditingCommand::DiscardTweaks);
+        session.update_poses();
+        assert_ne!(tweaked, positions(&session, 0));
+        assert_ne!(tweaked, frame_3);
+        // The same tweak seen paused on that frame: the same pose.
+        session.apply(PlaybackCommand::TogglePlaying);
+        session.apply(EditingCommand::Tweak {
+            character: 0,
+            channel,
+            value: -40.0,
+        });
+        session.update_poses();
+        assert_eq!(positions(&session, 0), tweaked);
+    }
+
+    #[test]
+    fn the_next_frame_change_is_known_for_every_visible_character() {
+        // 60 fps and 10 fps: at 1.005 s the 60 fps clip changes first.
+        let mut session = Session::new(vec![demo("a"), shortened(30, 0.1)], 1.0);
+        assert_eq!(session.secs_until_shown_frame_changes(), None, "paused");
+        session.apply(PlaybackCommand::SeekTime(1.005));
+        session.apply(PlaybackCommand::TogglePlaying);
+        let secs = session.secs_until_shown_frame_changes().expect("playing");
+        assert!((secs - (61.0 / 60.0 - 1.005)).abs() < 1e-9, "{secs}");
+        // At 0.1x the wall-clock wait is ten times as long.
+        session.apply(PlaybackCommand::SetSpeed(0.1));
+        let slow = session.secs_until_shown_frame_changes().expect("playing");
+        assert!((slow - secs * 10.0).abs() < 1e-9);
+        // Hidden characters do not count; past a clip's end it changes no more, but the
+        // timeline does.
+        session.apply(CharactersCommand::SetVisible(0, false));
+        let secs = session.secs_until_shown_frame_changes().expect("playing");
+        assert!(
+            (secs - 10.0 * (61.0 / 60.0 - 1.005)).abs() < 1e-9,
+            "the timeline's frames"
+        );
+    }
+
+    #[test]
+    fn quick_speed_steps_each_count_and_the_range_survives_adding_a_character() {
+        let mut session = Session::new(vec![demo("a")], 1.0);
+        for _ in 0..4 {
+            session.apply(PlaybackCommand::StepSpeed(-1));
+        }
+        assert_eq!(session.clock.speed(), 0.1);
+        session.apply(PlaybackCommand::SeekFrame(100));
+        session.apply(PlaybackCommand::SetRangeStartHere);
+        session.apply(PlaybackCommand::SeekFrame(200));
+        session.apply(PlaybackCommand::SetRangeEndHere);
+        let range = crate::motion::PlaybackRange {
+            first: 100,
+            last: 200,
+        };
+        assert_eq!(session.clock.range(), Some(range));
+        session.apply(PlaybackCommand::JumpToStart);
+        assert_eq!(session.frame(), 100, "Home goes to the in point");
+        session.apply(PlaybackCommand::JumpToEnd);
+        assert_eq!(session.frame(), 200);
+        session.apply(CharactersCommand::AddCharacters {
+            replace: false,
+            characters: vec![demo("b")],
+        });
+        assert_eq!(session.clock.range(), Some(range));
+        // Saving ignores it: every frame is written.
+        let saved = crate::bvh::read_bvh(session.characters[0].saved_bytes()).expect("reads");
+        assert_eq!(saved.clip.motion.frame_count(), 360);
+        session.apply(PlaybackCommand::ClearRange);
+        assert_eq!(session.clock.range(), None);
+        session.apply(PlaybackCommand::SetRangeStartHere);
+        session.apply(CharactersCommand::AddCharacters {
+            replace: true,
+            characters: vec![demo("c")],
+        });
+        assert_eq!(session.clock.range(), None, "a new file plays whole");
     }
 }
