@@ -15,6 +15,7 @@ use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, ControlFlow};
 use winit::window::{Window, WindowId};
 
+use crate::motion::Sampling;
 use crate::render::{
     ContextOptions, FrameOutcome, OverlayFrame, PixelRect, RenderError, SurfaceSource,
     ValidationLog, WindowRenderer,
@@ -24,12 +25,11 @@ use crate::viewer::ViewerOptions;
 use crate::viewer::loading::{LoadJob, LoadOutcome};
 use crate::viewer::panels::{AppRequest, FrameInfo, Interface, Question, Request};
 use crate::viewer::recovery::{Choice, RecoveryKeeper};
+use crate::viewer::redraw::{self, NextRedraw, RateMeter, RedrawState};
 use crate::viewer::settings::Settings;
 
 /// How long to wait before trying again to start a renderer after the device was lost.
 const RENDERER_RETRY: Duration = Duration::from_secs(1);
-/// How often the window wakes to show loading progress.
-const LOADING_POLL: Duration = Duration::from_millis(50);
 
 /// The running viewer.
 pub struct App {
@@ -48,9 +48,9 @@ pub struct App {
     interface: Interface,
     loading: Option<LoadJob>,
     last_frame: Option<Instant>,
-    render_fps: f32,
+    /// Frames drawn while something moves (cleared when nothing does).
+    render_rate: RateMeter,
     next_repaint: Option<Instant>,
-    was_animating: bool,
     stopping: bool,
     save_failed: bool,
     /// Recovery copies of unsaved work (none without a folder for them).
@@ -115,9 +115,8 @@ impl App {
             interface,
             loading,
             last_frame: None,
-            render_fps: 0.0,
+            render_rate: RateMeter::default(),
             next_repaint: None,
-            was_animating: false,
             stopping: false,
             save_failed: false,
             recovery: recovery_folder.map(RecoveryKeeper::start),
@@ -377,15 +376,6 @@ impl App {
             .last_frame
             .map_or(Duration::ZERO, |last| now.duration_since(last));
         self.last_frame = Some(now);
-        // The rate of continuous drawing; a frame after an idle wait says nothing about it.
-        if elapsed > Duration::ZERO && self.next_repaint.is_none() && self.was_animating {
-            let fps = 1.0 / elapsed.as_secs_f32();
-            self.render_fps = if self.render_fps == 0.0 {
-                fps
-            } else {
-                self.render_fps * 0.9 + fps * 0.1
-            };
-        }
         // Real time: a slow frame skips data frames rather than slowing playback.
         self.session.advance(elapsed.as_secs_f64());
         self.poll_loading();
@@ -401,8 +391,17 @@ impl App {
             return;
         };
         let input = egui_state.take_egui_input(&window);
+        // The drawing rate is shown while something moves: playback, a held key, a drag.
+        let moving = self.session.clock().is_playing()
+            || self.interface.held_keys.any()
+            || self.egui_context.input(|input| input.pointer.any_down());
+        if moving {
+            self.render_rate.record(now);
+        } else {
+            self.render_rate.clear();
+        }
         let info = FrameInfo {
-            render_fps: self.render_fps,
+            render_fps: self.render_rate.per_sec(),
             loading: self.loading.as_ref().map(|job| {
                 let names: Vec<String> = job
                     .paths
@@ -482,30 +481,28 @@ impl App {
             }
         }
 
-        let animating = self.session.clock().is_playing() || self.interface.held_keys.any();
-        self.was_animating = animating;
-        self.next_repaint = if no_area {
-            // Nothing to draw into: wait for the Resized event that gives the window an area
-            // (or for loading to need its progress shown).
-            self.loading.as_ref().map(|_| now + LOADING_POLL)
-        } else if animating || self.renderer.is_none() {
-            window.request_redraw();
-            None
-        } else if self.loading.is_some() {
-            Some(now + LOADING_POLL)
-        } else if repaint_delay == Duration::ZERO {
-            window.request_redraw();
-            None
-        } else {
+        let playing = self.session.clock().is_playing();
+        let interpolating = playing && self.session.sampling() == Sampling::Linear;
+        let state = RedrawState {
+            no_area,
+            renderer_missing: self.renderer.is_none(),
+            changes_every_frame: interpolating || self.interface.held_keys.any(),
+            secs_until_shown_frame_changes: self.session.secs_until_shown_frame_changes(),
+            loading: self.loading.is_some(),
+            egui_repaint_delay: repaint_delay,
             // A copy due is written on time even when nothing else wakes the window.
-            let recovery_due = self
+            recovery_due: self
                 .recovery
                 .as_ref()
-                .and_then(|keeper| keeper.next_due(now));
-            [now.checked_add(repaint_delay), recovery_due]
-                .into_iter()
-                .flatten()
-                .min()
+                .and_then(|keeper| keeper.next_due(now)),
+        };
+        self.next_repaint = match redraw::next_redraw(now, &state) {
+            NextRedraw::Now => {
+                window.request_redraw();
+                None
+            }
+            NextRedraw::At(at) => Some(at),
+            NextRedraw::WhenWoken => None,
         };
     }
 

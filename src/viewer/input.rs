@@ -16,8 +16,6 @@ pub const DRAG_DEGREES_PER_POINT: f32 = 0.4;
 /// Zoom per point of mouse wheel scrolling: the distance is multiplied by
 /// `exp(-WHEEL_ZOOM_PER_POINT * points)`.
 pub const WHEEL_ZOOM_PER_POINT: f32 = 0.0015;
-/// Speed factors that `[` and `]` step through.
-pub const SPEED_STEPS: [f64; 9] = [0.1, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0];
 
 /// A camera movement bound to an arrow key.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -150,12 +148,13 @@ impl HeldKeys {
 
 /// The command of a playback, view or handle shortcut key (not the arrows, which are held,
 /// nor the document's shortcuts).
-pub fn shortcut(key: egui::Key, speed: f64) -> Option<Command> {
-    shortcuts::view_action(key).and_then(|action| view_command(action, speed))
+pub fn shortcut(key: egui::Key) -> Option<Command> {
+    shortcuts::view_action(key).and_then(view_command)
 }
 
-/// The command of a view shortcut pressed once, at playback speed `speed`.
-pub fn view_command(action: ShortcutAction, speed: f64) -> Option<Command> {
+/// The command of a view shortcut pressed once. Each is relative to the session as it is
+/// when carried out, so that presses in one frame each count.
+pub fn view_command(action: ShortcutAction) -> Option<Command> {
     let command: Command = match action {
         ShortcutAction::TogglePlaying => PlaybackCommand::TogglePlaying.into(),
         ShortcutAction::StepBack => PlaybackCommand::StepFrames(-1).into(),
@@ -163,8 +162,10 @@ pub fn view_command(action: ShortcutAction, speed: f64) -> Option<Command> {
         ShortcutAction::JumpToStart => PlaybackCommand::JumpToStart.into(),
         ShortcutAction::JumpToEnd => PlaybackCommand::JumpToEnd.into(),
         ShortcutAction::FrameAll => CameraCommand::FrameAll.into(),
-        ShortcutAction::Slower => PlaybackCommand::SetSpeed(slower(speed)).into(),
-        ShortcutAction::Faster => PlaybackCommand::SetSpeed(faster(speed)).into(),
+        ShortcutAction::Slower => PlaybackCommand::StepSpeed(-1).into(),
+        ShortcutAction::Faster => PlaybackCommand::StepSpeed(1).into(),
+        ShortcutAction::SetRangeStart => PlaybackCommand::SetRangeStartHere.into(),
+        ShortcutAction::SetRangeEnd => PlaybackCommand::SetRangeEndHere.into(),
         ShortcutAction::RotateHandle => EditingCommand::SetHandleMode(HandleMode::Rotate).into(),
         ShortcutAction::OffsetHandle => EditingCommand::SetHandleMode(HandleMode::Offset).into(),
         ShortcutAction::NoHandle => EditingCommand::SetHandleMode(HandleMode::Off).into(),
@@ -179,25 +180,6 @@ pub fn view_command(action: ShortcutAction, speed: f64) -> Option<Command> {
         | ShortcutAction::SaveAs => return None,
     };
     Some(command)
-}
-
-/// The next speed step below `speed`.
-pub fn slower(speed: f64) -> f64 {
-    SPEED_STEPS
-        .iter()
-        .rev()
-        .copied()
-        .find(|&step| step < speed - 1e-9)
-        .unwrap_or(SPEED_STEPS[0])
-}
-
-/// The next speed step above `speed`.
-pub fn faster(speed: f64) -> f64 {
-    SPEED_STEPS
-        .iter()
-        .copied()
-        .find(|&step| step > speed + 1e-9)
-        .unwrap_or(SPEED_STEPS[SPEED_STEPS.len() - 1])
 }
 
 /// A left-button drag of `dx`, `dy` points: dragging right turns the scene right (the camera
@@ -340,54 +322,59 @@ mod tests {
     #[test]
     fn shortcuts_drive_playback() {
         assert_eq!(
-            shortcut(egui::Key::Space, 1.0),
+            shortcut(egui::Key::Space),
             Some(Command::Playback(PlaybackCommand::TogglePlaying))
         );
         assert_eq!(
-            shortcut(egui::Key::Period, 1.0),
+            shortcut(egui::Key::Period),
             Some(Command::Playback(PlaybackCommand::StepFrames(1)))
         );
         assert_eq!(
-            shortcut(egui::Key::Comma, 1.0),
+            shortcut(egui::Key::Comma),
             Some(Command::Playback(PlaybackCommand::StepFrames(-1)))
         );
         assert_eq!(
-            shortcut(egui::Key::Home, 1.0),
+            shortcut(egui::Key::Home),
             Some(Command::Playback(PlaybackCommand::JumpToStart))
         );
         assert_eq!(
-            shortcut(egui::Key::End, 1.0),
+            shortcut(egui::Key::End),
             Some(Command::Playback(PlaybackCommand::JumpToEnd))
         );
         assert_eq!(
-            shortcut(egui::Key::CloseBracket, 1.0),
-            Some(Command::Playback(PlaybackCommand::SetSpeed(1.5)))
+            shortcut(egui::Key::CloseBracket),
+            Some(Command::Playback(PlaybackCommand::StepSpeed(1)))
         );
         assert_eq!(
-            shortcut(egui::Key::OpenBracket, 1.0),
-            Some(Command::Playback(PlaybackCommand::SetSpeed(0.75)))
+            shortcut(egui::Key::OpenBracket),
+            Some(Command::Playback(PlaybackCommand::StepSpeed(-1)))
         );
         assert_eq!(
-            shortcut(egui::Key::R, 1.0),
+            shortcut(egui::Key::R),
             Some(Command::Editing(EditingCommand::SetHandleMode(
                 HandleMode::Rotate
             )))
         );
         assert_eq!(
-            shortcut(egui::Key::G, 1.0),
+            shortcut(egui::Key::G),
             Some(Command::Editing(EditingCommand::SetHandleMode(
                 HandleMode::Offset
             )))
         );
         assert_eq!(
-            shortcut(egui::Key::H, 1.0),
+            shortcut(egui::Key::H),
             Some(Command::Editing(EditingCommand::SetHandleMode(
                 HandleMode::Off
             )))
         );
-        assert_eq!(faster(4.0), 4.0);
-        assert_eq!(slower(0.1), 0.1);
-        assert_eq!(slower(0.3), 0.25);
+        assert_eq!(
+            shortcut(egui::Key::I),
+            Some(Command::Playback(PlaybackCommand::SetRangeStartHere))
+        );
+        assert_eq!(
+            shortcut(egui::Key::O),
+            Some(Command::Playback(PlaybackCommand::SetRangeEndHere))
+        );
     }
 
     #[test]

@@ -10,6 +10,7 @@ pub mod joint_tree;
 pub mod loading;
 pub mod panels;
 pub mod recovery;
+pub mod redraw;
 pub mod settings;
 pub mod shortcuts;
 pub mod skeleton_panel;

@@ -97,8 +97,8 @@ pub enum Question {
 /// Figures about the running program that the status line and windows show.
 #[derive(Clone, Debug, Default)]
 pub struct FrameInfo {
-    /// Frames drawn per second, recently.
-    pub render_fps: f32,
+    /// Frames drawn per second, recently, while something moves; none while all is still.
+    pub render_fps: Option<f32>,
     /// The loading job: fraction read and the files' names.
     pub loading: Option<(f32, String)>,
     /// The device drawing the window.
@@ -485,13 +485,214 @@ mod tests {
             1.0,
         );
         session.apply(PlaybackCommand::SeekFrame(12));
+        // Still: no drawing rate (nothing is drawn continuously).
+        assert_eq!(
+            status_line(&session, &FrameInfo::default()),
+            "walk.bvh · frame 12 / 360 · 0.20 s / 6.00 s · 60 fps data · 1×"
+        );
+        // Playing at 0.1×: six frames of data a second, drawn at the rate measured.
+        session.apply(PlaybackCommand::SetSpeed(0.1));
+        session.apply(PlaybackCommand::TogglePlaying);
         let info = FrameInfo {
-            render_fps: 58.4,
+            render_fps: Some(6.2),
             ..FrameInfo::default()
         };
         assert_eq!(
             status_line(&session, &info),
-            "walk.bvh · frame 12 / 360 · 0.20 s / 6.00 s · 60 fps data · 58 fps render · 1×"
+            "walk.bvh · frame 12 / 360 · 0.20 s / 6.00 s · 60 fps data · 6 fps shown · 6 fps \
+             render · 0.1×"
+        );
+        session.apply(PlaybackCommand::SetSpeed(0.25));
+        assert!(status_line(&session, &info).contains(" · 15 fps shown · "));
+    }
+
+    /// The interface over a session on a 1200 x 800 screen, pass after pass, carrying out the
+    /// commands it sends.
+    struct Harness {
+        context: egui::Context,
+        interface: Interface,
+        session: Session,
+    }
+
+    impl Harness {
+        fn new(session: Session) -> Harness {
+            Harness {
+                context: egui::Context::default(),
+                interface: Interface::new(None, true, 230.0),
+                session,
+            }
+        }
+
+        /// One pass over `events`; the session's commands are carried out after it.
+        fn pass(&mut self, events: Vec<egui::Event>) -> (Vec<Command>, egui::FullOutput) {
+            let input = egui::RawInput {
+                screen_rect: Some(egui::Rect::from_min_size(
+                    egui::Pos2::ZERO,
+                    egui::vec2(1200.0, 800.0),
+                )),
+                focused: true,
+                events,
+                ..Default::default()
+            };
+            let mut requests = Vec::new();
+            let (interface, session) = (&mut self.interface, &self.session);
+            let mut output = self.context.run_ui(input, |ui| {
+                interface.show(ui, session, &FrameInfo::default(), &[], &mut requests);
+            });
+            output.textures_delta.clear();
+            let (commands, _) = split(requests);
+            for command in &commands {
+                self.session.apply(command.clone());
+            }
+            (commands, output)
+        }
+
+        /// Clicks the middle of the text `label` as the last pass drew it.
+        fn click_text(&mut self, output: &egui::FullOutput, label: &str) -> Vec<Command> {
+            let at = text_rect(output, label)
+                .unwrap_or_else(|| panic!("no {label:?} drawn"))
+                .center();
+            let button = |pressed| egui::Event::PointerButton {
+                pos: at,
+                button: egui::PointerButton::Primary,
+                pressed,
+                modifiers: egui::Modifiers::NONE,
+            };
+            let (mut commands, _) = self.pass(vec![egui::Event::PointerMoved(at), button(true)]);
+            commands.extend(self.pass(vec![button(false)]).0);
+            commands
+        }
+    }
+
+    /// Where the text `label` was drawn.
+    fn text_rect(output: &egui::FullOutput, label: &str) -> Option<egui::Rect> {
+        output
+            .shapes
+            .iter()
+            .find_map(|clipped| match &clipped.shape {
+                egui::Shape::Text(text) if text.galley.text() == label => {
+                    Some(text.visual_bounding_rect())
+                }
+                _ => None,
+            })
+    }
+
+    #[test]
+    fn four_quick_taps_of_the_speed_keys_each_count() {
+        let mut harness = Harness::new(demo_session());
+        let taps = |key_name| {
+            (0..4)
+                .flat_map(|_| [key(key_name, true), key(key_name, false)])
+                .collect::<Vec<_>>()
+        };
+        let (commands, _) = harness.pass(taps(egui::Key::OpenBracket));
+        assert_eq!(commands.len(), 4, "{commands:?}");
+        assert_eq!(harness.session.clock().speed(), 0.1);
+        harness.pass(taps(egui::Key::CloseBracket));
+        assert_eq!(harness.session.clock().speed(), 1.0);
+    }
+
+    #[test]
+    fn i_and_o_and_the_range_buttons_set_and_clear_the_playback_range() {
+        use crate::motion::PlaybackRange;
+        let mut harness = Harness::new(demo_session());
+        harness.session.apply(PlaybackCommand::SeekFrame(30));
+        harness.pass(vec![key(egui::Key::I, true), key(egui::Key::I, false)]);
+        harness.session.apply(PlaybackCommand::SeekFrame(90));
+        harness.pass(vec![key(egui::Key::O, true), key(egui::Key::O, false)]);
+        let range = PlaybackRange {
+            first: 30,
+            last: 90,
+        };
+        assert_eq!(harness.session.clock().range(), Some(range));
+        // The transport shows it and clears it.
+        let (_, output) = harness.pass(Vec::new());
+        assert!(text_rect(&output, "30–90").is_some());
+        let commands = harness.click_text(&output, "Clear");
+        assert_eq!(
+            commands,
+            vec![Command::Playback(PlaybackCommand::ClearRange)]
+        );
+        assert_eq!(harness.session.clock().range(), None);
+        // The buttons set the points at the frame shown.
+        harness.session.apply(PlaybackCommand::SeekFrame(200));
+        let (_, output) = harness.pass(Vec::new());
+        harness.click_text(&output, "Out");
+        harness.session.apply(PlaybackCommand::SeekFrame(120));
+        let (_, output) = harness.pass(Vec::new());
+        harness.click_text(&output, "In");
+        assert_eq!(
+            harness.session.clock().range(),
+            Some(PlaybackRange {
+                first: 120,
+                last: 200
+            })
+        );
+        // The timeline shades the frames outside it: two dark rectangles over the track.
+        let (_, output) = harness.pass(Vec::new());
+        let shades = output
+            .shapes
+            .iter()
+            .filter(|clipped| {
+                matches!(&clipped.shape, egui::Shape::Rect(rect)
+                    if rect.fill == crate::viewer::timeline::OUTSIDE_RANGE_SHADE)
+            })
+            .count();
+        assert_eq!(shades, 2);
+    }
+
+    #[test]
+    fn a_key_on_frame_zero_is_drawn_whole_above_the_playhead() {
+        let mut session = demo_session();
+        let skeleton = &session.characters()[0].clip().skeleton;
+        let joint = skeleton.find("LeftForeArm").expect("a forearm");
+        let channel = skeleton
+            .channel_index(joint, crate::motion::Channel::RotationX)
+            .expect("an x rotation");
+        session.apply(crate::session::EditingCommand::Tweak {
+            character: 0,
+            channel,
+            value: 30.0,
+        });
+        session.apply(crate::session::EditingCommand::KeyTweaks);
+        session.apply(crate::session::SelectionCommand::SelectJoint(Some((
+            0, joint,
+        ))));
+        let mut harness = Harness::new(session);
+        let (_, output) = harness.pass(Vec::new());
+        let playhead_color = egui::Color32::from_rgb(255, 184, 13);
+        let playhead = output
+            .shapes
+            .iter()
+            .position(|clipped| {
+                matches!(&clipped.shape, egui::Shape::LineSegment { stroke, .. }
+                    if stroke.color == playhead_color)
+            })
+            .expect("a playhead");
+        let key_color = egui::Color32::from_rgb(255, 200, 60);
+        let key = output
+            .shapes
+            .iter()
+            .position(|clipped| {
+                matches!(&clipped.shape, egui::Shape::Path(path)
+                    if path.fill == key_color)
+            })
+            .expect("the key's marker");
+        assert!(key > playhead, "the key is drawn over the playhead");
+        let timeline = output.shapes[key].clip_rect;
+        let marker = output.shapes[key].shape.visual_bounding_rect();
+        assert!(
+            marker.left() >= timeline.left() + 1.0 && marker.right() <= timeline.right(),
+            "{marker:?} inside {timeline:?}"
+        );
+        let playhead_x = output.shapes[playhead]
+            .shape
+            .visual_bounding_rect()
+            .center()
+            .x;
+        assert!(
+            (marker.center().x - playhead_x).abs() < 1.0,
+            "both on frame 0"
         );
     }
 }

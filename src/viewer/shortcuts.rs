@@ -29,6 +29,10 @@ pub enum ShortcutAction {
     JumpToStart,
     /// The last frame.
     JumpToEnd,
+    /// The playback range's in point at the frame shown.
+    SetRangeStart,
+    /// The playback range's out point at the frame shown.
+    SetRangeEnd,
     /// Frame the whole scene.
     FrameAll,
     /// The rotation handle.
@@ -112,7 +116,7 @@ const fn command(key: Key, shift: bool, action: ShortcutAction) -> Shortcut {
 
 /// Every shortcut. Document shortcuts are matched in this order with extra Shift ignored, so
 /// `Ctrl+Shift+Z` comes before `Ctrl+Z` and `Ctrl+Shift+S` before `Ctrl+S`.
-pub const SHORTCUTS: [Shortcut; 21] = [
+pub const SHORTCUTS: [Shortcut; 23] = [
     plain(Key::Space, ShortcutAction::TogglePlaying),
     plain(Key::ArrowUp, ShortcutAction::ZoomIn),
     plain(Key::ArrowDown, ShortcutAction::ZoomOut),
@@ -124,6 +128,8 @@ pub const SHORTCUTS: [Shortcut; 21] = [
     plain(Key::Period, ShortcutAction::StepForward),
     plain(Key::Home, ShortcutAction::JumpToStart),
     plain(Key::End, ShortcutAction::JumpToEnd),
+    plain(Key::I, ShortcutAction::SetRangeStart),
+    plain(Key::O, ShortcutAction::SetRangeEnd),
     plain(Key::F, ShortcutAction::FrameAll),
     plain(Key::R, ShortcutAction::RotateHandle),
     plain(Key::G, ShortcutAction::OffsetHandle),
@@ -137,7 +143,7 @@ pub const SHORTCUTS: [Shortcut; 21] = [
 ];
 
 /// The keyboard rows of the controls, each naming the shortcuts of its actions, in order.
-pub const KEY_ROWS: [(&[ShortcutAction], ControlRow); 13] = [
+pub const KEY_ROWS: [(&[ShortcutAction], ControlRow); 14] = [
     (
         &[ShortcutAction::TogglePlaying],
         row("Space", "play / pause"),
@@ -166,7 +172,14 @@ pub const KEY_ROWS: [(&[ShortcutAction], ControlRow); 13] = [
     ),
     (
         &[ShortcutAction::JumpToStart, ShortcutAction::JumpToEnd],
-        row("Home / End", "first / last frame"),
+        row(
+            "Home / End",
+            "first / last frame (of the range, when one is set)",
+        ),
+    ),
+    (
+        &[ShortcutAction::SetRangeStart, ShortcutAction::SetRangeEnd],
+        row("I / O", "playback range: in / out point at the frame shown"),
     ),
     (
         &[ShortcutAction::FrameAll],

@@ -5,12 +5,15 @@
 
 use egui::{Color32, CursorIcon, Rect, Sense, Stroke, StrokeKind, Ui, pos2, vec2};
 
-use crate::motion::JointId;
+use crate::motion::{JointId, PlaybackRange};
 use crate::session::Command;
 use crate::session::{EditingCommand, PlaybackCommand};
 
 /// Height of the track in points.
 pub const TRACK_HEIGHT: f32 = 26.0;
+/// Space between the track's ends and the first and last frames, in points, so that a key
+/// on either end is drawn whole.
+pub const TRACK_MARGIN: f32 = 7.0;
 
 /// The frame under `x` on a track from `left` spanning `width` points, for `frame_count`
 /// frames (each frame owns an equal slice; outside the track clamps to the ends).
@@ -40,6 +43,9 @@ pub fn tick_step(width: f32, frame_count: usize, min_points: f32) -> usize {
     .find(|&step| step as f32 * per_frame >= min_points)
     .unwrap_or(1_000_000)
 }
+
+/// What covers the frames outside the playback range.
+pub const OUTSIDE_RANGE_SHADE: Color32 = Color32::from_black_alpha(120);
 
 /// How near a key marker the pointer must be to take it, in points.
 const MARKER_REACH: f32 = 5.0;
@@ -101,21 +107,25 @@ fn marker_at(x: f32, rect: Rect, frame_count: usize, track: &KeyTrack) -> Option
         .copied()
 }
 
-/// Draws the timeline for `frame` of `frame_count` with the key `track`. A click or drag seeks;
-/// a drag that starts on a marker moves its keys; a right-click on one offers to delete them.
+/// Draws the timeline for `frame` of `frame_count` with the key `track`, shading the frames
+/// outside the playback `range`. A click or drag seeks; a drag that starts on a marker moves
+/// its keys; a right-click on one offers to delete them.
 pub fn show(
     ui: &mut Ui,
     frame: usize,
     frame_count: usize,
+    range: Option<PlaybackRange>,
     track: &KeyTrack,
     commands: &mut Vec<Command>,
 ) {
     let width = ui.available_width();
-    let (rect, response) =
+    let (outline, response) =
         ui.allocate_exact_size(vec2(width, TRACK_HEIGHT), Sense::click_and_drag());
+    // Frames span the track inside its margins.
+    let frame_span = outline.shrink2(vec2(TRACK_MARGIN, 0.0));
     let hovered_marker = response
         .hover_pos()
-        .and_then(|pointer| marker_at(pointer.x, rect, frame_count, track));
+        .and_then(|pointer| marker_at(pointer.x, frame_span, frame_count, track));
     let response = if track.dragging || hovered_marker.is_some() {
         response
             .on_hover_cursor(CursorIcon::ResizeHorizontal)
@@ -125,7 +135,7 @@ pub fn show(
     };
     if response.drag_started_by(egui::PointerButton::Primary)
         && let Some(origin) = ui.input(|input| input.pointer.press_origin())
-        && let Some(marker) = marker_at(origin.x, rect, frame_count, track)
+        && let Some(marker) = marker_at(origin.x, frame_span, frame_count, track)
     {
         commands.push(
             EditingCommand::BeginKeyDrag {
@@ -139,7 +149,12 @@ pub fn show(
         if response.dragged()
             && let Some(pointer) = response.interact_pointer_pos()
         {
-            let target = frame_at_x(pointer.x, rect.left(), rect.width(), frame_count);
+            let target = frame_at_x(
+                pointer.x,
+                frame_span.left(),
+                frame_span.width(),
+                frame_count,
+            );
             commands.push(EditingCommand::DragKeyTo(track.key_frame_at(target)).into());
         }
         if response.drag_stopped() || !response.dragged() {
@@ -148,7 +163,12 @@ pub fn show(
     } else if (response.dragged_by(egui::PointerButton::Primary) || response.clicked())
         && let Some(pointer) = response.interact_pointer_pos()
     {
-        let target = frame_at_x(pointer.x, rect.left(), rect.width(), frame_count);
+        let target = frame_at_x(
+            pointer.x,
+            frame_span.left(),
+            frame_span.width(),
+            frame_count,
+        );
         if target != frame {
             commands.push(PlaybackCommand::SeekFrame(target).into());
         }
@@ -157,7 +177,7 @@ pub fn show(
     if response.secondary_clicked() {
         let marker = response
             .interact_pointer_pos()
-            .and_then(|pointer| marker_at(pointer.x, rect, frame_count, track));
+            .and_then(|pointer| marker_at(pointer.x, frame_span, frame_count, track));
         ui.data_mut(|data| data.insert_temp(menu_id, marker));
     }
     let menu_marker: Option<KeyMarker> = ui.data(|data| data.get_temp(menu_id)).flatten();
@@ -186,26 +206,37 @@ pub fn show(
             }
         });
     }
-    let painter = ui.painter_at(rect);
+    let painter = ui.painter_at(outline);
     let visuals = ui.visuals();
-    painter.rect_filled(rect, 3.0, visuals.extreme_bg_color);
-    // The playback range: the whole clip.
-    let range = Rect::from_min_max(
-        pos2(rect.left(), rect.bottom() - 5.0),
-        pos2(rect.right(), rect.bottom() - 2.0),
+    painter.rect_filled(outline, 3.0, visuals.extreme_bg_color);
+    // The playback range (the whole clip when none is set), lighter when one is set.
+    let (first, last) = range.map_or((0, frame_count.saturating_sub(1)), |range| {
+        (range.first, range.last)
+    });
+    let edge_x = |frame: usize| {
+        frame_span.left() + frame_span.width() * frame as f32 / frame_count.max(1) as f32
+    };
+    let (start_x, end_x) = (edge_x(first), edge_x(last + 1));
+    if range.is_some() {
+        let played_area = Rect::from_x_y_ranges(start_x..=end_x, outline.y_range());
+        painter.rect_filled(played_area, 0.0, visuals.widgets.inactive.bg_fill);
+    }
+    let played = Rect::from_min_max(
+        pos2(start_x, frame_span.bottom() - 5.0),
+        pos2(end_x, frame_span.bottom() - 2.0),
     );
-    painter.rect_filled(range, 1.0, visuals.selection.bg_fill.gamma_multiply(0.6));
-    let step = tick_step(rect.width(), frame_count, 60.0);
+    painter.rect_filled(played, 1.0, visuals.selection.bg_fill.gamma_multiply(0.6));
+    let step = tick_step(frame_span.width(), frame_count, 60.0);
     let tick_color = visuals.weak_text_color();
     let mut tick = 0;
     while tick < frame_count {
-        let x = x_of_frame(tick, rect.left(), rect.width(), frame_count);
+        let x = x_of_frame(tick, frame_span.left(), frame_span.width(), frame_count);
         painter.line_segment(
-            [pos2(x, rect.top()), pos2(x, rect.top() + 6.0)],
+            [pos2(x, frame_span.top()), pos2(x, frame_span.top() + 6.0)],
             Stroke::new(1.0, tick_color),
         );
         painter.text(
-            pos2(x + 2.0, rect.top() + 5.0),
+            pos2(x + 2.0, frame_span.top() + 5.0),
             egui::Align2::LEFT_TOP,
             tick.to_string(),
             egui::FontId::proportional(10.0),
@@ -213,14 +244,34 @@ pub fn show(
         );
         tick += step;
     }
+    // Over the ticks, under the playhead and the keys: the frames outside the range.
+    if range.is_some() {
+        for (from_x, to_x) in [(outline.left(), start_x), (end_x, outline.right())] {
+            if to_x > from_x {
+                let outside = Rect::from_x_y_ranges(from_x..=to_x, outline.y_range());
+                painter.rect_filled(outside, 0.0, OUTSIDE_RANGE_SHADE);
+            }
+        }
+    }
+    // The playhead, then the keys over it, so that a key under it stays in view.
+    let x = x_of_frame(frame, frame_span.left(), frame_span.width(), frame_count);
+    painter.line_segment(
+        [pos2(x, frame_span.top()), pos2(x, frame_span.bottom())],
+        Stroke::new(2.0, Color32::from_rgb(255, 184, 13)),
+    );
     for marker in &track.markers {
-        let x = x_of_frame(marker.frame, rect.left(), rect.width(), frame_count);
+        let x = x_of_frame(
+            marker.frame,
+            frame_span.left(),
+            frame_span.width(),
+            frame_count,
+        );
         let (color, size) = if marker.selected {
             (Color32::from_rgb(255, 200, 60), 4.5)
         } else {
             (visuals.weak_text_color(), 3.0)
         };
-        let center = pos2(x, rect.center().y + 3.0);
+        let center = pos2(x, frame_span.center().y + 3.0);
         painter.add(egui::Shape::convex_polygon(
             vec![
                 center + vec2(0.0, -size),
@@ -232,13 +283,8 @@ pub fn show(
             Stroke::NONE,
         ));
     }
-    let x = x_of_frame(frame, rect.left(), rect.width(), frame_count);
-    painter.line_segment(
-        [pos2(x, rect.top()), pos2(x, rect.bottom())],
-        Stroke::new(2.0, Color32::from_rgb(255, 184, 13)),
-    );
     painter.rect_stroke(
-        rect,
+        outline,
         3.0,
         Stroke::new(1.0, visuals.widgets.noninteractive.bg_stroke.color),
         StrokeKind::Inside,

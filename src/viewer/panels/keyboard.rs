@@ -71,7 +71,6 @@ impl Interface {
                 self.save_dialog.state(),
                 egui_file_dialog::DialogState::Open
             );
-        let speed = session.clock().speed();
         let error_shown = self.error.is_some();
         let mut dismiss_error = false;
         let held_keys = &mut self.held_keys;
@@ -105,13 +104,13 @@ impl Interface {
                 }
                 if *pressed
                     && !*repeat
-                    && let Some(command) = input::shortcut(*key, speed)
+                    && let Some(command) = input::shortcut(*key)
                 {
                     commands.push(command);
                     return false;
                 }
                 // Releases of shortcut keys go too, so no widget sees half a key press.
-                input::shortcut(*key, speed).is_none()
+                input::shortcut(*key).is_none()
             });
             commands.extend(held_keys.tick(time));
         });

@@ -7,6 +7,7 @@ use egui::{Align, Layout, RichText, Ui};
 
 use super::dialogs::{DialogPurpose, NewCharacterForm};
 use crate::motion::JointId;
+use crate::motion::Sampling;
 use crate::scene::{FigureStyle, UpAxis};
 use crate::session::{CameraCommand, Command, DisplayCommand, Session};
 use crate::viewer::panels::{AppRequest, Interface};
@@ -139,6 +140,22 @@ impl Interface {
             let mut axes = draw.axes;
             if ui.checkbox(&mut axes, "Joint axes").changed() {
                 commands.push(DisplayCommand::SetShowAxes(axes).into());
+            }
+            let mut raw_frames = session.sampling() == Sampling::Nearest;
+            if ui
+                .checkbox(&mut raw_frames, "Raw frames")
+                .on_hover_text(
+                    "While playing, show each frame as captured until the next, instead of \
+                     poses interpolated between frames",
+                )
+                .changed()
+            {
+                let sampling = if raw_frames {
+                    Sampling::Nearest
+                } else {
+                    Sampling::Linear
+                };
+                commands.push(DisplayCommand::SetSampling(sampling).into());
             }
             ui.separator();
             ui.label("Up axis");

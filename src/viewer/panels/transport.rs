@@ -4,7 +4,6 @@
 use egui::Ui;
 
 use crate::session::{Command, PlaybackCommand, Session};
-use crate::viewer::input;
 use crate::viewer::panels::{FrameInfo, Interface};
 use crate::viewer::timeline;
 
@@ -60,7 +59,7 @@ impl Interface {
                 ui.separator();
                 ui.label("Speed");
                 if ui.small_button("−").on_hover_text("Slower ([)").clicked() {
-                    commands.push(PlaybackCommand::SetSpeed(input::slower(clock.speed())).into());
+                    commands.push(PlaybackCommand::StepSpeed(-1).into());
                 }
                 let mut speed = clock.speed();
                 let slider = egui::Slider::new(&mut speed, 0.1..=4.0)
@@ -71,18 +70,57 @@ impl Interface {
                     commands.push(PlaybackCommand::SetSpeed(speed).into());
                 }
                 if ui.small_button("+").on_hover_text("Faster (])").clicked() {
-                    commands.push(PlaybackCommand::SetSpeed(input::faster(clock.speed())).into());
+                    commands.push(PlaybackCommand::StepSpeed(1).into());
                 }
                 if ui.small_button("1×").clicked() {
                     commands.push(PlaybackCommand::SetSpeed(1.0).into());
                 }
+                ui.separator();
+                range_buttons_ui(ui, session, commands);
             });
             let markers = key_markers(session);
-            timeline::show(ui, clock.frame(), clock.frame_count(), &markers, commands);
+            timeline::show(
+                ui,
+                clock.frame(),
+                clock.frame_count(),
+                clock.range(),
+                &markers,
+                commands,
+            );
             ui.horizontal(|ui| {
                 ui.label(status_line(session, info));
             });
         });
+    }
+}
+
+/// The playback range's buttons: the in and out points at the frame shown, and clearing it.
+fn range_buttons_ui(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
+    let clock = session.clock();
+    ui.label("Range");
+    if ui
+        .small_button("In")
+        .on_hover_text("Play from the frame shown (I)")
+        .clicked()
+    {
+        commands.push(PlaybackCommand::SetRangeStartHere.into());
+    }
+    if ui
+        .small_button("Out")
+        .on_hover_text("Play up to the frame shown (O)")
+        .clicked()
+    {
+        commands.push(PlaybackCommand::SetRangeEndHere.into());
+    }
+    if let Some(range) = clock.range() {
+        ui.weak(format!("{}–{}", range.first, range.last));
+    }
+    if ui
+        .add_enabled(clock.range().is_some(), egui::Button::new("Clear").small())
+        .on_hover_text("Play the whole clip")
+        .clicked()
+    {
+        commands.push(PlaybackCommand::ClearRange.into());
     }
 }
 
@@ -129,7 +167,9 @@ pub fn key_markers(session: &Session) -> timeline::KeyTrack {
     }
 }
 
-/// `walk.bvh · frame 12 / 360 · 0.20 s / 6.00 s · 60 fps data · 58 fps render · 1×`.
+/// `walk.bvh · frame 12 / 360 · 0.20 s / 6.00 s · 60 fps data · 1×` when still; while
+/// playing it adds the frames of data shown per second (`· 6 fps shown` at 0.1×), and while
+/// something moves the drawing rate (`· 58 fps render`).
 pub fn status_line(session: &Session, info: &FrameInfo) -> String {
     let clock = &session.clock();
     let names: Vec<&str> = session
@@ -142,14 +182,34 @@ pub fn status_line(session: &Session, info: &FrameInfo) -> String {
     } else {
         names.join(", ")
     };
-    format!(
-        "{names} · frame {} / {} · {:.2} s / {:.2} s · {:.0} fps data · {:.0} fps render · {}×",
+    let data_fps = 1.0 / clock.frame_time_secs();
+    let mut line = format!(
+        "{names} · frame {} / {} · {:.2} s / {:.2} s · {:.0} fps data",
         clock.frame(),
         clock.frame_count(),
         clock.time_secs(),
         clock.duration_secs(),
-        1.0 / clock.frame_time_secs(),
-        info.render_fps,
-        (clock.speed() * 100.0).round() / 100.0,
-    )
+        data_fps,
+    );
+    if clock.is_playing() {
+        line.push_str(&format!(
+            " · {} fps shown",
+            shown_rate(data_fps * clock.speed())
+        ));
+    }
+    if let Some(render_fps) = info.render_fps {
+        line.push_str(&format!(" · {render_fps:.0} fps render"));
+    }
+    line.push_str(&format!(" · {}×", (clock.speed() * 100.0).round() / 100.0));
+    line
+}
+
+/// A rate of frames shown per second: whole above 10, one decimal below (`3`, `2.5`, `0.8`).
+fn shown_rate(per_sec: f64) -> String {
+    if per_sec >= 10.0 {
+        format!("{per_sec:.0}")
+    } else {
+        let tenths = (per_sec * 10.0).round() / 10.0;
+        format!("{tenths}")
+    }
 }
