@@ -21,7 +21,7 @@ pub mod skeleton;
 pub mod up_axis;
 
 pub use clip::{Clip, Motion, MotionError, frame_rate_number_text, frame_rate_text};
-pub use clock::PlaybackClock;
+pub use clock::{PlaybackClock, PlaybackRange};
 pub use pose::{ForwardKinematics, Pose, PositionChannels, RigidTransform, Sampling};
 pub use skeleton::{
     Channel, ChannelLayout, Joint, JointId, RotationOrder, Skeleton, SkeletonError,

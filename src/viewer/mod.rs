@@ -11,6 +11,7 @@ pub mod loading;
 pub mod numbers;
 pub mod panels;
 pub mod recovery;
+pub mod redraw;
 pub mod settings;
 pub mod shortcuts;
 pub mod skeleton_panel;
