@@ -263,10 +263,13 @@ fn a_file_on_the_command_line_opens_paused_at_frame_zero() {
     assert_clean_exit(viewer);
 }
 
-/// The viewport's top middle shows the sky: drawn, not black or stale.
+/// The viewport's top middle shows the sky: drawn, not black or stale. The view starts
+/// below the top bar, which a narrow window wraps onto more rows.
 fn shows_sky(picture: &bvh_studio::render::Picture) -> bool {
-    let [r, g, b, _] = picture.pixel(picture.width * 2 / 3, 40);
-    b > 150 && b > r && r > 60 && g > 60
+    (30..picture.height / 2).any(|y| {
+        let [r, g, b, _] = picture.pixel(picture.width * 2 / 3, y);
+        b > 150 && b > r && r > 60 && g > 60
+    })
 }
 
 #[test]
@@ -345,8 +348,8 @@ fn the_characters_panel_hides_and_removes_a_character() {
     let view = (240, 40, 540, 460);
     let shown = viewer.settled_screenshot(SETTLE);
     assert!(character_pixels(&shown, view) > 200);
-    // The panel's first row: the visibility box, then the Remove button below it (under a
-    // top bar of two rows at this width).
+    // The panel's first row: the visibility box, then (below the Scale) the Remove button,
+    // under a top bar of two rows at this width.
     viewer.click(15, 79, 1);
     let hidden = viewer.wait_for_change(&shown, 0.001);
     assert_eq!(
@@ -360,7 +363,7 @@ fn the_characters_panel_hides_and_removes_a_character() {
         character_pixels(&again, view) > 200,
         "not drawn when shown again"
     );
-    viewer.click(129, 100, 1);
+    viewer.click(129, 121, 1);
     wait_for_name(&viewer, "bvh-studio");
     let removed = viewer.settled_screenshot(SETTLE);
     assert_eq!(character_pixels(&removed, view), 0);
@@ -659,7 +662,7 @@ fn a_joint_is_edited_keyed_undone_redone_and_saved_as_a_new_file() {
 
 /// Where the characters panel lists the second character's name, in an [`EDITOR_WINDOW`]:
 /// points right of the window's left edge and down from its top.
-const SECOND_CHARACTER_NAME: (u32, u32) = (105, 144);
+const SECOND_CHARACTER_NAME: (u32, u32) = (105, 187);
 
 #[test]
 fn a_click_on_nothing_keeps_the_second_characters_edits_in_reach() {

@@ -28,7 +28,9 @@ impl Interface {
                 if session.characters().is_empty() {
                     ui.weak("Nothing on stage. Choose or drop a BVH file.");
                 }
-                common_height_checkbox(ui, session, commands);
+                if session.characters().len() > 1 {
+                    common_height_checkbox(ui, session, commands);
+                }
                 egui::ScrollArea::vertical().show(ui, |ui| {
                     for (index, character) in session.characters().iter().enumerate() {
                         ui.push_id(index, |ui| {

@@ -327,3 +327,32 @@ fn side_panels_shrink_then_fold_to_leave_the_view_half_the_window() {
     let alone = SidePanelLimits::for_window(700.0, Some(230.0), None);
     assert_eq!(alone.characters_max_width, Some(350.0));
 }
+
+#[test]
+fn with_characters_at_other_rates_the_inspector_says_whose_frame_it_shows() {
+    let mut half_rate = character("run.bvh", None);
+    half_rate
+        .clip
+        .motion
+        .set_frame_time_secs(2.0 / 60.0)
+        .expect("a frame time");
+    let mut session = Session::new(vec![character("walk.bvh", None), half_rate], 1.5);
+    session.apply(crate::session::PlaybackCommand::SeekFrame(48));
+    session.apply(SelectionCommand::SelectJoint(Some((1, JointId::ROOT))));
+    let mut screen = Screen::new(1280.0, 800.0);
+    screen.frame(&session, Vec::new());
+    let painted = screen.frame(&session, Vec::new());
+    assert!(
+        painted.find("Frame 24 of run.bvh (timeline 48)").is_some(),
+        "{:?}",
+        painted
+            .texts
+            .iter()
+            .map(|(text, _)| text)
+            .collect::<Vec<_>>()
+    );
+    // At the timeline's own rate it is just the frame.
+    session.apply(SelectionCommand::SelectJoint(Some((0, JointId::ROOT))));
+    let painted = screen.frame(&session, Vec::new());
+    assert!(painted.find("Frame 48").is_some());
+}

@@ -10,9 +10,9 @@
 use std::path::{Path, PathBuf};
 
 use bvh_studio::bvh::{FrameOrigin, read_bvh, write_bvh};
-use bvh_studio::motion::{ChannelLayout, JointId, RotationOrder, Skeleton};
+use bvh_studio::motion::{ChannelLayout, JointId, RotationOrder, Sampling, Skeleton};
 use bvh_studio::edit::{EditCommand, Falloff, Interpolation, Template, Timing};
-use bvh_studio::session::{CharactersCommand, Command, EditingCommand, PlaybackCommand, SelectionCommand, Session};
+use bvh_studio::session::{CharactersCommand, Command, DisplayCommand, EditingCommand, PlaybackCommand, SelectionCommand, Session};
 use bvh_studio::viewer::loading::character_from_bytes;
 use glam::Vec3;
 use libfuzzer_sys::fuzz_target;
@@ -407,13 +407,23 @@ fuzz_target!(|data: &[u8]| {
             }
             15 => EditingCommand::Undo.into(),
             16 => EditingCommand::Redo.into(),
-            17 => {
-                if input.flag() {
-                    PlaybackCommand::SeekFrame(input.below(extent.frames)).into()
+            17 => match input.byte() % 10 {
+                0 => PlaybackCommand::SeekFrame(input.below(extent.frames)).into(),
+                1 => PlaybackCommand::SetRangeStartHere.into(),
+                2 => PlaybackCommand::SetRangeEndHere.into(),
+                3 => PlaybackCommand::ClearRange.into(),
+                4 => PlaybackCommand::StepSpeed(i32::from(input.byte() as i8)).into(),
+                5 => DisplayCommand::SetSampling(if input.flag() {
+                    Sampling::Nearest
                 } else {
-                    PlaybackCommand::StepFrames(i64::from(input.byte() as i8)).into()
-                }
-            }
+                    Sampling::Linear
+                })
+                .into(),
+                6 => DisplayCommand::SetCommonHeight(input.flag()).into(),
+                7 => DisplayCommand::SetInPlace(input.flag()).into(),
+                8 => CharactersCommand::SetScale(character(&mut input), input.value()).into(),
+                _ => PlaybackCommand::StepFrames(i64::from(input.byte() as i8)).into(),
+            },
             18 => {
                 save(&mut session);
                 saved_once = true;
