@@ -348,22 +348,22 @@ fn the_characters_panel_hides_and_removes_a_character() {
     let view = (240, 40, 540, 460);
     let shown = viewer.settled_screenshot(SETTLE);
     assert!(character_pixels(&shown, view) > 200);
-    // The panel's first row: the visibility box, then (below the Scale) the Remove button,
-    // under a top bar of two rows at this width.
-    viewer.click(15, 79, 1);
+    // The character's first row (under the common-height box): the visibility box, then
+    // (below the Scale) the Remove button, under a top bar of two rows at this width.
+    viewer.click(15, 100, 1);
     let hidden = viewer.wait_for_change(&shown, 0.001);
     assert_eq!(
         character_pixels(&hidden, view),
         0,
         "still drawn when hidden"
     );
-    viewer.click(15, 79, 1);
+    viewer.click(15, 100, 1);
     let again = viewer.wait_for_change(&hidden, 0.001);
     assert!(
         character_pixels(&again, view) > 200,
         "not drawn when shown again"
     );
-    viewer.click(129, 121, 1);
+    viewer.click(129, 142, 1);
     wait_for_name(&viewer, "bvh-studio");
     let removed = viewer.settled_screenshot(SETTLE);
     assert_eq!(character_pixels(&removed, view), 0);

@@ -107,6 +107,34 @@ pub struct FrameInfo {
     pub device_name: String,
 }
 
+/// Gives a resizable side panel the width the user chose, `preferred`, within `range`, and
+/// returns it: a panel that a narrow window (or the first frames, before the window has its
+/// size) held narrower widens again when there is room.
+pub(crate) fn hold_panel_width(
+    ctx: &egui::Context,
+    id: egui::Id,
+    preferred: f32,
+    range: std::ops::RangeInclusive<f32>,
+) -> f32 {
+    let (low, high) = (*range.start(), *range.end());
+    let target = preferred.clamp(low, high.max(low));
+    if let Some(mut state) = egui::containers::panel::PanelState::load(ctx, id)
+        && (state.size().x - target).abs() > 0.5
+    {
+        state.outer_rect.set_width(target);
+        ctx.data_mut(|data| data.insert_persisted(id, state));
+    }
+    target
+}
+
+/// After a side panel was drawn `drawn` wide where [`hold_panel_width`] gave it `held`: a
+/// different width is the user's drag, and becomes the width preferred.
+pub(crate) fn remember_panel_width(preferred: &mut f32, held: f32, drawn: f32) {
+    if (drawn - held).abs() > 0.5 {
+        *preferred = drawn;
+    }
+}
+
 /// The Edit panel's width at first, in points.
 const EDITOR_PANEL_WIDTH: f32 = 390.0;
 /// The narrowest the Edit panel gets before the characters panel folds away.
@@ -186,6 +214,9 @@ pub struct Interface {
     /// Whether it is open but folded away: the window is too narrow for it beside the Edit
     /// panel.
     characters_panel_folded: bool,
+    /// The Edit panel's width in points, as the user left it (a narrow window may show it
+    /// narrower).
+    editor_panel_width: f32,
     /// Arrow keys held now.
     pub held_keys: HeldKeys,
     /// The New character window's choices, while it is open.
@@ -208,6 +239,7 @@ impl Interface {
         Interface {
             characters_panel_width,
             characters_panel_folded: false,
+            editor_panel_width: EDITOR_PANEL_WIDTH,
             dialog: file_dialog(initial_directory),
             dialog_purpose: DialogPurpose::Open,
             error: None,
@@ -266,14 +298,11 @@ impl Interface {
         app_requests: &mut Vec<AppRequest>,
     ) -> egui::Rect {
         self.keyboard_ui(ui, session, commands, app_requests);
-        let editor_width =
-            egui::containers::panel::PanelState::load(ui.ctx(), egui::Id::new("editor"))
-                .map_or(EDITOR_PANEL_WIDTH, |panel| panel.size().x);
         let limits = SidePanelLimits::for_window(
             ui.ctx().content_rect().width(),
             self.show_characters_panel
                 .then_some(self.characters_panel_width),
-            self.show_editor_panel.then_some(editor_width),
+            self.show_editor_panel.then_some(self.editor_panel_width),
         );
         self.characters_panel_folded = limits.characters_folded;
         self.top_bar_ui(ui, session, recent_files, app_requests, commands);
@@ -282,14 +311,22 @@ impl Interface {
             self.characters_panel_ui(ui, session, max_width, commands);
         }
         if self.show_editor_panel {
-            egui::Panel::right("editor")
+            let id = egui::Id::new("editor");
+            let range =
+                EDITOR_PANEL_MIN_WIDTH.min(limits.editor_max_width)..=limits.editor_max_width;
+            let held = hold_panel_width(ui.ctx(), id, self.editor_panel_width, range.clone());
+            let panel = egui::Panel::right(id)
                 .resizable(true)
-                .default_size(EDITOR_PANEL_WIDTH)
-                .min_size(EDITOR_PANEL_MIN_WIDTH.min(limits.editor_max_width))
-                .max_size(limits.editor_max_width)
+                .default_size(held)
+                .size_range(range)
                 .show(ui, |ui| {
                     crate::viewer::editor_panel::show(ui, session, commands);
                 });
+            remember_panel_width(
+                &mut self.editor_panel_width,
+                held,
+                panel.response.rect.width(),
+            );
         }
         let viewport = egui::CentralPanel::no_frame()
             .show(ui, |ui| self.viewport_ui(ui, session, commands))

@@ -18,19 +18,20 @@ impl Interface {
         max_width: f32,
         commands: &mut Vec<Command>,
     ) {
-        let panel = egui::Panel::left("characters")
+        let id = egui::Id::new("characters");
+        let range = super::CHARACTERS_PANEL_MIN_WIDTH.min(max_width)..=max_width;
+        let held =
+            super::hold_panel_width(ui.ctx(), id, self.characters_panel_width, range.clone());
+        let panel = egui::Panel::left(id)
             .resizable(true)
-            .default_size(self.characters_panel_width.min(max_width))
-            .min_size(super::CHARACTERS_PANEL_MIN_WIDTH.min(max_width))
-            .max_size(max_width)
+            .default_size(held)
+            .size_range(range)
             .show(ui, |ui| {
                 ui.heading("Characters");
                 if session.characters().is_empty() {
                     ui.weak("Nothing on stage. Choose or drop a BVH file.");
                 }
-                if session.characters().len() > 1 {
-                    common_height_checkbox(ui, session, commands);
-                }
+                common_height_checkbox(ui, session, commands);
                 egui::ScrollArea::vertical().show(ui, |ui| {
                     for (index, character) in session.characters().iter().enumerate() {
                         ui.push_id(index, |ui| {
@@ -113,10 +114,11 @@ impl Interface {
                 });
             });
         // A panel held narrow by a narrow window keeps the width the user chose for later.
-        let width = panel.response.rect.width();
-        if width < max_width - 1.0 || width > self.characters_panel_width {
-            self.characters_panel_width = width;
-        }
+        super::remember_panel_width(
+            &mut self.characters_panel_width,
+            held,
+            panel.response.rect.width(),
+        );
     }
 
     /// A character's name, marked `•` while it has unsaved edits and highlighted while it is
