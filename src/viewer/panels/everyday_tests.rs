@@ -299,6 +299,24 @@ fn at_900_by_600_the_bar_does_not_overlap_and_the_view_keeps_half_the_window() {
     // Both panels are still there, narrower.
     assert!(painted.contains("Characters"));
     assert!(painted.find("walk.bvh").is_some(), "the characters panel");
+    // At 640 x 420 the bars wrap rather than run off the window.
+    let mut screen = Screen::new(640.0, 420.0);
+    screen.frame(&session, Vec::new());
+    let painted = screen.frame(&session, Vec::new());
+    for (text, rect) in &painted.texts {
+        let in_a_bar =
+            rect.top() < painted.viewport.top() || rect.top() > painted.viewport.bottom();
+        if in_a_bar {
+            assert!(
+                rect.right() <= 640.5,
+                "{text:?} runs off the window at {rect:?}"
+            );
+        }
+    }
+    assert!(
+        painted.find("Clear").is_some(),
+        "the range buttons are on screen"
+    );
     // Narrower still, the characters panel folds away before the view gets smaller.
     let mut screen = Screen::new(700.0, 500.0);
     screen.frame(&session, Vec::new());

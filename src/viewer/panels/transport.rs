@@ -19,7 +19,7 @@ impl Interface {
         egui::Panel::bottom("transport").show(ui, |ui| {
             ui.add_space(4.0);
             let clock = &session.clock();
-            ui.horizontal(|ui| {
+            ui.horizontal_wrapped(|ui| {
                 if ui.button("⏮").on_hover_text("First frame (Home)").clicked() {
                     commands.push(PlaybackCommand::JumpToStart.into());
                 }
@@ -87,7 +87,7 @@ impl Interface {
                 &markers,
                 commands,
             );
-            ui.horizontal(|ui| {
+            ui.horizontal_wrapped(|ui| {
                 ui.label(status_line(session, info));
                 if let Some(note) = orbit_centre_note(session) {
                     ui.label(egui::RichText::new(note).strong());
