@@ -403,6 +403,21 @@ mod tests {
         (commands, app_requests)
     }
 
+    /// A focused 1200 x 800 screen's input holding `events`.
+    pub(super) fn screen_input(events: Vec<egui::Event>) -> egui::RawInput {
+        sized_screen_input(egui::vec2(1200.0, 800.0), events)
+    }
+
+    /// A focused screen's input of `size` points holding `events`.
+    pub(super) fn sized_screen_input(size: egui::Vec2, events: Vec<egui::Event>) -> egui::RawInput {
+        egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(egui::Pos2::ZERO, size)),
+            focused: true,
+            events,
+            ..Default::default()
+        }
+    }
+
     /// One pass of the interface over `input` on a 1200 x 800 screen.
     fn run(input: egui::RawInput) -> (Vec<Command>, Vec<AppRequest>, egui::Rect) {
         let context = egui::Context::default();
@@ -411,10 +426,7 @@ mod tests {
         let mut requests = Vec::new();
         let mut viewport = egui::Rect::NOTHING;
         let input = egui::RawInput {
-            screen_rect: Some(egui::Rect::from_min_size(
-                egui::Pos2::ZERO,
-                egui::vec2(1200.0, 800.0),
-            )),
+            screen_rect: screen_input(Vec::new()).screen_rect,
             focused: true,
             ..input
         };
@@ -428,7 +440,7 @@ mod tests {
     }
 
     /// A character whose skeleton is a chain `depth` joints deep, one frame.
-    fn chain_character(depth: usize) -> NewCharacter {
+    pub(super) fn chain_character(depth: usize) -> NewCharacter {
         use crate::motion::{Channel, Clip, Joint, Motion, Skeleton};
         let joints = (0..depth)
             .map(|level| Joint {
@@ -457,11 +469,8 @@ mod tests {
         let mut interface = Interface::new(None, true, 230.0);
         for _ in 0..3 {
             let input = egui::RawInput {
-                screen_rect: Some(egui::Rect::from_min_size(
-                    egui::Pos2::ZERO,
-                    egui::vec2(1200.0, 800.0),
-                )),
-                ..Default::default()
+                focused: false,
+                ..screen_input(Vec::new())
             };
             let mut output = context.run_ui(input, |ui| {
                 interface.show(ui, &session, &FrameInfo::default(), &[], &mut Vec::new());
@@ -505,15 +514,10 @@ mod tests {
                 repeat: false,
                 modifiers: shortcut.modifiers,
             };
-            let input = egui::RawInput {
-                screen_rect: Some(egui::Rect::from_min_size(
-                    egui::Pos2::ZERO,
-                    egui::vec2(1200.0, 800.0),
-                )),
-                focused: true,
-                events: vec![egui::Event::ModifiersChanged(shortcut.modifiers), event],
-                ..Default::default()
-            };
+            let input = screen_input(vec![
+                egui::Event::ModifiersChanged(shortcut.modifiers),
+                event,
+            ]);
             let mut output = context.run_ui(input, |ui| {
                 interface.show(ui, &session, &FrameInfo::default(), &[], &mut requests);
             });
@@ -626,15 +630,7 @@ mod tests {
         let mut requests = Vec::new();
         let mut last = None;
         for events in inputs {
-            let input = egui::RawInput {
-                screen_rect: Some(egui::Rect::from_min_size(
-                    egui::Pos2::ZERO,
-                    egui::vec2(1200.0, 800.0),
-                )),
-                focused: true,
-                events,
-                ..Default::default()
-            };
+            let input = screen_input(events);
             let mut output = context.run_ui(input, |ui| {
                 interface.show(ui, session, &FrameInfo::default(), &[], &mut requests);
             });
@@ -773,15 +769,7 @@ mod tests {
 
         /// One pass over `events`; the session's commands are carried out after it.
         fn pass(&mut self, events: Vec<egui::Event>) -> (Vec<Command>, egui::FullOutput) {
-            let input = egui::RawInput {
-                screen_rect: Some(egui::Rect::from_min_size(
-                    egui::Pos2::ZERO,
-                    egui::vec2(1200.0, 800.0),
-                )),
-                focused: true,
-                events,
-                ..Default::default()
-            };
+            let input = screen_input(events);
             let mut requests = Vec::new();
             let (interface, session) = (&mut self.interface, &self.session);
             let mut output = self.context.run_ui(input, |ui| {

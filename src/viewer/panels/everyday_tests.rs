@@ -51,11 +51,8 @@ impl Screen {
     fn frame(&mut self, session: &Session, events: Vec<egui::Event>) -> Painted {
         self.time_secs += 0.1;
         let input = egui::RawInput {
-            screen_rect: Some(egui::Rect::from_min_size(egui::Pos2::ZERO, self.size)),
-            focused: true,
             time: Some(self.time_secs),
-            events,
-            ..Default::default()
+            ..super::tests::sized_screen_input(self.size, events)
         };
         let mut requests = Vec::new();
         let mut viewport = egui::Rect::NOTHING;
@@ -169,27 +166,7 @@ fn the_edit_panel_names_the_character_it_edits_and_the_list_marks_unsaved_ones()
 
 #[test]
 fn the_tree_scrolls_to_a_joint_picked_in_the_view_and_a_new_file_starts_at_the_top() {
-    let chain = |depth: usize| {
-        use crate::motion::{Channel, Clip, Joint, Motion, Skeleton};
-        let joints = (0..depth)
-            .map(|level| Joint {
-                name: format!("J{level}"),
-                parent: (level > 0).then(|| JointId(level as u32 - 1)),
-                offset: glam::Vec3::Y,
-                channels: vec![Channel::RotationZ],
-                is_end_site: false,
-            })
-            .collect();
-        let skeleton = Skeleton::new(joints).expect("a chain");
-        let motion = Motion::new(1.0 / 30.0, depth, vec![0.0; depth]).expect("one frame");
-        NewCharacter {
-            name: "chain.bvh".to_owned(),
-            path: None,
-            clip: Clip { skeleton, motion },
-            source: None,
-            warnings: Vec::new(),
-        }
-    };
+    let chain = super::tests::chain_character;
     let mut session = Session::new(vec![chain(400)], 1.5);
     let mut screen = Screen::new(1280.0, 800.0);
     let painted = screen.frame(&session, Vec::new());
