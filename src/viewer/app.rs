@@ -97,6 +97,7 @@ impl App {
             settings.characters_panel_width,
         );
         interface.show_editor_panel = settings.show_editor_panel;
+        interface.editor_panel_width = settings.editor_panel_width;
         let loading =
             (!options.files.is_empty()).then(|| LoadJob::start(options.files.clone(), true));
         let egui_context = egui::Context::default();
@@ -186,6 +187,7 @@ impl App {
         self.settings.show_characters_panel = self.interface.show_characters_panel;
         self.settings.characters_panel_width = self.interface.characters_panel_width;
         self.settings.show_editor_panel = self.interface.show_editor_panel;
+        self.settings.editor_panel_width = self.interface.editor_panel_width;
         if let Some(path) = &self.settings_path
             && let Err(error) = self.settings.save(path)
         {

@@ -216,7 +216,7 @@ pub struct Interface {
     characters_panel_folded: bool,
     /// The Edit panel's width in points, as the user left it (a narrow window may show it
     /// narrower).
-    editor_panel_width: f32,
+    pub editor_panel_width: f32,
     /// Arrow keys held now.
     pub held_keys: HeldKeys,
     /// The New character window's choices, while it is open.

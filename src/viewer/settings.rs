@@ -26,6 +26,8 @@ pub struct Settings {
     pub characters_panel_width: f32,
     /// Whether the editor panel is open.
     pub show_editor_panel: bool,
+    /// Width of the editor panel in points, as the user left it.
+    pub editor_panel_width: f32,
 }
 
 impl Default for Settings {
@@ -36,6 +38,7 @@ impl Default for Settings {
             show_characters_panel: true,
             characters_panel_width: 230.0,
             show_editor_panel: true,
+            editor_panel_width: 390.0,
         }
     }
 }
@@ -131,6 +134,9 @@ impl Settings {
         if !self.characters_panel_width.is_finite() || self.characters_panel_width < 50.0 {
             self.characters_panel_width = Settings::default().characters_panel_width;
         }
+        if !self.editor_panel_width.is_finite() || self.editor_panel_width < 50.0 {
+            self.editor_panel_width = Settings::default().editor_panel_width;
+        }
         self.recent_files.truncate(MAX_RECENT_FILES);
         self
     }
@@ -164,6 +170,7 @@ mod tests {
         let mut settings = Settings {
             window_size: [900.0, 600.0],
             show_characters_panel: false,
+            editor_panel_width: 320.0,
             ..Settings::default()
         };
         settings.remember(Path::new("/a/walk.bvh"));
