@@ -351,14 +351,7 @@ fn without_a_display_the_viewer_says_so_and_fails() {
 
 #[test]
 fn edit_sets_keys_as_the_editor_does_and_reports_bad_keys() {
-    let folder = tempfile::tempdir().expect("temp");
-    let input = folder.path().join("walk.bvh");
-    let clip = bvh_studio::demo::demo_clip();
-    std::fs::write(
-        &input,
-        bvh_studio::bvh::write_bvh(&clip, None, bvh_studio::bvh::FrameOrigin::New),
-    )
-    .expect("written");
+    let (folder, input) = demo_file();
     let output = folder.path().join("edited.bvh");
     let edited = run_str(&[
         "edit",
@@ -478,4 +471,105 @@ fn info_counts_joint_site_ends_as_end_sites_and_warns_where_they_are() {
     );
     assert_eq!(json["warnings"][0]["line"], 10);
     assert_eq!(json["warnings"][0]["column"], 10);
+}
+
+/// A folder holding the demo walk as `walk.bvh`, and that file's path.
+fn demo_file() -> (tempfile::TempDir, PathBuf) {
+    let folder = tempfile::tempdir().expect("temp");
+    let input = folder.path().join("walk.bvh");
+    let demo = bvh_studio::demo::demo_clip();
+    std::fs::write(
+        &input,
+        bvh_studio::bvh::write_bvh(&demo, None, bvh_studio::bvh::FrameOrigin::New),
+    )
+    .expect("written");
+    (folder, input)
+}
+
+/// The world position of `joint` at `frame` of the file at `path`.
+fn joint_position(path: &Path, joint: &str, frame: usize) -> glam::Vec3 {
+    use bvh_studio::motion::{ForwardKinematics, Pose, PositionChannels};
+    let clip = read_file(path).expect("reads").clip;
+    let id = clip.skeleton.find(joint).expect("the joint");
+    let mut pose = Pose::default();
+    ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace).evaluate_frame(
+        &clip.motion,
+        frame,
+        &mut pose,
+    );
+    pose.world_from_joint[id.index()].translation.into()
+}
+
+#[test]
+fn edit_reach_keys_a_leg_so_the_foot_is_at_the_point_and_leaves_the_rest() {
+    let (folder, input) = demo_file();
+    let output = folder.path().join("reached.bvh");
+    let demo = bvh_studio::demo::demo_clip();
+    let foot = joint_position(&input, "LeftFoot", 40);
+    let target = foot + glam::Vec3::new(4.0, 9.0, 6.0);
+    let reach = format!("LeftFoot@40={},{},{}", target.x, target.y, target.z);
+    let edit = |reach: &str, more: &[&str]| {
+        let mut arguments = vec![
+            "edit",
+            path_str(&input),
+            "-o",
+            path_str(&output),
+            "--reach",
+            reach,
+        ];
+        arguments.extend_from_slice(more);
+        run_str(&arguments)
+    };
+    let edited = edit(&reach, &[]);
+    assert_eq!(edited.status.code(), Some(0), "{}", stderr(&edited));
+    assert_eq!(stderr(&edited), "", "reachable: no warning");
+    let reached = joint_position(&output, "LeftFoot", 40);
+    let height = demo.skeleton.rest_height();
+    assert!(
+        reached.distance(target) < 1e-4 * height,
+        "{reached} for {target}"
+    );
+    // The other leg, the frames past the falloff and their text are as they were.
+    assert_eq!(
+        joint_position(&output, "RightFoot", 40),
+        joint_position(&input, "RightFoot", 40)
+    );
+    let (before, after) = (
+        std::fs::read_to_string(&input).expect("input"),
+        std::fs::read_to_string(&output).expect("output"),
+    );
+    let frame_line = |text: &str, frame: usize| -> String {
+        let rows = text.split_once("Frame Time:").expect("motion").1;
+        rows.lines().nth(1 + frame).expect("a row").to_owned()
+    };
+    assert_eq!(frame_line(&after, 100), frame_line(&before, 100));
+    assert_ne!(frame_line(&after, 40), frame_line(&before, 40));
+
+    // Out of reach: keyed as near as the leg gets, and said.
+    let far = foot + glam::Vec3::new(0.0, -500.0, 0.0);
+    let far = format!("LeftFoot@40={},{},{}", far.x, far.y, far.z);
+    let stretched = edit(&far, &[]);
+    assert_eq!(stretched.status.code(), Some(0), "{}", stderr(&stretched));
+    assert!(
+        stderr(&stretched).contains("warning: `LeftFoot` at frame 40 stays"),
+        "{}",
+        stderr(&stretched)
+    );
+    // A longer chain, a missing joint and a chain longer than the skeleton are refused
+    // clearly or solved.
+    let spine = edit(&reach, &["--chain", "3"]);
+    assert_eq!(spine.status.code(), Some(0), "{}", stderr(&spine));
+    let missing = edit("LeftPaw@40=0,0,0", &[]);
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(stderr(&missing).contains(&format!(
+        "{}: error: there is no joint named `LeftPaw`",
+        input.display()
+    )));
+    let too_long = edit(&reach, &["--chain", "9"]);
+    assert_eq!(too_long.status.code(), Some(1));
+    assert!(
+        stderr(&too_long).contains("a chain of 9 bones needs 9 joints above the end joint"),
+        "{}",
+        stderr(&too_long)
+    );
 }

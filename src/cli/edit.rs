@@ -1,12 +1,14 @@
-//! `bvh-studio edit`: applies keys to a file exactly as the editor does (the same document
-//! and commands) and saves it through the faithful writer.
+//! `bvh-studio edit`: applies keys, and reaches solved by inverse kinematics, to a file
+//! exactly as the editor does (the same document and commands) and saves it through the
+//! faithful writer.
 
 use std::path::Path;
 use std::str::FromStr;
 
 use crate::bvh::{self, FrameOrigin, LoadedBvh};
+use crate::edit::ik::{EndOrientation, IkGoal};
 use crate::edit::{Document, EditCommand, Falloff, Interpolation};
-use crate::motion::Channel;
+use crate::motion::{Channel, ForwardKinematics, Pose, PositionChannels};
 
 /// One `--key JOINT.CHANNEL@FRAME=VALUE`.
 #[derive(Clone, Debug, PartialEq)]
@@ -54,6 +56,69 @@ impl FromStr for KeySpec {
     }
 }
 
+/// One `--reach JOINT@FRAME=X,Y,Z`: the joint should be at the world point X, Y, Z (file
+/// units and axes) at the frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReachSpec {
+    /// The joint's name (it may hold dots, colons, spaces and `@`).
+    pub joint: String,
+    /// The frame.
+    pub frame: usize,
+    /// The world point.
+    pub target: glam::Vec3,
+}
+
+impl FromStr for ReachSpec {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<ReachSpec, String> {
+        let form = || format!("`{text}` is not JOINT@FRAME=X,Y,Z (e.g. LeftFoot@40=12,0,30)");
+        let (joint_frame, point) = text.rsplit_once('=').ok_or_else(form)?;
+        let (joint, frame) = joint_frame.rsplit_once('@').ok_or_else(form)?;
+        let frame = frame
+            .trim()
+            .parse::<usize>()
+            .map_err(|_| format!("`{frame}` is not a frame number"))?;
+        let coordinates: Vec<f32> = point
+            .split(',')
+            .map(|value| {
+                value
+                    .trim()
+                    .parse::<f32>()
+                    .ok()
+                    .filter(|value| value.is_finite())
+                    .ok_or_else(|| format!("`{value}` is not a finite number"))
+            })
+            .collect::<Result<_, _>>()?;
+        let [x, y, z] = coordinates[..] else {
+            return Err(form());
+        };
+        if joint.is_empty() {
+            return Err(form());
+        }
+        Ok(ReachSpec {
+            joint: joint.to_owned(),
+            frame,
+            target: glam::Vec3::new(x, y, z),
+        })
+    }
+}
+
+/// What `edit` does to a file: keys, then reaches, then how they blend.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EditRequest {
+    /// Keys set as given.
+    pub keys: Vec<KeySpec>,
+    /// Joints to bring to points, each keying the chain above it.
+    pub reaches: Vec<ReachSpec>,
+    /// Bones above each reaching joint that turn.
+    pub chain_bones: usize,
+    /// Frames over which a change fades back to the capture.
+    pub falloff: Falloff,
+    /// How a change blends from one key to the next.
+    pub interpolation: Interpolation,
+}
+
 /// `--falloff N` frames or `--falloff hold`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FalloffArg(pub Falloff);
@@ -71,13 +136,19 @@ impl FromStr for FalloffArg {
     }
 }
 
-/// The saved text of `loaded` with `keys` applied as one edit.
+/// The saved text of `loaded` with the request's keys and reaches applied, with the warnings
+/// to print (a reach out of range is keyed as near as the chain gets, and said).
 pub fn edited_bytes(
     loaded: &LoadedBvh,
-    keys: &[KeySpec],
-    falloff: Falloff,
-    interpolation: Interpolation,
-) -> Result<Vec<u8>, String> {
+    request: &EditRequest,
+) -> Result<(Vec<u8>, Vec<String>), String> {
+    let EditRequest {
+        keys,
+        falloff,
+        interpolation,
+        ..
+    } = request;
+    let (falloff, interpolation) = (*falloff, *interpolation);
     let skeleton = &loaded.clip.skeleton;
     let mut commands = vec![EditCommand::SetFalloff(falloff)];
     for key in keys {
@@ -102,26 +173,102 @@ pub fn edited_bytes(
     document
         .apply(EditCommand::Batch(commands))
         .map_err(|error| error.to_string())?;
-    Ok(bvh::write_bvh(
+    let mut warnings = Vec::new();
+    for reach in &request.reaches {
+        if let Some(warning) = apply_reach(&mut document, reach, request)? {
+            warnings.push(warning);
+        }
+    }
+    let bytes = bvh::write_bvh(
         &document.baked_clip(),
         Some(&loaded.source),
         FrameOrigin::Same,
-    ))
+    );
+    Ok((bytes, warnings))
 }
 
-/// Runs `edit`: reads `input`, applies the keys, saves `output`.
-pub fn run(
-    input: &Path,
-    output: &Path,
-    keys: &[KeySpec],
-    falloff: Falloff,
-    interpolation: Interpolation,
-) -> anyhow::Result<()> {
+/// How far, as a share of the chain's length, a reach may miss before `edit` says so.
+const REACH_TOLERANCE: f32 = 1e-4;
+
+/// Keys the chain above the reach's joint at its frame so that the joint is at the target,
+/// in the document as edited so far; a warning when the target is out of reach.
+fn apply_reach(
+    document: &mut Document,
+    reach: &ReachSpec,
+    request: &EditRequest,
+) -> Result<Option<String>, String> {
+    let skeleton = document.skeleton().clone();
+    let joint = skeleton
+        .find(&reach.joint)
+        .ok_or_else(|| format!("there is no joint named `{}`", reach.joint))?;
+    if reach.frame >= document.frame_count() {
+        return Err(format!(
+            "frame {} is past the last frame, {}",
+            reach.frame,
+            document.frame_count().saturating_sub(1)
+        ));
+    }
+    let mut row = Vec::new();
+    document.evaluated_row(reach.frame, &mut row);
+    let mut pose = Pose::default();
+    ForwardKinematics::new(&skeleton, PositionChannels::Replace).evaluate_row(&row, &mut pose);
+    let goal = IkGoal {
+        end: joint,
+        bones: request.chain_bones,
+        target: reach.target,
+        pole: None,
+        end_orientation: EndOrientation::Keep,
+    };
+    let solution = crate::edit::ik::solve(&skeleton, &pose, &row, &goal)
+        .map_err(|error| format!("`{}`: {error}", reach.joint))?;
+    let commands = solution
+        .values
+        .iter()
+        .map(|&(channel, value)| EditCommand::SetKey {
+            channel,
+            frame: reach.frame,
+            value,
+            interpolation: request.interpolation,
+        })
+        .collect();
+    document
+        .apply(EditCommand::Batch(commands))
+        .map_err(|error| error.to_string())?;
+    let chain_length: f32 = {
+        let mut length = 0.0;
+        let mut id = joint;
+        for _ in 0..request.chain_bones {
+            let Some(parent) = skeleton.joint(id).parent else {
+                break;
+            };
+            length += glam::Vec3::from(pose.world_from_joint[id.index()].translation)
+                .distance(pose.world_from_joint[parent.index()].translation.into());
+            id = parent;
+        }
+        length
+    };
+    let miss = solution.miss(reach.target);
+    Ok(
+        (miss > REACH_TOLERANCE * chain_length.max(f32::MIN_POSITIVE)).then(|| {
+            format!(
+                "`{}` at frame {} stays {miss:.4} units from the target, out of the chain's reach; \
+             it points at it",
+                reach.joint, reach.frame
+            )
+        }),
+    )
+}
+
+/// Runs `edit`: reads `input`, applies the keys and reaches, saves `output`.
+pub fn run(input: &Path, output: &Path, request: &EditRequest) -> anyhow::Result<()> {
     let loaded = crate::cli::load(input)?;
     crate::cli::print_warnings(input, &loaded.warnings);
-    let bytes = edited_bytes(&loaded, keys, falloff, interpolation).map_err(|message| {
+    let (bytes, warnings) = edited_bytes(&loaded, request).map_err(|message| {
         crate::cli::InputError(format!("{}: error: {message}", input.display()))
     })?;
+    for warning in warnings {
+        eprintln!("{}: warning: {warning}", input.display());
+    }
     bvh::save_atomically(output, &bytes).map_err(|error| {
         crate::cli::InputError(format!(
             "{}: error: cannot write the file: {error}",
@@ -159,5 +306,23 @@ mod tests {
             Ok(FalloffArg(Falloff::Frames(8)))
         );
         assert!("soon".parse::<FalloffArg>().is_err());
+    }
+
+    #[test]
+    fn reach_specs_read_from_the_right_and_need_three_finite_numbers() {
+        let reach: ReachSpec = "Beta:Left@Foot@12=1.5, -2,3e1".parse().expect("valid");
+        assert_eq!(
+            reach,
+            ReachSpec {
+                joint: "Beta:Left@Foot".to_owned(),
+                frame: 12,
+                target: glam::Vec3::new(1.5, -2.0, 30.0)
+            }
+        );
+        assert!("Foot@12=1,2".parse::<ReachSpec>().is_err());
+        assert!("Foot@12=1,2,3,4".parse::<ReachSpec>().is_err());
+        assert!("Foot@12=1,nan,3".parse::<ReachSpec>().is_err());
+        assert!("Foot@x=1,2,3".parse::<ReachSpec>().is_err());
+        assert!("@1=1,2,3".parse::<ReachSpec>().is_err());
     }
 }

@@ -94,8 +94,21 @@ enum Command {
         output: PathBuf,
         /// A key: `JOINT.CHANNEL@FRAME=VALUE`, e.g. `LeftArm.Zrotation@120=35` (degrees for
         /// rotations, file units for positions). Repeat for more keys.
-        #[arg(long = "key", required = true, allow_hyphen_values = true)]
+        #[arg(
+            long = "key",
+            required_unless_present = "reaches",
+            allow_hyphen_values = true
+        )]
         keys: Vec<edit::KeySpec>,
+        /// Bring a joint to a world point: `JOINT@FRAME=X,Y,Z` (file units and axes), keying
+        /// the chain above it (see --chain) by inverse kinematics; the joint keeps its world
+        /// orientation. Repeat for more; they apply after the keys, in order.
+        #[arg(long = "reach", allow_hyphen_values = true)]
+        reaches: Vec<edit::ReachSpec>,
+        /// Bones above each reaching joint that turn: 2 for a limb (solved exactly), more for
+        /// spines, tails and chains.
+        #[arg(long = "chain", default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=crate::edit::ik::MAX_CHAIN_BONES as i64))]
+        chain: u32,
         /// Frames over which a change fades back to the capture before the first and after
         /// the last key of a channel, or `hold` to keep it.
         #[arg(long, default_value = "10")]
@@ -342,16 +355,22 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             input,
             output,
             keys,
+            reaches,
+            chain,
             falloff,
             interpolation,
         }) => edit::run(
             &input,
             &output,
-            &keys,
-            falloff.0,
-            match interpolation {
-                InterpolationArg::Linear => crate::edit::Interpolation::Linear,
-                InterpolationArg::Smooth => crate::edit::Interpolation::Smooth,
+            &edit::EditRequest {
+                keys,
+                reaches,
+                chain_bones: chain as usize,
+                falloff: falloff.0,
+                interpolation: match interpolation {
+                    InterpolationArg::Linear => crate::edit::Interpolation::Linear,
+                    InterpolationArg::Smooth => crate::edit::Interpolation::Smooth,
+                },
             },
         )?,
         Some(Command::New {

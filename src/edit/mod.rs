@@ -2,11 +2,13 @@
 //! motion with a falloff or hold (`keys.rs`), commands with undo, redo, grouping, dirty
 //! tracking and a journal, baked into a new clip for saving (`document/`), skeleton edits
 //! that carry the motion and keys over to a new skeleton (`structure.rs`), Left/Right pairing
-//! and reflection for mirrored edits (`mirror.rs`), and new characters' templates
-//! (`templates.rs`). It knows nothing of files, the scene, the session, Vulkan, egui or winit.
+//! and reflection for mirrored edits (`mirror.rs`), inverse kinematics that turns a chain so
+//! its end reaches a point (`ik.rs`), and new characters' templates (`templates.rs`). It knows
+//! nothing of files, the scene, the session, Vulkan, egui or winit.
 #![forbid(unsafe_code)]
 
 pub mod document;
+pub mod ik;
 pub mod keys;
 pub mod mirror;
 mod structure;

@@ -391,6 +391,18 @@ impl Skeleton {
             .map(|position| self.first_channel(id) + position)
     }
 
+    /// The joint's rotation channels in file order, each as `(row index, axis)` (axis 0, 1, 2
+    /// for x, y, z).
+    pub fn rotation_channels(&self, id: JointId) -> impl Iterator<Item = (usize, usize)> + '_ {
+        let first = self.first_channel(id);
+        self.joint(id)
+            .channels
+            .iter()
+            .enumerate()
+            .filter(|(_, channel)| channel.is_rotation())
+            .map(move |(offset, channel)| (first + offset, channel.axis()))
+    }
+
     /// The joint's rotation channels as an order string such as `ZXY`; empty when it has none.
     pub fn rotation_order(&self, id: JointId) -> String {
         self.joint(id)

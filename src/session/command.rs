@@ -228,6 +228,20 @@ pub enum EditingCommand {
         /// The change.
         command: EditCommand,
     },
+    /// Turn the chain of `bones` above a joint by inverse kinematics so that the joint
+    /// reaches `target`, a point of the view's world, at the frame shown (the joint keeps its
+    /// world orientation): a preview like a tweak, or keys at once with auto-key. Refused
+    /// while playing.
+    Reach {
+        /// Character index.
+        character: usize,
+        /// The joint that reaches (a foot, a hand, a chain's tip).
+        joint: JointId,
+        /// Where it should be, in the view's world.
+        target: glam::Vec3,
+        /// Bones above it that turn (2 for a limb).
+        bones: usize,
+    },
     /// Preview a channel's value at the current frame (or key it at once with auto-key).
     Tweak {
         /// Character index.

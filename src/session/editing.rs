@@ -5,6 +5,7 @@
 
 use glam::Vec2;
 
+use crate::edit::ik::{EndOrientation, IkGoal};
 use crate::edit::{Document, EditCommand, Mirror, Template, Timing};
 use crate::motion::{JointId, Skeleton};
 use crate::scene::handle::{
@@ -227,6 +228,12 @@ impl Session {
             return;
         }
         let values = self.with_mirrored(character, frame, channel, value);
+        self.preview_or_key(character, frame, values);
+    }
+
+    /// Previews `values` at `frame` of `character` on top of the previews there, or keys
+    /// them at once with auto-key.
+    fn preview_or_key(&mut self, character: usize, frame: usize, values: Vec<(usize, f32)>) {
         if self.auto_key {
             self.edit(character, set_keys(frame, values));
             return;
@@ -245,6 +252,59 @@ impl Session {
         if let Some(tweaks) = &mut self.tweaks {
             tweaks.values.extend(values);
         }
+    }
+
+    /// Solves a reach on the pose shown (the view's world: the solution does not depend on
+    /// the character's placement, which only turns, shifts and scales it) and previews it
+    /// as tweaks, or keys it at once with auto-key.
+    pub(super) fn reach(
+        &mut self,
+        character: usize,
+        joint: JointId,
+        target: glam::Vec3,
+        bones: usize,
+    ) {
+        if self.clock.is_playing() {
+            self.last_edit_error = Some("Pause to pose with inverse kinematics".to_owned());
+            return;
+        }
+        let Some(frame) = self.character_frame(character) else {
+            return;
+        };
+        // The pose shown is this frame's, with the previews on it.
+        self.update_poses();
+        let state = &self.characters[character];
+        let mut row = Vec::new();
+        state.document.evaluated_row(frame, &mut row);
+        if let Some(tweaks) = self
+            .tweaks
+            .as_ref()
+            .filter(|tweaks| tweaks.character == character && tweaks.frame == frame)
+        {
+            for (&channel, &value) in &tweaks.values {
+                if let Some(slot) = row.get_mut(channel) {
+                    *slot = value;
+                }
+            }
+        }
+        let goal = IkGoal {
+            end: joint,
+            bones,
+            target,
+            pole: None,
+            end_orientation: EndOrientation::Keep,
+        };
+        let solution =
+            match crate::edit::ik::solve(state.document.skeleton(), &state.pose, &row, &goal) {
+                Ok(solution) => solution,
+                Err(error) => {
+                    self.last_edit_error = Some(error.to_string());
+                    return;
+                }
+            };
+        self.last_edit_error = None;
+        self.preview_or_key(character, frame, solution.values);
+        self.update_poses();
     }
 
     pub(super) fn key_tweaks(&mut self) {
@@ -382,15 +442,9 @@ impl Session {
         let (character, joint, state) = self.handle_target(HandleMode::Offset)?;
         let skeleton = state.document.skeleton();
         let description = skeleton.joints().get(joint.index())?;
-        let first = skeleton.first_channel(joint);
-        let angles: Vec<(usize, f32)> = description
-            .channels
-            .iter()
-            .enumerate()
-            .filter(|(_, channel)| channel.is_rotation())
-            .map(|(offset, channel)| {
-                Some((channel.axis(), self.shown_value(character, first + offset)?))
-            })
+        let angles: Vec<(usize, f32)> = skeleton
+            .rotation_channels(joint)
+            .map(|(column, axis)| Some((axis, self.shown_value(character, column)?)))
             .collect::<Option<_>>()?;
         let world_from_joint = state.pose.world_from_joint.get(joint.index())?;
         let (eye, clip_from_world) = self.last_view?;
@@ -411,18 +465,12 @@ impl Session {
     pub fn rotation_handle(&self, view_size_px: Vec2) -> Option<RotationHandle> {
         let (character, joint, state) = self.handle_target(HandleMode::Rotate)?;
         let skeleton = state.document.skeleton();
-        let first = skeleton.first_channel(joint);
         let channels: Vec<RotationChannel> = skeleton
-            .joint(joint)
-            .channels
-            .iter()
-            .enumerate()
-            .filter(|(_, channel)| channel.is_rotation())
-            .map(|(offset, channel)| {
-                let column = first + offset;
+            .rotation_channels(joint)
+            .map(|(column, axis)| {
                 Some(RotationChannel {
                     column,
-                    axis: channel.axis(),
+                    axis,
                     degrees: self.shown_value(character, column)?,
                 })
             })
@@ -466,6 +514,81 @@ mod tests {
         let skeleton = session.characters[0].document.skeleton();
         let joint = skeleton.find(joint).expect("the joint");
         skeleton.channel_index(joint, channel).expect("the channel")
+    }
+
+    #[test]
+    fn a_reach_previews_a_leg_at_the_point_shown_and_keys_it_as_one_step() {
+        let mut session = demo_session();
+        // The view's placement: twice the size and shifted aside.
+        session.apply(CharactersCommand::SetScale(0, 2.0));
+        session.apply(CharactersCommand::SetSideOffset(0, 50.0));
+        session.apply(PlaybackCommand::SeekFrame(40));
+        session.update_poses();
+        let foot = session.characters[0]
+            .document
+            .skeleton()
+            .find("LeftFoot")
+            .expect("a foot");
+        let place_of = |session: &Session, name: &str| -> glam::Vec3 {
+            let joint = session.characters[0]
+                .document
+                .skeleton()
+                .find(name)
+                .expect("a foot");
+            session.characters[0].pose().world_from_joint[joint.index()]
+                .translation
+                .into()
+        };
+        let shown = |session: &Session| place_of(session, "LeftFoot");
+        let other_foot = |session: &Session| place_of(session, "RightFoot");
+        let reach = |target: glam::Vec3, bones: usize| EditingCommand::Reach {
+            character: 0,
+            joint: foot,
+            target,
+            bones,
+        };
+        let right_before = other_foot(&session);
+        let target = shown(&session) + glam::Vec3::new(8.0, 18.0, 12.0);
+        session.apply(reach(target, 2));
+        session.update_poses();
+        assert!(
+            shown(&session).distance(target) < 1e-2,
+            "{}",
+            shown(&session)
+        );
+        assert_eq!(other_foot(&session), right_before);
+        assert!(!session.has_unsaved_edits(), "a preview, not an edit");
+        // A second reach in the same drag starts from the first.
+        let further = target + glam::Vec3::new(2.0, 0.0, 0.0);
+        session.apply(reach(further, 2));
+        session.update_poses();
+        assert!(shown(&session).distance(further) < 1e-2);
+        session.apply(EditingCommand::KeyTweaks);
+        assert!(session.has_unsaved_edits());
+        session.update_poses();
+        assert!(
+            shown(&session).distance(further) < 1e-2,
+            "the keys hold the pose"
+        );
+        session.apply(EditingCommand::Undo);
+        assert!(!session.has_unsaved_edits(), "one undo step");
+        // While playing, a reach is refused and says why.
+        session.apply(PlaybackCommand::TogglePlaying);
+        session.apply(reach(target, 2));
+        assert!(session.tweaks.is_none());
+        assert!(
+            session
+                .last_edit_error()
+                .is_some_and(|error| error.contains("Pause"))
+        );
+        // A chain longer than the skeleton says so.
+        session.apply(PlaybackCommand::TogglePlaying);
+        session.apply(reach(target, 40));
+        assert!(
+            session
+                .last_edit_error()
+                .is_some_and(|error| error.contains("a chain of 40 bones"))
+        );
     }
 
     #[test]

@@ -385,6 +385,12 @@ impl Session {
                 channel,
                 value,
             } => self.tweak(character, channel, value),
+            EditingCommand::Reach {
+                character,
+                joint,
+                target,
+                bones,
+            } => self.reach(character, joint, target, bones),
             EditingCommand::KeyTweaks => self.key_tweaks(),
             EditingCommand::KeyJoint { character, joint } => self.key_joint(character, joint),
             EditingCommand::DiscardTweaks => self.tweaks = None,

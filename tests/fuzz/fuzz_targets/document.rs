@@ -407,7 +407,7 @@ fuzz_target!(|data: &[u8]| {
             }
             15 => EditingCommand::Undo.into(),
             16 => EditingCommand::Redo.into(),
-            17 => match input.byte() % 10 {
+            17 => match input.byte() % 11 {
                 0 => PlaybackCommand::SeekFrame(input.below(extent.frames)).into(),
                 1 => PlaybackCommand::SetRangeStartHere.into(),
                 2 => PlaybackCommand::SetRangeEndHere.into(),
@@ -422,6 +422,13 @@ fuzz_target!(|data: &[u8]| {
                 6 => DisplayCommand::SetCommonHeight(input.flag()).into(),
                 7 => DisplayCommand::SetInPlace(input.flag()).into(),
                 8 => CharactersCommand::SetScale(character(&mut input), input.value()).into(),
+                9 => EditingCommand::Reach {
+                    character: character(&mut input),
+                    joint: JointId(input.below(extent.joints) as u32),
+                    target: Vec3::new(input.value(), input.value(), input.value()),
+                    bones: usize::from(input.byte() % 8),
+                }
+                .into(),
                 _ => PlaybackCommand::StepFrames(i64::from(input.byte() as i8)).into(),
             },
             18 => {
