@@ -445,6 +445,92 @@ fn closed_polyline_distance(points: &[Vec2], point: Vec2) -> f32 {
     nearest
 }
 
+/// Radius, in pixels, of the inverse-kinematics handle's grip on the dragged joint.
+pub const IK_GRIP_RADIUS_PX: f32 = 11.0;
+
+/// The inverse-kinematics handle of a joint: a grip on it that drags it across the view (in
+/// the plane through it that faces the eye), and the chain above it that turns to follow,
+/// drawn so that the joints that will move show.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IkHandle {
+    /// The chain's joints in the view's world, from the top one down to the dragged joint.
+    pub chain: Vec<Vec3>,
+    eye: Vec3,
+    view: ViewProjection,
+}
+
+impl IkHandle {
+    /// The handle of the last joint of `chain` (world points, top first) in a view drawn
+    /// from `eye` with `clip_from_world`, `view_size_px` big; `None` without a joint, or when
+    /// it is behind the eye.
+    pub fn new(
+        chain: Vec<Vec3>,
+        eye: Vec3,
+        clip_from_world: Mat4,
+        view_size_px: Vec2,
+    ) -> Option<IkHandle> {
+        let handle = IkHandle {
+            chain,
+            eye,
+            view: ViewProjection {
+                clip_from_world,
+                size_px: view_size_px,
+            },
+        };
+        handle.grip_px()?;
+        Some(handle)
+    }
+
+    /// The dragged joint, in the view's world.
+    pub fn joint(&self) -> Vec3 {
+        self.chain.last().copied().unwrap_or(Vec3::ZERO)
+    }
+
+    /// How many bones turn (the chain may be shorter than asked, near a root).
+    pub fn bones(&self) -> usize {
+        self.chain.len().saturating_sub(1)
+    }
+
+    /// Where the grip shows, in view pixels.
+    pub fn grip_px(&self) -> Option<Vec2> {
+        self.view.to_px(self.joint())
+    }
+
+    /// The chain's joints in view pixels (those in front of the eye), top first.
+    pub fn chain_px(&self) -> Vec<Vec2> {
+        self.chain
+            .iter()
+            .filter_map(|&point| self.view.to_px(point))
+            .collect()
+    }
+
+    /// Whether `pointer_px` is on the grip.
+    pub fn grabbed(&self, pointer_px: Vec2) -> bool {
+        self.grip_px()
+            .is_some_and(|grip| grip.distance(pointer_px) <= IK_GRIP_RADIUS_PX)
+    }
+
+    /// Where the joint should go for a drag from `start_px` to `pointer_px`: moved as the
+    /// pointer moved, in the plane through the joint that faces the eye.
+    pub fn target_at(&self, start_px: Vec2, pointer_px: Vec2) -> Option<Vec3> {
+        let joint = self.joint();
+        let normal = (self.eye - joint).try_normalize()?;
+        let on_plane = |px: Vec2| -> Option<Vec3> {
+            let ndc = px / self.view.size_px * 2.0 - Vec2::ONE;
+            let ray = crate::scene::pick::Ray::through(self.eye, self.view.clip_from_world, ndc)?;
+            let along = ray.direction.dot(normal);
+            if along.abs() < 1e-6 {
+                return None;
+            }
+            let distance = (joint - ray.origin).dot(normal) / along;
+            (distance > 0.0).then(|| ray.origin + ray.direction * distance)
+        };
+        let moved = on_plane(pointer_px)? - on_plane(start_px)?;
+        let target = joint + moved;
+        target.is_finite().then_some(target)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -268,6 +268,13 @@ pub enum EditingCommand {
     SetMirror(bool),
     /// Which handle the selected joint shows in the view.
     SetHandleMode(HandleMode),
+    /// How many bones above the selected joint the inverse-kinematics handle turns (1 to
+    /// [`crate::edit::ik::MAX_CHAIN_BONES`]).
+    SetIkBones(usize),
+    /// With the inverse-kinematics handle on a selected joint, a chain `steps` bones longer
+    /// (or shorter); otherwise the speed `steps` steps faster (or slower). What `[` and `]`
+    /// do.
+    StepChainOrSpeed(i32),
     /// Start dragging the keys on a frame along the timeline (one undo step until
     /// [`EditingCommand::EndKeyDrag`]).
     BeginKeyDrag {

@@ -9,7 +9,7 @@ use crate::edit::ik::{EndOrientation, IkGoal};
 use crate::edit::{Document, EditCommand, Mirror, Template, Timing};
 use crate::motion::{JointId, Skeleton};
 use crate::scene::handle::{
-    OffsetHandle, RotationChannel, RotationHandle, world_from_parent_rotation,
+    IkHandle, OffsetHandle, RotationChannel, RotationHandle, world_from_parent_rotation,
 };
 use crate::session::{CharacterState, Session, Tweaks};
 
@@ -33,6 +33,9 @@ pub enum HandleMode {
     Rotate,
     /// Arrows that move its offset along its parent's axes (to build or fix a skeleton).
     Offset,
+    /// A grip on the joint that drags it across the view, the chain above it turning by
+    /// inverse kinematics to follow.
+    Ik,
     /// No handle.
     Off,
 }
@@ -433,6 +436,39 @@ impl Session {
         let state = self.characters.get(character)?;
         (state.visible && joint.index() < state.document.skeleton().joints().len())
             .then_some((character, joint, state))
+    }
+
+    /// The inverse-kinematics handle of the selected joint in the last view drawn, which is
+    /// `view_size_px` big: the joint and the chain of [`Session::ik_bones`] above it (fewer
+    /// when the skeleton has fewer); `None` unless the handle mode is [`HandleMode::Ik`] and a
+    /// joint below a root is selected.
+    pub fn ik_handle(&self, view_size_px: Vec2) -> Option<IkHandle> {
+        let (_, joint, state) = self.handle_target(HandleMode::Ik)?;
+        let skeleton = state.document.skeleton();
+        let mut chain = vec![joint];
+        while chain.len() <= self.ik_bones {
+            let Some(parent) = skeleton.joint(chain[chain.len() - 1]).parent else {
+                break;
+            };
+            chain.push(parent);
+        }
+        if chain.len() < 2 {
+            // A root has no bone above it to turn.
+            return None;
+        }
+        chain.reverse();
+        let positions: Vec<glam::Vec3> = chain
+            .iter()
+            .map(|id| {
+                state
+                    .pose
+                    .world_from_joint
+                    .get(id.index())
+                    .map(|world| glam::Vec3::from(world.translation))
+            })
+            .collect::<Option<_>>()?;
+        let (eye, clip_from_world) = self.last_view?;
+        IkHandle::new(positions, eye, clip_from_world, view_size_px)
     }
 
     /// The offset handle of the selected joint in the last view drawn, which is

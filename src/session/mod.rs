@@ -26,6 +26,9 @@ pub use command::{
 };
 pub use editing::{HandleMode, KeyDrag};
 
+/// Bones the inverse-kinematics handle turns at first: a limb's two.
+pub const DEFAULT_IK_BONES: usize = 2;
+
 /// Values previewed on one character's channels at one frame, not yet keys.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Tweaks {
@@ -66,6 +69,8 @@ pub struct Session {
     mirror: bool,
     /// Which handle the selected joint shows in the view.
     handle_mode: HandleMode,
+    /// Bones above the joint that the inverse-kinematics handle turns.
+    ik_bones: usize,
     /// The keys being dragged along the timeline.
     key_drag: Option<KeyDrag>,
     /// Why the last edit was refused, for the interface to show.
@@ -98,6 +103,7 @@ impl Session {
             auto_key: false,
             mirror: false,
             handle_mode: HandleMode::Rotate,
+            ik_bones: DEFAULT_IK_BONES,
             key_drag: None,
             last_edit_error: None,
             active: 0,
@@ -167,6 +173,12 @@ impl Session {
     /// Which handle the selected joint shows in the view.
     pub fn handle_mode(&self) -> HandleMode {
         self.handle_mode
+    }
+
+    /// Bones above the selected joint that the inverse-kinematics handle turns (2 for a
+    /// limb).
+    pub fn ik_bones(&self) -> usize {
+        self.ik_bones
     }
 
     /// The keys being dragged along the timeline.
@@ -397,6 +409,17 @@ impl Session {
             EditingCommand::SetAutoKey(auto_key) => self.auto_key = auto_key,
             EditingCommand::SetMirror(mirror) => self.mirror = mirror,
             EditingCommand::SetHandleMode(mode) => self.handle_mode = mode,
+            EditingCommand::SetIkBones(bones) => {
+                self.ik_bones = bones.clamp(1, crate::edit::ik::MAX_CHAIN_BONES);
+            }
+            EditingCommand::StepChainOrSpeed(steps) => {
+                if self.handle_mode == HandleMode::Ik && self.draw.selected.is_some() {
+                    let bones = self.ik_bones.saturating_add_signed(steps as isize);
+                    self.ik_bones = bones.clamp(1, crate::edit::ik::MAX_CHAIN_BONES);
+                } else {
+                    self.clock.step_speed(steps);
+                }
+            }
             EditingCommand::BeginKeyDrag {
                 character,
                 joint,

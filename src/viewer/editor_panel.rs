@@ -75,10 +75,34 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
             );
         ui.selectable_value(&mut mode, HandleMode::Offset, "Offset")
             .on_hover_text("G: arrows on the selected joint that move its offset along an axis");
+        ui.selectable_value(&mut mode, HandleMode::Ik, "IK")
+            .on_hover_text(
+                "A grip on the selected joint: drag it across the view and the chain above it \
+             follows by inverse kinematics (keyed with K, or at once with Auto-key)",
+            );
         ui.selectable_value(&mut mode, HandleMode::Off, "Off")
             .on_hover_text("H: no handle");
         if mode != session.handle_mode() {
             commands.push(EditingCommand::SetHandleMode(mode).into());
+        }
+        if mode == HandleMode::Ik {
+            let mut bones = session.ik_bones();
+            let unit = if bones == 1 { " bone" } else { " bones" };
+            if numbers::whole_number_field(
+                ui,
+                egui::DragValue::new(&mut bones)
+                    .range(1..=crate::edit::ik::MAX_CHAIN_BONES)
+                    .prefix("chain ")
+                    .suffix(unit),
+            )
+            .on_hover_text(
+                "Bones above the joint that turn: 2 for a leg or an arm (solved exactly), more \
+                 for a spine or a tail ([ and ] while the IK handle is on)",
+            )
+            .changed()
+            {
+                commands.push(EditingCommand::SetIkBones(bones).into());
+            }
         }
     });
     falloff(ui, session, character, commands);

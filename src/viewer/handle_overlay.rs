@@ -1,13 +1,15 @@
-//! The handles drawn over the 3D view: the rotation handle's rings and the offset handle's
-//! arrows, painted with egui; a drag on a ring becomes tweaks of the selected joint's rotation
-//! channels, a drag on an arrow moves its offset (one undo step per drag).
+//! The handles drawn over the 3D view: the rotation handle's rings, the offset handle's arrows
+//! and the inverse-kinematics handle's grip and chain, painted with egui; a drag on a ring
+//! becomes tweaks of the selected joint's rotation channels, a drag on an arrow moves its
+//! offset, a drag on the grip reaches the joint to where the pointer takes it (one undo step
+//! per drag).
 
 use egui::{Color32, Painter, Rect, Stroke, Ui, pos2};
 use glam::Vec2;
 
 use crate::edit::EditCommand;
 use crate::motion::JointId;
-use crate::scene::handle::{OffsetHandle, Ring, RotationHandle};
+use crate::scene::handle::{IK_GRIP_RADIUS_PX, IkHandle, OffsetHandle, Ring, RotationHandle};
 use crate::session::EditingCommand;
 use crate::session::{Command, Session};
 
@@ -112,6 +114,89 @@ pub fn paint_offset(painter: &Painter, rect: Rect, handle: &OffsetHandle, lit: O
     }
     if let Some((_, from, _)) = handle.arrows().first() {
         painter.circle_filled(to_screen(*from), 3.0, LIT_COLOR);
+    }
+}
+
+/// A drag on the inverse-kinematics handle's grip.
+#[derive(Clone, Debug)]
+pub struct IkDrag {
+    /// The handle as it was when the drag began.
+    handle: IkHandle,
+    character: usize,
+    joint: JointId,
+    start_px: Vec2,
+}
+
+impl IkDrag {
+    /// Starts a drag at `start_px` if it is on `handle`'s grip; the commands open an undo
+    /// group.
+    pub fn start(
+        handle: &IkHandle,
+        (character, joint): (usize, JointId),
+        start_px: Vec2,
+        commands: &mut Vec<Command>,
+    ) -> Option<IkDrag> {
+        if !handle.grabbed(start_px) {
+            return None;
+        }
+        commands.push(EditingCommand::BeginEditGroup(character).into());
+        Some(IkDrag {
+            handle: handle.clone(),
+            character,
+            joint,
+            start_px,
+        })
+    }
+
+    /// Reaches the joint to where the pointer, now at `pointer_px`, takes it.
+    pub fn drag_to(&self, pointer_px: Vec2, commands: &mut Vec<Command>) {
+        if let Some(target) = self.handle.target_at(self.start_px, pointer_px) {
+            commands.push(
+                EditingCommand::Reach {
+                    character: self.character,
+                    joint: self.joint,
+                    target,
+                    bones: self.handle.bones(),
+                }
+                .into(),
+            );
+        }
+    }
+
+    /// Ends the drag: the undo group closes.
+    pub fn finish(self, commands: &mut Vec<Command>) {
+        commands.push(EditingCommand::EndEditGroup(self.character).into());
+    }
+}
+
+/// Paints the inverse-kinematics handle in the view `rect`: the chain that turns as lines and
+/// dots, and the grip on the dragged joint, bright when `lit`.
+pub fn paint_ik(painter: &Painter, rect: Rect, handle: &IkHandle, lit: bool) {
+    let to_screen = |point: Vec2| pos2(rect.left() + point.x, rect.top() + point.y);
+    let chain = handle.chain_px();
+    let chain_color = Color32::from_rgba_unmultiplied(255, 205, 60, 170);
+    for pair in chain.windows(2) {
+        painter.line_segment(
+            [to_screen(pair[0]), to_screen(pair[1])],
+            Stroke::new(2.0, chain_color),
+        );
+    }
+    // The joints that turn; the top one turns, the one above it does not.
+    for point in chain.iter().take(chain.len().saturating_sub(1)) {
+        painter.circle_filled(to_screen(*point), 4.0, chain_color);
+    }
+    if let Some(grip) = handle.grip_px() {
+        let (width, color) = if lit {
+            (3.0, LIT_COLOR)
+        } else {
+            (2.0, Color32::WHITE)
+        };
+        painter.circle_stroke(
+            to_screen(grip),
+            IK_GRIP_RADIUS_PX,
+            Stroke::new(width, color),
+        );
+        painter.circle_filled(to_screen(grip), 3.0, color);
     }
 }
 
@@ -247,6 +332,8 @@ pub enum ActiveDrag {
     Rotation(HandleDrag),
     /// On an arrow of the offset handle.
     Offset(OffsetDrag),
+    /// On the inverse-kinematics handle's grip.
+    Ik(IkDrag),
 }
 
 impl ActiveDrag {
@@ -254,6 +341,7 @@ impl ActiveDrag {
         match self {
             ActiveDrag::Rotation(drag) => drag.drag_to(pointer_px, commands),
             ActiveDrag::Offset(drag) => drag.drag_to(pointer_px, commands),
+            ActiveDrag::Ik(drag) => drag.drag_to(pointer_px, commands),
         }
     }
 
@@ -261,6 +349,7 @@ impl ActiveDrag {
         match self {
             ActiveDrag::Rotation(drag) => drag.finish(commands),
             ActiveDrag::Offset(drag) => drag.finish(commands),
+            ActiveDrag::Ik(drag) => drag.finish(commands),
         }
     }
 }
@@ -280,17 +369,21 @@ pub fn interact(
     let size = Vec2::new(rect.width(), rect.height());
     let rotation = session.rotation_handle(size);
     let offset = session.offset_handle(size);
+    let ik = session.ik_handle(size);
     if response.drag_started_by(egui::PointerButton::Primary)
         && let Some(selected) = session.draw().selected
         && let Some(origin) = ui.input(|input| input.pointer.press_origin())
     {
         let start = in_view(origin);
-        *active = match (&rotation, &offset) {
-            (Some(handle), _) => {
+        *active = match (&rotation, &offset, &ik) {
+            (Some(handle), _, _) => {
                 HandleDrag::start(handle, selected.0, start, commands).map(ActiveDrag::Rotation)
             }
-            (_, Some(handle)) => {
+            (_, Some(handle), _) => {
                 OffsetDrag::start(handle, selected, start, commands).map(ActiveDrag::Offset)
+            }
+            (_, _, Some(handle)) => {
+                IkDrag::start(handle, selected, start, commands).map(ActiveDrag::Ik)
             }
             _ => None,
         };
@@ -304,11 +397,16 @@ pub fn interact(
         .as_ref()
         .zip(hovered)
         .and_then(|(handle, pointer)| handle.axis_at(pointer));
+    let mut lit_grip = ik
+        .as_ref()
+        .zip(hovered)
+        .is_some_and(|(handle, pointer)| handle.grabbed(pointer));
     let dragging = active.is_some();
     if let Some(drag) = active {
         match drag {
             ActiveDrag::Rotation(drag) => lit_ring = Some(drag.ring()),
             ActiveDrag::Offset(drag) => lit_axis = Some(drag.axis()),
+            ActiveDrag::Ik(_) => lit_grip = true,
         }
         // Only while the button is down: the frame that releases it may already hold the
         // pointer's next position.
@@ -330,7 +428,10 @@ pub fn interact(
     if let Some(handle) = &offset {
         paint_offset(&painter, rect, handle, lit_axis);
     }
-    let on_handle = lit_ring.is_some() || lit_axis.is_some();
+    if let Some(handle) = &ik {
+        paint_ik(&painter, rect, handle, lit_grip);
+    }
+    let on_handle = lit_ring.is_some() || lit_axis.is_some() || lit_grip;
     if on_handle {
         ui.ctx().set_cursor_icon(egui::CursorIcon::Grab);
     }

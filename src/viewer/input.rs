@@ -162,8 +162,8 @@ pub fn view_command(action: ShortcutAction) -> Option<Command> {
         ShortcutAction::JumpToStart => PlaybackCommand::JumpToStart.into(),
         ShortcutAction::JumpToEnd => PlaybackCommand::JumpToEnd.into(),
         ShortcutAction::FrameAll => CameraCommand::FrameAll.into(),
-        ShortcutAction::Slower => PlaybackCommand::StepSpeed(-1).into(),
-        ShortcutAction::Faster => PlaybackCommand::StepSpeed(1).into(),
+        ShortcutAction::Slower => EditingCommand::StepChainOrSpeed(-1).into(),
+        ShortcutAction::Faster => EditingCommand::StepChainOrSpeed(1).into(),
         ShortcutAction::SetRangeStart => PlaybackCommand::SetRangeStartHere.into(),
         ShortcutAction::SetRangeEnd => PlaybackCommand::SetRangeEndHere.into(),
         ShortcutAction::RotateHandle => EditingCommand::SetHandleMode(HandleMode::Rotate).into(),
@@ -343,11 +343,11 @@ mod tests {
         );
         assert_eq!(
             shortcut(egui::Key::CloseBracket),
-            Some(Command::Playback(PlaybackCommand::StepSpeed(1)))
+            Some(Command::Editing(EditingCommand::StepChainOrSpeed(1)))
         );
         assert_eq!(
             shortcut(egui::Key::OpenBracket),
-            Some(Command::Playback(PlaybackCommand::StepSpeed(-1)))
+            Some(Command::Editing(EditingCommand::StepChainOrSpeed(-1)))
         );
         assert_eq!(
             shortcut(egui::Key::R),

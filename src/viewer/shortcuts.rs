@@ -165,7 +165,11 @@ pub const KEY_ROWS: [(&[ShortcutAction], ControlRow); 14] = [
     ),
     (
         &[ShortcutAction::Slower, ShortcutAction::Faster],
-        row("[ / ]", "slower / faster, from 0.1x to 4x"),
+        row(
+            "[ / ]",
+            "slower / faster, from 0.1x to 4x (with the IK handle on a joint: a chain one bone \
+             shorter / longer)",
+        ),
     ),
     (
         &[ShortcutAction::StepBack, ShortcutAction::StepForward],
@@ -218,7 +222,7 @@ pub const KEY_ROWS: [(&[ShortcutAction], ControlRow); 14] = [
 ];
 
 /// The mouse and button rows of the controls, after the keys.
-pub const POINTER_ROWS: [ControlRow; 19] = [
+pub const POINTER_ROWS: [ControlRow; 20] = [
     row(
         "left click in the view",
         "select the joint whose limb is under the pointer (on nothing: let the joint go; the \
@@ -241,6 +245,10 @@ pub const POINTER_ROWS: [ControlRow; 19] = [
     row(
         "drag a ring of the handle",
         "turn the selected joint (outer ring: about the line of sight)",
+    ),
+    row(
+        "drag the IK grip",
+        "move the selected joint across the view; the chain above it follows",
     ),
     row("Choose file…", "open a file, replacing the scene"),
     row("Add file…", "add a file as another character"),

@@ -351,3 +351,108 @@ fn with_characters_at_other_rates_the_inspector_says_whose_frame_it_shows() {
     let painted = screen.frame(&session, Vec::new());
     assert!(painted.find("Frame 48").is_some());
 }
+
+#[test]
+fn dragging_the_ik_grip_reaches_the_foot_across_the_view_as_one_undo_step() {
+    let mut session = Session::new(vec![character("walk.bvh", None)], 1.5);
+    let foot = session.characters()[0]
+        .clip()
+        .skeleton
+        .find("LeftFoot")
+        .expect("a foot");
+    session.apply(SelectionCommand::SelectJoint(Some((0, foot))));
+    session.apply(EditingCommand::SetHandleMode(
+        crate::session::HandleMode::Ik,
+    ));
+    let mut screen = Screen::new(1280.0, 800.0);
+    let viewport = screen.frame(&session, Vec::new()).viewport;
+    session.update_poses();
+    session.scene_view(viewport.width() / viewport.height());
+    let size = glam::Vec2::new(viewport.width(), viewport.height());
+    let handle = session.ik_handle(size).expect("the IK handle on the foot");
+    assert_eq!(handle.bones(), 2, "a leg: thigh and shin");
+    let grip = handle.grip_px().expect("in view");
+    let at = |px: glam::Vec2| egui::pos2(viewport.left() + px.x, viewport.top() + px.y);
+    let button = |pos: egui::Pos2, pressed| egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: egui::Modifiers::NONE,
+    };
+    let mut requests = Vec::new();
+    requests.extend(
+        screen
+            .frame(&session, vec![egui::Event::PointerMoved(at(grip))])
+            .requests,
+    );
+    requests.extend(
+        screen
+            .frame(&session, vec![button(at(grip), true)])
+            .requests,
+    );
+    for step in 1..=6 {
+        let pointer = at(grip + glam::Vec2::new(0.0, -6.0 * step as f32));
+        requests.extend(
+            screen
+                .frame(&session, vec![egui::Event::PointerMoved(pointer)])
+                .requests,
+        );
+    }
+    let end = at(grip + glam::Vec2::new(0.0, -36.0));
+    requests.extend(screen.frame(&session, vec![button(end, false)]).requests);
+    let commands: Vec<Command> = requests
+        .into_iter()
+        .filter_map(|request| match request {
+            Request::Session(command) => Some(command),
+            Request::App(_) => None,
+        })
+        .collect();
+    let reaches = commands
+        .iter()
+        .filter(|command| {
+            matches!(
+                command,
+                Command::Editing(EditingCommand::Reach { bones: 2, .. })
+            )
+        })
+        .count();
+    assert!(reaches >= 3, "{commands:?}");
+    assert!(matches!(
+        commands.first(),
+        Some(Command::Editing(EditingCommand::BeginEditGroup(0)))
+    ));
+    assert!(matches!(
+        commands.last(),
+        Some(Command::Editing(EditingCommand::EndEditGroup(0)))
+    ));
+    // Carried out, the foot rose on the screen by the drag, and K keys it as one step.
+    let before = session.characters()[0].pose().world_from_joint[foot.index()].translation;
+    for command in commands {
+        session.apply(command);
+    }
+    session.update_poses();
+    let after = session.characters()[0].pose().world_from_joint[foot.index()].translation;
+    assert!(after.y > before.y + 1.0, "{before} to {after}");
+    let shown = session
+        .ik_handle(size)
+        .expect("still")
+        .grip_px()
+        .expect("in view");
+    assert!(
+        shown.distance(grip + glam::Vec2::new(0.0, -36.0)) < 2.0,
+        "the foot follows the pointer: {shown} for {}",
+        grip + glam::Vec2::new(0.0, -36.0)
+    );
+    session.apply(EditingCommand::KeyTweaks);
+    assert!(session.has_unsaved_edits());
+    session.apply(EditingCommand::Undo);
+    assert!(!session.has_unsaved_edits());
+    // [ and ] change the chain while the IK handle is on.
+    session.apply(EditingCommand::StepChainOrSpeed(1));
+    assert_eq!(session.ik_bones(), 3);
+    assert_eq!(session.clock().speed(), 1.0);
+    session.apply(SelectionCommand::SelectJoint(None));
+    session.apply(EditingCommand::StepChainOrSpeed(1));
+    assert_eq!(session.ik_bones(), 3, "no joint: the speed");
+    assert!(session.clock().speed() > 1.0);
+}
