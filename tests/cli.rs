@@ -573,3 +573,64 @@ fn edit_reach_keys_a_leg_so_the_foot_is_at_the_point_and_leaves_the_rest() {
         stderr(&too_long)
     );
 }
+
+#[test]
+fn contacts_lists_each_foots_spans_and_sliding_and_goes_through_folders() {
+    let (folder, walk) = demo_file();
+    let json = run_str(&["contacts", path_str(&walk), "--json"]);
+    assert_eq!(json.status.code(), Some(0), "{}", stderr(&json));
+    let report: serde_json::Value = serde_json::from_slice(&json.stdout).expect("JSON");
+    let feet = report["feet"].as_array().expect("feet");
+    let names: Vec<&str> = feet
+        .iter()
+        .map(|foot| foot["joint"].as_str().expect("a name"))
+        .collect();
+    assert!(
+        names.contains(&"LeftFoot") && names.contains(&"RightFoot"),
+        "{names:?}"
+    );
+    assert!(report["height"].as_f64().expect("a height") > 100.0);
+    for foot in feet {
+        let contacts = foot["contacts"].as_array().expect("contacts");
+        for span in contacts {
+            let (start, end) = (
+                span[0].as_u64().expect("start"),
+                span[1].as_u64().expect("end"),
+            );
+            assert!(start < end && end <= 360, "{span}");
+        }
+        assert!(foot["sliding"].as_f64().expect("sliding") >= 0.0);
+    }
+    let left = &feet[names
+        .iter()
+        .position(|name| *name == "LeftFoot")
+        .expect("left")];
+    assert!(
+        left["contacts"].as_array().expect("contacts").len() >= 2,
+        "the demo walk plants its left foot: {left}"
+    );
+    // Named feet; a name that is not there is an error.
+    let named = run_str(&["contacts", path_str(&walk), "--feet", "LeftFoot"]);
+    assert_eq!(named.status.code(), Some(0), "{}", stderr(&named));
+    assert!(stdout(&named).contains("LeftFoot: "), "{}", stdout(&named));
+    assert!(!stdout(&named).contains("RightFoot"), "{}", stdout(&named));
+    let missing = run_str(&["contacts", path_str(&walk), "--feet", "LeftPaw"]);
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(stderr(&missing).contains("error: there is no joint named `LeftPaw`"));
+    // A folder: every file below it, a bad one reported without stopping the others.
+    let nested = folder.path().join("takes").join("day 2");
+    std::fs::create_dir_all(&nested).expect("folders");
+    std::fs::copy(&walk, nested.join("again.BVH")).expect("copied");
+    std::fs::copy(data("error_nan.bvh"), nested.join("broken.bvh")).expect("copied");
+    let all = run_str(&["contacts", path_str(folder.path()), "--json"]);
+    assert_eq!(all.status.code(), Some(1), "one file is bad");
+    let reports: serde_json::Value = serde_json::from_slice(&all.stdout).expect("JSON");
+    assert_eq!(reports.as_array().expect("a list").len(), 2);
+    assert!(stderr(&all).contains("broken.bvh"), "{}", stderr(&all));
+    let text = run_str(&["contacts", path_str(folder.path())]);
+    assert!(
+        stdout(&text).contains("3 files, 1 with errors"),
+        "{}",
+        stdout(&text)
+    );
+}

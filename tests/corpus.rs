@@ -460,3 +460,53 @@ fn a_bandai_namco_ground_root_is_no_limb_and_is_left_out_of_the_framing() {
         }
     }
 }
+
+#[test]
+fn walks_in_the_corpus_plant_each_foot_and_turned_z_up_they_plant_it_the_same() {
+    use bvh_studio::motion::contacts::{ContactSettings, find_contacts, find_feet};
+    use bvh_studio::motion::{PositionChannels, UpAxis, guess_up_axis};
+    // Walks from three exporters: each foot rests on the ground several times.
+    for relpath in [
+        "cmu-3dsmax/cmu_max_131_01.bvh",
+        "deep-motion-editing/xia_neutral_01_000.bvh",
+        "rokoko/anxiety.bvh",
+    ] {
+        let clip = read_file(&corpus_dir().join(relpath)).expect("reads").clip;
+        let feet = find_feet(&clip.skeleton);
+        let up = guess_up_axis(&clip, PositionChannels::Replace).up;
+        let report = find_contacts(&clip, &feet, up, &ContactSettings::default());
+        let resting = report
+            .feet
+            .iter()
+            .filter(|foot| !foot.spans.is_empty())
+            .count();
+        assert!(resting >= 2, "{relpath}: {resting} feet rest");
+        for foot in &report.feet {
+            for span in &foot.spans {
+                assert!(span.len() >= 3 && span.end <= clip.motion.frame_count());
+            }
+        }
+        // The same walk turned Z up has the same contacts when read Z up.
+        let turned = turned_z_up(&clip);
+        let turned_report = find_contacts(&turned, &feet, UpAxis::Z, &ContactSettings::default());
+        for (foot, turned_foot) in report.feet.iter().zip(&turned_report.feet) {
+            assert_eq!(foot.spans, turned_foot.spans, "{relpath} turned Z up");
+        }
+    }
+    // Every loadable file with feet gets a report: spans in range, sliding finite.
+    for row in manifest() {
+        let Ok(loaded) = read_file(&corpus_dir().join(&row.relpath)) else {
+            continue;
+        };
+        let feet = find_feet(&loaded.clip.skeleton);
+        let report = find_contacts(&loaded.clip, &feet, UpAxis::Y, &ContactSettings::default());
+        for foot in &report.feet {
+            assert!(foot.sliding.is_finite(), "{}", row.relpath);
+            assert!(
+                foot.spans
+                    .iter()
+                    .all(|span| span.end <= loaded.clip.motion.frame_count())
+            );
+        }
+    }
+}

@@ -87,6 +87,11 @@ fn reading_a_hostile_file_costs_memory_in_proportion_to_its_size() {
 
 #[test]
 fn check_and_info_survive_every_hostile_file_within_two_gigabytes() {
+    // This test's own allocations (the files, the programs' output) would count in the other
+    // test's measured peak: the two take turns.
+    let _turn = MEASURING
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
     let folder = tempfile::tempdir().expect("a temporary folder");
     for file in hostile::all() {
         let path = file.write_into(folder.path());

@@ -4,6 +4,7 @@
 
 #![forbid(unsafe_code)]
 
+mod contacts;
 mod device;
 mod edit;
 mod frames;
@@ -67,6 +68,22 @@ enum Command {
         /// Whether position channels replace or add to the joint's OFFSET.
         #[arg(long, value_enum, default_value_t = PositionMode::Replace)]
         position_channels: PositionMode,
+    },
+    /// Foot contacts: the frames each foot (and toe) rests on the ground, and how much it
+    /// slides then; files, or every `.bvh` below a folder.
+    Contacts {
+        /// BVH files or folders.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// The joints to look at, by name (`LeftFoot,RightFoot`); by default every joint
+        /// named like a foot, an ankle or a toe.
+        #[arg(long, value_delimiter = ',')]
+        feet: Vec<String>,
+        /// Write JSON: `{"feet": [{"joint", "contacts": [[START, END], ...], "sliding"}],
+        /// "height"}` (END excluded, sliding in file units per second); a list of those,
+        /// each with its "file", for several files.
+        #[arg(long)]
+        json: bool,
     },
     /// Rewrite a file through the editor's writer; with no option the output is identical.
     Convert {
@@ -287,6 +304,9 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                 write_summary(&mut out, &summary)?;
                 print_warnings(&file, &loaded.warnings);
             }
+        }
+        Some(Command::Contacts { files, feet, json }) => {
+            return contacts::run(&files, &feet, json, &mut out);
         }
         Some(Command::Check { files }) => {
             let results: Vec<Result<Vec<Warning>, String>> = files

@@ -1,0 +1,433 @@
+//! Foot contacts: the frames on which a foot (or a toe) rests on the ground, found from its
+//! height above the clip's ground level and its speed across the floor, with thresholds
+//! relative to the character's height and in seconds, so that one setting works at any frame
+//! rate; and how much each foot slides while it rests.
+
+use std::ops::Range;
+
+use glam::Vec3;
+
+use crate::motion::{Clip, ForwardKinematics, JointId, Pose, PositionChannels, Skeleton, UpAxis};
+
+/// How contacts are found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactSettings {
+    /// How high above the ground a resting joint may be, as a share of the character's
+    /// height (0.03: about 5 cm on a person).
+    pub height_band: f32,
+    /// How fast across the floor a resting joint may move, in character heights per second.
+    pub speed_limit: f32,
+    /// Leaving a contact takes this many times either threshold, so that a joint hovering at
+    /// a threshold does not flicker in and out.
+    pub hysteresis: f32,
+    /// Gaps between two contacts shorter than this are filled, in seconds.
+    pub bridge_secs: f64,
+    /// Contacts shorter than this many frames are dropped.
+    pub min_frames: usize,
+}
+
+impl Default for ContactSettings {
+    fn default() -> ContactSettings {
+        ContactSettings {
+            height_band: 0.03,
+            speed_limit: 0.15,
+            hysteresis: 1.5,
+            bridge_secs: 0.05,
+            min_frames: 3,
+        }
+    }
+}
+
+/// One foot's (or toe's) contacts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FootContacts {
+    /// The joint.
+    pub joint: JointId,
+    /// The frames it rests on, each a half-open range, in order.
+    pub spans: Vec<Range<usize>>,
+    /// Its mean speed across the floor over its contact frames, in file units per second
+    /// (0 without contacts).
+    pub sliding: f32,
+}
+
+impl FootContacts {
+    /// How many frames it rests on.
+    pub fn contact_frames(&self) -> usize {
+        self.spans.iter().map(|span| span.len()).sum()
+    }
+}
+
+/// The contacts of a clip's feet.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactReport {
+    /// The character's height (its rest pose along the up axis), in file units.
+    pub height: f32,
+    /// The ground's height along the up axis: the lowest level a foot comes down to (each
+    /// joint's contacts are measured from its own resting level, an ankle's above a toe's).
+    pub ground: f32,
+    /// Per foot, in the order asked.
+    pub feet: Vec<FootContacts>,
+}
+
+/// The feet and toes of `skeleton`, found by name in the styles exporters use (`LeftFoot`,
+/// `l_ankle`, `RightToeBase`, `mixamorig:LeftToe_End` is an End Site and left out, `Foot.L`):
+/// joints, not End Sites, whose name holds `foot`, `ankle` or `toe` (any case) and not `end`,
+/// `nub` or `tip`.
+pub fn find_feet(skeleton: &Skeleton) -> Vec<JointId> {
+    skeleton
+        .ids()
+        .filter(|&id| {
+            let joint = skeleton.joint(id);
+            let name = joint.name.to_ascii_lowercase();
+            !joint.is_end_site
+                && ["foot", "ankle", "toe"]
+                    .iter()
+                    .any(|word| name.contains(word))
+                && !["end", "nub", "tip"].iter().any(|word| name.contains(word))
+        })
+        .collect()
+}
+
+/// The contacts of `feet` over `clip`, standing it up by `up`. Linear in frames times joints.
+pub fn find_contacts(
+    clip: &Clip,
+    feet: &[JointId],
+    up: UpAxis,
+    settings: &ContactSettings,
+) -> ContactReport {
+    let skeleton = &clip.skeleton;
+    let motion = &clip.motion;
+    let vertical = match up {
+        UpAxis::Y => 1,
+        UpAxis::Z => 2,
+    };
+    let feet: Vec<JointId> = feet
+        .iter()
+        .copied()
+        .filter(|joint| joint.index() < skeleton.joints().len())
+        .collect();
+    let height = {
+        let rest = skeleton.rest_positions();
+        let (low, high) = rest
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(low, high), p| {
+                (low.min(p[vertical]), high.max(p[vertical]))
+            });
+        if rest.is_empty() { 0.0 } else { high - low }
+    };
+    // Every foot's path: one pass of forward kinematics per frame.
+    let frames = motion.frame_count();
+    let mut paths: Vec<Vec<Vec3>> = feet.iter().map(|_| Vec::with_capacity(frames)).collect();
+    let mut kinematics = ForwardKinematics::new(skeleton, PositionChannels::Replace);
+    let mut pose = Pose::default();
+    for frame in 0..frames {
+        kinematics.evaluate_frame(motion, frame, &mut pose);
+        for (path, joint) in paths.iter_mut().zip(&feet) {
+            path.push(pose.world_from_joint[joint.index()].translation.into());
+        }
+    }
+    // Each joint rests at its own level (an ankle above the floor, a toe on it).
+    let rest_levels: Vec<f32> = paths
+        .iter()
+        .map(|path| rest_level(path, vertical))
+        .collect();
+    let ground = rest_levels.iter().copied().fold(f32::INFINITY, f32::min);
+    let ground = if ground.is_finite() { ground } else { 0.0 };
+    let frame_time_secs = motion.frame_time_secs() as f32;
+    let feet = feet
+        .iter()
+        .zip(&paths)
+        .zip(&rest_levels)
+        .map(|((&joint, path), &rest)| {
+            let speeds = floor_speeds(path, vertical, frame_time_secs);
+            let spans = contact_spans(
+                path,
+                &speeds,
+                vertical,
+                rest,
+                height,
+                frame_time_secs,
+                settings,
+            );
+            let resting: Vec<f32> = spans
+                .iter()
+                .flat_map(|span| speeds[span.clone()].iter().copied())
+                .collect();
+            let sliding = if resting.is_empty() {
+                0.0
+            } else {
+                resting.iter().sum::<f32>() / resting.len() as f32
+            };
+            FootContacts {
+                joint,
+                spans,
+                sliding,
+            }
+        })
+        .collect();
+    ContactReport {
+        height,
+        ground,
+        feet,
+    }
+}
+
+/// The level a joint comes down to: a low percentile of its height over the clip, so that one
+/// stray frame below the floor does not set it.
+fn rest_level(path: &[Vec3], vertical: usize) -> f32 {
+    let mut heights: Vec<f32> = path
+        .iter()
+        .map(|point| point[vertical])
+        .filter(|height| height.is_finite())
+        .collect();
+    if heights.is_empty() {
+        return 0.0;
+    }
+    let index = heights.len() / 50;
+    let (_, low, _) = heights.select_nth_unstable_by(index, f32::total_cmp);
+    *low
+}
+
+/// Speed across the floor at each frame of `path`, in units per second: the central
+/// difference inside, one-sided at the ends.
+fn floor_speeds(path: &[Vec3], vertical: usize, frame_time_secs: f32) -> Vec<f32> {
+    let across = |a: Vec3, b: Vec3| {
+        let mut step = b - a;
+        step[vertical] = 0.0;
+        step.length()
+    };
+    let last = path.len().saturating_sub(1);
+    (0..path.len())
+        .map(|frame| {
+            let (before, after) = (frame.saturating_sub(1), (frame + 1).min(last));
+            let steps = (after - before) as f32;
+            if steps == 0.0 || frame_time_secs <= 0.0 {
+                0.0
+            } else {
+                across(path[before], path[after]) / (steps * frame_time_secs)
+            }
+        })
+        .collect()
+}
+
+/// The contacts of one joint: in while low and slow enough, out once clearly higher or faster
+/// (hysteresis); short gaps filled, short contacts dropped.
+fn contact_spans(
+    path: &[Vec3],
+    speeds: &[f32],
+    vertical: usize,
+    ground: f32,
+    height: f32,
+    frame_time_secs: f32,
+    settings: &ContactSettings,
+) -> Vec<Range<usize>> {
+    let band = settings.height_band * height;
+    let limit = settings.speed_limit * height;
+    let mut spans: Vec<Range<usize>> = Vec::new();
+    let mut start: Option<usize> = None;
+    for (frame, (point, &speed)) in path.iter().zip(speeds).enumerate() {
+        let above = point[vertical] - ground;
+        let resting = match start {
+            None => above <= band && speed <= limit,
+            Some(_) => above <= band * settings.hysteresis && speed <= limit * settings.hysteresis,
+        };
+        match (resting, start) {
+            (true, None) => start = Some(frame),
+            (false, Some(from)) => {
+                spans.push(from..frame);
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(from) = start {
+        spans.push(from..path.len());
+    }
+    let bridge_frames = if frame_time_secs > 0.0 {
+        (settings.bridge_secs / f64::from(frame_time_secs)).round() as usize
+    } else {
+        0
+    };
+    let mut bridged: Vec<Range<usize>> = Vec::with_capacity(spans.len());
+    for span in spans {
+        match bridged.last_mut() {
+            Some(last) if span.start - last.end <= bridge_frames => last.end = span.end,
+            _ => bridged.push(span),
+        }
+    }
+    bridged.retain(|span| span.len() >= settings.min_frames.max(1));
+    bridged
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::motion::{Channel, Joint, Motion};
+
+    /// A hip 90 up with one foot below it, walking along x in steps: each step rests
+    /// `rest_secs` (the foot drifting `drift` units per second) then swings `swing_secs`
+    /// (the foot lifted 15 and carried 40 forward), sampled every `frame_time_secs`.
+    fn stepping(frame_time_secs: f64, rest_secs: f64, swing_secs: f64, drift: f32) -> Clip {
+        let joints = vec![
+            Joint {
+                name: "Hips".to_owned(),
+                parent: None,
+                offset: Vec3::ZERO,
+                channels: vec![Channel::PositionX, Channel::PositionY, Channel::PositionZ],
+                is_end_site: false,
+            },
+            Joint {
+                name: "LeftFoot".to_owned(),
+                parent: Some(JointId(0)),
+                offset: Vec3::new(0.0, -90.0, 0.0),
+                channels: Vec::new(),
+                is_end_site: false,
+            },
+            Joint {
+                name: "Head".to_owned(),
+                parent: Some(JointId(0)),
+                offset: Vec3::new(0.0, 80.0, 0.0),
+                channels: Vec::new(),
+                is_end_site: false,
+            },
+        ];
+        let skeleton = Skeleton::new(joints).expect("a skeleton");
+        let step_secs = rest_secs + swing_secs;
+        let duration = step_secs * 4.0;
+        let frames = (duration / frame_time_secs).round() as usize;
+        let mut values = Vec::with_capacity(frames * 3);
+        for frame in 0..frames {
+            let time = frame as f64 * frame_time_secs;
+            let step = (time / step_secs).floor();
+            let into = time - step * step_secs;
+            let (x, lift) = if into < rest_secs {
+                (step as f32 * 40.0 + drift * into as f32, 0.0)
+            } else {
+                let swing = ((into - rest_secs) / swing_secs) as f32;
+                (
+                    step as f32 * 40.0 + drift * rest_secs as f32 + swing * 40.0,
+                    15.0 * (swing * std::f32::consts::PI).sin(),
+                )
+            };
+            values.extend([x, 90.0 + lift, 0.0]);
+        }
+        let motion = Motion::new(frame_time_secs, 3, values).expect("rows");
+        Clip::new(skeleton, motion).expect("a clip")
+    }
+
+    fn spans_in_secs(report: &ContactReport, frame_time_secs: f64) -> Vec<(f64, f64)> {
+        report.feet[0]
+            .spans
+            .iter()
+            .map(|span| {
+                (
+                    span.start as f64 * frame_time_secs,
+                    span.end as f64 * frame_time_secs,
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn resting_steps_are_contacts_at_any_frame_rate() {
+        for frame_time_secs in [1.0 / 30.0, 1.0 / 120.0] {
+            let clip = stepping(frame_time_secs, 0.5, 0.5, 0.0);
+            let feet = find_feet(&clip.skeleton);
+            assert_eq!(feet, vec![JointId(1)]);
+            let report = find_contacts(&clip, &feet, UpAxis::Y, &ContactSettings::default());
+            assert_eq!(report.height, 170.0);
+            assert!(report.ground.abs() < 1e-3);
+            let spans = spans_in_secs(&report, frame_time_secs);
+            assert_eq!(spans.len(), 4, "{spans:?} at {frame_time_secs}");
+            for (index, (start, end)) in spans.iter().enumerate() {
+                let rest_start = index as f64;
+                assert!((start - rest_start).abs() < 0.1, "{spans:?}");
+                assert!((end - (rest_start + 0.5)).abs() < 0.1, "{spans:?}");
+            }
+            assert!(report.feet[0].sliding < 1.0, "{}", report.feet[0].sliding);
+        }
+    }
+
+    #[test]
+    fn sliding_is_the_mean_speed_over_the_contact_frames() {
+        let clip = stepping(1.0 / 60.0, 0.5, 0.5, 12.0);
+        let feet = find_feet(&clip.skeleton);
+        let report = find_contacts(&clip, &feet, UpAxis::Y, &ContactSettings::default());
+        assert_eq!(report.feet[0].spans.len(), 4);
+        // 12 units per second, within the speed limit (0.15 x 170 = 25.5).
+        assert!(
+            (report.feet[0].sliding - 12.0).abs() < 1.5,
+            "{}",
+            report.feet[0].sliding
+        );
+    }
+
+    #[test]
+    fn a_foot_hovering_at_the_threshold_stays_in_one_contact() {
+        // A foot resting, its height jittering around the band's edge (5.1 on 170).
+        let mut clip = stepping(1.0 / 60.0, 1.0, 0.5, 0.0);
+        let rows = clip.motion.frame_count();
+        for frame in 0..60.min(rows) {
+            let jitter = if frame % 2 == 0 { 5.0 } else { 5.4 };
+            clip.motion.frame_mut(frame)[1] = 90.0 + jitter;
+        }
+        let feet = find_feet(&clip.skeleton);
+        let mut settings = ContactSettings::default();
+        let report = find_contacts(&clip, &feet, UpAxis::Y, &settings);
+        assert_eq!(report.feet[0].spans[0], 0..report.feet[0].spans[0].end);
+        assert!(
+            report.feet[0].spans[0].end >= 55,
+            "{:?}",
+            report.feet[0].spans
+        );
+        // Without hysteresis the same foot flickers into many short contacts, dropped.
+        settings.hysteresis = 1.0;
+        settings.bridge_secs = 0.0;
+        let flicker = find_contacts(&clip, &feet, UpAxis::Y, &settings);
+        assert_ne!(flicker.feet[0].spans, report.feet[0].spans);
+    }
+
+    #[test]
+    fn feet_and_toes_are_found_by_name_in_every_style() {
+        let names = [
+            "LeftFoot",
+            "mixamorig:RightFoot",
+            "l_ankle",
+            "RightToeBase",
+            "Foot.L",
+            "LeftToe_End",
+            "LeftHand",
+            "toe_nub",
+        ];
+        let joints = names
+            .iter()
+            .enumerate()
+            .map(|(index, name)| Joint {
+                name: (*name).to_owned(),
+                parent: (index > 0).then_some(JointId(0)),
+                offset: Vec3::Y,
+                channels: if index == 0 {
+                    vec![Channel::PositionX]
+                } else {
+                    Vec::new()
+                },
+                is_end_site: false,
+            })
+            .collect();
+        let skeleton = Skeleton::new(joints).expect("a skeleton");
+        let found: Vec<&str> = find_feet(&skeleton)
+            .into_iter()
+            .map(|id| skeleton.joint(id).name.as_str())
+            .collect();
+        assert_eq!(
+            found,
+            [
+                "LeftFoot",
+                "mixamorig:RightFoot",
+                "l_ankle",
+                "RightToeBase",
+                "Foot.L"
+            ]
+        );
+    }
+}
