@@ -1,5 +1,6 @@
-//! Foot contacts of a long capture: a 50 MB CMU-style file (65 486 frames, more than nine
-//! minutes at 120 fps), two feet and two toes, forward kinematics of every frame included.
+//! Foot contacts and clean-up of a long capture: a 50 MB CMU-style file (65 486 frames, more
+//! than nine minutes at 120 fps), two feet and two toes, forward kinematics of every frame
+//! included; the clean-up pins both feet on every contact, keys and all.
 
 mod common;
 
@@ -24,6 +25,21 @@ fn contacts(c: &mut Criterion) {
                     &feet,
                     UpAxis::Y,
                     &ContactSettings::default(),
+                ))
+            })
+        },
+    );
+    let locked_feet = bvh_studio::edit::cleanup::feet_to_lock(&clip.skeleton);
+    group.bench_function(
+        format!("lock {} feet over {frames} frames", locked_feet.len()),
+        |b| {
+            b.iter(|| {
+                let mut document = bvh_studio::edit::Document::new(clip.clone());
+                std::hint::black_box(bvh_studio::edit::cleanup::lock_feet(
+                    &mut document,
+                    &locked_feet,
+                    UpAxis::Y,
+                    &bvh_studio::edit::cleanup::CleanupSettings::default(),
                 ))
             })
         },

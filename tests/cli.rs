@@ -634,3 +634,39 @@ fn contacts_lists_each_foots_spans_and_sliding_and_goes_through_folders() {
         stdout(&text)
     );
 }
+
+#[test]
+fn cleanup_locks_the_feet_and_says_how_much_each_slid_before_and_after() {
+    let (folder, walk) = demo_file();
+    let output = folder.path().join("locked.bvh");
+    let locked = run_str(&[
+        "cleanup",
+        path_str(&walk),
+        "-o",
+        path_str(&output),
+        "--lock-feet",
+    ]);
+    assert_eq!(locked.status.code(), Some(0), "{}", stderr(&locked));
+    for foot in ["LeftFoot", "RightFoot"] {
+        assert!(
+            stdout(&locked).contains(&format!("{foot}: ")) && stdout(&locked).contains("sliding"),
+            "{}",
+            stdout(&locked)
+        );
+    }
+    assert!(read_file(&output).is_ok());
+    let nothing = run_str(&["cleanup", path_str(&walk), "-o", path_str(&output)]);
+    assert_eq!(nothing.status.code(), Some(1));
+    assert!(stderr(&nothing).contains("error: nothing to do: give --lock-feet"));
+    let missing = run_str(&[
+        "cleanup",
+        path_str(&walk),
+        "-o",
+        path_str(&output),
+        "--lock-feet",
+        "--feet",
+        "LeftPaw",
+    ]);
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(stderr(&missing).contains("there is no joint named `LeftPaw`"));
+}

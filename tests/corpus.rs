@@ -510,3 +510,49 @@ fn walks_in_the_corpus_plant_each_foot_and_turned_z_up_they_plant_it_the_same() 
         }
     }
 }
+
+#[test]
+fn locking_the_feet_of_a_sliding_cmu_walk_removes_most_of_the_sliding_and_leaves_the_root() {
+    use bvh_studio::edit::Document;
+    use bvh_studio::edit::cleanup::{CleanupSettings, feet_to_lock, lock_feet};
+    use bvh_studio::motion::{PositionChannels, guess_up_axis};
+    let clip = read_file(&corpus_dir().join("cmu-3dsmax/cmu_max_131_01.bvh"))
+        .expect("reads")
+        .clip;
+    let feet = feet_to_lock(&clip.skeleton);
+    let up = guess_up_axis(&clip, PositionChannels::Replace).up;
+    let mut document = Document::new(clip.clone());
+    let report = lock_feet(&mut document, &feet, up, &CleanupSettings::default()).expect("locks");
+    let (mut before, mut after) = (0.0f32, 0.0f32);
+    for foot in &report.feet {
+        before += foot.sliding_before * foot.contacts as f32;
+        after += foot.sliding_after * foot.contacts as f32;
+    }
+    assert!(before > 0.0, "{report:?}");
+    assert!(
+        after <= before * 0.1,
+        "sliding {before} -> {after}: {report:?}"
+    );
+    // What remains is under 3 cm per second on a person (the height here is 24 units).
+    for foot in &report.feet {
+        assert!(
+            foot.sliding_after < 0.03 / 1.7 * report.height,
+            "{foot:?} of {}",
+            report.height
+        );
+    }
+    // The root's channels are untouched.
+    let baked = document.baked_clip();
+    let root_channels = clip
+        .skeleton
+        .joint(bvh_studio::motion::JointId::ROOT)
+        .channels
+        .len();
+    for frame in 0..clip.motion.frame_count() {
+        assert_eq!(
+            baked.motion.frame(frame)[..root_channels],
+            clip.motion.frame(frame)[..root_channels],
+            "frame {frame}"
+        );
+    }
+}

@@ -4,6 +4,7 @@
 
 #![forbid(unsafe_code)]
 
+mod cleanup;
 mod contacts;
 mod device;
 mod edit;
@@ -84,6 +85,25 @@ enum Command {
         /// each with its "file", for several files.
         #[arg(long)]
         json: bool,
+    },
+    /// Clean up foot sliding: every contact of each foot pinned where it rests by leg
+    /// inverse kinematics (the root left alone), saved through the faithful writer.
+    Cleanup {
+        /// The BVH file to read.
+        input: PathBuf,
+        /// Where to write (it may be the input).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Pin every foot contact.
+        #[arg(long)]
+        lock_feet: bool,
+        /// The feet, by name (`LeftFoot,RightFoot`); by default every joint named like a foot
+        /// or an ankle.
+        #[arg(long, value_delimiter = ',')]
+        feet: Vec<String>,
+        /// Frames each pin blends in before its contact and out after it.
+        #[arg(long, default_value_t = 5)]
+        blend: usize,
     },
     /// Rewrite a file through the editor's writer; with no option the output is identical.
     Convert {
@@ -305,6 +325,22 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                 print_warnings(&file, &loaded.warnings);
             }
         }
+        Some(Command::Cleanup {
+            input,
+            output,
+            lock_feet,
+            feet,
+            blend,
+        }) => cleanup::run(
+            &input,
+            &output,
+            &cleanup::CleanupRequest {
+                lock_feet,
+                feet,
+                blend_frames: blend,
+            },
+            &mut out,
+        )?,
         Some(Command::Contacts { files, feet, json }) => {
             return contacts::run(&files, &feet, json, &mut out);
         }

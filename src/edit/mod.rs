@@ -3,10 +3,12 @@
 //! tracking and a journal, baked into a new clip for saving (`document/`), skeleton edits
 //! that carry the motion and keys over to a new skeleton (`structure.rs`), Left/Right pairing
 //! and reflection for mirrored edits (`mirror.rs`), inverse kinematics that turns a chain so
-//! its end reaches a point (`ik.rs`), and new characters' templates (`templates.rs`). It knows
-//! nothing of files, the scene, the session, Vulkan, egui or winit.
+//! its end reaches a point (`ik.rs`), foot clean-up that pins each foot contact with it
+//! (`cleanup.rs`), and new characters' templates (`templates.rs`). It knows nothing of files,
+//! the scene, the session, Vulkan, egui or winit.
 #![forbid(unsafe_code)]
 
+pub mod cleanup;
 pub mod document;
 pub mod ik;
 pub mod keys;

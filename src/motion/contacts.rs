@@ -97,10 +97,7 @@ pub fn find_contacts(
 ) -> ContactReport {
     let skeleton = &clip.skeleton;
     let motion = &clip.motion;
-    let vertical = match up {
-        UpAxis::Y => 1,
-        UpAxis::Z => 2,
-    };
+    let vertical = vertical_axis(up);
     let feet: Vec<JointId> = feet
         .iter()
         .copied()
@@ -149,15 +146,7 @@ pub fn find_contacts(
                 frame_time_secs,
                 settings,
             );
-            let resting: Vec<f32> = spans
-                .iter()
-                .flat_map(|span| speeds[span.clone()].iter().copied())
-                .collect();
-            let sliding = if resting.is_empty() {
-                0.0
-            } else {
-                resting.iter().sum::<f32>() / resting.len() as f32
-            };
+            let sliding = mean_over(&speeds, &spans);
             FootContacts {
                 joint,
                 spans,
@@ -169,6 +158,46 @@ pub fn find_contacts(
         height,
         ground,
         feet,
+    }
+}
+
+/// The mean speed across the floor of `joint` over the frames of `spans` of `clip` (shown
+/// with `up`), in file units per second: how much it slides while it should rest.
+pub fn sliding_over(clip: &Clip, joint: JointId, spans: &[Range<usize>], up: UpAxis) -> f32 {
+    let skeleton = &clip.skeleton;
+    let motion = &clip.motion;
+    if joint.index() >= skeleton.joints().len() {
+        return 0.0;
+    }
+    let vertical = vertical_axis(up);
+    let mut kinematics = ForwardKinematics::new(skeleton, PositionChannels::Replace);
+    let mut pose = Pose::default();
+    let path: Vec<Vec3> = (0..motion.frame_count())
+        .map(|frame| {
+            kinematics.evaluate_frame(motion, frame, &mut pose);
+            pose.world_from_joint[joint.index()].translation.into()
+        })
+        .collect();
+    let speeds = floor_speeds(&path, vertical, motion.frame_time_secs() as f32);
+    mean_over(&speeds, spans)
+}
+
+/// The mean of `values` over the frames of `spans` (0 without any).
+fn mean_over(values: &[f32], spans: &[Range<usize>]) -> f32 {
+    let (sum, count) = spans
+        .iter()
+        .flat_map(|span| values.get(span.clone()).unwrap_or_default())
+        .fold((0.0f32, 0usize), |(sum, count), value| {
+            (sum + value, count + 1)
+        });
+    if count == 0 { 0.0 } else { sum / count as f32 }
+}
+
+/// Index of the up axis in a point.
+fn vertical_axis(up: UpAxis) -> usize {
+    match up {
+        UpAxis::Y => 1,
+        UpAxis::Z => 2,
     }
 }
 
