@@ -66,12 +66,24 @@ fn view_of(clip: &Clip, frame: usize) -> SceneView {
 
 /// [`view_of`] with the sun towards `towards_sun`.
 fn view_with_sun(clip: &Clip, frame: usize, towards_sun: Vec3) -> SceneView {
+    view_from(clip, frame, towards_sun, |_| {}).0
+}
+
+/// A frame of `clip` seen by the viewer's framing camera changed by `adjust_camera`, with the
+/// sun towards `towards_sun`; and the camera.
+fn view_from(
+    clip: &Clip,
+    frame: usize,
+    towards_sun: Vec3,
+    adjust_camera: impl FnOnce(&mut OrbitCamera),
+) -> (SceneView, OrbitCamera) {
     let mut kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
     let mut pose = Pose::default();
     kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
     let bounds = clip_bounds(clip, PositionChannels::Replace);
     let aspect = WIDTH as f32 / HEIGHT as f32;
-    let camera = OrbitCamera::framing(&bounds, aspect, UpAxis::Y);
+    let mut camera = OrbitCamera::framing(&bounds, aspect, UpAxis::Y);
+    adjust_camera(&mut camera);
     let characters = [Character {
         skeleton: &clip.skeleton,
         pose: &pose,
@@ -79,14 +91,15 @@ fn view_with_sun(clip: &Clip, frame: usize, towards_sun: Vec3) -> SceneView {
         color: character_color(0),
         links: FigureLinks::rigid(),
     }];
-    SceneView::with_sun(
+    let view = SceneView::with_sun(
         &camera,
         aspect,
         &bounds,
         &characters,
         &DrawOptions::default(),
         towards_sun,
-    )
+    );
+    (view, camera)
 }
 
 /// Whether `BVH_STUDIO_BLESS` (here `value`) asks to write the golden images: only `1` does.
@@ -772,28 +785,16 @@ fn without_the_validation_layer_a_debug_build_warns_once_and_a_required_layer_fa
 fn zoomed_out_the_floor_reaches_the_horizon_and_fades_into_the_sky_without_an_edge() {
     let mut renderer = renderer();
     let clip = bvh_studio::demo::demo_clip();
-    let bounds = clip_bounds(&clip, PositionChannels::Replace);
-    let aspect = WIDTH as f32 / HEIGHT as f32;
-    let mut camera = OrbitCamera::framing(&bounds, aspect, UpAxis::Y);
-    // Far enough out that any floor of limited size would end well short of the horizon.
-    camera.distance *= 60.0;
-    camera.elevation_degrees = 6.0;
-    let mut kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
-    let mut pose = Pose::default();
-    kinematics.evaluate_frame(&clip.motion, 0, &mut pose);
-    let characters = [Character {
-        skeleton: &clip.skeleton,
-        pose: &pose,
-        height: clip_height(&clip, PositionChannels::Replace),
-        color: character_color(0),
-        links: FigureLinks::rigid(),
-    }];
-    let view = SceneView::new(
-        &camera,
-        aspect,
-        &bounds,
-        &characters,
-        &DrawOptions::default(),
+    let (view, camera) = view_from(
+        &clip,
+        0,
+        bvh_studio::scene::view::DEFAULT_SUN_DIRECTION,
+        |camera| {
+            // Far enough out that any floor of limited size would end well short of the
+            // horizon.
+            camera.distance *= 60.0;
+            camera.elevation_degrees = 6.0;
+        },
     );
     let picture = renderer.render(&view).expect("renders");
     // The horizon is where the view's level direction vanishes.

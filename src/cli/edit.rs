@@ -234,19 +234,7 @@ fn apply_reach(
     document
         .apply(EditCommand::Batch(commands))
         .map_err(|error| error.to_string())?;
-    let chain_length: f32 = {
-        let mut length = 0.0;
-        let mut id = joint;
-        for _ in 0..request.chain_bones {
-            let Some(parent) = skeleton.joint(id).parent else {
-                break;
-            };
-            length += glam::Vec3::from(pose.world_from_joint[id.index()].translation)
-                .distance(pose.world_from_joint[parent.index()].translation.into());
-            id = parent;
-        }
-        length
-    };
+    let chain_length = solution.chain_length;
     let miss = solution.miss(reach.target);
     Ok(
         (miss > REACH_TOLERANCE * chain_length.max(f32::MIN_POSITIVE)).then(|| {

@@ -194,20 +194,11 @@ pub fn lock_feet(
     }
     // Each blend's outer edges keep the capture, so that nothing past them changes.
     let leg_channels = |joint: JointId| -> Vec<usize> {
-        let mut channels = Vec::new();
-        let mut id = Some(joint);
-        for _ in 0..=LEG_BONES {
-            let Some(current) = id else {
-                break;
-            };
-            channels.extend(
-                skeleton
-                    .rotation_channels(current)
-                    .map(|(column, _)| column),
-            );
-            id = skeleton.joint(current).parent;
-        }
-        channels
+        std::iter::once(joint)
+            .chain(skeleton.ancestors(joint))
+            .take(LEG_BONES + 1)
+            .flat_map(|id| skeleton.rotation_channels(id).map(|(column, _)| column))
+            .collect()
     };
     for foot in &pins {
         let channels = leg_channels(foot.joint);

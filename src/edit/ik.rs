@@ -75,6 +75,8 @@ pub struct IkSolution {
     pub values: Vec<(usize, f32)>,
     /// Where the end joint is with those values.
     pub end_position: Vec3,
+    /// The chain's length: its bones end to end, in the pose's units.
+    pub chain_length: f32,
 }
 
 impl IkSolution {
@@ -112,17 +114,12 @@ pub fn solve(
         return Err(IkError::NotFinite);
     }
     // The chain from its top joint down to the end, found by walking up the parents.
-    let mut ids = vec![goal.end];
-    while ids.len() <= goal.bones {
-        let Some(parent) = joints[ids[ids.len() - 1].index()].parent else {
-            return Err(IkError::ChainTooLong {
-                bones: goal.bones,
-                above: ids.len() - 1,
-            });
-        };
-        ids.push(parent);
-    }
-    ids.reverse();
+    let ids = skeleton
+        .chain_above(goal.end, goal.bones)
+        .ok_or_else(|| IkError::ChainTooLong {
+            bones: goal.bones,
+            above: skeleton.ancestors(goal.end).take(goal.bones).count(),
+        })?;
     let chain: Vec<ChainJoint> = ids
         .iter()
         .map(|&id| {
@@ -183,9 +180,14 @@ pub fn solve(
         );
         parent_world = (parent_world * quat_from_rotation_channels(&written)).normalize();
     }
+    let chain_length = chain
+        .windows(2)
+        .map(|pair| pair[1].position.distance(pair[0].position))
+        .sum();
     Ok(IkSolution {
         values,
         end_position: position,
+        chain_length,
     })
 }
 

@@ -391,6 +391,31 @@ impl Skeleton {
             .map(|position| self.first_channel(id) + position)
     }
 
+    /// The joints above `id`, nearest first, up to its root (a loop over parents, no
+    /// recursion).
+    pub fn ancestors(&self, id: JointId) -> impl Iterator<Item = JointId> + '_ {
+        std::iter::successors(
+            self.joints.get(id.index()).and_then(|joint| joint.parent),
+            |parent| {
+                self.joints
+                    .get(parent.index())
+                    .and_then(|joint| joint.parent)
+            },
+        )
+    }
+
+    /// `id` and the `bones` joints above it, top first; `None` when it has fewer above it.
+    pub fn chain_above(&self, id: JointId, bones: usize) -> Option<Vec<JointId>> {
+        let mut chain: Vec<JointId> = std::iter::once(id)
+            .chain(self.ancestors(id))
+            .take(bones.saturating_add(1))
+            .collect();
+        (chain.len() == bones.saturating_add(1)).then(|| {
+            chain.reverse();
+            chain
+        })
+    }
+
     /// The joint's rotation channels in file order, each as `(row index, axis)` (axis 0, 1, 2
     /// for x, y, z).
     pub fn rotation_channels(&self, id: JointId) -> impl Iterator<Item = (usize, usize)> + '_ {

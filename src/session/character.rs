@@ -304,6 +304,19 @@ pub struct NewCharacter {
     pub warnings: Vec<String>,
 }
 
+impl NewCharacter {
+    /// A character named `name` with no file behind it (the demo, or one built in code).
+    pub fn without_file(name: impl Into<String>, clip: Clip) -> NewCharacter {
+        NewCharacter {
+            name: name.into(),
+            path: None,
+            clip,
+            source: None,
+            warnings: Vec::new(),
+        }
+    }
+}
+
 impl PartialEq for NewCharacter {
     fn eq(&self, other: &NewCharacter) -> bool {
         let same_source = match (&self.source, &other.source) {

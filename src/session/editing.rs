@@ -274,7 +274,8 @@ impl Session {
         let Some(frame) = self.character_frame(character) else {
             return;
         };
-        // The pose shown is this frame's, with the previews on it.
+        // The pose shown must be this frame's with the previews on it, also for a second
+        // reach carried out before the next drawing.
         self.update_poses();
         let state = &self.characters[character];
         let mut row = Vec::new();
@@ -307,7 +308,6 @@ impl Session {
             };
         self.last_edit_error = None;
         self.preview_or_key(character, frame, solution.values);
-        self.update_poses();
     }
 
     pub(super) fn key_tweaks(&mut self) {
@@ -445,18 +445,9 @@ impl Session {
     pub fn ik_handle(&self, view_size_px: Vec2) -> Option<IkHandle> {
         let (_, joint, state) = self.handle_target(HandleMode::Ik)?;
         let skeleton = state.document.skeleton();
-        let mut chain = vec![joint];
-        while chain.len() <= self.ik_bones {
-            let Some(parent) = skeleton.joint(chain[chain.len() - 1]).parent else {
-                break;
-            };
-            chain.push(parent);
-        }
-        if chain.len() < 2 {
-            // A root has no bone above it to turn.
-            return None;
-        }
-        chain.reverse();
+        // As many bones as asked, or as there are above the joint; a root has none to turn.
+        let bones = skeleton.ancestors(joint).take(self.ik_bones).count();
+        let chain = skeleton.chain_above(joint, bones).filter(|_| bones > 0)?;
         let positions: Vec<glam::Vec3> = chain
             .iter()
             .map(|id| {
@@ -532,16 +523,7 @@ mod tests {
     };
 
     fn demo_session() -> Session {
-        let mut session = Session::new(
-            vec![NewCharacter {
-                name: "demo".into(),
-                path: None,
-                clip: demo_clip(),
-                source: None,
-                warnings: Vec::new(),
-            }],
-            1.5,
-        );
+        let mut session = Session::new(vec![NewCharacter::without_file("demo", demo_clip())], 1.5);
         session.update_poses();
         session
     }

@@ -760,13 +760,7 @@ mod tests {
     use std::path::PathBuf;
 
     fn demo(name: &str) -> NewCharacter {
-        NewCharacter {
-            name: name.to_owned(),
-            path: None,
-            clip: demo_clip(),
-            source: None,
-            warnings: Vec::new(),
-        }
+        NewCharacter::without_file(name, demo_clip())
     }
 
     fn shortened(frames: usize, frame_time_secs: f64) -> NewCharacter {
@@ -775,13 +769,7 @@ mod tests {
         clip.motion
             .set_frame_time_secs(frame_time_secs)
             .expect("positive");
-        NewCharacter {
-            name: "short".to_owned(),
-            path: None,
-            clip,
-            source: None,
-            warnings: Vec::new(),
-        }
+        NewCharacter::without_file("short", clip)
     }
 
     #[test]
@@ -1087,13 +1075,7 @@ mod tests {
             row[2] = 95.0;
         }
         let motion = crate::motion::Motion::new(0.1, channels, values).expect("rows");
-        NewCharacter {
-            name: name.to_owned(),
-            path: None,
-            clip: Clip::new(skeleton, motion).expect("fits"),
-            source: None,
-            warnings: Vec::new(),
-        }
+        NewCharacter::without_file(name, Clip::new(skeleton, motion).expect("fits"))
     }
 
     /// The vertical extent of a character's pose as shown.
@@ -1147,16 +1129,7 @@ mod tests {
                     Zposition\n End Site\n {\n  OFFSET 0 0 0\n }\n}\nMOTION\nFrames: 3\n\
                     Frame Time: 0.1\n0 80 0\n50 80 0\n100 90 0\n";
         let loaded = crate::bvh::read_bvh(text).expect("reads");
-        let mut session = Session::new(
-            vec![NewCharacter {
-                name: "cup".to_owned(),
-                path: None,
-                clip: loaded.clip,
-                source: None,
-                warnings: Vec::new(),
-            }],
-            1.0,
-        );
+        let mut session = Session::new(vec![NewCharacter::without_file("cup", loaded.clip)], 1.0);
         session.apply(PlaybackCommand::SeekFrame(1));
         session.update_poses();
         let view = session.scene_view(1.0);
@@ -1197,13 +1170,7 @@ mod tests {
         }
         let motion = crate::motion::Motion::new(clip.motion.frame_time_secs(), channels, values)
             .expect("rows");
-        NewCharacter {
-            name: name.to_owned(),
-            path: None,
-            clip: Clip::new(skeleton, motion).expect("fits"),
-            source: None,
-            warnings: Vec::new(),
-        }
+        NewCharacter::without_file(name, Clip::new(skeleton, motion).expect("fits"))
     }
 
     #[test]

@@ -75,13 +75,7 @@ impl App {
             .map(Settings::load)
             .unwrap_or_default();
         let initial = if options.files.is_empty() {
-            vec![NewCharacter {
-                name: "demo".to_owned(),
-                path: None,
-                clip: crate::demo::demo_clip(),
-                source: None,
-                warnings: Vec::new(),
-            }]
+            vec![NewCharacter::without_file("demo", crate::demo::demo_clip())]
         } else {
             Vec::new()
         };

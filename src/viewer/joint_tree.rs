@@ -93,13 +93,7 @@ impl OpenBranches {
     /// Opens every closed branch above `joint` so that its row shows; says whether any was
     /// closed. Walks up the parents once (no recursion).
     fn open_ancestors(&mut self, skeleton: &Skeleton, character: usize, joint: JointId) -> bool {
-        let joints = skeleton.joints();
-        let mut ancestors = Vec::new();
-        let mut parent = joints.get(joint.index()).and_then(|joint| joint.parent);
-        while let Some(id) = parent {
-            ancestors.push(id);
-            parent = joints.get(id.index()).and_then(|joint| joint.parent);
-        }
+        let ancestors: Vec<JointId> = skeleton.ancestors(joint).collect();
         let mut opened = false;
         // The root is at depth 0, its child at 1, and so on.
         for (depth, &id) in ancestors.iter().rev().enumerate() {

@@ -211,9 +211,6 @@ pub struct Interface {
     pub show_characters_panel: bool,
     /// Its width in points, as the user left it.
     pub characters_panel_width: f32,
-    /// Whether it is open but folded away: the window is too narrow for it beside the Edit
-    /// panel.
-    characters_panel_folded: bool,
     /// The Edit panel's width in points, as the user left it (a narrow window may show it
     /// narrower).
     pub editor_panel_width: f32,
@@ -238,7 +235,6 @@ impl Interface {
     ) -> Interface {
         Interface {
             characters_panel_width,
-            characters_panel_folded: false,
             editor_panel_width: EDITOR_PANEL_WIDTH,
             dialog: file_dialog(initial_directory),
             dialog_purpose: DialogPurpose::Open,
@@ -304,8 +300,14 @@ impl Interface {
                 .then_some(self.characters_panel_width),
             self.show_editor_panel.then_some(self.editor_panel_width),
         );
-        self.characters_panel_folded = limits.characters_folded;
-        self.top_bar_ui(ui, session, recent_files, app_requests, commands);
+        self.top_bar_ui(
+            ui,
+            session,
+            recent_files,
+            limits.characters_folded,
+            app_requests,
+            commands,
+        );
         self.transport_ui(ui, session, info, commands);
         if let Some(max_width) = limits.characters_max_width {
             self.characters_panel_ui(ui, session, max_width, commands);
@@ -378,16 +380,7 @@ mod tests {
     }
 
     fn demo_session() -> Session {
-        Session::new(
-            vec![NewCharacter {
-                name: "demo".to_owned(),
-                path: None,
-                clip: demo_clip(),
-                source: None,
-                warnings: Vec::new(),
-            }],
-            1.5,
-        )
+        Session::new(vec![NewCharacter::without_file("demo", demo_clip())], 1.5)
     }
 
     /// The session's commands and the application's requests, each in order.
@@ -453,13 +446,7 @@ mod tests {
             .collect();
         let skeleton = Skeleton::new(joints).expect("a valid chain");
         let motion = Motion::new(0.1, depth, vec![0.0; depth]).expect("one frame");
-        NewCharacter {
-            name: "chain".to_owned(),
-            path: None,
-            clip: Clip::new(skeleton, motion).expect("a clip"),
-            source: None,
-            warnings: Vec::new(),
-        }
+        NewCharacter::without_file("chain", Clip::new(skeleton, motion).expect("a clip"))
     }
 
     #[test]
@@ -719,13 +706,7 @@ mod tests {
     #[test]
     fn the_status_line_names_the_file_frame_time_and_rates() {
         let mut session = Session::new(
-            vec![NewCharacter {
-                name: "walk.bvh".to_owned(),
-                path: None,
-                clip: demo_clip(),
-                source: None,
-                warnings: Vec::new(),
-            }],
+            vec![NewCharacter::without_file("walk.bvh", demo_clip())],
             1.0,
         );
         session.apply(PlaybackCommand::SeekFrame(12));

@@ -870,13 +870,10 @@ mod tests {
 
     fn demo_session() -> Session {
         Session::new(
-            vec![crate::session::NewCharacter {
-                name: "demo".to_owned(),
-                path: None,
-                clip: crate::demo::demo_clip(),
-                source: None,
-                warnings: Vec::new(),
-            }],
+            vec![crate::session::NewCharacter::without_file(
+                "demo",
+                crate::demo::demo_clip(),
+            )],
             1.0,
         )
     }

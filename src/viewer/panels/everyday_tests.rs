@@ -100,11 +100,8 @@ impl Screen {
 
 fn character(name: &str, path: Option<PathBuf>) -> NewCharacter {
     NewCharacter {
-        name: name.to_owned(),
         path,
-        clip: demo_clip(),
-        source: None,
-        warnings: Vec::new(),
+        ..NewCharacter::without_file(name, demo_clip())
     }
 }
 

@@ -12,9 +12,6 @@ use crate::scene::{FigureStyle, UpAxis};
 use crate::session::{CameraCommand, Command, DisplayCommand, Session};
 use crate::viewer::panels::{AppRequest, Interface};
 
-/// The room, in points, the Controls toggle takes at the end of the bar's row.
-const CONTROLS_BUTTON_ROOM: f32 = 64.0;
-
 /// The room, in points, the Follow checkbox and its list take in the bar.
 const FOLLOW_ROOM: f32 = 80.0 + FOLLOW_LIST_WIDTH;
 
@@ -25,12 +22,14 @@ const FOLLOW_LIST_WIDTH: f32 = 180.0;
 const FOLLOW_LIST_HEIGHT: f32 = 360.0;
 
 impl Interface {
-    /// The top bar: files, the View menu, the panels' toggles, Reset view, Follow, Controls.
+    /// The top bar: files, the View menu, the panels' toggles (the characters panel's saying
+    /// when it is `characters_folded` away for lack of room), Reset view, Follow, Controls.
     pub(super) fn top_bar_ui(
         &mut self,
         ui: &mut Ui,
         session: &Session,
         recent_files: &[PathBuf],
+        characters_folded: bool,
         app_requests: &mut Vec<AppRequest>,
         commands: &mut Vec<Command>,
     ) {
@@ -105,7 +104,7 @@ impl Interface {
                 ui.separator();
                 self.view_menu_ui(ui, session, commands);
                 let characters = ui.toggle_value(&mut self.show_characters_panel, "Characters");
-                if self.characters_panel_folded {
+                if characters_folded {
                     characters.on_hover_text(
                         "Folded away: the window is too narrow for it beside the Edit panel \
                          (widen the window or close Edit)",
@@ -130,9 +129,18 @@ impl Interface {
                 }
                 self.follow_joint_ui(ui, session, commands);
                 // At the right end of the row when it has room, else next in the row.
+                let label = egui::WidgetText::from("Controls").into_galley(
+                    ui,
+                    None,
+                    f32::INFINITY,
+                    egui::TextStyle::Button,
+                );
+                let button_width = label.size().x + 2.0 * ui.spacing().button_padding.x;
+                // A point to spare, so that rounding never wraps it.
                 let spare = ui.available_size_before_wrap().x
-                    - CONTROLS_BUTTON_ROOM
-                    - ui.spacing().item_spacing.x;
+                    - button_width
+                    - ui.spacing().item_spacing.x
+                    - 1.0;
                 if spare > 0.0 {
                     ui.add_space(spare);
                 }
