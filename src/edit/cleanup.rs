@@ -9,7 +9,9 @@ use glam::Vec3;
 
 use crate::edit::ik::{self, EndOrientation, IkGoal};
 use crate::edit::{Document, EditCommand, EditError, Interpolation};
-use crate::motion::contacts::{ContactSettings, find_contacts, find_feet, sliding_over};
+use crate::motion::contacts::{
+    ContactReport, ContactSettings, FootContacts, find_contacts, find_feet, sliding_over,
+};
 use crate::motion::{ForwardKinematics, JointId, Pose, PositionChannels, Skeleton, UpAxis};
 
 /// Bones above a foot that turn to pin it: the thigh and the shin.
@@ -95,10 +97,40 @@ pub fn lock_feet(
     up: UpAxis,
     settings: &CleanupSettings,
 ) -> Result<CleanupReport, EditError> {
+    let report = find_contacts(&document.baked_clip(), feet, up, &settings.contacts);
+    lock_contacts(document, &report, up, settings)
+}
+
+/// Locks the feet of `report` (contacts found on the document as it is, then perhaps trimmed,
+/// added or deleted by the user) over their spans, as keys on the legs in one undo step.
+/// `settings.contacts` is not used: the spans are given.
+pub fn lock_contacts(
+    document: &mut Document,
+    report: &ContactReport,
+    up: UpAxis,
+    settings: &CleanupSettings,
+) -> Result<CleanupReport, EditError> {
     let clip = document.baked_clip();
     let skeleton = clip.skeleton.clone();
-    let report = find_contacts(&clip, feet, up, &settings.contacts);
     let frame_count = clip.motion.frame_count();
+    // Spans handed in by a user are kept to the clip's frames and its joints.
+    let report = ContactReport {
+        feet: report
+            .feet
+            .iter()
+            .filter(|foot| foot.joint.index() < skeleton.joints().len())
+            .map(|foot| FootContacts {
+                spans: foot
+                    .spans
+                    .iter()
+                    .map(|span| span.start.min(frame_count)..span.end.min(frame_count))
+                    .filter(|span| !span.is_empty())
+                    .collect(),
+                ..foot.clone()
+            })
+            .collect(),
+        ..report.clone()
+    };
     let mut kinematics = ForwardKinematics::new(&skeleton, PositionChannels::Replace);
     let mut pose = Pose::default();
     // Each foot's path, for the pinned points.
