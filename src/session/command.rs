@@ -230,8 +230,9 @@ pub enum EditingCommand {
     },
     /// Turn the chain of `bones` above a joint by inverse kinematics so that the joint
     /// reaches `target`, a point of the view's world, at the frame shown (the joint keeps its
-    /// world orientation): a preview like a tweak, or keys at once with auto-key. Refused
-    /// while playing.
+    /// world orientation): a preview like a tweak, or keys at once with auto-key. With
+    /// Mirror on, the opposite joint reaches the mirrored movement with its own chain.
+    /// Refused while playing.
     Reach {
         /// Character index.
         character: usize,

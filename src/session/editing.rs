@@ -3,7 +3,7 @@
 //! selected joint.
 #![forbid(unsafe_code)]
 
-use glam::Vec2;
+use glam::{Vec2, Vec3};
 
 use crate::edit::ik::{EndOrientation, IkGoal};
 use crate::edit::{Document, EditCommand, Mirror, Template, Timing};
@@ -260,13 +260,7 @@ impl Session {
     /// Solves a reach on the pose shown (the view's world: the solution does not depend on
     /// the character's placement, which only turns, shifts and scales it) and previews it
     /// as tweaks, or keys it at once with auto-key.
-    pub(super) fn reach(
-        &mut self,
-        character: usize,
-        joint: JointId,
-        target: glam::Vec3,
-        bones: usize,
-    ) {
+    pub(super) fn reach(&mut self, character: usize, joint: JointId, target: Vec3, bones: usize) {
         if self.clock.is_playing() {
             self.last_edit_error = Some("Pause to pose with inverse kinematics".to_owned());
             return;
@@ -307,7 +301,33 @@ impl Session {
                 }
             };
         self.last_edit_error = None;
-        self.preview_or_key(character, frame, solution.values);
+        let mut values = solution.values;
+        // Mirroring moves the opposite joint by the reflected movement, solved on its own
+        // chain (which a limb's never shares with this one).
+        if self.mirror
+            && let Some(mirror) = self.mirror_of(character)
+            && let Some(opposite) = mirror.opposite(joint)
+            && opposite != joint
+            && let Some(joint_now) = state.pose.world_from_joint.get(joint.index())
+            && let Some(opposite_now) = state.pose.world_from_joint.get(opposite.index())
+        {
+            // Reflect across the file's side axis, seen in the view's world.
+            let display_from_file = state.up.display_from_file().rotation;
+            let mut movement =
+                display_from_file.inverse() * (target - Vec3::from(joint_now.translation));
+            movement[mirror.side_axis()] = -movement[mirror.side_axis()];
+            let opposite_goal = IkGoal {
+                end: opposite,
+                target: Vec3::from(opposite_now.translation) + display_from_file * movement,
+                ..goal
+            };
+            if let Ok(opposite_solution) =
+                crate::edit::ik::solve(state.document.skeleton(), &state.pose, &row, &opposite_goal)
+            {
+                values.extend(opposite_solution.values);
+            }
+        }
+        self.preview_or_key(character, frame, values);
     }
 
     pub(super) fn key_tweaks(&mut self) {
@@ -448,14 +468,14 @@ impl Session {
         // As many bones as asked, or as there are above the joint; a root has none to turn.
         let bones = skeleton.ancestors(joint).take(self.ik_bones).count();
         let chain = skeleton.chain_above(joint, bones).filter(|_| bones > 0)?;
-        let positions: Vec<glam::Vec3> = chain
+        let positions: Vec<Vec3> = chain
             .iter()
             .map(|id| {
                 state
                     .pose
                     .world_from_joint
                     .get(id.index())
-                    .map(|world| glam::Vec3::from(world.translation))
+                    .map(|world| Vec3::from(world.translation))
             })
             .collect::<Option<_>>()?;
         let (eye, clip_from_world) = self.last_view?;
@@ -547,7 +567,7 @@ mod tests {
             .skeleton()
             .find("LeftFoot")
             .expect("a foot");
-        let place_of = |session: &Session, name: &str| -> glam::Vec3 {
+        let place_of = |session: &Session, name: &str| -> Vec3 {
             let joint = session.characters[0]
                 .document
                 .skeleton()
@@ -559,14 +579,14 @@ mod tests {
         };
         let shown = |session: &Session| place_of(session, "LeftFoot");
         let other_foot = |session: &Session| place_of(session, "RightFoot");
-        let reach = |target: glam::Vec3, bones: usize| EditingCommand::Reach {
+        let reach = |target: Vec3, bones: usize| EditingCommand::Reach {
             character: 0,
             joint: foot,
             target,
             bones,
         };
         let right_before = other_foot(&session);
-        let target = shown(&session) + glam::Vec3::new(8.0, 18.0, 12.0);
+        let target = shown(&session) + Vec3::new(8.0, 18.0, 12.0);
         session.apply(reach(target, 2));
         session.update_poses();
         assert!(
@@ -577,7 +597,7 @@ mod tests {
         assert_eq!(other_foot(&session), right_before);
         assert!(!session.has_unsaved_edits(), "a preview, not an edit");
         // A second reach in the same drag starts from the first.
-        let further = target + glam::Vec3::new(2.0, 0.0, 0.0);
+        let further = target + Vec3::new(2.0, 0.0, 0.0);
         session.apply(reach(further, 2));
         session.update_poses();
         assert!(shown(&session).distance(further) < 1e-2);
@@ -599,8 +619,26 @@ mod tests {
                 .last_edit_error()
                 .is_some_and(|error| error.contains("Pause"))
         );
-        // A chain longer than the skeleton says so.
+        // With Mirror on, the other leg turns the mirrored way: the right foot moves by the
+        // left's movement reflected across the side axis.
         session.apply(PlaybackCommand::TogglePlaying);
+        let side = session.mirror_of(0).expect("the demo mirrors").side_axis();
+        session.update_poses();
+        let (left_before, right_before) = (shown(&session), other_foot(&session));
+        session.apply(EditingCommand::SetMirror(true));
+        session.apply(reach(target, 2));
+        session.update_poses();
+        assert!(shown(&session).distance(target) < 1e-2);
+        let mut reflected = target - left_before;
+        reflected[side] = -reflected[side];
+        let right_moved = other_foot(&session) - right_before;
+        assert!(
+            right_moved.distance(reflected) < 1e-2,
+            "{right_moved} against {reflected}"
+        );
+        session.apply(EditingCommand::DiscardTweaks);
+        session.apply(EditingCommand::SetMirror(false));
+        // A chain longer than the skeleton says so.
         session.apply(reach(target, 40));
         assert!(
             session
@@ -641,7 +679,7 @@ mod tests {
             command: EditCommand::AddJoint {
                 parent: segment,
                 name: name.clone(),
-                offset: glam::Vec3::new(5.0, 0.0, 0.0),
+                offset: Vec3::new(5.0, 0.0, 0.0),
                 channels: ChannelLayout::JOINT,
             },
         });
@@ -656,12 +694,12 @@ mod tests {
             session.characters[1].document.skeleton().joints().len()
         );
         // In the file's units: the chain is shown at the demo's height.
-        let apart = glam::Vec3::from(
+        let apart = Vec3::from(
             pose.world_from_joint[added.index()].translation
                 - pose.world_from_joint[segment.index()].translation,
         ) / session.characters[1].display_scale();
         assert!(
-            (apart - glam::Vec3::new(5.0, 0.0, 0.0)).length() < 1e-4,
+            (apart - Vec3::new(5.0, 0.0, 0.0)).length() < 1e-4,
             "{apart}"
         );
         // Deleting the selected joint selects its parent.
