@@ -64,6 +64,8 @@ pub struct CharacterState {
     /// for.
     pub(super) seen_structure_revision: u64,
     pub(super) pose: Pose,
+    /// Its foot contacts and their clean-up, once found.
+    pub(super) feet: Option<crate::session::CharacterFeet>,
 }
 
 impl CharacterState {
@@ -111,6 +113,7 @@ impl CharacterState {
             visible: true,
             side_offset: 0.0,
             pose: Pose::default(),
+            feet: None,
         };
         state.refresh_figure(figure);
         state
@@ -125,6 +128,8 @@ impl CharacterState {
             return false;
         }
         self.seen_structure_revision = revision;
+        // Contacts name joints by id, which a skeleton change moves.
+        self.feet = None;
         let clip = self.document.captured();
         self.kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
         let figure = clip_figure(clip, PositionChannels::Replace);

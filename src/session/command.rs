@@ -2,14 +2,16 @@
 //! variant per group of state it changes, each group an enum of its own.
 #![forbid(unsafe_code)]
 
+use std::ops::Range;
 use std::path::PathBuf;
 
 use glam::Vec4;
 
 use crate::edit::{EditCommand, Template, Timing};
 use crate::motion::JointId;
+use crate::motion::contacts::ContactSettings;
 use crate::scene::{FigureStyle, UpAxis};
-use crate::session::{HandleMode, NewCharacter, recovery};
+use crate::session::{ContactId, FixSliding, HandleMode, NewCharacter, recovery};
 
 /// Everything the session can be asked to do, by the group of state it changes; carried out
 /// by [`crate::session::Session::apply`].
@@ -27,6 +29,8 @@ pub enum Command {
     Selection(SelectionCommand),
     /// Changes to a character's document: edits, previewed tweaks and keying them, key drags, undo groups, undo and redo, and the editing tools (auto-key, mirror, the handle).
     Editing(EditingCommand),
+    /// A character's foot contacts: finding, choosing feet, editing spans, fixing sliding.
+    Feet(FeetCommand),
 }
 
 /// The shared clock: play, pause, speed, looping, seeking and the playback range.
@@ -313,5 +317,74 @@ pub enum EditingCommand {
 impl From<EditingCommand> for Command {
     fn from(command: EditingCommand) -> Command {
         Command::Editing(command)
+    }
+}
+
+/// A character's foot contacts: finding them, choosing the feet, adding, trimming and
+/// deleting spans (the session's, not the document's), and fixing foot sliding over them (a
+/// command on the document, one undo step).
+#[derive(Clone, Debug, PartialEq)]
+pub enum FeetCommand {
+    /// Find the contacts of a character's feet (those already chosen, else the joints named
+    /// like a foot or an ankle) with these settings, replacing any found or edited before.
+    FindContacts {
+        /// Character index.
+        character: usize,
+        /// Thresholds.
+        settings: ContactSettings,
+    },
+    /// Make a joint one of the character's feet, or no longer one, and find contacts again.
+    ToggleFoot {
+        /// Character index.
+        character: usize,
+        /// The joint.
+        joint: JointId,
+    },
+    /// Forget the character's contacts (bars and footprints go).
+    ClearContacts(usize),
+    /// Select a contact (or none).
+    SelectContact {
+        /// Character index.
+        character: usize,
+        /// The contact.
+        contact: Option<ContactId>,
+    },
+    /// Give a contact new frames (the character's, end exclusive); it joins any it overlaps.
+    SetContactFrames {
+        /// Character index.
+        character: usize,
+        /// The contact.
+        contact: ContactId,
+        /// Its frames.
+        frames: Range<usize>,
+    },
+    /// Add a contact to a foot (the character's frames, end exclusive).
+    AddContact {
+        /// Character index.
+        character: usize,
+        /// The foot's place in the list.
+        foot: usize,
+        /// Its frames.
+        frames: Range<usize>,
+    },
+    /// Delete a contact.
+    DeleteContact {
+        /// Character index.
+        character: usize,
+        /// The contact.
+        contact: ContactId,
+    },
+    /// Pin the chosen feet over their contacts, as keys on the legs: one undo step.
+    FixSliding {
+        /// Character index.
+        character: usize,
+        /// Which feet, which frames, how.
+        fix: FixSliding,
+    },
+}
+
+impl From<FeetCommand> for Command {
+    fn from(command: FeetCommand) -> Command {
+        Command::Feet(command)
     }
 }

@@ -536,6 +536,8 @@ impl Session {
 
 #[cfg(test)]
 mod tests {
+    use glam::Vec3;
+
     use crate::demo::demo_clip;
     use crate::motion::Channel;
     use crate::session::{

@@ -7,6 +7,7 @@ mod camera_rig;
 mod character;
 mod command;
 mod editing;
+mod feet;
 pub mod recovery;
 mod stage;
 
@@ -21,10 +22,14 @@ use crate::scene::{
 pub use camera_rig::{CameraRig, CentreMoved};
 pub use character::{CharacterState, NewCharacter};
 pub use command::{
-    CameraCommand, CharactersCommand, Command, DisplayCommand, EditingCommand, PlaybackCommand,
-    SelectionCommand,
+    CameraCommand, CharactersCommand, Command, DisplayCommand, EditingCommand, FeetCommand,
+    PlaybackCommand, SelectionCommand,
 };
 pub use editing::{HandleMode, KeyDrag};
+pub use feet::{
+    CharacterFeet, ContactId, FOOT_COLORS_SRGB, FixSliding, Footprint, SELECTED_CONTACT_SRGB,
+    foot_color_srgb,
+};
 
 /// Bones the inverse-kinematics handle turns at first: a limb's two.
 pub const DEFAULT_IK_BONES: usize = 2;
@@ -229,6 +234,7 @@ impl Session {
             Command::Characters(command) => self.apply_characters(command),
             Command::Selection(command) => self.apply_selection(command),
             Command::Editing(command) => self.apply_editing(command),
+            Command::Feet(command) => self.apply_feet(command),
         }
         self.refresh_placement();
     }
@@ -444,6 +450,43 @@ impl Session {
             }
             EditingCommand::Undo => self.undo_or_redo(Document::undo),
             EditingCommand::Redo => self.undo_or_redo(Document::redo),
+        }
+    }
+
+    fn apply_feet(&mut self, command: FeetCommand) {
+        match command {
+            FeetCommand::FindContacts {
+                character,
+                settings,
+            } => {
+                let chosen = self
+                    .feet(character)
+                    .map(|feet| feet.contacts.feet.iter().map(|foot| foot.joint).collect());
+                self.find_contacts(character, chosen, settings);
+            }
+            FeetCommand::ToggleFoot { character, joint } => self.toggle_foot(character, joint),
+            FeetCommand::ClearContacts(character) => {
+                if let Some(state) = self.characters.get_mut(character) {
+                    state.feet = None;
+                }
+            }
+            FeetCommand::SelectContact { character, contact } => {
+                self.select_contact(character, contact);
+            }
+            FeetCommand::SetContactFrames {
+                character,
+                contact,
+                frames,
+            } => self.set_contact_frames(character, contact, frames),
+            FeetCommand::AddContact {
+                character,
+                foot,
+                frames,
+            } => self.add_contact(character, foot, frames),
+            FeetCommand::DeleteContact { character, contact } => {
+                self.delete_contact(character, contact);
+            }
+            FeetCommand::FixSliding { character, fix } => self.fix_sliding(character, fix),
         }
     }
 
@@ -714,6 +757,7 @@ impl Session {
     /// The scene as posed by the last [`Session::update_poses`], for a view `aspect` wide.
     pub fn scene_view(&mut self, aspect: f32) -> SceneView {
         self.camera.aspect = aspect;
+        self.refresh_footprints();
         let stage = self.stage();
         let drawn: Vec<Character<'_>> = self
             .characters
@@ -740,7 +784,9 @@ impl Session {
                 .map(|_| (visible_index, joint))
         });
         let camera: OrbitCamera = self.camera.camera();
-        let view = SceneView::on_stage(&camera, aspect, &stage, &drawn, &draw);
+        let mut view = SceneView::on_stage(&camera, aspect, &stage, &drawn, &draw);
+        // Footprints lie flat on the floor: drawn, casting no shadow.
+        view.limbs.extend(self.footprint_instances());
         self.last_view = Some((view.camera_position, view.clip_from_world));
         view
     }
