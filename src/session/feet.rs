@@ -357,7 +357,6 @@ impl Session {
             let mut row = Vec::new();
             let skeleton = state.document.skeleton();
             let height = feet.contacts.height.max(f32::MIN_POSITIVE);
-            let ground = feet.contacts.ground;
             feet.footprints.clear();
             for (foot_index, foot) in feet.contacts.feet.iter().enumerate() {
                 let toe = skeleton.children(foot.joint).next();
@@ -377,8 +376,7 @@ impl Session {
                     let Some(heel) = at(foot.joint) else {
                         continue;
                     };
-                    let file_from_box =
-                        footprint_box(heel, toe.and_then(at), state.up, ground, height);
+                    let file_from_box = footprint_box(heel, toe.and_then(at), state.up, height);
                     feet.footprints.push(Footprint {
                         contact: ContactId {
                             foot: foot_index,
@@ -392,8 +390,9 @@ impl Session {
     }
 
     /// The footprints of every visible character not shown in place, as flat boxes of the
-    /// view's world, in each foot's colour (the selected contact's in its own).
-    pub(super) fn footprint_instances(&self) -> Vec<LimbInstance> {
+    /// view's world lying on the floor at `floor_height`, in each foot's colour (the selected
+    /// contact's in its own).
+    pub(super) fn footprint_instances(&self, floor_height: f32) -> Vec<LimbInstance> {
         let linear = |srgb: [u8; 3]| linear_from_srgb(srgb).extend(1.0);
         let mut instances = Vec::new();
         for state in self.characters.iter().filter(|state| state.visible) {
@@ -406,8 +405,11 @@ impl Session {
                 } else {
                     foot_color_srgb(footprint.contact.foot)
                 };
+                let mut world_from_box = view_from_file * footprint.file_from_box;
+                // On the floor drawn, a little above it so that it is not lost in it.
+                world_from_box.w_axis.y = floor_height + world_from_box.y_axis.length();
                 instances.push(LimbInstance {
-                    world_from_box: view_from_file * footprint.file_from_box,
+                    world_from_box,
                     color: linear(srgb),
                 });
             }
@@ -429,8 +431,9 @@ fn linear_from_srgb(srgb: [u8; 3]) -> Vec3 {
     Vec3::new(channel(srgb[0]), channel(srgb[1]), channel(srgb[2]))
 }
 
-/// A flat box on the ground under `heel`, pointing to `toe` when the foot has one.
-fn footprint_box(heel: Vec3, toe: Option<Vec3>, up: UpAxis, ground: f32, height: f32) -> Mat4 {
+/// A flat box under `heel`, pointing to `toe` when the foot has one, at height zero (it is
+/// laid on the floor where it is drawn).
+fn footprint_box(heel: Vec3, toe: Option<Vec3>, up: UpAxis, height: f32) -> Mat4 {
     let vertical = up.up();
     let flat = |point: Vec3| point - vertical * point.dot(vertical);
     let along = toe.map(|toe| flat(toe) - flat(heel));
@@ -445,9 +448,10 @@ fn footprint_box(heel: Vec3, toe: Option<Vec3>, up: UpAxis, ground: f32, height:
             FOOTPRINT_LENGTH_FRACTION * height,
         ),
     };
-    let side = vertical.cross(forward);
+    // Forward, up and side make a right-handed box, so that its faces point outwards.
+    let side = forward.cross(vertical);
     let thickness = FOOTPRINT_THICKNESS_FRACTION * height;
-    let centre = flat(heel) + forward * (length * 0.3) + vertical * (ground + thickness * 0.5);
+    let centre = flat(heel) + forward * (length * 0.3);
     Mat4::from_cols(
         (forward * length).extend(0.0),
         (vertical * thickness).extend(0.0),
@@ -513,17 +517,17 @@ mod tests {
         let view = session.scene_view(1.5);
         let feet = session.feet(0).expect("contacts");
         assert_eq!(feet.footprints().len(), count);
-        let prints = session.footprint_instances();
+        let prints = session.footprint_instances(view.floor.height);
         assert_eq!(prints.len(), count);
         assert!(view.limbs.len() >= prints.len() + view.shadow_casting_limbs);
-        let ground = feet.contacts.ground;
         for print in &prints {
             let centre = print.world_from_box.w_axis.truncate();
             assert!(
-                (centre.y - 2.0 * ground).abs() < 2.0,
-                "{centre} on {ground}"
+                (centre.y - view.floor.height).abs() < 2.0,
+                "{centre} on the floor"
             );
             assert!(print.world_from_box.y_axis.length() < 2.0, "flat");
+            assert!(print.world_from_box.determinant() > 0.0, "faces outwards");
         }
         // Trim the first contact of the left foot, then delete it, then add one.
         let first = ContactId { foot: 0, span: 0 };
@@ -567,7 +571,7 @@ mod tests {
         );
         // Shown in place, the feet leave no footprints.
         session.apply(crate::session::DisplayCommand::SetInPlace(true));
-        assert!(session.footprint_instances().is_empty());
+        assert!(session.footprint_instances(0.0).is_empty());
     }
 
     #[test]

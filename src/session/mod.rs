@@ -786,7 +786,8 @@ impl Session {
         let camera: OrbitCamera = self.camera.camera();
         let mut view = SceneView::on_stage(&camera, aspect, &stage, &drawn, &draw);
         // Footprints lie flat on the floor: drawn, casting no shadow.
-        view.limbs.extend(self.footprint_instances());
+        view.limbs
+            .extend(self.footprint_instances(view.floor.height));
         self.last_view = Some((view.camera_position, view.clip_from_world));
         view
     }

@@ -8,7 +8,7 @@ use crate::edit::{EditCommand, Falloff, Interpolation};
 use crate::motion::{Channel, JointId};
 use crate::session::{Command, HandleMode, Session};
 use crate::session::{EditingCommand, PlaybackCommand, SelectionCommand};
-use crate::viewer::{joint_tree, numbers, skeleton_panel};
+use crate::viewer::{feet_panel, joint_tree, numbers, skeleton_panel};
 
 /// Draws the panel for `session`'s active character.
 pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
@@ -106,6 +106,7 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
         }
     });
     falloff(ui, session, character, commands);
+    feet_panel::show(ui, session, character, selected, commands);
     if let Some(error) = session.last_edit_error() {
         ui.colored_label(ui.visuals().error_fg_color, error);
     }

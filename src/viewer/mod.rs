@@ -3,7 +3,9 @@
 //! commands; nothing here changes the session any other way.
 
 mod app;
+pub mod contact_bars;
 pub mod editor_panel;
+pub mod feet_panel;
 pub mod handle_overlay;
 pub mod input;
 pub mod joint_tree;

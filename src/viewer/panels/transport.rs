@@ -5,7 +5,7 @@ use egui::Ui;
 
 use crate::session::{CentreMoved, Command, PlaybackCommand, Session};
 use crate::viewer::panels::{FrameInfo, Interface};
-use crate::viewer::timeline;
+use crate::viewer::{contact_bars, timeline};
 
 impl Interface {
     /// The transport bar: buttons, speed, the timeline and the status line.
@@ -87,6 +87,7 @@ impl Interface {
                 &markers,
                 commands,
             );
+            contact_bars::show(ui, session, commands);
             ui.horizontal_wrapped(|ui| {
                 ui.label(status_line(session, info));
                 if let Some(note) = orbit_centre_note(session) {
