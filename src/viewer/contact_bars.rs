@@ -8,7 +8,7 @@ use crate::session::{
     Command, ContactId, FeetCommand, PlaybackCommand, SELECTED_CONTACT_SRGB, Session,
     foot_color_srgb,
 };
-use crate::viewer::timeline::{TRACK_MARGIN, frame_at_x};
+use crate::viewer::timeline::TRACK_MARGIN;
 
 /// Height of one foot's row, in points.
 pub const ROW_HEIGHT: f32 = 10.0;
@@ -53,13 +53,14 @@ impl Frames {
 
     /// The character frame under `x`, and the frame edge nearest it (for trimming).
     fn frame_at(&self, x: f32) -> (usize, usize) {
-        let timeline = frame_at_x(x, self.left, self.width, self.timeline_frames);
-        let frame = ((timeline as f64 / self.scale).floor() as usize)
-            .min(self.character_frames.saturating_sub(1));
-        let fraction = ((x - self.left) / self.width.max(f32::MIN_POSITIVE)).clamp(0.0, 1.0);
-        let edge = ((f64::from(fraction) * self.timeline_frames as f64 / self.scale).round()
-            as usize)
-            .min(self.character_frames);
+        let fraction = if self.width > 0.0 && x.is_finite() {
+            f64::from(((x - self.left) / self.width).clamp(0.0, 1.0))
+        } else {
+            0.0
+        };
+        let position = fraction * self.timeline_frames as f64 / self.scale;
+        let frame = (position.floor() as usize).min(self.character_frames.saturating_sub(1));
+        let edge = (position.round() as usize).min(self.character_frames);
         (frame, edge)
     }
 }

@@ -7,7 +7,9 @@ use super::*;
 use crate::demo::demo_clip;
 use crate::edit::EditCommand;
 use crate::motion::JointId;
-use crate::session::{CharactersCommand, EditingCommand, NewCharacter, SelectionCommand};
+use crate::session::{
+    CharactersCommand, EditingCommand, NewCharacter, PlaybackCommand, SelectionCommand,
+};
 
 /// An interface on one egui context, run frame by frame on a screen of a given size.
 struct Screen {
@@ -17,9 +19,11 @@ struct Screen {
     time_secs: f64,
 }
 
-/// What one frame painted: each text with its rectangle, and the view's rectangle.
+/// What one frame painted: each text with its rectangle, each filled rectangle with its
+/// colour, and the view's rectangle.
 struct Painted {
     texts: Vec<(String, egui::Rect)>,
+    filled: Vec<(egui::Color32, egui::Rect)>,
     viewport: egui::Rect,
     requests: Vec<Request>,
 }
@@ -62,6 +66,7 @@ impl Screen {
         });
         output.textures_delta.clear();
         let mut texts = Vec::new();
+        let mut filled = Vec::new();
         let mut shapes: Vec<egui::Shape> = output
             .shapes
             .into_iter()
@@ -74,11 +79,13 @@ impl Screen {
                     let rect = text.visual_bounding_rect();
                     texts.push((text.galley.text().to_owned(), rect));
                 }
+                egui::Shape::Rect(rect) => filled.push((rect.fill, rect.rect)),
                 _ => {}
             }
         }
         Painted {
             texts,
+            filled,
             viewport,
             requests,
         }
@@ -329,7 +336,7 @@ fn with_characters_at_other_rates_the_inspector_says_whose_frame_it_shows() {
         .set_frame_time_secs(2.0 / 60.0)
         .expect("a frame time");
     let mut session = Session::new(vec![character("walk.bvh", None), half_rate], 1.5);
-    session.apply(crate::session::PlaybackCommand::SeekFrame(48));
+    session.apply(PlaybackCommand::SeekFrame(48));
     session.apply(SelectionCommand::SelectJoint(Some((1, JointId::ROOT))));
     let mut screen = Screen::new(1280.0, 800.0);
     screen.frame(&session, Vec::new());
@@ -452,4 +459,97 @@ fn dragging_the_ik_grip_reaches_the_foot_across_the_view_as_one_undo_step() {
     session.apply(EditingCommand::StepChainOrSpeed(1));
     assert_eq!(session.ik_bones(), 3, "no joint: the speed");
     assert!(session.clock().speed() > 1.0);
+}
+
+/// The session commands among `requests`.
+fn session_commands(requests: Vec<Request>) -> Vec<Command> {
+    requests
+        .into_iter()
+        .filter_map(|request| match request {
+            Request::Session(command) => Some(command),
+            Request::App(_) => None,
+        })
+        .collect()
+}
+
+#[test]
+fn contact_bars_select_a_contact_on_a_click_and_trim_it_by_a_dragged_end() {
+    use crate::session::{ContactId, FeetCommand, foot_color_srgb};
+    let mut session = Session::new(vec![character("walk.bvh", None)], 1.5);
+    session.apply(FeetCommand::FindContacts {
+        character: 0,
+        settings: Default::default(),
+    });
+    let mut screen = Screen::new(1280.0, 800.0);
+    screen.frame(&session, Vec::new());
+    let painted = screen.frame(&session, Vec::new());
+    let [r, g, b] = foot_color_srgb(0);
+    let mut bars: Vec<egui::Rect> = painted
+        .filled
+        .iter()
+        .filter(|(color, _)| *color == egui::Color32::from_rgb(r, g, b))
+        .map(|(_, rect)| *rect)
+        .collect();
+    bars.sort_by(|a, b| a.left().total_cmp(&b.left()));
+    let spans = session.feet(0).expect("contacts").contacts.feet[0]
+        .spans
+        .clone();
+    assert_eq!(
+        bars.len(),
+        spans.len(),
+        "one bar per contact of the left foot"
+    );
+    // A click in the middle of the second bar selects that contact and goes to its start.
+    let painted = screen.click(&session, bars[1]);
+    let commands = session_commands(painted.requests);
+    let second = ContactId { foot: 0, span: 1 };
+    assert!(
+        commands.contains(&Command::Feet(FeetCommand::SelectContact {
+            character: 0,
+            contact: Some(second),
+        })),
+        "{commands:?}"
+    );
+    assert!(commands.contains(&PlaybackCommand::SeekFrame(spans[1].start).into()));
+    for command in commands {
+        session.apply(command);
+    }
+    // Dragging its end to the left trims it.
+    let end = egui::pos2(bars[1].right() - 1.0, bars[1].center().y);
+    let button = |pos: egui::Pos2, pressed| egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: egui::Modifiers::NONE,
+    };
+    let mut requests = screen
+        .frame(&session, vec![egui::Event::PointerMoved(end)])
+        .requests;
+    requests.extend(screen.frame(&session, vec![button(end, true)]).requests);
+    let to = end - egui::vec2(bars[1].width() * 0.5, 0.0);
+    for step in 1..=5 {
+        let pointer = end.lerp(to, step as f32 / 5.0);
+        let commands = session_commands(
+            screen
+                .frame(&session, vec![egui::Event::PointerMoved(pointer)])
+                .requests,
+        );
+        for command in commands {
+            session.apply(command);
+        }
+    }
+    requests.extend(screen.frame(&session, vec![button(to, false)]).requests);
+    for command in session_commands(requests) {
+        session.apply(command);
+    }
+    let trimmed = session
+        .feet(0)
+        .and_then(|feet| feet.span(second))
+        .expect("still there");
+    assert_eq!(trimmed.start, spans[1].start);
+    assert!(
+        trimmed.end < spans[1].end && trimmed.end > spans[1].start,
+        "{trimmed:?} from {:?}",
+        spans[1]
+    );
 }
