@@ -7,7 +7,7 @@ use glam::{Vec2, Vec3};
 
 use crate::edit::ik::{EndOrientation, IkGoal};
 use crate::edit::{Document, EditCommand, Mirror, Template, Timing};
-use crate::motion::{JointId, Skeleton};
+use crate::motion::{JointId, Pose, Skeleton};
 use crate::scene::handle::{
     IkHandle, OffsetHandle, RotationChannel, RotationHandle, world_from_parent_rotation,
 };
@@ -274,6 +274,10 @@ impl Session {
         let state = &self.characters[character];
         let mut row = Vec::new();
         state.document.evaluated_row(frame, &mut row);
+        let mut kinematics = state.kinematics.clone();
+        state
+            .document
+            .apply_pins(frame, &mut kinematics, &mut Pose::default(), &mut row);
         if let Some(tweaks) = self
             .tweaks
             .as_ref()

@@ -716,6 +716,12 @@ impl Session {
         for (index, character) in self.characters.iter_mut().enumerate() {
             let (frame, mut next) = character.frames_at(time_secs, between_frames);
             character.document.evaluated_row(frame, &mut self.row);
+            character.document.apply_pins(
+                frame,
+                &mut character.kinematics,
+                &mut character.pose,
+                &mut self.row,
+            );
             if let Some(tweaks) = &tweaks
                 && tweaks.character == index
                 && tweaks.frame == frame
@@ -732,6 +738,12 @@ impl Session {
                 character
                     .document
                     .evaluated_row(next_frame, &mut self.next_row);
+                character.document.apply_pins(
+                    next_frame,
+                    &mut character.kinematics,
+                    &mut character.pose,
+                    &mut self.next_row,
+                );
                 character.kinematics.evaluate_blend(
                     &self.row,
                     &self.next_row,

@@ -15,8 +15,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::bvh::{SourceText, read_bvh};
 use crate::edit::{
-    Document, DocumentOrigin, EditCommand, Falloff, Interpolation, Journal, JournalEntry, Template,
-    Timing,
+    Document, DocumentOrigin, EditCommand, Falloff, Interpolation, Journal, JournalEntry, Pin,
+    Template, Timing,
 };
 use crate::motion::{ChannelLayout, JointId, RotationOrder};
 
@@ -495,7 +495,54 @@ enum StoredCommand {
     SetFrameTime {
         secs_bits: u64,
     },
+    SetPin {
+        index: usize,
+        pin: StoredPin,
+    },
+    RemovePin {
+        index: usize,
+    },
+    BakePins,
     Batch(Vec<StoredCommand>),
+}
+
+/// A pin as a recovery copy keeps it (the point's bits exactly).
+#[derive(Serialize, Deserialize)]
+struct StoredPin {
+    joint: u32,
+    bones: usize,
+    start: usize,
+    end: usize,
+    blend_in_frames: usize,
+    blend_out_frames: usize,
+    target_bits: [u32; 3],
+}
+
+impl From<&Pin> for StoredPin {
+    fn from(pin: &Pin) -> StoredPin {
+        StoredPin {
+            joint: pin.joint.0,
+            bones: pin.bones,
+            start: pin.frames.start,
+            end: pin.frames.end,
+            blend_in_frames: pin.blend_in_frames,
+            blend_out_frames: pin.blend_out_frames,
+            target_bits: vec3_bits(pin.target),
+        }
+    }
+}
+
+impl From<StoredPin> for Pin {
+    fn from(pin: StoredPin) -> Pin {
+        Pin {
+            joint: JointId(pin.joint),
+            bones: pin.bones,
+            frames: pin.start..pin.end,
+            blend_in_frames: pin.blend_in_frames,
+            blend_out_frames: pin.blend_out_frames,
+            target: vec3_of(pin.target_bits),
+        }
+    }
 }
 
 fn vec3_bits(vector: Vec3) -> [u32; 3] {
@@ -646,6 +693,12 @@ impl From<&EditCommand> for StoredCommand {
             &EditCommand::SetFrameTime(secs) => StoredCommand::SetFrameTime {
                 secs_bits: secs.to_bits(),
             },
+            EditCommand::SetPin { index, pin } => StoredCommand::SetPin {
+                index: *index,
+                pin: pin.into(),
+            },
+            &EditCommand::RemovePin { index } => StoredCommand::RemovePin { index },
+            EditCommand::BakePins => StoredCommand::BakePins,
             EditCommand::Batch(commands) => {
                 StoredCommand::Batch(commands.iter().map(StoredCommand::from).collect())
             }
@@ -727,6 +780,12 @@ impl From<StoredCommand> for EditCommand {
             StoredCommand::SetFrameTime { secs_bits } => {
                 EditCommand::SetFrameTime(f64::from_bits(secs_bits))
             }
+            StoredCommand::SetPin { index, pin } => EditCommand::SetPin {
+                index,
+                pin: pin.into(),
+            },
+            StoredCommand::RemovePin { index } => EditCommand::RemovePin { index },
+            StoredCommand::BakePins => EditCommand::BakePins,
             StoredCommand::Batch(commands) => {
                 EditCommand::Batch(commands.into_iter().map(EditCommand::from).collect())
             }

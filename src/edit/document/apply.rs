@@ -80,6 +80,10 @@ impl Document {
             // The clip's timing.
             EditCommand::SetFrameCount(frame_count) => self.set_frame_count(frame_count, reverting),
             EditCommand::SetFrameTime(secs) => self.set_frame_time(secs, reverting),
+            // Pins.
+            EditCommand::SetPin { index, ref pin } => self.set_pin(index, pin, reverting),
+            EditCommand::RemovePin { index } => self.remove_pin(index, reverting),
+            EditCommand::BakePins => self.bake_pins(reverting),
             // Batches.
             EditCommand::Batch(ref commands) => self.apply_batch(commands, reverting),
         }
@@ -392,10 +396,32 @@ impl Document {
         reverting: &mut Vec<Change>,
     ) {
         let version = self.new_clip_version();
+        // Pins hold their joints by name and their frames inside the new clip.
+        let pins = self
+            .layer
+            .pins
+            .iter()
+            .filter_map(|pin| {
+                let name = self.document_name(pin.joint);
+                let joint = names
+                    .iter()
+                    .find(|(_, new_name)| **new_name == name)
+                    .map(|(&joint, _)| joint)
+                    .or_else(|| clip.skeleton.find(&name))?;
+                let frames = pin.frames.start..pin.frames.end.min(clip.motion.frame_count());
+                let above = clip.skeleton.ancestors(joint).count();
+                (!frames.is_empty() && pin.bones <= above).then(|| super::Pin {
+                    joint,
+                    frames,
+                    ..pin.clone()
+                })
+            })
+            .collect();
         let state = BaseState {
             clip: Arc::new(clip),
             keys,
             names,
+            pins,
             version,
         };
         self.perform(Change::Base(Box::new(state)), reverting);

@@ -4,6 +4,7 @@
 use super::Document;
 use crate::edit::keys::KeySampler;
 use crate::motion::clip::Clip;
+use crate::motion::pose::{ForwardKinematics, Pose, PositionChannels};
 use crate::motion::skeleton::Skeleton;
 
 impl Document {
@@ -43,6 +44,24 @@ impl Document {
                     row[channel] =
                         sampler.value_at(frame, |frame| captured[frame * channel_count + channel]);
                 }
+            }
+        }
+        if !self.layer.pins.is_empty() {
+            // Pins on top of the keys, on the frames they reach.
+            let frame_count = motion.frame_count();
+            let mut frames: Vec<usize> = self
+                .layer
+                .pins
+                .iter()
+                .flat_map(|pin| pin.reach(frame_count))
+                .collect();
+            frames.sort_unstable();
+            frames.dedup();
+            let mut kinematics =
+                ForwardKinematics::new(&self.clip.skeleton, PositionChannels::Replace);
+            let mut pose = Pose::default();
+            for frame in frames {
+                self.apply_pins(frame, &mut kinematics, &mut pose, motion.frame_mut(frame));
             }
         }
         Clip { skeleton, motion }

@@ -3,7 +3,7 @@
 
 use glam::Vec3;
 
-use super::Document;
+use super::{Document, Pin};
 use crate::edit::keys::{Falloff, Interpolation, Key};
 use crate::motion::skeleton::{ChannelLayout, Joint, JointId, is_writable_name};
 
@@ -130,6 +130,21 @@ pub enum EditCommand {
     SetFrameCount(usize),
     /// Changes the time between frames, in seconds.
     SetFrameTime(f64),
+    /// Sets pin `index` (replacing it), or adds one when `index` is the number of pins.
+    SetPin {
+        /// Which pin; the pin count adds one.
+        index: usize,
+        /// The pin.
+        pin: Pin,
+    },
+    /// Removes a pin (its effect goes with it).
+    RemovePin {
+        /// Which pin.
+        index: usize,
+    },
+    /// Turns every pin into keys on its chain (frames beyond its blends keep their values),
+    /// and removes the pins.
+    BakePins,
     /// Several commands applied in order as one: all of them, or none if any fails.
     Batch(Vec<EditCommand>),
 }
@@ -137,6 +152,35 @@ pub enum EditCommand {
 /// Why a command was refused; a refused command changes nothing.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum EditError {
+    /// A pin's frames are empty or run past the clip.
+    #[error("a pin needs frames inside the clip: {start}..{end} against {frame_count} frames")]
+    PinFrames {
+        /// First frame asked for.
+        start: usize,
+        /// One past the last.
+        end: usize,
+        /// Frames in the clip.
+        frame_count: usize,
+    },
+    /// A pin's chain is longer than the joints above its joint.
+    #[error("a pin's chain of {bones} bones needs that many joints above it; it has {above}")]
+    PinChain {
+        /// Bones asked for.
+        bones: usize,
+        /// Joints above the pinned one.
+        above: usize,
+    },
+    /// A pin's target is not a finite point.
+    #[error("a pin's point must be finite")]
+    PinTarget,
+    /// There is no pin with that number.
+    #[error("pin {index} does not exist; there are {pin_count} (at most {max})", max = super::MAX_PINS)]
+    PinOutOfRange {
+        /// Which pin.
+        index: usize,
+        /// Pins there are.
+        pin_count: usize,
+    },
     /// The channel is past the end of a motion row.
     #[error("channel {channel} does not exist; a frame has {channel_count} channels")]
     ChannelOutOfRange {

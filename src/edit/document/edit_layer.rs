@@ -13,13 +13,15 @@ use crate::motion::clip::Clip;
 use crate::motion::skeleton::JointId;
 
 /// Everything undo and redo act on, and what is saved.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub(super) struct Layer {
     /// Keys of every channel that has any, by channel column.
     pub(super) keys: BTreeMap<usize, ChannelKeys>,
     pub(super) falloff: Falloff,
     /// New names of the joints whose name differs from the clip's.
     pub(super) names: BTreeMap<JointId, String>,
+    /// The pins, in the order they were made.
+    pub(super) pins: Vec<super::Pin>,
 }
 
 /// One elementary change of the layer; performing it gives the change that reverts it.
@@ -47,6 +49,8 @@ pub(super) enum Change {
     },
     /// Sets the captured clip's frame time; performed by the document.
     FrameTime { secs: f64, version: u64 },
+    /// Replaces the pins.
+    Pins(Vec<super::Pin>),
 }
 
 /// What a skeleton change replaces.
@@ -55,6 +59,8 @@ pub(super) struct BaseState {
     pub(super) clip: Arc<Clip>,
     pub(super) keys: BTreeMap<usize, ChannelKeys>,
     pub(super) names: BTreeMap<JointId, String>,
+    /// The pins (their joints found again by name, their frames kept inside the clip).
+    pub(super) pins: Vec<super::Pin>,
     /// Which captured clip this is, for dirty tracking.
     pub(super) version: u64,
 }
@@ -100,6 +106,9 @@ impl Layer {
                 let unchanged = old.as_ref() == self.names.get(&joint);
                 (!unchanged).then_some(Change::Name { joint, name: old })
             }
+            Change::Pins(pins) => {
+                (pins != self.pins).then(|| Change::Pins(std::mem::replace(&mut self.pins, pins)))
+            }
             // Changes of the captured clip are the document's (`Document::perform_change`).
             Change::Base(_) | Change::Offset { .. } | Change::FrameTime { .. } => None,
         }
@@ -122,6 +131,7 @@ impl Document {
                 std::mem::swap(&mut self.clip, &mut state.clip);
                 std::mem::swap(&mut self.layer.keys, &mut state.keys);
                 std::mem::swap(&mut self.layer.names, &mut state.names);
+                std::mem::swap(&mut self.layer.pins, &mut state.pins);
                 std::mem::swap(&mut self.clip_version, &mut state.version);
                 self.structure_revision += 1;
                 Some(Change::Base(state))

@@ -58,7 +58,8 @@ impl Document {
         self.scratch_row = row;
     }
 
-    /// [`Document::evaluate_frame`] for a shared document, with the caller's row buffer.
+    /// [`Document::evaluate_frame`] for a shared document, with the caller's row buffer:
+    /// the keys applied, then the pins.
     pub fn evaluate_frame_with_row(
         &self,
         frame: usize,
@@ -67,6 +68,12 @@ impl Document {
         row: &mut Vec<f32>,
     ) {
         self.evaluated_row(frame, row);
+        self.apply_pins(
+            frame.min(self.frame_count().saturating_sub(1)),
+            kinematics,
+            pose,
+            row,
+        );
         kinematics.evaluate_row(row, pose);
     }
 

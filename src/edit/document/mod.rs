@@ -36,6 +36,7 @@ mod commands;
 mod edit_layer;
 mod evaluate;
 mod history;
+mod pins;
 
 use std::collections::BTreeSet;
 use std::sync::Arc;
@@ -52,6 +53,7 @@ pub(crate) use commands::{check_frame_count, check_frame_time};
 use edit_layer::{Change, Layer};
 use history::Step;
 pub use history::{DocumentOrigin, Journal, JournalEntry};
+pub use pins::{MAX_PINS, Pin};
 
 /// Gives every document made by this process its own number.
 static NEXT_DOCUMENT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
