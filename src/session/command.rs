@@ -304,6 +304,17 @@ pub enum EditingCommand {
         /// The frame (the character's frames).
         frame: usize,
     },
+    /// Pin a joint where it is at the frame shown, over `frames` (the character's, end
+    /// exclusive) or, without them, from the frame shown to the next key (a second when no
+    /// key follows), turning the IK handle's chain length of bones above it.
+    PinJoint {
+        /// Character index.
+        character: usize,
+        /// The joint.
+        joint: JointId,
+        /// The frames it is held over.
+        frames: Option<Range<usize>>,
+    },
     /// Start one undo step of a character's document (a slider drag begins).
     BeginEditGroup(usize),
     /// End it.

@@ -40,6 +40,9 @@ pub enum HandleMode {
     Off,
 }
 
+/// Frames a new pin eases in and out over.
+pub const DEFAULT_PIN_BLEND_FRAMES: usize = 5;
+
 /// Channel columns of `joint`, or of every joint.
 fn columns_of(skeleton: &Skeleton, joint: Option<JointId>) -> std::ops::Range<usize> {
     match joint {
@@ -332,6 +335,52 @@ impl Session {
             }
         }
         self.preview_or_key(character, frame, values);
+    }
+
+    /// Pins `joint` of `character` where it is shown now (keys and pins, not previews).
+    pub(super) fn pin_joint(
+        &mut self,
+        character: usize,
+        joint: JointId,
+        frames: Option<std::ops::Range<usize>>,
+    ) {
+        let Some(frame) = self.character_frame(character) else {
+            return;
+        };
+        let state = &self.characters[character];
+        let document = &state.document;
+        let skeleton = document.skeleton();
+        if joint.index() >= skeleton.joints().len() {
+            return;
+        }
+        let above = skeleton.ancestors(joint).count();
+        if above == 0 {
+            self.last_edit_error = Some("A root has no chain above it to pin it by".to_owned());
+            return;
+        }
+        let frames = frames.unwrap_or_else(|| {
+            let second = (1.0 / document.captured().motion.frame_time_secs()).round() as usize;
+            let next_key = document.keyed_frames().into_iter().find(|&key| key > frame);
+            let end = next_key.map_or(frame + second.max(1), |key| key + 1);
+            frame..end.min(document.frame_count())
+        });
+        let mut kinematics = state.kinematics.clone();
+        let mut pose = Pose::default();
+        let mut row = Vec::new();
+        document.evaluate_frame_with_row(frame, &mut kinematics, &mut pose, &mut row);
+        let Some(at) = pose.world_from_joint.get(joint.index()) else {
+            return;
+        };
+        let pin = crate::edit::Pin {
+            joint,
+            bones: self.ik_bones.min(above),
+            frames,
+            blend_in_frames: DEFAULT_PIN_BLEND_FRAMES,
+            blend_out_frames: DEFAULT_PIN_BLEND_FRAMES,
+            target: at.translation.into(),
+        };
+        let index = document.pins().len();
+        self.edit(character, EditCommand::SetPin { index, pin });
     }
 
     pub(super) fn key_tweaks(&mut self) {
@@ -650,6 +699,61 @@ mod tests {
             session
                 .last_edit_error()
                 .is_some_and(|error| error.contains("a chain of 40 bones"))
+        );
+    }
+
+    #[test]
+    fn a_pinned_foot_stays_put_as_the_body_moves_until_the_pin_goes() {
+        let mut session = demo_session();
+        let foot = session.characters[0]
+            .document
+            .skeleton()
+            .find("LeftFoot")
+            .expect("a foot");
+        let shown_foot = |session: &mut Session, frame: usize| -> Vec3 {
+            session.apply(PlaybackCommand::SeekFrame(frame));
+            session.update_poses();
+            session.characters[0].pose().world_from_joint[foot.index()]
+                .translation
+                .into()
+        };
+        // Frames where the capture's foot travels with the body.
+        let (from, to) = (40, 46);
+        let travelled = shown_foot(&mut session, from).distance(shown_foot(&mut session, to));
+        assert!(travelled > 1.0, "{travelled}");
+        session.apply(PlaybackCommand::SeekFrame(from));
+        session.apply(EditingCommand::PinJoint {
+            character: 0,
+            joint: foot,
+            frames: Some(from..to + 1),
+        });
+        assert_eq!(session.last_edit_error(), None);
+        let pins = session.characters[0].document.pins().to_vec();
+        assert_eq!(pins.len(), 1);
+        assert_eq!(pins[0].bones, 2, "the IK handle's chain length");
+        let held = shown_foot(&mut session, from);
+        for frame in from..=to {
+            let now = shown_foot(&mut session, frame);
+            assert!(
+                now.distance(held) < 1e-2,
+                "frame {frame}: {now} from {held}"
+            );
+        }
+        assert!(session.has_unsaved_edits());
+        session.apply(EditingCommand::Undo);
+        assert!(session.characters[0].document.pins().is_empty());
+        let free = shown_foot(&mut session, from).distance(shown_foot(&mut session, to));
+        assert!((free - travelled).abs() < 1e-3);
+        // A root has nothing above it to pin it by.
+        session.apply(EditingCommand::PinJoint {
+            character: 0,
+            joint: crate::motion::JointId::ROOT,
+            frames: None,
+        });
+        assert!(
+            session
+                .last_edit_error()
+                .is_some_and(|error| error.contains("root"))
         );
     }
 

@@ -438,6 +438,11 @@ impl Session {
                 joint,
                 frame,
             } => self.delete_keys(character, joint, frame),
+            EditingCommand::PinJoint {
+                character,
+                joint,
+                frames,
+            } => self.pin_joint(character, joint, frames),
             EditingCommand::BeginEditGroup(character) => {
                 if let Some(state) = self.characters.get_mut(character) {
                     state.document.begin_group();

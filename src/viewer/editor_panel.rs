@@ -1,6 +1,7 @@
 //! The editor's panel on the right: the joint hierarchy of the active character, and an
 //! inspector for the selected joint with its channels (captured value, edit, result), keys at
-//! the current frame, auto-key, undo and redo, and the document's falloff.
+//! the current frame, auto-key, undo and redo, the document's falloff, pins, and the feet's
+//! contacts and clean-up.
 
 use egui::Ui;
 
@@ -8,7 +9,7 @@ use crate::edit::{EditCommand, Falloff, Interpolation};
 use crate::motion::{Channel, JointId};
 use crate::session::{Command, HandleMode, Session};
 use crate::session::{EditingCommand, PlaybackCommand, SelectionCommand};
-use crate::viewer::{feet_panel, joint_tree, numbers, skeleton_panel};
+use crate::viewer::{feet_panel, joint_tree, numbers, pins_panel, skeleton_panel};
 
 /// Draws the panel for `session`'s active character.
 pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
@@ -106,6 +107,7 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
         }
     });
     falloff(ui, session, character, commands);
+    pins_panel::show(ui, session, character, selected, commands);
     feet_panel::show(ui, session, character, selected, commands);
     if let Some(error) = session.last_edit_error() {
         ui.colored_label(ui.visuals().error_fg_color, error);

@@ -12,6 +12,7 @@ pub mod joint_tree;
 pub mod loading;
 pub mod numbers;
 pub mod panels;
+pub mod pins_panel;
 pub mod recovery;
 pub mod redraw;
 pub mod settings;
