@@ -25,6 +25,11 @@ pub const FOOT_COLORS_SRGB: [[u8; 3]; 4] = [
 /// The colour of the selected contact's bar and footprint (sRGB).
 pub const SELECTED_CONTACT_SRGB: [u8; 3] = [255, 214, 64];
 
+/// The colour of a pin's marker at the point it holds (sRGB).
+pub const PIN_MARKER_SRGB: [u8; 3] = [235, 70, 160];
+/// A pin marker's diameter, as a share of the character's height.
+const PIN_MARKER_FRACTION: f32 = 0.05;
+
 /// A footprint's length when the foot has no child to point it, as a share of the height.
 const FOOTPRINT_LENGTH_FRACTION: f32 = 0.12;
 /// A footprint's thickness, as a share of the character's height.
@@ -415,6 +420,40 @@ impl Session {
             }
         }
         instances
+    }
+}
+
+impl Session {
+    /// A sphere at the point each pin holds, for the pins of visible characters that hold
+    /// their joint at the frame shown (in the view's world).
+    pub(super) fn pin_markers(&self) -> Vec<LimbInstance> {
+        let color = linear_from_srgb(PIN_MARKER_SRGB).extend(1.0);
+        let mut markers = Vec::new();
+        for (index, state) in self.characters.iter().enumerate() {
+            let (true, Some(view_from_file), Some(frame)) = (
+                state.visible,
+                state.view_from_file(),
+                self.character_frame(index),
+            ) else {
+                continue;
+            };
+            let diameter = PIN_MARKER_FRACTION * state.height;
+            for pin in state.document.pins() {
+                if pin.weight_at(frame) > 0.0 {
+                    let world_from_box = view_from_file
+                        * Mat4::from_scale_rotation_translation(
+                            Vec3::splat(diameter),
+                            glam::Quat::IDENTITY,
+                            pin.target,
+                        );
+                    markers.push(LimbInstance {
+                        world_from_box,
+                        color,
+                    });
+                }
+            }
+        }
+        markers
     }
 }
 

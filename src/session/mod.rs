@@ -805,6 +805,8 @@ impl Session {
         // Footprints lie flat on the floor: drawn, casting no shadow.
         view.limbs
             .extend(self.footprint_instances(view.floor.height));
+        // Each pin holding its joint now shows where.
+        view.spheres.extend(self.pin_markers());
         self.last_view = Some((view.camera_position, view.clip_from_world));
         view
     }

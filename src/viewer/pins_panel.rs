@@ -123,7 +123,7 @@ pub fn show(
                                 .suffix(" bones"),
                         );
                         if ui
-                            .small_button("✕")
+                            .small_button("🗑")
                             .on_hover_text("Remove this pin")
                             .clicked()
                         {
