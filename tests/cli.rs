@@ -575,6 +575,70 @@ fn edit_reach_keys_a_leg_so_the_foot_is_at_the_point_and_leaves_the_rest() {
 }
 
 #[test]
+fn edit_pin_holds_a_foot_where_it_is_over_the_frames_and_eases_back() {
+    let (folder, input) = demo_file();
+    let output = folder.path().join("pinned.bvh");
+    // Frames over which the capture's foot travels with the body.
+    let (first, last) = (40, 46);
+    let held = joint_position(&input, "LeftFoot", first);
+    assert!(joint_position(&input, "LeftFoot", last).distance(held) > 1.0);
+    let pin = format!("LeftFoot@{first}..={last}");
+    let pinned = run_str(&[
+        "edit",
+        path_str(&input),
+        "-o",
+        path_str(&output),
+        "--pin",
+        &pin,
+        "--pin-blend",
+        "3",
+    ]);
+    assert_eq!(pinned.status.code(), Some(0), "{}", stderr(&pinned));
+    for frame in first..=last {
+        let now = joint_position(&output, "LeftFoot", frame);
+        assert!(
+            now.distance(held) < 1e-2,
+            "frame {frame}: {now} from {held}"
+        );
+    }
+    // Past the blends the rows keep their text.
+    let (before, after) = (
+        std::fs::read_to_string(&input).expect("input"),
+        std::fs::read_to_string(&output).expect("output"),
+    );
+    let rows = |text: &str| -> Vec<String> {
+        let rows = text.split_once("Frame Time:").expect("motion").1;
+        rows.lines().skip(1).map(str::to_owned).collect()
+    };
+    let (before, after) = (rows(&before), rows(&after));
+    assert_eq!(before.len(), after.len());
+    for (frame, (a, b)) in before.iter().zip(&after).enumerate() {
+        let reached = (first - 3..=last + 3).contains(&frame);
+        assert!(reached || a == b, "frame {frame} changed");
+    }
+    // A list of frames is not a range, and a missing joint says so.
+    let listed = run_str(&[
+        "edit",
+        path_str(&input),
+        "-o",
+        path_str(&output),
+        "--pin",
+        "LeftFoot@1,2",
+    ]);
+    assert_eq!(listed.status.code(), Some(2), "{}", stderr(&listed));
+    let missing = run_str(&[
+        "edit",
+        path_str(&input),
+        "-o",
+        path_str(&output),
+        "--pin",
+        "Paw@1..4",
+    ]);
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(stderr(&missing).contains("there is no joint named `Paw`"));
+}
+
+#[test]
 fn contacts_lists_each_foots_spans_and_sliding_and_goes_through_folders() {
     let (folder, walk) = demo_file();
     let json = run_str(&["contacts", path_str(&walk), "--json"]);

@@ -1,4 +1,4 @@
-//! `bvh-studio edit`: applies keys, and reaches solved by inverse kinematics, to a file
+//! `bvh-studio edit`: applies keys, reaches solved by inverse kinematics and pins to a file
 //! exactly as the editor does (the same document and commands) and saves it through the
 //! faithful writer.
 
@@ -6,8 +6,9 @@ use std::path::Path;
 use std::str::FromStr;
 
 use crate::bvh::{self, FrameOrigin, LoadedBvh};
+use crate::cli::frames::FrameSelection;
 use crate::edit::ik::{EndOrientation, IkGoal};
-use crate::edit::{Document, EditCommand, Falloff, Interpolation};
+use crate::edit::{Document, EditCommand, Falloff, Interpolation, Pin};
 use crate::motion::{Channel, ForwardKinematics, Pose, PositionChannels};
 
 /// One `--key JOINT.CHANNEL@FRAME=VALUE`.
@@ -104,15 +105,46 @@ impl FromStr for ReachSpec {
     }
 }
 
-/// What `edit` does to a file: keys, then reaches, then how they blend.
+/// One `--pin JOINT@FRAMES`: the joint held where it is on the first of the frames
+/// (`40..60`, `40..=59`, `40..`), by the chain above it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PinSpec {
+    /// The joint's name (it may hold dots, colons, spaces and `@`).
+    pub joint: String,
+    /// The frames it is held over.
+    pub frames: FrameSelection,
+}
+
+impl FromStr for PinSpec {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<PinSpec, String> {
+        let form = || format!("`{text}` is not JOINT@FIRST..END (e.g. LeftFoot@40..60)");
+        let (joint, frames) = text.rsplit_once('@').ok_or_else(form)?;
+        let frames: FrameSelection = frames.parse()?;
+        if joint.is_empty() || !matches!(frames, FrameSelection::Range { .. }) {
+            return Err(form());
+        }
+        Ok(PinSpec {
+            joint: joint.to_owned(),
+            frames,
+        })
+    }
+}
+
+/// What `edit` does to a file: keys, then reaches, then pins, then how they blend.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EditRequest {
     /// Keys set as given.
     pub keys: Vec<KeySpec>,
     /// Joints to bring to points, each keying the chain above it.
     pub reaches: Vec<ReachSpec>,
-    /// Bones above each reaching joint that turn.
+    /// Joints to hold where they are over frames.
+    pub pins: Vec<PinSpec>,
+    /// Bones above each reaching or pinned joint that turn.
     pub chain_bones: usize,
+    /// Frames a pin eases in and out over.
+    pub pin_blend_frames: usize,
     /// Frames over which a change fades back to the capture.
     pub falloff: Falloff,
     /// How a change blends from one key to the next.
@@ -178,6 +210,9 @@ pub fn edited_bytes(
         if let Some(warning) = apply_reach(&mut document, reach, request)? {
             warnings.push(warning);
         }
+    }
+    for pin in &request.pins {
+        apply_pin(&mut document, pin, request)?;
     }
     let bytes = bvh::write_bvh(
         &document.baked_clip(),
@@ -247,7 +282,47 @@ fn apply_reach(
     )
 }
 
-/// Runs `edit`: reads `input`, applies the keys and reaches, saves `output`.
+/// Pins the joint where it is, in the document as edited so far, on the first of its frames.
+fn apply_pin(document: &mut Document, pin: &PinSpec, request: &EditRequest) -> Result<(), String> {
+    let joint = document
+        .skeleton()
+        .find(&pin.joint)
+        .ok_or_else(|| format!("there is no joint named `{}`", pin.joint))?;
+    let frames = match pin.frames {
+        FrameSelection::Range { start, end } => {
+            start..end.unwrap_or(usize::MAX).min(document.frame_count())
+        }
+        FrameSelection::List(_) => return Err(format!("`{}` needs a range of frames", pin.joint)),
+    };
+    if frames.is_empty() {
+        return Err(format!(
+            "the pin of `{}` holds no frame of the {} there are",
+            pin.joint,
+            document.frame_count()
+        ));
+    }
+    let mut kinematics = ForwardKinematics::new(document.skeleton(), PositionChannels::Replace);
+    let mut pose = Pose::default();
+    let mut row = Vec::new();
+    document.evaluate_frame_with_row(frames.start, &mut kinematics, &mut pose, &mut row);
+    let target = pose.world_from_joint[joint.index()].translation.into();
+    let index = document.pins().len();
+    document
+        .apply(EditCommand::SetPin {
+            index,
+            pin: Pin {
+                joint,
+                bones: request.chain_bones,
+                frames,
+                blend_in_frames: request.pin_blend_frames,
+                blend_out_frames: request.pin_blend_frames,
+                target,
+            },
+        })
+        .map_err(|error| format!("`{}`: {error}", pin.joint))
+}
+
+/// Runs `edit`: reads `input`, applies the keys, reaches and pins, saves `output`.
 pub fn run(input: &Path, output: &Path, request: &EditRequest) -> anyhow::Result<()> {
     let loaded = crate::cli::load(input)?;
     crate::cli::print_warnings(input, &loaded.warnings);

@@ -133,7 +133,7 @@ enum Command {
         /// rotations, file units for positions). Repeat for more keys.
         #[arg(
             long = "key",
-            required_unless_present = "reaches",
+            required_unless_present_any = ["reaches", "pins"],
             allow_hyphen_values = true
         )]
         keys: Vec<edit::KeySpec>,
@@ -142,6 +142,14 @@ enum Command {
         /// orientation. Repeat for more; they apply after the keys, in order.
         #[arg(long = "reach", allow_hyphen_values = true)]
         reaches: Vec<edit::ReachSpec>,
+        /// Hold a joint where it is on the first frame over frames: `JOINT@FIRST..END`
+        /// (`LeftFoot@40..60`, `40..=59`, `40..`), turning the chain above it (see --chain)
+        /// with eased blends (see --pin-blend). Repeat for more; they apply after the reaches.
+        #[arg(long = "pin")]
+        pins: Vec<edit::PinSpec>,
+        /// Frames each pin eases in before its first frame and out after its last.
+        #[arg(long, default_value_t = 5)]
+        pin_blend: usize,
         /// Bones above each reaching joint that turn: 2 for a limb (solved exactly), more for
         /// spines, tails and chains.
         #[arg(long = "chain", default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=crate::edit::ik::MAX_CHAIN_BONES as i64))]
@@ -412,6 +420,8 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             output,
             keys,
             reaches,
+            pins,
+            pin_blend,
             chain,
             falloff,
             interpolation,
@@ -421,7 +431,9 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             &edit::EditRequest {
                 keys,
                 reaches,
+                pins,
                 chain_bones: chain as usize,
+                pin_blend_frames: pin_blend,
                 falloff: falloff.0,
                 interpolation: match interpolation {
                     InterpolationArg::Linear => crate::edit::Interpolation::Linear,
