@@ -250,6 +250,23 @@ fn inspector(
         .and_then(|parent| document.joint_name(parent))
         .unwrap_or("none (a root)");
     ui.label(format!("Parent: {parent}"));
+    // A pin turning this joint now shows in the view on top of the values below.
+    let pinned_by = document.pins().iter().find(|pin| {
+        pin.weight_at(frame) > 0.0
+            && std::iter::once(pin.joint)
+                .chain(skeleton.ancestors(pin.joint))
+                .take(pin.bones + 1)
+                .any(|chained| chained == joint)
+    });
+    if let Some(pin) = pinned_by {
+        ui.colored_label(
+            ui.visuals().warn_fg_color,
+            format!(
+                "📌 Turned now by the pin on {}: the view shows it on top of these values",
+                document.joint_name(pin.joint).unwrap_or_default()
+            ),
+        );
+    }
     let target = skeleton_panel::JointTarget {
         session,
         character,

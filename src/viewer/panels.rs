@@ -704,6 +704,31 @@ mod tests {
     }
 
     #[test]
+    fn the_status_line_reports_the_feet_and_their_sliding_before_and_after_a_fix() {
+        use crate::session::{FeetCommand, FixSliding};
+        let mut session = demo_session();
+        assert!(!status_line(&session, &FrameInfo::default()).contains("feet:"));
+        session.apply(FeetCommand::FindContacts {
+            character: 0,
+            settings: Default::default(),
+        });
+        let line = status_line(&session, &FrameInfo::default());
+        assert!(line.contains(" · feet: "), "{line}");
+        assert!(line.contains(" contacts, sliding "), "{line}");
+        assert!(!line.contains("after the fix"), "{line}");
+        session.apply(FeetCommand::FixSliding {
+            character: 0,
+            fix: FixSliding {
+                feet: None,
+                frames: None,
+                settings: Default::default(),
+            },
+        });
+        let line = status_line(&session, &FrameInfo::default());
+        assert!(line.contains(" %/s after the fix"), "{line}");
+    }
+
+    #[test]
     fn the_status_line_names_the_file_frame_time_and_rates() {
         let mut session = Session::new(
             vec![NewCharacter::without_file("walk.bvh", demo_clip())],

@@ -92,36 +92,41 @@ pub fn show(
                         let mut changed = pin.clone();
                         let mut last = pin.frames.end.saturating_sub(1);
                         let mut first = pin.frames.start;
+                        // A drag on any field is one undo step.
+                        let mut fields: Vec<egui::Response> = Vec::new();
                         ui.horizontal(|ui| {
-                            numbers::whole_number_field(
+                            fields.push(numbers::whole_number_field(
                                 ui,
                                 egui::DragValue::new(&mut first).range(0..=last),
-                            );
+                            ));
                             ui.label("–");
-                            numbers::whole_number_field(
+                            fields.push(numbers::whole_number_field(
                                 ui,
                                 egui::DragValue::new(&mut last).range(first..=last_frame),
-                            );
+                            ));
                         });
                         changed.frames = first..last + 1;
                         ui.horizontal(|ui| {
-                            numbers::whole_number_field(
+                            fields.push(numbers::whole_number_field(
                                 ui,
                                 egui::DragValue::new(&mut changed.blend_in_frames).range(0..=240),
-                            );
+                            ));
                             ui.label("/");
-                            numbers::whole_number_field(
+                            fields.push(numbers::whole_number_field(
                                 ui,
                                 egui::DragValue::new(&mut changed.blend_out_frames).range(0..=240),
-                            );
+                            ));
                         });
                         let above = document.skeleton().ancestors(pin.joint).count().max(1);
-                        numbers::whole_number_field(
+                        fields.push(numbers::whole_number_field(
                             ui,
                             egui::DragValue::new(&mut changed.bones)
                                 .range(1..=above.min(crate::edit::ik::MAX_CHAIN_BONES))
                                 .suffix(" bones"),
-                        );
+                        ));
+                        if fields.iter().any(egui::Response::drag_started) {
+                            commands.push(EditingCommand::BeginEditGroup(character).into());
+                        }
                         if ui
                             .small_button("🗑")
                             .on_hover_text("Remove this pin")
@@ -136,6 +141,9 @@ pub fn show(
                                     pin: changed,
                                 },
                             ));
+                        }
+                        if fields.iter().any(egui::Response::drag_stopped) {
+                            commands.push(EditingCommand::EndEditGroup(character).into());
                         }
                         ui.end_row();
                     }

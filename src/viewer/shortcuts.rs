@@ -222,7 +222,7 @@ pub const KEY_ROWS: [(&[ShortcutAction], ControlRow); 14] = [
 ];
 
 /// The mouse and button rows of the controls, after the keys.
-pub const POINTER_ROWS: [ControlRow; 20] = [
+pub const POINTER_ROWS: [ControlRow; 23] = [
     row(
         "left click in the view",
         "select the joint whose limb is under the pointer (on nothing: let the joint go; the \
@@ -249,6 +249,18 @@ pub const POINTER_ROWS: [ControlRow; 20] = [
     row(
         "drag the IK grip",
         "move the selected joint across the view; the chain above it follows",
+    ),
+    row(
+        "click a contact bar",
+        "select the foot's contact (under the timeline) and go to its start",
+    ),
+    row(
+        "drag a contact bar's end",
+        "trim the contact; right-click: delete it, or add one where there is none",
+    ),
+    row(
+        "📌 Pin selected",
+        "hold the selected joint where it is over the playback range (or to the next key)",
     ),
     row("Choose file…", "open a file, replacing the scene"),
     row("Add file…", "add a file as another character"),

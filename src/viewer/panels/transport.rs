@@ -216,7 +216,42 @@ pub fn status_line(session: &Session, info: &FrameInfo) -> String {
         line.push_str(&format!(" · {render_fps:.0} fps render"));
     }
     line.push_str(&format!(" · {}×", (clock.speed() * 100.0).round() / 100.0));
+    if let Some(feet) = feet_summary(session) {
+        line.push_str(" · ");
+        line.push_str(&feet);
+    }
     line
+}
+
+/// The active character's feet, once contacts are found: how many, and how much they slide
+/// (the mean over the feet, as a share of the height per second), before and after the last
+/// fix.
+pub fn feet_summary(session: &Session) -> Option<String> {
+    let character = session.active_character()?;
+    let feet = session.feet(character)?;
+    let height = feet.contacts.height;
+    let mean_share = |speeds: &mut dyn Iterator<Item = f32>| {
+        let (sum, count) = speeds.fold((0.0, 0usize), |(sum, count), speed| {
+            (sum + speed, count + 1)
+        });
+        if count == 0 || height <= 0.0 {
+            0.0
+        } else {
+            100.0 * sum / count as f32 / height
+        }
+    };
+    let mut text = format!(
+        "feet: {} contacts, sliding {:.2} %/s",
+        feet.contact_count(),
+        mean_share(&mut feet.contacts.feet.iter().map(|foot| foot.sliding))
+    );
+    if let Some(report) = &feet.last_cleanup {
+        text.push_str(&format!(
+            ", {:.2} %/s after the fix",
+            mean_share(&mut report.feet.iter().map(|foot| foot.sliding_after))
+        ));
+    }
+    Some(text)
 }
 
 /// A rate of frames shown per second: whole above 10, one decimal below (`3`, `2.5`, `0.8`).
