@@ -926,8 +926,8 @@ mod tests {
         }
     }
 
-    /// A document with keys, a drag group, a rename, skeleton changes, a save, and undone
-    /// steps left to redo.
+    /// A document with keys, a drag group, a rename, skeleton changes, a save, a pin, and
+    /// undone steps left to redo (the pin's baking and the frame time).
     fn edited(document: &mut Document) {
         document.apply(key(3, 2, 12.5)).expect("key");
         document.begin_group();
@@ -965,6 +965,21 @@ mod tests {
                 EditCommand::SetFalloff(Falloff::Frames(3)),
             ]))
             .expect("batch");
+        let hand = document.find_joint("Hand").expect("hand");
+        document
+            .apply(EditCommand::SetPin {
+                index: 0,
+                pin: Pin {
+                    joint: hand,
+                    bones: 1,
+                    frames: 2..6,
+                    blend_in_frames: 1,
+                    blend_out_frames: 2,
+                    target: Vec3::new(2.1, 0.45, -0.3),
+                },
+            })
+            .expect("pin");
+        document.apply(EditCommand::BakePins).expect("baked");
         document
             .apply(EditCommand::SetFrameTime(0.04))
             .expect("time");
@@ -1030,7 +1045,7 @@ mod tests {
         copy.write(&copy_path).expect("written");
         let read = RecoveryCopy::read(&copy_path).expect("reads back");
         assert_eq!(read, copy);
-        assert_eq!((read.undo_steps, read.redo_steps), (5, 2));
+        assert_eq!((read.undo_steps, read.redo_steps), (7, 2));
         let mut restored = read.restore(None).expect("restores");
         assert_eq!(restored.name, "take.bvh");
         assert_eq!(restored.path, Some(folder.path().join("later.bvh")));

@@ -62,6 +62,31 @@ fn key_command() -> BoxedStrategy<EditCommand> {
                 joint: JointId(joint),
                 name: name.to_owned(),
             }),
+        1 => (
+            0..3usize,
+            0..4u32,
+            0..3usize,
+            0..FRAMES + 2,
+            0..FRAMES / 2,
+            0..4usize,
+            prop_oneof![
+                (-30.0f32..30.0, -30.0f32..30.0, -30.0f32..30.0).prop_map(|(x, y, z)| Vec3::new(x, y, z)),
+                Just(Vec3::new(f32::INFINITY, 0.0, 0.0)),
+            ],
+        )
+            .prop_map(|(index, joint, bones, start, length, blend, target)| EditCommand::SetPin {
+                index,
+                pin: crate::edit::document::Pin {
+                    joint: JointId(joint),
+                    bones,
+                    frames: start..start + length,
+                    blend_in_frames: blend,
+                    blend_out_frames: blend,
+                    target,
+                },
+            }),
+        1 => (0..3usize).prop_map(|index| EditCommand::RemovePin { index }),
+        1 => Just(EditCommand::BakePins),
     ];
     leaf.boxed()
 }
@@ -291,8 +316,15 @@ proptest! {
             Falloff::Hold => None,
         };
         let mut row = Vec::new();
-        for frame in 0..FRAMES {
+        let mut kinematics = crate::motion::pose::ForwardKinematics::new(
+            document.skeleton(),
+            crate::motion::pose::PositionChannels::Replace,
+        );
+        let mut pose = crate::motion::pose::Pose::default();
+        for frame in 0..document.frame_count() {
             document.evaluated_row(frame, &mut row);
+            // Pins sit on top of the keys, in the save as in the view.
+            let pinned = document.apply_pins(frame, &mut kinematics, &mut pose, &mut row);
             for (channel, evaluated) in row.iter().enumerate() {
                 let baked_value = baked.motion.frame(frame)[channel];
                 prop_assert_eq!(baked_value.to_bits(), evaluated.to_bits());
@@ -305,7 +337,7 @@ proptest! {
                     }
                     (None, _, _) => false,
                 };
-                if unreached {
+                if unreached && !pinned {
                     prop_assert_eq!(
                         baked_value.to_bits(),
                         document.captured().motion.frame(frame)[channel].to_bits()
