@@ -1,7 +1,8 @@
 //! Fuzz target for the editor: a small character (one of a few fixture files, read through
 //! the window's load path, or a template) is edited by a sequence of session commands decoded
 //! from the input (keys, key moves and deletes, tweaks, key drags, falloff, renames, skeleton
-//! edits, frame count and time, groups, undo, redo, saves). Checks: nothing panics; every
+//! edits, frame count and time, pins, foot contacts and their clean-up, groups, undo, redo,
+//! saves). Checks: nothing panics; every
 //! saved file reads back to the clip that was baked, and saving that file again unedited gives
 //! the same bytes; after undoing everything, saving gives the original bytes back exactly, and
 //! redoing as often gives the edited bytes back.
@@ -11,8 +12,10 @@ use std::path::{Path, PathBuf};
 
 use bvh_studio::bvh::{FrameOrigin, read_bvh, write_bvh};
 use bvh_studio::motion::{ChannelLayout, JointId, RotationOrder, Sampling, Skeleton};
-use bvh_studio::edit::{EditCommand, Falloff, Interpolation, Template, Timing};
-use bvh_studio::session::{CharactersCommand, Command, DisplayCommand, EditingCommand, PlaybackCommand, SelectionCommand, Session};
+use bvh_studio::edit::cleanup::CleanupSettings;
+use bvh_studio::edit::{EditCommand, Falloff, Interpolation, Pin, Template, Timing};
+use bvh_studio::motion::contacts::ContactSettings;
+use bvh_studio::session::{CharactersCommand, Command, ContactId, DisplayCommand, EditingCommand, FeetCommand, FixSliding, PlaybackCommand, SelectionCommand, Session};
 use bvh_studio::viewer::loading::character_from_bytes;
 use glam::Vec3;
 use libfuzzer_sys::fuzz_target;
@@ -179,7 +182,7 @@ impl Extent {
 fn edit_command(input: &mut Input<'_>, session: &Session, depth: usize) -> EditCommand {
     let extent = Extent::of(session);
     let joint = |input: &mut Input<'_>| JointId(input.below(extent.joints) as u32);
-    match input.byte() % 15 {
+    match input.byte() % 17 {
         0 | 1 => EditCommand::SetKey {
             channel: input.below(extent.channels),
             frame: input.below(extent.frames),
@@ -238,6 +241,29 @@ fn edit_command(input: &mut Input<'_>, session: &Session, depth: usize) -> EditC
                 EditCommand::SetFrameCount(input.frame_count())
             } else {
                 EditCommand::SetFrameTime(input.frame_time_secs())
+            }
+        }
+        14 => {
+            let start = input.below(extent.frames);
+            EditCommand::SetPin {
+                index: input.below(3),
+                pin: Pin {
+                    joint: joint(input),
+                    bones: input.below(4),
+                    frames: start..start + input.below(extent.frames),
+                    blend_in_frames: input.below(8),
+                    blend_out_frames: input.below(8),
+                    target: Vec3::new(input.value(), input.value(), input.value()),
+                },
+            }
+        }
+        15 => {
+            if input.flag() {
+                EditCommand::RemovePin {
+                    index: input.below(3),
+                }
+            } else {
+                EditCommand::BakePins
             }
         }
         _ if depth < 2 => {
@@ -407,7 +433,7 @@ fuzz_target!(|data: &[u8]| {
             }
             15 => EditingCommand::Undo.into(),
             16 => EditingCommand::Redo.into(),
-            17 => match input.byte() % 11 {
+            17 => match input.byte() % 15 {
                 0 => PlaybackCommand::SeekFrame(input.below(extent.frames)).into(),
                 1 => PlaybackCommand::SetRangeStartHere.into(),
                 2 => PlaybackCommand::SetRangeEndHere.into(),
@@ -429,6 +455,55 @@ fuzz_target!(|data: &[u8]| {
                     bones: usize::from(input.byte() % 8),
                 }
                 .into(),
+                10 => FeetCommand::FindContacts {
+                    character: character(&mut input),
+                    settings: ContactSettings::default(),
+                }
+                .into(),
+                11 => FeetCommand::FixSliding {
+                    character: character(&mut input),
+                    fix: FixSliding {
+                        feet: input.flag().then(|| vec![input.below(3)]),
+                        frames: input.flag().then(|| {
+                            let start = input.below(extent.frames);
+                            start..start + input.below(extent.frames)
+                        }),
+                        settings: CleanupSettings {
+                            blend_frames: input.below(8),
+                            ..CleanupSettings::default()
+                        },
+                    },
+                }
+                .into(),
+                12 => EditingCommand::PinJoint {
+                    character: character(&mut input),
+                    joint: JointId(input.below(extent.joints) as u32),
+                    frames: input.flag().then(|| {
+                        let start = input.below(extent.frames);
+                        start..start + input.below(extent.frames)
+                    }),
+                }
+                .into(),
+                13 => {
+                    let character = character(&mut input);
+                    let contact = ContactId {
+                        foot: input.below(3),
+                        span: input.below(6),
+                    };
+                    let start = input.below(extent.frames);
+                    let frames = start..start + input.below(extent.frames);
+                    match input.byte() % 5 {
+                        0 => FeetCommand::SetContactFrames { character, contact, frames },
+                        1 => FeetCommand::AddContact { character, foot: contact.foot, frames },
+                        2 => FeetCommand::DeleteContact { character, contact },
+                        3 => FeetCommand::SelectContact { character, contact: Some(contact) },
+                        _ => FeetCommand::ToggleFoot {
+                            character,
+                            joint: JointId(input.below(extent.joints) as u32),
+                        },
+                    }
+                    .into()
+                }
                 _ => PlaybackCommand::StepFrames(i64::from(input.byte() as i8)).into(),
             },
             18 => {
