@@ -1144,6 +1144,37 @@ mod tests {
         NewCharacter::without_file(name, Clip::new(skeleton, motion).expect("fits"))
     }
 
+    #[test]
+    fn footprints_lie_on_the_floor_under_the_feet_of_a_z_up_character_as_shown() {
+        let mut session = Session::new(vec![z_up_demo("z.bvh")], 1.5);
+        session.apply(CharactersCommand::SetSideOffset(0, 30.0));
+        session.apply(FeetCommand::FindContacts {
+            character: 0,
+            settings: Default::default(),
+        });
+        session.update_poses();
+        let view = session.scene_view(1.5);
+        let prints = session.footprint_instances(view.floor.height);
+        assert_eq!(prints.len(), 2, "one contact per foot, standing");
+        let height = session.characters[0].shown_height();
+        for (print, name) in prints.iter().zip(["LeftFoot", "RightFoot"]) {
+            let joint = session.characters[0]
+                .document
+                .find_joint(name)
+                .expect("a foot");
+            let foot = Vec3::from(
+                session.characters[0].pose().world_from_joint[joint.index()].translation,
+            );
+            let centre = print.world_from_box.w_axis.truncate();
+            let across = (centre - foot) * Vec3::new(1.0, 0.0, 1.0);
+            assert!(
+                across.length() < 0.1 * height,
+                "{name}: {centre} under {foot}"
+            );
+            assert!((centre.y - view.floor.height).abs() < 0.01 * height);
+        }
+    }
+
     /// The vertical extent of a character's pose as shown.
     fn shown_height(session: &Session, index: usize) -> f32 {
         Bounds::from_points(session.characters[index].pose().positions())
