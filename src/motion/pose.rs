@@ -5,7 +5,7 @@ use glam::{Affine3A, Quat, Vec3, Vec3A};
 
 use crate::motion::clip::Motion;
 use crate::motion::rotation::half_angle_sin_cos;
-use crate::motion::skeleton::Skeleton;
+use crate::motion::skeleton::{JointId, Skeleton};
 
 /// How position channels combine with a joint's OFFSET.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -119,6 +119,8 @@ const LANES: usize = 8;
 
 #[derive(Clone, Debug)]
 struct JointRecipe {
+    /// The joint's index in the skeleton (and in the pose).
+    joint: usize,
     parent: Option<usize>,
     offset: Vec3A,
     /// Frame-row index of the x, y and z position channel, if present.
@@ -136,7 +138,10 @@ struct JointRecipe {
 /// `R(a) R(b) R(c)` has one closed form, computed for all lanes at once in vectorisable loops.
 #[derive(Clone, Debug)]
 pub struct ForwardKinematics {
+    /// The joints evaluated, parents first: every joint, or a subset closed under parents.
     recipes: Vec<JointRecipe>,
+    /// Joints in the skeleton: the length of a pose's arrays.
+    joint_count: usize,
     position_channels: PositionChannels,
     /// `(slot * stride + lane, frame-row index)` of every rotation channel; unused slots
     /// keep the angle zero.
@@ -164,17 +169,59 @@ struct RotationScratch {
 impl ForwardKinematics {
     /// Prepares forward kinematics for `skeleton` with the given position-channel rule.
     pub fn new(skeleton: &Skeleton, position_channels: PositionChannels) -> ForwardKinematics {
+        ForwardKinematics::with_joints(
+            skeleton,
+            position_channels,
+            &vec![true; skeleton.joints().len()],
+        )
+    }
+
+    /// Forward kinematics of `joints` and the joints above them only (a foot needs its leg,
+    /// the hips and the root, not the arms): a pose it fills has every joint's slot, but only
+    /// those joints' transforms are computed; the others keep what the pose held (the
+    /// identity in a new pose). Joints not in the skeleton are ignored.
+    pub fn for_joints(
+        skeleton: &Skeleton,
+        position_channels: PositionChannels,
+        joints: &[JointId],
+    ) -> ForwardKinematics {
+        let mut needed = vec![false; skeleton.joints().len()];
+        for &joint in joints {
+            if joint.index() >= needed.len() {
+                continue;
+            }
+            needed[joint.index()] = true;
+            for above in skeleton.ancestors(joint) {
+                needed[above.index()] = true;
+            }
+        }
+        ForwardKinematics::with_joints(skeleton, position_channels, &needed)
+    }
+
+    /// Forward kinematics of the joints marked in `needed` (closed under parents).
+    fn with_joints(
+        skeleton: &Skeleton,
+        position_channels: PositionChannels,
+        needed: &[bool],
+    ) -> ForwardKinematics {
+        let evaluated = |id: &JointId| needed.get(id.index()).copied().unwrap_or(false);
         let lane_count = skeleton
-            .joints()
-            .iter()
-            .filter(|joint| joint.channels.iter().any(|channel| channel.is_rotation()))
+            .ids()
+            .filter(evaluated)
+            .filter(|&id| {
+                skeleton
+                    .joint(id)
+                    .channels
+                    .iter()
+                    .any(|channel| channel.is_rotation())
+            })
             .count();
         let stride = lane_count.div_ceil(LANES) * LANES;
         let mut recipes = Vec::with_capacity(skeleton.joints().len());
         let mut slot_channel = Vec::new();
         let mut slot_parity = Vec::with_capacity(stride);
         let mut slot_is_axis: [[Vec<f32>; 3]; 3] = Default::default();
-        for id in skeleton.ids() {
+        for id in skeleton.ids().filter(evaluated) {
             let joint = skeleton.joint(id);
             let first = skeleton.first_channel(id);
             let mut positions = [None; 3];
@@ -205,6 +252,7 @@ impl ForwardKinematics {
                 slot_parity.push(if cyclic { 1.0 } else { -1.0 });
             }
             recipes.push(JointRecipe {
+                joint: id.index(),
                 parent: joint.parent.map(|parent| parent.index()),
                 offset: joint.offset.into(),
                 position_channels: positions,
@@ -219,6 +267,7 @@ impl ForwardKinematics {
         let zeros = |length: usize| vec![0.0f32; length];
         ForwardKinematics {
             recipes,
+            joint_count: skeleton.joints().len(),
             position_channels,
             slot_channel,
             stride,
@@ -343,12 +392,12 @@ impl ForwardKinematics {
         world_from_joint: &mut Vec<RigidTransform>,
     ) {
         world_from_joint.clear();
+        world_from_joint.resize(self.joint_count, RigidTransform::IDENTITY);
         for (recipe, local) in self.recipes.iter().zip(parent_from_joint) {
-            let world = match recipe.parent {
+            world_from_joint[recipe.joint] = match recipe.parent {
                 Some(parent) => world_from_joint[parent].then_child(local),
                 None => *local,
             };
-            world_from_joint.push(world);
         }
     }
 
@@ -356,11 +405,11 @@ impl ForwardKinematics {
     pub fn evaluate_row(&mut self, row: &[f32], pose: &mut Pose) {
         self.local_rotations(row);
         let world = &mut pose.world_from_joint;
-        world.resize(self.recipes.len(), RigidTransform::IDENTITY);
-        for (j, recipe) in self.recipes.iter().enumerate() {
+        world.resize(self.joint_count, RigidTransform::IDENTITY);
+        for recipe in &self.recipes {
             let local = self.local_transform(recipe, row);
             // Parents come first, so `world[parent]` is already this frame's.
-            world[j] = match (recipe.parent, recipe.lane) {
+            world[recipe.joint] = match (recipe.parent, recipe.lane) {
                 (Some(parent), Some(_)) => world[parent].then_child(&local),
                 (Some(parent), None) => world[parent].then_translation(local.translation),
                 (None, _) => local,
@@ -434,7 +483,7 @@ impl ForwardKinematics {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::motion::skeleton::{Channel, Joint, JointId};
+    use crate::motion::skeleton::{Channel, Joint};
 
     fn chain(channels: Vec<Channel>) -> Skeleton {
         Skeleton::new(vec![
@@ -480,6 +529,54 @@ mod tests {
             pose.positions().next().expect("root"),
             Vec3::new(6.0, 2.0, 10.0),
         );
+    }
+
+    #[test]
+    fn forward_kinematics_of_some_joints_matches_the_whole_skeleton_on_them() {
+        // Root, a branch of two and another branch: only the first branch is asked for.
+        let joint = |name: &str, parent: Option<u32>, offset: Vec3, channels: Vec<Channel>| Joint {
+            name: name.into(),
+            parent: parent.map(JointId),
+            offset,
+            channels,
+            is_end_site: false,
+        };
+        let rotations = || vec![Channel::RotationZ, Channel::RotationX, Channel::RotationY];
+        let skeleton = Skeleton::new(vec![
+            joint(
+                "Root",
+                None,
+                Vec3::ZERO,
+                vec![
+                    Channel::PositionX,
+                    Channel::PositionY,
+                    Channel::PositionZ,
+                    Channel::RotationY,
+                ],
+            ),
+            joint("Arm", Some(0), Vec3::new(0.0, 5.0, 0.0), rotations()),
+            joint("Thigh", Some(0), Vec3::new(1.0, -1.0, 0.0), rotations()),
+            joint("Shin", Some(2), Vec3::new(0.0, -4.0, 0.0), rotations()),
+        ])
+        .expect("valid skeleton");
+        let row = [
+            1.0, 2.0, 3.0, 30.0, 10.0, 20.0, 30.0, -40.0, 15.0, 5.0, 70.0, -10.0, 25.0,
+        ];
+        let mut whole = Pose::default();
+        ForwardKinematics::new(&skeleton, PositionChannels::Replace).evaluate_row(&row, &mut whole);
+        let mut leg = Pose::default();
+        ForwardKinematics::for_joints(
+            &skeleton,
+            PositionChannels::Replace,
+            &[JointId(3), JointId(9)],
+        )
+        .evaluate_row(&row, &mut leg);
+        assert_eq!(leg.world_from_joint.len(), 4);
+        for joint in [0, 2, 3] {
+            assert_eq!(leg.world_from_joint[joint], whole.world_from_joint[joint]);
+        }
+        assert_eq!(leg.world_from_joint[1], RigidTransform::IDENTITY);
+        assert_ne!(whole.world_from_joint[1], RigidTransform::IDENTITY);
     }
 
     #[test]
