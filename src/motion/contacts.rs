@@ -95,6 +95,17 @@ pub fn find_contacts(
     up: UpAxis,
     settings: &ContactSettings,
 ) -> ContactReport {
+    find_contacts_and_paths(clip, feet, up, settings).0
+}
+
+/// [`find_contacts`], and the path of each foot of the report (its world position at every
+/// frame), for a clean-up that follows.
+pub(crate) fn find_contacts_and_paths(
+    clip: &Clip,
+    feet: &[JointId],
+    up: UpAxis,
+    settings: &ContactSettings,
+) -> (ContactReport, Vec<Vec<Vec3>>) {
     let skeleton = &clip.skeleton;
     let motion = &clip.motion;
     let vertical = vertical_axis(up);
@@ -112,10 +123,11 @@ pub fn find_contacts(
             });
         if rest.is_empty() { 0.0 } else { high - low }
     };
-    // Every foot's path: one pass of forward kinematics per frame.
+    // Every foot's path: one pass of forward kinematics per frame, of the feet and the joints
+    // above them only.
     let frames = motion.frame_count();
     let mut paths: Vec<Vec<Vec3>> = feet.iter().map(|_| Vec::with_capacity(frames)).collect();
-    let mut kinematics = ForwardKinematics::new(skeleton, PositionChannels::Replace);
+    let mut kinematics = ForwardKinematics::for_joints(skeleton, PositionChannels::Replace, &feet);
     let mut pose = Pose::default();
     for frame in 0..frames {
         kinematics.evaluate_frame(motion, frame, &mut pose);
@@ -154,32 +166,81 @@ pub fn find_contacts(
             }
         })
         .collect();
-    ContactReport {
+    let report = ContactReport {
         height,
         ground,
         feet,
-    }
+    };
+    (report, paths)
 }
 
 /// The mean speed across the floor of `joint` over the frames of `spans` of `clip` (shown
-/// with `up`), in file units per second: how much it slides while it should rest.
+/// with `up`), in file units per second: how much it slides while it should rest. Poses only
+/// the frames of the spans and their neighbours, and only the joint's chain.
 pub fn sliding_over(clip: &Clip, joint: JointId, spans: &[Range<usize>], up: UpAxis) -> f32 {
     let skeleton = &clip.skeleton;
     let motion = &clip.motion;
-    if joint.index() >= skeleton.joints().len() {
+    if joint.index() >= skeleton.joints().len() || motion.frame_count() == 0 {
         return 0.0;
     }
-    let vertical = vertical_axis(up);
-    let mut kinematics = ForwardKinematics::new(skeleton, PositionChannels::Replace);
+    let mut kinematics =
+        ForwardKinematics::for_joints(skeleton, PositionChannels::Replace, &[joint]);
     let mut pose = Pose::default();
-    let path: Vec<Vec3> = (0..motion.frame_count())
-        .map(|frame| {
+    mean_floor_speed(
+        |frame| {
             kinematics.evaluate_frame(motion, frame, &mut pose);
             pose.world_from_joint[joint.index()].translation.into()
-        })
-        .collect();
-    let speeds = floor_speeds(&path, vertical, motion.frame_time_secs() as f32);
-    mean_over(&speeds, spans)
+        },
+        motion.frame_count(),
+        spans,
+        vertical_axis(up),
+        motion.frame_time_secs() as f32,
+    )
+}
+
+/// The mean speed across the floor over the frames of `spans` (kept to `frame_count`) of a
+/// path given by `position_at(frame)`, which is asked only for those frames and their
+/// neighbours, in increasing order within each span: the same speeds as the whole path's,
+/// central differences inside and one-sided at the ends.
+pub(crate) fn mean_floor_speed(
+    mut position_at: impl FnMut(usize) -> Vec3,
+    frame_count: usize,
+    spans: &[Range<usize>],
+    vertical: usize,
+    frame_time_secs: f32,
+) -> f32 {
+    let last = frame_count.saturating_sub(1);
+    let mut points: Vec<Vec3> = Vec::new();
+    let (mut sum, mut count) = (0.0f32, 0usize);
+    for span in spans {
+        let end = span.end.min(frame_count);
+        if span.start >= end {
+            continue;
+        }
+        // The span's frames and one on each side, where there is one.
+        let first = span.start.saturating_sub(1);
+        points.clear();
+        points.extend((first..=end.min(last)).map(&mut position_at));
+        for frame in span.start..end {
+            let (before, after) = (frame.saturating_sub(1), (frame + 1).min(last));
+            let steps = (after - before) as f32;
+            sum += if steps == 0.0 || frame_time_secs <= 0.0 {
+                0.0
+            } else {
+                floor_distance(points[before - first], points[after - first], vertical)
+                    / (steps * frame_time_secs)
+            };
+            count += 1;
+        }
+    }
+    if count == 0 { 0.0 } else { sum / count as f32 }
+}
+
+/// How far apart two points are across the floor (the up axis left out).
+fn floor_distance(a: Vec3, b: Vec3, vertical: usize) -> f32 {
+    let mut step = b - a;
+    step[vertical] = 0.0;
+    step.length()
 }
 
 /// The mean of `values` over the frames of `spans` (0 without any).
@@ -194,7 +255,7 @@ fn mean_over(values: &[f32], spans: &[Range<usize>]) -> f32 {
 }
 
 /// Index of the up axis in a point.
-fn vertical_axis(up: UpAxis) -> usize {
+pub(crate) fn vertical_axis(up: UpAxis) -> usize {
     match up {
         UpAxis::Y => 1,
         UpAxis::Z => 2,
@@ -220,11 +281,6 @@ fn rest_level(path: &[Vec3], vertical: usize) -> f32 {
 /// Speed across the floor at each frame of `path`, in units per second: the central
 /// difference inside, one-sided at the ends.
 fn floor_speeds(path: &[Vec3], vertical: usize, frame_time_secs: f32) -> Vec<f32> {
-    let across = |a: Vec3, b: Vec3| {
-        let mut step = b - a;
-        step[vertical] = 0.0;
-        step.length()
-    };
     let last = path.len().saturating_sub(1);
     (0..path.len())
         .map(|frame| {
@@ -233,7 +289,7 @@ fn floor_speeds(path: &[Vec3], vertical: usize, frame_time_secs: f32) -> Vec<f32
             if steps == 0.0 || frame_time_secs <= 0.0 {
                 0.0
             } else {
-                across(path[before], path[after]) / (steps * frame_time_secs)
+                floor_distance(path[before], path[after], vertical) / (steps * frame_time_secs)
             }
         })
         .collect()
