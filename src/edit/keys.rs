@@ -170,6 +170,11 @@ impl ChannelKeys {
         if !key.value.is_finite() {
             return Err(KeyListError::NotFinite { frame: key.frame });
         }
+        // Keys set in frame order (a batch of them) go on the end without a search.
+        if self.keys.last().is_none_or(|last| last.frame < key.frame) {
+            self.keys.push(key);
+            return Ok(None);
+        }
         match self.keys.binary_search_by_key(&key.frame, |key| key.frame) {
             Ok(index) => Ok(Some(std::mem::replace(&mut self.keys[index], key))),
             Err(index) => {

@@ -18,6 +18,7 @@ pub mod templates;
 
 pub use document::{
     Document, DocumentOrigin, EditCommand, EditError, Journal, JournalEntry, MAX_MOTION_VALUES,
+    RowsInOrder,
 };
 pub use keys::{ChannelKeys, Falloff, Interpolation, Key, KeyListError};
 pub use mirror::{Mirror, opposite_name};

@@ -459,6 +459,8 @@ impl Document {
         reverting: &mut Vec<Change>,
     ) -> Result<(), EditError> {
         let start = reverting.len();
+        // Most commands of a large batch (a clean-up's keys) revert with one change each.
+        reverting.reserve(commands.len());
         for command in commands {
             if let Err(error) = self.apply_command(command, reverting) {
                 for reverse in reverting.drain(start..).rev() {

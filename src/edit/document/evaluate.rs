@@ -1,7 +1,34 @@
 //! The captured motion with the edit layer applied, one value, row or pose at a time.
 
 use super::Document;
+use crate::edit::keys::KeySampler;
 use crate::motion::pose::{ForwardKinematics, Pose};
+
+/// Rows of a document's frames, edit layer applied, for frames asked for mostly in increasing
+/// order: each keyed channel walks its keys instead of searching them (an earlier frame costs
+/// a search). Made by [`Document::rows_in_order`].
+#[derive(Clone, Debug)]
+pub struct RowsInOrder<'a> {
+    document: &'a Document,
+    samplers: Vec<(usize, KeySampler<'a>)>,
+}
+
+impl RowsInOrder<'_> {
+    /// Fills `row` with `frame`'s values, as [`Document::evaluated_row`] gives them.
+    pub fn fill(&mut self, frame: usize, row: &mut Vec<f32>) {
+        let document = self.document;
+        row.clear();
+        let Some(last_frame) = document.frame_count().checked_sub(1) else {
+            row.resize(document.channel_count(), 0.0);
+            return;
+        };
+        let frame = frame.min(last_frame);
+        row.extend_from_slice(document.clip.motion.frame(frame));
+        for (channel, sampler) in &mut self.samplers {
+            row[*channel] = sampler.value_at(frame, document.captured_column(*channel));
+        }
+    }
+}
 
 impl Document {
     /// The loaded value of a channel at a frame; `None` outside the clip.
@@ -45,6 +72,20 @@ impl Document {
         }
     }
 
+    /// Rows of frames visited in increasing order, edit layer applied, walking the keys (what
+    /// baking does, a frame at a time, without a copy of the clip).
+    pub fn rows_in_order(&self) -> RowsInOrder<'_> {
+        RowsInOrder {
+            document: self,
+            samplers: self
+                .layer
+                .keys
+                .iter()
+                .map(|(&channel, keys)| (channel, keys.sampler(self.layer.falloff)))
+                .collect(),
+        }
+    }
+
     /// Poses a frame with the edit layer applied, using a row buffer kept in the document.
     /// `kinematics` must have been made for [`Document::skeleton`].
     pub fn evaluate_frame(
@@ -84,6 +125,29 @@ mod tests {
     use crate::edit::document::{Document, EditCommand, EditError};
     use crate::edit::keys::{Falloff, Interpolation, smoothstep};
     use crate::motion::pose::{ForwardKinematics, Pose, PositionChannels};
+
+    #[test]
+    fn rows_in_order_are_the_evaluated_rows_in_any_order() {
+        let mut document = Document::with_falloff(captured_clip(), Falloff::Frames(4));
+        document
+            .apply(EditCommand::Batch(vec![
+                set_key(1, 10, 5.0, Interpolation::Linear),
+                set_key(1, 20, -5.0, Interpolation::Smooth),
+                set_key(3, 2, 7.5, Interpolation::Smooth),
+            ]))
+            .expect("valid keys");
+        let mut rows = document.rows_in_order();
+        let (mut walked, mut searched) = (Vec::new(), Vec::new());
+        let bits = |row: &[f32]| row.iter().map(|value| value.to_bits()).collect::<Vec<_>>();
+        // Forwards, then back to an earlier frame, then past the end.
+        for frame in (0..FRAMES).chain([3, 12, 11, FRAMES + 5]) {
+            rows.fill(frame, &mut walked);
+            document.evaluated_row(frame, &mut searched);
+            assert_eq!(bits(&walked), bits(&searched), "frame {frame}");
+        }
+        rows.fill(12, &mut walked);
+        assert_ne!(walked[1], captured(&document, 1, 12));
+    }
 
     #[test]
     fn a_key_gives_its_exact_value_on_its_frame() {

@@ -50,6 +50,7 @@ use crate::motion::skeleton::{
 pub use commands::{EditCommand, EditError, MAX_MOTION_VALUES};
 pub(crate) use commands::{check_frame_count, check_frame_time};
 use edit_layer::{Change, Layer};
+pub use evaluate::RowsInOrder;
 use history::Step;
 pub use history::{DocumentOrigin, Journal, JournalEntry};
 
