@@ -90,8 +90,17 @@ impl IkSolution {
 struct ChainJoint {
     position: Vec3,
     rotation: Quat,
-    /// `(axis, column, degrees now)` in the file's order.
-    channels: Vec<(usize, usize, f32)>,
+    /// `(axis, column, degrees now)` in the file's order: the first `channel_count` (a joint
+    /// lists each channel once, so three at most).
+    channels: [(usize, usize, f32); 3],
+    channel_count: usize,
+}
+
+impl ChainJoint {
+    /// The joint's rotation channels, `(axis, column, degrees now)` in the file's order.
+    fn channels(&self) -> &[(usize, usize, f32)] {
+        &self.channels[..self.channel_count]
+    }
 }
 
 /// Solves `goal` on `pose`, the forward kinematics of `row` (channel values, as a motion row)
@@ -124,14 +133,17 @@ pub fn solve(
         .iter()
         .map(|&id| {
             let world = &pose.world_from_joint[id.index()];
-            let channels = skeleton
-                .rotation_channels(id)
-                .map(|(column, axis)| (axis, column, row.get(column).copied().unwrap_or(0.0)))
-                .collect();
+            let mut channels = [(0, 0, 0.0); 3];
+            let mut channel_count = 0;
+            for (slot, (column, axis)) in channels.iter_mut().zip(skeleton.rotation_channels(id)) {
+                *slot = (axis, column, row.get(column).copied().unwrap_or(0.0));
+                channel_count += 1;
+            }
             ChainJoint {
                 position: world.translation.into(),
                 rotation: world.rotation,
                 channels,
+                channel_count,
             }
         })
         .collect();
@@ -154,7 +166,7 @@ pub fn solve(
 
     // Each joint's new local rotation in its own channels, from the top down; the positions
     // follow the channels as written, so the end position is what the file will show.
-    let mut values = Vec::new();
+    let mut values = Vec::with_capacity(3 * chain.len());
     let mut parent_world = parent_rotation;
     let mut position = chain[0].position;
     for (index, joint) in chain.iter().enumerate() {
@@ -164,21 +176,24 @@ pub fn solve(
             position += parent_world * local_translation;
         }
         let wanted_local = (parent_world.inverse() * turns[index] * joint.rotation).normalize();
-        let degrees = nearest_channels(&joint.channels, wanted_local);
-        let written: Vec<(usize, f32)> = joint
-            .channels
-            .iter()
-            .zip(&degrees)
-            .map(|(&(axis, _, _), &angle)| (axis, angle))
-            .collect();
+        let degrees = nearest_channels(joint.channels(), wanted_local);
+        let mut written = [(0, 0.0); 3];
+        for (slot, (&(axis, _, _), &angle)) in written
+            .iter_mut()
+            .zip(joint.channels().iter().zip(&degrees))
+        {
+            *slot = (axis, angle);
+        }
         values.extend(
             joint
-                .channels
+                .channels()
                 .iter()
                 .zip(&degrees)
                 .map(|(&(_, column, _), &angle)| (column, angle)),
         );
-        parent_world = (parent_world * quat_from_rotation_channels(&written)).normalize();
+        parent_world = (parent_world
+            * quat_from_rotation_channels(&written[..joint.channel_count]))
+        .normalize();
     }
     let chain_length = chain
         .windows(2)
@@ -319,31 +334,36 @@ fn perpendicular_part(vector: Vec3, axis: Vec3) -> Option<Vec3> {
     (vector - axis * vector.dot(axis)).try_normalize()
 }
 
-/// Angles for `channels` (`(axis, column, degrees now)` in the file's order) whose rotation is
-/// `local`, or as near it as the axes allow, each nearest its value now: three axes take
-/// either of the two angle sets that give the rotation (whichever is nearer), two take the
-/// first two angles of the three-axis split, one takes the twist about its axis.
-fn nearest_channels(channels: &[(usize, usize, f32)], local: Quat) -> Vec<f32> {
-    let now: Vec<f32> = channels.iter().map(|&(_, _, degrees)| degrees).collect();
-    let finite_or_now = |angles: Vec<f32>| {
-        if angles.iter().all(|angle| angle.is_finite()) {
+/// Angles for `channels` (`(axis, column, degrees now)` in the file's order, at most three:
+/// a joint lists each channel once) whose rotation is `local`, or as near it as the axes
+/// allow, each nearest its value now: three axes take either of the two angle sets that give
+/// the rotation (whichever is nearer), two take the first two angles of the three-axis split,
+/// one takes the twist about its axis. The first `channels.len()` angles are the answer.
+fn nearest_channels(channels: &[(usize, usize, f32)], local: Quat) -> [f32; 3] {
+    let mut now = [0.0f32; 3];
+    for (slot, &(_, _, degrees)) in now.iter_mut().zip(channels) {
+        *slot = degrees;
+    }
+    let count = channels.len().min(3);
+    let finite_or_now = |angles: [f32; 3]| {
+        if angles[..count].iter().all(|angle| angle.is_finite()) {
             angles
         } else {
-            now.clone()
+            now
         }
     };
     match channels {
-        [] => Vec::new(),
+        [] => now,
         [(axis, _, degrees)] => {
             let components = [local.x, local.y, local.z];
             let twist = 2.0 * components[*axis].atan2(local.w).to_degrees();
-            finite_or_now(vec![*degrees + wrap_degrees(twist - *degrees)])
+            finite_or_now([*degrees + wrap_degrees(twist - *degrees), 0.0, 0.0])
         }
         [(first, _, first_now), (second, _, second_now)] => {
             let third = 3 - first - second;
             let near = [*first_now, *second_now, 0.0];
             let angles = rotation_channels_from_quat([*first, *second, third], local, near)
-                .map_or_else(|| now.clone(), |angles| vec![angles[0], angles[1]]);
+                .map_or(now, |angles| [angles[0], angles[1], 0.0]);
             finite_or_now(angles)
         }
         [(a, _, a_now), (b, _, b_now), (c, _, c_now), ..] => {
@@ -354,25 +374,22 @@ fn nearest_channels(channels: &[(usize, usize, f32)], local: Quat) -> Vec<f32> {
             // The other angle set of the same rotation: (a + 180, 180 - b, c + 180) for
             // Tait-Bryan orders, brought near the values now.
             let other = [one[0] + 180.0, 180.0 - one[1], one[2] + 180.0];
-            let other: Vec<f32> = other
-                .iter()
-                .zip(near)
-                .map(|(&angle, near)| near + wrap_degrees(angle - near))
-                .collect();
-            let distance = |angles: &[f32]| -> f32 {
+            let mut other_near = [0.0f32; 3];
+            for ((slot, &angle), near) in other_near.iter_mut().zip(&other).zip(near) {
+                *slot = near + wrap_degrees(angle - near);
+            }
+            let distance = |angles: &[f32; 3]| -> f32 {
                 angles
                     .iter()
                     .zip(near)
                     .map(|(angle, near)| (angle - near).powi(2))
                     .sum()
             };
-            let mut best = if distance(&other) < distance(&one) {
-                other
+            let best = if distance(&other_near) < distance(&one) {
+                other_near
             } else {
-                one.to_vec()
+                one
             };
-            // More than three rotation channels: the rest keep their values.
-            best.extend(now.iter().skip(3));
             finite_or_now(best)
         }
     }
