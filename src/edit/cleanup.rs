@@ -3,14 +3,14 @@
 //! channels only (the root and everything else stay as they are), in one undo step.
 #![forbid(unsafe_code)]
 
-use std::collections::BTreeMap;
-
 use glam::Vec3;
+use rayon::prelude::*;
 
 use crate::edit::ik::{self, EndOrientation, IkGoal};
 use crate::edit::{Document, EditCommand, EditError, Interpolation};
 use crate::motion::contacts::{
-    ContactReport, ContactSettings, FootContacts, find_contacts, find_feet, sliding_over,
+    ContactReport, ContactSettings, FootContacts, find_contacts_and_paths, find_feet,
+    mean_floor_speed, vertical_axis,
 };
 use crate::motion::{ForwardKinematics, JointId, Pose, PositionChannels, Skeleton, UpAxis};
 
@@ -97,22 +97,41 @@ pub fn lock_feet(
     up: UpAxis,
     settings: &CleanupSettings,
 ) -> Result<CleanupReport, EditError> {
-    let report = find_contacts(&document.baked_clip(), feet, up, &settings.contacts);
-    lock_contacts(document, &report, up, settings)
+    // Without keys the document is its capture: no need to bake a copy.
+    let (report, paths) = if document.key_count() == 0 {
+        find_contacts_and_paths(document.captured(), feet, up, &settings.contacts)
+    } else {
+        find_contacts_and_paths(&document.baked_clip(), feet, up, &settings.contacts)
+    };
+    lock_spans(document, &report, Some(&paths), up, settings)
 }
 
 /// Locks the feet of `report` (contacts found on the document as it is, then perhaps trimmed,
 /// added or deleted by the user) over their spans, as keys on the legs in one undo step.
 /// `settings.contacts` is not used: the spans are given.
+///
+/// Poses only the frames the pins reach, and only the feet's chains: forward kinematics of the
+/// feet and the joints above them, on the document's rows with its edits.
 pub fn lock_contacts(
     document: &mut Document,
     report: &ContactReport,
     up: UpAxis,
     settings: &CleanupSettings,
 ) -> Result<CleanupReport, EditError> {
-    let clip = document.baked_clip();
-    let skeleton = clip.skeleton.clone();
-    let frame_count = clip.motion.frame_count();
+    lock_spans(document, report, None, up, settings)
+}
+
+/// [`lock_contacts`], with the feet's paths when the contacts were just found on the
+/// document as it is (one per foot of `report`, every frame).
+fn lock_spans(
+    document: &mut Document,
+    report: &ContactReport,
+    paths: Option<&[Vec<Vec3>]>,
+    up: UpAxis,
+    settings: &CleanupSettings,
+) -> Result<CleanupReport, EditError> {
+    let skeleton = document.skeleton().clone();
+    let frame_count = document.frame_count();
     // Spans handed in by a user are kept to the clip's frames and its joints.
     let report = ContactReport {
         feet: report
@@ -131,25 +150,165 @@ pub fn lock_contacts(
             .collect(),
         ..report.clone()
     };
-    let mut kinematics = ForwardKinematics::new(&skeleton, PositionChannels::Replace);
-    let mut pose = Pose::default();
-    // Each foot's path, for the pinned points.
-    let mut paths: Vec<Vec<Vec3>> = report
-        .feet
+    let joints: Vec<JointId> = report.feet.iter().map(|foot| foot.joint).collect();
+    let kinematics = ForwardKinematics::for_joints(&skeleton, PositionChannels::Replace, &joints);
+    // Paths found with the contacts serve only if they are the report's, foot for foot.
+    let paths = paths.filter(|paths| {
+        paths.len() == report.feet.len() && paths.iter().all(|path| path.len() == frame_count)
+    });
+    let pins = pins_of(document, &kinematics, &report, paths, settings);
+
+    // Solve every pinned frame on the clip as it is, in chunks of frames on all cores.
+    let mut solved_frames: Vec<usize> = pins
         .iter()
-        .map(|_| Vec::with_capacity(frame_count))
+        .flat_map(|foot| foot.frames.iter().map(|&(frame, _, _)| frame))
         .collect();
-    for frame in 0..frame_count {
-        kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
-        for (path, foot) in paths.iter_mut().zip(&report.feet) {
-            path.push(pose.world_from_joint[foot.joint.index()].translation.into());
+    solved_frames.sort_unstable();
+    solved_frames.dedup();
+    let shared: &Document = document;
+    let chunks: Vec<Vec<(usize, usize, f32)>> = solved_frames
+        .par_chunks(SOLVE_CHUNK_FRAMES)
+        .map(|chunk| solve_chunk(shared, &skeleton, kinematics.clone(), &pins, chunk))
+        .collect();
+    // Per channel, keys in frame order; later pins of a foot win where two blends overlap.
+    let mut slot_of_channel: Vec<Option<usize>> = vec![None; document.channel_count()];
+    let mut channels: Vec<(usize, Vec<(usize, f32)>)> = Vec::new();
+    let mut slot = |channel: usize, channels: &mut Vec<(usize, Vec<(usize, f32)>)>| {
+        *slot_of_channel[channel].get_or_insert_with(|| {
+            channels.push((channel, Vec::new()));
+            channels.len() - 1
+        })
+    };
+    for (channel, frame, value) in chunks.into_iter().flatten() {
+        let index = slot(channel, &mut channels);
+        let keys = &mut channels[index].1;
+        match keys.last_mut() {
+            Some(last) if last.0 == frame => last.1 = value,
+            _ => keys.push((frame, value)),
         }
     }
+    // Each blend's outer edges keep the capture, so that nothing past them changes.
+    for foot in &pins {
+        let leg: Vec<usize> = std::iter::once(foot.joint)
+            .chain(skeleton.ancestors(foot.joint))
+            .take(LEG_BONES + 1)
+            .flat_map(|id| skeleton.rotation_channels(id).map(|(column, _)| column))
+            .collect();
+        for channel in leg {
+            let index = slot(channel, &mut channels);
+            let keys = &mut channels[index].1;
+            let solved = keys.len();
+            for &frame in &foot.edges {
+                if keys[..solved]
+                    .binary_search_by_key(&frame, |&(at, _)| at)
+                    .is_err()
+                    && let Some(value) = document.value_at(channel, frame)
+                {
+                    keys.push((frame, value));
+                }
+            }
+            // Solved keys and the edges added, each in order: one merge.
+            keys.sort_by_key(|&(frame, _)| frame);
+        }
+    }
+    channels.sort_unstable_by_key(|&(channel, _)| channel);
+    let commands: Vec<EditCommand> = channels
+        .into_iter()
+        .flat_map(|(channel, keys)| {
+            keys.into_iter()
+                .map(move |(frame, value)| EditCommand::SetKey {
+                    channel,
+                    frame,
+                    value,
+                    interpolation: Interpolation::Linear,
+                })
+        })
+        .collect();
+    if !commands.is_empty() {
+        document.apply(EditCommand::Batch(commands))?;
+    }
+
+    // The sliding after, posing only the contact frames and their neighbours.
+    let vertical = vertical_axis(up);
+    let frame_time_secs = document.captured().motion.frame_time_secs() as f32;
+    let shared: &Document = document;
+    let feet = report
+        .feet
+        .par_iter()
+        .map(|foot| {
+            let mut kinematics = kinematics.clone();
+            let mut rows = shared.rows_in_order();
+            let (mut row, mut pose) = (Vec::new(), Pose::default());
+            FootCleanup {
+                joint: foot.joint,
+                contacts: foot.spans.len(),
+                sliding_before: foot.sliding,
+                sliding_after: mean_floor_speed(
+                    |frame| {
+                        rows.fill(frame, &mut row);
+                        kinematics.evaluate_row(&row, &mut pose);
+                        pose.world_from_joint[foot.joint.index()].translation.into()
+                    },
+                    frame_count,
+                    &foot.spans,
+                    vertical,
+                    frame_time_secs,
+                ),
+            }
+        })
+        .collect();
+    Ok(CleanupReport {
+        height: report.height,
+        feet,
+    })
+}
+
+/// Frames one task of the leg solves takes: enough to outweigh its set-up.
+const SOLVE_CHUNK_FRAMES: usize = 2048;
+
+/// Each foot's pins: the pinned point of every contact (from the foot's path over it, one pose
+/// per contact frame for all feet) and the weight of every frame the pin reaches.
+fn pins_of(
+    document: &Document,
+    kinematics: &ForwardKinematics,
+    report: &ContactReport,
+    known_paths: Option<&[Vec<Vec3>]>,
+    settings: &CleanupSettings,
+) -> Vec<FootPins> {
+    let frame_count = document.frame_count();
+    let mut found_paths: Vec<Vec<Vec3>>;
+    let paths: &[Vec<Vec3>] = match known_paths {
+        Some(paths) => paths,
+        None => {
+            let mut in_contact = vec![false; frame_count];
+            for foot in &report.feet {
+                for span in &foot.spans {
+                    in_contact[span.clone()].fill(true);
+                }
+            }
+            found_paths = report
+                .feet
+                .iter()
+                .map(|_| vec![Vec3::ZERO; frame_count])
+                .collect();
+            let mut kinematics = kinematics.clone();
+            let mut rows = document.rows_in_order();
+            let (mut row, mut pose) = (Vec::new(), Pose::default());
+            for frame in (0..frame_count).filter(|&frame| in_contact[frame]) {
+                rows.fill(frame, &mut row);
+                kinematics.evaluate_row(&row, &mut pose);
+                for (path, foot) in found_paths.iter_mut().zip(&report.feet) {
+                    path[frame] = pose.world_from_joint[foot.joint.index()].translation.into();
+                }
+            }
+            &found_paths
+        }
+    };
     let blend = settings.blend_frames;
-    let pins: Vec<FootPins> = report
+    report
         .feet
         .iter()
-        .zip(&paths)
+        .zip(paths)
         .map(|(foot, path)| {
             let mut frames = Vec::new();
             let mut edges = Vec::new();
@@ -181,27 +340,39 @@ pub fn lock_contacts(
             }
             // In frame order; where two blends overlap, the later contact's comes last.
             frames.sort_by_key(|&(frame, _, _)| frame);
+            edges.sort_unstable();
+            edges.dedup();
             FootPins {
                 joint: foot.joint,
                 frames,
                 edges,
             }
         })
-        .collect();
+        .collect()
+}
 
-    // Solve every pinned frame on the clip as it is; later pins of a foot win where two
-    // blends overlap.
-    let mut keys: BTreeMap<(usize, usize), f32> = BTreeMap::new();
-    let mut solved_frames: Vec<usize> = pins
+/// The leg solves of the pinned frames in `chunk` (increasing): `(channel, frame, degrees)`
+/// in the order solved.
+fn solve_chunk(
+    document: &Document,
+    skeleton: &Skeleton,
+    mut kinematics: ForwardKinematics,
+    pins: &[FootPins],
+    chunk: &[usize],
+) -> Vec<(usize, usize, f32)> {
+    let Some(&first) = chunk.first() else {
+        return Vec::new();
+    };
+    let mut rows = document.rows_in_order();
+    let (mut row, mut pose) = (Vec::new(), Pose::default());
+    let mut cursors: Vec<usize> = pins
         .iter()
-        .flat_map(|foot| foot.frames.iter().map(|&(frame, _, _)| frame))
+        .map(|foot| foot.frames.partition_point(|&(frame, _, _)| frame < first))
         .collect();
-    solved_frames.sort_unstable();
-    solved_frames.dedup();
-    let mut cursors = vec![0usize; pins.len()];
-    for &frame in &solved_frames {
-        let row = clip.motion.frame(frame);
-        kinematics.evaluate_row(row, &mut pose);
+    let mut solved = Vec::with_capacity(chunk.len() * pins.len() * 3 * (LEG_BONES + 1));
+    for &frame in chunk {
+        rows.fill(frame, &mut row);
+        kinematics.evaluate_row(&row, &mut pose);
         for (foot, cursor) in pins.iter().zip(&mut cursors) {
             while let Some(&(at, weight, pinned)) = foot.frames.get(*cursor)
                 && at == frame
@@ -216,59 +387,18 @@ pub fn lock_contacts(
                     end_orientation: EndOrientation::Keep,
                 };
                 // A foot too near a root to have a leg is left as it is.
-                if let Ok(solution) = ik::solve(&skeleton, &pose, row, &goal) {
-                    for (channel, value) in solution.values {
-                        keys.insert((channel, frame), value);
-                    }
+                if let Ok(solution) = ik::solve(skeleton, &pose, &row, &goal) {
+                    solved.extend(
+                        solution
+                            .values
+                            .into_iter()
+                            .map(|(channel, value)| (channel, frame, value)),
+                    );
                 }
             }
         }
     }
-    // Each blend's outer edges keep the capture, so that nothing past them changes.
-    let leg_channels = |joint: JointId| -> Vec<usize> {
-        std::iter::once(joint)
-            .chain(skeleton.ancestors(joint))
-            .take(LEG_BONES + 1)
-            .flat_map(|id| skeleton.rotation_channels(id).map(|(column, _)| column))
-            .collect()
-    };
-    for foot in &pins {
-        let channels = leg_channels(foot.joint);
-        for &frame in &foot.edges {
-            for &channel in &channels {
-                keys.entry((channel, frame))
-                    .or_insert_with(|| clip.motion.frame(frame)[channel]);
-            }
-        }
-    }
-    let commands: Vec<EditCommand> = keys
-        .into_iter()
-        .map(|((channel, frame), value)| EditCommand::SetKey {
-            channel,
-            frame,
-            value,
-            interpolation: Interpolation::Linear,
-        })
-        .collect();
-    if !commands.is_empty() {
-        document.apply(EditCommand::Batch(commands))?;
-    }
-
-    let after = document.baked_clip();
-    let feet = report
-        .feet
-        .iter()
-        .map(|foot| FootCleanup {
-            joint: foot.joint,
-            contacts: foot.spans.len(),
-            sliding_before: foot.sliding,
-            sliding_after: sliding_over(&after, foot.joint, &foot.spans, up),
-        })
-        .collect();
-    Ok(CleanupReport {
-        height: report.height,
-        feet,
-    })
+    solved
 }
 
 /// Smooth ease from 0 to 1 (zero slope at both ends).
@@ -281,6 +411,7 @@ fn ease(t: f32) -> f32 {
 mod tests {
     use super::*;
     use crate::demo::demo_clip;
+    use crate::motion::contacts::find_contacts;
 
     #[test]
     fn locking_the_demos_feet_changes_only_the_legs_near_their_contacts() {
