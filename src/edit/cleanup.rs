@@ -10,7 +10,7 @@ use crate::edit::ik::{self, EndOrientation, IkGoal};
 use crate::edit::{Document, EditCommand, EditError, Interpolation};
 use crate::motion::contacts::{
     ContactReport, ContactSettings, FootContacts, find_contacts_and_paths, find_feet,
-    mean_floor_speed, vertical_axis,
+    mean_floor_speed, rest_level, vertical_axis,
 };
 use crate::motion::{ForwardKinematics, JointId, Pose, PositionChannels, Skeleton, UpAxis};
 
@@ -36,6 +36,10 @@ pub struct CleanupSettings {
     pub pin: PinAt,
     /// How contacts are found.
     pub contacts: ContactSettings,
+    /// After pinning, lift the feet (and their toes) out of the floor by leg inverse
+    /// kinematics with the same blends, raising the root where a leg cannot reach. Without
+    /// it the root is never touched.
+    pub fix_ground: bool,
 }
 
 impl Default for CleanupSettings {
@@ -44,6 +48,7 @@ impl Default for CleanupSettings {
             blend_frames: 5,
             pin: PinAt::Average,
             contacts: ContactSettings::default(),
+            fix_ground: false,
         }
     }
 }
@@ -69,7 +74,28 @@ pub struct CleanupReport {
     pub height: f32,
     /// Per foot, in the order asked.
     pub feet: Vec<FootCleanup>,
+    /// What fixing the ground did, when asked.
+    pub ground: Option<GroundFix>,
 }
+
+/// What fixing the ground did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GroundFix {
+    /// The floor's level along the up axis, in file units: the lowest resting level of the
+    /// feet and their toes (the report's ground when it has the toes).
+    pub floor: f32,
+    /// Frames on which a foot or a toe was below the floor before the clean-up (by more than
+    /// [`BELOW_FLOOR_SHARE`] of the height).
+    pub frames_below_before: usize,
+    /// The same after.
+    pub frames_below_after: usize,
+    /// Frames on which the root was raised because a leg could not lift its foot enough.
+    pub root_frames: usize,
+}
+
+/// How far under the floor a foot or toe must be to count as below it, as a share of the
+/// character's height (0.005: about 1 cm on a person).
+pub const BELOW_FLOOR_SHARE: f32 = 0.005;
 
 /// The joints to lock: the feet and ankles found by name (toes follow their foot).
 pub fn feet_to_lock(skeleton: &Skeleton) -> Vec<JointId> {
@@ -157,6 +183,9 @@ fn lock_spans(
         paths.len() == report.feet.len() && paths.iter().all(|path| path.len() == frame_count)
     });
     let pins = pins_of(document, &kinematics, &report, paths, settings);
+    let legs = settings
+        .fix_ground
+        .then(|| legs_of(document, &skeleton, &report, up));
 
     // Solve every pinned frame on the clip as it is, in chunks of frames on all cores.
     let mut solved_frames: Vec<usize> = pins
@@ -224,9 +253,26 @@ fn lock_spans(
                 })
         })
         .collect();
-    if !commands.is_empty() {
-        document.apply(EditCommand::Batch(commands))?;
-    }
+    let ground = match legs {
+        None => {
+            if !commands.is_empty() {
+                document.apply(EditCommand::Batch(commands))?;
+            }
+            None
+        }
+        Some(legs) => {
+            // The pins and the lift are one undo step.
+            document.begin_group();
+            let fixed = if commands.is_empty() {
+                Ok(())
+            } else {
+                document.apply(EditCommand::Batch(commands))
+            }
+            .and_then(|()| fix_ground(document, &skeleton, &legs, report.height, up, settings));
+            document.end_group();
+            Some(fixed?)
+        }
+    };
 
     // The sliding after, posing only the contact frames and their neighbours.
     let vertical = vertical_axis(up);
@@ -260,6 +306,334 @@ fn lock_spans(
     Ok(CleanupReport {
         height: report.height,
         feet,
+        ground,
+    })
+}
+
+/// The legs whose feet the ground fix lifts, and the floor, measured before the clean-up.
+struct Legs {
+    /// Each foot of the report with the toes below it (found by name).
+    legs: Vec<(JointId, Vec<JointId>)>,
+    /// Forward kinematics of the feet and toes.
+    kinematics: ForwardKinematics,
+    floor: f32,
+    frames_below_before: usize,
+}
+
+impl Legs {
+    fn joints(&self) -> impl Iterator<Item = JointId> + '_ {
+        self.legs
+            .iter()
+            .flat_map(|(foot, toes)| std::iter::once(*foot).chain(toes.iter().copied()))
+    }
+}
+
+/// The feet of `report` with their toes, the floor (the lowest resting level of them all, as
+/// contacts measure it, and never above the report's ground), and how many frames have one
+/// below it.
+fn legs_of(document: &Document, skeleton: &Skeleton, report: &ContactReport, up: UpAxis) -> Legs {
+    let found = find_feet(skeleton);
+    let legs: Vec<(JointId, Vec<JointId>)> = report
+        .feet
+        .iter()
+        .map(|foot| {
+            let toes = found
+                .iter()
+                .copied()
+                .filter(|&toe| skeleton.ancestors(toe).any(|above| above == foot.joint))
+                .collect();
+            (foot.joint, toes)
+        })
+        .collect();
+    let joints: Vec<JointId> = legs
+        .iter()
+        .flat_map(|(foot, toes)| std::iter::once(*foot).chain(toes.iter().copied()))
+        .collect();
+    let kinematics = ForwardKinematics::for_joints(skeleton, PositionChannels::Replace, &joints);
+    let vertical = vertical_axis(up);
+    let paths = heights_of(document, &kinematics, &joints, vertical);
+    let floor = paths
+        .iter()
+        .map(|heights| rest_level_of_heights(heights))
+        .fold(report.ground, f32::min);
+    let mut legs = Legs {
+        legs,
+        kinematics,
+        floor,
+        frames_below_before: 0,
+    };
+    legs.frames_below_before = count_below(&paths, floor, report.height);
+    legs
+}
+
+/// Each joint's height along the up axis at every frame of the document.
+fn heights_of(
+    document: &Document,
+    kinematics: &ForwardKinematics,
+    joints: &[JointId],
+    vertical: usize,
+) -> Vec<Vec<f32>> {
+    let frame_count = document.frame_count();
+    let mut heights: Vec<Vec<f32>> = joints
+        .iter()
+        .map(|_| Vec::with_capacity(frame_count))
+        .collect();
+    let mut kinematics = kinematics.clone();
+    let mut rows = document.rows_in_order();
+    let (mut row, mut pose) = (Vec::new(), Pose::default());
+    for frame in 0..frame_count {
+        rows.fill(frame, &mut row);
+        kinematics.evaluate_row(&row, &mut pose);
+        for (path, joint) in heights.iter_mut().zip(joints) {
+            path.push(pose.world_from_joint[joint.index()].translation[vertical]);
+        }
+    }
+    heights
+}
+
+/// The level heights come down to, as contacts measure it.
+fn rest_level_of_heights(heights: &[f32]) -> f32 {
+    let points: Vec<Vec3> = heights
+        .iter()
+        .map(|&height| Vec3::new(0.0, height, 0.0))
+        .collect();
+    rest_level(&points, 1)
+}
+
+/// Frames on which any of the joints is below `floor` by more than [`BELOW_FLOOR_SHARE`].
+fn count_below(heights: &[Vec<f32>], floor: f32, height: f32) -> usize {
+    let limit = floor - BELOW_FLOOR_SHARE * height;
+    let frames = heights.first().map_or(0, Vec::len);
+    (0..frames)
+        .filter(|&frame| heights.iter().any(|path| path[frame] < limit))
+        .count()
+}
+
+/// How much of a lift at a frame is kept `distance` frames away with `blend` frames of
+/// blending: 1 there, easing to 0 past the blend.
+fn lift_weight(distance: usize, blend: usize) -> f32 {
+    if distance == 0 {
+        1.0
+    } else if distance > blend {
+        0.0
+    } else {
+        ease(1.0 - distance as f32 / (blend + 1) as f32)
+    }
+}
+
+/// The smooth envelope of `need` (per frame, 0 where nothing is needed): at each frame the
+/// largest need within the blend, weighted by how far it is.
+fn envelope(need: &[f32], blend: usize) -> Vec<f32> {
+    let mut lift = vec![0.0f32; need.len()];
+    for (frame, &amount) in need.iter().enumerate() {
+        if amount <= 0.0 {
+            continue;
+        }
+        let from = frame.saturating_sub(blend);
+        let to = (frame + blend + 1).min(need.len());
+        for (at, slot) in lift[from..to].iter_mut().enumerate() {
+            let weighted = amount * lift_weight((from + at).abs_diff(frame), blend);
+            *slot = slot.max(weighted);
+        }
+    }
+    lift
+}
+
+/// Lifts the feet and toes of `legs` out of the floor on the document as it is (pinned):
+/// each leg by its own inverse kinematics, with a smooth envelope over the blend frames; where
+/// a leg cannot reach, the root is raised (its position channel along the up axis) and every
+/// leg solved again from there, so that a planted foot stays where it is.
+fn fix_ground(
+    document: &mut Document,
+    skeleton: &Skeleton,
+    legs: &Legs,
+    height: f32,
+    up: UpAxis,
+    settings: &CleanupSettings,
+) -> Result<GroundFix, EditError> {
+    let vertical = vertical_axis(up);
+    let up_vector = Vec3::from(match up {
+        UpAxis::Y => [0.0, 1.0, 0.0],
+        UpAxis::Z => [0.0, 0.0, 1.0],
+    });
+    let blend = settings.blend_frames;
+    let frame_count = document.frame_count();
+    let joints: Vec<JointId> = legs.joints().collect();
+    let heights = heights_of(document, &legs.kinematics, &joints, vertical);
+    let limit = legs.floor - BELOW_FLOOR_SHARE * height;
+    // Per leg, how far its lowest joint is under the floor where it is below.
+    let mut lifts: Vec<Vec<f32>> = Vec::with_capacity(legs.legs.len());
+    let mut first = 0;
+    for (_, toes) in &legs.legs {
+        let own = &heights[first..first + 1 + toes.len()];
+        first += 1 + toes.len();
+        let need: Vec<f32> = (0..frame_count)
+            .map(|frame| {
+                let lowest = own
+                    .iter()
+                    .map(|path| path[frame])
+                    .fold(f32::INFINITY, f32::min);
+                if lowest < limit {
+                    legs.floor - lowest
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        lifts.push(envelope(&need, blend));
+    }
+    drop(heights);
+    let root_up = skeleton.channel_index(
+        JointId::ROOT,
+        match up {
+            UpAxis::Y => crate::motion::Channel::PositionY,
+            UpAxis::Z => crate::motion::Channel::PositionZ,
+        },
+    );
+    // A leg that leaves its foot a quarter of the below-floor margin short (a nearly straight
+    // leg's solve misses by a fraction of that) needs the root.
+    let reach_tolerance = 0.25 * BELOW_FLOOR_SHARE * height;
+    let mut kinematics =
+        ForwardKinematics::for_joints(skeleton, PositionChannels::Replace, &joints);
+    let (mut row, mut pose) = (Vec::new(), Pose::default());
+    let solve_leg = |pose: &Pose, row: &[f32], foot: JointId, target: Vec3| {
+        let goal = IkGoal {
+            end: foot,
+            bones: LEG_BONES,
+            target,
+            pole: None,
+            end_orientation: EndOrientation::Keep,
+        };
+        ik::solve(skeleton, pose, row, &goal).ok()
+    };
+    // First the legs alone; what they cannot reach, the root makes up.
+    let lifted: Vec<usize> = (0..frame_count)
+        .filter(|&frame| lifts.iter().any(|lift| lift[frame] > 0.0))
+        .collect();
+    let mut keys: Vec<(usize, usize, f32)> = Vec::new();
+    let mut root_need = vec![0.0f32; if root_up.is_some() { frame_count } else { 0 }];
+    let mut rows = document.rows_in_order();
+    for &frame in &lifted {
+        rows.fill(frame, &mut row);
+        kinematics.evaluate_row(&row, &mut pose);
+        for ((foot, _), lift) in legs.legs.iter().zip(&lifts) {
+            if lift[frame] <= 0.0 {
+                continue;
+            }
+            let now: Vec3 = pose.world_from_joint[foot.index()].translation.into();
+            let target = now + up_vector * lift[frame];
+            if let Some(solution) = solve_leg(&pose, &row, *foot, target) {
+                let short = (target - solution.end_position)[vertical];
+                if short > reach_tolerance && root_up.is_some() {
+                    root_need[frame] = root_need[frame].max(short);
+                }
+                keys.extend(
+                    solution
+                        .values
+                        .into_iter()
+                        .map(|(channel, value)| (channel, frame, value)),
+                );
+            }
+        }
+    }
+    // Where the root rises, every leg is solved again from the raised hips to where its foot
+    // should be: lifted, or where it was.
+    let root_lift = envelope(&root_need, blend);
+    let mut root_frames = 0;
+    if let Some(root_channel) = root_up {
+        let raised: Vec<usize> = (0..frame_count)
+            .filter(|&frame| root_lift[frame] > 0.0)
+            .collect();
+        root_frames = raised.len();
+        let mut rows = document.rows_in_order();
+        let mut raised_pose = Pose::default();
+        let mut raised_row = Vec::new();
+        let mut redone = Vec::new();
+        for &frame in &raised {
+            rows.fill(frame, &mut row);
+            kinematics.evaluate_row(&row, &mut pose);
+            raised_row.clone_from(&row);
+            raised_row[root_channel] = row[root_channel] + root_lift[frame];
+            kinematics.evaluate_row(&raised_row, &mut raised_pose);
+            redone.push((root_channel, frame, raised_row[root_channel]));
+            for ((foot, _), lift) in legs.legs.iter().zip(&lifts) {
+                let now: Vec3 = pose.world_from_joint[foot.index()].translation.into();
+                let target = now + up_vector * lift[frame];
+                if let Some(solution) = solve_leg(&raised_pose, &raised_row, *foot, target) {
+                    redone.extend(
+                        solution
+                            .values
+                            .into_iter()
+                            .map(|(channel, value)| (channel, frame, value)),
+                    );
+                }
+            }
+        }
+        // The raised frames' solutions replace the first ones.
+        keys.extend(redone);
+    }
+    // Edges: the frames just outside each lift keep what they have, so nothing beyond moves.
+    let mut edges: Vec<(usize, usize)> = Vec::new();
+    let mut edges_of = |lift: &[f32], channels: &[usize]| {
+        for frame in 0..lift.len() {
+            let inside = lift[frame] > 0.0;
+            let before = frame > 0 && lift[frame - 1] > 0.0;
+            let after = frame + 1 < lift.len() && lift[frame + 1] > 0.0;
+            if !inside && (before || after) {
+                edges.extend(channels.iter().map(|&channel| (channel, frame)));
+            }
+        }
+    };
+    let leg_channels: Vec<Vec<usize>> = legs
+        .legs
+        .iter()
+        .map(|(foot, _)| {
+            std::iter::once(*foot)
+                .chain(skeleton.ancestors(*foot))
+                .take(LEG_BONES + 1)
+                .flat_map(|id| skeleton.rotation_channels(id).map(|(column, _)| column))
+                .collect()
+        })
+        .collect();
+    for (lift, channels) in lifts.iter().zip(&leg_channels) {
+        edges_of(lift, channels);
+    }
+    if let Some(root_channel) = root_up {
+        let every: Vec<usize> = std::iter::once(root_channel)
+            .chain(leg_channels.iter().flatten().copied())
+            .collect();
+        edges_of(&root_lift, &every);
+    }
+    // The last solution for a channel and frame wins; edges only where nothing was solved.
+    let mut keyed: std::collections::BTreeMap<(usize, usize), f32> = keys
+        .into_iter()
+        .map(|(channel, frame, value)| ((channel, frame), value))
+        .collect();
+    for (channel, frame) in edges {
+        if let std::collections::btree_map::Entry::Vacant(entry) = keyed.entry((channel, frame))
+            && let Some(value) = document.value_at(channel, frame)
+        {
+            entry.insert(value);
+        }
+    }
+    let commands: Vec<EditCommand> = keyed
+        .into_iter()
+        .map(|((channel, frame), value)| EditCommand::SetKey {
+            channel,
+            frame,
+            value,
+            interpolation: Interpolation::Linear,
+        })
+        .collect();
+    if !commands.is_empty() {
+        document.apply(EditCommand::Batch(commands))?;
+    }
+    let after = heights_of(document, &legs.kinematics, &joints, vertical);
+    Ok(GroundFix {
+        floor: legs.floor,
+        frames_below_before: legs.frames_below_before,
+        frames_below_after: count_below(&after, legs.floor, height),
+        root_frames,
     })
 }
 
@@ -411,6 +785,7 @@ fn ease(t: f32) -> f32 {
 mod tests {
     use super::*;
     use crate::demo::demo_clip;
+    use crate::motion::Clip;
     use crate::motion::contacts::find_contacts;
 
     #[test]
@@ -486,6 +861,106 @@ mod tests {
         assert_eq!(
             document.baked_clip().motion.frame(10),
             clip.motion.frame(10)
+        );
+    }
+
+    /// The demo walk four times over (24 s) with its root lowered by `depth` (centimetres)
+    /// over `frames`, so that its feet go through the floor there.
+    fn sunk_demo(frames: std::ops::Range<usize>, depth: f32) -> Clip {
+        let demo = demo_clip();
+        let motion = crate::motion::Motion::new(
+            demo.motion.frame_time_secs(),
+            demo.motion.channel_count(),
+            demo.motion.values().repeat(4),
+        )
+        .expect("whole frames");
+        let mut clip = Clip::new(demo.skeleton, motion).expect("the demo's layout");
+        let root_y = clip
+            .skeleton
+            .channel_index(JointId::ROOT, crate::motion::Channel::PositionY)
+            .expect("the demo's root has a height");
+        for frame in frames {
+            clip.motion.frame_mut(frame)[root_y] -= depth;
+        }
+        clip
+    }
+
+    #[test]
+    fn fixing_the_ground_lifts_sunk_feet_by_the_legs_and_leaves_the_root() {
+        let clip = sunk_demo(100..114, 6.0);
+        let feet = feet_to_lock(&clip.skeleton);
+        let root_channels = clip.skeleton.joint(JointId::ROOT).channels.len();
+        // Without the fix the root is never touched and nothing reports the floor.
+        let mut plain = Document::new(clip.clone());
+        let report =
+            lock_feet(&mut plain, &feet, UpAxis::Y, &CleanupSettings::default()).expect("locks");
+        assert_eq!(report.ground, None);
+        let settings = CleanupSettings {
+            fix_ground: true,
+            ..CleanupSettings::default()
+        };
+        let mut document = Document::new(clip.clone());
+        let report = lock_feet(&mut document, &feet, UpAxis::Y, &settings).expect("locks");
+        let ground = report.ground.clone().expect("a ground fix");
+        let frames = clip.motion.frame_count();
+        assert!(ground.frames_below_before >= 10, "{ground:?}");
+        assert!(
+            ground.frames_below_after * 50 <= frames,
+            "{ground:?} of {frames}"
+        );
+        assert_eq!(ground.root_frames, 0, "{ground:?}");
+        let after = document.baked_clip();
+        for frame in 0..frames {
+            assert_eq!(
+                after.motion.frame(frame)[..root_channels],
+                clip.motion.frame(frame)[..root_channels]
+            );
+        }
+        // The feet stay locked.
+        for foot in &report.feet {
+            assert!(
+                foot.sliding_after <= foot.sliding_before * 0.5 + 1e-3,
+                "{foot:?}"
+            );
+        }
+        // Pins and lift are one undo step.
+        assert!(document.undo());
+        assert_eq!(document.key_count(), 0);
+    }
+
+    #[test]
+    fn a_foot_too_deep_for_its_leg_raises_the_root_there_only() {
+        // The hips sunk 110 cm under the floor: more than a leg's 85 cm reach.
+        let clip = sunk_demo(200..210, 200.0);
+        let feet = feet_to_lock(&clip.skeleton);
+        let settings = CleanupSettings {
+            fix_ground: true,
+            ..CleanupSettings::default()
+        };
+        let mut document = Document::new(clip.clone());
+        let report = lock_feet(&mut document, &feet, UpAxis::Y, &settings).expect("locks");
+        let ground = report.ground.expect("a ground fix");
+        assert!(ground.root_frames >= 10, "{ground:?}");
+        assert!(
+            ground.frames_below_after * 50 <= clip.motion.frame_count(),
+            "{ground:?}"
+        );
+        let root_y = clip
+            .skeleton
+            .channel_index(JointId::ROOT, crate::motion::Channel::PositionY)
+            .expect("a root height");
+        let after = document.baked_clip();
+        let raised: Vec<usize> = (0..clip.motion.frame_count())
+            .filter(|&frame| after.motion.frame(frame)[root_y] != clip.motion.frame(frame)[root_y])
+            .collect();
+        assert!(!raised.is_empty());
+        // Only around the sunk frames: the legs' blend, then the root's.
+        let blend = settings.blend_frames;
+        assert!(
+            raised
+                .iter()
+                .all(|&frame| (200 - 2 * blend..210 + 2 * blend).contains(&frame)),
+            "{raised:?}"
         );
     }
 }

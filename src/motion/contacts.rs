@@ -264,7 +264,7 @@ pub(crate) fn vertical_axis(up: UpAxis) -> usize {
 
 /// The level a joint comes down to: a low percentile of its height over the clip, so that one
 /// stray frame below the floor does not set it.
-fn rest_level(path: &[Vec3], vertical: usize) -> f32 {
+pub(crate) fn rest_level(path: &[Vec3], vertical: usize) -> f32 {
     let mut heights: Vec<f32> = path
         .iter()
         .map(|point| point[vertical])
