@@ -670,3 +670,75 @@ fn cleanup_locks_the_feet_and_says_how_much_each_slid_before_and_after() {
     assert_eq!(missing.status.code(), Some(1));
     assert!(stderr(&missing).contains("there is no joint named `LeftPaw`"));
 }
+
+#[test]
+fn cleanup_fix_ground_says_how_many_frames_had_a_foot_below_the_floor() {
+    let (folder, walk) = demo_file();
+    let output = folder.path().join("grounded.bvh");
+    let fixed = run_str(&[
+        "cleanup",
+        path_str(&walk),
+        "-o",
+        path_str(&output),
+        "--lock-feet",
+        "--fix-ground",
+    ]);
+    assert_eq!(fixed.status.code(), Some(0), "{}", stderr(&fixed));
+    let text = stdout(&fixed);
+    assert!(
+        text.contains("frames with a foot below it ->") && text.contains("the root raised on"),
+        "{text}"
+    );
+    assert!(read_file(&output).is_ok());
+}
+
+#[test]
+fn cleanup_of_a_folder_cleans_every_file_into_the_output_folder_and_names_the_bad_one() {
+    let folder = tempfile::tempdir().expect("temp");
+    let input = folder.path().join("takes");
+    std::fs::create_dir_all(input.join("a")).expect("folder");
+    std::fs::create_dir_all(input.join("b/c")).expect("folder");
+    std::fs::copy(data("z_up_one_frame.bvh"), input.join("a/one.bvh")).expect("copied");
+    std::fs::copy(data("z_up_t_pose.bvh"), input.join("b/c/pose.bvh")).expect("copied");
+    std::fs::copy(data("error_missing_brace.bvh"), input.join("broken.bvh")).expect("copied");
+    let output = folder.path().join("clean");
+    let cleaned = run_str(&[
+        "cleanup",
+        path_str(&input),
+        "-o",
+        path_str(&output),
+        "--lock-feet",
+    ]);
+    assert_eq!(cleaned.status.code(), Some(1), "{}", stderr(&cleaned));
+    assert!(read_file(&output.join("a/one.bvh")).is_ok());
+    assert!(read_file(&output.join("b/c/pose.bvh")).is_ok());
+    assert!(!output.join("broken.bvh").exists());
+    let errors = stderr(&cleaned);
+    assert!(
+        errors.contains(&format!("{}:", input.join("broken.bvh").display()))
+            && errors.contains("error:"),
+        "{errors}"
+    );
+    assert!(
+        stdout(&cleaned).contains("2 files cleaned, 1 failed; sliding"),
+        "{}",
+        stdout(&cleaned)
+    );
+    // The output may not be the input folder or inside it.
+    for inside in [input.clone(), input.join("a/clean")] {
+        let refused = run_str(&[
+            "cleanup",
+            path_str(&input),
+            "-o",
+            path_str(&inside),
+            "--lock-feet",
+        ]);
+        assert_eq!(refused.status.code(), Some(1));
+        assert!(
+            stderr(&refused).contains("error: the output folder is"),
+            "{}",
+            stderr(&refused)
+        );
+    }
+    assert!(!input.join("a/clean").exists());
+}

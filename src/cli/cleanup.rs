@@ -1,12 +1,18 @@
-//! `bvh-studio cleanup`: locks a file's feet where they rest, through the same document and
-//! faithful writer as the editor, and says how much each foot slid before and after.
+//! `bvh-studio cleanup`: locks a file's feet where they rest (and lifts them out of the floor
+//! with `--fix-ground`), through the same document and faithful writer as the editor, and says
+//! how much each foot slid before and after; a folder is cleaned file by file on all cores
+//! into the same places under the output folder.
 
-use std::io::Write;
-use std::path::Path;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
 
 use crate::bvh::{self, FrameOrigin};
 use crate::edit::Document;
-use crate::edit::cleanup::{CleanupSettings, feet_to_lock, lock_feet};
+use crate::edit::cleanup::{CleanupReport, CleanupSettings, feet_to_lock, lock_feet};
 use crate::motion::{JointId, PositionChannels, guess_up_axis};
 
 /// What `cleanup` is asked to do.
@@ -18,21 +24,45 @@ pub struct CleanupRequest {
     pub feet: Vec<String>,
     /// Frames a pin blends in and out over.
     pub blend_frames: usize,
+    /// Lift feet out of the floor, raising the root where a leg cannot.
+    pub fix_ground: bool,
 }
 
-/// Runs `cleanup`: reads `input`, locks its feet, saves `output`, and reports per foot.
+/// One file's clean-up: the report and the feet's names.
+struct Cleaned {
+    report: CleanupReport,
+    names: Vec<String>,
+}
+
+/// Runs `cleanup`: a file is read, its feet locked and `output` saved, with a line per foot;
+/// a folder has every `.bvh` below it cleaned into the same place under the folder `output`,
+/// with a summary, and exits 1 if any file failed.
 pub fn run(
     input: &Path,
     output: &Path,
     request: &CleanupRequest,
     out: &mut impl Write,
-) -> anyhow::Result<()> {
-    let fail =
-        |message: String| crate::cli::InputError(format!("{}: error: {message}", input.display()));
+) -> anyhow::Result<ExitCode> {
     if !request.lock_feet {
-        return Err(fail("nothing to do: give --lock-feet".to_owned()).into());
+        return Err(crate::cli::InputError(format!(
+            "{}: error: nothing to do: give --lock-feet",
+            input.display()
+        ))
+        .into());
     }
-    let loaded = crate::cli::load(input)?;
+    if input.is_dir() {
+        return run_folder(input, output, request, out);
+    }
+    let cleaned = clean_file(input, output, request).map_err(crate::cli::InputError)?;
+    write_file_report(out, &cleaned)?;
+    out.flush()?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Reads `input`, cleans it up and saves `output`; errors as `FILE: error: ...`.
+fn clean_file(input: &Path, output: &Path, request: &CleanupRequest) -> Result<Cleaned, String> {
+    let fail = |message: String| format!("{}: error: {message}", input.display());
+    let loaded = bvh::read_file(input).map_err(|error| error.to_string())?;
     crate::cli::print_warnings(input, &loaded.warnings);
     let skeleton = &loaded.clip.skeleton;
     let feet: Vec<JointId> = if request.feet.is_empty() {
@@ -51,13 +81,17 @@ pub fn run(
     if feet.is_empty() {
         return Err(fail(
             "no joint is named like a foot or an ankle; name them with --feet".to_owned(),
-        )
-        .into());
+        ));
     }
+    let names = feet
+        .iter()
+        .map(|&joint| skeleton.joint(joint).name.clone())
+        .collect();
     let up = guess_up_axis(&loaded.clip, PositionChannels::Replace).up;
-    let mut document = Document::new(loaded.clip.clone());
+    let mut document = Document::new(loaded.clip);
     let settings = CleanupSettings {
         blend_frames: request.blend_frames,
+        fix_ground: request.fix_ground,
         ..CleanupSettings::default()
     };
     let report =
@@ -68,30 +102,183 @@ pub fn run(
         FrameOrigin::Same,
     );
     bvh::save_atomically(output, &bytes).map_err(|error| {
-        crate::cli::InputError(format!(
+        format!(
             "{}: error: cannot write the file: {error}",
             output.display()
-        ))
+        )
     })?;
-    let share = |speed: f32| {
-        if report.height > 0.0 {
-            100.0 * speed / report.height
+    Ok(Cleaned { report, names })
+}
+
+/// A speed as a share of the character's height per second, in percent.
+fn share(speed: f32, height: f32) -> f32 {
+    if height > 0.0 {
+        100.0 * speed / height
+    } else {
+        0.0
+    }
+}
+
+fn write_file_report(out: &mut impl Write, cleaned: &Cleaned) -> std::io::Result<()> {
+    let report = &cleaned.report;
+    for (foot, name) in report.feet.iter().zip(&cleaned.names) {
+        writeln!(
+            out,
+            "{name}: {} contacts, sliding {:.3} -> {:.3} units/s ({:.2}% -> {:.2}% of the height per second)",
+            foot.contacts,
+            foot.sliding_before,
+            foot.sliding_after,
+            share(foot.sliding_before, report.height),
+            share(foot.sliding_after, report.height),
+        )?;
+    }
+    if let Some(ground) = &report.ground {
+        writeln!(
+            out,
+            "ground at {:.3}: {} frames with a foot below it -> {} (the root raised on {} frames)",
+            ground.floor, ground.frames_below_before, ground.frames_below_after, ground.root_frames,
+        )?;
+    }
+    Ok(())
+}
+
+/// `path` made absolute with its existing part resolved (links, `..`), so that two spellings
+/// of one folder compare equal even before the rest exists.
+fn resolved(path: &Path) -> PathBuf {
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut existing = absolute.as_path();
+    let mut rest = Vec::new();
+    loop {
+        if let Ok(found) = existing.canonicalize() {
+            return rest.iter().rev().fold(found, |path, part| path.join(part));
+        }
+        match (existing.parent(), existing.file_name()) {
+            (Some(parent), Some(name)) => {
+                rest.push(name.to_owned());
+                existing = parent;
+            }
+            _ => return absolute,
+        }
+    }
+}
+
+/// Cleans every `.bvh` below the folder `input` into the same place under `output`.
+fn run_folder(
+    input: &Path,
+    output: &Path,
+    request: &CleanupRequest,
+    out: &mut impl Write,
+) -> anyhow::Result<ExitCode> {
+    let (from, to) = (resolved(input), resolved(output));
+    if to.starts_with(&from) {
+        let place = if to == from { "is" } else { "is inside" };
+        return Err(crate::cli::InputError(format!(
+            "{}: error: the output folder {place} the input folder; give a folder outside it",
+            output.display()
+        ))
+        .into());
+    }
+    let files =
+        super::contacts::bvh_files(&[input.to_path_buf()]).map_err(crate::cli::InputError)?;
+    let done = AtomicUsize::new(0);
+    let progress = std::io::stderr()
+        .is_terminal()
+        .then(|| Progress { total: files.len() });
+    let results: Vec<Result<Cleaned, String>> = files
+        .par_iter()
+        .map(|file| {
+            let relative = file.strip_prefix(input).unwrap_or(file);
+            let target = output.join(relative);
+            let result = match target.parent() {
+                Some(folder) => std::fs::create_dir_all(folder).map_err(|error| {
+                    format!(
+                        "{}: error: cannot make the folder: {error}",
+                        folder.display()
+                    )
+                }),
+                None => Ok(()),
+            }
+            .and_then(|()| clean_file(file, &target, request));
+            let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if let Some(progress) = &progress {
+                progress.show(finished);
+            }
+            result
+        })
+        .collect();
+    if progress.is_some() {
+        eprintln!();
+    }
+    let (mut failed, mut cleaned) = (0usize, 0usize);
+    // Sliding as a share of each character's height, over every foot's contacts.
+    let (mut before, mut after, mut contacts) = (0.0f64, 0.0f64, 0usize);
+    for (file, result) in files.iter().zip(results) {
+        match result {
+            Ok(file_cleaned) => {
+                cleaned += 1;
+                let report = &file_cleaned.report;
+                for foot in &report.feet {
+                    before +=
+                        f64::from(share(foot.sliding_before, report.height)) * foot.contacts as f64;
+                    after +=
+                        f64::from(share(foot.sliding_after, report.height)) * foot.contacts as f64;
+                    contacts += foot.contacts;
+                }
+                writeln!(out, "{}", file.display())?;
+                let mut lines = Vec::new();
+                write_file_report(&mut lines, &file_cleaned)?;
+                for line in String::from_utf8_lossy(&lines).lines() {
+                    writeln!(out, "  {line}")?;
+                }
+            }
+            Err(error) => {
+                failed += 1;
+                eprintln!("{error}");
+            }
+        }
+    }
+    let mean = |sum: f64| {
+        if contacts > 0 {
+            sum / contacts as f64
         } else {
             0.0
         }
     };
-    for foot in &report.feet {
-        writeln!(
-            out,
-            "{}: {} contacts, sliding {:.3} -> {:.3} units/s ({:.2}% -> {:.2}% of the height per second)",
-            skeleton.joint(foot.joint).name,
-            foot.contacts,
-            foot.sliding_before,
-            foot.sliding_after,
-            share(foot.sliding_before),
-            share(foot.sliding_after),
-        )?;
-    }
+    writeln!(
+        out,
+        "{cleaned} files cleaned, {failed} failed; sliding {:.2}% -> {:.2}% of the height per second over {contacts} contacts",
+        mean(before),
+        mean(after),
+    )?;
     out.flush()?;
-    Ok(())
+    Ok(if failed > 0 {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// A one-line progress bar on a terminal's stderr.
+struct Progress {
+    total: usize,
+}
+
+impl Progress {
+    const WIDTH: usize = 30;
+
+    fn show(&self, done: usize) {
+        let filled = (done * Self::WIDTH)
+            .checked_div(self.total)
+            .unwrap_or(Self::WIDTH);
+        let mut stderr = std::io::stderr().lock();
+        // A progress line that cannot be drawn is no reason to stop.
+        let _ = write!(
+            stderr,
+            "\r[{}{}] {done}/{} files",
+            "#".repeat(filled),
+            " ".repeat(Self::WIDTH - filled.min(Self::WIDTH)),
+            self.total
+        );
+        let _ = stderr.flush();
+    }
 }

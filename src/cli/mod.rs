@@ -87,11 +87,13 @@ enum Command {
         json: bool,
     },
     /// Clean up foot sliding: every contact of each foot pinned where it rests by leg
-    /// inverse kinematics (the root left alone), saved through the faithful writer.
+    /// inverse kinematics (the root left alone unless --fix-ground needs it), saved through
+    /// the faithful writer; a folder is cleaned file by file on all cores.
     Cleanup {
-        /// The BVH file to read.
+        /// The BVH file to read, or a folder: every `.bvh` below it.
         input: PathBuf,
-        /// Where to write (it may be the input).
+        /// Where to write (it may be the input); for a folder, the folder to write into (not
+        /// the input folder nor inside it), each file at its place there.
         #[arg(short, long)]
         output: PathBuf,
         /// Pin every foot contact.
@@ -104,6 +106,10 @@ enum Command {
         /// Frames each pin blends in before its contact and out after it.
         #[arg(long, default_value_t = 5)]
         blend: usize,
+        /// After pinning, lift feet and toes out of the floor by the legs, raising the root
+        /// where a leg cannot reach.
+        #[arg(long)]
+        fix_ground: bool,
     },
     /// Rewrite a file through the editor's writer; with no option the output is identical.
     Convert {
@@ -331,16 +337,20 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             lock_feet,
             feet,
             blend,
-        }) => cleanup::run(
-            &input,
-            &output,
-            &cleanup::CleanupRequest {
-                lock_feet,
-                feet,
-                blend_frames: blend,
-            },
-            &mut out,
-        )?,
+            fix_ground,
+        }) => {
+            return cleanup::run(
+                &input,
+                &output,
+                &cleanup::CleanupRequest {
+                    lock_feet,
+                    feet,
+                    blend_frames: blend,
+                    fix_ground,
+                },
+                &mut out,
+            );
+        }
         Some(Command::Contacts { files, feet, json }) => {
             return contacts::run(&files, &feet, json, &mut out);
         }
