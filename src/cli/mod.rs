@@ -23,6 +23,7 @@ use crate::bvh::{self, FrameOrigin, LoadedBvh, Warning};
 use crate::motion::{Clip, ForwardKinematics, Pose, PositionChannels, operations};
 use crate::scene::{DrawOptions, FigureStyle, UpAxis};
 
+pub use cleanup::{CleanupRequest, run as run_cleanup};
 pub use frames::FrameSelection;
 
 /// bvh-studio: open, play, edit and save BVH motion capture.
