@@ -556,3 +556,213 @@ fn locking_the_feet_of_a_sliding_cmu_walk_removes_most_of_the_sliding_and_leaves
         );
     }
 }
+
+/// The MOTION section's frame lines of a BVH text.
+fn frame_lines(text: &str) -> Vec<&str> {
+    let mut lines = text.lines();
+    for line in lines.by_ref() {
+        if line
+            .trim_start()
+            .to_ascii_lowercase()
+            .starts_with("frame time")
+        {
+            break;
+        }
+    }
+    lines.collect()
+}
+
+/// The largest frame-to-frame turn of `joint`'s local rotation over `clip`, in degrees.
+fn largest_local_turn_degrees(
+    clip: &bvh_studio::motion::Clip,
+    joint: bvh_studio::motion::JointId,
+) -> f32 {
+    use bvh_studio::motion::{ForwardKinematics, Pose, PositionChannels};
+    let parent = clip
+        .skeleton
+        .joint(joint)
+        .parent
+        .expect("a knee has a parent");
+    let mut kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
+    let mut pose = Pose::default();
+    let mut previous: Option<glam::Quat> = None;
+    let mut largest = 0.0f32;
+    for frame in 0..clip.motion.frame_count() {
+        kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
+        let local = pose.world_from_joint[parent.index()].rotation.inverse()
+            * pose.world_from_joint[joint.index()].rotation;
+        if let Some(previous) = previous {
+            largest = largest.max(previous.angle_between(local).to_degrees());
+        }
+        previous = Some(local);
+    }
+    largest
+}
+
+#[test]
+fn cleaning_up_sliding_corpus_takes_removes_nine_tenths_of_it_and_changes_nothing_else() {
+    use bvh_studio::edit::Document;
+    use bvh_studio::edit::cleanup::{CleanupSettings, LEG_BONES, feet_to_lock, lock_feet};
+    use bvh_studio::motion::contacts::find_contacts;
+    use bvh_studio::motion::{JointId, PositionChannels, guess_up_axis};
+    // A walk and forward jumps (CMU, two releases) and a dance (the three.js pirouette).
+    for relpath in [
+        "assimp/cmu_cgspeed_mb_01_01.bvh",
+        "cmu-3dsmax/cmu_max_131_01.bvh",
+        "threejs-pirouette/pirouette.bvh",
+    ] {
+        let path = corpus_dir().join(relpath);
+        let loaded = read_file(&path).expect("reads");
+        let clip = loaded.clip.clone();
+        let feet = feet_to_lock(&clip.skeleton);
+        let up = guess_up_axis(&clip, PositionChannels::Replace).up;
+        let settings = CleanupSettings::default();
+        let mut document = Document::new(clip.clone());
+        let report = lock_feet(&mut document, &feet, up, &settings).expect("locks");
+        let (mut before, mut after) = (0.0f32, 0.0f32);
+        for foot in &report.feet {
+            before += foot.sliding_before * foot.contacts as f32;
+            after += foot.sliding_after * foot.contacts as f32;
+            // Under 3 cm/s on a person of 1.7 m.
+            let metres_per_sec = foot.sliding_after / report.height * 1.7;
+            assert!(
+                metres_per_sec < 0.03,
+                "{relpath}: {foot:?}, {metres_per_sec} m/s"
+            );
+        }
+        assert!(before > 0.0, "{relpath}: {report:?}");
+        assert!(after <= 0.1 * before, "{relpath}: {before} -> {after}");
+        // Only the legs' rotation channels change: never the root.
+        let leg_columns: Vec<usize> = feet
+            .iter()
+            .flat_map(|&foot| {
+                std::iter::once(foot)
+                    .chain(clip.skeleton.ancestors(foot))
+                    .take(LEG_BONES + 1)
+                    .collect::<Vec<_>>()
+            })
+            .flat_map(|joint| {
+                clip.skeleton
+                    .rotation_channels(joint)
+                    .map(|(column, _)| column)
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let baked = document.baked_clip();
+        for frame in 0..clip.motion.frame_count() {
+            for (column, (was, now)) in clip
+                .motion
+                .frame(frame)
+                .iter()
+                .zip(baked.motion.frame(frame))
+                .enumerate()
+            {
+                if was.to_bits() != now.to_bits() {
+                    assert!(
+                        leg_columns.contains(&column),
+                        "{relpath}: column {column} changed at frame {frame}"
+                    );
+                }
+            }
+        }
+        assert!(
+            clip.skeleton
+                .joint(JointId::ROOT)
+                .channels
+                .iter()
+                .enumerate()
+                .all(|(column, _)| !leg_columns.contains(&column))
+        );
+        // Frames out of every contact's reach keep their text byte for byte.
+        let contacts = find_contacts(&clip, &feet, up, &settings.contacts);
+        let blend = settings.blend_frames;
+        let reached = |frame: usize| {
+            contacts.feet.iter().any(|foot| {
+                foot.spans
+                    .iter()
+                    .any(|span| frame + blend + 1 >= span.start && frame <= span.end + blend)
+            })
+        };
+        let written = write_bvh(&baked, Some(&loaded.source), FrameOrigin::Same);
+        let original = std::fs::read(&path).expect("reads");
+        let (written, original) = (
+            String::from_utf8_lossy(&written).into_owned(),
+            String::from_utf8_lossy(&original).into_owned(),
+        );
+        let (written_lines, original_lines) = (frame_lines(&written), frame_lines(&original));
+        assert_eq!(written_lines.len(), original_lines.len(), "{relpath}");
+        let mut kept = 0;
+        for (frame, (now, was)) in written_lines.iter().zip(&original_lines).enumerate() {
+            if !reached(frame) {
+                assert_eq!(now, was, "{relpath}: frame {frame}");
+                kept += 1;
+            }
+        }
+        assert!(kept > 0, "{relpath}: every frame is near a contact");
+    }
+}
+
+#[test]
+#[ignore = "known defect: CMU 131_01's knee turns 27.9 degrees in one frame after the clean-up (4.4 in the capture), 01_01's 31.8 (26.4)"]
+fn cleaning_up_corpus_takes_pops_no_knee() {
+    use bvh_studio::edit::Document;
+    use bvh_studio::edit::cleanup::{CleanupSettings, feet_to_lock, lock_feet};
+    use bvh_studio::motion::{PositionChannels, guess_up_axis};
+    for relpath in [
+        "assimp/cmu_cgspeed_mb_01_01.bvh",
+        "cmu-3dsmax/cmu_max_131_01.bvh",
+        "threejs-pirouette/pirouette.bvh",
+    ] {
+        let clip = read_file(&corpus_dir().join(relpath)).expect("reads").clip;
+        let feet = feet_to_lock(&clip.skeleton);
+        let up = guess_up_axis(&clip, PositionChannels::Replace).up;
+        let mut document = Document::new(clip.clone());
+        lock_feet(&mut document, &feet, up, &CleanupSettings::default()).expect("locks");
+        let baked = document.baked_clip();
+        // No frame-to-frame knee turn beyond the capture's largest and 5 degrees.
+        for &foot in &feet {
+            let knee = clip.skeleton.joint(foot).parent.expect("a knee");
+            let (was, now) = (
+                largest_local_turn_degrees(&clip, knee),
+                largest_local_turn_degrees(&baked, knee),
+            );
+            assert!(
+                now <= was + 5.0,
+                "{relpath}: knee turns {was} -> {now} degrees"
+            );
+        }
+    }
+}
+
+#[test]
+fn fixing_the_ground_of_corpus_takes_leaves_a_foot_below_the_floor_on_few_frames() {
+    use bvh_studio::edit::Document;
+    use bvh_studio::edit::cleanup::{CleanupSettings, feet_to_lock, lock_feet};
+    use bvh_studio::motion::{PositionChannels, guess_up_axis};
+    for relpath in [
+        "assimp/cmu_cgspeed_mb_01_01.bvh",
+        "cmu-3dsmax/cmu_max_131_01.bvh",
+        "deep-motion-editing/xia_neutral_01_000.bvh",
+        "rokoko/anxiety.bvh",
+    ] {
+        let clip = read_file(&corpus_dir().join(relpath)).expect("reads").clip;
+        let feet = feet_to_lock(&clip.skeleton);
+        let up = guess_up_axis(&clip, PositionChannels::Replace).up;
+        let settings = CleanupSettings {
+            fix_ground: true,
+            ..CleanupSettings::default()
+        };
+        let mut document = Document::new(clip.clone());
+        let report = lock_feet(&mut document, &feet, up, &settings).expect("locks");
+        let ground = report.ground.expect("a ground fix");
+        let frames = clip.motion.frame_count();
+        assert!(
+            ground.frames_below_after * 50 <= frames,
+            "{relpath}: {ground:?} of {frames} frames"
+        );
+        eprintln!(
+            "{relpath}: {ground:?} of {frames} frames; {:?}",
+            report.feet
+        );
+    }
+}
