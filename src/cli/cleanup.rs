@@ -183,7 +183,7 @@ fn run_folder(
     let done = AtomicUsize::new(0);
     let progress = std::io::stderr()
         .is_terminal()
-        .then(|| Progress { total: files.len() });
+        .then_some(Progress { total: files.len() });
     let results: Vec<Result<Cleaned, String>> = files
         .par_iter()
         .map(|file| {
