@@ -703,7 +703,6 @@ fn cleaning_up_sliding_corpus_takes_removes_nine_tenths_of_it_and_changes_nothin
 }
 
 #[test]
-#[ignore = "known defect: CMU 131_01's knee turns 27.9 degrees in one frame after the clean-up (4.4 in the capture), 01_01's 31.8 (26.4)"]
 fn cleaning_up_corpus_takes_pops_no_knee() {
     use bvh_studio::edit::Document;
     use bvh_studio::edit::cleanup::{CleanupSettings, feet_to_lock, lock_feet};

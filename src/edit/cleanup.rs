@@ -752,22 +752,22 @@ fn solve_chunk(
                 && at == frame
             {
                 *cursor += 1;
-                let now: Vec3 = pose.world_from_joint[foot.joint.index()].translation.into();
                 let goal = IkGoal {
                     end: foot.joint,
                     bones: LEG_BONES,
-                    target: now.lerp(pinned, weight),
+                    target: ik::soften_reach(&pose, skeleton, foot.joint, LEG_BONES, pinned),
                     pole: None,
                     end_orientation: EndOrientation::Keep,
                 };
-                // A foot too near a root to have a leg is left as it is.
+                // The blends ease the leg's angles from the capture's to the pinned ones (not
+                // the target along the way, which would snap a knee straightened out of reach
+                // back to its bend in a frame). A foot too near a root to have a leg is left
+                // as it is.
                 if let Ok(solution) = ik::solve(skeleton, &pose, &row, &goal) {
-                    solved.extend(
-                        solution
-                            .values
-                            .into_iter()
-                            .map(|(channel, value)| (channel, frame, value)),
-                    );
+                    solved.extend(solution.values.into_iter().map(|(channel, value)| {
+                        let captured = row[channel];
+                        (channel, frame, captured + weight * (value - captured))
+                    }));
                 }
             }
         }

@@ -206,6 +206,53 @@ pub fn solve(
     })
 }
 
+/// The share of a chain's reach over which [`soften_reach`] eases a target in.
+pub const SOFT_REACH_SHARE: f32 = 0.01;
+
+/// `target` brought in so that the chain of `bones` above `end` (posed by `pose`) never
+/// straightens with a snap: within [`SOFT_REACH_SHARE`] of its full reach, the distance from
+/// the chain's top approaches the reach smoothly instead of hitting it (a target further
+/// away still points the chain at it). Foot clean-up uses it, so that a knee nearing full
+/// extension unbends gradually; the IK handle and pins, which hold exactly, do not. `target` as it is when the chain is not in the pose.
+pub fn soften_reach(
+    pose: &Pose,
+    skeleton: &Skeleton,
+    end: JointId,
+    bones: usize,
+    target: Vec3,
+) -> Vec3 {
+    let position = |joint: JointId| -> Option<Vec3> {
+        pose.world_from_joint
+            .get(joint.index())
+            .map(|transform| transform.translation.into())
+    };
+    let mut reach = 0.0;
+    let mut below = end;
+    let mut top = None;
+    for joint in skeleton.ancestors(end).take(bones) {
+        let (Some(from), Some(to)) = (position(joint), position(below)) else {
+            return target;
+        };
+        reach += from.distance(to);
+        below = joint;
+        top = Some(from);
+    }
+    let Some(top) = top else {
+        return target;
+    };
+    let soft_from = reach * (1.0 - SOFT_REACH_SHARE);
+    let soft_zone = reach - soft_from;
+    let distance = target.distance(top);
+    if distance <= soft_from || soft_zone <= 0.0 {
+        return target;
+    }
+    let eased = soft_from + soft_zone * (1.0 - (-(distance - soft_from) / soft_zone).exp());
+    top + (target - top) * (eased / distance)
+}
+
+/// The sine of the bend below which a two-bone limb counts as straight (about 0.06 degrees).
+const STRAIGHT_SINE: f32 = 1e-3;
+
 /// The analytic two-bone solution: world turns of the top and middle joints (three joints:
 /// top `a`, middle `b`, end `c`).
 fn two_bone_turns(chain: &[ChainJoint], target: Vec3, pole: Option<Vec3>) -> Vec<Quat> {
@@ -222,13 +269,17 @@ fn two_bone_turns(chain: &[ChainJoint], target: Vec3, pole: Option<Vec3>) -> Vec
         reach * (1.0 - REACH_MARGIN),
     );
     let (ac, ab) = (c - a, b - a);
-    // The plane the limb bends in now; a straight limb bends about its middle joint's x axis
-    // (knees and elbows turn about it in every exporter's rest pose), or towards the pole.
-    let bend_axis = ac
-        .cross(ab)
-        .try_normalize()
+    // The plane the limb bends in now. A limb bent less than this (rounding in the world
+    // positions would give its plane any direction) counts as straight: it bends towards the
+    // pole, or about its middle joint's x axis the way knees and elbows flex in every
+    // exporter's rest pose (a positive turn about x).
+    let bent = ac.cross(ab);
+    let straight = bent.length() <= STRAIGHT_SINE * ac.length() * ab.length();
+    let bend_axis = (!straight)
+        .then(|| bent.try_normalize())
+        .flatten()
         .or_else(|| ac.cross(pole? - a).try_normalize())
-        .or_else(|| perpendicular_part(chain[1].rotation * Vec3::X, ac))
+        .or_else(|| perpendicular_part(-(chain[1].rotation * Vec3::X), ac))
         .unwrap_or_else(|| ac.any_orthonormal_vector());
     let angle_at_a_now = angle_between(ac, ab);
     let angle_at_b_now = angle_between(a - b, c - b);
@@ -517,6 +568,80 @@ mod tests {
             let turn =
                 after.world_from_joint[2].rotation * pose.world_from_joint[2].rotation.inverse();
             assert!(turn.xyz().length() < 1e-3, "{turn}");
+        }
+    }
+
+    #[test]
+    fn a_straight_leg_bends_its_knee_forward_about_its_x_axis_and_never_flips() {
+        // A leg exactly straight (colinear offsets, knee at 0), far from the origin and
+        // turned, so that its world positions carry rounding.
+        let order = vec![ORDERS[4].to_vec()];
+        let skeleton = chain(
+            &[
+                Vec3::new(2.49329, -6.85026, 0.0),
+                Vec3::new(2.36770, -6.50520, 0.0),
+            ],
+            &order,
+        );
+        let knee_x = skeleton
+            .channel_index(JointId(1), Channel::RotationX)
+            .expect("a knee x");
+        let mut last: Option<Vec<(usize, f32)>> = None;
+        // Frame after frame the hip turns a little and the target is a little nearer it.
+        for step in 0..60 {
+            let turn = step as f32 * 0.05;
+            let mut row = vec![0.0; skeleton.channel_count()];
+            row[..6].copy_from_slice(&[1234.5, 90.0, -777.3, 17.0 + turn, 3.0 - turn, -5.0]);
+            let pose = pose_of(&skeleton, &row);
+            let (hip, ankle) = (position(&pose, 0), position(&pose, 2));
+            let target = ankle + (hip - ankle) * 0.08;
+            let solution = solve(&skeleton, &pose, &row, &leg_goal(target)).expect("solves");
+            let knee = solution
+                .values
+                .iter()
+                .find(|(column, _)| *column == knee_x)
+                .expect("the knee's x")
+                .1;
+            assert!(
+                knee > 5.0,
+                "the knee bends forward (positive x): {knee} at {step}"
+            );
+            if let Some(last) = &last {
+                for ((column, before), (_, now)) in last.iter().zip(&solution.values) {
+                    assert!(
+                        (now - before).abs() < 8.0,
+                        "column {column} jumps {before} to {now} at {step}"
+                    );
+                }
+            }
+            last = Some(solution.values);
+        }
+    }
+
+    #[test]
+    fn a_softened_reach_keeps_near_targets_and_eases_far_ones_in_smoothly() {
+        let (skeleton, row) = leg();
+        let pose = pose_of(&skeleton, &row);
+        let hip = position(&pose, 0);
+        let reach = 87.0;
+        let direction = Vec3::new(0.2, -1.0, 0.1).normalize();
+        let soften = |distance: f32| {
+            let target = hip + direction * distance;
+            soften_reach(&pose, &skeleton, JointId(2), 2, target).distance(hip)
+        };
+        assert!((soften(60.0) - 60.0).abs() < 1e-4, "well inside: as it is");
+        assert!((soften(reach * 0.979) - reach * 0.979).abs() < 1e-3);
+        let mut last = soften(reach * 0.97);
+        for step in 1..400 {
+            let distance = reach * 0.97 + step as f32 * 0.05;
+            let eased = soften(distance);
+            assert!(
+                eased < reach,
+                "never the full reach: {eased} for {distance}"
+            );
+            assert!(eased >= last - 1e-4, "never back: {eased} after {last}");
+            assert!(eased - last <= 0.05 + 1e-3, "never faster than the target");
+            last = eased;
         }
     }
 

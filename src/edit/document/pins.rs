@@ -95,21 +95,20 @@ impl Document {
                 continue;
             }
             kinematics.evaluate_row(row, pose);
-            let Some(now) = pose.world_from_joint.get(pin.joint.index()) else {
-                continue;
-            };
             let goal = IkGoal {
                 end: pin.joint,
                 bones: pin.bones,
-                target: Vec3::from(now.translation).lerp(pin.target, weight),
+                target: pin.target,
                 pole: None,
                 end_orientation: EndOrientation::Keep,
             };
             // A chain the skeleton cannot give (checked when the pin was set) holds nothing.
+            // The blends ease the chain's angles towards the held ones, so that a limb held
+            // out of reach does not snap back to its bend in one frame.
             if let Ok(solution) = ik::solve(&self.clip.skeleton, pose, row, &goal) {
                 for (channel, value) in solution.values {
                     if let Some(slot) = row.get_mut(channel) {
-                        *slot = value;
+                        *slot += weight * (value - *slot);
                     }
                 }
                 changed = true;
