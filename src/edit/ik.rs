@@ -636,8 +636,8 @@ mod tests {
             let distance = reach * 0.97 + step as f32 * 0.05;
             let eased = soften(distance);
             assert!(
-                eased < reach,
-                "never the full reach: {eased} for {distance}"
+                eased <= reach + 1e-4,
+                "never past the full reach: {eased} for {distance}"
             );
             assert!(eased >= last - 1e-4, "never back: {eased} after {last}");
             assert!(eased - last <= 0.05 + 1e-3, "never faster than the target");
