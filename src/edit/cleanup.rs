@@ -108,10 +108,12 @@ pub fn feet_to_lock(skeleton: &Skeleton) -> Vec<JointId> {
 /// One foot's pins: per frame, how much the pin holds (0 to 1) and where.
 struct FootPins {
     joint: JointId,
-    /// `(frame, weight, pinned point)` for every frame a pin reaches, in order.
+    /// `(frame, weight, pinned point)` for every frame a pin reaches, in order, and with
+    /// weight 0 the frames just outside each blend, keyed to what they show so that nothing
+    /// beyond moves.
     frames: Vec<(usize, f32, Vec3)>,
-    /// Frames just outside each blend, keyed back to the capture so that nothing beyond moves.
-    edges: Vec<usize>,
+    /// The rotation channels of the foot and the leg above it.
+    channels: Vec<usize>,
 }
 
 /// Locks `feet` of the document's character (shown with `up`): every contact pinned, as keys
@@ -194,63 +196,60 @@ fn lock_spans(
         .collect();
     solved_frames.sort_unstable();
     solved_frames.dedup();
-    let shared: &Document = document;
-    let chunks: Vec<Vec<(usize, usize, f32)>> = solved_frames
-        .par_chunks(SOLVE_CHUNK_FRAMES)
-        .map(|chunk| solve_chunk(shared, &skeleton, kinematics.clone(), &pins, chunk))
-        .collect();
-    // Per channel, keys in frame order; later pins of a foot win where two blends overlap.
+    // Each leg channel's place among the channels keyed.
     let mut slot_of_channel: Vec<Option<usize>> = vec![None; document.channel_count()];
     let mut channels: Vec<(usize, Vec<(usize, f32)>)> = Vec::new();
-    let mut slot = |channel: usize, channels: &mut Vec<(usize, Vec<(usize, f32)>)>| {
-        *slot_of_channel[channel].get_or_insert_with(|| {
-            channels.push((channel, Vec::new()));
-            channels.len() - 1
-        })
-    };
-    for (channel, frame, value) in chunks.into_iter().flatten() {
-        let index = slot(channel, &mut channels);
-        let keys = &mut channels[index].1;
-        match keys.last_mut() {
-            Some(last) if last.0 == frame => last.1 = value,
-            _ => keys.push((frame, value)),
-        }
-    }
-    // Each blend's outer edges keep the capture, so that nothing past them changes.
     for foot in &pins {
-        let leg: Vec<usize> = std::iter::once(foot.joint)
-            .chain(skeleton.ancestors(foot.joint))
-            .take(LEG_BONES + 1)
-            .flat_map(|id| skeleton.rotation_channels(id).map(|(column, _)| column))
-            .collect();
-        for channel in leg {
-            let index = slot(channel, &mut channels);
-            let keys = &mut channels[index].1;
-            let solved = keys.len();
-            for &frame in &foot.edges {
-                if keys[..solved]
-                    .binary_search_by_key(&frame, |&(at, _)| at)
-                    .is_err()
-                    && let Some(value) = document.value_at(channel, frame)
-                {
-                    keys.push((frame, value));
-                }
-            }
-            // Solved keys and the edges added, each in order: one merge.
-            keys.sort_by_key(|&(frame, _)| frame);
+        for &channel in &foot.channels {
+            slot_of_channel[channel].get_or_insert_with(|| {
+                channels.push((channel, Vec::new()));
+                channels.len() - 1
+            });
         }
     }
+    let shared: &Document = document;
+    let chunks: Vec<SolvedChunk> = solved_frames
+        .par_chunks(SOLVE_CHUNK_FRAMES)
+        .map(|chunk| {
+            solve_chunk(
+                shared,
+                &skeleton,
+                kinematics.clone(),
+                &pins,
+                chunk,
+                (&slot_of_channel, channels.len()),
+            )
+        })
+        .collect();
+    // Per channel, keys in frame order: the chunks' frames follow each other.
+    for (slot, (_, keys)) in channels.iter_mut().enumerate() {
+        keys.reserve_exact(chunks.iter().map(|chunk| chunk.keys[slot].len()).sum());
+        for chunk in &chunks {
+            keys.extend_from_slice(&chunk.keys[slot]);
+        }
+    }
+    // Where each foot is held, as solved: what the sliding after is measured on, when no foot
+    // is above another (whose solve would move it) and nothing moves the legs after.
+    let independent = pins.iter().all(|foot| {
+        skeleton
+            .ancestors(foot.joint)
+            .all(|above| pins.iter().all(|other| other.joint != above))
+    });
+    let held: Option<Vec<Vec<Option<Vec3>>>> = (independent && legs.is_none()).then(|| {
+        let mut held: Vec<Vec<Option<Vec3>>> =
+            pins.iter().map(|_| vec![None; frame_count]).collect();
+        for &(foot, frame, position) in chunks.iter().flat_map(|chunk| &chunk.held) {
+            held[foot][frame] = Some(position);
+        }
+        held
+    });
     channels.sort_unstable_by_key(|&(channel, _)| channel);
     let commands: Vec<EditCommand> = channels
         .into_iter()
-        .flat_map(|(channel, keys)| {
-            keys.into_iter()
-                .map(move |(frame, value)| EditCommand::SetKey {
-                    channel,
-                    frame,
-                    value,
-                    interpolation: Interpolation::Linear,
-                })
+        .map(|(channel, keys)| EditCommand::SetKeys {
+            channel,
+            keys,
+            interpolation: Interpolation::Linear,
         })
         .collect();
     let ground = match legs {
@@ -281,16 +280,23 @@ fn lock_spans(
     let feet = report
         .feet
         .par_iter()
-        .map(|foot| {
+        .enumerate()
+        .map(|(index, foot)| {
             let mut kinematics = kinematics.clone();
             let mut rows = shared.rows_in_order();
             let (mut row, mut pose) = (Vec::new(), Pose::default());
+            let held = held.as_ref().and_then(|held| held.get(index));
             FootCleanup {
                 joint: foot.joint,
                 contacts: foot.spans.len(),
                 sliding_before: foot.sliding,
                 sliding_after: mean_floor_speed(
                     |frame| {
+                        if let Some(position) =
+                            held.and_then(|held| held.get(frame).copied().flatten())
+                        {
+                            return position;
+                        }
                         rows.fill(frame, &mut row);
                         kinematics.evaluate_row(&row, &mut pose);
                         pose.world_from_joint[foot.joint.index()].translation.into()
@@ -650,6 +656,7 @@ fn pins_of(
     settings: &CleanupSettings,
 ) -> Vec<FootPins> {
     let frame_count = document.frame_count();
+    let skeleton = document.skeleton();
     let mut found_paths: Vec<Vec<Vec3>>;
     let paths: &[Vec<Vec3>] = match known_paths {
         Some(paths) => paths,
@@ -712,30 +719,54 @@ fn pins_of(
                     edges.push(to);
                 }
             }
-            // In frame order; where two blends overlap, the later contact's comes last.
+            // In frame order, one entry a frame: where two contacts' blends meet, the one that
+            // holds more. The edges go where no blend reaches.
             frames.sort_by_key(|&(frame, _, _)| frame);
+            frames.dedup_by(|later, kept| {
+                let same = later.0 == kept.0;
+                if same && later.1 > kept.1 {
+                    *kept = *later;
+                }
+                same
+            });
             edges.sort_unstable();
             edges.dedup();
+            edges.retain(|&edge| {
+                frames
+                    .binary_search_by_key(&edge, |&(frame, _, _)| frame)
+                    .is_err()
+            });
+            frames.extend(edges.into_iter().map(|edge| (edge, 0.0, Vec3::ZERO)));
+            frames.sort_by_key(|&(frame, _, _)| frame);
             FootPins {
                 joint: foot.joint,
                 frames,
-                edges,
+                channels: std::iter::once(foot.joint)
+                    .chain(skeleton.ancestors(foot.joint))
+                    .take(LEG_BONES + 1)
+                    .flat_map(|id| skeleton.rotation_channels(id).map(|(column, _)| column))
+                    .collect(),
             }
         })
         .collect()
 }
 
-/// The leg solves of the pinned frames in `chunk` (increasing): `(channel, frame, degrees)`
-/// in the order solved.
+/// The leg solves of the pinned frames in `chunk` (increasing): per keyed channel (its slot
+/// in `slot_of_channel`, of `slots`), `(frame, degrees)` in frame order.
 fn solve_chunk(
     document: &Document,
     skeleton: &Skeleton,
     mut kinematics: ForwardKinematics,
     pins: &[FootPins],
     chunk: &[usize],
-) -> Vec<(usize, usize, f32)> {
+    (slot_of_channel, slots): (&[Option<usize>], usize),
+) -> SolvedChunk {
+    let mut solved: Vec<Vec<(usize, f32)>> = (0..slots)
+        .map(|_| Vec::with_capacity(chunk.len()))
+        .collect();
+    let mut held = Vec::new();
     let Some(&first) = chunk.first() else {
-        return Vec::new();
+        return SolvedChunk { keys: solved, held };
     };
     let mut rows = document.rows_in_order();
     let (mut row, mut pose) = (Vec::new(), Pose::default());
@@ -743,15 +774,35 @@ fn solve_chunk(
         .iter()
         .map(|foot| foot.frames.partition_point(|&(frame, _, _)| frame < first))
         .collect();
-    let mut solved = Vec::with_capacity(chunk.len() * pins.len() * 3 * (LEG_BONES + 1));
     for &frame in chunk {
         rows.fill(frame, &mut row);
         kinematics.evaluate_row(&row, &mut pose);
-        for (foot, cursor) in pins.iter().zip(&mut cursors) {
+        for (foot_index, (foot, cursor)) in pins.iter().zip(&mut cursors).enumerate() {
             while let Some(&(at, weight, pinned)) = foot.frames.get(*cursor)
                 && at == frame
             {
                 *cursor += 1;
+                let mut put = |channel: usize, value: f32| {
+                    if let Some(keys) = slot_of_channel
+                        .get(channel)
+                        .copied()
+                        .flatten()
+                        .and_then(|slot| solved.get_mut(slot))
+                    {
+                        // Later pins of a foot win where two blends overlap.
+                        match keys.last_mut() {
+                            Some(last) if last.0 == frame => last.1 = value,
+                            _ => keys.push((frame, value)),
+                        }
+                    }
+                };
+                if weight <= 0.0 {
+                    // A blend's outer edge: what the frame shows.
+                    for &channel in &foot.channels {
+                        put(channel, row[channel]);
+                    }
+                    continue;
+                }
                 let goal = IkGoal {
                     end: foot.joint,
                     bones: LEG_BONES,
@@ -764,15 +815,29 @@ fn solve_chunk(
                 // back to its bend in a frame). A foot too near a root to have a leg is left
                 // as it is.
                 if let Ok(solution) = ik::solve(skeleton, &pose, &row, &goal) {
-                    solved.extend(solution.values.into_iter().map(|(channel, value)| {
-                        let captured = row[channel];
-                        (channel, frame, captured + weight * (value - captured))
-                    }));
+                    if weight >= 1.0 {
+                        held.push((foot_index, frame, solution.end_position));
+                        for (channel, value) in solution.values {
+                            put(channel, value);
+                        }
+                    } else {
+                        for (channel, value) in solution.values {
+                            put(channel, row[channel] + weight * (value - row[channel]));
+                        }
+                    }
                 }
             }
         }
     }
-    solved
+    SolvedChunk { keys: solved, held }
+}
+
+/// What [`solve_chunk`] found.
+struct SolvedChunk {
+    /// Per keyed channel, `(frame, degrees)` in frame order.
+    keys: Vec<Vec<(usize, f32)>>,
+    /// `(foot, frame, position)` of every frame a foot is held fully, where it then is.
+    held: Vec<(usize, usize, Vec3)>,
 }
 
 /// Smooth ease from 0 to 1 (zero slope at both ends).

@@ -6,8 +6,12 @@
 use std::ops::Range;
 
 use glam::Vec3;
+use rayon::prelude::*;
 
 use crate::motion::{Clip, ForwardKinematics, JointId, Pose, PositionChannels, Skeleton, UpAxis};
+
+/// Frames of forward kinematics one core does at a time when paths are found.
+const PATH_CHUNK_FRAMES: usize = 4096;
 
 /// How contacts are found.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -124,15 +128,33 @@ pub(crate) fn find_contacts_and_paths(
         if rest.is_empty() { 0.0 } else { high - low }
     };
     // Every foot's path: one pass of forward kinematics per frame, of the feet and the joints
-    // above them only.
+    // above them only, in chunks of frames on all cores.
     let frames = motion.frame_count();
+    let kinematics = ForwardKinematics::for_joints(skeleton, PositionChannels::Replace, &feet);
+    let chunk_starts: Vec<usize> = (0..frames).step_by(PATH_CHUNK_FRAMES).collect();
+    let chunks: Vec<Vec<Vec<Vec3>>> = chunk_starts
+        .par_iter()
+        .map(|&start| {
+            let end = (start + PATH_CHUNK_FRAMES).min(frames);
+            let mut kinematics = kinematics.clone();
+            let mut pose = Pose::default();
+            let mut paths: Vec<Vec<Vec3>> = feet
+                .iter()
+                .map(|_| Vec::with_capacity(end - start))
+                .collect();
+            for frame in start..end {
+                kinematics.evaluate_frame(motion, frame, &mut pose);
+                for (path, joint) in paths.iter_mut().zip(&feet) {
+                    path.push(pose.world_from_joint[joint.index()].translation.into());
+                }
+            }
+            paths
+        })
+        .collect();
     let mut paths: Vec<Vec<Vec3>> = feet.iter().map(|_| Vec::with_capacity(frames)).collect();
-    let mut kinematics = ForwardKinematics::for_joints(skeleton, PositionChannels::Replace, &feet);
-    let mut pose = Pose::default();
-    for frame in 0..frames {
-        kinematics.evaluate_frame(motion, frame, &mut pose);
-        for (path, joint) in paths.iter_mut().zip(&feet) {
-            path.push(pose.world_from_joint[joint.index()].translation.into());
+    for chunk in chunks {
+        for (path, part) in paths.iter_mut().zip(chunk) {
+            path.extend_from_slice(&part);
         }
     }
     // Each joint rests at its own level (an ankle above the floor, a toe on it).

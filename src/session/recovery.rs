@@ -495,6 +495,12 @@ enum StoredCommand {
     SetFrameTime {
         secs_bits: u64,
     },
+    SetKeys {
+        channel: usize,
+        frames: Vec<usize>,
+        value_bits: Vec<u32>,
+        interpolation: StoredInterpolation,
+    },
     SetPin {
         index: usize,
         pin: StoredPin,
@@ -693,6 +699,16 @@ impl From<&EditCommand> for StoredCommand {
             &EditCommand::SetFrameTime(secs) => StoredCommand::SetFrameTime {
                 secs_bits: secs.to_bits(),
             },
+            EditCommand::SetKeys {
+                channel,
+                keys,
+                interpolation,
+            } => StoredCommand::SetKeys {
+                channel: *channel,
+                frames: keys.iter().map(|&(frame, _)| frame).collect(),
+                value_bits: keys.iter().map(|&(_, value)| value.to_bits()).collect(),
+                interpolation: (*interpolation).into(),
+            },
             EditCommand::SetPin { index, pin } => StoredCommand::SetPin {
                 index: *index,
                 pin: pin.into(),
@@ -780,6 +796,20 @@ impl From<StoredCommand> for EditCommand {
             StoredCommand::SetFrameTime { secs_bits } => {
                 EditCommand::SetFrameTime(f64::from_bits(secs_bits))
             }
+            StoredCommand::SetKeys {
+                channel,
+                frames,
+                value_bits,
+                interpolation,
+            } => EditCommand::SetKeys {
+                channel,
+                keys: frames
+                    .into_iter()
+                    .zip(value_bits)
+                    .map(|(frame, bits)| (frame, f32::from_bits(bits)))
+                    .collect(),
+                interpolation: interpolation.into(),
+            },
             StoredCommand::SetPin { index, pin } => EditCommand::SetPin {
                 index,
                 pin: pin.into(),

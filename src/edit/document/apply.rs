@@ -45,6 +45,11 @@ impl Document {
                 from_frame,
                 to_frame,
             } => self.move_key(channel, from_frame, to_frame, reverting),
+            EditCommand::SetKeys {
+                channel,
+                ref keys,
+                interpolation,
+            } => self.set_keys(channel, keys, interpolation, reverting),
             EditCommand::DeleteKey { channel, frame } => self.delete_key(channel, frame, reverting),
             EditCommand::SetKeyInterpolation {
                 channel,
@@ -112,6 +117,66 @@ impl Document {
             interpolation,
         };
         self.perform(Change::PutKey { channel, key }, reverting);
+        Ok(())
+    }
+
+    /// [`EditCommand::SetKeys`]: checked whole, then merged with the channel's keys in one
+    /// pass (the new key wins on a shared frame), one change reverting it all.
+    fn set_keys(
+        &mut self,
+        channel: usize,
+        keys: &[(usize, f32)],
+        interpolation: Interpolation,
+        reverting: &mut Vec<Change>,
+    ) -> Result<(), EditError> {
+        self.check_channel(channel)?;
+        for pair in keys.windows(2) {
+            if pair[1].0 <= pair[0].0 {
+                return Err(EditError::KeysNotInOrder {
+                    channel,
+                    previous: pair[0].0,
+                    frame: pair[1].0,
+                });
+            }
+        }
+        for &(frame, value) in keys {
+            self.check_frame(frame)?;
+            if !value.is_finite() {
+                return Err(EditError::NotFinite { channel, frame });
+            }
+        }
+        if keys.is_empty() {
+            return Ok(());
+        }
+        let old = self
+            .layer
+            .keys
+            .get(&channel)
+            .map_or(&[][..], ChannelKeys::keys);
+        let mut merged = Vec::with_capacity(old.len() + keys.len());
+        let mut old_keys = old.iter().peekable();
+        for &(frame, value) in keys {
+            while let Some(key) = old_keys.next_if(|key| key.frame < frame) {
+                merged.push(*key);
+            }
+            old_keys.next_if(|key| key.frame == frame);
+            merged.push(Key {
+                frame,
+                value,
+                interpolation,
+            });
+        }
+        merged.extend(old_keys.copied());
+        // In order and finite by the checks above.
+        if let Ok(merged) = ChannelKeys::new(merged) {
+            self.perform(
+                Change::ChannelKeys {
+                    channel,
+                    keys: Some(merged),
+                },
+                reverting,
+            );
+        }
         Ok(())
     }
 

@@ -130,6 +130,16 @@ pub enum EditCommand {
     SetFrameCount(usize),
     /// Changes the time between frames, in seconds.
     SetFrameTime(f64),
+    /// Sets many keys of one channel at once, each replacing any key on its frame: what a
+    /// clean-up makes, one command rather than a key at a time.
+    SetKeys {
+        /// Channel column.
+        channel: usize,
+        /// `(frame, value)` in strictly increasing frame order.
+        keys: Vec<(usize, f32)>,
+        /// How each key blends to the next.
+        interpolation: Interpolation,
+    },
     /// Sets pin `index` (replacing it), or adds one when `index` is the number of pins.
     SetPin {
         /// Which pin; the pin count adds one.
@@ -152,6 +162,18 @@ pub enum EditCommand {
 /// Why a command was refused; a refused command changes nothing.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum EditError {
+    /// Keys given at once are not in increasing frame order.
+    #[error(
+        "channel {channel}'s keys must be in increasing frame order: {frame} follows {previous}"
+    )]
+    KeysNotInOrder {
+        /// The channel.
+        channel: usize,
+        /// The frame before.
+        previous: usize,
+        /// The frame that does not come after it.
+        frame: usize,
+    },
     /// A pin's frames are empty or run past the clip.
     #[error("a pin needs frames inside the clip: {start}..{end} against {frame_count} frames")]
     PinFrames {

@@ -51,6 +51,11 @@ pub(super) enum Change {
     FrameTime { secs: f64, version: u64 },
     /// Replaces the pins.
     Pins(Vec<super::Pin>),
+    /// Replaces every key of a channel (`None`: it has none).
+    ChannelKeys {
+        channel: usize,
+        keys: Option<ChannelKeys>,
+    },
 }
 
 /// What a skeleton change replaces.
@@ -105,6 +110,14 @@ impl Layer {
                 };
                 let unchanged = old.as_ref() == self.names.get(&joint);
                 (!unchanged).then_some(Change::Name { joint, name: old })
+            }
+            Change::ChannelKeys { channel, keys } => {
+                let old = match keys {
+                    Some(keys) if !keys.is_empty() => self.keys.insert(channel, keys),
+                    _ => self.keys.remove(&channel),
+                };
+                let unchanged = old.as_ref() == self.keys.get(&channel);
+                (!unchanged).then_some(Change::ChannelKeys { channel, keys: old })
             }
             Change::Pins(pins) => {
                 (pins != self.pins).then(|| Change::Pins(std::mem::replace(&mut self.pins, pins)))
