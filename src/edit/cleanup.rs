@@ -208,8 +208,13 @@ fn lock_spans(
         }
     }
     let shared: &Document = document;
+    // A few tasks a core: enough to share the work out, few enough to outweigh their set-up.
+    let chunk_frames = solved_frames
+        .len()
+        .div_ceil(4 * rayon::current_num_threads())
+        .max(MIN_SOLVE_CHUNK_FRAMES);
     let chunks: Vec<SolvedChunk> = solved_frames
-        .par_chunks(SOLVE_CHUNK_FRAMES)
+        .par_chunks(chunk_frames)
         .map(|chunk| {
             solve_chunk(
                 shared,
@@ -643,8 +648,8 @@ fn fix_ground(
     })
 }
 
-/// Frames one task of the leg solves takes: enough to outweigh its set-up.
-const SOLVE_CHUNK_FRAMES: usize = 2048;
+/// The fewest frames one task of the leg solves takes.
+const MIN_SOLVE_CHUNK_FRAMES: usize = 1024;
 
 /// Each foot's pins: the pinned point of every contact (from the foot's path over it, one pose
 /// per contact frame for all feet) and the weight of every frame the pin reaches.

@@ -139,14 +139,13 @@ impl Document {
                 });
             }
         }
-        for &(frame, value) in keys {
-            self.check_frame(frame)?;
-            if !value.is_finite() {
-                return Err(EditError::NotFinite { channel, frame });
-            }
-        }
-        if keys.is_empty() {
+        // In increasing order: the last frame is the one that may be past the end.
+        let Some(&(last_frame, _)) = keys.last() else {
             return Ok(());
+        };
+        self.check_frame(last_frame)?;
+        if let Some(&(frame, _)) = keys.iter().find(|(_, value)| !value.is_finite()) {
+            return Err(EditError::NotFinite { channel, frame });
         }
         let old = self
             .layer
