@@ -191,9 +191,13 @@ pub fn solve(
                 .zip(&degrees)
                 .map(|(&(_, column, _), &angle)| (column, angle)),
         );
-        parent_world = (parent_world
-            * quat_from_rotation_channels(&written[..joint.channel_count]))
-        .normalize();
+        // Three channels give the wanted rotation itself; fewer give what their axes allow.
+        let local = if joint.channel_count == 3 {
+            wanted_local
+        } else {
+            quat_from_rotation_channels(&written[..joint.channel_count])
+        };
+        parent_world = (parent_world * local).normalize();
     }
     let chain_length = chain
         .windows(2)
