@@ -659,6 +659,29 @@ mod tests {
                 .is_some_and(|error| error.contains("No contact"))
         );
         assert!(!session.has_unsaved_edits());
+        // Fixing the ground too reports the frames below the floor, in the same one step.
+        session.apply(FeetCommand::FixSliding {
+            character: 0,
+            fix: FixSliding {
+                feet: None,
+                frames: None,
+                settings: CleanupSettings {
+                    fix_ground: true,
+                    ..CleanupSettings::default()
+                },
+            },
+        });
+        let report = session
+            .feet(0)
+            .and_then(|feet| feet.last_cleanup.clone())
+            .expect("a report");
+        let ground = report.ground.expect("the ground was looked at");
+        assert!(ground.frames_below_after <= ground.frames_below_before);
+        session.apply(EditingCommand::Undo);
+        assert!(
+            !session.has_unsaved_edits(),
+            "one undo step with the ground"
+        );
     }
 
     #[test]

@@ -21,6 +21,7 @@ struct FixChoices {
     pin: PinAt,
     only_selected_foot: bool,
     only_range: bool,
+    fix_ground: bool,
 }
 
 impl Default for FixChoices {
@@ -31,6 +32,7 @@ impl Default for FixChoices {
             pin: defaults.pin,
             only_selected_foot: false,
             only_range: false,
+            fix_ground: defaults.fix_ground,
         }
     }
 }
@@ -230,6 +232,16 @@ fn foot_table(
             }
         });
     ui.weak("Sliding: units per second (% of the height per second).");
+    if let Some(ground) = feet
+        .last_cleanup
+        .as_ref()
+        .and_then(|report| report.ground.as_ref())
+    {
+        ui.label(format!(
+            "Below the floor: {} frames before the fix, {} after (the root raised on {})",
+            ground.frames_below_before, ground.frames_below_after, ground.root_frames
+        ));
+    }
 }
 
 /// The selected contact's frames, to trim, and Delete.
@@ -326,6 +338,11 @@ fn fix_row(
             ui.checkbox(&mut choices.only_range, "Playback range only")
                 .on_disabled_hover_text("Set a range with I and O first")
         });
+        ui.checkbox(&mut choices.fix_ground, "Fix the ground")
+            .on_hover_text(
+                "Also lift feet and toes that go below the floor with the legs (the root only \
+             where a leg cannot reach)",
+            );
     });
     ui.data_mut(|data| data.insert_temp(id, choices));
     let feet_chosen = selected_foot
@@ -357,6 +374,7 @@ fn fix_row(
                     settings: CleanupSettings {
                         blend_frames: choices.blend_frames,
                         pin: choices.pin,
+                        fix_ground: choices.fix_ground,
                         ..CleanupSettings::default()
                     },
                 },
