@@ -289,9 +289,7 @@ fn apply_pin(document: &mut Document, pin: &PinSpec, request: &EditRequest) -> R
         .find(&pin.joint)
         .ok_or_else(|| format!("there is no joint named `{}`", pin.joint))?;
     let frames = match pin.frames {
-        FrameSelection::Range { start, end } => {
-            start..end.unwrap_or(usize::MAX).min(document.frame_count())
-        }
+        FrameSelection::Range { .. } => pin.frames.range(document.frame_count())?,
         FrameSelection::List(_) => return Err(format!("`{}` needs a range of frames", pin.joint)),
     };
     if frames.is_empty() {

@@ -104,9 +104,9 @@ enum Command {
         /// or an ankle.
         #[arg(long, value_delimiter = ',')]
         feet: Vec<String>,
-        /// Frames each pin blends in before its contact and out after it.
-        #[arg(long, default_value_t = 5)]
-        blend: usize,
+        /// Frames each pin blends in before its contact and out after it (at most 1000).
+        #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(0..=crate::edit::MAX_BLEND_FRAMES as i64))]
+        blend: u32,
         /// After pinning, lift feet and toes out of the floor by the legs, raising the root
         /// where a leg cannot reach.
         #[arg(long)]
@@ -154,9 +154,10 @@ enum Command {
         /// with eased blends (see --pin-blend). Repeat for more; they apply after the reaches.
         #[arg(long = "pin")]
         pins: Vec<edit::PinSpec>,
-        /// Frames each pin eases in before its first frame and out after its last.
-        #[arg(long, default_value_t = 5)]
-        pin_blend: usize,
+        /// Frames each pin eases in before its first frame and out after its last (at most
+        /// 1000).
+        #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(0..=crate::edit::MAX_BLEND_FRAMES as i64))]
+        pin_blend: u32,
         /// Bones above each reaching joint that turn: 2 for a limb (solved exactly), more for
         /// spines, tails and chains.
         #[arg(long = "chain", default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=crate::edit::ik::MAX_CHAIN_BONES as i64))]
@@ -354,7 +355,7 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                 &cleanup::CleanupRequest {
                     lock_feet,
                     feet,
-                    blend_frames: blend,
+                    blend_frames: blend as usize,
                     fix_ground,
                 },
                 &mut out,
@@ -444,7 +445,7 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                 reaches,
                 pins,
                 chain_bones: chain as usize,
-                pin_blend_frames: pin_blend,
+                pin_blend_frames: pin_blend as usize,
                 falloff: falloff.0,
                 interpolation: match interpolation {
                     InterpolationArg::Linear => crate::edit::Interpolation::Linear,

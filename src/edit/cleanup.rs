@@ -30,7 +30,8 @@ pub enum PinAt {
 /// How feet are locked.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CleanupSettings {
-    /// Frames over which a pin blends in before a contact and out after it.
+    /// Frames over which a pin blends in before a contact and out after it (at most
+    /// [`crate::edit::MAX_BLEND_FRAMES`]; more counts as that).
     pub blend_frames: usize,
     /// Where each contact pins its foot.
     pub pin: PinAt,
@@ -126,7 +127,7 @@ pub fn lock_feet(
     settings: &CleanupSettings,
 ) -> Result<CleanupReport, EditError> {
     // Without keys the document is its capture: no need to bake a copy.
-    let (report, paths) = if document.key_count() == 0 {
+    let (report, paths) = if document.key_count() == 0 && document.pins().is_empty() {
         find_contacts_and_paths(document.captured(), feet, up, &settings.contacts)
     } else {
         find_contacts_and_paths(&document.baked_clip(), feet, up, &settings.contacts)
@@ -253,7 +254,7 @@ fn lock_spans(
         .into_iter()
         .map(|(channel, keys)| EditCommand::SetKeys {
             channel,
-            keys,
+            keys: with_holds(document, channel, keys),
             interpolation: Interpolation::Linear,
         })
         .collect();
@@ -467,7 +468,7 @@ fn fix_ground(
         UpAxis::Y => [0.0, 1.0, 0.0],
         UpAxis::Z => [0.0, 0.0, 1.0],
     });
-    let blend = settings.blend_frames;
+    let blend = settings.blend_frames.min(crate::edit::MAX_BLEND_FRAMES);
     let frame_count = document.frame_count();
     let joints: Vec<JointId> = legs.joints().collect();
     let heights = heights_of(document, &legs.kinematics, &joints, vertical);
@@ -598,13 +599,7 @@ fn fix_ground(
     let leg_channels: Vec<Vec<usize>> = legs
         .legs
         .iter()
-        .map(|(foot, _)| {
-            std::iter::once(*foot)
-                .chain(skeleton.ancestors(*foot))
-                .take(LEG_BONES + 1)
-                .flat_map(|id| skeleton.rotation_channels(id).map(|(column, _)| column))
-                .collect()
-        })
+        .map(|(foot, _)| skeleton.chain_rotation_columns(*foot, LEG_BONES))
         .collect();
     for (lift, channels) in lifts.iter().zip(&leg_channels) {
         edges_of(lift, channels);
@@ -627,15 +622,27 @@ fn fix_ground(
             entry.insert(value);
         }
     }
-    let commands: Vec<EditCommand> = keyed
-        .into_iter()
-        .map(|((channel, frame), value)| EditCommand::SetKey {
-            channel,
-            frame,
-            value,
-            interpolation: Interpolation::Linear,
-        })
-        .collect();
+    // In channel then frame order: one command a channel.
+    let mut commands: Vec<EditCommand> = Vec::new();
+    for ((channel, frame), value) in keyed {
+        match commands.last_mut() {
+            Some(EditCommand::SetKeys {
+                channel: last,
+                keys,
+                ..
+            }) if *last == channel => keys.push((frame, value)),
+            _ => commands.push(EditCommand::SetKeys {
+                channel,
+                keys: vec![(frame, value)],
+                interpolation: Interpolation::Linear,
+            }),
+        }
+    }
+    for command in &mut commands {
+        if let EditCommand::SetKeys { channel, keys, .. } = command {
+            *keys = with_holds(document, *channel, std::mem::take(keys));
+        }
+    }
     if !commands.is_empty() {
         document.apply(EditCommand::Batch(commands))?;
     }
@@ -690,7 +697,7 @@ fn pins_of(
             &found_paths
         }
     };
-    let blend = settings.blend_frames;
+    let blend = settings.blend_frames.min(crate::edit::MAX_BLEND_FRAMES);
     report
         .feet
         .iter()
@@ -746,11 +753,7 @@ fn pins_of(
             FootPins {
                 joint: foot.joint,
                 frames,
-                channels: std::iter::once(foot.joint)
-                    .chain(skeleton.ancestors(foot.joint))
-                    .take(LEG_BONES + 1)
-                    .flat_map(|id| skeleton.rotation_channels(id).map(|(column, _)| column))
-                    .collect(),
+                channels: skeleton.chain_rotation_columns(foot.joint, LEG_BONES),
             }
         })
         .collect()
@@ -845,6 +848,31 @@ struct SolvedChunk {
     held: Vec<(usize, usize, Vec3)>,
 }
 
+/// `keys` (in frame order) of `channel`, with the frames around each run of them keyed to
+/// what they show where the channel already has keys, so that the new keys change nothing
+/// beyond their runs (the blend edges do that for a channel without keys).
+fn with_holds(document: &Document, channel: usize, keys: Vec<(usize, f32)>) -> Vec<(usize, f32)> {
+    if document.keys(channel).is_empty() || keys.is_empty() {
+        return keys;
+    }
+    let mut held: Vec<(usize, f32)> = Vec::new();
+    let mut run_start = 0;
+    for index in 1..=keys.len() {
+        let run_ends = index == keys.len() || keys[index].0 != keys[index - 1].0 + 1;
+        if run_ends {
+            held.extend(document.holding_keys(channel, keys[run_start].0..keys[index - 1].0 + 1));
+            run_start = index;
+        }
+    }
+    let mut all = keys;
+    all.extend(held);
+    // The keys made win over a hold on the same frame: they come first, and the sort is
+    // stable.
+    all.sort_by_key(|&(frame, _)| frame);
+    all.dedup_by_key(|&mut (frame, _)| frame);
+    all
+}
+
 /// Smooth ease from 0 to 1 (zero slope at both ends).
 fn ease(t: f32) -> f32 {
     let t = t.clamp(0.0, 1.0);
@@ -936,6 +964,54 @@ mod tests {
 
     /// The demo walk four times over (24 s) with its root lowered by `depth` (centimetres)
     /// over `frames`, so that its feet go through the floor there.
+    #[test]
+    fn locking_feet_on_keyed_legs_changes_nothing_beyond_the_contacts() {
+        let clip = demo_clip();
+        let mut document = Document::new(clip.clone());
+        let feet = feet_to_lock(&clip.skeleton);
+        // Keys already on both thighs, one far from any contact's reach and one near.
+        for name in ["LeftUpLeg", "RightUpLeg"] {
+            let thigh = clip.skeleton.find(name).expect("a thigh");
+            let channel = clip.skeleton.first_channel(thigh);
+            for (frame, change) in [(3, 12.0), (47, -9.0), (200, 6.0)] {
+                document
+                    .apply(EditCommand::SetKey {
+                        channel,
+                        frame,
+                        value: clip.motion.frame(frame)[channel] + change,
+                        interpolation: Interpolation::Smooth,
+                    })
+                    .expect("a key");
+            }
+        }
+        let before = document.baked_clip();
+        let settings = CleanupSettings::default();
+        let contacts = find_contacts(&before, &feet, UpAxis::Y, &settings.contacts);
+        lock_feet(&mut document, &feet, UpAxis::Y, &settings).expect("locks");
+        let after = document.baked_clip();
+        let reached = |frame: usize| {
+            contacts.feet.iter().any(|foot| {
+                foot.spans.iter().any(|span| {
+                    frame + settings.blend_frames >= span.start
+                        && frame < span.end + settings.blend_frames
+                })
+            })
+        };
+        let mut kept = 0;
+        for frame in (0..clip.motion.frame_count()).filter(|&frame| !reached(frame)) {
+            let (was, now) = (before.motion.frame(frame), after.motion.frame(frame));
+            for (column, (was, now)) in was.iter().zip(now).enumerate() {
+                assert_eq!(
+                    was.to_bits(),
+                    now.to_bits(),
+                    "frame {frame} column {column}"
+                );
+            }
+            kept += 1;
+        }
+        assert!(kept > 0, "some frames are beyond every contact");
+    }
+
     fn sunk_demo(frames: std::ops::Range<usize>, depth: f32) -> Clip {
         let demo = demo_clip();
         let motion = crate::motion::Motion::new(

@@ -17,8 +17,8 @@ mod structure;
 pub mod templates;
 
 pub use document::{
-    Document, DocumentOrigin, EditCommand, EditError, Journal, JournalEntry, MAX_MOTION_VALUES,
-    MAX_PINS, Pin, RowsInOrder,
+    Document, DocumentOrigin, EditCommand, EditError, Journal, JournalEntry, MAX_BLEND_FRAMES,
+    MAX_MOTION_VALUES, MAX_PINS, Pin, RowsInOrder,
 };
 pub use keys::{ChannelKeys, Falloff, Interpolation, Key, KeyListError};
 pub use mirror::{Mirror, opposite_name};

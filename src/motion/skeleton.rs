@@ -404,12 +404,24 @@ impl Skeleton {
         )
     }
 
-    /// `id` and the `bones` joints above it, top first; `None` when it has fewer above it.
-    pub fn chain_above(&self, id: JointId, bones: usize) -> Option<Vec<JointId>> {
-        let mut chain: Vec<JointId> = std::iter::once(id)
+    /// `id` and up to `bones` joints above it, from `id` up: the joints a chain of that many
+    /// bones ending at `id` turns, and the end itself.
+    pub fn chain_from(&self, id: JointId, bones: usize) -> impl Iterator<Item = JointId> + '_ {
+        std::iter::once(id)
             .chain(self.ancestors(id))
             .take(bones.saturating_add(1))
-            .collect();
+    }
+
+    /// The rotation channels' columns of [`Skeleton::chain_from`]'s joints.
+    pub fn chain_rotation_columns(&self, id: JointId, bones: usize) -> Vec<usize> {
+        self.chain_from(id, bones)
+            .flat_map(|joint| self.rotation_channels(joint).map(|(column, _)| column))
+            .collect()
+    }
+
+    /// `id` and the `bones` joints above it, top first; `None` when it has fewer above it.
+    pub fn chain_above(&self, id: JointId, bones: usize) -> Option<Vec<JointId>> {
+        let mut chain: Vec<JointId> = self.chain_from(id, bones).collect();
         (chain.len() == bones.saturating_add(1)).then(|| {
             chain.reverse();
             chain

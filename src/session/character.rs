@@ -159,6 +159,8 @@ impl CharacterState {
     pub(super) fn set_up(&mut self, up: UpAxis) {
         if up != self.up {
             self.up = up;
+            // Contacts were found along the old up axis.
+            self.feet = None;
             let figure = ClipFigure {
                 height: self.height,
                 links: std::mem::take(&mut self.links),

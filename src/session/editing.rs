@@ -277,10 +277,6 @@ impl Session {
         let state = &self.characters[character];
         let mut row = Vec::new();
         state.document.evaluated_row(frame, &mut row);
-        let mut kinematics = state.kinematics.clone();
-        state
-            .document
-            .apply_pins(frame, &mut kinematics, &mut Pose::default(), &mut row);
         if let Some(tweaks) = self
             .tweaks
             .as_ref()
@@ -292,6 +288,11 @@ impl Session {
                 }
             }
         }
+        // The row shown: keys, previews, then pins.
+        let mut kinematics = state.kinematics.clone();
+        state
+            .document
+            .apply_pins(frame, &mut kinematics, &mut Pose::default(), &mut row);
         let goal = IkGoal {
             end: joint,
             bones,
@@ -310,11 +311,18 @@ impl Session {
         self.last_edit_error = None;
         let mut values = solution.values;
         // Mirroring moves the opposite joint by the reflected movement, solved on its own
-        // chain (which a limb's never shares with this one).
+        // chain when it shares no joint with this one.
+        let skeleton = state.document.skeleton();
+        let chain_of = |end: JointId| -> Vec<JointId> { skeleton.chain_from(end, bones).collect() };
         if self.mirror
             && let Some(mirror) = self.mirror_of(character)
             && let Some(opposite) = mirror.opposite(joint)
             && opposite != joint
+            // Two chains that meet (a long one reaching into the spine) would fight.
+            && {
+                let ours = chain_of(joint);
+                chain_of(opposite).iter().all(|other| !ours.contains(other))
+            }
             && let Some(joint_now) = state.pose.world_from_joint.get(joint.index())
             && let Some(opposite_now) = state.pose.world_from_joint.get(opposite.index())
         {
@@ -361,7 +369,7 @@ impl Session {
         let frames = frames.unwrap_or_else(|| {
             let second = (1.0 / document.captured().motion.frame_time_secs()).round() as usize;
             let next_key = document.keyed_frames().into_iter().find(|&key| key > frame);
-            let end = next_key.map_or(frame + second.max(1), |key| key + 1);
+            let end = next_key.map_or(frame.saturating_add(second.max(1)), |key| key + 1);
             frame..end.min(document.frame_count())
         });
         let mut kinematics = state.kinematics.clone();

@@ -70,8 +70,11 @@ pub struct CharacterFeet {
     pub settings: ContactSettings,
     /// The contact selected for trimming or deleting.
     pub selected: Option<ContactId>,
-    /// What the last clean-up did, per foot.
+    /// What the last clean-up did, per foot, while the document is as it left it.
     pub last_cleanup: Option<CleanupReport>,
+    /// The length of the document's journal right after the last clean-up: any later change
+    /// (an undo included) makes its report stale.
+    cleanup_for: Option<usize>,
     /// The footprints, one per contact, for the document as it was at `footprints_for`.
     footprints: Vec<Footprint>,
     /// The length of the document's journal the footprints were made for (every change of
@@ -158,20 +161,25 @@ impl Session {
             return;
         }
         self.last_edit_error = None;
-        let clip = state.document.baked_clip();
-        let contacts = find_contacts(&clip, &joints, state.up, &settings);
+        // Without keys or pins the document is its capture: no copy to bake.
+        let contacts = if state.document.key_count() == 0 && state.document.pins().is_empty() {
+            find_contacts(state.document.captured(), &joints, state.up, &settings)
+        } else {
+            find_contacts(&state.document.baked_clip(), &joints, state.up, &settings)
+        };
         state.feet = Some(CharacterFeet {
             contacts,
             settings,
             selected: None,
             last_cleanup: None,
+            cleanup_for: None,
             footprints: Vec::new(),
             footprints_for: None,
         });
     }
 
-    /// Adds the joint `joint` of `character` to its feet (finding contacts first when there
-    /// are none), or takes it out when it is one.
+    /// Adds `joint` of `character` to its feet and finds their contacts again (with no feet
+    /// yet, it becomes the only one), or takes it out when it is one.
     pub(super) fn toggle_foot(&mut self, character: usize, joint: JointId) {
         let Some(state) = self.characters.get(character) else {
             return;
@@ -316,6 +324,33 @@ impl Session {
                 .collect(),
             ..feet.contacts.clone()
         };
+        // The clean-up solves on the keys; a pin on a leg would turn it again on top.
+        let skeleton = self.characters[character].document.skeleton();
+        let pinned_leg = self.characters[character]
+            .document
+            .pins()
+            .iter()
+            .find(|pin| {
+                contacts.feet.iter().any(|foot| {
+                    skeleton
+                        .chain_from(foot.joint, crate::edit::cleanup::LEG_BONES)
+                        .any(|leg| {
+                            skeleton
+                                .chain_from(pin.joint, pin.bones)
+                                .any(|held| held == leg)
+                        })
+                })
+            });
+        if let Some(pin) = pinned_leg {
+            self.last_edit_error = Some(format!(
+                "The pin on {} turns a leg: bake or remove it before fixing foot sliding",
+                self.characters[character]
+                    .document
+                    .joint_name(pin.joint)
+                    .unwrap_or_default()
+            ));
+            return;
+        }
         if contacts.feet.iter().all(|foot| foot.spans.is_empty()) {
             self.last_edit_error =
                 Some("No contact to fix in the feet and frames chosen".to_owned());
@@ -336,8 +371,11 @@ impl Session {
         match result {
             Some(Ok(report)) => {
                 self.last_edit_error = None;
-                if let Some(feet) = self.characters[character].feet.as_mut() {
+                let state = &mut self.characters[character];
+                let journal_length = state.document.journal().entries.len();
+                if let Some(feet) = state.feet.as_mut() {
                     feet.last_cleanup = Some(report);
+                    feet.cleanup_for = Some(journal_length);
                     feet.footprints_for = None;
                 }
             }
@@ -358,6 +396,10 @@ impl Session {
                 continue;
             }
             feet.footprints_for = Some(journal_length);
+            if feet.cleanup_for != Some(journal_length) {
+                feet.last_cleanup = None;
+                feet.cleanup_for = None;
+            }
             let mut pose = Pose::default();
             let mut row = Vec::new();
             let skeleton = state.document.skeleton();

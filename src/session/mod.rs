@@ -598,6 +598,18 @@ impl Session {
         Some(state.frame_at(self.clock.time_secs()))
     }
 
+    /// The frames of `character` the playback range covers (end exclusive): from the frame it
+    /// shows at the range's in point to the one after the frame it shows at the out point;
+    /// `None` without a range.
+    pub fn playback_range_of(&self, character: usize) -> Option<std::ops::Range<usize>> {
+        let state = self.characters.get(character)?;
+        let range = self.clock.range()?;
+        let at = |timeline_frame: usize| {
+            state.frame_at(timeline_frame as f64 * self.clock.frame_time_secs())
+        };
+        Some(at(range.first)..at(range.last) + 1)
+    }
+
     /// Puts a recovered document on stage.
     fn restore(&mut self, restored: recovery::RestoredDocument) {
         let only_the_demo = matches!(
@@ -721,12 +733,6 @@ impl Session {
         for (index, character) in self.characters.iter_mut().enumerate() {
             let (frame, mut next) = character.frames_at(time_secs, between_frames);
             character.document.evaluated_row(frame, &mut self.row);
-            character.document.apply_pins(
-                frame,
-                &mut character.kinematics,
-                &mut character.pose,
-                &mut self.row,
-            );
             if let Some(tweaks) = &tweaks
                 && tweaks.character == index
                 && tweaks.frame == frame
@@ -739,6 +745,13 @@ impl Session {
                     }
                 }
             }
+            // Pins on top of the keys and the previews, as they will be on the keys made.
+            character.document.apply_pins(
+                frame,
+                &mut character.kinematics,
+                &mut character.pose,
+                &mut self.row,
+            );
             if let Some((next_frame, weight)) = next {
                 character
                     .document

@@ -497,8 +497,8 @@ enum StoredCommand {
     },
     SetKeys {
         channel: usize,
-        frames: Vec<usize>,
-        value_bits: Vec<u32>,
+        /// `(frame, value bits)`.
+        keys: Vec<(usize, u32)>,
         interpolation: StoredInterpolation,
     },
     SetPin {
@@ -705,8 +705,10 @@ impl From<&EditCommand> for StoredCommand {
                 interpolation,
             } => StoredCommand::SetKeys {
                 channel: *channel,
-                frames: keys.iter().map(|&(frame, _)| frame).collect(),
-                value_bits: keys.iter().map(|&(_, value)| value.to_bits()).collect(),
+                keys: keys
+                    .iter()
+                    .map(|&(frame, value)| (frame, value.to_bits()))
+                    .collect(),
                 interpolation: (*interpolation).into(),
             },
             EditCommand::SetPin { index, pin } => StoredCommand::SetPin {
@@ -798,14 +800,12 @@ impl From<StoredCommand> for EditCommand {
             }
             StoredCommand::SetKeys {
                 channel,
-                frames,
-                value_bits,
+                keys,
                 interpolation,
             } => EditCommand::SetKeys {
                 channel,
-                keys: frames
+                keys: keys
                     .into_iter()
-                    .zip(value_bits)
                     .map(|(frame, bits)| (frame, f32::from_bits(bits)))
                     .collect(),
                 interpolation: interpolation.into(),
@@ -1011,6 +1011,13 @@ mod tests {
             .expect("pin");
         document.apply(EditCommand::BakePins).expect("baked");
         document
+            .apply(EditCommand::SetKeys {
+                channel: 4,
+                keys: vec![(1, 2.5), (3, -0.0), (8, 7.25)],
+                interpolation: Interpolation::Linear,
+            })
+            .expect("keys at once");
+        document
             .apply(EditCommand::SetFrameTime(0.04))
             .expect("time");
         assert!(document.undo());
@@ -1075,7 +1082,7 @@ mod tests {
         copy.write(&copy_path).expect("written");
         let read = RecoveryCopy::read(&copy_path).expect("reads back");
         assert_eq!(read, copy);
-        assert_eq!((read.undo_steps, read.redo_steps), (7, 2));
+        assert_eq!((read.undo_steps, read.redo_steps), (8, 2));
         let mut restored = read.restore(None).expect("restores");
         assert_eq!(restored.name, "take.bvh");
         assert_eq!(restored.path, Some(folder.path().join("later.bvh")));

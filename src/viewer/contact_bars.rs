@@ -239,7 +239,7 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
                             FeetCommand::AddContact {
                                 character,
                                 foot: place.foot,
-                                frames: place.frame..place.frame + length,
+                                frames: place.frame..place.frame.saturating_add(length),
                             }
                             .into(),
                         );

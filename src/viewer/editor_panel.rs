@@ -107,8 +107,6 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
         }
     });
     falloff(ui, session, character, commands);
-    pins_panel::show(ui, session, character, selected, commands);
-    feet_panel::show(ui, session, character, selected, commands);
     if let Some(error) = session.last_edit_error() {
         ui.colored_label(ui.visuals().error_fg_color, error);
     }
@@ -117,13 +115,19 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
     joint_tree::joint_tree_ui(ui, session, character, selected, tree_height, commands);
     skeleton_panel::clip_row(ui, session, character, commands);
     ui.separator();
-    if let Some(joint) = selected {
-        egui::ScrollArea::both()
-            .id_salt("inspector")
-            .show(ui, |ui| inspector(ui, session, character, joint, commands));
-    } else {
-        ui.weak("Select a joint in the tree to edit its channels.");
-    }
+    // The inspector, then the pins and the feet, scrolling together below the tree.
+    egui::ScrollArea::both()
+        .id_salt("inspector")
+        .show(ui, |ui| {
+            if let Some(joint) = selected {
+                inspector(ui, session, character, joint, commands);
+            } else {
+                ui.weak("Select a joint in the tree to edit its channels.");
+            }
+            ui.separator();
+            pins_panel::show(ui, session, character, selected, commands);
+            feet_panel::show(ui, session, character, selected, commands);
+        });
 }
 
 /// `Edit ■ walk.bvh •`: the character edited, in its colour, with `•` while it has unsaved
@@ -253,9 +257,8 @@ fn inspector(
     // A pin turning this joint now shows in the view on top of the values below.
     let pinned_by = document.pins().iter().find(|pin| {
         pin.weight_at(frame) > 0.0
-            && std::iter::once(pin.joint)
-                .chain(skeleton.ancestors(pin.joint))
-                .take(pin.bones + 1)
+            && skeleton
+                .chain_from(pin.joint, pin.bones)
                 .any(|chained| chained == joint)
     });
     if let Some(pin) = pinned_by {

@@ -223,7 +223,7 @@ fn foot_table(
                         FeetCommand::AddContact {
                             character,
                             foot: index,
-                            frames: frame..frame + length,
+                            frames: frame..frame.saturating_add(length),
                         }
                         .into(),
                     );
@@ -328,15 +328,25 @@ fn fix_row(
     let selected_foot = feet.selected.map(|ContactId { foot, .. }| foot);
     let range = session.clock().range();
     ui.horizontal_wrapped(|ui| {
+        // A choice that cannot apply shows unticked, as the fix will treat it.
         ui.add_enabled_ui(selected_foot.is_some(), |ui| {
-            ui.checkbox(
-                &mut choices.only_selected_foot,
-                "Selected contact's foot only",
-            )
+            let mut on = choices.only_selected_foot && selected_foot.is_some();
+            if ui
+                .checkbox(&mut on, "Selected contact's foot only")
+                .changed()
+            {
+                choices.only_selected_foot = on;
+            }
         });
         ui.add_enabled_ui(range.is_some(), |ui| {
-            ui.checkbox(&mut choices.only_range, "Playback range only")
+            let mut on = choices.only_range && range.is_some();
+            if ui
+                .checkbox(&mut on, "Playback range only")
                 .on_disabled_hover_text("Set a range with I and O first")
+                .changed()
+            {
+                choices.only_range = on;
+            }
         });
         ui.checkbox(&mut choices.fix_ground, "Fix the ground")
             .on_hover_text(
@@ -348,15 +358,9 @@ fn fix_row(
     let feet_chosen = selected_foot
         .filter(|_| choices.only_selected_foot)
         .map(|foot| vec![foot]);
-    let scale = session.characters()[character]
-        .clip()
-        .motion
-        .frame_time_secs()
-        / session.frame_time_secs();
-    let frames = range.filter(|_| choices.only_range).map(|range| {
-        let to_character = |frame: usize| (frame as f64 / scale).round() as usize;
-        to_character(range.first)..to_character(range.last + 1)
-    });
+    let frames = session
+        .playback_range_of(character)
+        .filter(|_| choices.only_range);
     if ui
         .button("Fix foot sliding")
         .on_hover_text(

@@ -30,12 +30,7 @@ pub fn show(
         .default_open(false)
         .show(ui, |ui| {
             ui.horizontal_wrapped(|ui| {
-                let range = session.clock().range();
-                let scale = state.clip().motion.frame_time_secs() / session.frame_time_secs();
-                let frames = range.map(|range| {
-                    let to_character = |frame: usize| (frame as f64 / scale).round() as usize;
-                    to_character(range.first)..to_character(range.last + 1)
-                });
+                let frames = session.playback_range_of(character);
                 let pinnable =
                     selected.filter(|&joint| document.skeleton().ancestors(joint).next().is_some());
                 let help = if frames.is_some() {

@@ -571,6 +571,62 @@ mod tests {
     use crate::motion::skeleton::JointId;
 
     #[test]
+    fn keys_set_at_once_merge_with_the_channels_keys_in_one_undo_step() {
+        let mut document = Document::new(captured_clip());
+        for (frame, value) in [(5, 10.0), (20, 30.0)] {
+            document
+                .apply(set_key(3, frame, value, Interpolation::Smooth))
+                .expect("a key");
+        }
+        let keys = |document: &Document| -> Vec<(usize, f32)> {
+            document
+                .keys(3)
+                .iter()
+                .map(|key| (key.frame, key.value))
+                .collect()
+        };
+        document
+            .apply(EditCommand::SetKeys {
+                channel: 3,
+                keys: vec![(2, 1.0), (5, 11.0), (30, 3.0)],
+                interpolation: Interpolation::Linear,
+            })
+            .expect("in order, inside the clip");
+        assert_eq!(
+            keys(&document),
+            [(2, 1.0), (5, 11.0), (20, 30.0), (30, 3.0)],
+            "merged, the new key winning on frame 5"
+        );
+        assert!(document.undo());
+        assert_eq!(keys(&document), [(5, 10.0), (20, 30.0)]);
+        // Refused whole: out of order, past the end, not finite.
+        let refused = |document: &mut Document, keys: Vec<(usize, f32)>| {
+            document.apply(EditCommand::SetKeys {
+                channel: 3,
+                keys,
+                interpolation: Interpolation::Smooth,
+            })
+        };
+        assert!(matches!(
+            refused(&mut document, vec![(4, 1.0), (4, 2.0)]),
+            Err(EditError::KeysNotInOrder {
+                previous: 4,
+                frame: 4,
+                ..
+            })
+        ));
+        assert!(matches!(
+            refused(&mut document, vec![(1, 1.0), (FRAMES, 2.0)]),
+            Err(EditError::FrameOutOfRange { .. })
+        ));
+        assert!(matches!(
+            refused(&mut document, vec![(1, 1.0), (2, f32::NAN)]),
+            Err(EditError::NotFinite { frame: 2, .. })
+        ));
+        assert_eq!(keys(&document), [(5, 10.0), (20, 30.0)]);
+    }
+
+    #[test]
     fn setting_a_key_on_a_keyed_frame_replaces_it() {
         let mut document = Document::new(captured_clip());
         document

@@ -192,6 +192,12 @@ pub enum EditError {
         /// Joints above the pinned one.
         above: usize,
     },
+    /// A pin's blend is longer than [`super::MAX_BLEND_FRAMES`].
+    #[error("a pin blends over at most {max} frames, not {frames}", max = super::MAX_BLEND_FRAMES)]
+    PinBlend {
+        /// The blend asked for.
+        frames: usize,
+    },
     /// A pin's target is not a finite point.
     #[error("a pin's point must be finite")]
     PinTarget,

@@ -56,6 +56,58 @@ impl Document {
         Some((f64::from(value) - f64::from(captured)) as f32)
     }
 
+    /// The frames outside `reach` that must be keyed to what they show (`(frame, value)`, in
+    /// frame order) so that keys set inside `reach` on `channel` change nothing beyond it: the
+    /// frame on each side when the channel has no keys; with keys, every frame out to the
+    /// nearest key on each side, or, past the outermost key, out to the first frame the keys
+    /// no longer change (to the clip's end under [`crate::edit::Falloff::Hold`]).
+    pub fn holding_keys(&self, channel: usize, reach: std::ops::Range<usize>) -> Vec<(usize, f32)> {
+        let frame_count = self.frame_count();
+        if channel >= self.channel_count() || reach.start >= reach.end {
+            return Vec::new();
+        }
+        let keys = self.keys(channel);
+        let value = |frame: usize| self.value_at(channel, frame).unwrap_or_default();
+        let mut held = Vec::new();
+        if keys.is_empty() {
+            if let Some(before) = reach.start.checked_sub(1) {
+                held.push((before, value(before)));
+            }
+            if reach.end < frame_count {
+                held.push((reach.end, value(reach.end)));
+            }
+            return held;
+        }
+        let is_key = |frame: usize| keys.binary_search_by_key(&frame, |key| key.frame).is_ok();
+        let unchanged = |frame: usize| {
+            self.delta_at(channel, frame)
+                .is_some_and(|delta| delta.to_bits() == 0.0f32.to_bits())
+        };
+        let first_key = keys.first().map_or(0, |key| key.frame);
+        let last_key = keys.last().map_or(0, |key| key.frame);
+        let mut frame = reach.start;
+        while let Some(before) = frame.checked_sub(1) {
+            if is_key(before) {
+                break;
+            }
+            held.push((before, value(before)));
+            if before < first_key && unchanged(before) {
+                break;
+            }
+            frame = before;
+        }
+        held.reverse();
+        let mut after = reach.end;
+        while after < frame_count && !is_key(after) {
+            held.push((after, value(after)));
+            if after > last_key && unchanged(after) {
+                break;
+            }
+            after += 1;
+        }
+        held
+    }
+
     /// Fills `row` with a frame's channel values, edit layer applied. Frames past the end give
     /// the last frame; a clip without frames gives zeros. Costs one binary search per keyed
     /// channel and allocates only if `row` must grow.

@@ -54,7 +54,7 @@ use edit_layer::{Change, Layer};
 pub use evaluate::RowsInOrder;
 use history::Step;
 pub use history::{DocumentOrigin, Journal, JournalEntry};
-pub use pins::{MAX_PINS, Pin};
+pub use pins::{MAX_BLEND_FRAMES, MAX_PINS, Pin};
 
 /// Gives every document made by this process its own number.
 static NEXT_DOCUMENT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);

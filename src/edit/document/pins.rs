@@ -16,6 +16,9 @@ use crate::motion::skeleton::JointId;
 /// Most pins one document holds.
 pub const MAX_PINS: usize = 256;
 
+/// The longest blend a pin or a clean-up eases over, in frames.
+pub const MAX_BLEND_FRAMES: usize = 1000;
+
 /// An end joint held at `target` over `frames`, easing in over `blend_in_frames` before them
 /// and out over `blend_out_frames` after them, by turning the `bones` above it; it keeps its
 /// world orientation while held.
@@ -144,6 +147,11 @@ impl Document {
         if !pin.target.is_finite() {
             return Err(EditError::PinTarget);
         }
+        if pin.blend_in_frames.max(pin.blend_out_frames) > MAX_BLEND_FRAMES {
+            return Err(EditError::PinBlend {
+                frames: pin.blend_in_frames.max(pin.blend_out_frames),
+            });
+        }
         Ok(())
     }
 
@@ -190,8 +198,8 @@ impl Document {
     }
 
     /// [`super::EditCommand::BakePins`]: every pin becomes keys on its chain's rotation
-    /// channels, on each frame it reaches, with the frames just outside keyed to what they
-    /// show, so that nothing beyond moves; then the pins go.
+    /// channels, on each frame it reaches, with the frames around keyed to what they show
+    /// ([`Document::holding_keys`]), so that nothing beyond moves; then the pins go.
     pub(super) fn bake_pins(&mut self, reverting: &mut Vec<Change>) -> Result<(), EditError> {
         if self.layer.pins.is_empty() {
             return Ok(());
@@ -202,13 +210,8 @@ impl Document {
         let mut pose = Pose::default();
         let mut row = Vec::new();
         let mut keys: std::collections::BTreeMap<(usize, usize), f32> = Default::default();
-        let chain_columns = |joint: JointId, bones: usize| -> Vec<usize> {
-            std::iter::once(joint)
-                .chain(skeleton.ancestors(joint))
-                .take(bones + 1)
-                .flat_map(|id| skeleton.rotation_channels(id).map(|(column, _)| column))
-                .collect()
-        };
+        let chain_columns =
+            |joint: JointId, bones: usize| skeleton.chain_rotation_columns(joint, bones);
         let mut frames: Vec<usize> = self
             .layer
             .pins
@@ -231,18 +234,15 @@ impl Document {
                 }
             }
         }
+        // Around each reach, the frames that must keep what they show.
         for pin in &self.layer.pins {
             let reach = pin.reach(frame_count);
-            let edges = [
-                reach.start.checked_sub(1),
-                Some(reach.end).filter(|&end| end < frame_count),
-            ];
-            for frame in edges.into_iter().flatten() {
-                for column in chain_columns(pin.joint, pin.bones) {
+            for column in chain_columns(pin.joint, pin.bones) {
+                for (frame, value) in self.holding_keys(column, reach.clone()) {
                     if let std::collections::btree_map::Entry::Vacant(slot) =
                         keys.entry((column, frame))
                     {
-                        slot.insert(self.value_at(column, frame).unwrap_or_default());
+                        slot.insert(value);
                     }
                 }
             }
@@ -361,6 +361,18 @@ mod tests {
         document
             .apply(EditCommand::SetPin { index: 0, pin })
             .expect("a pin");
+        // A key already on the thigh, before the pin's reach: the bake keeps what the frames
+        // between show.
+        let thigh = document.skeleton().find("LeftUpLeg").expect("a thigh");
+        let channel = document.skeleton().first_channel(thigh);
+        document
+            .apply(EditCommand::SetKey {
+                channel,
+                frame: 20,
+                value: 15.0,
+                interpolation: crate::edit::keys::Interpolation::Smooth,
+            })
+            .expect("a key");
         let pinned = document.baked_clip();
         document.apply(EditCommand::BakePins).expect("baked");
         assert!(document.pins().is_empty());
@@ -383,7 +395,7 @@ mod tests {
         // One undo step brings the pin back.
         assert!(document.undo());
         assert_eq!(document.pins().len(), 1);
-        assert_eq!(document.key_count(), 0);
+        assert_eq!(document.key_count(), 1);
     }
 
     #[test]

@@ -45,7 +45,7 @@ fn key_command() -> BoxedStrategy<EditCommand> {
         ),
         2 => (channel.clone(), frame.clone())
             .prop_map(|(channel, frame)| EditCommand::DeleteKey { channel, frame }),
-        1 => (channel, frame, interpolation).prop_map(|(channel, frame, interpolation)| {
+        1 => (channel.clone(), frame, interpolation.clone()).prop_map(|(channel, frame, interpolation)| {
             EditCommand::SetKeyInterpolation {
                 channel,
                 frame,
@@ -86,6 +86,23 @@ fn key_command() -> BoxedStrategy<EditCommand> {
                 },
             }),
         1 => (0..3usize).prop_map(|index| EditCommand::RemovePin { index }),
+        1 => (
+            channel.clone(),
+            proptest::collection::vec((0..FRAMES + 2, -200.0f32..200.0), 0..6),
+            interpolation.clone(),
+        )
+            .prop_map(|(channel, mut keys, interpolation)| {
+                // Mostly in order, sometimes not (refused).
+                if keys.len() % 3 != 2 {
+                    keys.sort_by_key(|&(frame, _)| frame);
+                    keys.dedup_by_key(|&mut (frame, _)| frame);
+                }
+                EditCommand::SetKeys {
+                    channel,
+                    keys,
+                    interpolation,
+                }
+            }),
         1 => Just(EditCommand::BakePins),
     ];
     leaf.boxed()
