@@ -437,11 +437,18 @@ fn assert_thigh_keyed_at_frame_zero(saved: &std::path::Path) {
     assert_eq!(reread.clip.motion.frame(100), demo.motion.frame(100));
 }
 
+/// How long a file dialog is given, once it shows, to focus its name field.
+const DIALOG_FOCUS_WAIT: Duration = Duration::from_millis(400);
+
 /// Saves the active character with Ctrl+Shift+S through the file dialog to `path`, from a
 /// window showing `shown`, and waits until the title names the new file.
 fn save_as(viewer: &Viewer<'_>, path: &std::path::Path, shown: &bvh_studio::render::Picture) {
     viewer.key("ctrl+shift+s");
-    let dialog = viewer.wait_for_change(shown, 0.05);
+    viewer.wait_for_change(shown, 0.05);
+    // The dialog has drawn and focused its name field before the keys come (a loaded
+    // machine draws a few frames a second).
+    std::thread::sleep(DIALOG_FOCUS_WAIT);
+    let dialog = viewer.screenshot();
     viewer.key("ctrl+a");
     viewer.type_text(&path.display().to_string());
     viewer.wait_for_change(&dialog, 0.0005);
@@ -897,7 +904,9 @@ fn hostile_files_added_beside_unsaved_edits_leave_the_edits_intact() {
     viewer.click(width - TREE_LEFT_UP_LEG.0, TREE_LEFT_UP_LEG.1, 1);
     let reselected = viewer.settled_screenshot(SETTLE);
     viewer.key("ctrl+shift+s");
-    let dialog = viewer.wait_for_change(&reselected, 0.05);
+    viewer.wait_for_change(&reselected, 0.05);
+    std::thread::sleep(DIALOG_FOCUS_WAIT);
+    let dialog = viewer.screenshot();
     viewer.key("ctrl+a");
     viewer.type_text(&saved.display().to_string());
     viewer.wait_for_change(&dialog, 0.0005);
