@@ -170,15 +170,6 @@ const CHECKER_SIZE: u32 = 64;
 const CHECKER_LIGHT: u8 = 206;
 const CHECKER_DARK: u8 = 158;
 
-fn srgb_to_linear(value: u8) -> f32 {
-    let c = f32::from(value) / 255.0;
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
-
 fn linear_to_srgb(value: f32) -> u8 {
     let c = if value <= 0.003_130_8 {
         value * 12.92
@@ -194,7 +185,7 @@ fn checker_mips() -> Vec<(u32, Vec<u8>)> {
         .map(|i| {
             let (x, y) = (i % CHECKER_SIZE, i / CHECKER_SIZE);
             let light = (x < CHECKER_SIZE / 2) == (y < CHECKER_SIZE / 2);
-            srgb_to_linear(if light { CHECKER_LIGHT } else { CHECKER_DARK })
+            crate::scene::linear_from_srgb_byte(if light { CHECKER_LIGHT } else { CHECKER_DARK })
         })
         .collect();
     let mut size = CHECKER_SIZE;
@@ -889,7 +880,9 @@ mod tests {
         assert_eq!(mips[0].0, CHECKER_SIZE);
         let (size, last) = mips.last().expect("levels");
         assert_eq!(*size, 1);
-        let average = 0.5 * (srgb_to_linear(CHECKER_LIGHT) + srgb_to_linear(CHECKER_DARK));
+        let average = 0.5
+            * (crate::scene::linear_from_srgb_byte(CHECKER_LIGHT)
+                + crate::scene::linear_from_srgb_byte(CHECKER_DARK));
         assert_eq!(last[0], linear_to_srgb(average));
     }
 

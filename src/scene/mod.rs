@@ -39,4 +39,5 @@ pub use limbs::{
 pub use placement::{InPlace, UnitGuess, sane_display_scale};
 pub use view::{
     Character, DrawOptions, FigureStyle, FloorPlacement, SceneView, Stage, character_color,
+    linear_from_srgb_byte,
 };

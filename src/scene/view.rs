@@ -25,6 +25,16 @@ pub const CHARACTER_COLORS: [Vec4; 6] = [
     Vec4::new(0.10, 0.55, 0.55, 1.0),
 ];
 
+/// An sRGB colour byte in linear light (0 to 1).
+pub fn linear_from_srgb_byte(value: u8) -> f32 {
+    let c = f32::from(value) / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
 /// The colour of the character at `index` in a scene.
 pub fn character_color(index: usize) -> Vec4 {
     CHARACTER_COLORS[index % CHARACTER_COLORS.len()]

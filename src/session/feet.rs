@@ -30,6 +30,10 @@ pub const PIN_MARKER_SRGB: [u8; 3] = [235, 70, 160];
 /// A pin marker's diameter, as a share of the character's height.
 const PIN_MARKER_FRACTION: f32 = 0.05;
 
+/// Footprints drawn per foot at most: those of the contacts nearest the frame shown, half
+/// before and half after it (a long take has thousands), and the selected one.
+pub const DRAWN_FOOTPRINTS_PER_FOOT: usize = 256;
+
 /// A footprint's length when the foot has no child to point it, as a share of the height.
 const FOOTPRINT_LENGTH_FRACTION: f32 = 0.12;
 /// A footprint's thickness, as a share of the character's height.
@@ -55,6 +59,8 @@ pub struct ContactId {
 pub struct Footprint {
     /// The contact it marks.
     pub contact: ContactId,
+    /// The contact's middle frame, where the foot was posed for it.
+    pub middle_frame: usize,
     /// Maps the unit cube to the footprint's flat box, file units and axes.
     pub file_from_box: Mat4,
 }
@@ -429,6 +435,7 @@ impl Session {
                             foot: foot_index,
                             span: span_index,
                         },
+                        middle_frame: middle,
                         file_from_box,
                     });
                 }
@@ -442,11 +449,15 @@ impl Session {
     pub(super) fn footprint_instances(&self, floor_height: f32) -> Vec<LimbInstance> {
         let linear = |srgb: [u8; 3]| linear_from_srgb(srgb).extend(1.0);
         let mut instances = Vec::new();
-        for state in self.characters.iter().filter(|state| state.visible) {
-            let (Some(feet), Some(view_from_file)) = (&state.feet, state.view_from_file()) else {
+        for (index, state) in self.characters.iter().enumerate() {
+            let (true, Some(feet), Some(view_from_file)) =
+                (state.visible, &state.feet, state.view_from_file())
+            else {
                 continue;
             };
-            for footprint in &feet.footprints {
+            let frame = self.character_frame(index).unwrap_or(0);
+            let drawn = drawn_footprints(&feet.footprints, frame, feet.selected);
+            for footprint in drawn {
                 let srgb = if feet.selected == Some(footprint.contact) {
                     SELECTED_CONTACT_SRGB
                 } else {
@@ -499,17 +510,36 @@ impl Session {
     }
 }
 
+/// The footprints to draw at `frame`: per foot, the [`DRAWN_FOOTPRINTS_PER_FOOT`] of the
+/// contacts nearest it, and the `selected` one wherever it is. `footprints` holds each foot's
+/// in the order of its contacts, foot after foot.
+fn drawn_footprints(
+    footprints: &[Footprint],
+    frame: usize,
+    selected: Option<ContactId>,
+) -> Vec<&Footprint> {
+    let mut drawn: Vec<&Footprint> = Vec::new();
+    for foot in footprints.chunk_by(|a, b| a.contact.foot == b.contact.foot) {
+        let near = foot.partition_point(|print| print.middle_frame < frame);
+        let half = DRAWN_FOOTPRINTS_PER_FOOT / 2;
+        let window = near.saturating_sub(half)..near.saturating_add(half).min(foot.len());
+        drawn.extend(&foot[window.clone()]);
+        let selected_here = selected
+            .filter(|selected| Some(selected.foot) == foot.first().map(|print| print.contact.foot))
+            .and_then(|selected| {
+                foot.binary_search_by_key(&selected.span, |print| print.contact.span)
+                    .ok()
+            });
+        if let Some(at) = selected_here.filter(|at| !window.contains(at)) {
+            drawn.push(&foot[at]);
+        }
+    }
+    drawn
+}
+
 /// An sRGB byte colour in linear light.
 fn linear_from_srgb(srgb: [u8; 3]) -> Vec3 {
-    let channel = |value: u8| {
-        let value = f32::from(value) / 255.0;
-        if value <= 0.04045 {
-            value / 12.92
-        } else {
-            ((value + 0.055) / 1.055).powf(2.4)
-        }
-    };
-    Vec3::new(channel(srgb[0]), channel(srgb[1]), channel(srgb[2]))
+    Vec3::from_array(srgb.map(crate::scene::linear_from_srgb_byte))
 }
 
 /// A flat box under `heel`, pointing to `toe` when the foot has one, at height zero (it is
@@ -739,6 +769,30 @@ mod tests {
             command: crate::edit::EditCommand::DeleteJoint { joint: foot },
         });
         assert!(session.feet(0).is_none());
+    }
+
+    #[test]
+    fn a_long_take_draws_the_footprints_near_the_frame_shown_and_the_selected_one() {
+        // Two feet of 1000 contacts each, ten frames apart.
+        let footprints: Vec<Footprint> = (0..2)
+            .flat_map(|foot| {
+                (0..1000).map(move |span| Footprint {
+                    contact: ContactId { foot, span },
+                    middle_frame: span * 10 + 5,
+                    file_from_box: Mat4::IDENTITY,
+                })
+            })
+            .collect();
+        let selected = ContactId { foot: 1, span: 3 };
+        let drawn = drawn_footprints(&footprints, 5000, Some(selected));
+        assert_eq!(drawn.len(), 2 * DRAWN_FOOTPRINTS_PER_FOOT + 1);
+        for print in &drawn {
+            let near = print.middle_frame.abs_diff(5000) <= 10 * DRAWN_FOOTPRINTS_PER_FOOT / 2;
+            assert!(near || print.contact == selected, "{:?}", print.contact);
+        }
+        assert!(drawn.iter().any(|print| print.contact == selected));
+        // A short take draws them all.
+        assert_eq!(drawn_footprints(&footprints[..30], 0, None).len(), 30);
     }
 
     #[test]

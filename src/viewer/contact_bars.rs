@@ -98,23 +98,28 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
         }
         let foot = (((pointer.y - outline.top()) / ROW_HEIGHT) as usize).min(rows - 1);
         let (frame, _) = frames.frame_at(pointer.x);
-        let contact =
-            feet.contacts.feet[foot]
-                .spans
-                .iter()
-                .enumerate()
-                .find_map(|(index, contact)| {
-                    let (start_x, end_x) =
-                        (frames.edge_x(contact.start), frames.edge_x(contact.end));
-                    let id = ContactId { foot, span: index };
-                    if (pointer.x - start_x).abs() <= END_REACH {
-                        Some((id, Some(End::Start)))
-                    } else if (pointer.x - end_x).abs() <= END_REACH {
-                        Some((id, Some(End::End)))
-                    } else {
-                        (start_x..=end_x).contains(&pointer.x).then_some((id, None))
-                    }
-                });
+        // Only the contacts within reach of the pointer: those ending at or after the frame
+        // an end's reach to the left (the spans are in order and apart).
+        let spans = &feet.contacts.feet[foot].spans;
+        let (reach_from, _) = frames.frame_at(pointer.x - END_REACH);
+        let (_, reach_to) = frames.frame_at(pointer.x + END_REACH);
+        let first = spans.partition_point(|span| span.end < reach_from);
+        let contact = spans[first..]
+            .iter()
+            .take_while(|span| span.start <= reach_to)
+            .enumerate()
+            .map(|(index, span)| (first + index, span))
+            .find_map(|(index, contact)| {
+                let (start_x, end_x) = (frames.edge_x(contact.start), frames.edge_x(contact.end));
+                let id = ContactId { foot, span: index };
+                if (pointer.x - start_x).abs() <= END_REACH {
+                    Some((id, Some(End::Start)))
+                } else if (pointer.x - end_x).abs() <= END_REACH {
+                    Some((id, Some(End::End)))
+                } else {
+                    (start_x..=end_x).contains(&pointer.x).then_some((id, None))
+                }
+            });
         Some(Place {
             foot,
             frame,
@@ -257,20 +262,39 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
         let top = outline.top() + foot as f32 * ROW_HEIGHT;
         let [r, g, b] = foot_color_srgb(foot);
         let color = Color32::from_rgb(r, g, b);
-        for (index, contact) in contacts.spans.iter().enumerate() {
-            let selected = feet.selected == Some(ContactId { foot, span: index });
-            let [r, g, b] = SELECTED_CONTACT_SRGB;
-            let fill = if selected {
-                Color32::from_rgb(r, g, b)
-            } else {
-                color
-            };
+        let bar_of = |contact: &std::ops::Range<usize>| {
             let (start_x, end_x) = (frames.edge_x(contact.start), frames.edge_x(contact.end));
-            let bar = Rect::from_min_max(
+            Rect::from_min_max(
                 pos2(start_x, top + 2.0),
                 pos2(end_x.max(start_x + 1.0), top + ROW_HEIGHT - 2.0),
-            );
-            painter.rect_filled(bar, 1.5, fill);
+            )
+        };
+        // Contacts closer than a point join one bar, so that a long take paints at most a
+        // bar per point of the track.
+        let mut bar: Option<Rect> = None;
+        for contact in &contacts.spans {
+            let next = bar_of(contact);
+            match &mut bar {
+                Some(last) if next.left() <= last.right() + 1.0 => {
+                    last.max.x = last.max.x.max(next.right());
+                }
+                _ => {
+                    if let Some(done) = bar.replace(next) {
+                        painter.rect_filled(done, 1.5, color);
+                    }
+                }
+            }
+        }
+        if let Some(done) = bar {
+            painter.rect_filled(done, 1.5, color);
+        }
+        if let Some(selected) = feet
+            .selected
+            .filter(|selected| selected.foot == foot)
+            .and_then(|selected| contacts.spans.get(selected.span))
+        {
+            let [r, g, b] = SELECTED_CONTACT_SRGB;
+            painter.rect_filled(bar_of(selected), 1.5, Color32::from_rgb(r, g, b));
         }
     }
     let x = frames.left

@@ -48,19 +48,10 @@ impl Document {
         }
         if !self.layer.pins.is_empty() {
             // Pins on top of the keys, on the frames they reach.
-            let frame_count = motion.frame_count();
-            let mut frames: Vec<usize> = self
-                .layer
-                .pins
-                .iter()
-                .flat_map(|pin| pin.reach(frame_count))
-                .collect();
-            frames.sort_unstable();
-            frames.dedup();
             let mut kinematics =
                 ForwardKinematics::new(&self.clip.skeleton, PositionChannels::Replace);
             let mut pose = Pose::default();
-            for frame in frames {
+            for frame in self.pinned_frames() {
                 self.apply_pins(frame, &mut kinematics, &mut pose, motion.frame_mut(frame));
             }
         }

@@ -80,6 +80,20 @@ impl Document {
         &self.layer.pins
     }
 
+    /// Every frame a pin reaches, in order, each once.
+    pub(super) fn pinned_frames(&self) -> Vec<usize> {
+        let frame_count = self.frame_count();
+        let mut frames: Vec<usize> = self
+            .layer
+            .pins
+            .iter()
+            .flat_map(|pin| pin.reach(frame_count))
+            .collect();
+        frames.sort_unstable();
+        frames.dedup();
+        frames
+    }
+
     /// Turns the chains of the pins reaching `frame` in `row` (that frame's values with the
     /// keys applied) so that each pinned joint is where its pin holds it; says whether any
     /// did. `kinematics` must be for [`Document::skeleton`]; `pose` is left posed for a row
@@ -212,15 +226,7 @@ impl Document {
         let mut keys: std::collections::BTreeMap<(usize, usize), f32> = Default::default();
         let chain_columns =
             |joint: JointId, bones: usize| skeleton.chain_rotation_columns(joint, bones);
-        let mut frames: Vec<usize> = self
-            .layer
-            .pins
-            .iter()
-            .flat_map(|pin| pin.reach(frame_count))
-            .collect();
-        frames.sort_unstable();
-        frames.dedup();
-        for &frame in &frames {
+        for frame in self.pinned_frames() {
             self.evaluated_row(frame, &mut row);
             self.apply_pins(frame, &mut kinematics, &mut pose, &mut row);
             for pin in self
@@ -403,49 +409,51 @@ mod tests {
         let mut document = Document::new(demo_clip());
         let frames = resting_frames();
         let pin = pin_left_foot(&document, frames.clone());
-        let refused = |document: &mut Document, pin: Pin| {
-            document.apply(EditCommand::SetPin { index: 0, pin })
-        };
-        assert!(matches!(
-            refused(
-                &mut document,
+        let refusals = [
+            (
                 Pin {
                     frames: 10..10,
                     ..pin.clone()
-                }
+                },
+                "PinFrames",
             ),
-            Err(EditError::PinFrames { .. })
-        ));
-        assert!(matches!(
-            refused(
-                &mut document,
+            (
                 Pin {
                     frames: 10..100_000,
                     ..pin.clone()
-                }
+                },
+                "PinFrames",
             ),
-            Err(EditError::PinFrames { .. })
-        ));
-        assert!(matches!(
-            refused(
-                &mut document,
+            (
                 Pin {
                     bones: 50,
                     ..pin.clone()
-                }
+                },
+                "PinChain",
             ),
-            Err(EditError::PinChain { .. })
-        ));
-        assert!(matches!(
-            refused(
-                &mut document,
+            (
                 Pin {
                     target: Vec3::NAN,
                     ..pin.clone()
-                }
+                },
+                "PinTarget",
             ),
-            Err(EditError::PinTarget)
-        ));
+            (
+                Pin {
+                    blend_out_frames: MAX_BLEND_FRAMES + 1,
+                    ..pin.clone()
+                },
+                "PinBlend",
+            ),
+        ];
+        for (bad, reason) in refusals {
+            let refused = document.apply(EditCommand::SetPin { index: 0, pin: bad });
+            assert!(
+                format!("{refused:?}").starts_with(&format!("Err({reason}")),
+                "{refused:?}, not {reason}"
+            );
+        }
+        assert!(document.pins().is_empty());
         assert!(matches!(
             document.apply(EditCommand::SetPin {
                 index: 3,
