@@ -700,6 +700,51 @@ fn contacts_lists_each_foots_spans_and_sliding_and_goes_through_folders() {
 }
 
 #[test]
+fn analyze_counts_euler_flips_per_joint_and_goes_through_folders() {
+    let flipped = data("euler_flip.bvh");
+    let json = run_str(&["analyze", path_str(&flipped), "--json"]);
+    assert_eq!(json.status.code(), Some(0), "{}", stderr(&json));
+    let report: serde_json::Value = serde_json::from_slice(&json.stdout).expect("JSON");
+    let joints = report["joints"].as_array().expect("joints");
+    let names: Vec<&str> = joints
+        .iter()
+        .map(|joint| joint["joint"].as_str().expect("a name"))
+        .collect();
+    assert_eq!(names, ["Hips", "Spine", "Head"]);
+    let flips: Vec<u64> = joints
+        .iter()
+        .map(|joint| joint["flips"].as_u64().expect("flips"))
+        .collect();
+    // The spine's Zrotation wraps from 178 to -180 once.
+    assert_eq!(flips, [0, 1, 0]);
+    for joint in joints {
+        assert!(joint["jitter"].as_f64().expect("jitter") >= 0.0);
+    }
+    assert!((report["height"].as_f64().expect("a height") - 21.0).abs() < 1e-4);
+    assert!(report["ground"].as_f64().is_some());
+    let text = run_str(&["analyze", path_str(&flipped)]);
+    assert!(
+        stdout(&text).contains("1 Euler flips on 1 of 3 joints"),
+        "{}",
+        stdout(&text)
+    );
+    assert!(
+        stdout(&text).contains("    Spine: 1 flips"),
+        "{}",
+        stdout(&text)
+    );
+    // A folder with a bad file: the others are analysed, the bad one reported, exit 1.
+    let folder = tempfile::tempdir().expect("a folder");
+    std::fs::copy(&flipped, folder.path().join("flip.bvh")).expect("copied");
+    std::fs::copy(data("error_nan.bvh"), folder.path().join("broken.bvh")).expect("copied");
+    let all = run_str(&["analyze", path_str(folder.path()), "--json"]);
+    assert_eq!(all.status.code(), Some(1), "one file is bad");
+    let reports: serde_json::Value = serde_json::from_slice(&all.stdout).expect("JSON");
+    assert_eq!(reports.as_array().expect("a list").len(), 1);
+    assert!(stderr(&all).contains("broken.bvh"), "{}", stderr(&all));
+}
+
+#[test]
 fn cleanup_locks_the_feet_and_says_how_much_each_slid_before_and_after() {
     let (folder, walk) = demo_file();
     let output = folder.path().join("locked.bvh");

@@ -765,3 +765,83 @@ fn fixing_the_ground_of_corpus_takes_leaves_a_foot_below_the_floor_on_few_frames
         );
     }
 }
+
+#[test]
+fn the_euler_filter_leaves_no_jump_over_half_a_turn_and_every_pose_as_it_was() {
+    use bvh_studio::edit::filters::{FilterSettings, filter_clip};
+    use bvh_studio::motion::{Clip, ForwardKinematics, Motion, Pose, PositionChannels};
+    let settings = FilterSettings {
+        euler: true,
+        smoothing: None,
+    };
+    let (mut files, mut jumps_before) = (0, 0usize);
+    for row in manifest() {
+        let path = corpus_dir().join(&row.relpath);
+        let Ok(loaded) = read_file(&path) else {
+            continue;
+        };
+        let clip = loaded.clip;
+        let (skeleton, motion) = (&clip.skeleton, &clip.motion);
+        let joints: Vec<_> = skeleton.ids().collect();
+        let frame_count = motion.frame_count();
+        let changed = filter_clip(&clip, &joints, 0..frame_count, &settings);
+        let channels = motion.channel_count();
+        let mut values = motion.values().to_vec();
+        for (column, curve) in &changed {
+            for (frame, &value) in curve.iter().enumerate() {
+                values[frame * channels + column] = value;
+            }
+        }
+        let filtered = Clip::new(
+            skeleton.clone(),
+            Motion::new(motion.frame_time_secs(), channels, values).expect("whole rows"),
+        )
+        .expect("the same layout");
+        let rotation_columns: Vec<usize> = joints
+            .iter()
+            .flat_map(|&joint| skeleton.rotation_channels(joint).map(|(column, _)| column))
+            .collect();
+        for frame in 1..frame_count {
+            for &column in &rotation_columns {
+                let jump = |motion: &Motion| {
+                    (motion.frame(frame)[column] - motion.frame(frame - 1)[column]).abs()
+                };
+                jumps_before += usize::from(jump(motion) > 180.0);
+                assert!(
+                    jump(&filtered.motion) <= 180.0,
+                    "{}: column {column} jumps at frame {frame}",
+                    row.relpath
+                );
+            }
+        }
+        // Every pose as it was, on about 200 frames of each file.
+        // The rest pose's extent along y or z, whichever is up.
+        let rest = skeleton.rest_positions();
+        let extent = |axis: usize| {
+            let (low, high) = rest
+                .iter()
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(low, high), p| {
+                    (low.min(p[axis]), high.max(p[axis]))
+                });
+            high - low
+        };
+        let height = extent(1).max(extent(2)).max(1e-3);
+        let mut kinematics = ForwardKinematics::new(skeleton, PositionChannels::Replace);
+        let (mut before, mut after) = (Pose::default(), Pose::default());
+        for frame in (0..frame_count).step_by((frame_count / 200).max(1)) {
+            kinematics.evaluate_frame(motion, frame, &mut before);
+            kinematics.evaluate_frame(&filtered.motion, frame, &mut after);
+            for (a, b) in before.world_from_joint.iter().zip(&after.world_from_joint) {
+                let moved = glam::Vec3::from(a.translation).distance(b.translation.into());
+                assert!(
+                    moved <= 1e-5 * height,
+                    "{}: frame {frame} moved {moved} of a height {height}",
+                    row.relpath
+                );
+            }
+        }
+        files += 1;
+    }
+    assert!(files >= 45, "{files} files filtered");
+    assert!(jumps_before > 0, "the corpus has flips to remove");
+}

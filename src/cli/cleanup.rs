@@ -178,8 +178,7 @@ fn run_folder(
         ))
         .into());
     }
-    let files =
-        super::contacts::bvh_files(&[input.to_path_buf()]).map_err(crate::cli::InputError)?;
+    let files = super::files::bvh_files(&[input.to_path_buf()]).map_err(crate::cli::InputError)?;
     let done = AtomicUsize::new(0);
     let progress = std::io::stderr()
         .is_terminal()

@@ -4,10 +4,12 @@
 
 #![forbid(unsafe_code)]
 
+mod analyze;
 mod cleanup;
 mod contacts;
 mod device;
 mod edit;
+mod files;
 mod frames;
 mod new;
 mod render;
@@ -84,6 +86,20 @@ enum Command {
         /// Write JSON: `{"feet": [{"joint", "contacts": [[START, END], ...], "sliding"}],
         /// "height"}` (END excluded, sliding in file units per second); a list of those,
         /// each with its "file", for several files.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Where a capture needs cleaning: per joint its Euler flips (a rotation channel jumping
+    /// more than 180 degrees in a frame) and its jitter (the mean squared second difference of
+    /// its world position over the character's height squared), the worst listed first, and
+    /// the clip's ground level and height; files, or every `.bvh` below a folder.
+    Analyze {
+        /// BVH files or folders.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Write JSON: `{"joints": [{"joint", "flips", "jitter"}], "ground", "height"}` (in
+        /// skeleton order, ground and height in file units); a list of those, each with its
+        /// "file", for several files.
         #[arg(long)]
         json: bool,
     },
@@ -363,6 +379,9 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Some(Command::Contacts { files, feet, json }) => {
             return contacts::run(&files, &feet, json, &mut out);
+        }
+        Some(Command::Analyze { files, json }) => {
+            return analyze::run(&files, json, &mut out);
         }
         Some(Command::Check { files }) => {
             let results: Vec<Result<Vec<Warning>, String>> = files

@@ -195,7 +195,8 @@ fn lock_spans(
         .iter()
         .flat_map(|foot| foot.frames.iter().map(|&(frame, _, _)| frame))
         .collect();
-    solved_frames.sort_unstable();
+    // One sorted run a foot: the stable sort merges them.
+    solved_frames.sort();
     solved_frames.dedup();
     // Each leg channel's place among the channels keyed.
     let mut slot_of_channel: Vec<Option<usize>> = vec![None; document.channel_count()];
@@ -228,12 +229,15 @@ fn lock_spans(
         })
         .collect();
     // Per channel, keys in frame order: the chunks' frames follow each other.
-    for (slot, (_, keys)) in channels.iter_mut().enumerate() {
-        keys.reserve_exact(chunks.iter().map(|chunk| chunk.keys[slot].len()).sum());
-        for chunk in &chunks {
-            keys.extend_from_slice(&chunk.keys[slot]);
-        }
-    }
+    channels
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(slot, (_, keys))| {
+            keys.reserve_exact(chunks.iter().map(|chunk| chunk.keys[slot].len()).sum());
+            for chunk in &chunks {
+                keys.extend_from_slice(&chunk.keys[slot]);
+            }
+        });
     // Where each foot is held, as solved: what the sliding after is measured on, when no foot
     // is above another (whose solve would move it) and nothing moves the legs after.
     let independent = pins.iter().all(|foot| {
@@ -783,8 +787,8 @@ fn solve_chunk(
         .map(|foot| foot.frames.partition_point(|&(frame, _, _)| frame < first))
         .collect();
     for &frame in chunk {
-        rows.fill(frame, &mut row);
-        kinematics.evaluate_row(&row, &mut pose);
+        let row = rows.row(frame, &mut row);
+        kinematics.evaluate_row(row, &mut pose);
         for (foot_index, (foot, cursor)) in pins.iter().zip(&mut cursors).enumerate() {
             while let Some(&(at, weight, pinned)) = foot.frames.get(*cursor)
                 && at == frame
@@ -822,7 +826,7 @@ fn solve_chunk(
                 // the target along the way, which would snap a knee straightened out of reach
                 // back to its bend in a frame). A foot too near a root to have a leg is left
                 // as it is.
-                if let Ok(solution) = ik::solve(skeleton, &pose, &row, &goal) {
+                if let Ok(solution) = ik::solve(skeleton, &pose, row, &goal) {
                     if weight >= 1.0 {
                         held.push((foot_index, frame, solution.end_position));
                         for (channel, value) in solution.values {

@@ -6,8 +6,11 @@
 #![forbid(unsafe_code)]
 
 use glam::{Quat, Vec3};
+use smallvec::SmallVec;
 
-use crate::motion::rotation::{quat_from_rotation_channels, rotation_channels_from_quat};
+use crate::motion::rotation::{
+    quat_from_rotation_channels, rotation_channels_from_quat, whole_turns,
+};
 use crate::motion::{JointId, Pose, Skeleton};
 
 /// Iterations FABRIK runs at most for a chain that is not two bones.
@@ -122,14 +125,17 @@ pub fn solve(
     if !goal.target.is_finite() || goal.pole.is_some_and(|pole| !pole.is_finite()) {
         return Err(IkError::NotFinite);
     }
-    // The chain from its top joint down to the end, found by walking up the parents.
-    let ids = skeleton
-        .chain_above(goal.end, goal.bones)
-        .ok_or_else(|| IkError::ChainTooLong {
+    // The chain from its top joint down to the end, found by walking up the parents (a limb's
+    // on the stack: a clean-up solves one for every frame of a contact).
+    let mut ids: SmallVec<[JointId; 3]> = skeleton.chain_from(goal.end, goal.bones).collect();
+    if ids.len() != goal.bones + 1 {
+        return Err(IkError::ChainTooLong {
             bones: goal.bones,
-            above: skeleton.ancestors(goal.end).take(goal.bones).count(),
-        })?;
-    let chain: Vec<ChainJoint> = ids
+            above: ids.len() - 1,
+        });
+    }
+    ids.reverse();
+    let chain: SmallVec<[ChainJoint; 3]> = ids
         .iter()
         .map(|&id| {
             let world = &pose.world_from_joint[id.index()];
@@ -154,10 +160,10 @@ pub fn solve(
 
     // World turns: `turns[i]` takes joint i's world rotation to its new one.
     let bones = goal.bones;
-    let mut turns = if bones == 2 {
+    let mut turns: SmallVec<[Quat; 3]> = if bones == 2 {
         two_bone_turns(&chain, goal.target, goal.pole)
     } else {
-        fabrik_turns(&chain, goal.target)
+        SmallVec::from_vec(fabrik_turns(&chain, goal.target))
     };
     turns.push(match goal.end_orientation {
         EndOrientation::Keep => Quat::IDENTITY,
@@ -259,12 +265,12 @@ const STRAIGHT_SINE: f32 = 1e-3;
 
 /// The analytic two-bone solution: world turns of the top and middle joints (three joints:
 /// top `a`, middle `b`, end `c`).
-fn two_bone_turns(chain: &[ChainJoint], target: Vec3, pole: Option<Vec3>) -> Vec<Quat> {
+fn two_bone_turns(chain: &[ChainJoint], target: Vec3, pole: Option<Vec3>) -> SmallVec<[Quat; 3]> {
     let (a, b, c) = (chain[0].position, chain[1].position, chain[2].position);
     let upper = b.distance(a);
     let lower = c.distance(b);
     if upper <= f32::EPSILON || lower <= f32::EPSILON {
-        return fabrik_turns(chain, target);
+        return SmallVec::from_vec(fabrik_turns(chain, target));
     }
     let reach = upper + lower;
     let shortest = (upper - lower).abs();
@@ -312,7 +318,7 @@ fn two_bone_turns(chain: &[ChainJoint], target: Vec3, pole: Option<Vec3>) -> Vec
             top = Quat::from_rotation_arc(middle, towards) * top;
         }
     }
-    vec![top.normalize(), (top * open_b).normalize()]
+    smallvec::smallvec![top.normalize(), (top * open_b).normalize()]
 }
 
 /// FABRIK over the chain's joints: world turns of every joint but the end, so that each bone
@@ -452,7 +458,7 @@ fn nearest_channels(channels: &[(usize, usize, f32)], local: Quat) -> [f32; 3] {
 
 /// `degrees` brought into -180..=180.
 fn wrap_degrees(degrees: f32) -> f32 {
-    degrees - (degrees / 360.0).round() * 360.0
+    degrees - whole_turns(degrees) * 360.0
 }
 
 #[cfg(test)]

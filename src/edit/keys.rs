@@ -141,6 +141,16 @@ impl ChannelKeys {
         Ok(ChannelKeys { keys })
     }
 
+    /// Keys already checked to be in strictly increasing frame order with finite values (a
+    /// merge of checked lists); checked again in debug builds.
+    pub(crate) fn from_checked(keys: Vec<Key>) -> ChannelKeys {
+        debug_assert!(
+            keys.windows(2).all(|pair| pair[0].frame < pair[1].frame)
+                && keys.iter().all(|key| key.value.is_finite())
+        );
+        ChannelKeys { keys }
+    }
+
     /// The keys, in frame order.
     pub fn keys(&self) -> &[Key] {
         &self.keys

@@ -4,12 +4,14 @@
 //! that carry the motion and keys over to a new skeleton (`structure.rs`), Left/Right pairing
 //! and reflection for mirrored edits (`mirror.rs`), inverse kinematics that turns a chain so
 //! its end reaches a point (`ik.rs`), foot clean-up that pins each foot contact with it
-//! (`cleanup.rs`), and new characters' templates (`templates.rs`). It knows nothing of files,
+//! (`cleanup.rs`), curve filters that make rotations continuous and smooth noise
+//! (`filters.rs`), and new characters' templates (`templates.rs`). It knows nothing of files,
 //! the scene, the session, Vulkan, egui or winit.
 #![forbid(unsafe_code)]
 
 pub mod cleanup;
 pub mod document;
+pub mod filters;
 pub mod ik;
 pub mod keys;
 pub mod mirror;

@@ -118,15 +118,7 @@ pub(crate) fn find_contacts_and_paths(
         .copied()
         .filter(|joint| joint.index() < skeleton.joints().len())
         .collect();
-    let height = {
-        let rest = skeleton.rest_positions();
-        let (low, high) = rest
-            .iter()
-            .fold((f32::INFINITY, f32::NEG_INFINITY), |(low, high), p| {
-                (low.min(p[vertical]), high.max(p[vertical]))
-            });
-        if rest.is_empty() { 0.0 } else { high - low }
-    };
+    let height = character_height(skeleton, vertical);
     // Every foot's path: one pass of forward kinematics per frame, of the feet and the joints
     // above them only, in chunks of frames on all cores.
     let frames = motion.frame_count();
@@ -159,14 +151,14 @@ pub(crate) fn find_contacts_and_paths(
     }
     // Each joint rests at its own level (an ankle above the floor, a toe on it).
     let rest_levels: Vec<f32> = paths
-        .iter()
+        .par_iter()
         .map(|path| rest_level(path, vertical))
         .collect();
     let ground = rest_levels.iter().copied().fold(f32::INFINITY, f32::min);
     let ground = if ground.is_finite() { ground } else { 0.0 };
     let frame_time_secs = motion.frame_time_secs() as f32;
     let feet = feet
-        .iter()
+        .par_iter()
         .zip(&paths)
         .zip(&rest_levels)
         .map(|((&joint, path), &rest)| {
@@ -282,6 +274,18 @@ pub(crate) fn vertical_axis(up: UpAxis) -> usize {
         UpAxis::Y => 1,
         UpAxis::Z => 2,
     }
+}
+
+/// The character's height: its rest pose's extent along the `vertical` axis, in file units
+/// (0 for a skeleton without joints).
+pub(crate) fn character_height(skeleton: &Skeleton, vertical: usize) -> f32 {
+    let rest = skeleton.rest_positions();
+    let (low, high) = rest
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(low, high), p| {
+            (low.min(p[vertical]), high.max(p[vertical]))
+        });
+    if rest.is_empty() { 0.0 } else { high - low }
 }
 
 /// The level a joint comes down to: a low percentile of its height over the clip, so that one

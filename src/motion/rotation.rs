@@ -135,9 +135,31 @@ pub fn rotation_channels_from_quat(
     let (a, b, c) = rotation.to_euler(order);
     let mut degrees = [a.to_degrees(), b.to_degrees(), c.to_degrees()];
     for (angle, near) in degrees.iter_mut().zip(near_degrees) {
-        *angle += ((near - *angle) / 360.0).round() * 360.0;
+        *angle += whole_turns(near - *angle) * 360.0;
     }
     Some(degrees)
+}
+
+/// `degrees` in whole turns, rounded to the nearest (halves away from zero): exactly
+/// `(degrees / 360.0).round()`, without the call into the maths library that rounding costs
+/// on baseline x86-64 (inverse kinematics rounds 18 angles a leg solve).
+pub fn whole_turns(degrees: f32) -> f32 {
+    let turns = degrees / 360.0;
+    // Beyond 2^23 every f32 is whole; NaN and infinities fall through too.
+    if turns.is_nan() || turns.abs() >= 8_388_608.0 {
+        return turns.round();
+    }
+    // Exact, and signed like `turns` (-0.4 rounds to -0.0): `turns` with its fraction's bits
+    // dropped.
+    let truncated = (turns as i32 as f32).copysign(turns);
+    let fraction = turns - truncated;
+    if fraction >= 0.5 {
+        truncated + 1.0
+    } else if fraction <= -0.5 {
+        truncated - 1.0
+    } else {
+        truncated
+    }
 }
 
 #[cfg(test)]
@@ -161,6 +183,44 @@ mod tests {
                 "cos at {angle}"
             );
         }
+    }
+
+    #[test]
+    fn whole_turns_round_like_the_maths_library() {
+        let mut values: Vec<f32> = (-20_000..20_000).map(|i| i as f32 * 9.0).collect();
+        values.extend((-1000..1000).map(|i| i as f32 * 0.37 + 0.001));
+        values.extend([
+            180.0,
+            -180.0,
+            540.0,
+            -540.0,
+            179.99998,
+            -179.99998,
+            0.0,
+            -0.0,
+            3.0e9,
+            -3.0e9,
+            8_388_607.5 * 360.0,
+            -8_388_607.5 * 360.0,
+            8_388_608.0 * 360.0,
+            -8_388_608.0 * 360.0,
+            f32::MIN_POSITIVE,
+            -f32::MIN_POSITIVE,
+            1.0e-40,
+            -1.0e-40,
+            f32::MAX,
+            f32::MIN,
+        ]);
+        for degrees in values {
+            let expected = (degrees / 360.0).round();
+            assert_eq!(
+                whole_turns(degrees).to_bits(),
+                expected.to_bits(),
+                "{degrees}"
+            );
+        }
+        assert!(whole_turns(f32::NAN).is_nan());
+        assert_eq!(whole_turns(f32::INFINITY), f32::INFINITY);
     }
 
     #[test]

@@ -130,52 +130,65 @@ impl Document {
         reverting: &mut Vec<Change>,
     ) -> Result<(), EditError> {
         self.check_channel(channel)?;
-        for pair in keys.windows(2) {
-            if pair[1].0 <= pair[0].0 {
+        // One pass for both checks, reported in this order: frames strictly increasing, the
+        // last one inside the clip, values finite.
+        let mut previous: Option<usize> = None;
+        let mut first_not_finite = None;
+        for &(frame, value) in keys {
+            if let Some(previous) = previous
+                && frame <= previous
+            {
                 return Err(EditError::KeysNotInOrder {
                     channel,
-                    previous: pair[0].0,
-                    frame: pair[1].0,
+                    previous,
+                    frame,
                 });
             }
+            if !value.is_finite() {
+                first_not_finite = first_not_finite.or(Some(frame));
+            }
+            previous = Some(frame);
         }
         // In increasing order: the last frame is the one that may be past the end.
-        let Some(&(last_frame, _)) = keys.last() else {
+        let Some(last_frame) = previous else {
             return Ok(());
         };
         self.check_frame(last_frame)?;
-        if let Some(&(frame, _)) = keys.iter().find(|(_, value)| !value.is_finite()) {
+        if let Some(frame) = first_not_finite {
             return Err(EditError::NotFinite { channel, frame });
         }
+        let key = |&(frame, value): &(usize, f32)| Key {
+            frame,
+            value,
+            interpolation,
+        };
         let old = self
             .layer
             .keys
             .get(&channel)
             .map_or(&[][..], ChannelKeys::keys);
-        let mut merged = Vec::with_capacity(old.len() + keys.len());
-        let mut old_keys = old.iter().peekable();
-        for &(frame, value) in keys {
-            while let Some(key) = old_keys.next_if(|key| key.frame < frame) {
-                merged.push(*key);
+        let merged = if old.is_empty() {
+            keys.iter().map(key).collect()
+        } else {
+            let mut merged = Vec::with_capacity(old.len() + keys.len());
+            let mut old_keys = old.iter().peekable();
+            for new_key in keys {
+                while let Some(key) = old_keys.next_if(|key| key.frame < new_key.0) {
+                    merged.push(*key);
+                }
+                old_keys.next_if(|key| key.frame == new_key.0);
+                merged.push(key(new_key));
             }
-            old_keys.next_if(|key| key.frame == frame);
-            merged.push(Key {
-                frame,
-                value,
-                interpolation,
-            });
-        }
-        merged.extend(old_keys.copied());
-        // In order and finite by the checks above.
-        if let Ok(merged) = ChannelKeys::new(merged) {
-            self.perform(
-                Change::ChannelKeys {
-                    channel,
-                    keys: Some(merged),
-                },
-                reverting,
-            );
-        }
+            merged.extend(old_keys.copied());
+            merged
+        };
+        self.perform(
+            Change::ChannelKeys {
+                channel,
+                keys: Some(ChannelKeys::from_checked(merged)),
+            },
+            reverting,
+        );
         Ok(())
     }
 
@@ -448,30 +461,35 @@ impl Document {
         let (clip, old_to_new) =
             structure::carry_over(&self.clip, flattened.joints, &flattened.sources);
         let keys = structure::carry_keys(&self.layer.keys, &old_to_new);
-        self.replace_clip(clip, keys, BTreeMap::new(), reverting);
+        // Each old joint's place in the new skeleton (none for a deleted one): what pins follow,
+        // so that of two joints with one name each keeps its own.
+        let mut joint_of_old = vec![None; self.clip.skeleton.joints().len()];
+        for (new, source) in clip.skeleton.ids().zip(&flattened.sources) {
+            if let Some(slot) = source.and_then(|old| joint_of_old.get_mut(old.index())) {
+                *slot = Some(new);
+            }
+        }
+        self.replace_clip(clip, keys, BTreeMap::new(), &joint_of_old, reverting);
     }
 
-    /// Replaces the captured clip, keys and names as one change.
+    /// Replaces the captured clip, keys and names as one change; `joint_of_old` gives each
+    /// old joint's id in the new clip's skeleton.
     fn replace_clip(
         &mut self,
         clip: Clip,
         keys: BTreeMap<usize, ChannelKeys>,
         names: BTreeMap<JointId, String>,
+        joint_of_old: &[Option<JointId>],
         reverting: &mut Vec<Change>,
     ) {
         let version = self.new_clip_version();
-        // Pins hold their joints by name and their frames inside the new clip.
+        // Pins follow their joints and keep their frames inside the new clip.
         let pins = self
             .layer
             .pins
             .iter()
             .filter_map(|pin| {
-                let name = self.document_name(pin.joint);
-                let joint = names
-                    .iter()
-                    .find(|(_, new_name)| **new_name == name)
-                    .map(|(&joint, _)| joint)
-                    .or_else(|| clip.skeleton.find(&name))?;
+                let joint = joint_of_old.get(pin.joint.index()).copied().flatten()?;
                 let frames = pin.frames.start..pin.frames.end.min(clip.motion.frame_count());
                 let above = clip.skeleton.ancestors(joint).count();
                 (!frames.is_empty() && pin.bones <= above).then(|| super::Pin {
@@ -523,7 +541,9 @@ impl Document {
                 })
                 .collect();
             let names = self.layer.names.clone();
-            self.replace_clip(clip, keys, names, reverting);
+            // The same skeleton: every joint stays where it is.
+            let same_joints: Vec<Option<JointId>> = clip.skeleton.ids().map(Some).collect();
+            self.replace_clip(clip, keys, names, &same_joints, reverting);
         }
         Ok(())
     }

@@ -64,7 +64,8 @@ pub(super) struct BaseState {
     pub(super) clip: Arc<Clip>,
     pub(super) keys: BTreeMap<usize, ChannelKeys>,
     pub(super) names: BTreeMap<JointId, String>,
-    /// The pins (their joints found again by name, their frames kept inside the clip).
+    /// The pins (each on its joint's place in the new skeleton, its frames kept inside the
+    /// clip).
     pub(super) pins: Vec<super::Pin>,
     /// Which captured clip this is, for dirty tracking.
     pub(super) version: u64,

@@ -13,7 +13,21 @@ pub struct RowsInOrder<'a> {
     samplers: Vec<(usize, KeySampler<'a>)>,
 }
 
-impl RowsInOrder<'_> {
+impl<'a> RowsInOrder<'a> {
+    /// `frame`'s values, as [`RowsInOrder::fill`] gives them: the captured row itself when no
+    /// channel has keys (nothing copied), else `buffer` filled.
+    pub fn row<'b>(&'b mut self, frame: usize, buffer: &'b mut Vec<f32>) -> &'b [f32]
+    where
+        'a: 'b,
+    {
+        let motion = &self.document.clip.motion;
+        if self.samplers.is_empty() && frame < motion.frame_count() {
+            return motion.frame(frame);
+        }
+        self.fill(frame, buffer);
+        buffer
+    }
+
     /// Fills `row` with `frame`'s values, as [`Document::evaluated_row`] gives them.
     pub fn fill(&mut self, frame: usize, row: &mut Vec<f32>) {
         let document = self.document;
@@ -206,6 +220,16 @@ mod tests {
         }
         rows.fill(12, &mut walked);
         assert_ne!(walked[1], captured(&document, 1, 12));
+        // Borrowed rows are the same rows, keyed or not.
+        let unkeyed = Document::new(captured_clip());
+        for document in [&document, &unkeyed] {
+            let mut rows = document.rows_in_order();
+            let mut buffer = Vec::new();
+            for frame in (0..FRAMES).chain([4, FRAMES + 2]) {
+                document.evaluated_row(frame, &mut searched);
+                assert_eq!(bits(rows.row(frame, &mut buffer)), bits(&searched));
+            }
+        }
     }
 
     #[test]

@@ -405,7 +405,7 @@ mod tests {
     }
 
     #[test]
-    fn bad_pins_are_refused_and_skeleton_changes_keep_pins_by_name() {
+    fn bad_pins_are_refused_and_skeleton_changes_keep_pins_on_their_joints() {
         let mut document = Document::new(demo_clip());
         let frames = resting_frames();
         let pin = pin_left_foot(&document, frames.clone());
@@ -471,7 +471,7 @@ mod tests {
                 pin: pin.clone(),
             })
             .expect("a pin");
-        // A joint added on the head moves the foot's id; the pin follows it by name.
+        // A joint added on the head moves the foot's id; the pin follows it.
         let head = document.skeleton().find("Head").expect("a head");
         document
             .apply(EditCommand::InsertJoint {
@@ -487,5 +487,72 @@ mod tests {
             .apply(EditCommand::RemovePin { index: 0 })
             .expect("removed");
         assert!(document.pins().is_empty());
+    }
+
+    #[test]
+    fn a_pin_keeps_its_own_joint_of_two_with_one_name_through_a_skeleton_change() {
+        // Two legs named alike (exporters do write such files): the pin is on the second.
+        let leg = |side: f32| {
+            format!(
+                "JOINT Leg {{ OFFSET {side} -1 0 CHANNELS 3 Zrotation Xrotation Yrotation \
+                 JOINT Shin {{ OFFSET 0 -4 0 CHANNELS 3 Zrotation Xrotation Yrotation \
+                 JOINT Foot {{ OFFSET 0 -4 0 CHANNELS 3 Zrotation Xrotation Yrotation \
+                 End Site {{ OFFSET 0 0 1 }} }} }} }}"
+            )
+        };
+        let rows = "0 9 0 0 0 0 0 0 0 0 10 0 0 0 0 0 0 0 0 10 0 0 0 0\n".repeat(20);
+        let text = format!(
+            "HIERARCHY\nROOT Hips {{ OFFSET 0 0 0 CHANNELS 6 Xposition Yposition Zposition \
+             Zrotation Xrotation Yrotation {} {} }}\nMOTION\nFrames: 20\nFrame Time: 0.1\n{rows}",
+            leg(1.0),
+            leg(-1.0)
+        );
+        let clip = crate::bvh::read_bvh(text).expect("a valid file").clip;
+        let feet: Vec<JointId> = clip
+            .skeleton
+            .ids()
+            .filter(|&id| clip.skeleton.joint(id).name == "Foot")
+            .collect();
+        assert_eq!(feet.len(), 2);
+        let mut document = Document::new(clip);
+        let pin = Pin {
+            joint: feet[1],
+            bones: 2,
+            frames: 5..15,
+            blend_in_frames: 2,
+            blend_out_frames: 2,
+            target: Vec3::new(-1.0, 1.5, 0.5),
+        };
+        document
+            .apply(EditCommand::SetPin { index: 0, pin })
+            .expect("a pin");
+        // A joint added on the first leg moves every joint after it.
+        document
+            .apply(EditCommand::InsertJoint {
+                above: feet[0],
+                name: "Ankle".to_owned(),
+            })
+            .expect("inserted");
+        let feet_now: Vec<JointId> = document
+            .skeleton()
+            .ids()
+            .filter(|&id| document.skeleton().joint(id).name == "Foot")
+            .collect();
+        assert_eq!(feet_now.len(), 2);
+        assert_ne!(feet_now[1], feet[1], "the second foot moved");
+        assert_eq!(document.pins()[0].joint, feet_now[1]);
+        // Deleting the pinned joint drops the pin; undo brings both back.
+        document
+            .apply(EditCommand::DeleteJoint { joint: feet_now[1] })
+            .expect("deleted");
+        assert!(document.pins().is_empty());
+        assert!(document.undo());
+        assert_eq!(document.pins()[0].joint, feet_now[1]);
+        // A new frame count keeps the skeleton, and the pin where it is.
+        document
+            .apply(EditCommand::SetFrameCount(12))
+            .expect("shorter");
+        assert_eq!(document.pins()[0].joint, feet_now[1]);
+        assert_eq!(document.pins()[0].frames, 5..12);
     }
 }
