@@ -68,6 +68,10 @@ pub enum IkError {
     /// The target or the pole is not a finite point.
     #[error("the target is not a finite point")]
     NotFinite,
+    /// The chain's joints are not at finite places in the pose (a file's numbers too large
+    /// to compose).
+    #[error("the chain's pose is out of range: its joints are not at finite places")]
+    PoseNotFinite,
 }
 
 /// A solved goal: the rotation channels to set, and where the end joint then is.
@@ -153,6 +157,13 @@ pub fn solve(
             }
         })
         .collect();
+    // A pose out of range (offsets or positions overflowing) has nothing to solve.
+    if chain
+        .iter()
+        .any(|joint| !joint.position.is_finite() || !joint.rotation.is_finite())
+    {
+        return Err(IkError::PoseNotFinite);
+    }
     let parent_rotation = joints[ids[0].index()]
         .parent
         .and_then(|parent| pose.world_from_joint.get(parent.index()))
@@ -274,10 +285,17 @@ fn two_bone_turns(chain: &[ChainJoint], target: Vec3, pole: Option<Vec3>) -> Sma
     }
     let reach = upper + lower;
     let shortest = (upper - lower).abs();
-    let to_target = (target - a).length().clamp(
+    // Inside the margins; a bone far shorter than the other leaves no room between them,
+    // and then the limb takes the middle of what it can span.
+    let (nearest, furthest) = (
         shortest + reach * REACH_MARGIN,
         reach * (1.0 - REACH_MARGIN),
     );
+    let to_target = if nearest <= furthest {
+        (target - a).length().clamp(nearest, furthest)
+    } else {
+        0.5 * (shortest + reach)
+    };
     let (ac, ab) = (c - a, b - a);
     // The plane the limb bends in now. A limb bent less than this (rounding in the world
     // positions would give its plane any direction) counts as straight: it bends towards the
@@ -543,6 +561,43 @@ mod tests {
             pole: None,
             end_orientation: EndOrientation::Keep,
         }
+    }
+
+    #[test]
+    fn a_tiny_bone_or_a_pose_out_of_range_is_solved_or_refused_without_a_panic() {
+        // A shin a millionth of the thigh: no room between the reach margins.
+        let order = vec![ORDERS[4].to_vec()];
+        let skeleton = chain(
+            &[Vec3::new(0.0, -45.0, 0.0), Vec3::new(0.0, -45e-6, 0.0)],
+            &order,
+        );
+        let mut row = vec![0.0; skeleton.channel_count()];
+        row[1] = 90.0;
+        let pose = pose_of(&skeleton, &row);
+        let solution = solve(
+            &skeleton,
+            &pose,
+            &row,
+            &leg_goal(Vec3::new(10.0, 60.0, 5.0)),
+        )
+        .expect("solves");
+        assert!(solution.values.iter().all(|(_, value)| value.is_finite()));
+        assert!(solution.end_position.is_finite());
+        // Offsets too large to compose: the pose holds infinities.
+        let skeleton = chain(
+            &[Vec3::new(0.0, -3e38, 0.0), Vec3::new(0.0, -3e38, 0.0)],
+            &order,
+        );
+        let pose = pose_of(&skeleton, &vec![0.0; skeleton.channel_count()]);
+        assert_eq!(
+            solve(
+                &skeleton,
+                &pose,
+                &vec![0.0; skeleton.channel_count()],
+                &leg_goal(Vec3::ZERO)
+            ),
+            Err(IkError::PoseNotFinite)
+        );
     }
 
     #[test]
