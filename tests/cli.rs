@@ -745,6 +745,157 @@ fn analyze_counts_euler_flips_per_joint_and_goes_through_folders() {
 }
 
 #[test]
+fn filter_removes_euler_flips_and_smooths_a_range_keeping_the_rest_of_the_text() {
+    let folder = tempfile::tempdir().expect("a folder");
+    let flipped = data("euler_flip.bvh");
+    let output = folder.path().join("continuous.bvh");
+    let euler = run_str(&[
+        "filter",
+        path_str(&flipped),
+        "-o",
+        path_str(&output),
+        "--euler",
+    ]);
+    assert_eq!(euler.status.code(), Some(0), "{}", stderr(&euler));
+    assert!(
+        stdout(&euler)
+            .contains("1 channels changed over frames 0..20; jumps over 180 degrees 1 -> 0"),
+        "{}",
+        stdout(&euler)
+    );
+    let (before, after) = (
+        std::fs::read_to_string(&flipped).expect("read"),
+        std::fs::read_to_string(&output).expect("read"),
+    );
+    let (before, after): (Vec<&str>, Vec<&str>) =
+        (before.lines().collect(), after.lines().collect());
+    assert_eq!(before.len(), after.len());
+    // The header and the frames before the wrap keep their text; after it only the spine's
+    // Zrotation changes, by a whole turn.
+    let first_frame = before
+        .iter()
+        .position(|line| line.starts_with("Frame Time"))
+        .expect("motion")
+        + 1;
+    for (index, (was, now)) in before.iter().zip(&after).enumerate() {
+        let frame = index.checked_sub(first_frame);
+        if frame.is_none_or(|frame| frame < 11) {
+            assert_eq!(was, now, "line {index}");
+        } else {
+            let (was, now): (Vec<&str>, Vec<&str>) = (
+                was.split_whitespace().collect(),
+                now.split_whitespace().collect(),
+            );
+            for (column, (a, b)) in was.iter().zip(&now).enumerate() {
+                if column == 6 {
+                    let (a, b): (f32, f32) =
+                        (a.parse().expect("a number"), b.parse().expect("a number"));
+                    assert_eq!(b, a + 360.0, "line {index}");
+                } else {
+                    assert_eq!(a, b, "line {index} column {column}");
+                }
+            }
+        }
+    }
+    let analysed = run_str(&["analyze", path_str(&output), "--json"]);
+    let report: serde_json::Value = serde_json::from_slice(&analysed.stdout).expect("JSON");
+    assert!(
+        report["joints"]
+            .as_array()
+            .expect("joints")
+            .iter()
+            .all(|joint| joint["flips"] == 0)
+    );
+    // A Butterworth over a range of the demo walk: the frames outside keep their text.
+    let (demo_folder, walk) = demo_file();
+    let smoothed = demo_folder.path().join("smoothed.bvh");
+    let run = run_str(&[
+        "filter",
+        path_str(&walk),
+        "-o",
+        path_str(&smoothed),
+        "--butterworth",
+        "3",
+        "--order",
+        "4",
+        "--range",
+        "40..80",
+        "--joints",
+        "Hips,LeftUpLeg,LeftLeg",
+    ]);
+    assert_eq!(run.status.code(), Some(0), "{}", stderr(&run));
+    let (before, after) = (
+        std::fs::read_to_string(&walk).expect("read"),
+        std::fs::read_to_string(&smoothed).expect("read"),
+    );
+    let first_frame = before
+        .lines()
+        .position(|line| line.starts_with("Frame Time"))
+        .expect("motion")
+        + 1;
+    let mut changed = 0;
+    for (index, (was, now)) in before.lines().zip(after.lines()).enumerate() {
+        let inside = index >= first_frame + 40 && index < first_frame + 80;
+        if inside {
+            changed += usize::from(was != now);
+        } else {
+            assert_eq!(was, now, "line {index} is outside the range");
+        }
+    }
+    assert!(changed >= 35, "{changed} frames changed");
+    // Bad requests are errors; a folder with a bad file goes on and exits 1.
+    let nothing = run_str(&["filter", path_str(&walk), "-o", path_str(&smoothed)]);
+    assert_eq!(nothing.status.code(), Some(1));
+    assert!(
+        stderr(&nothing).contains("nothing to do"),
+        "{}",
+        stderr(&nothing)
+    );
+    let wide = run_str(&[
+        "filter",
+        path_str(&walk),
+        "-o",
+        path_str(&smoothed),
+        "--gaussian",
+        "1e9",
+    ]);
+    assert_eq!(wide.status.code(), Some(1));
+    let missing = run_str(&[
+        "filter",
+        path_str(&walk),
+        "-o",
+        path_str(&smoothed),
+        "--euler",
+        "--joints",
+        "Tail",
+    ]);
+    assert!(
+        stderr(&missing).contains("there is no joint named `Tail`"),
+        "{}",
+        stderr(&missing)
+    );
+    let takes = folder.path().join("takes");
+    std::fs::create_dir_all(takes.join("day 1")).expect("folders");
+    std::fs::copy(&flipped, takes.join("day 1").join("flip.bvh")).expect("copied");
+    std::fs::copy(data("error_nan.bvh"), takes.join("broken.bvh")).expect("copied");
+    let filtered = folder.path().join("filtered");
+    let all = run_str(&[
+        "filter",
+        path_str(&takes),
+        "-o",
+        path_str(&filtered),
+        "--euler",
+    ]);
+    assert_eq!(all.status.code(), Some(1), "one file is bad");
+    assert!(filtered.join("day 1").join("flip.bvh").is_file());
+    assert!(
+        stdout(&all).contains("1 files filtered, 1 failed; jumps over 180 degrees 1 -> 0"),
+        "{}",
+        stdout(&all)
+    );
+}
+
+#[test]
 fn cleanup_locks_the_feet_and_says_how_much_each_slid_before_and_after() {
     let (folder, walk) = demo_file();
     let output = folder.path().join("locked.bvh");

@@ -784,7 +784,7 @@ fn the_euler_filter_leaves_no_jump_over_half_a_turn_and_every_pose_as_it_was() {
         let (skeleton, motion) = (&clip.skeleton, &clip.motion);
         let joints: Vec<_> = skeleton.ids().collect();
         let frame_count = motion.frame_count();
-        let changed = filter_clip(&clip, &joints, 0..frame_count, &settings);
+        let changed = filter_clip(&clip, &joints, 0..frame_count, &settings).changed;
         let channels = motion.channel_count();
         let mut values = motion.values().to_vec();
         for (column, curve) in &changed {
@@ -844,4 +844,153 @@ fn the_euler_filter_leaves_no_jump_over_half_a_turn_and_every_pose_as_it_was() {
     }
     assert!(files >= 45, "{files} files filtered");
     assert!(jumps_before > 0, "the corpus has flips to remove");
+}
+
+/// The lowest and highest of each joint's world position along each axis over every frame.
+fn position_ranges(clip: &bvh_studio::motion::Clip) -> Vec<(glam::Vec3, glam::Vec3)> {
+    use bvh_studio::motion::{ForwardKinematics, Pose, PositionChannels};
+    let mut kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
+    let mut pose = Pose::default();
+    let mut ranges =
+        vec![(glam::Vec3::INFINITY, glam::Vec3::NEG_INFINITY); clip.skeleton.joints().len()];
+    for frame in 0..clip.motion.frame_count() {
+        kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
+        for ((low, high), transform) in ranges.iter_mut().zip(&pose.world_from_joint) {
+            let position = glam::Vec3::from(transform.translation);
+            *low = low.min(position);
+            *high = high.max(position);
+        }
+    }
+    ranges
+}
+
+#[test]
+fn butterworth_smoothing_removes_added_noise_and_keeps_the_range_of_motion() {
+    use bvh_studio::edit::filters::{ButterworthOrder, FilterSettings, Smoothing, filter_clip};
+    use bvh_studio::motion::analysis::analyze;
+    use bvh_studio::motion::{Clip, Motion, UpAxis};
+    let settings = FilterSettings {
+        euler: false,
+        smoothing: Some(Smoothing::Butterworth {
+            cutoff_hz: 8.0,
+            order: ButterworthOrder::Two,
+        }),
+    };
+    let with_values = |clip: &Clip, values: Vec<f32>| {
+        Clip::new(
+            clip.skeleton.clone(),
+            Motion::new(
+                clip.motion.frame_time_secs(),
+                clip.motion.channel_count(),
+                values,
+            )
+            .expect("whole rows"),
+        )
+        .expect("the same layout")
+    };
+    let filtered = |clip: &Clip| {
+        let joints: Vec<_> = clip.skeleton.ids().collect();
+        let channels = clip.motion.channel_count();
+        let mut values = clip.motion.values().to_vec();
+        for (column, curve) in
+            filter_clip(clip, &joints, 0..clip.motion.frame_count(), &settings).changed
+        {
+            for (frame, value) in curve.into_iter().enumerate() {
+                values[frame * channels + column] = value;
+            }
+        }
+        with_values(clip, values)
+    };
+    for file in [
+        "assimp/cmu_cgspeed_mb_01_01.bvh",
+        "cmu-3dsmax/cmu_max_131_01.bvh",
+    ] {
+        // Without the T-pose CMU takes start with, a jump no smoothing should keep.
+        let clip = read_file(&corpus_dir().join(file)).expect("loads").clip;
+        let channels = clip.motion.channel_count();
+        let clean = with_values(&clip, clip.motion.values()[channels..].to_vec());
+        // Half a degree of noise on every rotation, a millimetre-scale one on positions.
+        let mut state = 0x9e37_79b9_u32;
+        let mut noise = || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state as f32 / u32::MAX as f32 - 0.5
+        };
+        let rotation: Vec<bool> = clean
+            .skeleton
+            .joints()
+            .iter()
+            .flat_map(|joint| joint.channels.iter().map(|channel| channel.is_rotation()))
+            .collect();
+        let noisy_values: Vec<f32> = clean
+            .motion
+            .values()
+            .iter()
+            .enumerate()
+            .map(|(index, &value)| {
+                value + noise() * if rotation[index % channels] { 1.0 } else { 0.1 }
+            })
+            .collect();
+        let noisy = with_values(&clean, noisy_values);
+        let smoothed = filtered(&noisy);
+        // Measured on the poses (joint positions), which equivalent angle sets share.
+        let squared_error = |clip: &Clip| -> f64 {
+            use bvh_studio::motion::{ForwardKinematics, Pose, PositionChannels};
+            let mut kinematics = ForwardKinematics::new(&clean.skeleton, PositionChannels::Replace);
+            let (mut pose, mut clean_pose) = (Pose::default(), Pose::default());
+            let mut sum = 0.0;
+            for frame in 0..clean.motion.frame_count() {
+                kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
+                kinematics.evaluate_frame(&clean.motion, frame, &mut clean_pose);
+                for (a, b) in pose
+                    .world_from_joint
+                    .iter()
+                    .zip(&clean_pose.world_from_joint)
+                {
+                    sum += f64::from(
+                        glam::Vec3::from(a.translation).distance_squared(b.translation.into()),
+                    );
+                }
+            }
+            sum
+        };
+        let (before, after) = (squared_error(&noisy), squared_error(&smoothed));
+        assert!(
+            after * 4.0 < before,
+            "{file}: squared error {before} -> {after}"
+        );
+        let jitter = |clip: &Clip| -> f64 {
+            analyze(clip, UpAxis::Y)
+                .joints
+                .iter()
+                .map(|joint| joint.jitter)
+                .sum()
+        };
+        let (noisy_jitter, smoothed_jitter) = (jitter(&noisy), jitter(&smoothed));
+        assert!(
+            smoothed_jitter <= 0.2 * noisy_jitter,
+            "{file}: jitter {noisy_jitter} -> {smoothed_jitter}"
+        );
+        // The clean capture smoothed keeps each joint's range of motion within 5%.
+        let (ranges, smoothed_ranges) =
+            (position_ranges(&clean), position_ranges(&filtered(&clean)));
+        let height = analyze(&clean, UpAxis::Y).height;
+        for (index, ((low, high), (smoothed_low, smoothed_high))) in
+            ranges.iter().zip(&smoothed_ranges).enumerate()
+        {
+            for axis in 0..3 {
+                let (span, smoothed_span) = (
+                    high[axis] - low[axis],
+                    smoothed_high[axis] - smoothed_low[axis],
+                );
+                // Joints that hardly move on an axis are measured against a hundredth of the height.
+                let scale = span.max(0.01 * height);
+                assert!(
+                    (span - smoothed_span).abs() <= 0.05 * scale,
+                    "{file}: joint {index} axis {axis}: {span} -> {smoothed_span}"
+                );
+            }
+        }
+    }
 }

@@ -3,14 +3,11 @@
 //! how much each foot slid before and after; a folder is cleaned file by file on all cores
 //! into the same places under the output folder.
 
-use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
+use std::io::Write;
+use std::path::Path;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-use rayon::prelude::*;
-
-use crate::bvh::{self, FrameOrigin};
+use crate::bvh;
 use crate::edit::Document;
 use crate::edit::cleanup::{CleanupReport, CleanupSettings, feet_to_lock, lock_feet};
 use crate::motion::{JointId, PositionChannels, guess_up_axis};
@@ -96,17 +93,7 @@ fn clean_file(input: &Path, output: &Path, request: &CleanupRequest) -> Result<C
     };
     let report =
         lock_feet(&mut document, &feet, up, &settings).map_err(|error| fail(error.to_string()))?;
-    let bytes = bvh::write_bvh(
-        &document.baked_clip(),
-        Some(&loaded.source),
-        FrameOrigin::Same,
-    );
-    bvh::save_atomically(output, &bytes).map_err(|error| {
-        format!(
-            "{}: error: cannot write the file: {error}",
-            output.display()
-        )
-    })?;
+    super::save_document(&document, &loaded.source, output)?;
     Ok(Cleaned { report, names })
 }
 
@@ -142,26 +129,6 @@ fn write_file_report(out: &mut impl Write, cleaned: &Cleaned) -> std::io::Result
     Ok(())
 }
 
-/// `path` made absolute with its existing part resolved (links, `..`), so that two spellings
-/// of one folder compare equal even before the rest exists.
-fn resolved(path: &Path) -> PathBuf {
-    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
-    let mut existing = absolute.as_path();
-    let mut rest = Vec::new();
-    loop {
-        if let Ok(found) = existing.canonicalize() {
-            return rest.iter().rev().fold(found, |path, part| path.join(part));
-        }
-        match (existing.parent(), existing.file_name()) {
-            (Some(parent), Some(name)) => {
-                rest.push(name.to_owned());
-                existing = parent;
-            }
-            _ => return absolute,
-        }
-    }
-}
-
 /// Cleans every `.bvh` below the folder `input` into the same place under `output`.
 fn run_folder(
     input: &Path,
@@ -169,45 +136,9 @@ fn run_folder(
     request: &CleanupRequest,
     out: &mut impl Write,
 ) -> anyhow::Result<ExitCode> {
-    let (from, to) = (resolved(input), resolved(output));
-    if to.starts_with(&from) {
-        let place = if to == from { "is" } else { "is inside" };
-        return Err(crate::cli::InputError(format!(
-            "{}: error: the output folder {place} the input folder; give a folder outside it",
-            output.display()
-        ))
-        .into());
-    }
-    let files = super::files::bvh_files(&[input.to_path_buf()]).map_err(crate::cli::InputError)?;
-    let done = AtomicUsize::new(0);
-    let progress = std::io::stderr()
-        .is_terminal()
-        .then_some(Progress { total: files.len() });
-    let results: Vec<Result<Cleaned, String>> = files
-        .par_iter()
-        .map(|file| {
-            let relative = file.strip_prefix(input).unwrap_or(file);
-            let target = output.join(relative);
-            let result = match target.parent() {
-                Some(folder) => std::fs::create_dir_all(folder).map_err(|error| {
-                    format!(
-                        "{}: error: cannot make the folder: {error}",
-                        folder.display()
-                    )
-                }),
-                None => Ok(()),
-            }
-            .and_then(|()| clean_file(file, &target, request));
-            let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
-            if let Some(progress) = &progress {
-                progress.show(finished);
-            }
-            result
-        })
-        .collect();
-    if progress.is_some() {
-        eprintln!();
-    }
+    let (files, results) = super::files::each_into_folder(input, output, |file, target| {
+        clean_file(file, target, request)
+    })?;
     let (mut failed, mut cleaned) = (0usize, 0usize);
     // Sliding as a share of each character's height, over every foot's contacts.
     let (mut before, mut after, mut contacts) = (0.0f64, 0.0f64, 0usize);
@@ -249,35 +180,5 @@ fn run_folder(
         mean(before),
         mean(after),
     )?;
-    out.flush()?;
-    Ok(if failed > 0 {
-        ExitCode::from(1)
-    } else {
-        ExitCode::SUCCESS
-    })
-}
-
-/// A one-line progress bar on a terminal's stderr.
-struct Progress {
-    total: usize,
-}
-
-impl Progress {
-    const WIDTH: usize = 30;
-
-    fn show(&self, done: usize) {
-        let filled = (done * Self::WIDTH)
-            .checked_div(self.total)
-            .unwrap_or(Self::WIDTH);
-        let mut stderr = std::io::stderr().lock();
-        // A progress line that cannot be drawn is no reason to stop.
-        let _ = write!(
-            stderr,
-            "\r[{}{}] {done}/{} files",
-            "#".repeat(filled),
-            " ".repeat(Self::WIDTH - filled.min(Self::WIDTH)),
-            self.total
-        );
-        let _ = stderr.flush();
-    }
+    super::files::finish(out, failed)
 }

@@ -1,9 +1,10 @@
 //! Files named on the command line: folders walked for every `.bvh` below them, and each
 //! file read on all cores, its error printed and counted rather than stopping the others.
 
-use std::io::Write;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
@@ -124,13 +125,18 @@ impl<T> EachFile<T> {
                 )?;
             }
         }
-        out.flush()?;
-        Ok(if self.failed > 0 {
-            ExitCode::from(1)
-        } else {
-            ExitCode::SUCCESS
-        })
+        finish(out, self.failed)
     }
+}
+
+/// Flushes `out`; the exit status: 1 when any of the files failed.
+pub fn finish(out: &mut impl Write, failed: usize) -> anyhow::Result<ExitCode> {
+    out.flush()?;
+    Ok(if failed > 0 {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 /// A file's first lines in the text reports: its name, then the character's height and the
@@ -146,4 +152,103 @@ pub fn write_heading(
         out,
         "  height {height:.3}, ground at {ground:.3} (file units)"
     )
+}
+
+/// `path` made absolute with its existing part resolved (links, `..`), so that two spellings
+/// of one folder compare equal even before the rest exists.
+fn resolved(path: &Path) -> PathBuf {
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut existing = absolute.as_path();
+    let mut rest = Vec::new();
+    loop {
+        if let Ok(found) = existing.canonicalize() {
+            return rest.iter().rev().fold(found, |path, part| path.join(part));
+        }
+        match (existing.parent(), existing.file_name()) {
+            (Some(parent), Some(name)) => {
+                rest.push(name.to_owned());
+                existing = parent;
+            }
+            _ => return absolute,
+        }
+    }
+}
+
+/// The files a folder run found, and each one's result (or its `FILE: error: ...`) in the
+/// same order.
+pub type FolderResults<T> = (Vec<PathBuf>, Vec<Result<T, String>>);
+
+/// Runs `process(file, target)` on every `.bvh` below the folder `input`, on all cores, each
+/// `target` the file's place under the folder `output` (its folders made as needed), with a
+/// progress line on a terminal; refuses an `output` that is `input` or inside it. The files
+/// found, and each one's result in the same order.
+pub fn each_into_folder<T: Send>(
+    input: &Path,
+    output: &Path,
+    process: impl Fn(&Path, &Path) -> Result<T, String> + Sync,
+) -> Result<FolderResults<T>, super::InputError> {
+    let (from, to) = (resolved(input), resolved(output));
+    if to.starts_with(&from) {
+        let place = if to == from { "is" } else { "is inside" };
+        return Err(super::InputError(format!(
+            "{}: error: the output folder {place} the input folder; give a folder outside it",
+            output.display()
+        )));
+    }
+    let files = bvh_files(&[input.to_path_buf()]).map_err(super::InputError)?;
+    let done = AtomicUsize::new(0);
+    let progress = std::io::stderr()
+        .is_terminal()
+        .then_some(Progress { total: files.len() });
+    let results: Vec<Result<T, String>> = files
+        .par_iter()
+        .map(|file| {
+            let relative = file.strip_prefix(input).unwrap_or(file);
+            let target = output.join(relative);
+            let result = match target.parent() {
+                Some(folder) => std::fs::create_dir_all(folder).map_err(|error| {
+                    format!(
+                        "{}: error: cannot make the folder: {error}",
+                        folder.display()
+                    )
+                }),
+                None => Ok(()),
+            }
+            .and_then(|()| process(file, &target));
+            let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if let Some(progress) = &progress {
+                progress.show(finished);
+            }
+            result
+        })
+        .collect();
+    if progress.is_some() {
+        eprintln!();
+    }
+    Ok((files, results))
+}
+
+/// A one-line progress bar on a terminal's stderr.
+struct Progress {
+    total: usize,
+}
+
+impl Progress {
+    const WIDTH: usize = 30;
+
+    fn show(&self, done: usize) {
+        let filled = (done * Self::WIDTH)
+            .checked_div(self.total)
+            .unwrap_or(Self::WIDTH);
+        let mut stderr = std::io::stderr().lock();
+        // A progress line that cannot be drawn is no reason to stop.
+        let _ = write!(
+            stderr,
+            "\r[{}{}] {done}/{} files",
+            "#".repeat(filled),
+            " ".repeat(Self::WIDTH - filled.min(Self::WIDTH)),
+            self.total
+        );
+        let _ = stderr.flush();
+    }
 }

@@ -10,6 +10,7 @@ mod contacts;
 mod device;
 mod edit;
 mod files;
+mod filter;
 mod frames;
 mod new;
 mod render;
@@ -102,6 +103,38 @@ enum Command {
         /// "file", for several files.
         #[arg(long)]
         json: bool,
+    },
+    /// Filter curves: the Euler filter (rotation curves made continuous, every pose kept)
+    /// and zero-phase low-pass smoothing, on chosen joints over a frame range, saved through
+    /// the faithful writer so that channels and frames outside keep their text; a folder is
+    /// filtered file by file on all cores.
+    Filter {
+        /// The BVH file to read, or a folder: every `.bvh` below it.
+        input: PathBuf,
+        /// Where to write (it may be the input); for a folder, the folder to write into (not
+        /// the input folder nor inside it), each file at its place there.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Make rotation curves continuous: no jump over 180 degrees, the same poses.
+        #[arg(long)]
+        euler: bool,
+        /// Smooth with a zero-phase Butterworth low-pass at HZ (8 when no value is given,
+        /// kept below the clip's Nyquist rate), rotations on continuous curves.
+        #[arg(long, value_name = "HZ", num_args = 0..=1, default_missing_value = "8", conflicts_with = "gaussian")]
+        butterworth: Option<f64>,
+        /// The Butterworth's order.
+        #[arg(long, value_enum, default_value_t = PolesArg::Two, requires = "butterworth")]
+        order: PolesArg,
+        /// Smooth with a Gaussian of SIGMA frames (at most 100), rotations on continuous
+        /// curves.
+        #[arg(long, value_name = "SIGMA")]
+        gaussian: Option<f64>,
+        /// The joints, by name (`Hips,Spine`); by default every joint.
+        #[arg(long, value_delimiter = ',')]
+        joints: Vec<String>,
+        /// The frames: `100..200` (end excluded), `100..=199`, `100..`; by default all.
+        #[arg(long, default_value = "..")]
+        range: FrameSelection,
     },
     /// Clean up foot sliding: every contact of each foot pinned where it rests by leg
     /// inverse kinematics (the root left alone unless --fix-ground needs it), saved through
@@ -246,6 +279,17 @@ enum Command {
     },
 }
 
+/// A Butterworth's order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum PolesArg {
+    /// Two poles.
+    #[value(name = "2")]
+    Two,
+    /// Four poles.
+    #[value(name = "4")]
+    Four,
+}
+
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum Up {
     Y,
@@ -294,6 +338,22 @@ impl From<PositionMode> for PositionChannels {
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
 pub struct InputError(pub(crate) String);
+
+/// Saves the document baked, through the faithful writer over `source` (the text it was read
+/// from), atomically at `output`; the error as `FILE: error: ...`.
+fn save_document(
+    document: &crate::edit::Document,
+    source: &bvh::SourceText,
+    output: &Path,
+) -> Result<(), String> {
+    let bytes = bvh::write_bvh(&document.baked_clip(), Some(source), FrameOrigin::Same);
+    bvh::save_atomically(output, &bytes).map_err(|error| {
+        format!(
+            "{}: error: cannot write the file: {error}",
+            output.display()
+        )
+    })
+}
 
 /// Parses the command line and runs it.
 pub fn run() -> ExitCode {
@@ -356,6 +416,53 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                 write_summary(&mut out, &summary)?;
                 print_warnings(&file, &loaded.warnings);
             }
+        }
+        Some(Command::Filter {
+            input,
+            output,
+            euler,
+            butterworth,
+            order,
+            gaussian,
+            joints,
+            range,
+        }) => {
+            use crate::edit::filters::{ButterworthOrder, MAX_GAUSSIAN_SIGMA_FRAMES, Smoothing};
+            let smoothing = match (butterworth, gaussian) {
+                (Some(cutoff_hz), _) if !(cutoff_hz.is_finite() && cutoff_hz > 0.0) => {
+                    return Err(InputError(format!(
+                        "error: --butterworth takes a cutoff above 0 Hz, not {cutoff_hz}"
+                    ))
+                    .into());
+                }
+                (Some(cutoff_hz), _) => Some(Smoothing::Butterworth {
+                    cutoff_hz,
+                    order: match order {
+                        PolesArg::Two => ButterworthOrder::Two,
+                        PolesArg::Four => ButterworthOrder::Four,
+                    },
+                }),
+                (None, Some(sigma_frames))
+                    if !(sigma_frames > 0.0 && sigma_frames <= MAX_GAUSSIAN_SIGMA_FRAMES) =>
+                {
+                    return Err(InputError(format!(
+                        "error: --gaussian takes a sigma above 0 and at most {MAX_GAUSSIAN_SIGMA_FRAMES} frames, not {sigma_frames}"
+                    ))
+                    .into());
+                }
+                (None, Some(sigma_frames)) => Some(Smoothing::Gaussian { sigma_frames }),
+                (None, None) => None,
+            };
+            return filter::run(
+                &input,
+                &output,
+                &filter::FilterRequest {
+                    settings: crate::edit::filters::FilterSettings { euler, smoothing },
+                    joints,
+                    frames: range,
+                },
+                &mut out,
+            );
         }
         Some(Command::Cleanup {
             input,

@@ -754,6 +754,30 @@ fn pose_frame(rig: &Rig, stride_time: f32, pelvis_height: f32, locals: &mut [Qua
     root
 }
 
+/// The demo walk with its left forearm's first rotation channel a whole turn up from frame 10
+/// on (the same poses, one Euler flip), and that channel's column.
+#[cfg(test)]
+pub(crate) fn demo_with_a_flip() -> (Clip, usize) {
+    let clip = demo_clip();
+    let channels = clip.motion.channel_count();
+    let forearm = clip.skeleton.find("LeftForeArm").expect("a forearm");
+    let (column, _) = clip
+        .skeleton
+        .rotation_channels(forearm)
+        .next()
+        .expect("a rotation");
+    let mut values = clip.motion.values().to_vec();
+    for frame in 10..clip.motion.frame_count() {
+        values[frame * channels + column] += 360.0;
+    }
+    let motion = crate::motion::Motion::new(clip.motion.frame_time_secs(), channels, values)
+        .expect("whole rows");
+    (
+        Clip::new(clip.skeleton, motion).expect("the same layout"),
+        column,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

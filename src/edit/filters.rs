@@ -9,6 +9,8 @@ use std::ops::Range;
 
 use rayon::prelude::*;
 
+use crate::edit::{Document, EditCommand, EditError, Interpolation};
+use crate::motion::rotation::{quat_from_rotation_channels, rotation_channels_from_quat};
 use crate::motion::{Clip, JointId};
 
 /// The order of a Butterworth low-pass: how steeply it cuts above its cutoff.
@@ -156,7 +158,11 @@ fn padded(samples: &[f32], pad: usize) -> Vec<f64> {
         }
     };
     let pad = pad as i64;
-    (-pad..=last + pad).map(at).collect()
+    let mut out = Vec::with_capacity(samples.len() + 2 * pad as usize);
+    out.extend((-pad..0).map(at));
+    out.extend(samples.iter().map(|&value| f64::from(value)));
+    out.extend((last + 1..=last + pad).map(at));
+    out
 }
 
 /// The middle `count` samples of `padded`, back to `f32`.
@@ -317,85 +323,295 @@ pub struct FilterSettings {
     pub smoothing: Option<Smoothing>,
 }
 
-/// The new values of the channels of `joints` of `clip` over `frames` (kept to the clip) that
-/// `settings` change: `(column, values over the frames)` in column order, channels left as
-/// they are not listed. Each joint on its own core.
+/// What [`filter_clip`] found.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FilteredChannels {
+    /// `(column, values over the frames)` of every channel the filter changes, in column
+    /// order; channels left as they are not listed.
+    pub changed: Vec<(usize, Vec<f32>)>,
+    /// Jumps of more than half a turn between frames of the joints' rotation channels over
+    /// the frames, before the filter.
+    pub jumps_before: usize,
+    /// The same after.
+    pub jumps_after: usize,
+}
+
+/// Frames of `curve` more than half a turn from the frame before.
+fn jumps_in(curve: &[f32]) -> usize {
+    curve
+        .windows(2)
+        .filter(|pair| (pair[1] - pair[0]).abs() > 180.0)
+        .count()
+}
+
+/// The channels of `joints` of `clip` over `frames` (kept to the clip) as `settings` filter
+/// them. The motion is read once, row by row, into a curve per channel; then each joint is
+/// filtered on its own core.
 pub fn filter_clip(
     clip: &Clip,
     joints: &[JointId],
     frames: Range<usize>,
     settings: &FilterSettings,
-) -> Vec<(usize, Vec<f32>)> {
+) -> FilteredChannels {
     let skeleton = &clip.skeleton;
     let motion = &clip.motion;
     let frames = frames.start.min(motion.frame_count())..frames.end.min(motion.frame_count());
-    if frames.is_empty() || (!settings.euler && settings.smoothing.is_none()) {
-        return Vec::new();
-    }
-    let frame_time_secs = motion.frame_time_secs();
-    let column_values = |column: usize| -> Vec<f32> {
-        frames
-            .clone()
-            .map(|frame| motion.frame(frame)[column])
-            .collect()
-    };
-    let mut changed: Vec<(usize, Vec<f32>)> = joints
-        .par_iter()
+    let mut joints: Vec<JointId> = joints
+        .iter()
+        .copied()
         .filter(|joint| joint.index() < skeleton.joints().len())
-        .flat_map_iter(|&joint| {
-            let mut curves: Vec<(usize, Vec<f32>)> = Vec::new();
+        .collect();
+    joints.sort_unstable();
+    joints.dedup();
+    if frames.is_empty() || joints.is_empty() {
+        return FilteredChannels::default();
+    }
+    // Each chosen joint's channels as curves over the frames, in one pass over the rows.
+    let columns: Vec<usize> = joints
+        .iter()
+        .flat_map(|&joint| {
+            let first = skeleton.first_channel(joint);
+            first..first + skeleton.joint(joint).channels.len()
+        })
+        .collect();
+    let mut curves: Vec<Vec<f32>> = columns
+        .iter()
+        .map(|_| Vec::with_capacity(frames.len()))
+        .collect();
+    for frame in frames.clone() {
+        let row = motion.frame(frame);
+        for (curve, &column) in curves.iter_mut().zip(&columns) {
+            curve.push(row[column]);
+        }
+    }
+    // Each column's curve (a joint chosen twice reads the same one).
+    let mut curve_index = vec![None; motion.channel_count()];
+    for (index, &column) in columns.iter().enumerate() {
+        curve_index[column].get_or_insert(index);
+    }
+    let curve_of = |column: usize| -> &[f32] {
+        curve_index
+            .get(column)
+            .copied()
+            .flatten()
+            .map_or(&[][..], |index| &curves[index])
+    };
+    let frame_time_secs = motion.frame_time_secs();
+    let filtering = settings.euler || settings.smoothing.is_some();
+    // Per joint: its changed channels, and its rotations' jumps before and after.
+    let per_joint: Vec<FilteredChannels> = joints
+        .par_iter()
+        .map(|&joint| {
             let rotations: Vec<(usize, usize)> = skeleton.rotation_channels(joint).collect();
+            let jumps_before: usize = rotations
+                .iter()
+                .map(|&(column, _)| jumps_in(curve_of(column)))
+                .sum();
+            if !filtering {
+                return FilteredChannels {
+                    changed: Vec::new(),
+                    jumps_before,
+                    jumps_after: jumps_before,
+                };
+            }
+            let mut filtered: Vec<(usize, Vec<f32>)> = Vec::new();
             if !rotations.is_empty() {
-                let mut angles: Vec<[f32; 3]> = frames
-                    .clone()
-                    .map(|frame| {
-                        let row = motion.frame(frame);
-                        let mut angles = [0.0f32; 3];
-                        for (slot, &(column, _)) in angles.iter_mut().zip(&rotations) {
-                            *slot = row[column];
-                        }
-                        angles
-                    })
-                    .collect();
+                let mut angles: Vec<[f32; 3]> = vec![[0.0; 3]; frames.len()];
+                for (slot, &(column, _)) in rotations.iter().enumerate() {
+                    for (angles, &value) in angles.iter_mut().zip(curve_of(column)) {
+                        angles[slot] = value;
+                    }
+                }
                 let axes: Vec<usize> = rotations.iter().map(|&(_, axis)| axis).collect();
                 let distinct = axes.len() == 3
                     && axes[0] != axes[1]
                     && axes[1] != axes[2]
                     && axes[0] != axes[2];
+                if let (Some(smoothing), true) = (settings.smoothing, distinct) {
+                    // Three axes are smoothed as a rotation, not as three angles (which near
+                    // gimbal lock spin fast in opposite directions while the joint barely
+                    // turns).
+                    smooth_rotations(
+                        &mut angles,
+                        [axes[0], axes[1], axes[2]],
+                        &smoothing,
+                        frame_time_secs,
+                    );
+                }
                 euler_filter(&mut angles, rotations.len(), distinct);
                 for (slot, &(column, _)) in rotations.iter().enumerate() {
-                    curves.push((column, angles.iter().map(|angles| angles[slot]).collect()));
+                    let mut curve: Vec<f32> = angles.iter().map(|angles| angles[slot]).collect();
+                    if let (Some(smoothing), false) = (settings.smoothing, distinct) {
+                        curve = smoothing.apply(&curve, frame_time_secs);
+                    }
+                    filtered.push((column, curve));
                 }
             }
             let first = skeleton.first_channel(joint);
             for (offset, channel) in skeleton.joint(joint).channels.iter().enumerate() {
                 if !channel.is_rotation() {
-                    curves.push((first + offset, column_values(first + offset)));
+                    let curve = curve_of(first + offset);
+                    filtered.push((
+                        first + offset,
+                        match settings.smoothing {
+                            Some(smoothing) => smoothing.apply(curve, frame_time_secs),
+                            None => curve.to_vec(),
+                        },
+                    ));
                 }
             }
-            if let Some(smoothing) = settings.smoothing {
-                for (_, values) in &mut curves {
-                    *values = smoothing.apply(values, frame_time_secs);
+            let is_rotation = |column: usize| rotations.iter().any(|&(other, _)| other == column);
+            let mut jumps_after = jumps_before;
+            filtered.retain(|(column, values)| {
+                let before = curve_of(*column);
+                let changed = values
+                    .iter()
+                    .zip(before)
+                    .any(|(value, was)| value.to_bits() != was.to_bits());
+                if changed && is_rotation(*column) {
+                    jumps_after = jumps_after + jumps_in(values) - jumps_in(before);
                 }
+                changed
+            });
+            FilteredChannels {
+                changed: filtered,
+                jumps_before,
+                jumps_after,
             }
-            curves
-                .into_iter()
-                .filter(|(column, values)| {
-                    values.iter().zip(frames.clone()).any(|(value, frame)| {
-                        value.to_bits() != motion.frame(frame)[*column].to_bits()
-                    })
-                })
-                .collect::<Vec<_>>()
         })
         .collect();
-    changed.sort_unstable_by_key(|&(column, _)| column);
-    changed
+    let mut result = FilteredChannels::default();
+    for joint in per_joint {
+        result.changed.extend(joint.changed);
+        result.jumps_before += joint.jumps_before;
+        result.jumps_after += joint.jumps_after;
+    }
+    result.changed.sort_unstable_by_key(|&(column, _)| column);
+    result
+}
+
+/// Smooths a joint's rotations over frames (`angles` in the order of `axes`, three distinct
+/// ones) as quaternions: each frame's rotation on the same side as the frame before, the four
+/// components smoothed, normalised, and written back as the angle set nearest the frame's own.
+fn smooth_rotations(
+    angles: &mut [[f32; 3]],
+    axes: [usize; 3],
+    smoothing: &Smoothing,
+    frame_time_secs: f64,
+) {
+    let mut components: [Vec<f32>; 4] = Default::default();
+    let mut previous: Option<glam::Quat> = None;
+    for frame_angles in angles.iter() {
+        let mut rotation = quat_from_rotation_channels(&[
+            (axes[0], frame_angles[0]),
+            (axes[1], frame_angles[1]),
+            (axes[2], frame_angles[2]),
+        ]);
+        if previous.is_some_and(|previous| previous.dot(rotation) < 0.0) {
+            rotation = -rotation;
+        }
+        previous = Some(rotation);
+        for (component, value) in components.iter_mut().zip(rotation.to_array()) {
+            component.push(value);
+        }
+    }
+    let smoothed = components.map(|component| smoothing.apply(&component, frame_time_secs));
+    for (frame, frame_angles) in angles.iter_mut().enumerate() {
+        let rotation = glam::Quat::from_xyzw(
+            smoothed[0][frame],
+            smoothed[1][frame],
+            smoothed[2][frame],
+            smoothed[3][frame],
+        );
+        let length = rotation.length();
+        if !(length.is_finite() && length > 1e-6) {
+            continue;
+        }
+        let rotation = rotation / length;
+        if let Some(back) = rotation_channels_from_quat(axes, rotation, *frame_angles)
+            && back.iter().all(|angle| angle.is_finite())
+        {
+            *frame_angles = back;
+        }
+    }
+}
+
+/// What filtering a document did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FilterReport {
+    /// The frames filtered (kept to the clip).
+    pub frames: Range<usize>,
+    /// The channels whose values changed.
+    pub channels: usize,
+    /// Jumps of more than half a turn between frames of the chosen joints' rotation channels
+    /// over the frames, before the filter.
+    pub jumps_before: usize,
+    /// The same after.
+    pub jumps_after: usize,
+}
+
+/// Filters the channels of `joints` (every joint when empty) of the document as it is (its
+/// keys applied; pins stay on top) over `frames`, as keys on every changed channel over those
+/// frames, held at their edges so that nothing beyond moves, in one undo step.
+pub fn filter_document(
+    document: &mut Document,
+    joints: &[JointId],
+    frames: Range<usize>,
+    settings: &FilterSettings,
+) -> Result<FilterReport, EditError> {
+    let frame_count = document.frame_count();
+    let frames = frames.start.min(frame_count)..frames.end.min(frame_count);
+    let joints: Vec<JointId> = if joints.is_empty() {
+        document.skeleton().ids().collect()
+    } else {
+        joints.to_vec()
+    };
+    let keyed;
+    let source: &Clip = if document.key_count() == 0 {
+        document.captured()
+    } else {
+        keyed = Clip {
+            skeleton: document.skeleton().clone(),
+            motion: document.keyed_motion(),
+        };
+        &keyed
+    };
+    let FilteredChannels {
+        changed,
+        jumps_before,
+        jumps_after,
+    } = filter_clip(source, &joints, frames.clone(), settings);
+    let channels = changed.len();
+    let commands: Vec<EditCommand> = changed
+        .into_iter()
+        .map(|(column, values)| {
+            let mut keys: Vec<(usize, f32)> = frames.clone().zip(values).collect();
+            keys.extend(document.holding_keys(column, frames.clone()));
+            // The filtered frames win over a hold on the same frame: they come first, and the
+            // sort is stable.
+            keys.sort_by_key(|&(frame, _)| frame);
+            keys.dedup_by_key(|&mut (frame, _)| frame);
+            EditCommand::SetKeys {
+                channel: column,
+                keys,
+                interpolation: Interpolation::Linear,
+            }
+        })
+        .collect();
+    if !commands.is_empty() {
+        document.apply(EditCommand::Batch(commands))?;
+    }
+    Ok(FilterReport {
+        frames,
+        channels,
+        jumps_before,
+        jumps_after,
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::motion::rotation::quat_from_rotation_channels;
 
     const RATE: f64 = 120.0;
 
@@ -490,6 +706,63 @@ mod tests {
         );
         assert_eq!(gaussian_smooth(&ramp, 0.0), ramp);
         assert_eq!(gaussian_smooth(&[1.0], 3.0), [1.0]);
+    }
+
+    #[test]
+    fn filtering_a_document_keys_only_what_changes_and_undoes_in_one_step() {
+        let (clip, column) = crate::demo::demo_with_a_flip();
+        let mut document = Document::new(clip.clone());
+        let euler = FilterSettings {
+            euler: true,
+            smoothing: None,
+        };
+        let report = filter_document(&mut document, &[], 0..clip.motion.frame_count(), &euler)
+            .expect("filtered");
+        assert_eq!(
+            (report.jumps_before, report.jumps_after, report.channels),
+            (1, 0, 1)
+        );
+        let baked = document.baked_clip();
+        for frame in 0..clip.motion.frame_count() {
+            for (index, (a, b)) in clip
+                .motion
+                .frame(frame)
+                .iter()
+                .zip(baked.motion.frame(frame))
+                .enumerate()
+            {
+                if index == column && frame >= 10 {
+                    assert_eq!(*b, *a - 360.0, "frame {frame}");
+                } else {
+                    assert_eq!(a.to_bits(), b.to_bits(), "frame {frame} column {index}");
+                }
+            }
+        }
+        assert!(document.undo());
+        assert_eq!(document.key_count(), 0);
+        // Smoothing a range: the frames outside it keep their bits, the ones inside move.
+        let smooth = FilterSettings {
+            euler: false,
+            smoothing: Some(Smoothing::Butterworth {
+                cutoff_hz: 3.0,
+                order: ButterworthOrder::Four,
+            }),
+        };
+        let report = filter_document(&mut document, &[], 20..60, &smooth).expect("smoothed");
+        assert!(report.channels > 10, "{report:?}");
+        let baked = document.baked_clip();
+        let mut moved_inside = 0;
+        for frame in 0..clip.motion.frame_count() {
+            let same = clip.motion.frame(frame) == baked.motion.frame(frame);
+            if (20..60).contains(&frame) {
+                moved_inside += usize::from(!same);
+            } else {
+                assert!(same, "frame {frame} is outside the range");
+            }
+        }
+        assert!(moved_inside >= 38, "{moved_inside}");
+        assert!(document.undo());
+        assert_eq!(document.baked_clip().motion, clip.motion);
     }
 
     #[test]

@@ -168,19 +168,12 @@ mod tests {
         let clean = analyze(&clip, UpAxis::Y);
         assert!(clean.height > 0.0);
         assert!(clean.joints.iter().all(|joint| joint.flips == 0));
+        // The forearm flipped once, the hips shaken by a millimetre-scale noise.
+        let (flipped, _) = crate::demo::demo_with_a_flip();
         let channels = clip.motion.channel_count();
         let skeleton = clip.skeleton.clone();
         let forearm = skeleton.find("LeftForeArm").expect("a forearm");
-        let (column, _) = skeleton
-            .rotation_channels(forearm)
-            .next()
-            .expect("a rotation");
-        // The forearm's first channel a whole turn up from frame 10 on: the same poses, one
-        // flip; the hips shaken by a millimetre-scale noise.
-        let mut values = clip.motion.values().to_vec();
-        for frame in 10..clip.motion.frame_count() {
-            values[frame * channels + column] += 360.0;
-        }
+        let mut values = flipped.motion.values().to_vec();
         let mut noise = 0x2545_f491_u32;
         for frame in 0..clip.motion.frame_count() {
             noise ^= noise << 13;

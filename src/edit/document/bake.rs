@@ -3,7 +3,7 @@
 
 use super::Document;
 use crate::edit::keys::KeySampler;
-use crate::motion::clip::Clip;
+use crate::motion::clip::{Clip, Motion};
 use crate::motion::pose::{ForwardKinematics, Pose, PositionChannels};
 use crate::motion::skeleton::Skeleton;
 
@@ -27,6 +27,21 @@ impl Document {
     /// Walks the frames in order, each keyed channel walking its keys.
     pub fn baked_clip(&self) -> Clip {
         let skeleton = self.renamed_skeleton();
+        let mut motion = self.keyed_motion();
+        if !self.layer.pins.is_empty() {
+            // Pins on top of the keys, on the frames they reach.
+            let mut kinematics =
+                ForwardKinematics::new(&self.clip.skeleton, PositionChannels::Replace);
+            let mut pose = Pose::default();
+            for frame in self.pinned_frames() {
+                self.apply_pins(frame, &mut kinematics, &mut pose, motion.frame_mut(frame));
+            }
+        }
+        Clip { skeleton, motion }
+    }
+
+    /// The captured motion with the keys applied, without the pins: what a filter smooths.
+    pub fn keyed_motion(&self) -> Motion {
         let mut motion = self.clip.motion.clone();
         if !self.layer.keys.is_empty() {
             let captured = self.clip.motion.values();
@@ -46,16 +61,7 @@ impl Document {
                 }
             }
         }
-        if !self.layer.pins.is_empty() {
-            // Pins on top of the keys, on the frames they reach.
-            let mut kinematics =
-                ForwardKinematics::new(&self.clip.skeleton, PositionChannels::Replace);
-            let mut pose = Pose::default();
-            for frame in self.pinned_frames() {
-                self.apply_pins(frame, &mut kinematics, &mut pose, motion.frame_mut(frame));
-            }
-        }
-        Clip { skeleton, motion }
+        motion
     }
 }
 
