@@ -374,16 +374,37 @@ pub fn filter_clip(
             first..first + skeleton.joint(joint).channels.len()
         })
         .collect();
-    let mut curves: Vec<Vec<f32>> = columns
-        .iter()
-        .map(|_| Vec::with_capacity(frames.len()))
+    // Chunks of rows on all cores, each into pieces of the curves, joined after.
+    const CHUNK_FRAMES: usize = 4096;
+    let starts: Vec<usize> = frames.clone().step_by(CHUNK_FRAMES).collect();
+    let pieces: Vec<Vec<Vec<f32>>> = starts
+        .par_iter()
+        .map(|&start| {
+            let end = (start + CHUNK_FRAMES).min(frames.end);
+            let mut pieces: Vec<Vec<f32>> = columns
+                .iter()
+                .map(|_| Vec::with_capacity(end - start))
+                .collect();
+            for frame in start..end {
+                let row = motion.frame(frame);
+                for (piece, &column) in pieces.iter_mut().zip(&columns) {
+                    piece.push(row[column]);
+                }
+            }
+            pieces
+        })
         .collect();
-    for frame in frames.clone() {
-        let row = motion.frame(frame);
-        for (curve, &column) in curves.iter_mut().zip(&columns) {
-            curve.push(row[column]);
-        }
-    }
+    let curves: Vec<Vec<f32>> = (0..columns.len())
+        .into_par_iter()
+        .map(|index| {
+            let mut curve = Vec::with_capacity(frames.len());
+            for piece in &pieces {
+                curve.extend_from_slice(&piece[index]);
+            }
+            curve
+        })
+        .collect();
+    drop(pieces);
     // Each column's curve (a joint chosen twice reads the same one).
     let mut curve_index = vec![None; motion.channel_count()];
     for (index, &column) in columns.iter().enumerate() {
@@ -582,11 +603,12 @@ pub fn filter_document(
         jumps_after,
     } = filter_clip(source, &joints, frames.clone(), settings);
     let channels = changed.len();
+    let shared: &Document = document;
     let commands: Vec<EditCommand> = changed
-        .into_iter()
+        .into_par_iter()
         .map(|(column, values)| {
             let mut keys: Vec<(usize, f32)> = frames.clone().zip(values).collect();
-            keys.extend(document.holding_keys(column, frames.clone()));
+            keys.extend(shared.holding_keys(column, frames.clone()));
             // The filtered frames win over a hold on the same frame: they come first, and the
             // sort is stable.
             keys.sort_by_key(|&(frame, _)| frame);
