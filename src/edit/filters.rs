@@ -783,6 +783,18 @@ mod tests {
             }
         }
         assert!(moved_inside >= 38, "{moved_inside}");
+        // No step where the range meets the frames outside: reflection keeps its first and
+        // last frames where they were.
+        for frame in [20, 59] {
+            for (a, b) in clip
+                .motion
+                .frame(frame)
+                .iter()
+                .zip(baked.motion.frame(frame))
+            {
+                assert!((a - b).abs() < 1e-3, "frame {frame}: {a} -> {b}");
+            }
+        }
         assert!(document.undo());
         assert_eq!(document.baked_clip().motion, clip.motion);
     }
