@@ -345,8 +345,8 @@ fn jumps_in(curve: &[f32]) -> usize {
 }
 
 /// The channels of `joints` of `clip` over `frames` (kept to the clip) as `settings` filter
-/// them. The motion is read once, row by row, into a curve per channel; then each joint is
-/// filtered on its own core.
+/// them. The motion is read into a curve per channel (chunks of rows on all cores); then each
+/// joint is filtered on its own core.
 pub fn filter_clip(
     clip: &Clip,
     joints: &[JointId],
