@@ -303,6 +303,8 @@ enum InterpolationArg {
     Linear,
     /// Easing in and out (smoothstep).
     Smooth,
+    /// A cubic through the keys' values, in place of the capture between them.
+    Curve,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -576,6 +578,7 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                 interpolation: match interpolation {
                     InterpolationArg::Linear => crate::edit::Interpolation::Linear,
                     InterpolationArg::Smooth => crate::edit::Interpolation::Smooth,
+                    InterpolationArg::Curve => crate::edit::Interpolation::Curve,
                 },
             },
         )?,

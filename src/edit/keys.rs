@@ -7,6 +7,9 @@
 //! around that frame instead of replacing it:
 //! - between two keys the delta is blended by the interpolation of the key that starts the
 //!   segment (linear, or smoothstep `3t² − 2t³`);
+//! - except after a [`Interpolation::Curve`] key: there the segment is a cubic through the two
+//!   keys' values themselves, its slopes set by the neighbouring keys, so the capture under it
+//!   no longer shows (what "simplify to keys" makes: moving such a key reshapes the move);
 //! - before the first and after the last key it fades back to the captured motion with a
 //!   smooth weight over the [`Falloff`] frames, or is held with [`Falloff::Hold`].
 //!
@@ -24,6 +27,9 @@ pub enum Interpolation {
     /// Smoothstep blend (`3t² − 2t³`): the change eases out of one key and into the next.
     #[default]
     Smooth,
+    /// A cubic through this key's value and the next one's (Catmull-Rom slopes from the
+    /// neighbouring keys), in place of the capture between them.
+    Curve,
 }
 
 impl Interpolation {
@@ -32,6 +38,24 @@ impl Interpolation {
         match self {
             Interpolation::Linear => t.clamp(0.0, 1.0),
             Interpolation::Smooth => smoothstep(t),
+            // A curve segment does not blend a change; as a blend it eases like smoothstep.
+            Interpolation::Curve => smoothstep(t),
+        }
+    }
+
+    /// Every interpolation, in the order menus list them.
+    pub const ALL: [Interpolation; 3] = [
+        Interpolation::Smooth,
+        Interpolation::Linear,
+        Interpolation::Curve,
+    ];
+
+    /// The word menus and the command line use for it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Interpolation::Smooth => "smooth",
+            Interpolation::Linear => "linear",
+            Interpolation::Curve => "curve",
         }
     }
 }
@@ -282,6 +306,9 @@ fn sample(
         (Some(key), _) if key.frame == frame => return key.value,
         (None, Some(first)) => outer_delta(first, first.frame - frame, falloff, delta_of),
         (Some(last), None) => outer_delta(last, frame - last.frame, falloff, delta_of),
+        (Some(start), Some(_)) if start.interpolation == Interpolation::Curve => {
+            return curve_value(keys, keys_up_to_frame - 1, frame);
+        }
         (Some(start), Some(end)) => {
             let t = (frame - start.frame) as f64 / (end.frame - start.frame) as f64;
             let start_delta = delta_of(start);
@@ -289,6 +316,43 @@ fn sample(
         }
     };
     with_delta(captured(frame), delta)
+}
+
+/// The slope (channel units per frame) a curve takes at `keys[index]`: the Catmull-Rom slope
+/// between its neighbours, or the slope to its one neighbour at either end.
+fn curve_slope(keys: &[Key], index: usize) -> f64 {
+    let at = |index: usize| {
+        keys.get(index)
+            .map(|key| (key.frame as f64, f64::from(key.value)))
+    };
+    let here = at(index);
+    let before = index.checked_sub(1).and_then(at).or(here);
+    let after = at(index + 1).or(here);
+    match (before, after) {
+        (Some((frame_before, value_before)), Some((frame_after, value_after)))
+            if frame_after > frame_before =>
+        {
+            (value_after - value_before) / (frame_after - frame_before)
+        }
+        _ => 0.0,
+    }
+}
+
+/// The value at `frame` of the cubic segment from `keys[start]` to `keys[start + 1]` (cubic
+/// Hermite through both values with [`curve_slope`]s), kept within the range of `f32`.
+pub(crate) fn curve_value(keys: &[Key], start: usize, frame: usize) -> f32 {
+    let (Some(first), Some(second)) = (keys.get(start), keys.get(start + 1)) else {
+        return keys.get(start).map_or(0.0, |key| key.value);
+    };
+    let span = (second.frame - first.frame) as f64;
+    let t = (frame.saturating_sub(first.frame) as f64 / span).clamp(0.0, 1.0);
+    let (t2, t3) = (t * t, t * t * t);
+    let value = (2.0 * t3 - 3.0 * t2 + 1.0) * f64::from(first.value)
+        + (t3 - 2.0 * t2 + t) * span * curve_slope(keys, start)
+        + (-2.0 * t3 + 3.0 * t2) * f64::from(second.value)
+        + (t3 - t2) * span * curve_slope(keys, start + 1);
+    let largest = f64::from(f32::MAX);
+    value.clamp(-largest, largest) as f32
 }
 
 /// An outer key's change `distance_frames` away from it, weighted by the falloff.
@@ -427,6 +491,50 @@ mod tests {
     }
 
     #[test]
+    fn curve_keys_replace_the_capture_between_them_with_a_cubic_through_their_values() {
+        let curve = Interpolation::Curve;
+        // On a line, Catmull-Rom slopes are the line's: the curve is the line, whatever the
+        // capture under it does.
+        let line = keys(&[(0, 0.0, curve), (10, 20.0, curve), (30, 60.0, curve)]);
+        let wild = |frame: usize| ((frame * 7919) % 13) as f32 * 100.0;
+        for frame in 0..=30 {
+            assert_close(
+                line.value_at(frame, Falloff::Hold, wild),
+                2.0 * frame as f64,
+            );
+        }
+        // A peak: a cubic through three values, flat at the top, passing through each key.
+        let peak = keys(&[(0, 0.0, curve), (10, 10.0, curve), (20, 0.0, curve)]);
+        assert_eq!(peak.value_at(10, Falloff::Hold, ramp), 10.0);
+        let near_top = peak.value_at(9, Falloff::Hold, ramp);
+        assert!(near_top > 9.0 && near_top < 10.0, "{near_top}");
+        // The slope at the first key points at the second (1 per frame) and the top's is 0:
+        // halfway, the Hermite weights are 1/2, 1/8, 1/2 and -1/8.
+        let expected_5 = 0.5 * 0.0 + 0.125 * 10.0 * 1.0 + 0.5 * 10.0 - 0.125 * 10.0 * 0.0;
+        assert_close(peak.value_at(5, Falloff::Hold, ramp), expected_5);
+        // A curve key followed by a smooth one: the segment after the smooth one blends the
+        // change over the capture again.
+        let mixed = keys(&[
+            (0, 0.0, curve),
+            (10, 10.0, Interpolation::Linear),
+            (20, 30.0, curve),
+        ]);
+        assert_close(mixed.value_at(15, Falloff::Hold, ramp), 15.0 + 5.0);
+    }
+
+    #[test]
+    fn moving_a_curve_key_reshapes_the_move() {
+        let curve = Interpolation::Curve;
+        let before = keys(&[(0, 0.0, curve), (10, 10.0, curve), (20, 0.0, curve)]);
+        let after = keys(&[(0, 0.0, curve), (15, 10.0, curve), (20, 0.0, curve)]);
+        let zero = |_| 0.0;
+        // The top arrives later: frame 10 is lower, frame 15 is the top.
+        assert!(after.value_at(10, Falloff::Hold, zero) < 10.0);
+        assert_eq!(after.value_at(15, Falloff::Hold, zero), 10.0);
+        assert_eq!(before.value_at(10, Falloff::Hold, zero), 10.0);
+    }
+
+    #[test]
     fn a_key_frame_gives_the_key_value_exactly() {
         let list = keys(&[(3, 0.1, Interpolation::Smooth)]);
         // 0.1 - 3 + 3 in f32 arithmetic is not 0.1; the key itself must come back.
@@ -520,22 +628,19 @@ mod tests {
     }
 
     fn key_list() -> impl Strategy<Value = ChannelKeys> {
-        proptest::collection::btree_map(0..60usize, (-100.0f32..100.0, proptest::bool::ANY), 0..6)
-            .prop_map(|map| {
+        proptest::collection::btree_map(0..60usize, (-100.0f32..100.0, 0..3usize), 0..6).prop_map(
+            |map| {
                 let list = map
                     .into_iter()
-                    .map(|(frame, (value, smooth))| Key {
+                    .map(|(frame, (value, kind))| Key {
                         frame,
                         value,
-                        interpolation: if smooth {
-                            Interpolation::Smooth
-                        } else {
-                            Interpolation::Linear
-                        },
+                        interpolation: Interpolation::ALL[kind],
                     })
                     .collect();
                 ChannelKeys::new(list).expect("a map's keys are sorted and unique")
-            })
+            },
+        )
     }
 
     fn falloff() -> impl Strategy<Value = Falloff> {

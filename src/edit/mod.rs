@@ -5,7 +5,8 @@
 //! and reflection for mirrored edits (`mirror.rs`), inverse kinematics that turns a chain so
 //! its end reaches a point (`ik.rs`), foot clean-up that pins each foot contact with it
 //! (`cleanup.rs`), curve filters that make rotations continuous and smooth noise
-//! (`filters.rs`), and new characters' templates (`templates.rs`). It knows nothing of files,
+//! (`filters.rs`), key reduction that turns dense curves into a few curve keys
+//! (`simplify.rs`), and new characters' templates (`templates.rs`). It knows nothing of files,
 //! the scene, the session, Vulkan, egui or winit.
 #![forbid(unsafe_code)]
 
@@ -15,6 +16,7 @@ pub mod filters;
 pub mod ik;
 pub mod keys;
 pub mod mirror;
+pub mod simplify;
 mod structure;
 pub mod templates;
 

@@ -31,6 +31,9 @@ pub enum Command {
     Editing(EditingCommand),
     /// A character's foot contacts: finding, choosing feet, editing spans, fixing sliding.
     Feet(FeetCommand),
+    /// A character's curves: filters and their preview, simplifying to keys, flips and
+    /// jitter.
+    Curves(crate::session::CurvesCommand),
 }
 
 /// The shared clock: play, pause, speed, looping, seeking and the playback range.

@@ -6,6 +6,7 @@
 mod camera_rig;
 mod character;
 mod command;
+mod curves;
 mod editing;
 mod feet;
 pub mod recovery;
@@ -25,6 +26,7 @@ pub use command::{
     CameraCommand, CharactersCommand, Command, DisplayCommand, EditingCommand, FeetCommand,
     PlaybackCommand, SelectionCommand,
 };
+pub use curves::{CurvePreview, CurvesCommand, CurvesReport};
 pub use editing::{HandleMode, KeyDrag};
 pub use feet::{
     CharacterFeet, ContactId, FOOT_COLORS_SRGB, FixSliding, Footprint, SELECTED_CONTACT_SRGB,
@@ -90,6 +92,8 @@ pub struct Session {
     next_row: Vec<f32>,
     /// The eye and `clip_from_world` of the last view drawn, for picking.
     last_view: Option<(glam::Vec3, glam::Mat4)>,
+    /// Filter previews, the flips and jitter measured, and the last curve report.
+    curves: curves::CurvesState,
 }
 
 impl Session {
@@ -116,6 +120,7 @@ impl Session {
             row: Vec::new(),
             next_row: Vec::new(),
             last_view: None,
+            curves: curves::CurvesState::default(),
         };
         session.apply(CharactersCommand::AddCharacters {
             replace: true,
@@ -235,6 +240,7 @@ impl Session {
             Command::Selection(command) => self.apply_selection(command),
             Command::Editing(command) => self.apply_editing(command),
             Command::Feet(command) => self.apply_feet(command),
+            Command::Curves(command) => self.apply_curves(command),
         }
         self.refresh_placement();
     }
@@ -527,6 +533,7 @@ impl Session {
         }
         self.end_key_drag();
         self.characters.remove(index);
+        self.forget_curves_of(index);
         self.tweaks = None;
         let (followed, _) = self.camera.followed;
         if followed >= index && followed > 0 {
@@ -641,6 +648,7 @@ impl Session {
     fn add_states(&mut self, replace: bool, states: Vec<CharacterState>) {
         if replace {
             self.end_key_drag();
+            self.curves = curves::CurvesState::default();
             self.characters.clear();
             self.colors_used = 0;
             self.draw.selected = None;

@@ -410,6 +410,7 @@ enum StoredFalloff {
 enum StoredInterpolation {
     Linear,
     Smooth,
+    Curve,
 }
 
 #[derive(Clone, Copy, Serialize, Deserialize)]
@@ -501,6 +502,14 @@ enum StoredCommand {
         keys: Vec<(usize, u32)>,
         interpolation: StoredInterpolation,
     },
+    ReplaceKeys {
+        channel: usize,
+        start: usize,
+        end: usize,
+        /// `(frame, value bits)`.
+        keys: Vec<(usize, u32)>,
+        interpolation: StoredInterpolation,
+    },
     SetPin {
         index: usize,
         pin: StoredPin,
@@ -582,6 +591,7 @@ impl From<Interpolation> for StoredInterpolation {
         match interpolation {
             Interpolation::Linear => StoredInterpolation::Linear,
             Interpolation::Smooth => StoredInterpolation::Smooth,
+            Interpolation::Curve => StoredInterpolation::Curve,
         }
     }
 }
@@ -591,6 +601,7 @@ impl From<StoredInterpolation> for Interpolation {
         match interpolation {
             StoredInterpolation::Linear => Interpolation::Linear,
             StoredInterpolation::Smooth => Interpolation::Smooth,
+            StoredInterpolation::Curve => Interpolation::Curve,
         }
     }
 }
@@ -711,6 +722,21 @@ impl From<&EditCommand> for StoredCommand {
                     .collect(),
                 interpolation: (*interpolation).into(),
             },
+            EditCommand::ReplaceKeys {
+                channel,
+                frames,
+                keys,
+                interpolation,
+            } => StoredCommand::ReplaceKeys {
+                channel: *channel,
+                start: frames.start,
+                end: frames.end,
+                keys: keys
+                    .iter()
+                    .map(|&(frame, value)| (frame, value.to_bits()))
+                    .collect(),
+                interpolation: (*interpolation).into(),
+            },
             EditCommand::SetPin { index, pin } => StoredCommand::SetPin {
                 index: *index,
                 pin: pin.into(),
@@ -804,6 +830,21 @@ impl From<StoredCommand> for EditCommand {
                 interpolation,
             } => EditCommand::SetKeys {
                 channel,
+                keys: keys
+                    .into_iter()
+                    .map(|(frame, bits)| (frame, f32::from_bits(bits)))
+                    .collect(),
+                interpolation: interpolation.into(),
+            },
+            StoredCommand::ReplaceKeys {
+                channel,
+                start,
+                end,
+                keys,
+                interpolation,
+            } => EditCommand::ReplaceKeys {
+                channel,
+                frames: start..end,
                 keys: keys
                     .into_iter()
                     .map(|(frame, bits)| (frame, f32::from_bits(bits)))

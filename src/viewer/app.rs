@@ -91,6 +91,10 @@ impl App {
             settings.characters_panel_width,
         );
         interface.show_editor_panel = settings.show_editor_panel;
+        interface.graph_editor = crate::viewer::graph_editor::GraphEditor::new(
+            settings.show_graph_editor,
+            settings.graph_editor_height,
+        );
         interface.editor_panel_width = settings.editor_panel_width;
         let loading =
             (!options.files.is_empty()).then(|| LoadJob::start(options.files.clone(), true));
@@ -182,6 +186,8 @@ impl App {
         self.settings.characters_panel_width = self.interface.characters_panel_width;
         self.settings.show_editor_panel = self.interface.show_editor_panel;
         self.settings.editor_panel_width = self.interface.editor_panel_width;
+        self.settings.show_graph_editor = self.interface.graph_editor.shown;
+        self.settings.graph_editor_height = self.interface.graph_editor.height;
         if let Some(path) = &self.settings_path
             && let Err(error) = self.settings.save(path)
         {

@@ -9,7 +9,7 @@ use crate::edit::{EditCommand, Falloff, Interpolation};
 use crate::motion::{Channel, JointId};
 use crate::session::{Command, HandleMode, Session};
 use crate::session::{EditingCommand, PlaybackCommand, SelectionCommand};
-use crate::viewer::{feet_panel, joint_tree, numbers, pins_panel, skeleton_panel};
+use crate::viewer::{curves_panel, feet_panel, joint_tree, numbers, pins_panel, skeleton_panel};
 
 /// Draws the panel for `session`'s active character.
 pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
@@ -127,6 +127,7 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
             ui.separator();
             pins_panel::show(ui, session, character, selected, commands);
             feet_panel::show(ui, session, character, selected, commands);
+            curves_panel::show(ui, session, character, selected, commands);
         });
 }
 
@@ -394,13 +395,6 @@ fn frame_label(session: &Session, character: usize, frame: usize) -> String {
     }
 }
 
-fn interpolation_name(interpolation: Interpolation) -> &'static str {
-    match interpolation {
-        Interpolation::Smooth => "smooth",
-        Interpolation::Linear => "linear",
-    }
-}
-
 fn channel_row(
     ui: &mut Ui,
     session: &Session,
@@ -451,15 +445,11 @@ fn channel_row(
             ui.horizontal(|ui| {
                 let mut interpolation = key.interpolation;
                 egui::ComboBox::from_id_salt(("interpolation", character, channel))
-                    .selected_text(interpolation_name(interpolation))
+                    .selected_text(interpolation.name())
                     .width(64.0)
                     .show_ui(ui, |ui| {
-                        for choice in [Interpolation::Smooth, Interpolation::Linear] {
-                            ui.selectable_value(
-                                &mut interpolation,
-                                choice,
-                                interpolation_name(choice),
-                            );
+                        for choice in Interpolation::ALL {
+                            ui.selectable_value(&mut interpolation, choice, choice.name());
                         }
                     })
                     .response

@@ -174,6 +174,7 @@ pub fn view_command(action: ShortcutAction) -> Option<Command> {
         | ShortcutAction::OrbitCameraLeft
         | ShortcutAction::OrbitCameraRight
         | ShortcutAction::KeyChanges
+        | ShortcutAction::ToggleGraphEditor
         | ShortcutAction::Undo
         | ShortcutAction::Redo
         | ShortcutAction::Save

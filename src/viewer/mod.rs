@@ -4,8 +4,10 @@
 
 mod app;
 pub mod contact_bars;
+pub mod curves_panel;
 pub mod editor_panel;
 pub mod feet_panel;
+pub mod graph_editor;
 pub mod handle_overlay;
 pub mod input;
 pub mod joint_tree;

@@ -20,6 +20,7 @@ use egui_file_dialog::FileDialog;
 
 use crate::edit::{Template, Timing};
 use crate::session::{Command, Session};
+use crate::viewer::graph_editor::GraphEditor;
 use crate::viewer::handle_overlay;
 use crate::viewer::input::HeldKeys;
 
@@ -223,6 +224,8 @@ pub struct Interface {
     /// A short notice (a finished save), and the interface's time in seconds when it was
     /// first shown.
     notice: Option<(String, Option<f64>)>,
+    /// The graph editor's panel: the curves of the character edited.
+    pub graph_editor: GraphEditor,
 }
 
 impl Interface {
@@ -254,6 +257,7 @@ impl Interface {
             handle_drag: None,
             new_character: None,
             notice: None,
+            graph_editor: GraphEditor::new(false, crate::viewer::graph_editor::DEFAULT_HEIGHT),
         }
     }
 
@@ -330,6 +334,7 @@ impl Interface {
                 panel.response.rect.width(),
             );
         }
+        self.graph_editor.panel_ui(ui, session, commands);
         let viewport = egui::CentralPanel::no_frame()
             .show(ui, |ui| self.viewport_ui(ui, session, commands))
             .inner;
@@ -515,7 +520,7 @@ mod tests {
                 egui_file_dialog::DialogState::Open
             );
             assert!(
-                !requests.is_empty() || asked_where,
+                !requests.is_empty() || asked_where || interface.graph_editor.shown,
                 "{shortcut:?} did nothing"
             );
         }

@@ -28,6 +28,10 @@ pub struct Settings {
     pub show_editor_panel: bool,
     /// Width of the editor panel in points, as the user left it.
     pub editor_panel_width: f32,
+    /// Whether the graph editor is open.
+    pub show_graph_editor: bool,
+    /// Its height in points.
+    pub graph_editor_height: f32,
 }
 
 impl Default for Settings {
@@ -39,6 +43,8 @@ impl Default for Settings {
             characters_panel_width: 230.0,
             show_editor_panel: true,
             editor_panel_width: 390.0,
+            show_graph_editor: false,
+            graph_editor_height: crate::viewer::graph_editor::DEFAULT_HEIGHT,
         }
     }
 }

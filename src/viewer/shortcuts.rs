@@ -43,6 +43,8 @@ pub enum ShortcutAction {
     NoHandle,
     /// Key the changed channels, or every channel of the selected joint.
     KeyChanges,
+    /// Show or hide the graph editor.
+    ToggleGraphEditor,
     /// Undo.
     Undo,
     /// Redo.
@@ -116,7 +118,7 @@ const fn command(key: Key, shift: bool, action: ShortcutAction) -> Shortcut {
 
 /// Every shortcut. Document shortcuts are matched in this order with extra Shift ignored, so
 /// `Ctrl+Shift+Z` comes before `Ctrl+Z` and `Ctrl+Shift+S` before `Ctrl+S`.
-pub const SHORTCUTS: [Shortcut; 23] = [
+pub const SHORTCUTS: [Shortcut; 24] = [
     plain(Key::Space, ShortcutAction::TogglePlaying),
     plain(Key::ArrowUp, ShortcutAction::ZoomIn),
     plain(Key::ArrowDown, ShortcutAction::ZoomOut),
@@ -135,6 +137,7 @@ pub const SHORTCUTS: [Shortcut; 23] = [
     plain(Key::G, ShortcutAction::OffsetHandle),
     plain(Key::H, ShortcutAction::NoHandle),
     plain(Key::K, ShortcutAction::KeyChanges),
+    plain(Key::C, ShortcutAction::ToggleGraphEditor),
     command(Key::Z, true, ShortcutAction::Redo),
     command(Key::Y, false, ShortcutAction::Redo),
     command(Key::Z, false, ShortcutAction::Undo),
@@ -143,7 +146,7 @@ pub const SHORTCUTS: [Shortcut; 23] = [
 ];
 
 /// The keyboard rows of the controls, each naming the shortcuts of its actions, in order.
-pub const KEY_ROWS: [(&[ShortcutAction], ControlRow); 14] = [
+pub const KEY_ROWS: [(&[ShortcutAction], ControlRow); 15] = [
     (
         &[ShortcutAction::TogglePlaying],
         row("Space", "play / pause"),
@@ -206,6 +209,10 @@ pub const KEY_ROWS: [(&[ShortcutAction], ControlRow); 14] = [
              joint)",
         ),
     ),
+    (
+        &[ShortcutAction::ToggleGraphEditor],
+        row("C", "show / hide the graph editor (the curves)"),
+    ),
     (&[ShortcutAction::Undo], row("Ctrl+Z", "undo")),
     (
         &[ShortcutAction::Redo],
@@ -222,7 +229,7 @@ pub const KEY_ROWS: [(&[ShortcutAction], ControlRow); 14] = [
 ];
 
 /// The mouse and button rows of the controls, after the keys.
-pub const POINTER_ROWS: [ControlRow; 23] = [
+pub const POINTER_ROWS: [ControlRow; 24] = [
     row(
         "left click in the view",
         "select the joint whose limb is under the pointer (on nothing: let the joint go; the \
@@ -249,6 +256,12 @@ pub const POINTER_ROWS: [ControlRow; 23] = [
     row(
         "drag the IK grip",
         "move the selected joint across the view; the chain above it follows",
+    ),
+    row(
+        "graph editor (C)",
+        "click or box-select keys and drag them (whole frames in time), Delete deletes them, \
+         right-click: interpolation; double-click a curve: key it; wheel / Ctrl+wheel: zoom \
+         time / values; right drag: pan",
     ),
     row(
         "click a contact bar",

@@ -75,6 +75,9 @@ pub struct KeyTrack {
     pub key_frames_per_frame: f64,
     /// Whether a key drag is going on.
     pub dragging: bool,
+    /// The frames the graph editor shows (timeline frames, fractional), marked along the
+    /// track's top.
+    pub graph_span: Option<(f64, f64)>,
 }
 
 impl KeyTrack {
@@ -243,6 +246,22 @@ pub fn show(
             tick_color,
         );
         tick += step;
+    }
+    // The graph editor's frames, as a bracket along the top.
+    if let Some((first, last)) = track.graph_span {
+        let x = |frame: f64| {
+            (frame_span.left()
+                + frame_span.width() * (frame as f32 + 0.5) / frame_count.max(1) as f32)
+                .clamp(outline.left(), outline.right())
+        };
+        let (from, to) = (x(first), x(last));
+        if to > from {
+            painter.rect_filled(
+                Rect::from_min_max(pos2(from, outline.top()), pos2(to, outline.top() + 3.0)),
+                1.0,
+                Color32::from_rgb(120, 170, 255).gamma_multiply(0.8),
+            );
+        }
     }
     // Over the ticks, under the playhead and the keys: the frames outside the range.
     if range.is_some() {

@@ -50,6 +50,12 @@ impl Document {
                 ref keys,
                 interpolation,
             } => self.set_keys(channel, keys, interpolation, reverting),
+            EditCommand::ReplaceKeys {
+                channel,
+                ref frames,
+                ref keys,
+                interpolation,
+            } => self.replace_keys(channel, frames.clone(), keys, interpolation, reverting),
             EditCommand::DeleteKey { channel, frame } => self.delete_key(channel, frame, reverting),
             EditCommand::SetKeyInterpolation {
                 channel,
@@ -182,6 +188,69 @@ impl Document {
             merged.extend(old_keys.copied());
             merged
         };
+        self.perform(
+            Change::ChannelKeys {
+                channel,
+                keys: Some(ChannelKeys::from_checked(merged)),
+            },
+            reverting,
+        );
+        Ok(())
+    }
+
+    /// [`EditCommand::ReplaceKeys`]: checked whole, then the channel's keys outside `frames`
+    /// and the new ones inside, in one change.
+    fn replace_keys(
+        &mut self,
+        channel: usize,
+        frames: std::ops::Range<usize>,
+        keys: &[(usize, f32)],
+        interpolation: Interpolation,
+        reverting: &mut Vec<Change>,
+    ) -> Result<(), EditError> {
+        self.check_channel(channel)?;
+        if let Some(last) = frames.end.checked_sub(1) {
+            self.check_frame(last)?;
+        }
+        let mut previous: Option<usize> = None;
+        for &(frame, value) in keys {
+            if let Some(previous) = previous
+                && frame <= previous
+            {
+                return Err(EditError::KeysNotInOrder {
+                    channel,
+                    previous,
+                    frame,
+                });
+            }
+            if !frames.contains(&frame) {
+                return Err(EditError::KeyOutsideFrames {
+                    channel,
+                    frame,
+                    start: frames.start,
+                    end: frames.end,
+                });
+            }
+            if !value.is_finite() {
+                return Err(EditError::NotFinite { channel, frame });
+            }
+            previous = Some(frame);
+        }
+        let old = self
+            .layer
+            .keys
+            .get(&channel)
+            .map_or(&[][..], ChannelKeys::keys);
+        let before = old.partition_point(|key| key.frame < frames.start);
+        let after = old.partition_point(|key| key.frame < frames.end);
+        let mut merged = Vec::with_capacity(before + keys.len() + old.len() - after);
+        merged.extend_from_slice(&old[..before]);
+        merged.extend(keys.iter().map(|&(frame, value)| Key {
+            frame,
+            value,
+            interpolation,
+        }));
+        merged.extend_from_slice(&old[after..]);
         self.perform(
             Change::ChannelKeys {
                 channel,

@@ -140,6 +140,18 @@ pub enum EditCommand {
         /// How each key blends to the next.
         interpolation: Interpolation,
     },
+    /// Removes every key of one channel on `frames` and sets `keys` there instead: what
+    /// "simplify to keys" makes of a dense range (undo brings the dense keys back).
+    ReplaceKeys {
+        /// Channel column.
+        channel: usize,
+        /// The frames whose keys go (end exclusive, inside the clip).
+        frames: std::ops::Range<usize>,
+        /// `(frame, value)` in strictly increasing frame order, each inside `frames`.
+        keys: Vec<(usize, f32)>,
+        /// How each new key blends to the next.
+        interpolation: Interpolation,
+    },
     /// Sets pin `index` (replacing it), or adds one when `index` is the number of pins.
     SetPin {
         /// Which pin; the pin count adds one.
@@ -173,6 +185,20 @@ pub enum EditError {
         previous: usize,
         /// The frame that does not come after it.
         frame: usize,
+    },
+    /// A key given to replace a range of keys lies outside it.
+    #[error(
+        "channel {channel}'s key at frame {frame} lies outside the frames {start}..{end} it replaces"
+    )]
+    KeyOutsideFrames {
+        /// The channel.
+        channel: usize,
+        /// The key's frame.
+        frame: usize,
+        /// First frame replaced.
+        start: usize,
+        /// One past the last.
+        end: usize,
     },
     /// A pin's frames are empty or run past the clip.
     #[error("a pin needs frames inside the clip: {start}..{end} against {frame_count} frames")]

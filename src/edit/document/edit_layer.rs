@@ -129,6 +129,49 @@ impl Layer {
     }
 }
 
+/// Counts the changes of each channel's curve (its values with the layer applied), so that a
+/// view of the curves works again only on what changed.
+#[derive(Clone, Debug, Default)]
+pub(super) struct CurveRevisions {
+    /// The last number given.
+    last: u64,
+    /// Given when every curve may have changed (the falloff, the captured clip).
+    every_channel: u64,
+    /// Given to one channel when its keys changed.
+    by_channel: BTreeMap<usize, u64>,
+}
+
+impl CurveRevisions {
+    /// Notes the curves `change` is about to change.
+    fn note(&mut self, change: &Change) {
+        self.last += 1;
+        match change {
+            Change::PutKey { channel, .. }
+            | Change::RemoveKey { channel, .. }
+            | Change::ChannelKeys { channel, .. } => {
+                self.by_channel.insert(*channel, self.last);
+            }
+            Change::Name { .. } | Change::Pins(_) => {}
+            Change::Falloff(_)
+            | Change::Base(_)
+            | Change::Offset { .. }
+            | Change::FrameTime { .. } => {
+                self.every_channel = self.last;
+                self.by_channel.clear();
+            }
+        }
+    }
+
+    /// A number that changes whenever `channel`'s curve may have changed.
+    pub(super) fn of(&self, channel: usize) -> u64 {
+        self.by_channel
+            .get(&channel)
+            .copied()
+            .unwrap_or(0)
+            .max(self.every_channel)
+    }
+}
+
 impl Document {
     /// Performs `change`, noting how to revert it.
     pub(super) fn perform(&mut self, change: Change, reverting: &mut Vec<Change>) {
@@ -140,6 +183,7 @@ impl Document {
     /// Performs `change`, returning the change that reverts it, or `None` when it changed
     /// nothing.
     pub(super) fn perform_change(&mut self, change: Change) -> Option<Change> {
+        self.curve_revisions.note(&change);
         match change {
             Change::Base(mut state) => {
                 std::mem::swap(&mut self.clip, &mut state.clip);

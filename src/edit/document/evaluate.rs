@@ -184,6 +184,24 @@ impl Document {
         kinematics.evaluate_row(row, pose);
     }
 
+    /// Every frame's value of one channel, as loaded (`edited` false) or with the edit layer
+    /// applied, into `values` (cleared first); nothing past the last channel.
+    pub fn channel_values(&self, channel: usize, edited: bool, values: &mut Vec<f32>) {
+        values.clear();
+        if channel >= self.channel_count() {
+            return;
+        }
+        let captured = self.captured_column(channel);
+        let frames = 0..self.frame_count();
+        match self.layer.keys.get(&channel).filter(|_| edited) {
+            Some(keys) => {
+                let mut sampler = keys.sampler(self.layer.falloff);
+                values.extend(frames.map(|frame| sampler.value_at(frame, &captured)));
+            }
+            None => values.extend(frames.map(&captured)),
+        }
+    }
+
     /// The loaded values of one column, by frame (frames are checked before they get here).
     fn captured_column(&self, channel: usize) -> impl Fn(usize) -> f32 + '_ {
         let values = self.clip.motion.values();
@@ -230,6 +248,36 @@ mod tests {
                 assert_eq!(bits(rows.row(frame, &mut buffer)), bits(&searched));
             }
         }
+    }
+
+    #[test]
+    fn channel_values_are_each_frames_value_and_curve_revisions_follow_the_keys() {
+        let mut document = Document::new(captured_clip());
+        let (untouched, keyed) = (document.curve_revision(0), document.curve_revision(1));
+        document
+            .apply(set_key(1, 10, 5.0, Interpolation::Curve))
+            .expect("a key");
+        assert_eq!(document.curve_revision(0), untouched);
+        assert_ne!(document.curve_revision(1), keyed);
+        let after_key = document.curve_revision(1);
+        assert!(document.undo());
+        assert_ne!(document.curve_revision(1), after_key);
+        assert!(document.redo());
+        let mut values = Vec::new();
+        for channel in 0..document.channel_count() {
+            document.channel_values(channel, true, &mut values);
+            let expected: Vec<f32> = (0..FRAMES)
+                .map(|frame| document.value_at(channel, frame).expect("inside"))
+                .collect();
+            assert_eq!(values, expected, "channel {channel}");
+            document.channel_values(channel, false, &mut values);
+            let loaded: Vec<f32> = (0..FRAMES)
+                .map(|frame| captured(&document, channel, frame))
+                .collect();
+            assert_eq!(values, loaded);
+        }
+        document.channel_values(document.channel_count(), true, &mut values);
+        assert!(values.is_empty());
     }
 
     #[test]

@@ -86,6 +86,8 @@ pub struct Document {
     scratch_row: Vec<f32>,
     /// Every change since the document was made.
     journal: Journal,
+    /// When each channel's curve last changed.
+    curve_revisions: edit_layer::CurveRevisions,
     /// This process's number for the document (a clone keeps it).
     id: u64,
 }
@@ -120,6 +122,7 @@ impl Document {
                 initial_falloff: falloff,
                 entries: Vec::new(),
             },
+            curve_revisions: Default::default(),
             id: NEXT_DOCUMENT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         }
     }
@@ -160,6 +163,14 @@ impl Document {
     /// change it.
     pub fn structure_revision(&self) -> u64 {
         self.structure_revision
+    }
+
+    /// A number that changes whenever a channel's values with the edit layer applied may have
+    /// changed (its keys, the falloff, the captured clip), by a command, undo or redo, and
+    /// never goes back: what a view of the curves compares to redo only what changed. It is
+    /// the document's own (another document may give the same number).
+    pub fn curve_revision(&self, channel: usize) -> u64 {
+        self.curve_revisions.of(channel)
     }
 
     /// The joint (not End Site) with this document name.

@@ -25,7 +25,11 @@ fn command() -> impl Strategy<Value = EditCommand> {
 fn key_command() -> BoxedStrategy<EditCommand> {
     let channel = 0..CHANNELS + 1;
     let frame = 0..FRAMES + 2;
-    let interpolation = prop_oneof![Just(Interpolation::Linear), Just(Interpolation::Smooth)];
+    let interpolation = prop_oneof![
+        Just(Interpolation::Linear),
+        Just(Interpolation::Smooth),
+        Just(Interpolation::Curve)
+    ];
     let value = prop_oneof![-200.0f32..200.0, Just(0.0f32), Just(-0.0f32)];
     let leaf = prop_oneof![
         4 => (channel.clone(), frame.clone(), value, interpolation.clone()).prop_map(
@@ -45,6 +49,13 @@ fn key_command() -> BoxedStrategy<EditCommand> {
         ),
         2 => (channel.clone(), frame.clone())
             .prop_map(|(channel, frame)| EditCommand::DeleteKey { channel, frame }),
+        1 => (channel.clone(), frame.clone(), 0..8usize, proptest::collection::btree_map(0..FRAMES + 2, -50.0f32..50.0, 0..4))
+            .prop_map(|(channel, start, length, keys)| EditCommand::ReplaceKeys {
+                channel,
+                frames: start..start + length,
+                keys: keys.into_iter().collect(),
+                interpolation: Interpolation::Curve,
+            }),
         1 => (channel.clone(), frame, interpolation.clone()).prop_map(|(channel, frame, interpolation)| {
             EditCommand::SetKeyInterpolation {
                 channel,

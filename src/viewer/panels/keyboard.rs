@@ -73,6 +73,7 @@ impl Interface {
             );
         let error_shown = self.error.is_some();
         let mut dismiss_error = false;
+        let mut toggle_graph_editor = false;
         let held_keys = &mut self.held_keys;
         ui.input_mut(|input| {
             if !input.focused {
@@ -98,6 +99,10 @@ impl Interface {
                     dismiss_error = true;
                     return false;
                 }
+                if shortcuts::view_action(*key) == Some(ShortcutAction::ToggleGraphEditor) {
+                    toggle_graph_editor ^= *pressed && !*repeat;
+                    return false;
+                }
                 if let Some(camera_key) = CameraKey::from_key(*key) {
                     commands.extend(held_keys.key_event(camera_key, *pressed, time));
                     return false;
@@ -116,6 +121,9 @@ impl Interface {
         });
         if dismiss_error {
             self.error = None;
+        }
+        if toggle_graph_editor {
+            self.graph_editor.shown = !self.graph_editor.shown;
         }
     }
 }

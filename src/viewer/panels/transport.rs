@@ -78,7 +78,8 @@ impl Interface {
                 ui.separator();
                 range_buttons_ui(ui, session, commands);
             });
-            let markers = key_markers(session);
+            let mut markers = key_markers(session);
+            markers.graph_span = self.graph_editor.timeline_span(session);
             timeline::show(
                 ui,
                 clock.frame(),
@@ -179,6 +180,7 @@ pub fn key_markers(session: &Session) -> timeline::KeyTrack {
         dragging: session
             .key_drag()
             .is_some_and(|drag| drag.character == character),
+        graph_span: None,
     }
 }
 

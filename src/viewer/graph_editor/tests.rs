@@ -1,0 +1,403 @@
+use super::*;
+use crate::demo::demo_clip;
+use crate::motion::{Clip, Joint, Motion, Skeleton};
+use crate::session::{NewCharacter, SelectionCommand};
+
+/// The screen the tests draw the graph editor on, in points.
+const SCREEN: egui::Vec2 = egui::vec2(1000.0, 420.0);
+
+fn demo_session() -> Session {
+    Session::new(vec![NewCharacter::without_file("demo", demo_clip())], 1.5)
+}
+
+/// A clip of `joints` joints in a chain with three rotations each (the root with positions
+/// too), `frames` frames of slow waves.
+pub(crate) fn wave_clip(joints: usize, frames: usize) -> Clip {
+    let joint_list: Vec<Joint> = (0..joints)
+        .map(|index| Joint {
+            name: format!("J{index}"),
+            parent: index.checked_sub(1).map(|parent| JointId(parent as u32)),
+            offset: glam::Vec3::Y,
+            channels: if index == 0 {
+                vec![
+                    Channel::PositionX,
+                    Channel::PositionY,
+                    Channel::PositionZ,
+                    Channel::RotationZ,
+                    Channel::RotationX,
+                    Channel::RotationY,
+                ]
+            } else {
+                vec![Channel::RotationZ, Channel::RotationX, Channel::RotationY]
+            },
+            is_end_site: false,
+        })
+        .collect();
+    let skeleton = Skeleton::new(joint_list).expect("a chain");
+    let channels = skeleton.channel_count();
+    let mut values = Vec::with_capacity(frames * channels);
+    for frame in 0..frames {
+        for channel in 0..channels {
+            let phase = frame as f32 * 0.01 * (1.0 + channel as f32 * 0.1);
+            values.push(30.0 * phase.sin() + channel as f32);
+        }
+    }
+    let motion = Motion::new(1.0 / 120.0, channels, values).expect("frames");
+    Clip::new(skeleton, motion).expect("a clip")
+}
+
+/// One frame of the graph editor alone over the whole screen.
+fn run(
+    context: &egui::Context,
+    editor: &mut GraphEditor,
+    session: &Session,
+    events: Vec<egui::Event>,
+) -> Vec<Command> {
+    let mut commands = Vec::new();
+    let input = egui::RawInput {
+        screen_rect: Some(Rect::from_min_size(Pos2::ZERO, SCREEN)),
+        focused: true,
+        events,
+        ..Default::default()
+    };
+    let mut output = context.run_ui(input, |ui| editor.show(ui, session, &mut commands));
+    output.textures_delta.clear();
+    commands
+}
+
+fn pointer_events(path: &[Pos2]) -> Vec<Vec<egui::Event>> {
+    let button = |pos, pressed| egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: egui::Modifiers::NONE,
+    };
+    let mut frames = vec![vec![egui::Event::PointerMoved(path[0])]];
+    frames.push(vec![button(path[0], true)]);
+    for &pos in &path[1..] {
+        frames.push(vec![egui::Event::PointerMoved(pos)]);
+    }
+    let last = *path.last().expect("a path");
+    frames.push(vec![button(last, false)]);
+    frames.push(Vec::new());
+    frames
+}
+
+/// Runs the frames of `events` one by one, applying each frame's commands to the session.
+fn play(
+    context: &egui::Context,
+    editor: &mut GraphEditor,
+    session: &mut Session,
+    frames: Vec<Vec<egui::Event>>,
+) {
+    for events in frames {
+        for command in run(context, editor, session, events) {
+            session.apply(command);
+        }
+    }
+}
+
+/// A session showing the demo's LeftUpLeg with its channels keyed at frame 40, and the graph
+/// editor drawn once.
+fn keyed_thigh() -> (egui::Context, GraphEditor, Session, usize) {
+    let mut session = demo_session();
+    let document = &session.characters()[0].document;
+    let joint = document.find_joint("LeftUpLeg").expect("joint");
+    session.apply(SelectionCommand::SelectJoint(Some((0, joint))));
+    session.apply(PlaybackCommand::SeekFrame(40));
+    session.apply(EditingCommand::KeyJoint {
+        character: 0,
+        joint,
+    });
+    let channel = session.characters()[0]
+        .document
+        .skeleton()
+        .first_channel(joint);
+    assert_eq!(session.characters()[0].document.keys(channel).len(), 1);
+    let context = egui::Context::default();
+    let mut editor = GraphEditor::new(true, DEFAULT_HEIGHT);
+    for _ in 0..2 {
+        run(&context, &mut editor, &session, Vec::new());
+    }
+    (context, editor, session, channel)
+}
+
+fn drawn_key(editor: &GraphEditor, channel: usize) -> DrawnKey {
+    *editor
+        .last_drawn
+        .as_ref()
+        .expect("drawn")
+        .keys
+        .iter()
+        .find(|drawn| drawn.key.channel == channel)
+        .expect("the key is drawn")
+}
+
+#[test]
+fn every_channel_of_a_long_capture_is_read_once_and_only_what_changes_again() {
+    let clip = wave_clip(32, 65_000);
+    assert_eq!(clip.motion.channel_count(), 99);
+    let mut session = Session::new(vec![NewCharacter::without_file("waves", clip)], 1.5);
+    let context = egui::Context::default();
+    let mut editor = GraphEditor::new(true, DEFAULT_HEIGHT);
+    editor.joints = ShownJoints::All;
+    run(&context, &mut editor, &session, Vec::new());
+    let columns = editor
+        .last_drawn
+        .as_ref()
+        .expect("drawn")
+        .plot
+        .width()
+        .round() as usize;
+    assert_eq!(editor.curves_read_last_frame, 99);
+    assert_eq!(editor.columns_made_last_frame, 99 * columns);
+    // A frame with nothing changed reads nothing and makes no columns.
+    run(&context, &mut editor, &session, Vec::new());
+    assert_eq!(editor.curves_read_last_frame, 0);
+    assert_eq!(editor.columns_made_last_frame, 0);
+    // A key on one channel reads that curve again, and makes its columns (the edited curve's
+    // and, the first time, the captured one's under it).
+    session.apply(EditingCommand::Edit {
+        character: 0,
+        command: EditCommand::SetKey {
+            channel: 7,
+            frame: 30_000,
+            value: 500.0,
+            interpolation: Interpolation::Smooth,
+        },
+    });
+    run(&context, &mut editor, &session, Vec::new());
+    assert_eq!(editor.curves_read_last_frame, 1);
+    assert_eq!(editor.columns_made_last_frame, columns);
+    // The envelope holds the key's peak, however many frames a column spans.
+    let curve = &editor.cache.curves[&7];
+    assert_eq!(
+        curve.shown().whole_range().map(|range| range.1),
+        Some(500.0)
+    );
+    // Moving the playhead makes no columns either, and moving the view by a few columns makes
+    // only those that come into view.
+    session.apply(PlaybackCommand::SeekFrame(100));
+    run(&context, &mut editor, &session, Vec::new());
+    assert_eq!(editor.columns_made_last_frame, 0);
+    let frames_per_column = {
+        let drawn = editor.last_drawn.as_ref().expect("drawn");
+        drawn.time.frames_across / f64::from(drawn.plot.width().round())
+    };
+    editor.pan_frames(3.0 * frames_per_column);
+    run(&context, &mut editor, &session, Vec::new());
+    // Three columns of each curve, and of the captured curve under the edited one.
+    assert_eq!(editor.columns_made_last_frame, 3 * 100);
+}
+
+#[test]
+fn a_dragged_key_moves_in_time_and_value_and_one_undo_puts_it_back() {
+    let (context, mut editor, mut session, channel) = keyed_thigh();
+    let before = session.characters()[0].document.keys(channel)[0];
+    let drawn = drawn_key(&editor, channel);
+    let layout = editor.last_drawn.clone().expect("drawn");
+    let points_per_frame = layout.plot.width() as f64 / layout.time.frames_across;
+    // Right by about 20 frames and up 30 points, in small steps.
+    let dx = (20.0 * points_per_frame) as f32;
+    let path: Vec<Pos2> = (0..=10)
+        .map(|step| drawn.pos + vec2(dx, -30.0) * (step as f32 / 10.0))
+        .collect();
+    let steps_before = session.characters()[0].document.undo_step_count();
+    play(&context, &mut editor, &mut session, pointer_events(&path));
+    let document = &session.characters()[0].document;
+    let keys = document.keys(channel);
+    assert_eq!(keys.len(), 1);
+    let moved = keys[0];
+    assert!(
+        (moved.frame as i64 - before.frame as i64 - 20).abs() <= 1,
+        "moved to {}",
+        moved.frame
+    );
+    let lane = layout.lanes[0];
+    let expected = f64::from(before.value) + 30.0 * lane.units_per_point();
+    assert!(
+        (f64::from(moved.value) - expected).abs() < 1e-3 * expected.abs().max(1.0),
+        "{} against {expected}",
+        moved.value
+    );
+    assert_eq!(moved.interpolation, before.interpolation);
+    // One undo step for the whole drag, and the other channels' keys moved with theirs only
+    // if they were selected: they were not.
+    assert_eq!(document.undo_step_count(), steps_before + 1);
+    assert_eq!(document.keys(channel + 1)[0].frame, before.frame);
+    assert_eq!(
+        editor.selection.iter().copied().collect::<Vec<_>>(),
+        vec![KeyRef {
+            channel,
+            frame: moved.frame
+        }]
+    );
+    session.apply(EditingCommand::Undo);
+    assert_eq!(session.characters()[0].document.keys(channel), [before]);
+}
+
+#[test]
+fn a_box_selects_keys_and_delete_removes_them_in_one_step() {
+    let (context, mut editor, mut session, channel) = keyed_thigh();
+    let layout = editor.last_drawn.clone().expect("drawn");
+    let drawn_count = layout.keys.len();
+    assert_eq!(drawn_count, 3, "the thigh's three rotations are keyed");
+    let path = [
+        layout.plot.left_top() + vec2(2.0, 2.0),
+        layout.plot.center(),
+        layout.plot.right_bottom() - vec2(2.0, 2.0),
+    ];
+    play(&context, &mut editor, &mut session, pointer_events(&path));
+    assert_eq!(editor.selection.len(), 3);
+    let steps = session.characters()[0].document.undo_step_count();
+    let delete = vec![
+        egui::Event::PointerMoved(layout.plot.center()),
+        egui::Event::Key {
+            key: egui::Key::Delete,
+            physical_key: None,
+            pressed: true,
+            repeat: false,
+            modifiers: egui::Modifiers::NONE,
+        },
+    ];
+    play(
+        &context,
+        &mut editor,
+        &mut session,
+        vec![delete, Vec::new()],
+    );
+    let document = &session.characters()[0].document;
+    assert!(document.keys(channel).is_empty());
+    assert_eq!(document.key_count(), 0);
+    assert_eq!(document.undo_step_count(), steps + 1);
+    assert!(editor.selection.is_empty());
+}
+
+#[test]
+fn a_double_click_on_a_curve_keys_it_at_that_frame_with_the_value_shown() {
+    let (context, mut editor, mut session, channel) = keyed_thigh();
+    let layout = editor.last_drawn.clone().expect("drawn");
+    let frame = 100;
+    let thigh = channel..channel + 3;
+    let shown_before: Vec<Vec<f32>> = thigh
+        .clone()
+        .map(|column| {
+            let mut values = Vec::new();
+            session.characters()[0]
+                .document
+                .channel_values(column, true, &mut values);
+            values
+        })
+        .collect();
+    let value = shown_before[0][frame];
+    let x = layout.plot.left()
+        + ((frame as f64 - layout.time.first_frame) / layout.time.frames_across) as f32
+            * layout.plot.width();
+    let at = pos2(x, layout.lanes[0].y_of(f64::from(value)) + 2.0);
+    let click = |pressed| egui::Event::PointerButton {
+        pos: at,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: egui::Modifiers::NONE,
+    };
+    let frames = vec![
+        vec![egui::Event::PointerMoved(at)],
+        vec![click(true)],
+        vec![click(false)],
+        vec![click(true)],
+        vec![click(false)],
+        Vec::new(),
+    ];
+    play(&context, &mut editor, &mut session, frames);
+    let document = &session.characters()[0].document;
+    let keyed: Vec<usize> = thigh
+        .clone()
+        .filter(|&column| document.key_at(column, frame).is_some())
+        .collect();
+    assert_eq!(keyed.len(), 1, "one curve keyed at frame {frame}");
+    // The key holds the value shown there, so no frame of any curve moves.
+    for (column, before) in thigh.zip(&shown_before) {
+        let mut after = Vec::new();
+        document.channel_values(column, true, &mut after);
+        assert_eq!(&after, before, "channel {column}");
+    }
+}
+
+#[test]
+fn the_wheel_zooms_time_about_the_pointer_and_the_timeline_follows() {
+    let (context, mut editor, session, _) = keyed_thigh();
+    let (first, last) = editor.timeline_span(&session).expect("a span");
+    let frames = session.clock().frame_count() as f64;
+    assert!(first < 0.0 && last > frames - 1.0, "{first}..{last}");
+    let layout = editor.last_drawn.clone().expect("drawn");
+    let at = layout.plot.center();
+    let under_pointer = |editor: &GraphEditor| {
+        let drawn = editor.last_drawn.as_ref().expect("drawn");
+        drawn.time.first_frame
+            + f64::from((at.x - drawn.plot.left()) / drawn.plot.width()) * drawn.time.frames_across
+    };
+    let frame_under = under_pointer(&editor);
+    let wheel = egui::Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Point,
+        delta: vec2(0.0, 120.0),
+        modifiers: egui::Modifiers::NONE,
+        phase: egui::TouchPhase::Move,
+    };
+    for events in [
+        vec![egui::Event::PointerMoved(at), wheel],
+        Vec::new(),
+        Vec::new(),
+    ] {
+        run(&context, &mut editor, &session, events);
+    }
+    for _ in 0..30 {
+        run(&context, &mut editor, &session, Vec::new());
+    }
+    let (zoomed_first, zoomed_last) = editor.timeline_span(&session).expect("a span");
+    assert!(
+        zoomed_last - zoomed_first < 0.8 * (last - first),
+        "{zoomed_first}..{zoomed_last}"
+    );
+    assert!((under_pointer(&editor) - frame_under).abs() < 1.0);
+}
+
+#[test]
+fn curves_of_the_branch_come_in_skeleton_order_in_their_lanes() {
+    let mut session = demo_session();
+    session.apply(SelectionCommand::SelectJoint(Some((0, JointId::ROOT))));
+    let context = egui::Context::default();
+    let mut editor = GraphEditor::new(true, DEFAULT_HEIGHT);
+    run(&context, &mut editor, &session, Vec::new());
+    let document = &session.characters()[0].document;
+    let root_curves = editor.curves(&session, 0, document);
+    assert_eq!(
+        root_curves.len(),
+        document.skeleton().joint(JointId::ROOT).channels.len()
+    );
+    let scaled = editor.scaled(root_curves);
+    // The root's positions go to the second lane, its rotations to the first.
+    for curve in &scaled {
+        assert_eq!(curve.lane, usize::from(!curve.kind.is_rotation()));
+    }
+    editor.joints = ShownJoints::Branch;
+    let branch = editor.curves(&session, 0, document);
+    assert_eq!(branch.len(), document.channel_count());
+    assert!(
+        branch
+            .windows(2)
+            .all(|pair| pair[0].channel < pair[1].channel)
+    );
+    editor.scale = ValueScale::Normalised;
+    run(&context, &mut editor, &session, Vec::new());
+    for curve in editor.scaled(branch) {
+        assert_eq!(curve.lane, 0);
+        let (low, high) = editor.cache.curves[&curve.channel]
+            .shown()
+            .whole_range()
+            .expect("values");
+        assert!(curve.lane_value(f64::from(low)).abs() < 1e-6);
+        if high > low {
+            assert!((curve.lane_value(f64::from(high)) - 1.0).abs() < 1e-6);
+        }
+    }
+}
