@@ -1002,3 +1002,77 @@ fn cleanup_of_a_folder_cleans_every_file_into_the_output_folder_and_names_the_ba
     }
     assert!(!input.join("a/clean").exists());
 }
+
+#[test]
+fn simplify_keys_a_range_of_one_joint_within_the_tolerance_and_keeps_the_rest_of_the_text() {
+    let (folder, input) = demo_file();
+    let output = folder.path().join("keys.bvh");
+    let simplified = run_str(&[
+        "simplify",
+        path_str(&input),
+        "-o",
+        path_str(&output),
+        "--joints",
+        "LeftUpLeg",
+        "--range",
+        "20..200",
+        "--tolerance",
+        "0.5",
+    ]);
+    assert_eq!(simplified.status.code(), Some(0), "{}", stderr(&simplified));
+    let said = stdout(&simplified);
+    assert!(
+        said.starts_with("3 channels over frames 20..200: "),
+        "{said}"
+    );
+    let before = bvh_studio::bvh::read_file(&input).expect("reads");
+    let after = bvh_studio::bvh::read_file(&output).expect("reads");
+    let skeleton = &before.clip.skeleton;
+    let thigh = skeleton.find("LeftUpLeg").expect("joint");
+    let first = skeleton.first_channel(thigh);
+    let thigh_columns = first..first + skeleton.joint(thigh).channels.len();
+    let (text_before, text_after) = (
+        std::fs::read_to_string(&input).expect("read"),
+        std::fs::read_to_string(&output).expect("read"),
+    );
+    let text_before: Vec<&str> = text_before.lines().collect();
+    let text_after: Vec<&str> = text_after.lines().collect();
+    assert_eq!(text_before.len(), text_after.len());
+    let first_frame_line = text_before
+        .iter()
+        .position(|line| line.starts_with("Frame Time"))
+        .expect("motion")
+        + 1;
+    for (index, (was, now)) in text_before.iter().zip(&text_after).enumerate() {
+        let frame = index.checked_sub(first_frame_line);
+        if frame.is_none_or(|frame| !(20..200).contains(&frame)) {
+            assert_eq!(was, now, "line {index}");
+            continue;
+        }
+        let frame = frame.expect("a frame");
+        for (column, (a, b)) in before
+            .clip
+            .motion
+            .frame(frame)
+            .iter()
+            .zip(after.clip.motion.frame(frame))
+            .enumerate()
+        {
+            if thigh_columns.contains(&column) {
+                assert!((a - b).abs() <= 0.5 + 1e-3, "frame {frame} column {column}");
+            } else {
+                assert_eq!(a.to_bits(), b.to_bits(), "frame {frame} column {column}");
+            }
+        }
+    }
+    let missing = run_str(&[
+        "simplify",
+        path_str(&input),
+        "-o",
+        path_str(&output),
+        "--joints",
+        "Tail",
+    ]);
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(stderr(&missing).contains("error: there is no joint named `Tail`"));
+}

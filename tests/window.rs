@@ -1176,3 +1176,75 @@ fn a_load_that_panics_is_an_error_and_the_scene_stays() {
     let (stderr, _) = viewer.close();
     assert!(!stderr.contains("validation"), "{stderr}");
 }
+
+/// The part of an [`EDITOR_WINDOW`] the graph editor takes when open: between the side
+/// panels, above the transport bar (`left, top, right, bottom`).
+const GRAPH_AREA: (u32, u32, u32, u32) = (215, 470, 805, 675);
+
+#[test]
+fn the_graph_editor_opens_with_c_and_a_dragged_key_is_undone() {
+    let display = Display::start(1280, 800);
+    let (width, height) = EDITOR_WINDOW;
+    let (viewer, selected) = editing_left_thigh(&display);
+    // C opens the graph editor with the thigh's curves.
+    viewer.click(400, height - 10, 1);
+    viewer.key("c");
+    let curves = viewer.wait_for_change(&selected, 0.01);
+    assert!(
+        differing_pixels(&selected, &curves, GRAPH_AREA) > 2_000,
+        "no curves drawn"
+    );
+    // K keys the thigh at frame 0: its keys show as points on the curves.
+    viewer.key("k");
+    wait_for_name(&viewer, "bvh-studio — demo •");
+    let keyed = viewer.settled_screenshot(SETTLE);
+    let (left, top, right, _) = changed_box(&curves, &keyed, GRAPH_AREA);
+    assert!(
+        right - left < 20,
+        "the keys are not at one frame: {left}..{right}"
+    );
+    // The topmost key, dragged 40 points up, slowly.
+    let key_x = (left + right) / 2;
+    let key = (key_x, top + 3);
+    viewer.drag(key, (key_x, top + 3 - 40), 1);
+    let dragged = viewer.wait_for_change(&keyed, 0.0005);
+    let moved = differing_pixels(&keyed, &dragged, GRAPH_AREA);
+    assert!(
+        moved > 100,
+        "the curve did not follow the key: {moved} pixels"
+    );
+    viewer.keep(&dragged, "graph_editor");
+    // One undo puts the key back where it was; the keys stay.
+    viewer.click(400, height - 10, 1);
+    viewer.key("ctrl+z");
+    let undone = viewer.wait_for_change(&dragged, 0.0005);
+    // A click on the plot away from the keys lets the key go, as it was before the drag.
+    viewer.click(GRAPH_AREA.2 - 10, GRAPH_AREA.3 - 5, 1);
+    let undone = viewer.wait_for_change(&undone, 0.0002);
+    let left_moved = differing_pixels(&keyed, &undone, GRAPH_AREA);
+    assert!(
+        left_moved * 10 < moved,
+        "the undo left the curve moved: {left_moved} of {moved} pixels"
+    );
+    assert_eq!(window_name(&viewer), "bvh-studio — demo •");
+    // Redone and saved: the thigh's channel at frame 0 is the dragged value.
+    viewer.key("ctrl+y");
+    let redone = viewer.wait_for_change(&undone, 0.0005);
+    let folder = tempfile::tempdir().expect("temp");
+    let saved = folder.path().join("dragged.bvh");
+    save_as(&viewer, &saved, &redone);
+    let reread = bvh_studio::bvh::read_file(&saved).expect("the saved file reads");
+    let demo = bvh_studio::demo::demo_clip();
+    let skeleton = &reread.clip.skeleton;
+    let thigh = skeleton.find("LeftUpLeg").expect("joint");
+    let first = skeleton.first_channel(thigh);
+    let changed: Vec<usize> = (first..first + 3)
+        .filter(|&channel| {
+            (reread.clip.motion.frame(0)[channel] - demo.motion.frame(0)[channel]).abs() > 1.0
+        })
+        .collect();
+    assert_eq!(changed.len(), 1, "one channel's key moved: {changed:?}");
+    assert_eq!(reread.clip.motion.frame(100), demo.motion.frame(100));
+    let _ = width;
+    assert_clean_exit(viewer);
+}

@@ -4,6 +4,7 @@
 //! cores into the same places under the output folder.
 
 use std::io::Write;
+use std::ops::Range;
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -72,18 +73,30 @@ pub fn run(
     super::files::finish(out, failed)
 }
 
-/// Reads `input`, filters it and saves `output`; errors as `FILE: error: ...`.
-fn filter_file(
+/// A file read with its warnings printed, as a document, and the joints and frames chosen
+/// in it.
+pub(super) struct Selection {
+    /// The file's text, for the faithful writer.
+    pub source: bvh::SourceText,
+    /// Its document.
+    pub document: Document,
+    /// The joints named (none: every joint).
+    pub joints: Vec<JointId>,
+    /// The frames chosen.
+    pub frames: Range<usize>,
+}
+
+/// Reads `input` and finds `joint_names` and `frames` in it; errors as `FILE: error: ...`.
+pub(super) fn read_selection(
     input: &Path,
-    output: &Path,
-    request: &FilterRequest,
-) -> Result<FilterReport, String> {
+    joint_names: &[String],
+    frames: &FrameSelection,
+) -> Result<Selection, String> {
     let fail = |message: String| format!("{}: error: {message}", input.display());
     let loaded = bvh::read_file(input).map_err(|error| error.to_string())?;
     crate::cli::print_warnings(input, &loaded.warnings);
     let skeleton = &loaded.clip.skeleton;
-    let joints: Vec<JointId> = request
-        .joints
+    let joints: Vec<JointId> = joint_names
         .iter()
         .map(|name| {
             skeleton
@@ -91,14 +104,32 @@ fn filter_file(
                 .ok_or_else(|| fail(format!("there is no joint named `{name}`")))
         })
         .collect::<Result<_, _>>()?;
-    let frames = request
-        .frames
+    let frames = frames
         .range(loaded.clip.motion.frame_count())
         .map_err(fail)?;
-    let mut document = Document::new(loaded.clip);
+    Ok(Selection {
+        source: loaded.source,
+        document: Document::new(loaded.clip),
+        joints,
+        frames,
+    })
+}
+
+/// Reads `input`, filters it and saves `output`; errors as `FILE: error: ...`.
+fn filter_file(
+    input: &Path,
+    output: &Path,
+    request: &FilterRequest,
+) -> Result<FilterReport, String> {
+    let Selection {
+        source,
+        mut document,
+        joints,
+        frames,
+    } = read_selection(input, &request.joints, &request.frames)?;
     let report = filter_document(&mut document, &joints, frames, &request.settings)
-        .map_err(|error| fail(error.to_string()))?;
-    super::save_document(&document, &loaded.source, output)?;
+        .map_err(|error| format!("{}: error: {error}", input.display()))?;
+    super::save_document(&document, &source, output)?;
     Ok(report)
 }
 

@@ -14,6 +14,7 @@ mod filter;
 mod frames;
 mod new;
 mod render;
+mod simplify;
 
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -129,6 +130,31 @@ enum Command {
         /// curves.
         #[arg(long, value_name = "SIGMA")]
         gaussian: Option<f64>,
+        /// The joints, by name (`Hips,Spine`); by default every joint.
+        #[arg(long, value_delimiter = ',')]
+        joints: Vec<String>,
+        /// The frames: `100..200` (end excluded), `100..=199`, `100..`; by default all.
+        #[arg(long, default_value = "..")]
+        range: FrameSelection,
+    },
+    /// Simplify curves to keys: chosen joints' channels over a frame range turned into the
+    /// fewest curve keys within a tolerance (to edit the move through them), saved through
+    /// the faithful writer so that channels and frames outside keep their text; a folder is
+    /// simplified file by file on all cores.
+    Simplify {
+        /// The BVH file to read, or a folder: every `.bvh` below it.
+        input: PathBuf,
+        /// Where to write (it may be the input); for a folder, the folder to write into (not
+        /// the input folder nor inside it), each file at its place there.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// The largest difference left on a rotation channel, in degrees.
+        #[arg(long, value_name = "DEGREES", default_value_t = crate::edit::simplify::DEFAULT_TOLERANCE_DEGREES)]
+        tolerance: f32,
+        /// The largest difference left on a position channel, in file units; by default a
+        /// fifth of a percent of the character's height.
+        #[arg(long, value_name = "UNITS")]
+        position_tolerance: Option<f32>,
         /// The joints, by name (`Hips,Spine`); by default every joint.
         #[arg(long, value_delimiter = ',')]
         joints: Vec<String>,
@@ -460,6 +486,26 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                 &output,
                 &filter::FilterRequest {
                     settings: crate::edit::filters::FilterSettings { euler, smoothing },
+                    joints,
+                    frames: range,
+                },
+                &mut out,
+            );
+        }
+        Some(Command::Simplify {
+            input,
+            output,
+            tolerance,
+            position_tolerance,
+            joints,
+            range,
+        }) => {
+            return simplify::run(
+                &input,
+                &output,
+                &simplify::SimplifyRequest {
+                    degrees: tolerance,
+                    units: position_tolerance,
                     joints,
                     frames: range,
                 },

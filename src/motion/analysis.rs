@@ -52,6 +52,11 @@ impl ClipAnalysis {
     }
 }
 
+/// The height of `clip`'s character (its rest pose along `up`), in file units.
+pub fn character_height_of(clip: &Clip, up: UpAxis) -> f32 {
+    character_height(&clip.skeleton, vertical_axis(up))
+}
+
 /// Flips and jitter of every joint of `clip` (shown with `up`), its ground and height. The
 /// forward kinematics runs in chunks of frames on all cores.
 pub fn analyze(clip: &Clip, up: UpAxis) -> ClipAnalysis {

@@ -448,7 +448,7 @@ impl GraphEditor {
             self.selection_owner = Some(owner);
         }
         let curves = self.curves(session, character, document);
-        self.toolbar_ui(ui, document, &curves, character, commands);
+        self.toolbar_ui(ui, document, &curves);
         let channels: Vec<usize> = curves.iter().map(|curve| curve.channel).collect();
         self.curves_read_last_frame = self.cache.refresh(document, &channels, false);
         let preview = session.curve_preview(character);
@@ -563,13 +563,15 @@ impl GraphEditor {
                 &mut self.preview_meshes,
             );
         }
+        // The current frame, then the keys over it, so that a key under it stays in view.
+        paint::current_frame(&painter, &frame);
         paint::keys(&painter, &drawn_keys, &self.selection);
+        paint::selection_count(&painter, &frame, self.selection.len(), ui.visuals());
         if let (Some(Drag::Box { origin }), Some(pointer)) =
             (&self.drag, response.interact_pointer_pos())
         {
             paint::selection_box(&painter, Rect::from_two_pos(*origin, pointer));
         }
-        paint::current_frame(&painter, &frame);
         #[cfg(test)]
         {
             self.last_drawn = Some(Drawn {
@@ -581,15 +583,8 @@ impl GraphEditor {
         }
     }
 
-    /// The toolbar: whose curves, the scale, framing, and what is selected.
-    fn toolbar_ui(
-        &mut self,
-        ui: &mut Ui,
-        document: &Document,
-        curves: &[Curve],
-        character: usize,
-        commands: &mut Vec<Command>,
-    ) {
+    /// The toolbar: whose curves, the scale, what is drawn, and framing.
+    fn toolbar_ui(&mut self, ui: &mut Ui, document: &Document, curves: &[Curve]) {
         ui.horizontal_wrapped(|ui| {
             ui.strong("Curves");
             egui::ComboBox::from_id_salt("graph joints")
@@ -637,20 +632,6 @@ impl GraphEditor {
                  double-click a curve to key it. Wheel: zoom in time; Ctrl+wheel: zoom the \
                  values; right or middle drag: pan; click or drag the ruler: go to a frame.",
             );
-            if !self.selection.is_empty() {
-                let count = self.selection.len();
-                ui.label(format!(
-                    "{count} key{} selected",
-                    if count == 1 { "" } else { "s" }
-                ));
-                if ui
-                    .small_button("Delete")
-                    .on_hover_text("Delete the selected keys (Delete)")
-                    .clicked()
-                {
-                    self.delete_selected(character, commands);
-                }
-            }
         });
     }
 

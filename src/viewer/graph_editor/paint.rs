@@ -485,7 +485,7 @@ pub(super) fn keys(painter: &Painter, drawn: &[DrawnKey], selection: &BTreeSet<K
     let mut mesh = Mesh::default();
     for key in drawn {
         let selected = selection.contains(&key.key);
-        let (outer, inner) = if selected { (4.5, 3.0) } else { (3.5, 2.0) };
+        let (outer, inner) = if selected { (5.0, 3.5) } else { (4.0, 2.5) };
         let fill = if selected { Color32::WHITE } else { key.color };
         mesh.add_colored_rect(
             Rect::from_center_size(key.pos, vec2(outer, outer) * 2.0),
@@ -497,6 +497,21 @@ pub(super) fn keys(painter: &Painter, drawn: &[DrawnKey], selection: &BTreeSet<K
         );
     }
     painter.add(Shape::mesh(mesh));
+}
+
+/// How many keys are selected, in the plot's top right corner (nothing when none is).
+pub(super) fn selection_count(painter: &Painter, frame: &Frame, count: usize, visuals: &Visuals) {
+    if count == 0 {
+        return;
+    }
+    let plural = if count == 1 { "" } else { "s" };
+    painter.text(
+        frame.plot.right_top() + vec2(-6.0, 4.0),
+        Align2::RIGHT_TOP,
+        format!("{count} key{plural} selected · Delete deletes · right-click: interpolation"),
+        FontId::proportional(11.0),
+        visuals.strong_text_color(),
+    );
 }
 
 /// The box a drag on empty plot draws to select keys.
