@@ -321,6 +321,37 @@ impl Document {
         frames.into_iter().collect()
     }
 
+    /// The keyed frames of the channel columns `channels`, at most one in each of `spans`
+    /// equal spans of the clip (the first keyed frame there), in order: what a timeline can
+    /// show of them however dense the keys are. Costs a search per span a channel has keys
+    /// in, not a step per key.
+    pub fn keyed_frames_in_spans(
+        &self,
+        channels: std::ops::Range<usize>,
+        spans: usize,
+    ) -> Vec<usize> {
+        let frame_count = self.frame_count();
+        let spans = spans.clamp(1, frame_count.max(1));
+        let span_of =
+            |frame: usize| (frame as u128 * spans as u128 / frame_count.max(1) as u128) as usize;
+        let mut first_in_span: Vec<Option<usize>> = vec![None; spans];
+        for (_, keys) in self.layer.keys.range(channels) {
+            let keys = keys.keys();
+            let mut index = 0;
+            while let Some(key) = keys.get(index) {
+                let span = span_of(key.frame).min(spans - 1);
+                let first = &mut first_in_span[span];
+                *first = Some(first.map_or(key.frame, |frame| frame.min(key.frame)));
+                let next_span_start =
+                    ((span as u128 + 1) * frame_count as u128).div_ceil(spans as u128) as usize;
+                index += keys[index..]
+                    .partition_point(|key| key.frame < next_span_start)
+                    .max(1);
+            }
+        }
+        first_in_span.into_iter().flatten().collect()
+    }
+
     /// Number of keys on all channels.
     pub fn key_count(&self) -> usize {
         self.layer.keys.values().map(ChannelKeys::len).sum()
@@ -337,6 +368,37 @@ mod tests {
     use super::fixtures::*;
     use super::*;
     use crate::edit::keys::Interpolation;
+
+    #[test]
+    fn keyed_frames_in_spans_keep_the_first_of_each_span() {
+        let mut document = Document::new(captured_clip());
+        let keys: Vec<(usize, f32)> = (0..FRAMES).map(|frame| (frame, 1.0)).collect();
+        document
+            .apply(EditCommand::SetKeys {
+                channel: 1,
+                keys,
+                interpolation: Interpolation::Linear,
+            })
+            .expect("keys");
+        document
+            .apply(set_key(3, 7, 2.0, Interpolation::Smooth))
+            .expect("a key");
+        let all = 0..document.channel_count();
+        // As many spans as frames: every keyed frame.
+        assert_eq!(
+            document.keyed_frames_in_spans(all.clone(), FRAMES),
+            document.keyed_frames()
+        );
+        // Four spans: one frame each, the first keyed one.
+        let span = FRAMES.div_ceil(4);
+        let four = document.keyed_frames_in_spans(all, 4);
+        assert_eq!(four.len(), 4);
+        assert_eq!(four[0], 0);
+        assert!(four.windows(2).all(|pair| pair[1] >= pair[0] + span - 1));
+        // One channel alone.
+        assert_eq!(document.keyed_frames_in_spans(3..4, FRAMES), [7]);
+        assert!(document.keyed_frames_in_spans(4..5, FRAMES).is_empty());
+    }
 
     #[test]
     fn keyed_frames_and_joint_keys_list_what_is_keyed() {

@@ -452,9 +452,12 @@ impl GraphEditor {
         let channels: Vec<usize> = curves.iter().map(|curve| curve.channel).collect();
         self.curves_read_last_frame = self.cache.refresh(document, &channels, false);
         let preview = session.curve_preview(character);
+        // A new preview's values are fitted into view.
+        let mut refit = false;
         match preview {
             Some(preview) => {
                 if self.preview_serial != Some(preview.serial) {
+                    refit = true;
                     self.preview_cache = CurveCache::default();
                     self.preview_meshes = paint::LaneMeshes::default();
                     self.preview_serial = Some(preview.serial);
@@ -471,6 +474,9 @@ impl GraphEditor {
             }
         }
         let curves = self.scaled(curves);
+        if refit {
+            self.fit_values(&curves, None);
+        }
         if curves.is_empty() {
             ui.centered_and_justified(|ui| {
                 ui.weak(match self.joints {
@@ -696,15 +702,25 @@ impl GraphEditor {
     fn fit_values(&mut self, curves: &[Curve], frames: Option<std::ops::Range<usize>>) {
         let mut ranges: [Option<(f64, f64)>; 2] = [None, None];
         for curve in curves {
-            let Some(cached) = self.cache.curves.get(&curve.channel) else {
-                continue;
-            };
-            let shown = cached.shown();
-            let found = match &frames {
-                Some(frames) => shown.min_max(frames.clone()),
-                None => shown.whole_range(),
-            };
-            if let Some((low, high)) = found {
+            // The curve with its edits, the captured one and the preview's, when there are.
+            let envelopes = [&self.cache, &self.preview_cache]
+                .into_iter()
+                .filter_map(|cache| cache.curves.get(&curve.channel))
+                .flat_map(|cached| {
+                    [
+                        Some(&cached.captured),
+                        cached.edited.as_ref().map(|(_, edited)| edited),
+                    ]
+                })
+                .flatten();
+            for envelope in envelopes {
+                let found = match &frames {
+                    Some(frames) => envelope.min_max(frames.clone()),
+                    None => envelope.whole_range(),
+                };
+                let Some((low, high)) = found else {
+                    continue;
+                };
                 let (low, high) = (
                     curve.lane_value(f64::from(low)),
                     curve.lane_value(f64::from(high)),

@@ -140,6 +140,9 @@ fn range_buttons_ui(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>)
     }
 }
 
+/// The most key markers the timeline shows of each kind (dim and bright).
+const MARKER_SPANS: usize = 2048;
+
 /// The active character's keys on the timeline (in the timeline's frames): the selected
 /// joint's bright, the others' dim.
 pub fn key_markers(session: &Session) -> timeline::KeyTrack {
@@ -158,15 +161,24 @@ pub fn key_markers(session: &Session) -> timeline::KeyTrack {
         .selected
         .filter(|(index, _)| *index == character)
         .map(|(_, joint)| joint);
-    let mut selected_frames = std::collections::BTreeSet::new();
-    if let Some(joint) = selected_joint {
-        for (_, keys) in state.document.keys_of_joint(joint) {
-            selected_frames.extend(keys.keys().iter().map(|key| key.frame));
-        }
-    }
-    let mut markers: Vec<timeline::KeyMarker> = state
-        .document
-        .keyed_frames()
+    // However dense the keys (a filter keys every frame), a marker per span of the clip at
+    // most: more than a track has points.
+    let document = &state.document;
+    let selected_frames: std::collections::BTreeSet<usize> = selected_joint
+        .map(|joint| {
+            let skeleton = document.skeleton();
+            let first = skeleton.first_channel(joint);
+            let count = skeleton
+                .joints()
+                .get(joint.index())
+                .map_or(0, |joint| joint.channels.len());
+            document.keyed_frames_in_spans(first..first + count, MARKER_SPANS)
+        })
+        .unwrap_or_default()
+        .into_iter()
+        .collect();
+    let mut markers: Vec<timeline::KeyMarker> = document
+        .keyed_frames_in_spans(0..document.channel_count(), MARKER_SPANS)
         .into_iter()
         .filter(|frame| !selected_frames.contains(frame))
         .map(|frame| marker(frame, false))

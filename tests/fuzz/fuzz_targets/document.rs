@@ -15,7 +15,9 @@ use bvh_studio::motion::{ChannelLayout, JointId, RotationOrder, Sampling, Skelet
 use bvh_studio::edit::cleanup::CleanupSettings;
 use bvh_studio::edit::{EditCommand, Falloff, Interpolation, Pin, Template, Timing};
 use bvh_studio::motion::contacts::ContactSettings;
-use bvh_studio::session::{CharactersCommand, Command, ContactId, DisplayCommand, EditingCommand, FeetCommand, FixSliding, PlaybackCommand, SelectionCommand, Session};
+use bvh_studio::edit::filters::{ButterworthOrder, FilterSettings, Smoothing};
+use bvh_studio::edit::simplify::SimplifyTolerance;
+use bvh_studio::session::{CharactersCommand, Command, ContactId, CurvesCommand, DisplayCommand, EditingCommand, FeetCommand, FixSliding, PlaybackCommand, SelectionCommand, Session};
 use bvh_studio::viewer::loading::character_from_bytes;
 use glam::Vec3;
 use libfuzzer_sys::fuzz_target;
@@ -107,11 +109,7 @@ impl Input<'_> {
     }
 
     fn interpolation(&mut self) -> Interpolation {
-        if self.flag() {
-            Interpolation::Smooth
-        } else {
-            Interpolation::Linear
-        }
+        Interpolation::ALL[self.below(Interpolation::ALL.len())]
     }
 
     fn layout(&mut self) -> ChannelLayout {
@@ -182,7 +180,7 @@ impl Extent {
 fn edit_command(input: &mut Input<'_>, session: &Session, depth: usize) -> EditCommand {
     let extent = Extent::of(session);
     let joint = |input: &mut Input<'_>| JointId(input.below(extent.joints) as u32);
-    match input.byte() % 17 {
+    match input.byte() % 18 {
         0 | 1 => EditCommand::SetKey {
             channel: input.below(extent.channels),
             frame: input.below(extent.frames),
@@ -264,6 +262,23 @@ fn edit_command(input: &mut Input<'_>, session: &Session, depth: usize) -> EditC
                 }
             } else {
                 EditCommand::BakePins
+            }
+        }
+        16 => {
+            let start = input.below(extent.frames);
+            let end = start + input.below(extent.frames);
+            let mut frame = start.saturating_sub(1);
+            let keys = (0..input.below(6))
+                .map(|_| {
+                    frame += input.below(4);
+                    (frame, input.value())
+                })
+                .collect();
+            EditCommand::ReplaceKeys {
+                channel: input.below(extent.channels),
+                frames: start..end,
+                keys,
+                interpolation: input.interpolation(),
             }
         }
         _ if depth < 2 => {
@@ -433,7 +448,7 @@ fuzz_target!(|data: &[u8]| {
             }
             15 => EditingCommand::Undo.into(),
             16 => EditingCommand::Redo.into(),
-            17 => match input.byte() % 15 {
+            17 => match input.byte() % 16 {
                 0 => PlaybackCommand::SeekFrame(input.below(extent.frames)).into(),
                 1 => PlaybackCommand::SetRangeStartHere.into(),
                 2 => PlaybackCommand::SetRangeEndHere.into(),
@@ -501,6 +516,49 @@ fuzz_target!(|data: &[u8]| {
                             character,
                             joint: JointId(input.below(extent.joints) as u32),
                         },
+                    }
+                    .into()
+                }
+                14 => {
+                    let character = character(&mut input);
+                    let joints = if input.flag() {
+                        Vec::new()
+                    } else {
+                        vec![JointId(input.below(extent.joints) as u32)]
+                    };
+                    let start = input.below(extent.frames);
+                    let frames = start..start + input.below(extent.frames);
+                    let settings = FilterSettings {
+                        euler: input.flag(),
+                        smoothing: match input.byte() % 3 {
+                            0 => None,
+                            1 => Some(Smoothing::Butterworth {
+                                cutoff_hz: f64::from(input.value()),
+                                order: if input.flag() {
+                                    ButterworthOrder::Two
+                                } else {
+                                    ButterworthOrder::Four
+                                },
+                            }),
+                            _ => Some(Smoothing::Gaussian {
+                                sigma_frames: f64::from(input.value()),
+                            }),
+                        },
+                    };
+                    match input.byte() % 5 {
+                        0 => CurvesCommand::Filter { character, joints, frames, settings },
+                        1 => CurvesCommand::PreviewFilter { character, joints, frames, settings },
+                        2 => CurvesCommand::Simplify {
+                            character,
+                            joints,
+                            frames,
+                            tolerance: SimplifyTolerance {
+                                degrees: input.value(),
+                                units: input.value(),
+                            },
+                        },
+                        3 => CurvesCommand::Analyze(character),
+                        _ => CurvesCommand::ClearPreview,
                     }
                     .into()
                 }
