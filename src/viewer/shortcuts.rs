@@ -293,7 +293,7 @@ pub const POINTER_ROWS: [ControlRow; 24] = [
     row(
         "View",
         "limb boxes or stick figure, joints, End Sites, joint axes, raw frames, up axis, \
-         common height, in place, frame all",
+         common height, in place, frame all, the graph editor",
     ),
     row(
         "Characters",

@@ -222,6 +222,9 @@ impl Interface {
             if ui.button("Frame all (F)").clicked() {
                 commands.push(CameraCommand::FrameAll.into());
             }
+            ui.separator();
+            ui.checkbox(&mut self.graph_editor.shown, "Graph editor (C)")
+                .on_hover_text("The curves of the character edited, under the view");
         });
     }
 
