@@ -5,7 +5,7 @@
 //! the dense values back. Knows nothing of files, Vulkan, egui or winit.
 #![forbid(unsafe_code)]
 
-use std::collections::BinaryHeap;
+use std::collections::{BTreeMap, BinaryHeap};
 use std::ops::Range;
 
 use rayon::prelude::*;
@@ -75,8 +75,10 @@ impl Ord for Segment {
 
 /// The fewest curve keys (`(frame, value)`) over `first_frame..first_frame + values.len()`
 /// whose cubic comes within `tolerance` of `values` at every frame, found by adding a key at
-/// the worst frame of the worst segment until none is off by more. `before` and `after` are
-/// the keys just outside, which set the slopes at the ends.
+/// the worst frame of the worst segment until none is off by more (a tolerance of 0 or less
+/// keys every frame). `before` and `after` are the keys just outside, which set the slopes at
+/// the ends. Each key added costs a search and the segments it reshapes, so dense results stay
+/// fast.
 pub fn fit_curve_keys(
     values: &[f32],
     first_frame: usize,
@@ -87,35 +89,47 @@ pub fn fit_curve_keys(
     let Some(last_offset) = values.len().checked_sub(1) else {
         return Vec::new();
     };
-    let key = |frame: usize, value: f32| Key {
-        frame,
-        value,
-        interpolation: Interpolation::Curve,
-    };
     let value_at = |frame: usize| values[frame - first_frame];
     let last_frame = first_frame + last_offset;
-    let mut keys: Vec<Key> = Vec::with_capacity(16);
-    keys.extend(before.map(|(frame, value)| key(frame, value)));
-    keys.push(key(first_frame, value_at(first_frame)));
-    if last_frame > first_frame {
-        keys.push(key(last_frame, value_at(last_frame)));
+    if tolerance.is_nan() || tolerance <= 0.0 {
+        return (first_frame..=last_frame)
+            .map(|frame| (frame, value_at(frame)))
+            .collect();
     }
-    keys.extend(after.map(|(frame, value)| key(frame, value)));
+    // The keys by frame, the context keys outside included.
+    let mut keys: BTreeMap<usize, f32> = BTreeMap::new();
+    keys.extend(before);
+    keys.insert(first_frame, value_at(first_frame));
+    keys.insert(last_frame, value_at(last_frame));
+    keys.extend(after);
     let inside = |frame: usize| (first_frame..=last_frame).contains(&frame);
-    // The worst frame of the segment starting at `keys[index]`.
-    let measure = |keys: &[Key], index: usize| -> Option<Segment> {
-        let (start, end) = (keys.get(index)?, keys.get(index + 1)?);
-        if !inside(start.frame) || !inside(end.frame) {
+    // The worst frame of the segment starting at `start`: its cubic is set by the keys on
+    // either side of it, two before and two after at most.
+    let measure = |keys: &BTreeMap<usize, f32>, start: usize| -> Option<Segment> {
+        let mut around: Vec<Key> = Vec::with_capacity(4);
+        around.extend(
+            keys.range(..start)
+                .next_back()
+                .map(|(&frame, &value)| curve_key(frame, value)),
+        );
+        let start_index = around.len();
+        around.extend(
+            keys.range(start..)
+                .take(3)
+                .map(|(&frame, &value)| curve_key(frame, value)),
+        );
+        let (segment_start, segment_end) = (around.get(start_index)?, around.get(start_index + 1)?);
+        if !inside(segment_start.frame) || !inside(segment_end.frame) {
             return None;
         }
         let mut worst = Segment {
             error: 0.0,
-            start_frame: start.frame,
-            end_frame: end.frame,
-            worst_frame: start.frame,
+            start_frame: segment_start.frame,
+            end_frame: segment_end.frame,
+            worst_frame: segment_start.frame,
         };
-        for frame in start.frame + 1..end.frame {
-            let error = (curve_value(keys, index, frame) - value_at(frame)).abs();
+        for frame in segment_start.frame + 1..segment_end.frame {
+            let error = (curve_value(&around, start_index, frame) - value_at(frame)).abs();
             if error > worst.error || !error.is_finite() {
                 worst.error = if error.is_finite() { error } else { f32::MAX };
                 worst.worst_frame = frame;
@@ -123,34 +137,49 @@ pub fn fit_curve_keys(
         }
         Some(worst)
     };
-    let mut heap: BinaryHeap<Segment> = (0..keys.len())
-        .filter_map(|index| measure(&keys, index))
+    let mut heap: BinaryHeap<Segment> = keys
+        .keys()
+        .filter_map(|&frame| measure(&keys, frame))
         .collect();
     while let Some(segment) = heap.pop() {
         if segment.error <= tolerance {
             break;
         }
-        let index = keys.partition_point(|key| key.frame < segment.start_frame);
-        // A segment changed since it was measured comes again with its new error.
-        if keys.get(index).map(|key| key.frame) != Some(segment.start_frame)
-            || keys.get(index + 1).map(|key| key.frame) != Some(segment.end_frame)
-        {
+        // A segment split or reshaped since it was measured comes again as it is now.
+        let now = measure(&keys, segment.start_frame);
+        if now != Some(segment) {
+            heap.extend(now.filter(|now| now.end_frame == segment.end_frame));
             continue;
         }
-        let new_index = index + 1;
-        keys.insert(
-            new_index,
-            key(segment.worst_frame, value_at(segment.worst_frame)),
-        );
+        keys.insert(segment.worst_frame, value_at(segment.worst_frame));
         // The new key changes the slopes of its neighbours: the two segments on each side.
-        for changed in new_index.saturating_sub(2)..=new_index + 1 {
-            heap.extend(measure(&keys, changed));
+        let before: Vec<usize> = keys
+            .range(..segment.worst_frame)
+            .rev()
+            .take(2)
+            .map(|(&frame, _)| frame)
+            .collect();
+        let after: Vec<usize> = keys
+            .range(segment.worst_frame..)
+            .take(2)
+            .map(|(&frame, _)| frame)
+            .collect();
+        for start in before.into_iter().chain(after) {
+            heap.extend(measure(&keys, start));
         }
     }
-    keys.iter()
-        .filter(|key| inside(key.frame))
-        .map(|key| (key.frame, key.value))
+    keys.into_iter()
+        .filter(|(frame, _)| inside(*frame))
         .collect()
+}
+
+/// A curve key.
+fn curve_key(frame: usize, value: f32) -> Key {
+    Key {
+        frame,
+        value,
+        interpolation: Interpolation::Curve,
+    }
 }
 
 /// Turns the channels of `joints` (every joint when empty) over `frames` into curve keys
@@ -459,6 +488,37 @@ mod tests {
         document.channel_values(channel, true, &mut moved);
         assert_eq!(moved, before);
         assert_eq!(document.key_count(), 0);
+    }
+
+    #[test]
+    fn a_range_simplified_inside_another_leaves_the_frames_outside_it_alone() {
+        let mut document = Document::new(crate::demo::demo_clip());
+        let joint = document.find_joint("LeftUpLeg").expect("joint");
+        let channel = document.skeleton().first_channel(joint);
+        let tolerance = SimplifyTolerance {
+            degrees: 2.0,
+            units: 0.1,
+        };
+        simplify_document(&mut document, &[joint], 0..200, tolerance).expect("simplified");
+        let mut before = Vec::new();
+        document.channel_values(channel, true, &mut before);
+        // A second range inside one curve segment of the first, and a filter beside it.
+        simplify_document(&mut document, &[joint], 50..80, tolerance).expect("simplified");
+        let settings = crate::edit::filters::FilterSettings {
+            euler: false,
+            smoothing: Some(crate::edit::filters::Smoothing::Gaussian { sigma_frames: 3.0 }),
+        };
+        crate::edit::filters::filter_document(&mut document, &[joint], 120..140, &settings)
+            .expect("filtered");
+        let mut after = Vec::new();
+        document.channel_values(channel, true, &mut after);
+        for frame in (0..50).chain(80..120).chain(140..document.frame_count()) {
+            assert_eq!(
+                after[frame].to_bits(),
+                before[frame].to_bits(),
+                "frame {frame}"
+            );
+        }
     }
 
     #[test]

@@ -295,7 +295,8 @@ fn filter_ui(
         }
     });
     if choices.preview && !nothing_chosen {
-        if choices.previewed.as_ref() != Some(&wanted) {
+        // While a drag edits the document, the preview waits for it to end.
+        if choices.previewed.as_ref() != Some(&wanted) && !document.is_grouping() {
             commands.push(
                 CurvesCommand::PreviewFilter {
                     character,

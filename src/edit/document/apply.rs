@@ -209,6 +209,12 @@ impl Document {
         reverting: &mut Vec<Change>,
     ) -> Result<(), EditError> {
         self.check_channel(channel)?;
+        if frames.start > frames.end {
+            return Err(EditError::FramesReversed {
+                start: frames.start,
+                end: frames.end,
+            });
+        }
         if let Some(last) = frames.end.checked_sub(1) {
             self.check_frame(last)?;
         }
@@ -1064,5 +1070,55 @@ mod tests {
         assert_eq!(document.undo_step_count(), 1);
         assert!(document.undo());
         assert_eq!(snapshot(&document), before);
+    }
+
+    #[test]
+    fn replacing_keys_takes_those_inside_the_frames_and_refuses_bad_ranges() {
+        let mut document = Document::new(captured_clip());
+        let keys: Vec<(usize, f32)> = (0..20).map(|frame| (frame, frame as f32)).collect();
+        document
+            .apply(EditCommand::SetKeys {
+                channel: 2,
+                keys,
+                interpolation: Interpolation::Linear,
+            })
+            .expect("keys");
+        let replace =
+            |frames: std::ops::Range<usize>, keys: Vec<(usize, f32)>| EditCommand::ReplaceKeys {
+                channel: 2,
+                frames,
+                keys,
+                interpolation: Interpolation::Curve,
+            };
+        // A range that ends before it starts, as a damaged recovery copy may hold.
+        let (start, end) = (10, 5);
+        assert_eq!(
+            document.apply(replace(start..end, Vec::new())),
+            Err(EditError::FramesReversed { start: 10, end: 5 })
+        );
+        assert_eq!(
+            document.apply(replace(5..10, vec![(12, 1.0)])),
+            Err(EditError::KeyOutsideFrames {
+                channel: 2,
+                frame: 12,
+                start: 5,
+                end: 10
+            })
+        );
+        assert_eq!(document.keys(2).len(), 20);
+        document
+            .apply(replace(5..10, vec![(5, -1.0), (9, -2.0)]))
+            .expect("replaced");
+        let frames: Vec<usize> = document.keys(2).iter().map(|key| key.frame).collect();
+        assert_eq!(
+            frames,
+            [0, 1, 2, 3, 4, 5, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19]
+        );
+        assert_eq!(
+            document.key_at(2, 9).map(|key| key.interpolation),
+            Some(Interpolation::Curve)
+        );
+        assert!(document.undo());
+        assert_eq!(document.keys(2).len(), 20);
     }
 }

@@ -200,6 +200,14 @@ pub enum EditError {
         /// One past the last.
         end: usize,
     },
+    /// A range of frames that ends before it starts.
+    #[error("the frames {start}..{end} end before they start")]
+    FramesReversed {
+        /// First frame asked for.
+        start: usize,
+        /// One past the last.
+        end: usize,
+    },
     /// A pin's frames are empty or run past the clip.
     #[error("a pin needs frames inside the clip: {start}..{end} against {frame_count} frames")]
     PinFrames {

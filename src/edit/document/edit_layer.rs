@@ -192,6 +192,7 @@ impl Document {
                 std::mem::swap(&mut self.layer.pins, &mut state.pins);
                 std::mem::swap(&mut self.clip_version, &mut state.version);
                 self.structure_revision += 1;
+                self.motion_revision += 1;
                 Some(Change::Base(state))
             }
             Change::Offset {

@@ -1,7 +1,7 @@
 //! The captured motion with the edit layer applied, one value, row or pose at a time.
 
 use super::Document;
-use crate::edit::keys::KeySampler;
+use crate::edit::keys::{Interpolation, KeySampler};
 use crate::motion::pose::{ForwardKinematics, Pose};
 
 /// Rows of a document's frames, edit layer applied, for frames asked for mostly in increasing
@@ -74,7 +74,10 @@ impl Document {
     /// frame order) so that keys set inside `reach` on `channel` change nothing beyond it: the
     /// frame on each side when the channel has no keys; with keys, every frame out to the
     /// nearest key on each side, or, past the outermost key, out to the first frame the keys
-    /// no longer change (to the clip's end under [`crate::edit::Falloff::Hold`]).
+    /// no longer change (to the clip's end under [`crate::edit::Falloff::Hold`]). A curve
+    /// between keys ([`Interpolation::Curve`]) takes its slopes from the keys beside it, so
+    /// the frames of every curve segment the new keys would reshape are held too, on past
+    /// such keys to one whose curves they no longer reach.
     pub fn holding_keys(&self, channel: usize, reach: std::ops::Range<usize>) -> Vec<(usize, f32)> {
         let frame_count = self.frame_count();
         if channel >= self.channel_count() || reach.start >= reach.end {
@@ -92,16 +95,25 @@ impl Document {
             }
             return held;
         }
-        let is_key = |frame: usize| keys.binary_search_by_key(&frame, |key| key.frame).is_ok();
+        let key_index = |frame: usize| keys.binary_search_by_key(&frame, |key| key.frame).ok();
         let unchanged = |frame: usize| {
             self.delta_at(channel, frame)
                 .is_some_and(|delta| delta.to_bits() == 0.0f32.to_bits())
         };
         let first_key = keys.first().map_or(0, |key| key.frame);
         let last_key = keys.last().map_or(0, |key| key.frame);
+        // A curve segment's shape depends on the keys on either side of it, so past a key
+        // whose curve the new keys reshape, the frames are held on to the next key.
+        let is_curve = |index: usize| keys[index].interpolation == Interpolation::Curve;
         let mut frame = reach.start;
         while let Some(before) = frame.checked_sub(1) {
-            if is_key(before) {
+            if let Some(index) = key_index(before) {
+                // The segment ending at this key is a curve: its shape moves with the key's
+                // slope, which the new keys change.
+                if index > 0 && is_curve(index - 1) {
+                    frame = before;
+                    continue;
+                }
                 break;
             }
             held.push((before, value(before)));
@@ -112,7 +124,15 @@ impl Document {
         }
         held.reverse();
         let mut after = reach.end;
-        while after < frame_count && !is_key(after) {
+        while after < frame_count {
+            if let Some(index) = key_index(after) {
+                // A curve leaving this key moves with its slope.
+                if is_curve(index) {
+                    after += 1;
+                    continue;
+                }
+                break;
+            }
             held.push((after, value(after)));
             if after > last_key && unchanged(after) {
                 break;

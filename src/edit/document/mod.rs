@@ -76,6 +76,9 @@ pub struct Document {
     last_clip_version: u64,
     /// Counts every change of the captured clip, undo and redo included.
     structure_revision: u64,
+    /// Counts the changes of the captured motion's layout (the skeleton's joints and
+    /// channels, the frame count), undo and redo included.
+    motion_revision: u64,
     undo_steps: Vec<Step>,
     redo_steps: Vec<Step>,
     /// Open [`Document::begin_group`] calls not yet ended.
@@ -112,6 +115,7 @@ impl Document {
             saved_clip_version: 0,
             last_clip_version: 0,
             structure_revision: 0,
+            motion_revision: 0,
             undo_steps: Vec::new(),
             redo_steps: Vec::new(),
             group_depth: 0,
@@ -163,6 +167,14 @@ impl Document {
     /// change it.
     pub fn structure_revision(&self) -> u64 {
         self.structure_revision
+    }
+
+    /// A number that changes whenever the captured motion's layout may have changed: the
+    /// joints, their channels or the frame count (not an OFFSET or the frame time, which
+    /// [`Document::structure_revision`] also counts). Joint ids and channel columns keep their
+    /// meaning while it stays the same; it never goes back to an earlier value.
+    pub fn motion_revision(&self) -> u64 {
+        self.motion_revision
     }
 
     /// A number that changes whenever a channel's values with the edit layer applied may have

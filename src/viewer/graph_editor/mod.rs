@@ -204,7 +204,7 @@ impl CurveCache {
     /// `edited_only`, and the edited ones of channels with keys. Returns how many curves were
     /// read.
     pub fn refresh(&mut self, document: &Document, channels: &[usize], edited_only: bool) -> usize {
-        let source = (document.id(), document.structure_revision());
+        let source = (document.id(), document.motion_revision());
         if self.source != Some(source) {
             self.curves.clear();
             self.source = Some(source);
@@ -373,6 +373,23 @@ fn axis_color(kind: Channel) -> Color32 {
 fn padded(low: f64, high: f64, minimum_span: f64) -> LaneView {
     let middle = 0.5 * (low + high);
     let half = (0.5 * (high - low)).max(0.5 * minimum_span) * 1.05;
+    kept_open(LaneView {
+        low: middle - half,
+        high: middle + half,
+    })
+}
+
+/// `view` at least wide enough for its values to differ from one point to the next (a
+/// millionth, or a billionth of its size for large values).
+fn kept_open(view: LaneView) -> LaneView {
+    let middle = 0.5 * (view.low + view.high);
+    if !middle.is_finite() {
+        return LaneView {
+            low: -1.0,
+            high: 1.0,
+        };
+    }
+    let half = (0.5 * (view.high - view.low)).max((middle.abs() * 1e-9).max(1e-6));
     LaneView {
         low: middle - half,
         high: middle + half,
@@ -422,6 +439,7 @@ impl GraphEditor {
     /// The panel, when open: at the bottom of the window, above the transport bar.
     pub fn panel_ui(&mut self, ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
         if !self.shown {
+            self.end_drag(commands);
             return;
         }
         let panel = egui::Panel::bottom("graph editor")
@@ -437,14 +455,15 @@ impl GraphEditor {
         self.curves_read_last_frame = 0;
         self.columns_made_last_frame = 0;
         let Some(character) = session.active_character() else {
+            self.end_drag(commands);
             ui.weak("No character to show.");
             return;
         };
         let document = &session.characters()[character].document;
-        let owner = (document.id(), document.structure_revision());
+        let owner = (document.id(), document.motion_revision());
         if self.selection_owner != Some(owner) {
             self.selection.clear();
-            self.drag = None;
+            self.end_drag(commands);
             self.selection_owner = Some(owner);
         }
         let curves = self.curves(session, character, document);
@@ -452,12 +471,12 @@ impl GraphEditor {
         let channels: Vec<usize> = curves.iter().map(|curve| curve.channel).collect();
         self.curves_read_last_frame = self.cache.refresh(document, &channels, false);
         let preview = session.curve_preview(character);
-        // A new preview's values are fitted into view.
+        // A preview's values are fitted into view when it first shows.
         let mut refit = false;
         match preview {
             Some(preview) => {
                 if self.preview_serial != Some(preview.serial) {
-                    refit = true;
+                    refit = self.preview_serial.is_none();
                     self.preview_cache = CurveCache::default();
                     self.preview_meshes = paint::LaneMeshes::default();
                     self.preview_serial = Some(preview.serial);
@@ -478,6 +497,7 @@ impl GraphEditor {
             self.fit_values(&curves, None);
         }
         if curves.is_empty() {
+            self.end_drag(commands);
             ui.centered_and_justified(|ui| {
                 ui.weak(match self.joints {
                     ShownJoints::All => "This character has no channels.",
@@ -496,7 +516,7 @@ impl GraphEditor {
         let frame_count = document.frame_count();
         let fit_key = (
             character,
-            document.structure_revision(),
+            document.motion_revision(),
             channels.clone(),
             self.scale,
         );
@@ -517,6 +537,10 @@ impl GraphEditor {
                 time.first_frame = current_frame - 0.05 * time.frames_across;
             }
         }
+        // Some of the clip stays in view, however far it is panned.
+        time.first_frame = time
+            .first_frame
+            .clamp(-time.frames_across, frame_count.saturating_sub(1) as f64);
         self.time = Some(time);
         // Drawn from a whole column, so that moving the view reuses the columns still in it.
         let frames_per_column = time.frames_across / f64::from(plot.width().round().max(1.0));
@@ -851,15 +875,17 @@ impl GraphEditor {
                 let lane = &frame.lanes[lane_index];
                 let at = lane.lane_value_of(pointer.y);
                 let factor = 1.0 / f64::from(zoom);
-                view.low = at - (at - view.low) * factor;
-                view.high = at + (view.high - at) * factor;
+                *view = kept_open(LaneView {
+                    low: at - (at - view.low) * factor,
+                    high: at + (view.high - at) * factor,
+                });
             }
             if !self.selection.is_empty()
                 && ui.input(|input| {
                     input.key_pressed(egui::Key::Delete) || input.key_pressed(egui::Key::Backspace)
                 })
             {
-                self.delete_selected(frame.character, commands);
+                self.delete_selected(frame.document, frame.character, commands);
             }
         }
         // A double click on a curve keys it there.
@@ -874,6 +900,7 @@ impl GraphEditor {
         }
         let origin = ui.input(|input| input.pointer.press_origin());
         if response.drag_started() {
+            self.end_drag(commands);
             let Some(origin) = origin else {
                 return;
             };
@@ -921,6 +948,10 @@ impl GraphEditor {
                 seek(frame, frame.frame_of(pointer.x), commands);
             }
             _ => {}
+        }
+        // A drag egui no longer reports (its pointer went elsewhere) ends too.
+        if self.drag.is_some() && !response.dragged() && !response.drag_stopped() {
+            self.end_drag(commands);
         }
         if response.drag_stopped() {
             match self.drag.take() {
@@ -997,7 +1028,7 @@ impl GraphEditor {
             }
             ui.separator();
             if ui.button("Delete keys").clicked() {
-                self.delete_selected(frame.character, commands);
+                self.delete_selected(frame.document, frame.character, commands);
                 ui.close();
             }
         });
@@ -1022,7 +1053,8 @@ impl GraphEditor {
                 Some((curve, value, (y - pointer.y).abs()))
             })
             .min_by(|a, b| a.2.total_cmp(&b.2))?;
-        if distance > CURVE_REACH {
+        // Nothing to insert where the curve has a key already (too crowded to be drawn).
+        if distance > CURVE_REACH || frame.document.key_at(curve.channel, at).is_some() {
             return None;
         }
         let keys = frame.document.keys(curve.channel);
@@ -1145,11 +1177,24 @@ impl GraphEditor {
         self.drag = Some(Drag::Keys(drag));
     }
 
-    /// Deletes the selected keys, as one undo step.
-    fn delete_selected(&mut self, character: usize, commands: &mut Vec<Command>) {
+    /// Ends the drag going on; a key drag's undo step closes.
+    fn end_drag(&mut self, commands: &mut Vec<Command>) {
+        if let Some(Drag::Keys(drag)) = self.drag.take() {
+            commands.push(EditingCommand::EndEditGroup(drag.character).into());
+        }
+    }
+
+    /// Deletes the selected keys that are there, as one undo step.
+    fn delete_selected(
+        &mut self,
+        document: &Document,
+        character: usize,
+        commands: &mut Vec<Command>,
+    ) {
         let deletions: Vec<EditCommand> = self
             .selection
             .iter()
+            .filter(|key| document.key_at(key.channel, key.frame).is_some())
             .map(|key| EditCommand::DeleteKey {
                 channel: key.channel,
                 frame: key.frame,
@@ -1174,12 +1219,18 @@ pub fn shown_joints(
         (_, Some(joint)) if joint.index() >= skeleton.joints().len() => Vec::new(),
         (ShownJoints::Selected, Some(joint)) => vec![joint],
         (ShownJoints::Branch, Some(joint)) => {
+            // Each joint's children listed once, so the walk is linear in the joints.
+            let mut children: Vec<Vec<JointId>> = vec![Vec::new(); skeleton.joints().len()];
+            for id in skeleton.ids() {
+                if let Some(parent) = skeleton.joint(id).parent {
+                    children[parent.index()].push(id);
+                }
+            }
             let mut branch = Vec::new();
             let mut stack = vec![joint];
             while let Some(joint) = stack.pop() {
                 branch.push(joint);
-                let children: Vec<JointId> = skeleton.children(joint).collect();
-                stack.extend(children.into_iter().rev());
+                stack.extend(children[joint.index()].iter().rev());
             }
             branch
         }

@@ -259,7 +259,7 @@ fn mesh_key(
     frame.plot.left().to_bits().hash(&mut hasher);
     style.hash(&mut hasher);
     frame.document.id().hash(&mut hasher);
-    frame.document.structure_revision().hash(&mut hasher);
+    frame.document.motion_revision().hash(&mut hasher);
     for lane in &frame.lanes {
         for value in [lane.rect.top(), lane.rect.bottom()] {
             value.to_bits().hash(&mut hasher);
@@ -337,7 +337,6 @@ impl Band<'_> {
         if let Some((only, 1)) = self.last {
             let edge = self.mesh.vertices[only as usize].pos;
             let bottom = self.mesh.vertices[only as usize + 1].pos.y;
-            self.last = None;
             self.push(Edge {
                 x: edge.x + 1.0,
                 top: edge.y,
@@ -348,13 +347,48 @@ impl Band<'_> {
     }
 }
 
-/// Whether `middle` lies on the band straight from `before` to `after`, within
-/// [`MERGE_POINTS`].
-fn on_the_way(before: Edge, middle: Edge, after: Edge) -> bool {
-    let t = (middle.x - before.x) / (after.x - before.x);
-    let top = before.top + (after.top - before.top) * t;
-    let bottom = before.bottom + (after.bottom - before.bottom) * t;
-    (middle.top - top).abs() <= MERGE_POINTS && (middle.bottom - bottom).abs() <= MERGE_POINTS
+/// The slopes (points of height per point across) a straight band from an edge may take and
+/// still pass within [`MERGE_POINTS`] of every edge left out since it.
+#[derive(Clone, Copy, Debug)]
+struct Cone {
+    from: Edge,
+    top: (f32, f32),
+    bottom: (f32, f32),
+}
+
+impl Cone {
+    fn new(from: Edge) -> Cone {
+        Cone {
+            from,
+            top: (f32::NEG_INFINITY, f32::INFINITY),
+            bottom: (f32::NEG_INFINITY, f32::INFINITY),
+        }
+    }
+
+    /// Whether the band straight from the cone's edge to `edge` passes near every edge left
+    /// out so far.
+    fn holds(&self, edge: Edge) -> bool {
+        let across = edge.x - self.from.x;
+        let top = (edge.top - self.from.top) / across;
+        let bottom = (edge.bottom - self.from.bottom) / across;
+        (self.top.0..=self.top.1).contains(&top)
+            && (self.bottom.0..=self.bottom.1).contains(&bottom)
+    }
+
+    /// Narrows the cone to pass near `edge` too.
+    fn narrow(&mut self, edge: Edge) {
+        let across = edge.x - self.from.x;
+        let slopes = |from: f32, to: f32| {
+            (
+                (to - MERGE_POINTS - from) / across,
+                (to + MERGE_POINTS - from) / across,
+            )
+        };
+        let (low, high) = slopes(self.from.top, edge.top);
+        self.top = (self.top.0.max(low), self.top.1.min(high));
+        let (low, high) = slopes(self.from.bottom, edge.bottom);
+        self.bottom = (self.bottom.0.max(low), self.bottom.1.min(high));
+    }
 }
 
 /// Adds a curve's columns to `mesh` as one band: each column from its highest to its lowest
@@ -375,8 +409,9 @@ pub(super) fn ribbon(
         color,
         last: None,
     };
-    // The last edge added, and the one after it still waiting to be added or left out.
-    let mut kept: Option<Edge> = None;
+    // The last edge added and the cone of bands from it that pass near the edges left out
+    // since, and the edge after them still waiting to be added or left out.
+    let mut cone: Option<Cone> = None;
     let mut waiting: Option<Edge> = None;
     for (index, &[low, high]) in columns.iter().enumerate() {
         if !(low.is_finite() && high.is_finite()) {
@@ -384,7 +419,7 @@ pub(super) fn ribbon(
                 band.push(edge);
             }
             band.end_run();
-            kept = None;
+            cone = None;
             continue;
         }
         let edge = Edge {
@@ -392,21 +427,24 @@ pub(super) fn ribbon(
             top: (y_of(high) - half_thickness).clamp(top_limit, bottom_limit),
             bottom: (y_of(low) + half_thickness).clamp(top_limit, bottom_limit),
         };
-        match (kept, waiting) {
-            (None, _) => {
-                band.push(edge);
-                kept = Some(edge);
-            }
-            (Some(before), Some(middle)) if on_the_way(before, middle, edge) => {}
-            (Some(_), Some(middle)) => {
+        let Some(open) = cone else {
+            band.push(edge);
+            cone = Some(Cone::new(edge));
+            continue;
+        };
+        if let Some(middle) = waiting {
+            let mut narrowed = open;
+            narrowed.narrow(middle);
+            if narrowed.holds(edge) {
+                // The band can go straight on to this edge, near every edge left out: the
+                // one waiting is left out too.
+                cone = Some(narrowed);
+            } else {
                 band.push(middle);
-                kept = Some(middle);
+                cone = Some(Cone::new(middle));
             }
-            (Some(_), None) => {}
         }
-        if kept.is_some_and(|kept| kept.x != edge.x) {
-            waiting = Some(edge);
-        }
+        waiting = Some(edge);
     }
     if let Some(edge) = waiting {
         band.push(edge);
@@ -422,9 +460,14 @@ fn ruler(painter: &Painter, outline: Rect, frame: &Frame, color: Color32) {
     );
     let points_per_frame = f64::from(frame.plot.width()) / frame.time.frames_across;
     let step = nice_step(60.0 / points_per_frame).max(1.0);
-    let mut tick = (frame.time.first_frame / step).ceil() * step;
+    let first = (frame.time.first_frame / step).ceil();
     let end = frame.time.first_frame + frame.time.frames_across;
-    while tick <= end {
+    let most = (frame.plot.width() / 60.0) as usize + 3;
+    for index in 0..most {
+        let tick = (first + index as f64) * step;
+        if tick > end || !tick.is_finite() {
+            break;
+        }
         let x = frame.x_of(tick);
         painter.line_segment(
             [pos2(x, ruler.bottom() - 5.0), pos2(x, ruler.bottom())],
@@ -441,7 +484,6 @@ fn ruler(painter: &Painter, outline: Rect, frame: &Frame, color: Color32) {
             FontId::proportional(10.0),
             color,
         );
-        tick += step;
     }
 }
 
@@ -449,8 +491,13 @@ fn ruler(painter: &Painter, outline: Rect, frame: &Frame, color: Color32) {
 fn value_grid(painter: &Painter, lane: &super::Lane, plot: Rect, unit: &str, color: Color32) {
     let rows = (lane.rect.height() / 28.0).max(1.0);
     let step = nice_step((lane.view.high - lane.view.low) / f64::from(rows));
-    let mut value = (lane.view.low / step).ceil() * step;
-    while value <= lane.view.high {
+    let first = (lane.view.low / step).ceil();
+    // Counted, so that a step too small to move a large value still ends.
+    for row in 0..(rows as usize * 3 + 4) {
+        let value = (first + row as f64) * step;
+        if value > lane.view.high || !value.is_finite() {
+            break;
+        }
         let y = lane.y_of(value);
         let strength = if value.abs() < step * 1e-6 {
             0.45
@@ -476,7 +523,6 @@ fn value_grid(painter: &Painter, lane: &super::Lane, plot: Rect, unit: &str, col
             FontId::proportional(10.0),
             color,
         );
-        value += step;
     }
 }
 

@@ -401,3 +401,121 @@ fn curves_of_the_branch_come_in_skeleton_order_in_their_lanes() {
         }
     }
 }
+
+#[test]
+fn a_key_drag_cut_short_by_closing_the_panel_still_ends_its_undo_step() {
+    let (context, mut editor, mut session, channel) = keyed_thigh();
+    let drawn = drawn_key(&editor, channel);
+    let press = egui::Event::PointerButton {
+        pos: drawn.pos,
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers: egui::Modifiers::NONE,
+    };
+    let frames = vec![
+        vec![egui::Event::PointerMoved(drawn.pos)],
+        vec![press],
+        vec![egui::Event::PointerMoved(drawn.pos + vec2(0.0, -10.0))],
+        vec![egui::Event::PointerMoved(drawn.pos + vec2(0.0, -20.0))],
+    ];
+    play(&context, &mut editor, &mut session, frames);
+    assert!(
+        session.characters()[0].document.is_grouping(),
+        "the drag began"
+    );
+    // C closes the panel mid-drag: the next frame ends the step.
+    editor.shown = false;
+    let mut commands = Vec::new();
+    let input = egui::RawInput {
+        screen_rect: Some(Rect::from_min_size(Pos2::ZERO, SCREEN)),
+        ..Default::default()
+    };
+    let _ = context.run_ui(input, |ui| editor.panel_ui(ui, &session, &mut commands));
+    for command in commands {
+        session.apply(command);
+    }
+    let document = &session.characters()[0].document;
+    assert!(!document.is_grouping(), "the undo step was left open");
+    let steps = document.undo_step_count();
+    session.apply(EditingCommand::Undo);
+    assert_eq!(
+        session.characters()[0].document.undo_step_count(),
+        steps - 1
+    );
+}
+
+#[test]
+fn lanes_zoomed_to_nothing_or_far_out_still_draw() {
+    let (context, mut editor, session, _) = keyed_thigh();
+    for (low, high) in [(1e16, 1e16), (1000.0, 1000.0 + 1e-13), (f64::MAX, f64::MAX)] {
+        editor.lanes[0] = Some(LaneView { low, high });
+        editor.pan_frames(1e18);
+        // Returns (a step too small to move its values would loop for ever).
+        run(&context, &mut editor, &session, Vec::new());
+        let drawn = editor.last_drawn.as_ref().expect("drawn");
+        assert!(drawn.time.first_frame <= session.characters()[0].document.frame_count() as f64);
+    }
+}
+
+/// The band's top at `x`, straight between the mesh's edges (one run, edges in order).
+fn band_top_at(mesh: &egui::Mesh, x: f32) -> f32 {
+    let tops: Vec<Pos2> = mesh
+        .vertices
+        .iter()
+        .step_by(2)
+        .map(|vertex| vertex.pos)
+        .collect();
+    let after = tops
+        .partition_point(|top| top.x < x)
+        .clamp(1, tops.len() - 1);
+    let (a, b) = (tops[after - 1], tops[after]);
+    a.y + (b.y - a.y) * (x - a.x) / (b.x - a.x)
+}
+
+#[test]
+fn a_band_leaves_out_the_columns_on_its_way_and_stays_near_every_column() {
+    let lane = Rect::from_min_size(Pos2::ZERO, vec2(600.0, 400.0));
+    let draw = |columns: &[[f32; 2]]| {
+        let mut mesh = egui::Mesh::default();
+        paint::ribbon(
+            &mut mesh,
+            columns,
+            0.0,
+            lane,
+            &|value| value,
+            0.0,
+            Color32::WHITE,
+        );
+        mesh
+    };
+    // A straight line: its two ends.
+    let line: Vec<[f32; 2]> = (0..600).map(|x| [x as f32 * 0.3; 2]).collect();
+    assert_eq!(draw(&line).vertices.len(), 4);
+    // A gentle arc: far fewer edges, and every column within the merge distance.
+    let arc: Vec<[f32; 2]> = (0..600)
+        .map(|x| {
+            let y = 50.0 + 0.001 * (x as f32 - 300.0).powi(2);
+            [y, y]
+        })
+        .collect();
+    let mesh = draw(&arc);
+    assert!(
+        mesh.vertices.len() < 200,
+        "{} vertices",
+        mesh.vertices.len()
+    );
+    for (x, column) in arc.iter().enumerate() {
+        let off = (band_top_at(&mesh, x as f32 + 0.5) - column[1]).abs();
+        assert!(off <= 0.3 + 1e-3, "column {x} is {off} points off");
+    }
+    // A lone column between gaps still shows: a quad a point wide.
+    let lone = [[f32::NAN; 2], [10.0, 20.0], [f32::NAN; 2]];
+    let mesh = draw(&lone);
+    assert_eq!(mesh.vertices.len(), 4);
+    assert_eq!(mesh.indices.len(), 6);
+    assert!(
+        mesh.indices
+            .iter()
+            .all(|&index| (index as usize) < mesh.vertices.len())
+    );
+}
