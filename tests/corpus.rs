@@ -994,3 +994,53 @@ fn butterworth_smoothing_removes_added_noise_and_keeps_the_range_of_motion() {
         }
     }
 }
+
+#[test]
+fn simplifying_capture_to_keys_stays_within_the_tolerance_with_a_fraction_of_the_frames() {
+    use bvh_studio::edit::Document;
+    use bvh_studio::edit::simplify::{SimplifyTolerance, simplify_document};
+    for file in [
+        "assimp/cmu_cgspeed_mb_01_01.bvh",
+        "bandai-namco/dataset-2_walk_elderly_002.bvh",
+        "rokoko/anxiety.bvh",
+    ] {
+        let clip = read_file(&corpus_dir().join(file)).expect("loads").clip;
+        let (frames, channels) = (clip.motion.frame_count(), clip.motion.channel_count());
+        let mut document = Document::new(clip.clone());
+        let range = frames / 10..frames - frames / 10;
+        let tolerance = SimplifyTolerance {
+            degrees: 0.5,
+            units: 0.01,
+        };
+        let report =
+            simplify_document(&mut document, &[], range.clone(), tolerance).expect("simplified");
+        assert!(
+            report.largest_rotation_error_degrees <= 0.5 + 1e-3,
+            "{file}: {report:?}"
+        );
+        assert!(
+            report.largest_position_error <= 0.01 + 1e-4,
+            "{file}: {report:?}"
+        );
+        // A quarter of the channel frames at most, most of them far fewer.
+        assert!(
+            report.keys_made * 4 < range.len() * channels,
+            "{file}: {} keys for {} channel frames",
+            report.keys_made,
+            range.len() * channels
+        );
+        // Frames outside the range are the capture's, bit for bit.
+        let baked = document.baked_clip();
+        for frame in (0..range.start).chain(range.end..frames) {
+            let same = baked
+                .motion
+                .frame(frame)
+                .iter()
+                .zip(clip.motion.frame(frame))
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same, "{file}: frame {frame} moved");
+        }
+        assert!(document.undo());
+        assert_eq!(document.baked_clip().motion.values(), clip.motion.values());
+    }
+}

@@ -1059,6 +1059,14 @@ mod tests {
             })
             .expect("keys at once");
         document
+            .apply(EditCommand::ReplaceKeys {
+                channel: 4,
+                frames: 2..9,
+                keys: vec![(2, 1.5), (6, -3.25)],
+                interpolation: Interpolation::Curve,
+            })
+            .expect("keys replaced");
+        document
             .apply(EditCommand::SetFrameTime(0.04))
             .expect("time");
         assert!(document.undo());
@@ -1123,7 +1131,7 @@ mod tests {
         copy.write(&copy_path).expect("written");
         let read = RecoveryCopy::read(&copy_path).expect("reads back");
         assert_eq!(read, copy);
-        assert_eq!((read.undo_steps, read.redo_steps), (8, 2));
+        assert_eq!((read.undo_steps, read.redo_steps), (9, 2));
         let mut restored = read.restore(None).expect("restores");
         assert_eq!(restored.name, "take.bvh");
         assert_eq!(restored.path, Some(folder.path().join("later.bvh")));
