@@ -22,6 +22,7 @@ fn filters(c: &mut Criterion) {
             FilterSettings {
                 euler: true,
                 smoothing: None,
+                ..Default::default()
             },
         ),
         (
@@ -32,6 +33,7 @@ fn filters(c: &mut Criterion) {
                     cutoff_hz: 8.0,
                     order: ButterworthOrder::Two,
                 }),
+                ..Default::default()
             },
         ),
     ] {

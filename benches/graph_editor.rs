@@ -77,6 +77,7 @@ fn graph_editor(c: &mut Criterion) {
                 cutoff_hz: 8.0,
                 order: ButterworthOrder::Two,
             }),
+            ..Default::default()
         },
     });
     assert!(session.characters()[0].document.key_count() > 0);

@@ -843,6 +843,44 @@ fn filter_removes_euler_flips_and_smooths_a_range_keeping_the_rest_of_the_text()
         }
     }
     assert!(changed >= 35, "{changed} frames changed");
+    // Rotations only: the hips' positions (the first three numbers) keep their text.
+    let rotations = run_str(&[
+        "filter",
+        path_str(&walk),
+        "-o",
+        path_str(&smoothed),
+        "--butterworth",
+        "3",
+        "--channels",
+        "rotations",
+    ]);
+    assert_eq!(rotations.status.code(), Some(0), "{}", stderr(&rotations));
+    let after = std::fs::read_to_string(&smoothed).expect("read");
+    let mut rotations_changed = 0;
+    for (was, now) in before.lines().zip(after.lines()).skip(first_frame) {
+        let (was, now): (Vec<&str>, Vec<&str>) = (
+            was.split_whitespace().collect(),
+            now.split_whitespace().collect(),
+        );
+        assert_eq!(was[..3], now[..3]);
+        rotations_changed += usize::from(was[3..] != now[3..]);
+    }
+    assert!(rotations_changed > 35, "{rotations_changed}");
+    let unknown = run_str(&[
+        "filter",
+        path_str(&walk),
+        "-o",
+        path_str(&smoothed),
+        "--euler",
+        "--channels",
+        "Wrotation",
+    ]);
+    assert_ne!(unknown.status.code(), Some(0));
+    assert!(
+        stderr(&unknown).contains("`Wrotation` is not a channel"),
+        "{}",
+        stderr(&unknown)
+    );
     // Bad requests are errors; a folder with a bad file goes on and exits 1.
     let nothing = run_str(&["filter", path_str(&walk), "-o", path_str(&smoothed)]);
     assert_eq!(nothing.status.code(), Some(1));

@@ -773,6 +773,7 @@ fn the_euler_filter_leaves_no_jump_over_half_a_turn_and_every_pose_as_it_was() {
     let settings = FilterSettings {
         euler: true,
         smoothing: None,
+        ..Default::default()
     };
     let (mut files, mut jumps_before) = (0, 0usize);
     for row in manifest() {
@@ -875,6 +876,7 @@ fn butterworth_smoothing_removes_added_noise_and_keeps_the_range_of_motion() {
             cutoff_hz: 8.0,
             order: ButterworthOrder::Two,
         }),
+        ..Default::default()
     };
     let with_values = |clip: &Clip, values: Vec<f32>| {
         Clip::new(
@@ -1012,8 +1014,14 @@ fn simplifying_capture_to_keys_stays_within_the_tolerance_with_a_fraction_of_the
             degrees: 0.5,
             units: 0.01,
         };
-        let report =
-            simplify_document(&mut document, &[], range.clone(), tolerance).expect("simplified");
+        let report = simplify_document(
+            &mut document,
+            &[],
+            range.clone(),
+            bvh_studio::edit::ChannelChoice::ALL,
+            tolerance,
+        )
+        .expect("simplified");
         assert!(
             report.largest_rotation_error_degrees <= 0.5 + 1e-3,
             "{file}: {report:?}"

@@ -136,6 +136,10 @@ enum Command {
         /// The frames: `100..200` (end excluded), `100..=199`, `100..`; by default all.
         #[arg(long, default_value = "..")]
         range: FrameSelection,
+        /// The kinds of channel: `all`, `rotations`, `positions` or names
+        /// (`Xrotation,Yrotation`); the chosen joints' other channels keep their text.
+        #[arg(long, default_value = "all", value_parser = crate::edit::ChannelChoice::parse)]
+        channels: crate::edit::ChannelChoice,
     },
     /// Simplify curves to keys: chosen joints' channels over a frame range turned into the
     /// fewest curve keys within a tolerance (to edit the move through them), saved through
@@ -161,6 +165,10 @@ enum Command {
         /// The frames: `100..200` (end excluded), `100..=199`, `100..`; by default all.
         #[arg(long, default_value = "..")]
         range: FrameSelection,
+        /// The kinds of channel: `all`, `rotations`, `positions` or names
+        /// (`Xrotation,Yrotation`); the chosen joints' other channels keep their text.
+        #[arg(long, default_value = "all", value_parser = crate::edit::ChannelChoice::parse)]
+        channels: crate::edit::ChannelChoice,
     },
     /// Clean up foot sliding: every contact of each foot pinned where it rests by leg
     /// inverse kinematics (the root left alone unless --fix-ground needs it), saved through
@@ -454,6 +462,7 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             gaussian,
             joints,
             range,
+            channels,
         }) => {
             use crate::edit::filters::{ButterworthOrder, MAX_GAUSSIAN_SIGMA_FRAMES, Smoothing};
             let smoothing = match (butterworth, gaussian) {
@@ -485,7 +494,11 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                 &input,
                 &output,
                 &filter::FilterRequest {
-                    settings: crate::edit::filters::FilterSettings { euler, smoothing },
+                    settings: crate::edit::filters::FilterSettings {
+                        euler,
+                        smoothing,
+                        channels,
+                    },
                     joints,
                     frames: range,
                 },
@@ -499,6 +512,7 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             position_tolerance,
             joints,
             range,
+            channels,
         }) => {
             return simplify::run(
                 &input,
@@ -508,6 +522,7 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                     units: position_tolerance,
                     joints,
                     frames: range,
+                    channels,
                 },
                 &mut out,
             );

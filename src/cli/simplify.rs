@@ -26,6 +26,8 @@ pub struct SimplifyRequest {
     pub joints: Vec<String>,
     /// The frames.
     pub frames: FrameSelection,
+    /// The kinds of channel.
+    pub channels: crate::edit::ChannelChoice,
 }
 
 /// Runs `simplify` on a file (a line saying what it made) or a folder (a line per file and a
@@ -100,7 +102,7 @@ fn simplify_file(
         degrees: request.degrees,
         units,
     };
-    let report = simplify_document(&mut document, &joints, frames, tolerance)
+    let report = simplify_document(&mut document, &joints, frames, request.channels, tolerance)
         .map_err(|error| format!("{}: error: {error}", input.display()))?;
     super::save_document(&document, &source, output)?;
     Ok(report)

@@ -9,6 +9,7 @@ use std::ops::Range;
 
 use rayon::prelude::*;
 
+use crate::edit::ChannelChoice;
 use crate::edit::{Document, EditCommand, EditError, Interpolation};
 use crate::motion::rotation::{quat_from_rotation_channels, rotation_channels_from_quat};
 use crate::motion::{Clip, JointId};
@@ -321,6 +322,10 @@ pub struct FilterSettings {
     /// Smooth every chosen channel, rotations on their continuous (Euler-filtered) curves so
     /// that smoothing never flips a joint.
     pub smoothing: Option<Smoothing>,
+    /// The kinds of channel the filter reaches; the chosen joints' other channels keep their
+    /// values. A joint with only some of its rotations chosen has those unwrapped and smoothed
+    /// one by one (a whole turn at a time, which keeps the pose), not as a rotation.
+    pub channels: ChannelChoice,
 }
 
 /// What [`filter_clip`] found.
@@ -436,7 +441,13 @@ pub fn filter_clip(
                 };
             }
             let mut filtered: Vec<(usize, Vec<f32>)> = Vec::new();
-            if !rotations.is_empty() {
+            let chosen_rotations = skeleton
+                .joint(joint)
+                .channels
+                .iter()
+                .filter(|&&channel| channel.is_rotation() && settings.channels.includes(channel))
+                .count();
+            if chosen_rotations > 0 {
                 let mut angles: Vec<[f32; 3]> = vec![[0.0; 3]; frames.len()];
                 for (slot, &(column, _)) in rotations.iter().enumerate() {
                     for (angles, &value) in angles.iter_mut().zip(curve_of(column)) {
@@ -444,7 +455,9 @@ pub fn filter_clip(
                     }
                 }
                 let axes: Vec<usize> = rotations.iter().map(|&(_, axis)| axis).collect();
-                let distinct = axes.len() == 3
+                // The alternate angle set and smoothing as a rotation change all three angles.
+                let distinct = chosen_rotations == rotations.len()
+                    && axes.len() == 3
                     && axes[0] != axes[1]
                     && axes[1] != axes[2]
                     && axes[0] != axes[2];
@@ -461,6 +474,11 @@ pub fn filter_clip(
                 }
                 euler_filter(&mut angles, rotations.len(), distinct);
                 for (slot, &(column, _)) in rotations.iter().enumerate() {
+                    let offset = column - skeleton.first_channel(joint);
+                    let kind = skeleton.joint(joint).channels[offset];
+                    if !settings.channels.includes(kind) {
+                        continue;
+                    }
                     let mut curve: Vec<f32> = angles.iter().map(|angles| angles[slot]).collect();
                     if let (Some(smoothing), false) = (settings.smoothing, distinct) {
                         curve = smoothing.apply(&curve, frame_time_secs);
@@ -470,7 +488,7 @@ pub fn filter_clip(
             }
             let first = skeleton.first_channel(joint);
             for (offset, channel) in skeleton.joint(joint).channels.iter().enumerate() {
-                if !channel.is_rotation() {
+                if !channel.is_rotation() && settings.channels.includes(*channel) {
                     let curve = curve_of(first + offset);
                     filtered.push((
                         first + offset,
@@ -737,6 +755,7 @@ mod tests {
         let euler = FilterSettings {
             euler: true,
             smoothing: None,
+            ..Default::default()
         };
         let report = filter_document(&mut document, &[], 0..clip.motion.frame_count(), &euler)
             .expect("filtered");
@@ -769,6 +788,7 @@ mod tests {
                 cutoff_hz: 3.0,
                 order: ButterworthOrder::Four,
             }),
+            ..Default::default()
         };
         let report = filter_document(&mut document, &[], 20..60, &smooth).expect("smoothed");
         assert!(report.channels > 10, "{report:?}");
@@ -837,5 +857,68 @@ mod tests {
         assert_eq!(euler_filter(&mut twist, 1, false), 2);
         assert_eq!(twist[1][0], 185.0);
         assert_eq!(twist[2][0], 200.0);
+    }
+
+    #[test]
+    fn a_channel_choice_filters_only_channels_of_those_kinds() {
+        use crate::motion::Channel;
+        let (clip, flipped_column) = crate::demo::demo_with_a_flip();
+        let skeleton = &clip.skeleton;
+        let kind_of = |column: usize| {
+            let joint = skeleton
+                .ids()
+                .filter(|&joint| skeleton.first_channel(joint) <= column)
+                .last()
+                .expect("a joint");
+            skeleton.joint(joint).channels[column - skeleton.first_channel(joint)]
+        };
+        let frames = 0..clip.motion.frame_count();
+        let all_joints: Vec<JointId> = skeleton.ids().collect();
+        let smooth = |channels| FilterSettings {
+            euler: false,
+            smoothing: Some(Smoothing::Gaussian { sigma_frames: 3.0 }),
+            channels,
+        };
+        let single = ChannelChoice::NONE.with(Channel::RotationY, true);
+        for choice in [ChannelChoice::ROTATIONS, ChannelChoice::POSITIONS, single] {
+            let filtered = filter_clip(&clip, &all_joints, frames.clone(), &smooth(choice));
+            assert!(!filtered.changed.is_empty(), "{choice:?}");
+            for (column, _) in &filtered.changed {
+                assert!(choice.includes(kind_of(*column)), "{choice:?} {column}");
+            }
+        }
+        assert!(
+            filter_clip(
+                &clip,
+                &all_joints,
+                frames.clone(),
+                &smooth(ChannelChoice::NONE)
+            )
+            .changed
+            .is_empty()
+        );
+        // The Euler filter on the flipped channel's kind alone takes the jump out in whole
+        // turns, touching nothing else.
+        let kind = kind_of(flipped_column);
+        let euler = FilterSettings {
+            euler: true,
+            smoothing: None,
+            channels: ChannelChoice::NONE.with(kind, true),
+        };
+        let filtered = filter_clip(&clip, &all_joints, frames.clone(), &euler);
+        assert_eq!((filtered.jumps_before, filtered.jumps_after), (1, 0));
+        assert_eq!(filtered.changed.len(), 1);
+        assert_eq!(filtered.changed[0].0, flipped_column);
+        let other = Channel::ALL
+            .into_iter()
+            .find(|&channel| channel.is_rotation() && channel != kind)
+            .expect("another rotation");
+        let euler = FilterSettings {
+            channels: ChannelChoice::NONE.with(other, true),
+            ..euler
+        };
+        let filtered = filter_clip(&clip, &all_joints, frames, &euler);
+        assert!(filtered.changed.is_empty());
+        assert_eq!(filtered.jumps_after, 1);
     }
 }

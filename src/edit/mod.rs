@@ -10,6 +10,7 @@
 //! the scene, the session, Vulkan, egui or winit.
 #![forbid(unsafe_code)]
 
+pub mod channel_choice;
 pub mod cleanup;
 pub mod document;
 pub mod filters;
@@ -20,6 +21,7 @@ pub mod simplify;
 mod structure;
 pub mod templates;
 
+pub use channel_choice::ChannelChoice;
 pub use document::{
     Document, DocumentOrigin, EditCommand, EditError, Journal, JournalEntry, MAX_BLEND_FRAMES,
     MAX_MOTION_VALUES, MAX_PINS, Pin, RowsInOrder,

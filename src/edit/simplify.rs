@@ -10,6 +10,7 @@ use std::ops::Range;
 
 use rayon::prelude::*;
 
+use crate::edit::ChannelChoice;
 use crate::edit::document::{Document, EditCommand, EditError};
 use crate::edit::keys::{Interpolation, Key, curve_value};
 use crate::motion::pose::{ForwardKinematics, Pose, PositionChannels};
@@ -182,13 +183,14 @@ fn curve_key(frame: usize, value: f32) -> Key {
     }
 }
 
-/// Turns the channels of `joints` (every joint when empty) over `frames` into curve keys
+/// Turns the `chosen` channels of `joints` (every joint when empty) over `frames` into curve keys
 /// within `tolerance` of what they show now, as one undo step (keys outside the range that
 /// hold the frames beyond, as a filter makes them, go in the same step).
 pub fn simplify_document(
     document: &mut Document,
     joints: &[JointId],
     frames: Range<usize>,
+    chosen: ChannelChoice,
     tolerance: SimplifyTolerance,
 ) -> Result<SimplifyReport, EditError> {
     let frame_count = document.frame_count();
@@ -216,7 +218,9 @@ pub fn simplify_document(
         }
         let first = skeleton.first_channel(joint);
         for (offset, kind) in skeleton.joint(joint).channels.iter().enumerate() {
-            channels.push((first + offset, kind.is_rotation()));
+            if chosen.includes(*kind) {
+                channels.push((first + offset, kind.is_rotation()));
+            }
         }
     }
     channels.sort_unstable();
@@ -432,8 +436,35 @@ mod tests {
             degrees: 0.5,
             units: 0.1,
         };
-        let report =
-            simplify_document(&mut document, &[joint], frames.clone(), tolerance).expect("done");
+        // A channel choice reaches only channels of its kinds.
+        let root = document.skeleton().roots().next().expect("a root");
+        assert_eq!(document.skeleton().joint(root).channels.len(), 6);
+        let positions = simplify_document(
+            &mut document,
+            &[root],
+            frames.clone(),
+            ChannelChoice::POSITIONS,
+            tolerance,
+        )
+        .expect("done");
+        assert_eq!(positions.channels, 3);
+        let first = document.skeleton().first_channel(root);
+        assert!(
+            document
+                .keys(first)
+                .iter()
+                .any(|key| key.frame == frames.start)
+        );
+        assert!(document.keys(first + 3).is_empty());
+        assert!(document.undo());
+        let report = simplify_document(
+            &mut document,
+            &[joint],
+            frames.clone(),
+            ChannelChoice::ALL,
+            tolerance,
+        )
+        .expect("done");
         assert_eq!(report.channels, 3);
         assert!(
             report.keys_made >= 6 && report.keys_made < 3 * 60,
@@ -499,14 +530,29 @@ mod tests {
             degrees: 2.0,
             units: 0.1,
         };
-        simplify_document(&mut document, &[joint], 0..200, tolerance).expect("simplified");
+        simplify_document(
+            &mut document,
+            &[joint],
+            0..200,
+            ChannelChoice::ALL,
+            tolerance,
+        )
+        .expect("simplified");
         let mut before = Vec::new();
         document.channel_values(channel, true, &mut before);
         // A second range inside one curve segment of the first, and a filter beside it.
-        simplify_document(&mut document, &[joint], 50..80, tolerance).expect("simplified");
+        simplify_document(
+            &mut document,
+            &[joint],
+            50..80,
+            ChannelChoice::ALL,
+            tolerance,
+        )
+        .expect("simplified");
         let settings = crate::edit::filters::FilterSettings {
             euler: false,
             smoothing: Some(crate::edit::filters::Smoothing::Gaussian { sigma_frames: 3.0 }),
+            ..Default::default()
         };
         crate::edit::filters::filter_document(&mut document, &[joint], 120..140, &settings)
             .expect("filtered");
@@ -529,6 +575,7 @@ mod tests {
         let settings = FilterSettings {
             euler: true,
             smoothing: Some(Smoothing::Gaussian { sigma_frames: 2.0 }),
+            ..Default::default()
         };
         filter_document(&mut document, &[], frames.clone(), &settings).expect("filtered");
         let dense = document.key_count();
@@ -536,6 +583,7 @@ mod tests {
             &mut document,
             &[],
             frames,
+            ChannelChoice::ALL,
             SimplifyTolerance {
                 degrees: 0.25,
                 units: 0.01,

@@ -6,9 +6,9 @@
 
 use std::ops::Range;
 
-use crate::edit::Document;
 use crate::edit::filters::{FilterReport, FilterSettings, filter_document};
 use crate::edit::simplify::{SimplifyReport, SimplifyTolerance, simplify_document};
+use crate::edit::{ChannelChoice, Document};
 use crate::motion::JointId;
 use crate::motion::analysis::{ClipAnalysis, analyze};
 use crate::motion::clip::Clip;
@@ -43,7 +43,7 @@ pub enum CurvesCommand {
     },
     /// Forget the preview.
     ClearPreview,
-    /// Turn the channels of `joints` (every joint when empty) over `frames` into curve keys
+    /// Turn the `channels` of `joints` (every joint when empty) over `frames` into curve keys
     /// within `tolerance`, as one undo step.
     Simplify {
         /// Character index.
@@ -52,6 +52,8 @@ pub enum CurvesCommand {
         joints: Vec<JointId>,
         /// The frames.
         frames: Range<usize>,
+        /// The kinds of channel simplified.
+        channels: ChannelChoice,
         /// How close the keys must stay.
         tolerance: SimplifyTolerance,
     },
@@ -185,10 +187,11 @@ impl Session {
                 character,
                 joints,
                 frames,
+                channels,
                 tolerance,
             } => {
                 let result = self.change_document(character, |document| {
-                    simplify_document(document, &joints, frames, tolerance)
+                    simplify_document(document, &joints, frames, channels, tolerance)
                 });
                 if let Some(result) = result {
                     self.curves.preview = None;
@@ -286,6 +289,7 @@ mod tests {
         FilterSettings {
             euler: true,
             smoothing: Some(Smoothing::Gaussian { sigma_frames: 3.0 }),
+            ..Default::default()
         }
     }
 
@@ -343,6 +347,7 @@ mod tests {
             character: 0,
             joints: Vec::new(),
             frames: 0..60,
+            channels: ChannelChoice::ALL,
             tolerance: SimplifyTolerance {
                 degrees: 1.0,
                 units: 0.1,

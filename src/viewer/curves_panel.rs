@@ -5,6 +5,7 @@
 
 use egui::Ui;
 
+use crate::edit::ChannelChoice;
 use crate::edit::filters::{
     ButterworthOrder, DEFAULT_CUTOFF_HZ, FilterSettings, MAX_GAUSSIAN_SIGMA_FRAMES, Smoothing,
     clamped_cutoff_hz,
@@ -12,9 +13,17 @@ use crate::edit::filters::{
 use crate::edit::simplify::{
     DEFAULT_TOLERANCE_DEGREES, DEFAULT_TOLERANCE_HEIGHT_SHARE, SimplifyTolerance,
 };
-use crate::motion::JointId;
+use crate::motion::{Channel, JointId};
 use crate::session::{Command, CurvesCommand, CurvesReport, SelectionCommand, Session};
 use crate::viewer::graph_editor::{ShownJoints, shown_joints};
+
+/// How the channel choice reads in its menu.
+fn channels_label(choice: ChannelChoice) -> String {
+    match choice {
+        ChannelChoice::ALL => "all channels".to_owned(),
+        other => other.describe(),
+    }
+}
 
 /// How many of the worst joints the analysis lists.
 const WORST_LISTED: usize = 8;
@@ -32,6 +41,7 @@ enum SmoothingChoice {
 #[derive(Clone, Debug, PartialEq)]
 struct CurveChoices {
     joints: ShownJoints,
+    channels: ChannelChoice,
     euler: bool,
     smoothing: SmoothingChoice,
     cutoff_hz: f64,
@@ -58,6 +68,7 @@ impl Default for CurveChoices {
     fn default() -> CurveChoices {
         CurveChoices {
             joints: ShownJoints::All,
+            channels: ChannelChoice::ALL,
             euler: true,
             smoothing: SmoothingChoice::None,
             cutoff_hz: DEFAULT_CUTOFF_HZ,
@@ -85,6 +96,7 @@ impl CurveChoices {
                     sigma_frames: self.sigma_frames,
                 }),
             },
+            channels: self.channels,
         }
     }
 }
@@ -133,6 +145,23 @@ fn section_ui(
                     ui.selectable_value(&mut choices.joints, choice, choice.label());
                 }
             });
+        egui::ComboBox::from_id_salt("curve channels")
+            .selected_text(channels_label(choices.channels))
+            .show_ui(ui, |ui| {
+                let groups = [
+                    ChannelChoice::ALL,
+                    ChannelChoice::ROTATIONS,
+                    ChannelChoice::POSITIONS,
+                ];
+                let single = Channel::ALL
+                    .into_iter()
+                    .map(|channel| ChannelChoice::NONE.with(channel, true));
+                for choice in groups.into_iter().chain(single) {
+                    ui.selectable_value(&mut choices.channels, choice, channels_label(choice));
+                }
+            })
+            .response
+            .on_hover_text("The kinds of channel the filter and the simplification reach");
         let span = if frames.len() == frame_count {
             format!("all {frame_count} frames")
         } else {
@@ -371,6 +400,7 @@ fn simplify_ui(
                 character,
                 joints: joints.to_vec(),
                 frames,
+                channels: choices.channels,
                 tolerance: SimplifyTolerance {
                     degrees: choices.tolerance_degrees,
                     units: *units,

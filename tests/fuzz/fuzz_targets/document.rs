@@ -11,9 +11,9 @@
 use std::path::{Path, PathBuf};
 
 use bvh_studio::bvh::{FrameOrigin, read_bvh, write_bvh};
-use bvh_studio::motion::{ChannelLayout, JointId, RotationOrder, Sampling, Skeleton};
+use bvh_studio::motion::{Channel, ChannelLayout, JointId, RotationOrder, Sampling, Skeleton};
 use bvh_studio::edit::cleanup::CleanupSettings;
-use bvh_studio::edit::{EditCommand, Falloff, Interpolation, Pin, Template, Timing};
+use bvh_studio::edit::{ChannelChoice, EditCommand, Falloff, Interpolation, Pin, Template, Timing};
 use bvh_studio::motion::contacts::ContactSettings;
 use bvh_studio::edit::filters::{ButterworthOrder, FilterSettings, Smoothing};
 use bvh_studio::edit::simplify::SimplifyTolerance;
@@ -528,6 +528,12 @@ fuzz_target!(|data: &[u8]| {
                     };
                     let start = input.below(extent.frames);
                     let frames = start..start + input.below(extent.frames);
+                    let channels = match input.byte() % 4 {
+                        0 => ChannelChoice::ALL,
+                        1 => ChannelChoice::ROTATIONS,
+                        2 => ChannelChoice::POSITIONS,
+                        _ => ChannelChoice::NONE.with(Channel::ALL[input.below(6)], true),
+                    };
                     let settings = FilterSettings {
                         euler: input.flag(),
                         smoothing: match input.byte() % 3 {
@@ -544,6 +550,7 @@ fuzz_target!(|data: &[u8]| {
                                 sigma_frames: f64::from(input.value()),
                             }),
                         },
+                        channels,
                     };
                     match input.byte() % 5 {
                         0 => CurvesCommand::Filter { character, joints, frames, settings },
@@ -552,6 +559,7 @@ fuzz_target!(|data: &[u8]| {
                             character,
                             joints,
                             frames,
+                            channels,
                             tolerance: SimplifyTolerance {
                                 degrees: input.value(),
                                 units: input.value(),
