@@ -1,8 +1,8 @@
 //! The graph editor drawing every channel of a 50 MB CMU-style capture (65 000 frames of 96
 //! channels) in a 1280-point-wide panel: the CPU work of one drawn frame, the interface pass
 //! and egui's tessellation of what it paints, with the view still (as while paused or
-//! playing), while panning (every column made again from the envelopes), and after a filter
-//! has keyed every channel (the captured curve drawn under each edited one).
+//! playing), while panning (the meshes moved and the columns coming into view added), and
+//! after a filter has keyed every channel (the captured curve drawn under each edited one).
 
 mod common;
 

@@ -97,9 +97,11 @@ enum Style {
     Preview,
 }
 
-/// Paints the lanes' meshes of `cache`'s curves in `style`, built again (each curve on its
-/// own, on all cores) only when something they show changed. Returns how many columns were
-/// made again.
+/// Paints the lanes' meshes of `cache`'s curves in `style`, built again only when something
+/// they show changed. A pan by a few whole columns moves the meshes and adds only the columns
+/// coming into view (the ones leaving are clipped away); the meshes are built whole again once
+/// the view stops, or when the pans have left half a plot of columns out of view. Returns how
+/// many columns were made again.
 fn meshes_of(
     painter: &Painter,
     frame: &Frame,
@@ -108,6 +110,8 @@ fn meshes_of(
     style: Style,
 ) -> usize {
     let columns = frame.plot.width().round().max(1.0) as usize;
+    let frames_per_column = frame.time.frames_across / columns as f64;
+    let first_column = (frame.time.first_frame / frames_per_column).round() as i64;
     let key = mesh_key(frame, columns, style, |channel| {
         cache.curves.get(&channel).map(|cached| {
             (
@@ -116,49 +120,135 @@ fn meshes_of(
             )
         })
     });
-    if meshes.key != Some(key) {
-        // One mesh per lane, the curves in order (egui paints one large mesh faster than
-        // many small ones), room made for each curve's band at once.
-        let mut lanes: Vec<Mesh> = frame.lanes.iter().map(|_| Mesh::default()).collect();
-        let per_lane = frame.curves.len().div_ceil(frame.lanes.len().max(1));
-        for mesh in &mut lanes {
-            mesh.vertices.reserve(per_lane * columns * 2);
-            mesh.indices.reserve(per_lane * columns * 6);
+    let same_view = meshes.key == Some(key) && meshes.lanes.len() == frame.lanes.len();
+    let shift = first_column.saturating_sub(meshes.first_column);
+    let build = if !same_view {
+        Build::Whole
+    } else if shift == 0 {
+        if meshes.columns_out_of_view > 0 {
+            // The view has stopped: the whole build leaves nothing out of view.
+            Build::Whole
+        } else {
+            Build::Kept
         }
-        let mut made = 0;
-        for curve in &frame.curves {
-            if let Some(cached) = cache.curves.get_mut(&curve.channel) {
-                let lane = curve.lane.min(frame.lanes.len() - 1);
-                made += curve_mesh(frame, curve, cached, columns, style, &mut lanes[lane]);
-            }
-        }
-        meshes.made = made;
-        meshes.meshes = lanes
-            .into_iter()
-            .enumerate()
-            .filter(|(_, mesh)| !mesh.is_empty())
-            .map(|(lane, mesh)| (lane, Arc::new(mesh)))
-            .collect();
-        meshes.key = Some(key);
+    } else if shift.unsigned_abs() as usize + meshes.columns_out_of_view <= columns / 2
+        && meshes
+            .lanes
+            .iter_mut()
+            .all(|mesh| Arc::get_mut(mesh).is_some())
+    {
+        Build::Shifted(shift)
     } else {
-        meshes.made = 0;
+        Build::Whole
+    };
+    let mut made = 0;
+    match build {
+        Build::Kept => {}
+        Build::Whole => {
+            // One mesh per lane, the curves in order (egui paints one large mesh faster than
+            // many small ones). The last build's meshes are filled again where egui has let
+            // them go, which keeps their memory.
+            let mut spare: Vec<Mesh> = std::mem::take(&mut meshes.lanes)
+                .into_iter()
+                .filter_map(|mesh| Arc::try_unwrap(mesh).ok())
+                .collect();
+            let mut lanes: Vec<Mesh> = frame
+                .lanes
+                .iter()
+                .map(|_| {
+                    let mut mesh = spare.pop().unwrap_or_default();
+                    mesh.clear();
+                    mesh
+                })
+                .collect();
+            let per_lane = frame.curves.len().div_ceil(frame.lanes.len().max(1));
+            for mesh in &mut lanes {
+                mesh.vertices.reserve(per_lane * columns * 2);
+                mesh.indices.reserve(per_lane * columns * 6);
+            }
+            for curve in &frame.curves {
+                if let Some(cached) = cache.curves.get_mut(&curve.channel) {
+                    let lane = curve.lane.min(frame.lanes.len() - 1);
+                    made += curve_mesh(
+                        frame,
+                        curve,
+                        cached,
+                        columns,
+                        0..columns,
+                        style,
+                        &mut lanes[lane],
+                    );
+                }
+            }
+            meshes.lanes = lanes.into_iter().map(Arc::new).collect();
+            meshes.columns_out_of_view = 0;
+        }
+        Build::Shifted(shift) => {
+            let moved = shift.unsigned_abs() as usize;
+            for mesh in &mut meshes.lanes {
+                if let Some(mesh) = Arc::get_mut(mesh) {
+                    mesh.translate(vec2(-(shift as f32), 0.0));
+                }
+            }
+            // The columns coming into view, and the one beside them that the bands join.
+            let entering = if shift > 0 {
+                columns.saturating_sub(moved + 1)..columns
+            } else {
+                0..(moved + 1).min(columns)
+            };
+            for curve in &frame.curves {
+                if let Some(cached) = cache.curves.get_mut(&curve.channel) {
+                    let lane = curve.lane.min(frame.lanes.len() - 1);
+                    if let Some(mesh) = Arc::get_mut(&mut meshes.lanes[lane]) {
+                        made += curve_mesh(
+                            frame,
+                            curve,
+                            cached,
+                            columns,
+                            entering.clone(),
+                            style,
+                            mesh,
+                        );
+                    }
+                }
+            }
+            meshes.columns_out_of_view += moved;
+        }
     }
-    for (lane, mesh) in &meshes.meshes {
-        let clip = frame.lanes[*lane].rect.intersect(painter.clip_rect());
-        painter
-            .with_clip_rect(clip)
-            .add(Shape::Mesh(Arc::clone(mesh)));
+    meshes.key = Some(key);
+    meshes.first_column = first_column;
+    meshes.made = made;
+    for (lane, mesh) in frame.lanes.iter().zip(&meshes.lanes) {
+        if !mesh.is_empty() {
+            let clip = lane.rect.intersect(painter.clip_rect());
+            painter
+                .with_clip_rect(clip)
+                .add(Shape::Mesh(Arc::clone(mesh)));
+        }
     }
     meshes.made
 }
 
-/// Adds one curve's bands in `style` to `mesh`; returns how many of its columns were made
-/// again.
+/// How [`meshes_of`] makes a frame's meshes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Build {
+    /// As they are.
+    Kept,
+    /// Moved this many columns to the left (to the right when negative), with the columns
+    /// coming into view added.
+    Shifted(i64),
+    /// Built whole.
+    Whole,
+}
+
+/// Adds the bands of one curve's `span` of columns in `style` to `mesh`; returns how many of
+/// its columns were made again.
 fn curve_mesh(
     frame: &Frame,
     curve: &Curve,
     cached: &mut CachedCurve,
     columns: usize,
+    span: std::ops::Range<usize>,
     style: Style,
     mesh: &mut Mesh,
 ) -> usize {
@@ -172,11 +262,12 @@ fn curve_mesh(
     };
     let map = |value: f32| lane.y_of(curve.lane_value(f64::from(value)));
     let mut made = 0;
+    let left = frame.plot.left() + span.start as f32;
     let band = |mesh: &mut Mesh, columns: &[[f32; 2]], half_thickness, color| {
         ribbon(
             mesh,
-            columns,
-            frame.plot.left(),
+            columns.get(span.clone()).unwrap_or_default(),
+            left,
             lane.rect,
             &map,
             half_thickness,
@@ -206,9 +297,12 @@ fn curve_mesh(
                 let apart: Vec<[f32; 2]> = captured_columns
                     .iter()
                     .zip(edited_columns)
-                    .map(|(&[low, high], &[edited_low, edited_high])| {
+                    .enumerate()
+                    .map(|(index, (&[low, high], &[edited_low, edited_high]))| {
                         let near = |a: f32, b: f32| (map(a) - map(b)).abs() < SAME_POINTS;
-                        if near(low, edited_low) && near(high, edited_high) {
+                        if !span.contains(&index)
+                            || (near(low, edited_low) && near(high, edited_high))
+                        {
                             [f32::NAN; 2]
                         } else {
                             [low, high]
@@ -233,18 +327,33 @@ fn curve_mesh(
     made
 }
 
-/// The curves' meshes last built, each with its lane, and what they were built for.
+/// The curves' meshes last built, one per lane, and what they were built for.
 #[derive(Debug, Default)]
 pub(super) struct LaneMeshes {
+    /// [`mesh_key`] of the view they show (where it starts aside).
     key: Option<u64>,
-    meshes: Vec<(usize, Arc<Mesh>)>,
-    /// Columns made for the last build.
+    /// The view's first column when last drawn.
+    first_column: i64,
+    /// Columns that pans since the last whole build have moved out of view (still in the
+    /// meshes, clipped away).
+    columns_out_of_view: usize,
+    lanes: Vec<Arc<Mesh>>,
+    /// Columns made for the last frame.
     made: usize,
 }
 
-/// A number for everything the meshes are built from: the view, the lanes, the style, and
-/// each curve's channel, mapping, colour and revision (`revision_of`: the edited curve's
-/// revision and the captured curve's length, `None` for a curve not read).
+impl LaneMeshes {
+    /// The lanes' meshes as last drawn.
+    #[cfg(test)]
+    pub(super) fn lanes(&self) -> impl Iterator<Item = &Mesh> {
+        self.lanes.iter().map(|mesh| &**mesh)
+    }
+}
+
+/// A number for everything the meshes are built from but where the view starts: its span,
+/// the lanes, the style, and each curve's channel, mapping, colour and revision
+/// (`revision_of`: the edited curve's revision and the captured curve's length, `None` for a
+/// curve not read).
 fn mesh_key(
     frame: &Frame,
     columns: usize,
@@ -253,7 +362,6 @@ fn mesh_key(
 ) -> u64 {
     use std::hash::{Hash, Hasher};
     let mut hasher = std::collections::hash_map::DefaultHasher::new();
-    frame.time.first_frame.to_bits().hash(&mut hasher);
     frame.time.frames_across.to_bits().hash(&mut hasher);
     columns.hash(&mut hasher);
     frame.plot.left().to_bits().hash(&mut hasher);

@@ -519,3 +519,94 @@ fn a_band_leaves_out_the_columns_on_its_way_and_stays_near_every_column() {
             .all(|&index| (index as usize) < mesh.vertices.len())
     );
 }
+
+/// For each colour of `mesh`, the lowest and highest point its triangles cover on the
+/// vertical line at `x`.
+fn coverage_at(mesh: &egui::Mesh, x: f32) -> std::collections::BTreeMap<[u8; 4], (f32, f32)> {
+    let mut coverage = std::collections::BTreeMap::new();
+    for triangle in mesh.indices.chunks_exact(3) {
+        let corners = [0, 1, 2].map(|corner| mesh.vertices[triangle[corner] as usize]);
+        let mut hits: Vec<f32> = Vec::new();
+        for (a, b) in [(0, 1), (1, 2), (2, 0)] {
+            let (a, b) = (corners[a].pos, corners[b].pos);
+            if (a.x - x).abs() < 1e-4 {
+                hits.push(a.y);
+            }
+            if (a.x < x && x < b.x) || (b.x < x && x < a.x) {
+                hits.push(a.y + (b.y - a.y) * (x - a.x) / (b.x - a.x));
+            }
+        }
+        let (Some(low), Some(high)) = (
+            hits.iter().copied().reduce(f32::min),
+            hits.iter().copied().reduce(f32::max),
+        ) else {
+            continue;
+        };
+        let entry = coverage
+            .entry(corners[0].color.to_array())
+            .or_insert((low, high));
+        *entry = (entry.0.min(low), entry.1.max(high));
+    }
+    coverage
+}
+
+#[test]
+fn a_pan_by_whole_columns_draws_what_a_whole_build_draws() {
+    let clip = wave_clip(4, 20_000);
+    let mut session = Session::new(vec![NewCharacter::without_file("waves", clip)], 1.5);
+    // An edited curve, so that the captured one shows beside it where they part.
+    session.apply(EditingCommand::Edit {
+        character: 0,
+        command: EditCommand::SetKey {
+            channel: 4,
+            frame: 9_000,
+            value: 80.0,
+            interpolation: Interpolation::Smooth,
+        },
+    });
+    let context = egui::Context::default();
+    let mut editor = GraphEditor::new(true, DEFAULT_HEIGHT);
+    editor.joints = ShownJoints::All;
+    run(&context, &mut editor, &session, Vec::new());
+    let (plot, frames_per_column) = {
+        let drawn = editor.last_drawn.as_ref().expect("drawn");
+        (
+            drawn.plot,
+            drawn.time.frames_across / f64::from(drawn.plot.width().round()),
+        )
+    };
+    // A view that starts inside the clip.
+    editor.pan_frames(4_000.0);
+    run(&context, &mut editor, &session, Vec::new());
+    for columns in [5.0, -12.0, 40.0] {
+        editor.pan_frames(columns * frames_per_column);
+        run(&context, &mut editor, &session, Vec::new());
+        let shifted: Vec<egui::Mesh> = editor.meshes.lanes().cloned().collect();
+        // The view still: built whole.
+        run(&context, &mut editor, &session, Vec::new());
+        let whole: Vec<egui::Mesh> = editor.meshes.lanes().cloned().collect();
+        assert_eq!(shifted.len(), whole.len());
+        let mut compared = 0;
+        for (shifted, whole) in shifted.iter().zip(&whole) {
+            let mut x = plot.left() + 0.5;
+            while x < plot.right() - 1.0 {
+                let (a, b) = (coverage_at(shifted, x), coverage_at(whole, x));
+                assert_eq!(
+                    a.keys().collect::<Vec<_>>(),
+                    b.keys().collect::<Vec<_>>(),
+                    "x {x}"
+                );
+                for (colour, (low, high)) in &a {
+                    let (other_low, other_high) = b[colour];
+                    assert!(
+                        (low - other_low).abs() <= 0.65 && (high - other_high).abs() <= 0.65,
+                        "pan {columns}, x {x}: {low}..{high} against {other_low}..{other_high}"
+                    );
+                    compared += 1;
+                }
+                x += 1.0;
+            }
+        }
+        assert!(compared > 1000, "{compared}");
+    }
+}
