@@ -1114,3 +1114,155 @@ fn simplify_keys_a_range_of_one_joint_within_the_tolerance_and_keeps_the_rest_of
     assert_eq!(missing.status.code(), Some(1));
     assert!(stderr(&missing).contains("error: there is no joint named `Tail`"));
 }
+
+/// Every joint's world position at every frame of `clip`, worked out here on its own (in
+/// f64, a matrix per channel in the order listed, position channels replacing the OFFSET's
+/// components) rather than by the library's forward kinematics.
+fn positions_by_hand(clip: &bvh_studio::motion::Clip) -> Vec<Vec<glam::DVec3>> {
+    use bvh_studio::motion::Channel;
+    use glam::{DMat4, DVec3};
+    let skeleton = &clip.skeleton;
+    (0..clip.motion.frame_count())
+        .map(|frame| {
+            let row = clip.motion.frame(frame);
+            let mut world: Vec<DMat4> = Vec::new();
+            for (index, joint) in skeleton.joints().iter().enumerate() {
+                let first = skeleton.first_channel(bvh_studio::motion::JointId(index as u32));
+                let mut translation = joint.offset.as_dvec3();
+                let mut rotation = DMat4::IDENTITY;
+                for (offset, channel) in joint.channels.iter().enumerate() {
+                    let value = f64::from(row[first + offset]);
+                    match channel {
+                        Channel::PositionX => translation.x = value,
+                        Channel::PositionY => translation.y = value,
+                        Channel::PositionZ => translation.z = value,
+                        Channel::RotationX => {
+                            rotation *= DMat4::from_rotation_x(value.to_radians())
+                        }
+                        Channel::RotationY => {
+                            rotation *= DMat4::from_rotation_y(value.to_radians())
+                        }
+                        Channel::RotationZ => {
+                            rotation *= DMat4::from_rotation_z(value.to_radians())
+                        }
+                    }
+                }
+                let local = DMat4::from_translation(translation) * rotation;
+                let parent = joint
+                    .parent
+                    .map_or(DMat4::IDENTITY, |parent| world[parent.index()]);
+                world.push(parent * local);
+            }
+            world
+                .iter()
+                .map(|matrix| matrix.transform_point3(DVec3::ZERO))
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn diff_of_a_take_with_itself_is_zero_and_with_an_edit_is_the_edit_alone() {
+    let (folder, walk) = demo_file();
+    let same = run_str(&["diff", path_str(&walk), path_str(&walk), "--json"]);
+    assert_eq!(same.status.code(), Some(0), "{}", stderr(&same));
+    let report: serde_json::Value = serde_json::from_slice(&same.stdout).expect("JSON");
+    assert_eq!(report["mean"], 0.0);
+    assert_eq!(report["max"], 0.0);
+    let clip = read_file(&walk).expect("loads").clip;
+    assert_eq!(report["matched"], clip.skeleton.joints().len());
+    assert!(report["only_in_a"].as_array().expect("a list").is_empty());
+    // The left thigh turned 20 degrees more over frames 10 to 19, in the text.
+    let thigh = clip
+        .skeleton
+        .ids()
+        .find(|&joint| clip.skeleton.joint(joint).name == "LeftUpLeg")
+        .expect("a thigh");
+    let column = clip.skeleton.first_channel(thigh) + 1;
+    let text = std::fs::read_to_string(&walk).expect("read");
+    let first_frame = text
+        .lines()
+        .position(|line| line.starts_with("Frame Time"))
+        .expect("motion")
+        + 1;
+    let edited_text: String = text
+        .lines()
+        .enumerate()
+        .map(|(index, line)| {
+            let frame = index.checked_sub(first_frame);
+            if frame.is_some_and(|frame| (10..20).contains(&frame)) {
+                let mut numbers: Vec<String> = line.split_whitespace().map(str::to_owned).collect();
+                let value: f32 = numbers[column].parse().expect("a number");
+                numbers[column] = format!("{}", value + 20.0);
+                numbers.join(" ") + "\n"
+            } else {
+                format!("{line}\n")
+            }
+        })
+        .collect();
+    let edited = folder.path().join("edited.bvh");
+    std::fs::write(&edited, edited_text).expect("written");
+    let diff = run_str(&["diff", path_str(&walk), path_str(&edited), "--json"]);
+    assert_eq!(diff.status.code(), Some(0), "{}", stderr(&diff));
+    let report: serde_json::Value = serde_json::from_slice(&diff.stdout).expect("JSON");
+    let edited_clip = read_file(&edited).expect("loads").clip;
+    let (before, after) = (positions_by_hand(&clip), positions_by_hand(&edited_clip));
+    let below_thigh: Vec<bool> = clip
+        .skeleton
+        .ids()
+        .map(|joint| clip.skeleton.ancestors(joint).any(|above| above == thigh))
+        .collect();
+    let joints = report["joints"].as_array().expect("joints");
+    assert_eq!(joints.len(), clip.skeleton.joints().len());
+    let mut moved = 0;
+    for (index, figures) in joints.iter().enumerate() {
+        assert_eq!(
+            figures["joint"],
+            clip.skeleton.joints()[index].name.as_str()
+        );
+        let distances: Vec<f64> = before
+            .iter()
+            .zip(&after)
+            .map(|(a, b)| a[index].distance(b[index]))
+            .collect();
+        let mean = distances.iter().sum::<f64>() / distances.len() as f64;
+        let (frame, max) =
+            distances.iter().enumerate().fold(
+                (0, 0.0),
+                |best, (frame, &d)| if d > best.1 { (frame, d) } else { best },
+            );
+        let (reported_mean, reported_max) = (
+            figures["mean"].as_f64().expect("a mean"),
+            figures["max"].as_f64().expect("a max"),
+        );
+        assert!(
+            (reported_mean - mean).abs() < 1e-3,
+            "{figures} against {mean}"
+        );
+        assert!((reported_max - max).abs() < 1e-3, "{figures} against {max}");
+        if below_thigh[index] {
+            assert!(max > 1.0, "{figures}");
+            assert!((10..20).contains(&figures["frame"].as_u64().expect("a frame")));
+            assert!((10..20).contains(&frame));
+            moved += 1;
+        } else {
+            assert_eq!(reported_max, 0.0, "{figures} is not below the thigh");
+        }
+    }
+    assert!(moved >= 3, "{moved}");
+    // The text: a table and a summary; a bad file is its error.
+    let text = run_str(&["diff", path_str(&walk), path_str(&edited), "--align-root"]);
+    assert_eq!(text.status.code(), Some(0), "{}", stderr(&text));
+    assert!(
+        stdout(&text).contains(&format!(
+            "{} joints matched over {} frames, roots aligned at frame 0",
+            clip.skeleton.joints().len(),
+            clip.motion.frame_count()
+        )),
+        "{}",
+        stdout(&text)
+    );
+    let bad = run_str(&["diff", path_str(&walk), path_str(&data("error_nan.bvh"))]);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(stderr(&bad).contains("error_nan.bvh:"), "{}", stderr(&bad));
+}

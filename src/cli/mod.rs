@@ -8,6 +8,7 @@ mod analyze;
 mod cleanup;
 mod contacts;
 mod device;
+mod diff;
 mod edit;
 mod files;
 mod filter;
@@ -54,6 +55,23 @@ enum Command {
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,
+    },
+    /// Compare two takes: joints matched by name (exporter namespaces such as `mixamorig:`
+    /// aside), per joint the mean and largest world position error over the frames both
+    /// cover (on the clock in seconds when their frame rates differ) and the frame of the
+    /// largest, in A's file units (B's converted when its unit guess differs).
+    Diff {
+        /// The first take (its units and frames are the ones reported).
+        a: PathBuf,
+        /// The second take.
+        b: PathBuf,
+        /// Write JSON: `{"joints": [{"joint", "mean", "max", "frame"}], "matched",
+        /// "only_in_a", "only_in_b", "mean", "max"}`.
+        #[arg(long)]
+        json: bool,
+        /// Move B so that its root is where A's is at frame 0 before comparing.
+        #[arg(long)]
+        align_root: bool,
     },
     /// Load files and report their warnings and errors; exit 1 if any has an error.
     Check {
@@ -552,6 +570,14 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Some(Command::Analyze { files, json }) => {
             return analyze::run(&files, json, &mut out);
+        }
+        Some(Command::Diff {
+            a,
+            b,
+            json,
+            align_root,
+        }) => {
+            return diff::run(&a, &b, json, align_root, &mut out);
         }
         Some(Command::Check { files }) => {
             let results: Vec<Result<Vec<Warning>, String>> = files

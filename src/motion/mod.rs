@@ -1,6 +1,6 @@
 //! The motion model: skeletons, channel values, forward kinematics, sampling, whole-clip
 //! operations (trim, scale, resample), the up-axis guess, foot contacts, the flips and jitter
-//! analysis and the playback clock. It knows nothing of files, editing, Vulkan, egui or winit.
+//! analysis, take-against-take comparison and the playback clock. It knows nothing of files, editing, Vulkan, egui or winit.
 //!
 //! Conventions, shared by everything built on this model:
 //! - Y is up, the coordinate system is right-handed, lengths are in the file's own units.
@@ -15,6 +15,7 @@
 pub mod analysis;
 pub mod clip;
 pub mod clock;
+pub mod compare;
 pub mod contacts;
 pub mod operations;
 pub mod pose;
