@@ -11,6 +11,7 @@
 //! - [`view`]: one frame's scene as the renderer draws it;
 //! - [`pick`]: the ray under a point of the view and the joint whose limb it meets;
 //! - [`placement`]: a character's unit guess, display scale and in-place display;
+//! - [`trails`]: motion trails and ghosts as limb instances;
 //! - [`handle`]: the rotation handle's rings around the selected joint, and what a drag on
 //!   one does to the joint's channels.
 //!
@@ -25,6 +26,7 @@ pub mod handle;
 pub mod limbs;
 pub mod pick;
 pub mod placement;
+pub mod trails;
 pub mod view;
 
 pub use bounds::{
@@ -39,5 +41,5 @@ pub use limbs::{
 pub use placement::{InPlace, UnitGuess, sane_display_scale};
 pub use view::{
     Character, DrawOptions, FigureStyle, FloorPlacement, SceneView, Stage, character_color,
-    linear_from_srgb_byte,
+    ghost_limbs, linear_from_srgb_byte,
 };

@@ -367,6 +367,29 @@ fn character_geometry(
     }
 }
 
+/// The limbs of `character` as a ghost: the boxes or sticks of `options`' figure style in the
+/// character's colour (its alpha below 1 makes them see-through), without joint spheres, axes
+/// or the selection.
+pub fn ghost_limbs(character: &Character<'_>, options: &DrawOptions, out: &mut Vec<LimbInstance>) {
+    let options = DrawOptions {
+        joints: false,
+        axes: false,
+        selected: None,
+        ..*options
+    };
+    let (mut spheres, mut lines) = (Vec::new(), Vec::new());
+    character_geometry(
+        character,
+        0,
+        &options,
+        &LimbStyle::default(),
+        out,
+        &mut spheres,
+        &mut lines,
+    );
+    out.append(&mut lines);
+}
+
 impl SceneView {
     /// The view of `characters` from `camera` on a picture of `aspect` (width / height),
     /// with the floor under `bounds` (the characters' bounds over the whole clip).

@@ -66,6 +66,8 @@ pub struct CharacterState {
     pub(super) pose: Pose,
     /// Its foot contacts and their clean-up, once found.
     pub(super) feet: Option<crate::session::CharacterFeet>,
+    /// The points its trails pass through, kept between frames.
+    pub(super) trails: crate::session::trails::TrailCache,
 }
 
 impl CharacterState {
@@ -114,6 +116,7 @@ impl CharacterState {
             side_offset: 0.0,
             pose: Pose::default(),
             feet: None,
+            trails: Default::default(),
         };
         state.refresh_figure(figure);
         state
@@ -234,24 +237,32 @@ impl CharacterState {
     }
 
     /// Places the pose forward kinematics left in [`CharacterState::pose`] (in the file's
-    /// frame) on stage, display only: turned Y up, in place when that is on, scaled about the
-    /// origin, then moved sideways by the side offset.
+    /// frame) on stage, display only: see [`CharacterState::place`].
     pub(super) fn place_pose(&mut self) {
+        let mut pose = std::mem::take(&mut self.pose);
+        self.place(&mut pose);
+        self.pose = pose;
+    }
+
+    /// Places a pose of this character (in the file's frame) on stage, display only: turned Y
+    /// up, in place when that is on, scaled about the origin, then moved sideways by the side
+    /// offset.
+    pub(super) fn place(&self, pose: &mut Pose) {
         if self.up != UpAxis::Y {
-            self.pose.transform_world(&self.up.display_from_file());
+            pose.transform_world(&self.up.display_from_file());
         }
         if self.in_place {
-            self.in_place_rule.apply(&mut self.pose);
+            self.in_place_rule.apply(pose);
         }
         if self.display_scale != 1.0 {
-            self.pose.scale_world(self.display_scale);
+            pose.scale_world(self.display_scale);
         }
         if self.side_offset != 0.0 {
             let shift = RigidTransform {
                 translation: (Vec3::X * self.side_offset).into(),
                 ..RigidTransform::IDENTITY
             };
-            self.pose.transform_world(&shift);
+            pose.transform_world(&shift);
         }
     }
 

@@ -124,6 +124,10 @@ pub enum DisplayCommand {
     SetShowEndSites(bool),
     /// Joint axes.
     SetShowAxes(bool),
+    /// Motion trails: whether, of which joints, over which frames.
+    SetTrails(crate::scene::trails::TrailSettings),
+    /// Ghosts: whether, at which frames.
+    SetGhosts(crate::scene::trails::GhostSettings),
     /// While playing, show poses interpolated between frames (`Linear`) or the raw frames
     /// (`Nearest`: each frame until the next starts). A paused view shows whole frames.
     SetSampling(crate::motion::Sampling),

@@ -11,6 +11,7 @@ mod editing;
 mod feet;
 pub mod recovery;
 mod stage;
+pub mod trails;
 
 use glam::Vec3;
 
@@ -68,6 +69,10 @@ pub struct Session {
     common_height_choice: Option<bool>,
     /// Whether each root's travel across the floor is hidden.
     in_place: bool,
+    /// Motion trails, a View option.
+    trails: crate::scene::trails::TrailSettings,
+    /// Ghosts, a View option.
+    ghosts: crate::scene::trails::GhostSettings,
     /// Values previewed but not keyed.
     tweaks: Option<Tweaks>,
     /// Whether every tweak becomes a key at once.
@@ -108,6 +113,8 @@ impl Session {
             up_override: None,
             common_height_choice: None,
             in_place: false,
+            trails: Default::default(),
+            ghosts: Default::default(),
             tweaks: None,
             auto_key: false,
             mirror: false,
@@ -287,6 +294,8 @@ impl Session {
             DisplayCommand::SetShowJoints(show) => self.draw.joints = show,
             DisplayCommand::SetShowEndSites(show) => self.draw.end_sites = show,
             DisplayCommand::SetShowAxes(show) => self.draw.axes = show,
+            DisplayCommand::SetTrails(trails) => self.trails = trails,
+            DisplayCommand::SetGhosts(ghosts) => self.ghosts = ghosts,
             DisplayCommand::SetSampling(sampling) => self.sampling = sampling,
             DisplayCommand::SetUpOverride(up_override) => {
                 if up_override != self.up_override {
@@ -828,6 +837,8 @@ impl Session {
             .extend(self.footprint_instances(view.floor.height));
         // Each pin holding its joint now shows where.
         view.spheres.extend(self.pin_markers());
+        // Trails and ghosts cast no shadow either.
+        self.trail_and_ghost_instances(&mut view.limbs);
         self.last_view = Some((view.camera_position, view.clip_from_world));
         view
     }

@@ -80,7 +80,9 @@ impl App {
             Vec::new()
         };
         let [width, height] = settings.window_size;
-        let session = Session::new(initial, width / height.max(1.0));
+        let mut session = Session::new(initial, width / height.max(1.0));
+        session.apply(crate::session::DisplayCommand::SetTrails(settings.trails));
+        session.apply(crate::session::DisplayCommand::SetGhosts(settings.ghosts));
         let initial_directory = settings
             .recent_files
             .first()
@@ -188,6 +190,8 @@ impl App {
         self.settings.editor_panel_width = self.interface.editor_panel_width;
         self.settings.show_graph_editor = self.interface.graph_editor.shown;
         self.settings.graph_editor_height = self.interface.graph_editor.height;
+        self.settings.trails = self.session.trail_settings();
+        self.settings.ghosts = self.session.ghost_settings();
         if let Some(path) = &self.settings_path
             && let Err(error) = self.settings.save(path)
         {

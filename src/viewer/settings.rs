@@ -32,6 +32,10 @@ pub struct Settings {
     pub show_graph_editor: bool,
     /// Its height in points.
     pub graph_editor_height: f32,
+    /// Motion trails, as the View menu left them.
+    pub trails: crate::scene::trails::TrailSettings,
+    /// Ghosts, as the View menu left them.
+    pub ghosts: crate::scene::trails::GhostSettings,
 }
 
 impl Default for Settings {
@@ -45,6 +49,8 @@ impl Default for Settings {
             editor_panel_width: 390.0,
             show_graph_editor: false,
             graph_editor_height: crate::viewer::graph_editor::DEFAULT_HEIGHT,
+            trails: Default::default(),
+            ghosts: Default::default(),
         }
     }
 }
@@ -177,6 +183,15 @@ mod tests {
             window_size: [900.0, 600.0],
             show_characters_panel: false,
             editor_panel_width: 320.0,
+            trails: crate::scene::trails::TrailSettings {
+                shown: true,
+                joints: crate::scene::trails::TrailJoints::Selected,
+                frames_each_side: None,
+            },
+            ghosts: crate::scene::trails::GhostSettings {
+                shown: true,
+                span: crate::scene::trails::GhostSpan::OverClip { spacing: 40 },
+            },
             ..Settings::default()
         };
         settings.remember(Path::new("/a/walk.bvh"));

@@ -142,6 +142,11 @@ pub(super) struct CurveRevisions {
 }
 
 impl CurveRevisions {
+    /// The last number given: it changes with every change.
+    pub(super) fn last(&self) -> u64 {
+        self.last
+    }
+
     /// Notes the curves `change` is about to change.
     fn note(&mut self, change: &Change) {
         self.last += 1;

@@ -185,6 +185,13 @@ impl Document {
         self.curve_revisions.of(channel)
     }
 
+    /// A number that changes with every change to the document (keys, pins, names, the
+    /// captured clip), by a command, undo or redo, and never goes back: what is worked out
+    /// from the document as shown compares it to know when to work it out again.
+    pub fn revision(&self) -> u64 {
+        self.curve_revisions.last()
+    }
+
     /// The joint (not End Site) with this document name.
     pub fn find_joint(&self, name: &str) -> Option<JointId> {
         self.clip

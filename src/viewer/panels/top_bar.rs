@@ -150,7 +150,7 @@ impl Interface {
     }
 
     /// The View menu: figure style, joints, End Sites, axes, the up axis, the common height,
-    /// in place, frame all.
+    /// in place, frame all, trails, ghosts and the graph editor.
     pub(super) fn view_menu_ui(
         &mut self,
         ui: &mut Ui,
@@ -223,6 +223,10 @@ impl Interface {
                 commands.push(CameraCommand::FrameAll.into());
             }
             ui.separator();
+            trails_ui(ui, session, commands);
+            ui.separator();
+            ghosts_ui(ui, session, commands);
+            ui.separator();
             ui.checkbox(&mut self.graph_editor.shown, "Graph editor (C)")
                 .on_hover_text("The curves of the character edited, under the view");
         });
@@ -291,5 +295,83 @@ impl Interface {
                         }
                     });
             });
+    }
+}
+
+/// The View menu's trails: shown or not, of which joints, over which frames.
+fn trails_ui(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
+    use crate::scene::trails::{MAX_TRAIL_FRAMES, TrailJoints};
+    let before = session.trail_settings();
+    let mut trails = before;
+    ui.checkbox(&mut trails.shown, "Trails").on_hover_text(
+        "The path of joints through the world around the current frame, fading with \
+             time, a tick at each frame (far apart where the joint moves fast)",
+    );
+    ui.add_enabled_ui(trails.shown, |ui| {
+        ui.indent("trail choices", |ui| {
+            ui.radio_value(
+                &mut trails.joints,
+                TrailJoints::HandsAndFeet,
+                "Hands and feet",
+            );
+            ui.radio_value(&mut trails.joints, TrailJoints::Selected, "Selected joint");
+            let mut whole = trails.frames_each_side.is_none();
+            ui.checkbox(&mut whole, "Whole clip");
+            ui.horizontal(|ui| {
+                let mut frames = trails.frames_each_side.unwrap_or(30);
+                ui.add_enabled(
+                    !whole,
+                    egui::DragValue::new(&mut frames)
+                        .range(1..=MAX_TRAIL_FRAMES)
+                        .suffix(" frames"),
+                );
+                ui.label("each side");
+                trails.frames_each_side = (!whole).then_some(frames);
+            });
+        });
+    });
+    if trails != before {
+        commands.push(DisplayCommand::SetTrails(trails).into());
+    }
+}
+
+/// The View menu's ghosts: shown or not, around the current frame or over the clip.
+fn ghosts_ui(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
+    use crate::scene::trails::{GhostSpan, MAX_GHOSTS_EACH_SIDE};
+    let before = session.ghost_settings();
+    let mut ghosts = before;
+    ui.checkbox(&mut ghosts.shown, "Ghosts")
+        .on_hover_text("The characters at other frames, see-through and without shadows");
+    ui.add_enabled_ui(ghosts.shown, |ui| {
+        ui.indent("ghost choices", |ui| {
+            let (mut count, mut spacing, mut over_clip) = match ghosts.span {
+                GhostSpan::Around { count, spacing } => (count, spacing, false),
+                GhostSpan::OverClip { spacing } => (2, spacing, true),
+            };
+            ui.radio_value(&mut over_clip, false, "Before and after");
+            ui.add_enabled_ui(!over_clip, |ui| {
+                ui.horizontal(|ui| {
+                    ui.add(egui::DragValue::new(&mut count).range(1..=MAX_GHOSTS_EACH_SIDE));
+                    ui.label("each side");
+                });
+            });
+            ui.radio_value(&mut over_clip, true, "Over the whole clip");
+            ui.horizontal(|ui| {
+                ui.label("every");
+                ui.add(
+                    egui::DragValue::new(&mut spacing)
+                        .range(1..=10_000)
+                        .suffix(" frames"),
+                );
+            });
+            ghosts.span = if over_clip {
+                GhostSpan::OverClip { spacing }
+            } else {
+                GhostSpan::Around { count, spacing }
+            };
+        });
+    });
+    if ghosts != before {
+        commands.push(DisplayCommand::SetGhosts(ghosts).into());
     }
 }
