@@ -93,6 +93,7 @@ impl Crowd {
                 height: *height,
                 color: character_color(index),
                 links: bvh_studio::scene::FigureLinks::rigid(),
+                joint_colors: None,
             })
             .collect();
         let camera = OrbitCamera::framing(&self.bounds, 16.0 / 9.0, UpAxis::Y);

@@ -214,6 +214,7 @@ fn corpus_characters_render_upright_and_whole() {
             height: clip_height(&clip, PositionChannels::Replace),
             color: character_color(0),
             links: FigureLinks::rigid(),
+            joint_colors: None,
         }];
         let view = SceneView::new(
             &camera,
@@ -437,6 +438,7 @@ fn a_bandai_namco_ground_root_is_no_limb_and_is_left_out_of_the_framing() {
                 height: figure.height,
                 color: glam::Vec4::ONE,
                 links: &figure.links,
+                joint_colors: None,
             }];
             let camera = OrbitCamera::framing(&bounds, 1.5, UpAxis::Y);
             let view = SceneView::new(&camera, 1.5, &bounds, &characters, &DrawOptions::default());

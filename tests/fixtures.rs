@@ -511,6 +511,7 @@ fn scene_of(name: &str, frame: usize, joints: bool) -> (bvh_studio::scene::Scene
         height: figure.height,
         color: glam::Vec4::ONE,
         links: &figure.links,
+        joint_colors: None,
     }];
     let options = DrawOptions {
         joints,

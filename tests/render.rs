@@ -90,6 +90,7 @@ fn view_from(
         height: clip_height(clip, PositionChannels::Replace),
         color: character_color(0),
         links: FigureLinks::rigid(),
+        joint_colors: None,
     }];
     let view = SceneView::with_sun(
         &camera,
@@ -391,6 +392,7 @@ fn view_of_characters(clips: &[(&Clip, usize)], options: &DrawOptions) -> SceneV
             height: clip_height(clip, PositionChannels::Replace),
             color: character_color(index),
             links: FigureLinks::rigid(),
+            joint_colors: None,
         })
         .collect();
     SceneView::new(&camera, aspect, &bounds, &characters, options)
@@ -827,5 +829,69 @@ fn zoomed_out_the_floor_reaches_the_horizon_and_fades_into_the_sky_without_an_ed
             .is_some_and(|(light, dark)| light - dark > 40),
         "no checker at the bottom: {darkest:?}..{lightest:?}"
     );
+    assert_no_validation_messages(&renderer);
+}
+
+/// The demo walk at frame 90 as the viewer's session draws it, with `trails` and `ghosts`.
+fn session_view(
+    trails: bvh_studio::scene::trails::TrailSettings,
+    ghosts: bvh_studio::scene::trails::GhostSettings,
+) -> SceneView {
+    use bvh_studio::session::{DisplayCommand, NewCharacter, PlaybackCommand, Session};
+    let aspect = WIDTH as f32 / HEIGHT as f32;
+    let mut session = Session::new(
+        vec![NewCharacter::without_file(
+            "demo",
+            bvh_studio::demo::demo_clip(),
+        )],
+        aspect,
+    );
+    session.apply(DisplayCommand::SetTrails(trails));
+    session.apply(DisplayCommand::SetGhosts(ghosts));
+    session.apply(PlaybackCommand::SeekFrame(90));
+    session.update_poses();
+    session.scene_view(aspect)
+}
+
+#[test]
+fn trails_and_ghosts_render_as_their_golden_image_and_add_to_the_plain_picture() {
+    use bvh_studio::scene::trails::{GhostSettings, GhostSpan, TrailJoints, TrailSettings};
+    let mut renderer = renderer();
+    let plain = renderer
+        .render(&session_view(
+            TrailSettings::default(),
+            GhostSettings::default(),
+        ))
+        .expect("renders");
+    let trails = TrailSettings {
+        shown: true,
+        joints: TrailJoints::HandsAndFeet,
+        frames_each_side: Some(40),
+    };
+    let ghosts = GhostSettings {
+        shown: true,
+        span: GhostSpan::Around {
+            count: 2,
+            spacing: 15,
+        },
+    };
+    let with_trails = renderer
+        .render(&session_view(trails, GhostSettings::default()))
+        .expect("renders");
+    let with_ghosts = renderer
+        .render(&session_view(TrailSettings::default(), ghosts))
+        .expect("renders");
+    let both = renderer
+        .render(&session_view(trails, ghosts))
+        .expect("renders");
+    // Each adds pixels of its own to the plain picture; the ghosts leave some of the pixels
+    // they cross showing what is behind (the dither), so they add less than solid limbs would.
+    let (trail_share, _) = plain.difference(&with_trails, 24);
+    let (ghost_share, _) = plain.difference(&with_ghosts, 24);
+    assert!(trail_share > 0.002, "the trails change {trail_share}");
+    assert!(ghost_share > 0.005, "the ghosts change {ghost_share}");
+    let (both_share, _) = plain.difference(&both, 24);
+    assert!(both_share >= trail_share.max(ghost_share));
+    assert_matches_golden("trails_and_ghosts", &both);
     assert_no_validation_messages(&renderer);
 }

@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use crate::motion::compare::{CompareSettings, Comparison, compare_clips};
-use crate::motion::{Clip, PositionChannels, guess_up_axis};
+use crate::motion::{Clip, PositionChannels};
 use crate::scene::UnitGuess;
 
 /// The comparison as `--json` writes it.
@@ -31,19 +31,15 @@ struct JointJson {
     frame: usize,
 }
 
-/// The unit a clip's figure seems to be in.
+/// The unit a clip's figure seems to be in, as the window guesses it.
 fn unit_of(clip: &Clip) -> UnitGuess {
-    let up = guess_up_axis(clip, PositionChannels::Replace).up;
-    UnitGuess::from_height(crate::motion::analysis::character_height_of(clip, up))
+    UnitGuess::from_height(crate::scene::clip_figure(clip, PositionChannels::Replace).height)
 }
 
 /// What B's lengths are multiplied by to be in A's units: 1 unless both units are guessed
 /// and differ.
-pub fn b_units_in_a(a: &Clip, b: &Clip) -> f32 {
-    match (unit_of(a), unit_of(b)) {
-        (UnitGuess::AsIs, _) | (_, UnitGuess::AsIs) => 1.0,
-        (a, b) => b.metres_per_unit() / a.metres_per_unit(),
-    }
+fn b_units_in_a(a: &Clip, b: &Clip) -> f32 {
+    UnitGuess::ratio(unit_of(a), unit_of(b))
 }
 
 /// Runs `diff`: both files read (an error as `FILE:LINE:COL: error: ...`), compared, and the

@@ -210,6 +210,7 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
                 height: character.figure.height,
                 color: character_color(index),
                 links: &character.figure.links,
+                joint_colors: None,
             })
             .collect();
         SceneView::new(&camera, aspect, &bounds, &drawn, &draw_options)

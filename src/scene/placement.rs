@@ -52,6 +52,14 @@ impl UnitGuess {
         }
     }
 
+    /// What a length in unit `b` is in unit `a`: 1 unless both are guessed and differ.
+    pub fn ratio(a: UnitGuess, b: UnitGuess) -> f32 {
+        match (a, b) {
+            (UnitGuess::AsIs, _) | (_, UnitGuess::AsIs) => 1.0,
+            (a, b) => b.metres_per_unit() / a.metres_per_unit(),
+        }
+    }
+
     /// What the characters panel calls it: `m`, `cm`, `inch` or `as is`.
     pub fn name(self) -> &'static str {
         match self {

@@ -98,6 +98,9 @@ pub struct Character<'a> {
     /// Which links are limbs (see [`crate::scene::figure::clip_figure`]);
     /// [`FigureLinks::RIGID`] makes every link one.
     pub links: &'a FigureLinks,
+    /// A colour per joint for its limb in place of `color` (a comparison's errors), or
+    /// `None`.
+    pub joint_colors: Option<&'a [Vec4]>,
 }
 
 /// Everything one frame draws, in world space (Y up).
@@ -296,7 +299,11 @@ fn character_geometry(
         if Some(joint) == selected {
             SELECTION_COLOR
         } else {
-            character.color
+            character
+                .joint_colors
+                .and_then(|colors| colors.get(joint.index()))
+                .copied()
+                .unwrap_or(character.color)
         }
     };
     let height = character.height;

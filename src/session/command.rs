@@ -128,6 +128,8 @@ pub enum DisplayCommand {
     SetTrails(crate::scene::trails::TrailSettings),
     /// Ghosts: whether, at which frames.
     SetGhosts(crate::scene::trails::GhostSettings),
+    /// Compare two takes (or a character with itself as loaded), or (`None`) stop.
+    SetComparison(Option<crate::session::compare::CompareChoice>),
     /// While playing, show poses interpolated between frames (`Linear`) or the raw frames
     /// (`Nearest`: each frame until the next starts). A paused view shows whole frames.
     SetSampling(crate::motion::Sampling),

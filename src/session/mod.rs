@@ -6,6 +6,7 @@
 mod camera_rig;
 mod character;
 mod command;
+pub mod compare;
 mod curves;
 mod editing;
 mod feet;
@@ -73,6 +74,10 @@ pub struct Session {
     trails: crate::scene::trails::TrailSettings,
     /// Ghosts, a View option.
     ghosts: crate::scene::trails::GhostSettings,
+    /// Which takes are compared, if any.
+    compare_choice: Option<compare::CompareChoice>,
+    /// Their comparison, as of the last update.
+    comparison: Option<compare::ComparisonState>,
     /// Values previewed but not keyed.
     tweaks: Option<Tweaks>,
     /// Whether every tweak becomes a key at once.
@@ -115,6 +120,8 @@ impl Session {
             in_place: false,
             trails: Default::default(),
             ghosts: Default::default(),
+            compare_choice: None,
+            comparison: None,
             tweaks: None,
             auto_key: false,
             mirror: false,
@@ -296,6 +303,7 @@ impl Session {
             DisplayCommand::SetShowAxes(show) => self.draw.axes = show,
             DisplayCommand::SetTrails(trails) => self.trails = trails,
             DisplayCommand::SetGhosts(ghosts) => self.ghosts = ghosts,
+            DisplayCommand::SetComparison(choice) => self.compare_choice = choice,
             DisplayCommand::SetSampling(sampling) => self.sampling = sampling,
             DisplayCommand::SetUpOverride(up_override) => {
                 if up_override != self.up_override {
@@ -543,6 +551,23 @@ impl Session {
         self.end_key_drag();
         self.characters.remove(index);
         self.forget_curves_of(index);
+        self.compare_choice = self.compare_choice.and_then(|choice| {
+            let shifted = |other: usize| match other.cmp(&index) {
+                std::cmp::Ordering::Less => Some(other),
+                std::cmp::Ordering::Equal => None,
+                std::cmp::Ordering::Greater => Some(other - 1),
+            };
+            Some(compare::CompareChoice {
+                a: shifted(choice.a)?,
+                b: match choice.b {
+                    compare::CompareWith::Character(b) => {
+                        compare::CompareWith::Character(shifted(b)?)
+                    }
+                    compare::CompareWith::AsLoaded => compare::CompareWith::AsLoaded,
+                },
+                ..choice
+            })
+        });
         self.tweaks = None;
         let (followed, _) = self.camera.followed;
         if followed >= index && followed > 0 {
@@ -582,6 +607,7 @@ impl Session {
                         height: character.shown_height(),
                         color: character.color,
                         links: &character.links,
+                        joint_colors: None,
                     },
                     index,
                 )
@@ -663,6 +689,7 @@ impl Session {
             self.draw.selected = None;
             self.active = 0;
             self.tweaks = None;
+            self.compare_choice = None;
         }
         let was_empty = self.characters.is_empty();
         for mut state in states {
@@ -738,6 +765,7 @@ impl Session {
     /// whole frames, or while playing with `Linear` sampling the blend of a frame and the
     /// next.
     pub fn update_poses(&mut self) {
+        self.refresh_comparison();
         let time_secs = self.clock.time_secs();
         // A preview belongs to its frame: moving on without keying drops it.
         if let Some(tweaks) = &self.tweaks
@@ -806,16 +834,21 @@ impl Session {
         self.camera.aspect = aspect;
         self.refresh_footprints();
         let stage = self.stage();
+        let error_colors: Vec<Option<Vec<glam::Vec4>>> = (0..self.characters.len())
+            .map(|index| self.error_colors(index))
+            .collect();
         let drawn: Vec<Character<'_>> = self
             .characters
             .iter()
-            .filter(|character| character.visible)
-            .map(|character| Character {
+            .zip(&error_colors)
+            .filter(|(character, _)| character.visible)
+            .map(|(character, colors)| Character {
                 skeleton: character.document.skeleton(),
                 pose: &character.pose,
                 height: character.shown_height(),
                 color: character.color,
                 links: &character.links,
+                joint_colors: colors.as_deref(),
             })
             .collect();
         // The selection names a character by its place in the whole list.

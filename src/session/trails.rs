@@ -184,6 +184,7 @@ impl CharacterState {
                 height: self.shown_height(),
                 color: ghost_color(self.color, far),
                 links: &self.links,
+                joint_colors: None,
             };
             ghost_limbs(&character, draw, out);
         }

@@ -3,6 +3,7 @@
 //! commands; nothing here changes the session any other way.
 
 mod app;
+pub mod compare_panel;
 pub mod contact_bars;
 pub mod curves_panel;
 pub mod editor_panel;

@@ -1,5 +1,6 @@
 //! The characters panel on the left: each character's visibility, colour, scale (with the
-//! unit guess), side offset, warnings, removal and what it is; and the common height.
+//! unit guess), side offset, warnings, removal and what it is; the common height; and the
+//! comparison of two takes.
 
 use egui::Ui;
 
@@ -111,6 +112,7 @@ impl Interface {
                             ui.separator();
                         });
                     }
+                    crate::viewer::compare_panel::section_ui(ui, session, commands);
                 });
             });
         // A panel held narrow by a narrow window keeps the width the user chose for later.

@@ -89,6 +89,7 @@ impl Interface {
                 commands,
             );
             contact_bars::show(ui, session, commands);
+            crate::viewer::compare_panel::plot(ui, session, commands);
             ui.horizontal_wrapped(|ui| {
                 ui.label(status_line(session, info));
                 if let Some(note) = orbit_centre_note(session) {

@@ -1,0 +1,257 @@
+//! Take against take in the session: which two characters (or a character and itself as
+//! loaded) are compared, the comparison of their motion as edited, worked out again when
+//! either changes, and the limb colours it gives at the current frame.
+#![forbid(unsafe_code)]
+
+use glam::Vec4;
+
+use crate::motion::compare::{CompareSettings, Comparison, compare_clips};
+use crate::scene::UnitGuess;
+use crate::session::Session;
+
+/// What the first character is compared with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CompareWith {
+    /// Another character on stage, by index.
+    Character(usize),
+    /// Itself as loaded (or last saved): what its edits changed.
+    AsLoaded,
+}
+
+/// Which takes are compared, and how.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CompareChoice {
+    /// The character whose frames and units the figures are in.
+    pub a: usize,
+    /// What it is compared with.
+    pub b: CompareWith,
+    /// Move b so that its root is on a's at frame 0.
+    pub align_roots: bool,
+}
+
+/// The comparison shown, and what it was worked out from.
+#[derive(Clone, Debug)]
+pub struct ComparisonState {
+    /// What was asked.
+    pub choice: CompareChoice,
+    /// The figures.
+    pub result: Comparison,
+    /// The characters' documents and revisions it was worked out from.
+    sources: [(u64, u64); 2],
+}
+
+/// The share of a character's height at which a limb's error shows in full red.
+pub const FULL_ERROR_HEIGHT_SHARE: f32 = 0.05;
+
+/// The colour of a limb `error` away from the other take, with `full` the error shown in
+/// full red (linear RGB): green for none, yellow at half, red from `full` on.
+pub fn error_color(error: f32, full: f32) -> Vec4 {
+    let t = if full > 0.0 {
+        (error / full).clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
+    let (green, yellow, red) = (
+        Vec4::new(0.10, 0.62, 0.20, 1.0),
+        Vec4::new(0.95, 0.75, 0.05, 1.0),
+        Vec4::new(0.85, 0.08, 0.05, 1.0),
+    );
+    if t < 0.5 {
+        green.lerp(yellow, t * 2.0)
+    } else {
+        yellow.lerp(red, (t - 0.5) * 2.0)
+    }
+}
+
+/// The colour of a limb whose joint the other take does not have: a mid grey.
+pub const UNMATCHED_COLOR: Vec4 = Vec4::new(0.45, 0.45, 0.45, 1.0);
+
+impl Session {
+    /// The comparison shown, if any (its figures as of the last [`Session::update_poses`]).
+    pub fn comparison(&self) -> Option<&ComparisonState> {
+        self.comparison.as_ref()
+    }
+
+    /// What is asked to be compared, if anything.
+    pub fn compare_choice(&self) -> Option<CompareChoice> {
+        self.compare_choice
+    }
+
+    /// The choice with its characters on stage, or `None`.
+    fn valid_choice(&self) -> Option<CompareChoice> {
+        let choice = self.compare_choice?;
+        let count = self.characters.len();
+        let b_ok = match choice.b {
+            CompareWith::Character(b) => b < count && b != choice.a,
+            CompareWith::AsLoaded => true,
+        };
+        (choice.a < count && b_ok).then_some(choice)
+    }
+
+    /// Works the comparison out again when what it compares has changed since, and no drag
+    /// is making an edit.
+    pub(super) fn refresh_comparison(&mut self) {
+        let Some(choice) = self.valid_choice() else {
+            self.comparison = None;
+            return;
+        };
+        let a = &self.characters[choice.a];
+        let b = match choice.b {
+            CompareWith::Character(b) => &self.characters[b],
+            CompareWith::AsLoaded => a,
+        };
+        let sources = [
+            (a.document.id(), a.document.revision()),
+            match choice.b {
+                CompareWith::Character(_) => (b.document.id(), b.document.revision()),
+                CompareWith::AsLoaded => (a.document.id(), u64::MAX),
+            },
+        ];
+        if let Some(state) = &self.comparison
+            && state.choice == choice
+            && state.sources == sources
+        {
+            return;
+        }
+        if a.document.is_grouping() || b.document.is_grouping() {
+            return;
+        }
+        let a_clip = a.document.baked_clip();
+        let b_units_in_a = UnitGuess::ratio(a.unit_guess, b.unit_guess);
+        let settings = CompareSettings {
+            align_roots: choice.align_roots,
+            b_units_in_a,
+        };
+        let result = match choice.b {
+            CompareWith::Character(_) => {
+                compare_clips(&a_clip, &b.document.baked_clip(), &settings)
+            }
+            CompareWith::AsLoaded => compare_clips(&a_clip, a.document.captured(), &settings),
+        };
+        self.comparison = Some(ComparisonState {
+            choice,
+            result,
+            sources,
+        });
+    }
+
+    /// Per joint of character `index`, the colour of its limb by its error at the current
+    /// time, when the character is one of the two compared; `None` otherwise.
+    pub(super) fn error_colors(&self, index: usize) -> Option<Vec<Vec4>> {
+        let state = self.comparison.as_ref()?;
+        let frame = self
+            .characters
+            .get(state.choice.a)?
+            .frame_at(self.clock.time_secs());
+        let side_a = state.choice.a == index;
+        let side_b = state.choice.b == CompareWith::Character(index);
+        if !side_a && !side_b {
+            return None;
+        }
+        let character = self.characters.get(index)?;
+        let full = (self.characters[state.choice.a].height * FULL_ERROR_HEIGHT_SHARE).max(1e-6);
+        let mut colors = vec![UNMATCHED_COLOR; character.document.skeleton().joints().len()];
+        let errors = state
+            .result
+            .errors_at(frame.min(state.result.frames.saturating_sub(1)));
+        for (&(joint_a, joint_b), &error) in state.result.matching.pairs.iter().zip(errors) {
+            let joint = if side_a { joint_a } else { joint_b };
+            if let Some(color) = colors.get_mut(joint.index()) {
+                *color = error_color(error, full);
+            }
+        }
+        Some(colors)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::demo::demo_clip;
+    use crate::session::{DisplayCommand, EditingCommand, NewCharacter};
+
+    #[test]
+    fn a_character_against_itself_as_loaded_shows_what_an_edit_moved() {
+        let mut session = Session::new(vec![NewCharacter::without_file("demo", demo_clip())], 1.0);
+        session.apply(DisplayCommand::SetComparison(Some(CompareChoice {
+            a: 0,
+            b: CompareWith::AsLoaded,
+            align_roots: false,
+        })));
+        session.update_poses();
+        let state = session.comparison().expect("compared");
+        assert_eq!(state.result.max, 0.0);
+        let frames = state.result.frames;
+        // Key the left thigh at frame 40: its leg parts from the capture around there.
+        let document = &session.characters()[0].document;
+        let thigh = document.find_joint("LeftUpLeg").expect("a thigh");
+        let channel = document.skeleton().first_channel(thigh);
+        session.apply(EditingCommand::Edit {
+            character: 0,
+            command: crate::edit::EditCommand::SetKey {
+                channel,
+                frame: 40,
+                value: 60.0,
+                interpolation: crate::edit::Interpolation::Smooth,
+            },
+        });
+        session.update_poses();
+        let state = session.comparison().expect("compared again");
+        assert_eq!(state.result.frames, frames);
+        assert!(state.result.max > 0.0);
+        assert!(state.result.max_per_frame[40] > 0.0);
+        // The shin is coloured by its error, the head is green (no error).
+        session.apply(crate::session::PlaybackCommand::SeekFrame(40));
+        session.update_poses();
+        let colors = session.error_colors(0).expect("coloured");
+        let document = &session.characters()[0].document;
+        let shin = document.find_joint("LeftLeg").expect("a shin");
+        let head = document.find_joint("Head").expect("a head");
+        assert_eq!(colors[head.index()], error_color(0.0, 1.0));
+        assert_ne!(colors[shin.index()], error_color(0.0, 1.0));
+        // The limbs drawn take those colours.
+        let view = session.scene_view(1.0);
+        assert!(
+            view.limbs
+                .iter()
+                .any(|limb| limb.color == colors[shin.index()])
+        );
+        // Off, nothing is compared.
+        session.apply(DisplayCommand::SetComparison(None));
+        session.update_poses();
+        assert!(session.comparison().is_none());
+    }
+
+    #[test]
+    fn two_characters_compare_and_a_removed_one_ends_the_comparison() {
+        let mut session = Session::new(
+            vec![
+                NewCharacter::without_file("a", demo_clip()),
+                NewCharacter::without_file("b", demo_clip()),
+            ],
+            1.0,
+        );
+        session.apply(DisplayCommand::SetComparison(Some(CompareChoice {
+            a: 0,
+            b: CompareWith::Character(1),
+            align_roots: true,
+        })));
+        session.update_poses();
+        let state = session.comparison().expect("compared");
+        assert_eq!(state.result.max, 0.0, "the same walk, roots aligned");
+        assert!(session.error_colors(1).is_some());
+        session.apply(crate::session::CharactersCommand::RemoveCharacter(1));
+        session.update_poses();
+        assert!(session.comparison().is_none());
+    }
+
+    #[test]
+    fn the_error_colour_goes_from_green_through_yellow_to_red() {
+        let (none, half, full) = (
+            error_color(0.0, 2.0),
+            error_color(1.0, 2.0),
+            error_color(5.0, 2.0),
+        );
+        assert!(none.y > none.x && half.x > 0.9 && half.y > 0.7 && full.x > full.y * 5.0);
+    }
+}
