@@ -286,6 +286,85 @@ fn run_render(arguments: &[&str], output: &Path) {
 }
 
 #[test]
+fn the_render_command_writes_a_gif_at_the_motions_own_timing_with_trails_and_ghosts() {
+    let directory = tempfile::tempdir().expect("temporary folder");
+    let output = directory.path().join("walk.gif");
+    // The demo walk is 60 fps: a GIF plays at 30, each frame 3 or 4 hundredths, 0.5 s long.
+    run_render(
+        &[
+            "--size", "96x54", "--frames", "0..=30", "--trail", "--ghosts", "1",
+        ],
+        &output,
+    );
+    let bytes = std::fs::read(&output).expect("the GIF");
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut decoder = options.read_info(&bytes[..]).expect("a GIF");
+    assert_eq!((decoder.width(), decoder.height()), (96, 54));
+    let mut delays = Vec::new();
+    while let Some(frame) = decoder.read_next_frame().expect("a frame") {
+        delays.push(u32::from(frame.delay));
+    }
+    assert_eq!(delays.len(), 16, "frames 0 to 30 at 30 fps");
+    assert!(
+        delays.iter().all(|delay| (3..=4).contains(delay)),
+        "{delays:?}"
+    );
+    assert_eq!(delays[..15].iter().sum::<u32>(), 50);
+    // `--fps` resamples.
+    let slow = directory.path().join("slow.gif");
+    run_render(
+        &["--size", "32x24", "--frames", "0..=30", "--fps", "10"],
+        &slow,
+    );
+    let bytes = std::fs::read(&slow).expect("the GIF");
+    let mut decoder = gif::DecodeOptions::new()
+        .read_info(&bytes[..])
+        .expect("a GIF");
+    let mut count = 0;
+    while let Some(frame) = decoder.read_next_frame().expect("a frame") {
+        assert_eq!(frame.delay, 10);
+        count += 1;
+    }
+    assert_eq!(count, 6);
+    // A joint no file has is an error, as is a video without ffmpeg.
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_bvh-studio"))
+        .env("BVH_STUDIO_GPU", test_device())
+        .args(["render", "--trail", "Tail", "-o"])
+        .arg(directory.path().join("tail.png"))
+        .output()
+        .expect("the program runs");
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("no file has a joint named `Tail`"));
+    let has_ffmpeg = std::process::Command::new("ffmpeg")
+        .arg("-version")
+        .output()
+        .is_ok_and(|run| run.status.success());
+    let video = directory.path().join("walk.mp4");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_bvh-studio"))
+        .env("BVH_STUDIO_GPU", test_device())
+        .args(["render", "--size", "32x24", "--frames", "0..10", "-o"])
+        .arg(&video)
+        .output()
+        .expect("the program runs");
+    if has_ffmpeg {
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        assert!(video.is_file());
+    } else {
+        assert_eq!(run.status.code(), Some(1));
+        assert!(
+            String::from_utf8_lossy(&run.stderr).contains("cannot run ffmpeg"),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+    }
+}
+
+#[test]
 fn the_render_command_writes_a_png_of_the_asked_size() {
     let directory = tempfile::tempdir().expect("temporary folder");
     let output = directory.path().join("demo.png");

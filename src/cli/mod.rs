@@ -328,6 +328,21 @@ enum Command {
         /// Z-up files (some 3ds Max and robotics exports) upright.
         #[arg(long, value_enum)]
         up: Option<Up>,
+        /// Frames a second of a `.gif` or video (by default the clip's own; a GIF plays at
+        /// most 50).
+        #[arg(long)]
+        fps: Option<f64>,
+        /// Draw the motion trails of these joints (`LeftHand,RightFoot`; with no names, both
+        /// hands and feet) over half a second either side of each frame.
+        #[arg(long, value_name = "JOINT,...", num_args = 0..=1, default_missing_value = "", value_delimiter = ',')]
+        trail: Option<Vec<String>>,
+        /// Draw N ghosts before and after each frame, a fifth of a second apart.
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(0..=8))]
+        ghosts: Option<u32>,
+        /// Colour the limbs of the first two files by how far apart their joints are (one
+        /// file: against itself).
+        #[arg(long)]
+        compare: bool,
     },
 }
 
@@ -689,6 +704,10 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             end_sites,
             select,
             up,
+            fps,
+            trail,
+            ghosts,
+            compare,
         }) => render::run(&render::RenderRequest {
             files,
             frame,
@@ -712,6 +731,10 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                 Up::Y => UpAxis::Y,
                 Up::Z => UpAxis::Z,
             }),
+            fps,
+            trail: trail.map(|names| names.into_iter().filter(|name| !name.is_empty()).collect()),
+            ghosts: ghosts.map(|count| count as usize),
+            compare,
         })?,
     }
     out.flush()?;

@@ -1,5 +1,6 @@
-//! `bvh-studio render`: draws files (or the demo clip) headless to a PNG, or to a numbered
-//! image sequence, through the same renderer as the window.
+//! `bvh-studio render`: draws files (or the demo clip) headless, as the window's session shows
+//! them (trails, ghosts and a comparison's colours included), to a PNG, a numbered image
+//! sequence, an animated GIF at the motion's own timing, or a video through `ffmpeg`.
 
 use std::path::PathBuf;
 use std::str::FromStr;
@@ -7,11 +8,12 @@ use std::str::FromStr;
 use anyhow::Context;
 
 use crate::cli::{FrameSelection, InputError, load};
-use crate::motion::{Clip, ForwardKinematics, Pose, PositionChannels, Sampling, guess_up_axis};
-use crate::render::{HeadlessRenderer, Picture};
-use crate::scene::{
-    Bounds, Character, ClipFigure, DrawOptions, OrbitCamera, SceneView, UpAxis, character_color,
-    clip_figure, framed_clip_bounds,
+use crate::render::{GifWriter, HeadlessRenderer, MAX_GIF_FPS, Picture, gif_fps_for};
+use crate::scene::trails::{GhostSettings, GhostSpan, TrailJoints, TrailSettings};
+use crate::scene::{DrawOptions, UpAxis};
+use crate::session::compare::{CompareChoice, CompareWith};
+use crate::session::{
+    CameraCommand, DisplayCommand, NewCharacter, PlaybackCommand, SelectionCommand, Session,
 };
 
 /// A picture size `WIDTHxHEIGHT`.
@@ -85,13 +87,14 @@ pub struct RenderRequest {
     pub frame: Option<usize>,
     /// Time in seconds to draw.
     pub time_secs: Option<f64>,
-    /// Frames to draw as an image sequence into the output folder.
+    /// Frames to draw: as an image sequence into the output folder, or as the frames of a GIF
+    /// or video (all of them when absent).
     pub frames: Option<FrameSelection>,
     /// Picture size.
     pub size: PictureSize,
-    /// Camera placement; framed automatically when absent.
+    /// Camera placement; framed as the window frames it when absent.
     pub camera: Option<CameraPlacement>,
-    /// The PNG to write, or the folder of the sequence.
+    /// The PNG, the folder of the sequence, or the `.gif` or `.mp4` to write.
     pub output: PathBuf,
     /// What to draw of each character (the selection is resolved by name).
     pub options: DrawOptions,
@@ -100,146 +103,359 @@ pub struct RenderRequest {
     /// The up axis every file is drawn with (Z-up files are turned to stand Y up); `None`
     /// uses each file's guessed up axis, as the viewer does.
     pub up_override: Option<UpAxis>,
+    /// Frames a second of a GIF or video; by default the clip's own (a GIF at most
+    /// [`MAX_GIF_FPS`]).
+    pub fps: Option<f64>,
+    /// Trails of these joints (by name; none named: both hands and feet).
+    pub trail: Option<Vec<String>>,
+    /// This many ghosts before and after each frame.
+    pub ghosts: Option<usize>,
+    /// Colour the first two characters' limbs by how far apart they are (with one file, the
+    /// file against itself).
+    pub compare: bool,
 }
 
-/// A loaded character and its per-frame state.
-struct Loaded {
-    clip: Clip,
-    kinematics: ForwardKinematics,
-    pose: Pose,
-    figure: ClipFigure,
-    up: UpAxis,
+/// What the pictures become.
+enum Sink {
+    /// One PNG.
+    Png(PathBuf),
+    /// `frame_NNNNN.png` in a folder.
+    Sequence(PathBuf),
+    /// An animated GIF.
+    Gif(PathBuf),
+    /// A video through `ffmpeg`.
+    Video(PathBuf),
 }
 
-/// Runs `render`.
-pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
-    let mut characters: Vec<Loaded> = Vec::new();
+impl Sink {
+    fn for_request(request: &RenderRequest) -> Sink {
+        let extension = request
+            .output
+            .extension()
+            .and_then(|extension| extension.to_str())
+            .map(str::to_ascii_lowercase);
+        match extension.as_deref() {
+            Some("gif") => Sink::Gif(request.output.clone()),
+            Some("mp4" | "mov" | "mkv" | "webm") => Sink::Video(request.output.clone()),
+            _ if request.frames.is_some() => Sink::Sequence(request.output.clone()),
+            _ => Sink::Png(request.output.clone()),
+        }
+    }
+}
+
+/// The characters of `request` on stage in a session, drawn as asked.
+fn session_for(request: &RenderRequest) -> anyhow::Result<Session> {
+    let mut characters = Vec::new();
     if request.files.is_empty() {
-        characters.push(prepare(crate::demo::demo_clip(), request.up_override));
+        characters.push(NewCharacter::without_file("demo", crate::demo::demo_clip()));
     }
     for file in &request.files {
         let loaded = load(file)?;
         for warning in &loaded.warnings {
             eprintln!("{}:{warning}", file.display());
         }
-        characters.push(prepare(loaded.clip, request.up_override));
+        let name = file.file_name().map_or_else(
+            || file.display().to_string(),
+            |name| name.to_string_lossy().into_owned(),
+        );
+        let mut character = NewCharacter::without_file(name, loaded.clip);
+        character.path = Some(file.clone());
+        characters.push(character);
     }
-    let mut draw_options = request.options;
+    let aspect = request.size.width as f32 / request.size.height as f32;
+    let mut session = Session::new(characters, aspect);
+    let options = request.options;
+    for command in [
+        DisplayCommand::SetFigure(options.figure),
+        DisplayCommand::SetShowJoints(options.joints),
+        DisplayCommand::SetShowEndSites(options.end_sites),
+        DisplayCommand::SetShowAxes(options.axes),
+        DisplayCommand::SetUpOverride(request.up_override),
+    ] {
+        session.apply(command);
+    }
     if let Some(name) = &request.selected_joint {
-        let joint = characters[0].clip.skeleton.find(name).ok_or_else(|| {
-            InputError(format!(
+        if session.characters()[0].document.find_joint(name).is_none() {
+            return Err(InputError(format!(
                 "error: the first character has no joint named `{name}`"
             ))
-        })?;
-        draw_options.selected = Some((0, joint));
+            .into());
+        }
+        session.apply(SelectionCommand::SelectJointNamed {
+            character: 0,
+            name: name.clone(),
+        });
     }
-    let bounds = characters
-        .iter()
-        .map(|character| {
-            framed_clip_bounds(
-                &character.clip,
-                PositionChannels::Replace,
-                character.up,
-                &character.figure,
-            )
-        })
-        .fold(Bounds::empty(), Bounds::union);
-    let aspect = request.size.width as f32 / request.size.height as f32;
-    let mut camera = OrbitCamera::framing(&bounds, aspect, UpAxis::Y);
+    if let Some(names) = &request.trail {
+        for name in names {
+            if !session
+                .characters()
+                .iter()
+                .any(|character| character.document.find_joint(name).is_some())
+            {
+                return Err(
+                    InputError(format!("error: no file has a joint named `{name}`")).into(),
+                );
+            }
+        }
+        session.apply(DisplayCommand::SetTrailNames(names.clone()));
+        session.apply(DisplayCommand::SetTrails(TrailSettings {
+            shown: true,
+            joints: if names.is_empty() {
+                TrailJoints::HandsAndFeet
+            } else {
+                TrailJoints::Named
+            },
+            frames_each_side: Some(
+                (TRAIL_SECS / session.frame_time_secs()).round().max(1.0) as usize
+            ),
+        }));
+    }
+    if let Some(count) = request.ghosts {
+        session.apply(DisplayCommand::SetGhosts(GhostSettings {
+            shown: count > 0,
+            span: GhostSpan::Around {
+                count,
+                spacing: (GHOST_SPACING_SECS / session.frame_time_secs())
+                    .round()
+                    .max(1.0) as usize,
+            },
+        }));
+    }
+    if request.compare {
+        session.apply(DisplayCommand::SetComparison(Some(CompareChoice {
+            a: 0,
+            b: if session.characters().len() > 1 {
+                CompareWith::Character(1)
+            } else {
+                CompareWith::AsLoaded
+            },
+            align_roots: false,
+        })));
+    }
     if let Some(placement) = request.camera {
-        camera.azimuth_degrees = placement.azimuth_degrees;
-        camera.elevation_degrees = placement.elevation_degrees;
-        camera.distance = placement.distance;
+        let camera = session.camera().camera();
+        session.apply(CameraCommand::Orbit {
+            azimuth_degrees: placement.azimuth_degrees - camera.azimuth_degrees,
+            elevation_degrees: placement.elevation_degrees - camera.elevation_degrees,
+        });
+        session.apply(CameraCommand::Zoom(
+            placement.distance / camera.distance.max(f32::MIN_POSITIVE),
+        ));
     }
-    let frame_time_secs = characters[0].clip.motion.frame_time_secs();
-    // The timeline spans the longest clip, counted in the first clip's frames.
-    let frame_count = characters
-        .iter()
-        .map(|character| (character.clip.motion.duration_secs() / frame_time_secs).round() as usize)
-        .max()
-        .unwrap_or(0);
+    Ok(session)
+}
+
+/// How long a trail reaches either side of the frame drawn, in seconds.
+const TRAIL_SECS: f64 = 0.5;
+/// Time between ghosts, in seconds.
+const GHOST_SPACING_SECS: f64 = 0.2;
+
+/// Runs `render`: the files on stage as the window shows them, drawn headless.
+pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
+    let mut session = session_for(request)?;
+    let sink = Sink::for_request(request);
+    let frame_time_secs = session.frame_time_secs();
+    let frame_count = session.clock().frame_count();
+    let frames = |selection: &Option<FrameSelection>| -> anyhow::Result<Vec<usize>> {
+        let selection = selection.clone().unwrap_or(FrameSelection::Range {
+            start: 0,
+            end: None,
+        });
+        selection
+            .frames(frame_count)
+            .map_err(|message| InputError(format!("error: {message}")).into())
+    };
+    // The times to draw, in seconds.
+    let times: Vec<f64> = match &sink {
+        Sink::Png(_) => vec![
+            request
+                .time_secs
+                .unwrap_or(request.frame.unwrap_or(0) as f64 * frame_time_secs),
+        ],
+        Sink::Sequence(_) => frames(&request.frames)?
+            .into_iter()
+            .map(|frame| frame as f64 * frame_time_secs)
+            .collect(),
+        Sink::Gif(_) | Sink::Video(_) => {
+            let frames = frames(&request.frames)?;
+            let (Some(&first), Some(&last)) = (frames.first(), frames.last()) else {
+                return Err(InputError("error: no frames to draw".to_owned()).into());
+            };
+            let clip_fps = 1.0 / frame_time_secs;
+            let fps = match (request.fps, &sink) {
+                (Some(fps), _) if !(fps.is_finite() && fps > 0.0 && fps <= 1000.0) => {
+                    return Err(InputError(format!(
+                        "error: --fps takes a rate above 0 and at most 1000, not {fps}"
+                    ))
+                    .into());
+                }
+                (Some(fps), Sink::Gif(_)) => fps.min(MAX_GIF_FPS),
+                (Some(fps), _) => fps,
+                (None, Sink::Gif(_)) => gif_fps_for(clip_fps),
+                (None, _) => clip_fps,
+            };
+            let (start, end) = (
+                first as f64 * frame_time_secs,
+                last as f64 * frame_time_secs,
+            );
+            let count = ((end - start) * fps + 1e-6).floor() as usize + 1;
+            (0..count.min(MAX_ANIMATION_FRAMES))
+                .map(|index| start + index as f64 / fps)
+                .collect()
+        }
+    };
+    if let Sink::Sequence(folder) = &sink {
+        std::fs::create_dir_all(folder).map_err(|error| {
+            InputError(format!(
+                "{}: error: cannot create the folder: {error}",
+                folder.display()
+            ))
+        })?;
+    }
     let options = crate::cli::device::context_options()?;
     let mut renderer = HeadlessRenderer::new(&options, request.size.width, request.size.height)
         .context("cannot start the renderer")?;
-    // The pictures to draw: (time in seconds, file to write).
-    let jobs: Vec<(f64, PathBuf)> = match &request.frames {
-        Some(selection) => {
-            std::fs::create_dir_all(&request.output).map_err(|error| {
-                InputError(format!(
-                    "{}: error: cannot create the folder: {error}",
-                    request.output.display()
-                ))
-            })?;
-            selection
-                .frames(frame_count)
-                .map_err(|message| InputError(format!("error: {message}")))?
-                .into_iter()
-                .map(|frame| {
-                    let path = request.output.join(format!("frame_{frame:05}.png"));
-                    (frame as f64 * frame_time_secs, path)
-                })
-                .collect()
-        }
-        None => {
-            let time_secs = request
-                .time_secs
-                .unwrap_or(request.frame.unwrap_or(0) as f64 * frame_time_secs);
-            vec![(time_secs, request.output.clone())]
-        }
-    };
+    let aspect = request.size.width as f32 / request.size.height as f32;
     let view_at = |job: usize| {
-        for character in &mut characters {
-            character.kinematics.evaluate_time(
-                &character.clip.motion,
-                jobs[job].0,
-                Sampling::Linear,
-                &mut character.pose,
-            );
-            if character.up != UpAxis::Y {
-                character
-                    .pose
-                    .transform_world(&character.up.display_from_file());
+        session.apply(PlaybackCommand::SeekTime(times[job]));
+        session.update_poses();
+        session.scene_view(aspect)
+    };
+    let cannot_write = |path: &std::path::Path, error: &dyn std::fmt::Display| {
+        InputError(format!(
+            "{}: error: cannot write the picture: {error}",
+            path.display()
+        ))
+    };
+    match &sink {
+        Sink::Png(path) => {
+            renderer.render_sequence(times.len(), view_at, |_, picture: Picture| {
+                picture
+                    .write_png(path)
+                    .map_err(|error| anyhow::Error::from(cannot_write(path, &error)))
+            })?;
+        }
+        Sink::Sequence(folder) => {
+            renderer.render_sequence(times.len(), view_at, |job, picture: Picture| {
+                let frame = (times[job] / frame_time_secs).round() as usize;
+                let path = folder.join(format!("frame_{frame:05}.png"));
+                picture
+                    .write_png(&path)
+                    .map_err(|error| anyhow::Error::from(cannot_write(&path, &error)))
+            })?;
+        }
+        Sink::Gif(path) => {
+            let file = std::fs::File::create(path).map_err(|error| cannot_write(path, &error))?;
+            let mut writer = GifWriter::new(
+                std::io::BufWriter::new(file),
+                request.size.width,
+                request.size.height,
+            )
+            .map_err(|error| cannot_write(path, &error))?;
+            renderer.render_sequence(times.len(), view_at, |job, picture: Picture| {
+                writer
+                    .push(&picture, times[job] - times[0])
+                    .map_err(|error| anyhow::Error::from(cannot_write(path, &error)))
+            })?;
+            let output = writer
+                .finish()
+                .map_err(|error| cannot_write(path, &error))?;
+            if let Some(mut output) = output {
+                std::io::Write::flush(&mut output).map_err(|error| cannot_write(path, &error))?;
             }
         }
-        let drawn: Vec<Character<'_>> = characters
-            .iter()
-            .enumerate()
-            .map(|(index, character)| Character {
-                skeleton: &character.clip.skeleton,
-                pose: &character.pose,
-                height: character.figure.height,
-                color: character_color(index),
-                links: &character.figure.links,
-                joint_colors: None,
-            })
-            .collect();
-        SceneView::new(&camera, aspect, &bounds, &drawn, &draw_options)
-    };
-    let write = |job: usize, picture: Picture| -> anyhow::Result<()> {
-        let path = &jobs[job].1;
-        picture.write_png(path).map_err(|error| {
-            InputError(format!(
-                "{}: error: cannot write the picture: {error}",
-                path.display()
-            ))
-        })?;
-        Ok(())
-    };
-    renderer.render_sequence(jobs.len(), view_at, write)?;
+        Sink::Video(path) => {
+            let fps = if times.len() > 1 {
+                1.0 / (times[1] - times[0])
+            } else {
+                1.0 / frame_time_secs
+            };
+            let mut video = Video::start(path, request.size, fps)?;
+            renderer.render_sequence(times.len(), view_at, |_, picture: Picture| {
+                video.push(&picture)
+            })?;
+            video.finish()?;
+        }
+    }
     crate::render::validation_failure(renderer.validation_messages())?;
     Ok(())
 }
 
-/// A character ready to draw, shown with `up_override` or its guessed up axis.
-fn prepare(clip: Clip, up_override: Option<UpAxis>) -> Loaded {
-    let kinematics = ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
-    let figure = clip_figure(&clip, PositionChannels::Replace);
-    let up = up_override.unwrap_or_else(|| guess_up_axis(&clip, PositionChannels::Replace).up);
-    Loaded {
-        clip,
-        kinematics,
-        pose: Pose::default(),
-        figure,
-        up,
+/// The most frames a GIF or video is drawn with.
+const MAX_ANIMATION_FRAMES: usize = 100_000;
+
+/// A video written by `ffmpeg` from raw pictures on its standard input.
+struct Video {
+    child: std::process::Child,
+    path: PathBuf,
+}
+
+impl Video {
+    /// Starts `ffmpeg` writing `path` at `fps`, or says clearly that it is not installed.
+    fn start(path: &std::path::Path, size: PictureSize, fps: f64) -> anyhow::Result<Video> {
+        let child = std::process::Command::new("ffmpeg")
+            .args([
+                "-y",
+                "-loglevel",
+                "error",
+                "-f",
+                "rawvideo",
+                "-pix_fmt",
+                "rgba",
+                "-s",
+            ])
+            .arg(format!("{}x{}", size.width, size.height))
+            .arg("-r")
+            .arg(format!("{fps}"))
+            .args([
+                "-i",
+                "-",
+                "-pix_fmt",
+                "yuv420p",
+                "-vf",
+                "pad=ceil(iw/2)*2:ceil(ih/2)*2",
+            ])
+            .arg(path)
+            .stdin(std::process::Stdio::piped())
+            .spawn()
+            .map_err(|error| {
+                InputError(format!(
+                    "{}: error: cannot run ffmpeg ({error}); install ffmpeg to write a video, \
+                     or write a .gif",
+                    path.display()
+                ))
+            })?;
+        Ok(Video {
+            child,
+            path: path.to_owned(),
+        })
+    }
+
+    fn push(&mut self, picture: &Picture) -> anyhow::Result<()> {
+        let stdin = self
+            .child
+            .stdin
+            .as_mut()
+            .context("ffmpeg's input is closed")?;
+        std::io::Write::write_all(stdin, &picture.rgba).map_err(|error| {
+            anyhow::Error::from(InputError(format!(
+                "{}: error: ffmpeg stopped: {error}",
+                self.path.display()
+            )))
+        })
+    }
+
+    fn finish(mut self) -> anyhow::Result<()> {
+        drop(self.child.stdin.take());
+        let status = self.child.wait()?;
+        if !status.success() {
+            return Err(InputError(format!(
+                "{}: error: ffmpeg could not write the video ({status})",
+                self.path.display()
+            ))
+            .into());
+        }
+        Ok(())
     }
 }

@@ -9,6 +9,7 @@
 mod context;
 mod draw;
 mod frame;
+mod gif_writer;
 mod headless;
 mod memory;
 mod offscreen;
@@ -26,6 +27,7 @@ use glam::Vec3;
 pub use context::{
     ContextOptions, GpuContext, SurfaceSource, ValidationLog, validation_layer_installed,
 };
+pub use gif_writer::{GifError, GifWriter, MAX_GIF_FPS, gif_fps_for};
 pub use headless::HeadlessRenderer;
 pub use overlay::OverlayFrame;
 pub use picture::{Picture, PictureError};

@@ -36,6 +36,8 @@ pub enum TrailJoints {
     Selected,
     /// Both hands and both feet (found by name).
     HandsAndFeet,
+    /// The joints named in the session's list (the command line's `--trail A,B`).
+    Named,
 }
 
 /// Trails as a View option.

@@ -126,6 +126,9 @@ pub enum DisplayCommand {
     SetShowAxes(bool),
     /// Motion trails: whether, of which joints, over which frames.
     SetTrails(crate::scene::trails::TrailSettings),
+    /// The joints, by name, that trails of [`crate::scene::trails::TrailJoints::Named`]
+    /// follow.
+    SetTrailNames(Vec<String>),
     /// Ghosts: whether, at which frames.
     SetGhosts(crate::scene::trails::GhostSettings),
     /// Compare two takes (or a character with itself as loaded), or (`None`) stop.

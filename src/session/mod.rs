@@ -72,6 +72,8 @@ pub struct Session {
     in_place: bool,
     /// Motion trails, a View option.
     trails: crate::scene::trails::TrailSettings,
+    /// The joints named trails follow.
+    trail_names: Vec<String>,
     /// Ghosts, a View option.
     ghosts: crate::scene::trails::GhostSettings,
     /// Which takes are compared, if any.
@@ -119,6 +121,7 @@ impl Session {
             common_height_choice: None,
             in_place: false,
             trails: Default::default(),
+            trail_names: Vec::new(),
             ghosts: Default::default(),
             compare_choice: None,
             comparison: None,
@@ -302,6 +305,7 @@ impl Session {
             DisplayCommand::SetShowEndSites(show) => self.draw.end_sites = show,
             DisplayCommand::SetShowAxes(show) => self.draw.axes = show,
             DisplayCommand::SetTrails(trails) => self.trails = trails,
+            DisplayCommand::SetTrailNames(names) => self.trail_names = names,
             DisplayCommand::SetGhosts(ghosts) => self.ghosts = ghosts,
             DisplayCommand::SetComparison(choice) => self.compare_choice = choice,
             DisplayCommand::SetSampling(sampling) => self.sampling = sampling,

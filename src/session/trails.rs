@@ -64,8 +64,18 @@ pub struct TrailCache {
 impl CharacterState {
     /// The joints this character's trails follow under `settings`, with `selected` the joint
     /// selected in it.
-    fn trail_joints(&self, settings: &TrailSettings, selected: Option<JointId>) -> Vec<JointId> {
+    fn trail_joints(
+        &self,
+        settings: &TrailSettings,
+        selected: Option<JointId>,
+        names: &[String],
+    ) -> Vec<JointId> {
         match settings.joints {
+            TrailJoints::Named => names
+                .iter()
+                .filter_map(|name| self.document.find_joint(name))
+                .take(MAX_TRAIL_JOINTS)
+                .collect(),
             TrailJoints::Selected => selected
                 .filter(|joint| joint.index() < self.document.skeleton().joints().len())
                 .into_iter()
@@ -78,12 +88,12 @@ impl CharacterState {
     fn trail_instances(
         &mut self,
         settings: &TrailSettings,
-        selected: Option<JointId>,
+        (selected, names): (Option<JointId>, &[String]),
         frame: usize,
         row: &mut Vec<f32>,
         out: &mut Vec<LimbInstance>,
     ) {
-        let joints = self.trail_joints(settings, selected);
+        let joints = self.trail_joints(settings, selected, names);
         if joints.is_empty() {
             return;
         }
@@ -197,6 +207,11 @@ impl Session {
         self.trails
     }
 
+    /// The joints [`TrailJoints::Named`] trails follow, by name.
+    pub fn trail_names(&self) -> &[String] {
+        &self.trail_names
+    }
+
     /// The ghosts as a View option.
     pub fn ghost_settings(&self) -> GhostSettings {
         self.ghosts
@@ -221,7 +236,13 @@ impl Session {
                 let selected_here = selected
                     .filter(|(character, _)| *character == index)
                     .map(|(_, joint)| joint);
-                character.trail_instances(&trails, selected_here, frame, &mut row, out);
+                character.trail_instances(
+                    &trails,
+                    (selected_here, &self.trail_names),
+                    frame,
+                    &mut row,
+                    out,
+                );
             }
             if ghosts.shown {
                 character.ghost_instances(&ghosts, &draw, frame, &mut row, out);
