@@ -1248,3 +1248,133 @@ fn the_graph_editor_opens_with_c_and_a_dragged_key_is_undone() {
     let _ = width;
     assert_clean_exit(viewer);
 }
+
+/// Where the View menu opens and its Trails and Ghosts checkboxes, in a 1280-point window
+/// without the editor panel.
+const VIEW_MENU: (u32, u32) = (520, 11);
+const TRAILS_CHECKBOX: (u32, u32) = (517, 342);
+const GHOSTS_CHECKBOX: (u32, u32) = (517, 456);
+/// The Characters panel's Compare section and its checkbox, with two characters.
+const COMPARE_HEADER: (u32, u32) = (60, 295);
+const COMPARE_CHECKBOX: (u32, u32) = (34, 316);
+const EXPORT_GIF_BUTTON: (u32, u32) = (440, 11);
+/// The 3D view's area in that window (left, top, right, bottom).
+const VIEW_AREA: (u32, u32, u32, u32) = (300, 30, 1270, 700);
+
+/// Ticks `checkbox` in the View menu (which closes it); returns what the window shows then.
+fn tick_in_view_menu(
+    viewer: &Viewer<'_>,
+    checkbox: (u32, u32),
+    shown: &bvh_studio::render::Picture,
+) -> bvh_studio::render::Picture {
+    viewer.click(VIEW_MENU.0, VIEW_MENU.1, 1);
+    let menu = viewer.wait_for_change(shown, 0.01);
+    viewer.click(checkbox.0, checkbox.1, 1);
+    viewer.wait_for_change(&menu, 0.01);
+    viewer.settled_screenshot(SETTLE)
+}
+
+#[test]
+fn trails_ghosts_and_a_comparison_show_in_the_view_and_a_gif_is_exported() {
+    let display = Display::start(1280, 800);
+    let folder = tempfile::tempdir().expect("temp");
+    // The demo walk, and a copy whose left thigh turns 25 degrees more from frame 20 on.
+    let walk = folder.path().join("walk.bvh");
+    let demo = bvh_studio::demo::demo_clip();
+    std::fs::write(
+        &walk,
+        bvh_studio::bvh::write_bvh(&demo, None, bvh_studio::bvh::FrameOrigin::New),
+    )
+    .expect("written");
+    let mut edited = demo.clone();
+    let thigh = edited.skeleton.find("LeftUpLeg").expect("a thigh");
+    let column = edited.skeleton.first_channel(thigh) + 1;
+    for frame in 20..edited.motion.frame_count() {
+        edited.motion.frame_mut(frame)[column] += 25.0;
+    }
+    let take = folder.path().join("take.bvh");
+    std::fs::write(
+        &take,
+        bvh_studio::bvh::write_bvh(&edited, None, bvh_studio::bvh::FrameOrigin::New),
+    )
+    .expect("written");
+    let viewer = start_sized(
+        &display,
+        &[&walk.display().to_string(), &take.display().to_string()],
+        1280,
+        800,
+    );
+    wait_for_name(&viewer, "bvh-studio — walk.bvh, take.bvh");
+    let start = viewer.settled_screenshot(SETTLE);
+    // Thirty frames on, the playback range from there to frame 60.
+    viewer.click(640, 790, 1);
+    for _ in 0..30 {
+        viewer.key("period");
+    }
+    viewer.key("i");
+    let plain = viewer.wait_for_change(&start, 0.001);
+    // Trails: thin paths by the hands and feet.
+    let trails = tick_in_view_menu(&viewer, TRAILS_CHECKBOX, &plain);
+    let trail_pixels = differing_pixels(&plain, &trails, VIEW_AREA);
+    assert!(trail_pixels > 300, "trails drew {trail_pixels} pixels");
+    // Ghosts: the figures before and after, see-through.
+    let ghosts = tick_in_view_menu(&viewer, GHOSTS_CHECKBOX, &trails);
+    let ghost_pixels = differing_pixels(&trails, &ghosts, VIEW_AREA);
+    assert!(ghost_pixels > 1_000, "ghosts drew {ghost_pixels} pixels");
+    // The comparison colours the limbs: the take's left leg, thirty frames into its edit,
+    // in warm colours; the rest green.
+    viewer.click(COMPARE_HEADER.0, COMPARE_HEADER.1, 1);
+    let section = viewer.wait_for_change(&ghosts, 0.001);
+    viewer.click(COMPARE_CHECKBOX.0, COMPARE_CHECKBOX.1, 1);
+    let compared = viewer.wait_for_change(&section, 0.002);
+    let (left, top, right, bottom) = VIEW_AREA;
+    let (mut green, mut warm) = (0, 0);
+    for y in top..bottom {
+        for x in left..right {
+            let [r, g, b, _] = compared.pixel(x, y);
+            let (r, g, b) = (i32::from(r), i32::from(g), i32::from(b));
+            if g > r + 40 && g > b + 40 {
+                green += 1;
+            }
+            if r > g + 60 && r > b + 60 {
+                warm += 1;
+            }
+        }
+    }
+    assert!(green > 300, "{green} green pixels");
+    assert!(warm > 20, "{warm} red or orange pixels");
+    // Closer, for the README's picture.
+    viewer.click(640, 790, 1);
+    for _ in 0..6 {
+        viewer.key("Up");
+    }
+    let closer = viewer.wait_for_change(&compared, 0.01);
+    viewer.keep(&viewer.settled_screenshot(SETTLE), "trails_ghosts_compare");
+    let compared = closer;
+    // Out at frame 60, and a GIF of those frames at 30 frames a second.
+    for _ in 0..30 {
+        viewer.key("period");
+    }
+    viewer.key("o");
+    let ranged = viewer.wait_for_change(&compared, 0.0005);
+    viewer.click(EXPORT_GIF_BUTTON.0, EXPORT_GIF_BUTTON.1, 1);
+    viewer.wait_for_change(&ranged, 0.05);
+    std::thread::sleep(DIALOG_FOCUS_WAIT);
+    let dialog = viewer.screenshot();
+    let gif = folder.path().join("walk.gif");
+    viewer.key("ctrl+a");
+    viewer.type_text(&gif.display().to_string());
+    viewer.wait_for_change(&dialog, 0.0005);
+    viewer.key("Return");
+    wait_until("the GIF is written", &viewer, || gif.is_file());
+    let bytes = std::fs::read(&gif).expect("the GIF");
+    let mut decoder = gif::DecodeOptions::new()
+        .read_info(&bytes[..])
+        .expect("a GIF");
+    let mut frames = 0;
+    while decoder.read_next_frame().expect("a frame").is_some() {
+        frames += 1;
+    }
+    assert_eq!(frames, 16, "frames 30 to 60 of a 60 fps walk at 30 fps");
+    assert_clean_exit(viewer);
+}

@@ -8,7 +8,7 @@ use std::str::FromStr;
 use anyhow::Context;
 
 use crate::cli::{FrameSelection, InputError, load};
-use crate::render::{GifWriter, HeadlessRenderer, MAX_GIF_FPS, Picture, gif_fps_for};
+use crate::render::{HeadlessRenderer, MAX_GIF_FPS, Picture, gif_fps_for};
 use crate::scene::trails::{GhostSettings, GhostSpan, TrailJoints, TrailSettings};
 use crate::scene::{DrawOptions, UpAxis};
 use crate::session::compare::{CompareChoice, CompareWith};
@@ -295,14 +295,12 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
                 (None, Sink::Gif(_)) => gif_fps_for(clip_fps),
                 (None, _) => clip_fps,
             };
-            let (start, end) = (
+            crate::viewer::export::animation_times(
                 first as f64 * frame_time_secs,
                 last as f64 * frame_time_secs,
-            );
-            let count = ((end - start) * fps + 1e-6).floor() as usize + 1;
-            (0..count.min(MAX_ANIMATION_FRAMES))
-                .map(|index| start + index as f64 / fps)
-                .collect()
+                fps,
+                MAX_ANIMATION_FRAMES,
+            )
         }
     };
     if let Sink::Sequence(folder) = &sink {
@@ -346,24 +344,15 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
             })?;
         }
         Sink::Gif(path) => {
-            let file = std::fs::File::create(path).map_err(|error| cannot_write(path, &error))?;
-            let mut writer = GifWriter::new(
-                std::io::BufWriter::new(file),
-                request.size.width,
-                request.size.height,
+            crate::viewer::export::write_gif(
+                &mut session,
+                &mut renderer,
+                (request.size.width, request.size.height),
+                &times,
+                path,
+                |_| true,
             )
             .map_err(|error| cannot_write(path, &error))?;
-            renderer.render_sequence(times.len(), view_at, |job, picture: Picture| {
-                writer
-                    .push(&picture, times[job] - times[0])
-                    .map_err(|error| anyhow::Error::from(cannot_write(path, &error)))
-            })?;
-            let output = writer
-                .finish()
-                .map_err(|error| cannot_write(path, &error))?;
-            if let Some(mut output) = output {
-                std::io::Write::flush(&mut output).map_err(|error| cannot_write(path, &error))?;
-            }
         }
         Sink::Video(path) => {
             let fps = if times.len() > 1 {

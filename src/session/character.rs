@@ -17,6 +17,7 @@ use crate::scene::{
 };
 
 /// One file on stage.
+#[derive(Clone)]
 pub struct CharacterState {
     /// What the list shows: the file name, or "demo".
     pub name: String,

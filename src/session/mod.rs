@@ -50,6 +50,7 @@ pub struct Tweaks {
 }
 
 /// The viewer's state.
+#[derive(Clone)]
 pub struct Session {
     /// The characters on stage, in list order.
     characters: Vec<CharacterState>,

@@ -52,7 +52,7 @@ struct TrailKey {
 }
 
 /// A character's trail points, by frame: each followed joint's position on stage.
-#[derive(Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct TrailCache {
     key: Option<TrailKey>,
     kinematics: Option<ForwardKinematics>,

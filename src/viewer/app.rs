@@ -21,6 +21,11 @@ use crate::render::{
     ValidationLog, WindowRenderer,
 };
 use crate::session::{NewCharacter, Session};
+
+/// Width of an exported GIF, in pixels (its height follows the view's shape).
+const EXPORT_WIDTH: u32 = 640;
+/// The most frames an exported GIF has.
+const EXPORT_MOST_FRAMES: usize = 3000;
 use crate::viewer::ViewerOptions;
 use crate::viewer::loading::{LoadJob, LoadOutcome};
 use crate::viewer::panels::{AppRequest, FrameInfo, Interface, Question, Request};
@@ -47,6 +52,10 @@ pub struct App {
     session: Session,
     interface: Interface,
     loading: Option<LoadJob>,
+    /// The GIF being written, if any.
+    export: Option<crate::viewer::export::GifExport>,
+    /// The view's width over its height when last drawn.
+    view_aspect: f32,
     last_frame: Option<Instant>,
     /// Frames drawn while something moves (cleared when nothing does).
     render_rate: RateMeter,
@@ -115,6 +124,8 @@ impl App {
             session,
             interface,
             loading,
+            export: None,
+            view_aspect: 16.0 / 9.0,
             last_frame: None,
             render_rate: RateMeter::default(),
             next_repaint: None,
@@ -146,6 +157,76 @@ impl App {
             validation_log: Some(log),
             // Only the first renderer fails, so that a restarted one can draw.
             fail_at_step: self.options.fail_at_step.take(),
+        }
+    }
+
+    /// Starts writing a GIF of the playback range at `path`, as the view shows it now, on a
+    /// worker with a renderer of its own (the window goes on drawing).
+    fn start_export(&mut self, path: PathBuf) {
+        if self.export.is_some() {
+            return;
+        }
+        if let Some(folder) = path
+            .parent()
+            .filter(|folder| !folder.as_os_str().is_empty())
+            && !folder.is_dir()
+        {
+            self.interface.show_error(
+                "Cannot export the GIF",
+                format!("{}: error: the folder does not exist", path.display()),
+            );
+            return;
+        }
+        let clock = self.session.clock();
+        let frame_time_secs = self.session.frame_time_secs();
+        let range = clock.played_frames();
+        let times = crate::viewer::export::animation_times(
+            range.first as f64 * frame_time_secs,
+            range.last as f64 * frame_time_secs,
+            crate::render::gif_fps_for(1.0 / frame_time_secs),
+            EXPORT_MOST_FRAMES,
+        );
+        let aspect = if self.view_aspect.is_finite() && self.view_aspect > 0.0 {
+            self.view_aspect.clamp(0.25, 4.0)
+        } else {
+            16.0 / 9.0
+        };
+        let height = ((EXPORT_WIDTH as f32 / aspect).round() as u32).max(2) & !1;
+        let mut options = self.context_options();
+        options.fail_at_step = None;
+        let mut session = self.session.clone();
+        session.apply(crate::session::PlaybackCommand::SetLooping(false));
+        self.export = Some(crate::viewer::export::GifExport::start(
+            session,
+            options,
+            (EXPORT_WIDTH, height),
+            times,
+            path,
+        ));
+    }
+
+    /// Reports a GIF export that has ended: a notice when written, an error when it failed.
+    fn poll_export(&mut self) {
+        let Some(export) = self.export.as_mut() else {
+            return;
+        };
+        let Some(outcome) = export.finished() else {
+            return;
+        };
+        let path = export.path.clone();
+        let cancelled = export.is_cancelling();
+        self.export = None;
+        match outcome {
+            Ok(()) => self
+                .interface
+                .show_notice(format!("Wrote the GIF {}", path.display())),
+            Err(_) if cancelled => self
+                .interface
+                .show_notice("GIF export cancelled".to_owned()),
+            Err(error) => self.interface.show_error(
+                "Cannot export the GIF",
+                format!("{}: {error}", path.display()),
+            ),
         }
     }
 
@@ -309,6 +390,12 @@ impl App {
                 }
             }
             AppRequest::Save { character, path } => self.save(character, path),
+            AppRequest::ExportGif { path } => self.start_export(path),
+            AppRequest::CancelExport => {
+                if let Some(export) = &self.export {
+                    export.cancel();
+                }
+            }
             AppRequest::Quit => {
                 // Only when every save asked for with it went through.
                 if !self.save_failed {
@@ -408,6 +495,7 @@ impl App {
         } else {
             self.render_rate.clear();
         }
+        self.poll_export();
         let info = FrameInfo {
             render_fps: self.render_rate.per_sec(),
             loading: self.loading.as_ref().map(|job| {
@@ -417,6 +505,13 @@ impl App {
                     .map(|path| path.display().to_string())
                     .collect();
                 (job.fraction(), names.join("\n"))
+            }),
+            export: self.export.as_ref().map(|export| {
+                let name = export
+                    .path
+                    .file_name()
+                    .map_or_else(String::new, |name| name.to_string_lossy().into_owned());
+                (export.written(), export.frames, name)
             }),
             device_name: self
                 .renderer
@@ -462,6 +557,7 @@ impl App {
                 .max(1.0) as u32,
         };
         let aspect = viewport.width as f32 / viewport.height as f32;
+        self.view_aspect = aspect;
         let view = self.session.scene_view(aspect);
         let mut overlay = OverlayFrame::from_output(&self.egui_context, output);
         let mut no_area = false;
@@ -496,7 +592,7 @@ impl App {
             renderer_missing: self.renderer.is_none(),
             changes_every_frame: interpolating || self.interface.held_keys.any(),
             secs_until_shown_frame_changes: self.session.secs_until_shown_frame_changes(),
-            loading: self.loading.is_some(),
+            loading: self.loading.is_some() || self.export.is_some(),
             egui_repaint_delay: repaint_delay,
             // A copy due is written on time even when nothing else wakes the window.
             recovery_due: self

@@ -221,13 +221,19 @@ pub fn plot(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
         .frame_at(clock.time_secs())
         .min(result.frames.saturating_sub(1));
     let now = result.max_per_frame.get(frame_a).copied().unwrap_or(0.0);
-    painter.text(
-        outline.left_top() + vec2(TRACK_MARGIN + 2.0, 1.0),
-        egui::Align2::LEFT_TOP,
+    // The figures on a backing of their own, readable over the lines.
+    let galley = painter.layout_no_wrap(
         format!("error: largest {now:.3} now, {:.3} at most", result.max),
         egui::FontId::proportional(11.0),
-        ui.visuals().weak_text_color(),
+        ui.visuals().text_color(),
     );
+    let at = outline.left_top() + vec2(TRACK_MARGIN + 2.0, 1.0);
+    painter.rect_filled(
+        egui::Rect::from_min_size(at, galley.size()).expand(1.0),
+        2.0,
+        ui.visuals().extreme_bg_color.gamma_multiply(0.85),
+    );
+    painter.galley(at, galley, ui.visuals().text_color());
     let response = response.on_hover_text(
         "The largest (red) and mean (yellow) joint error at each frame; click to go there",
     );

@@ -7,6 +7,7 @@ pub mod compare_panel;
 pub mod contact_bars;
 pub mod curves_panel;
 pub mod editor_panel;
+pub mod export;
 pub mod feet_panel;
 pub mod graph_editor;
 pub mod handle_overlay;

@@ -70,6 +70,13 @@ pub enum AppRequest {
         /// Where to write.
         path: PathBuf,
     },
+    /// Write an animated GIF of the playback range as the view shows it.
+    ExportGif {
+        /// Where to write.
+        path: PathBuf,
+    },
+    /// Stop writing the GIF (nothing is written).
+    CancelExport,
     /// Close the window (the user agreed to lose unsaved edits, or there were none).
     Quit,
 }
@@ -104,6 +111,8 @@ pub struct FrameInfo {
     pub render_fps: Option<f32>,
     /// The loading job: fraction read and the files' names.
     pub loading: Option<(f32, String)>,
+    /// The GIF being written: frames written, frames in all, and the file's name.
+    pub export: Option<(usize, usize, String)>,
     /// The device drawing the window.
     pub device_name: String,
 }
@@ -202,6 +211,10 @@ pub struct Interface {
     pub question: Option<Question>,
     save_dialog: FileDialog,
     save_dialog_character: usize,
+    /// Asks where to write a GIF of the view.
+    gif_dialog: FileDialog,
+    /// Whether a GIF is being written (one at a time).
+    exporting: bool,
     /// Characters whose source file the user agreed to save over.
     pub confirmed_overwrites: Vec<PathBuf>,
     /// Whether the editor panel is open.
@@ -248,6 +261,11 @@ impl Interface {
                 .default_save_extension("BVH motion capture")
                 .default_size([720.0, 460.0]),
             save_dialog_character: 0,
+            gif_dialog: FileDialog::new()
+                .add_save_extension("Animated GIF", "gif")
+                .default_save_extension("Animated GIF")
+                .default_size([720.0, 460.0]),
+            exporting: false,
             confirmed_overwrites: Vec::new(),
             show_editor_panel: true,
             warnings_of: None,
@@ -297,6 +315,7 @@ impl Interface {
         commands: &mut Vec<Command>,
         app_requests: &mut Vec<AppRequest>,
     ) -> egui::Rect {
+        self.exporting = info.export.is_some();
         self.keyboard_ui(ui, session, commands, app_requests);
         let limits = SidePanelLimits::for_window(
             ui.ctx().content_rect().width(),

@@ -229,7 +229,7 @@ pub const KEY_ROWS: [(&[ShortcutAction], ControlRow); 15] = [
 ];
 
 /// The mouse and button rows of the controls, after the keys.
-pub const POINTER_ROWS: [ControlRow; 24] = [
+pub const POINTER_ROWS: [ControlRow; 25] = [
     row(
         "left click in the view",
         "select the joint whose limb is under the pointer (on nothing: let the joint go; the \
@@ -291,9 +291,13 @@ pub const POINTER_ROWS: [ControlRow; 24] = [
         "save the character edited, named in the Edit panel",
     ),
     row(
+        "Export GIF…",
+        "an animated GIF of the playback range as the view shows it",
+    ),
+    row(
         "View",
         "limb boxes or stick figure, joints, End Sites, joint axes, raw frames, up axis, \
-         common height, in place, frame all, the graph editor",
+         common height, in place, frame all, trails, ghosts, the graph editor",
     ),
     row(
         "Characters",

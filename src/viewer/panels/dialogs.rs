@@ -132,6 +132,24 @@ impl Interface {
         }
     }
 
+    /// Asks where to write a GIF of the playback range as the view shows it, suggesting the
+    /// edited character's name.
+    pub(super) fn export_gif(&mut self, session: &Session) {
+        let name = session
+            .active_character()
+            .map(|character| session.characters()[character].name.as_str())
+            .unwrap_or("view");
+        let stem = std::path::Path::new(name).file_stem().map_or_else(
+            || name.to_owned(),
+            |stem| stem.to_string_lossy().into_owned(),
+        );
+        start_in(self.gif_dialog.config_mut(), starting_folder(session, &[]));
+        let config = self.gif_dialog.config_mut();
+        config.default_file_name = format!("{stem}.gif");
+        config.title = Some("Export a GIF of the playback range".to_owned());
+        self.gif_dialog.save_file();
+    }
+
     /// Asks where to save the active character, in its file's folder, suggesting its file's
     /// name.
     pub(super) fn save_as(&mut self, session: &Session) {
@@ -435,6 +453,27 @@ impl Interface {
                     }
                 });
         }
+        if let Some((written, frames, name)) = &info.export {
+            egui::Window::new("Exporting a GIF")
+                .collapsible(false)
+                .resizable(false)
+                .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
+                .show(&ctx, |ui| {
+                    ui.label(format!("{name}: frame {written} of {frames}"));
+                    ui.add(
+                        egui::ProgressBar::new(*written as f32 / (*frames).max(1) as f32)
+                            .show_percentage()
+                            .desired_width(280.0),
+                    );
+                    if ui
+                        .button("Cancel")
+                        .on_hover_text("Stop; no file is written")
+                        .clicked()
+                    {
+                        app_requests.push(AppRequest::CancelExport);
+                    }
+                });
+        }
         if self.show_controls {
             egui::Window::new("Controls")
                 .open(&mut self.show_controls)
@@ -463,6 +502,10 @@ impl Interface {
                 character: self.save_dialog_character,
                 path,
             });
+        }
+        self.gif_dialog.update(&ctx);
+        if let Some(path) = self.gif_dialog.take_picked() {
+            app_requests.push(AppRequest::ExportGif { path });
         }
     }
 }

@@ -101,6 +101,19 @@ impl Interface {
                 {
                     self.save_as(session);
                 }
+                if ui
+                    .add_enabled(
+                        !session.characters().is_empty() && !self.exporting,
+                        egui::Button::new("Export GIF…"),
+                    )
+                    .on_hover_text(
+                        "An animated GIF of the playback range as the view shows it, at the \
+                         motion's own timing",
+                    )
+                    .clicked()
+                {
+                    self.export_gif(session);
+                }
                 ui.separator();
                 self.view_menu_ui(ui, session, commands);
                 let characters = ui.toggle_value(&mut self.show_characters_panel, "Characters");
