@@ -17,6 +17,8 @@ use bvh_studio::edit::{ChannelChoice, EditCommand, Falloff, Interpolation, Pin, 
 use bvh_studio::motion::contacts::ContactSettings;
 use bvh_studio::edit::filters::{ButterworthOrder, FilterSettings, Smoothing};
 use bvh_studio::edit::simplify::SimplifyTolerance;
+use bvh_studio::scene::trails::{GhostSettings, GhostSpan, TrailJoints, TrailSettings, MAX_GHOSTS, MAX_TRAIL_POINTS};
+use bvh_studio::session::compare::{CompareChoice, CompareWith};
 use bvh_studio::session::{CharactersCommand, Command, ContactId, CurvesCommand, DisplayCommand, EditingCommand, FeetCommand, FixSliding, PlaybackCommand, SelectionCommand, Session};
 use bvh_studio::viewer::loading::character_from_bytes;
 use glam::Vec3;
@@ -348,7 +350,14 @@ fn draw(session: &mut Session) {
     session.update_poses();
     let view = session.scene_view(ASPECT);
     let joints = session.characters()[0].document.skeleton().joints().len();
-    assert!(view.limbs.len() <= 4 * joints, "{} limbs", view.limbs.len());
+    // The figure, and each ghost's; each trail's segments and ticks.
+    let ghosts = if session.ghost_settings().shown { MAX_GHOSTS } else { 0 };
+    let trails = if session.trail_settings().shown { 8 * 2 * (MAX_TRAIL_POINTS + 1) } else { 0 };
+    assert!(
+        view.limbs.len() <= 4 * joints * (1 + ghosts) + trails,
+        "{} limbs",
+        view.limbs.len()
+    );
 }
 
 fn text(bytes: &[u8]) -> String {
@@ -570,6 +579,44 @@ fuzz_target!(|data: &[u8]| {
                     }
                     .into()
                 }
+                15 => match input.byte() % 3 {
+                    0 => DisplayCommand::SetTrails(TrailSettings {
+                        shown: input.flag(),
+                        joints: match input.byte() % 3 {
+                            0 => TrailJoints::Selected,
+                            1 => TrailJoints::HandsAndFeet,
+                            _ => TrailJoints::Named,
+                        },
+                        frames_each_side: input
+                            .flag()
+                            .then(|| usize::from(input.byte()) * usize::from(input.byte())),
+                    })
+                    .into(),
+                    1 => DisplayCommand::SetGhosts(GhostSettings {
+                        shown: input.flag(),
+                        span: if input.flag() {
+                            GhostSpan::Around {
+                                count: usize::from(input.byte()),
+                                spacing: usize::from(input.byte()),
+                            }
+                        } else {
+                            GhostSpan::OverClip {
+                                spacing: usize::from(input.byte()),
+                            }
+                        },
+                    })
+                    .into(),
+                    _ => DisplayCommand::SetComparison(input.flag().then(|| CompareChoice {
+                        a: character(&mut input),
+                        b: if input.flag() {
+                            CompareWith::AsLoaded
+                        } else {
+                            CompareWith::Character(character(&mut input))
+                        },
+                        align_roots: input.flag(),
+                    }))
+                    .into(),
+                },
                 _ => PlaybackCommand::StepFrames(i64::from(input.byte() as i8)).into(),
             },
             18 => {
