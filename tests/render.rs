@@ -974,3 +974,55 @@ fn trails_and_ghosts_render_as_their_golden_image_and_add_to_the_plain_picture()
     assert_matches_golden("trails_and_ghosts", &both);
     assert_no_validation_messages(&renderer);
 }
+
+#[test]
+fn a_comparison_colours_the_limbs_as_its_golden_image() {
+    use bvh_studio::session::compare::{CompareChoice, CompareWith};
+    use bvh_studio::session::{DisplayCommand, NewCharacter, PlaybackCommand, Session};
+    let mut renderer = renderer();
+    let demo = bvh_studio::demo::demo_clip();
+    // A take whose left thigh turns 30 degrees more, beside the walk.
+    let mut take = demo.clone();
+    let thigh = take.skeleton.find("LeftUpLeg").expect("a thigh");
+    let column = take.skeleton.first_channel(thigh) + 1;
+    for frame in 0..take.motion.frame_count() {
+        take.motion.frame_mut(frame)[column] += 30.0;
+    }
+    let aspect = WIDTH as f32 / HEIGHT as f32;
+    let mut session = Session::new(
+        vec![
+            NewCharacter::without_file("walk", demo),
+            NewCharacter::without_file("take", take),
+        ],
+        aspect,
+    );
+    session.apply(PlaybackCommand::SeekFrame(60));
+    session.update_poses();
+    let plain = renderer
+        .render(&session.scene_view(aspect))
+        .expect("renders");
+    session.apply(DisplayCommand::SetComparison(Some(CompareChoice {
+        a: 0,
+        b: CompareWith::Character(1),
+        align_roots: false,
+    })));
+    session.update_poses();
+    let coloured = renderer
+        .render(&session.scene_view(aspect))
+        .expect("renders");
+    // Green limbs where the takes agree, red on the turned leg.
+    let (mut green, mut red) = (0, 0);
+    for y in 0..HEIGHT {
+        for x in 0..WIDTH {
+            let [r, g, b, _] = coloured.pixel(x, y);
+            let (r, g, b) = (i32::from(r), i32::from(g), i32::from(b));
+            green += usize::from(g > r + 40 && g > b + 40);
+            red += usize::from(r > g + 60 && r > b + 60);
+        }
+    }
+    assert!(green > 100 && red > 10, "{green} green, {red} red pixels");
+    let (changed, _) = plain.difference(&coloured, 24);
+    assert!(changed > 0.002, "{changed}");
+    assert_matches_golden("compare_colours", &coloured);
+    assert_no_validation_messages(&renderer);
+}

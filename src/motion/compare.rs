@@ -366,6 +366,25 @@ mod tests {
         }
         moved.motion =
             Motion::new(moved.motion.frame_time_secs(), channels, values).expect("frames");
+        // A turn of the left thigh over frames 10 to 19 moves the joints below it on those
+        // frames only.
+        let mut turned = clip.clone();
+        let thigh = turned.skeleton.find("LeftUpLeg").expect("a thigh");
+        let column = turned.skeleton.first_channel(thigh) + 1;
+        for frame in 10..20 {
+            turned.motion.frame_mut(frame)[column] += 20.0;
+        }
+        let edited = compare_clips(&clip, &turned, &CompareSettings::default());
+        for frame in 0..edited.frames {
+            for (&(joint, _), &error) in edited.matching.pairs.iter().zip(edited.errors_at(frame)) {
+                let below = clip.skeleton.ancestors(joint).any(|above| above == thigh);
+                if below && (10..20).contains(&frame) {
+                    assert!(error > 0.0, "frame {frame} joint {joint:?}");
+                } else {
+                    assert_eq!(error, 0.0, "frame {frame} joint {joint:?}");
+                }
+            }
+        }
         let apart = compare_clips(&clip, &moved, &CompareSettings::default());
         assert!((apart.mean - 3.0).abs() < 1e-3 && (apart.max - 3.0).abs() < 1e-3);
         let aligned = compare_clips(

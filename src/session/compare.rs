@@ -14,7 +14,8 @@ use crate::session::Session;
 pub enum CompareWith {
     /// Another character on stage, by index.
     Character(usize),
-    /// Itself as loaded (or last saved): what its edits changed.
+    /// Itself as loaded: what its edits changed (a saved version of it is compared by adding
+    /// its file as another character).
     AsLoaded,
 }
 
