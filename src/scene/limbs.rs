@@ -32,6 +32,22 @@ pub struct LimbInstance {
     pub color: Vec4,
 }
 
+/// A box from `start` to `end` along its y axis, `side` thick across (a thin line of the
+/// unit cube), or `None` where the two meet or the numbers are not finite.
+pub fn thin_box(start: Vec3, end: Vec3, side: f32) -> Option<Mat4> {
+    let link = end - start;
+    let along = link.try_normalize()?;
+    let across = along.any_orthonormal_vector();
+    let across_other = across.cross(along);
+    let matrix = Mat4::from_cols(
+        (across * side).extend(0.0),
+        link.extend(0.0),
+        (across_other * side).extend(0.0),
+        (start + link * 0.5).extend(1.0),
+    );
+    matrix.is_finite().then_some(matrix)
+}
+
 /// How thick limb boxes are.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LimbStyle {

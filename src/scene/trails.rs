@@ -7,7 +7,7 @@ use std::ops::Range;
 use glam::{Mat4, Vec3, Vec4};
 use serde::{Deserialize, Serialize};
 
-use crate::scene::limbs::LimbInstance;
+use crate::scene::limbs::{LimbInstance, thin_box};
 
 /// The most points one trail is drawn with: a longer span is sampled every few frames.
 pub const MAX_TRAIL_POINTS: usize = 1024;
@@ -179,21 +179,6 @@ pub fn ghost_color(color: Vec4, far: f32) -> Vec4 {
     lighter.extend(GHOST_COVER.start + (GHOST_COVER.end - GHOST_COVER.start) * far)
 }
 
-/// A thin box from `start` to `end`, `side` thick.
-fn segment_box(start: Vec3, end: Vec3, side: f32) -> Option<Mat4> {
-    let link = end - start;
-    let along = link.try_normalize()?;
-    let across = along.any_orthonormal_vector();
-    let across_other = across.cross(along);
-    let matrix = Mat4::from_cols(
-        (across * side).extend(0.0),
-        link.extend(0.0),
-        (across_other * side).extend(0.0),
-        (start + link * 0.5).extend(1.0),
-    );
-    matrix.is_finite().then_some(matrix)
-}
-
 /// Adds a trail through `points` (`(frame, world position)` in frame order) to `out`: a thin
 /// box between each two points and a tick at each, coloured `color` near `current_frame` and
 /// fading to grey `fade_frames` from it, sized for a character `height` tall.
@@ -216,7 +201,7 @@ pub fn trail_instances(
     );
     for pair in points.windows(2) {
         let ((frame, start), (_, end)) = (pair[0], pair[1]);
-        if let Some(world_from_box) = segment_box(start, end, thickness) {
+        if let Some(world_from_box) = thin_box(start, end, thickness) {
             out.push(LimbInstance {
                 world_from_box,
                 color: color_at(frame),

@@ -260,19 +260,7 @@ fn varying_link_lines(character: &Character<'_>, height: f32, lines: &mut Vec<Li
             continue;
         };
         let (start, end) = (Vec3::from(start.translation), Vec3::from(end.translation));
-        let link = end - start;
-        let Some(along) = link.try_normalize() else {
-            continue;
-        };
-        let across = along.any_orthonormal_vector();
-        let across_other = across.cross(along);
-        let line = Mat4::from_cols(
-            (across * side).extend(0.0),
-            link.extend(0.0),
-            (across_other * side).extend(0.0),
-            (start + link * 0.5).extend(1.0),
-        );
-        if line.is_finite() {
+        if let Some(line) = crate::scene::limbs::thin_box(start, end, side) {
             lines.push(LimbInstance {
                 world_from_box: line,
                 color: VARYING_LINK_COLOR,
