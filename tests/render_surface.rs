@@ -13,6 +13,11 @@ const EXPECTED_REEXPORTS: &[&str] = &[
     "context::SurfaceSource",
     "context::ValidationLog",
     "context::validation_layer_installed",
+    // Plain pixels into a GIF file: no GPU object behind them.
+    "gif_writer::GifError",
+    "gif_writer::GifWriter",
+    "gif_writer::MAX_GIF_FPS",
+    "gif_writer::gif_fps_for",
     "headless::HeadlessRenderer",
     "overlay::OverlayFrame",
     "picture::Picture",
