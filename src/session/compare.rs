@@ -1,12 +1,12 @@
 //! Take against take in the session: which two characters (or a character and itself as
-//! loaded) are compared, the comparison of their motion as edited, worked out again when
-//! either changes, and the limb colours it gives at the current frame.
+//! loaded) are compared, the comparison of their motion as edited (in the first one's units,
+//! the second scaled as the view shows it against the first), worked out again when either
+//! changes, and the limb colours it gives at the current frame.
 #![forbid(unsafe_code)]
 
 use glam::Vec4;
 
 use crate::motion::compare::{CompareSettings, Comparison, compare_clips};
-use crate::scene::UnitGuess;
 use crate::session::Session;
 
 /// What the first character is compared with.
@@ -39,6 +39,8 @@ pub struct ComparisonState {
     pub result: Comparison,
     /// The characters' documents and revisions it was worked out from.
     sources: [(u64, u64); 2],
+    /// What the second take's lengths were multiplied by.
+    b_units_in_a: f32,
 }
 
 /// The share of a character's height at which a limb's error shows in full red.
@@ -108,9 +110,23 @@ impl Session {
                 CompareWith::AsLoaded => (a.document.id(), u64::MAX),
             },
         ];
+        // In the first take's units as the view shows the two: each at its display scale
+        // (its Scale, and the common height when that is on).
+        let b_units_in_a = match choice.b {
+            CompareWith::Character(_) => {
+                let ratio = b.display_scale / a.display_scale;
+                if ratio.is_finite() && ratio > 0.0 {
+                    ratio
+                } else {
+                    1.0
+                }
+            }
+            CompareWith::AsLoaded => 1.0,
+        };
         if let Some(state) = &self.comparison
             && state.choice == choice
             && state.sources == sources
+            && state.b_units_in_a.to_bits() == b_units_in_a.to_bits()
         {
             return;
         }
@@ -118,7 +134,6 @@ impl Session {
             return;
         }
         let a_clip = a.document.baked_clip();
-        let b_units_in_a = UnitGuess::ratio(a.unit_guess, b.unit_guess);
         let settings = CompareSettings {
             align_roots: choice.align_roots,
             b_units_in_a,
@@ -133,6 +148,7 @@ impl Session {
             choice,
             result,
             sources,
+            b_units_in_a,
         });
     }
 
