@@ -327,6 +327,15 @@ fn the_render_command_writes_a_gif_at_the_motions_own_timing_with_trails_and_gho
         count += 1;
     }
     assert_eq!(count, 6);
+    // A list of frames is no animation.
+    let listed = std::process::Command::new(env!("CARGO_BIN_EXE_bvh-studio"))
+        .env("BVH_STUDIO_GPU", test_device())
+        .args(["render", "--frames", "0,5", "-o"])
+        .arg(directory.path().join("listed.gif"))
+        .output()
+        .expect("the program runs");
+    assert_eq!(listed.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&listed.stderr).contains("takes a range of frames"));
     // A joint no file has is an error, as is a video without ffmpeg.
     let bad = std::process::Command::new(env!("CARGO_BIN_EXE_bvh-studio"))
         .env("BVH_STUDIO_GPU", test_device())

@@ -17,8 +17,10 @@ struct DiffJson {
     only_in_b: Vec<String>,
     mean: f32,
     max: f32,
-    /// A's frames compared.
+    /// A's frames in the overlap.
     frames: usize,
+    /// Every how many of them one was compared (1 but for very long clips).
+    frame_stride: usize,
     /// What B's lengths were multiplied by to be in A's units.
     b_units_in_a: f32,
 }
@@ -57,9 +59,18 @@ pub fn run(
             .map_err(|error| crate::cli::InputError(error.to_string()))
     };
     let (a, b) = (read(a_path)?, read(b_path)?);
+    // Each stood up by its guessed up axis, as the window shows it.
+    let turn = |clip: &Clip| {
+        crate::motion::guess_up_axis(clip, PositionChannels::Replace)
+            .up
+            .display_from_file()
+            .rotation
+    };
     let settings = CompareSettings {
         align_roots: align_root,
         b_units_in_a: b_units_in_a(&a, &b),
+        a_turn: turn(&a),
+        b_turn: turn(&b),
     };
     let comparison = compare_clips(&a, &b, &settings);
     if json {
@@ -102,6 +113,7 @@ fn to_json(a: &Clip, b: &Clip, comparison: &Comparison, settings: &CompareSettin
         mean: comparison.mean,
         max: comparison.max,
         frames: comparison.frames,
+        frame_stride: comparison.frame_stride,
         b_units_in_a: settings.b_units_in_a,
     }
 }
@@ -162,9 +174,14 @@ fn write_text(
     };
     writeln!(
         out,
-        "{} joints matched over {} frames{}; mean {:.4}, max {:.4} (A's units)",
+        "{} joints matched over {} frames{}{}; mean {:.4}, max {:.4} (A's units)",
         comparison.matching.pairs.len(),
         comparison.frames,
+        if comparison.frame_stride > 1 {
+            format!(" (every {}th compared)", comparison.frame_stride)
+        } else {
+            String::new()
+        },
         if settings.align_roots {
             ", roots aligned at frame 0"
         } else {

@@ -66,7 +66,8 @@ enum Command {
         /// The second take.
         b: PathBuf,
         /// Write JSON: `{"joints": [{"joint", "mean", "max", "frame"}], "matched",
-        /// "only_in_a", "only_in_b", "mean", "max"}`.
+        /// "only_in_a", "only_in_b", "mean", "max", "frames", "frame_stride",
+        /// "b_units_in_a"}`.
         #[arg(long)]
         json: bool,
         /// Move B so that its root is where A's is at frame 0 before comparing.

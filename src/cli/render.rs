@@ -278,6 +278,13 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
             .map(|frame| frame as f64 * frame_time_secs)
             .collect(),
         Sink::Gif(_) | Sink::Video(_) => {
+            if matches!(request.frames, Some(FrameSelection::List(_))) {
+                return Err(InputError(
+                    "error: a GIF or video takes a range of frames (`--frames 0..300`), not a list"
+                        .to_owned(),
+                )
+                .into());
+            }
             let frames = frames(&request.frames)?;
             let (Some(&first), Some(&last)) = (frames.first(), frames.last()) else {
                 return Err(InputError("error: no frames to draw".to_owned()).into());
@@ -361,10 +368,16 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
                 1.0 / frame_time_secs
             };
             let mut video = Video::start(path, request.size, fps)?;
-            renderer.render_sequence(times.len(), view_at, |_, picture: Picture| {
+            let drawn = renderer.render_sequence(times.len(), view_at, |_, picture: Picture| {
                 video.push(&picture)
-            })?;
-            video.finish()?;
+            });
+            match drawn {
+                Ok(()) => video.finish()?,
+                Err(error) => {
+                    video.abandon();
+                    return Err(error);
+                }
+            }
         }
     }
     crate::render::validation_failure(renderer.validation_messages())?;
@@ -433,6 +446,14 @@ impl Video {
                 self.path.display()
             )))
         })
+    }
+
+    /// Stops `ffmpeg` and removes what it wrote, after a failure.
+    fn abandon(mut self) {
+        drop(self.child.stdin.take());
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        let _ = std::fs::remove_file(&self.path);
     }
 
     fn finish(mut self) -> anyhow::Result<()> {

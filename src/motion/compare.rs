@@ -3,7 +3,7 @@
 
 use std::collections::HashMap;
 
-use glam::Vec3;
+use glam::{Quat, Vec3};
 use rayon::prelude::*;
 
 use crate::motion::pose::{ForwardKinematics, Pose, PositionChannels, Sampling};
@@ -85,6 +85,10 @@ pub struct CompareSettings {
     pub align_roots: bool,
     /// b's lengths in a's units: b's positions are multiplied by it.
     pub b_units_in_a: f32,
+    /// Turns a's positions the way the view stands it up (Z up to Y up, say).
+    pub a_turn: Quat,
+    /// The same for b.
+    pub b_turn: Quat,
 }
 
 impl Default for CompareSettings {
@@ -92,9 +96,15 @@ impl Default for CompareSettings {
         CompareSettings {
             align_roots: false,
             b_units_in_a: 1.0,
+            a_turn: Quat::IDENTITY,
+            b_turn: Quat::IDENTITY,
         }
     }
 }
+
+/// The most joint-frames a comparison works out (each a joint's position in both takes): a
+/// longer clip is compared every few frames.
+pub const MAX_COMPARED_JOINT_FRAMES: usize = 1 << 24;
 
 /// One matched joint's error over the compared frames, in a's units.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -119,11 +129,16 @@ pub struct Comparison {
     pub matching: JointMatching,
     /// How many of a's frames lie in the overlap (from frame 0 on).
     pub frames: usize,
+    /// Every how many of those frames one was compared (1 unless the clip is so long that
+    /// comparing every frame would pass [`MAX_COMPARED_JOINT_FRAMES`]); the per-frame figures
+    /// are of frames `0, frame_stride, 2 * frame_stride, ...`.
+    pub frame_stride: usize,
     /// a's frame time: compared frame `n` is at `n * frame_time_secs`.
     pub frame_time_secs: f64,
     /// Per pair of [`JointMatching::pairs`], its figures.
     pub joints: Vec<JointError>,
-    /// Per compared frame, the mean error over the matched joints.
+    /// Per compared frame (see [`Comparison::frame_stride`]), the mean error over the matched
+    /// joints.
     pub mean_per_frame: Vec<f32>,
     /// Per compared frame, the largest error over the matched joints.
     pub max_per_frame: Vec<f32>,
@@ -131,17 +146,26 @@ pub struct Comparison {
     pub mean: f32,
     /// The largest.
     pub max: f32,
-    /// `frames` rows of one error per pair.
+    /// A row of one error per pair for each compared frame.
     errors: Vec<f32>,
 }
 
 impl Comparison {
-    /// The errors of the matched pairs at a compared `frame`, in the pairs' order (empty past
-    /// the overlap).
+    /// Which compared frame stands for a's `frame`: the one at or before it.
+    pub fn compared_index(&self, frame: usize) -> usize {
+        frame / self.frame_stride.max(1)
+    }
+
+    /// The errors of the matched pairs at a's `frame` (of the compared frame at or before
+    /// it), in the pairs' order; empty past the overlap.
     pub fn errors_at(&self, frame: usize) -> &[f32] {
+        if frame >= self.frames {
+            return &[];
+        }
         let pairs = self.matching.pairs.len();
-        self.errors
-            .get(frame * pairs..(frame + 1) * pairs)
+        let row = self.compared_index(frame);
+        row.checked_mul(pairs)
+            .and_then(|start| self.errors.get(start..start + pairs))
             .unwrap_or_default()
     }
 }
@@ -162,15 +186,22 @@ pub fn compare_clips(a: &Clip, b: &Clip, settings: &CompareSettings) -> Comparis
     } else if same_clock {
         a_frames.min(b_frames)
     } else {
-        // a's frames no later than b's last, with a little room for rounding.
+        // a's frames no later than b's last, with a little room for rounding (b reaching past
+        // all of a's gives them all).
         let b_end_secs = (b_frames - 1) as f64 * b.motion.frame_time_secs();
         let last = ((b_end_secs / frame_time_secs) + 1e-6).floor();
-        if last.is_finite() && last >= 0.0 {
-            (last as usize + 1).min(a_frames)
-        } else {
+        if last.is_nan() {
             1
+        } else {
+            (last.clamp(0.0, (a_frames - 1) as f64) as usize + 1).min(a_frames)
         }
     };
+    let joints_per_frame = (a.skeleton.joints().len() + b.skeleton.joints().len()).max(1);
+    let frame_stride = frames
+        .saturating_mul(joints_per_frame)
+        .div_ceil(MAX_COMPARED_JOINT_FRAMES)
+        .max(1);
+    let compared: Vec<usize> = (0..frames).step_by(frame_stride).collect();
     let pairs = &matching.pairs;
     let b_scale = if settings.b_units_in_a.is_finite() && settings.b_units_in_a > 0.0 {
         settings.b_units_in_a
@@ -189,11 +220,13 @@ pub fn compare_clips(a: &Clip, b: &Clip, settings: &CompareSettings) -> Comparis
                 let mut kinematics = ForwardKinematics::new(&a.skeleton, PositionChannels::Replace);
                 let mut pose = Pose::default();
                 kinematics.evaluate_frame(&a.motion, 0, &mut pose);
-                let at_a = pose.world_from_joint[root_a.index()].translation;
+                let at_a =
+                    settings.a_turn * Vec3::from(pose.world_from_joint[root_a.index()].translation);
                 let mut kinematics = ForwardKinematics::new(&b.skeleton, PositionChannels::Replace);
                 kinematics.evaluate_frame(&b.motion, 0, &mut pose);
-                let at_b = pose.world_from_joint[root_b.index()].translation;
-                Vec3::from(at_a) - Vec3::from(at_b) * b_scale
+                let at_b =
+                    settings.b_turn * Vec3::from(pose.world_from_joint[root_b.index()].translation);
+                at_a - at_b * b_scale
             }
             _ => Vec3::ZERO,
         }
@@ -202,18 +235,16 @@ pub fn compare_clips(a: &Clip, b: &Clip, settings: &CompareSettings) -> Comparis
     };
     let a_joints: Vec<JointId> = pairs.iter().map(|&(joint, _)| joint).collect();
     let b_joints: Vec<JointId> = pairs.iter().map(|&(_, joint)| joint).collect();
-    let starts: Vec<usize> = (0..frames).step_by(CHUNK_FRAMES).collect();
-    let chunks: Vec<Vec<f32>> = starts
-        .par_iter()
-        .map(|&start| {
-            let end = (start + CHUNK_FRAMES).min(frames);
+    let chunks: Vec<Vec<f32>> = compared
+        .par_chunks(CHUNK_FRAMES)
+        .map(|chunk| {
             let mut a_kinematics =
                 ForwardKinematics::for_joints(&a.skeleton, PositionChannels::Replace, &a_joints);
             let mut b_kinematics =
                 ForwardKinematics::for_joints(&b.skeleton, PositionChannels::Replace, &b_joints);
             let (mut a_pose, mut b_pose) = (Pose::default(), Pose::default());
-            let mut errors = Vec::with_capacity((end - start) * pairs.len());
-            for frame in start..end {
+            let mut errors = Vec::with_capacity(chunk.len() * pairs.len());
+            for &frame in chunk {
                 a_kinematics.evaluate_frame(&a.motion, frame, &mut a_pose);
                 if same_clock {
                     b_kinematics.evaluate_frame(&b.motion, frame, &mut b_pose);
@@ -226,8 +257,10 @@ pub fn compare_clips(a: &Clip, b: &Clip, settings: &CompareSettings) -> Comparis
                     );
                 }
                 for &(joint_a, joint_b) in pairs {
-                    let at_a = Vec3::from(a_pose.world_from_joint[joint_a.index()].translation);
-                    let at_b = Vec3::from(b_pose.world_from_joint[joint_b.index()].translation)
+                    let at_a = settings.a_turn
+                        * Vec3::from(a_pose.world_from_joint[joint_a.index()].translation);
+                    let at_b = settings.b_turn
+                        * Vec3::from(b_pose.world_from_joint[joint_b.index()].translation)
                         * b_scale
                         + offset;
                     errors.push(at_a.distance(at_b));
@@ -248,10 +281,10 @@ pub fn compare_clips(a: &Clip, b: &Clip, settings: &CompareSettings) -> Comparis
         })
         .collect();
     let mut sums = vec![0.0f64; pairs.len()];
-    let mut mean_per_frame = Vec::with_capacity(frames);
-    let mut max_per_frame = Vec::with_capacity(frames);
+    let mut mean_per_frame = Vec::with_capacity(compared.len());
+    let mut max_per_frame = Vec::with_capacity(compared.len());
     let mut total = 0.0f64;
-    for (frame, row) in errors.chunks_exact(pairs.len().max(1)).enumerate() {
+    for (&frame, row) in compared.iter().zip(errors.chunks_exact(pairs.len().max(1))) {
         let mut frame_sum = 0.0f64;
         let mut frame_max = 0.0f32;
         for ((error, joint), sum) in row.iter().zip(&mut joints).zip(&mut sums) {
@@ -268,17 +301,17 @@ pub fn compare_clips(a: &Clip, b: &Clip, settings: &CompareSettings) -> Comparis
         max_per_frame.push(frame_max);
     }
     if pairs.is_empty() {
-        mean_per_frame = vec![0.0; frames];
-        max_per_frame = vec![0.0; frames];
+        mean_per_frame = vec![0.0; compared.len()];
+        max_per_frame = vec![0.0; compared.len()];
     }
     for (joint, sum) in joints.iter_mut().zip(&sums) {
-        joint.mean = if frames == 0 {
+        joint.mean = if compared.is_empty() {
             0.0
         } else {
-            (sum / frames as f64) as f32
+            (sum / compared.len() as f64) as f32
         };
     }
-    let count = frames * pairs.len();
+    let count = compared.len() * pairs.len();
     Comparison {
         mean: if count == 0 {
             0.0
@@ -288,6 +321,7 @@ pub fn compare_clips(a: &Clip, b: &Clip, settings: &CompareSettings) -> Comparis
         max: max_per_frame.iter().copied().fold(0.0, f32::max),
         matching,
         frames,
+        frame_stride,
         frame_time_secs,
         joints,
         mean_per_frame,
@@ -441,5 +475,59 @@ mod tests {
         assert!(comparison.max < 1e-4, "{}", comparison.max);
         assert_eq!(comparison.errors_at(4).len(), 2);
         assert!(comparison.errors_at(5).is_empty());
+    }
+
+    #[test]
+    fn a_comparison_too_large_to_work_out_whole_compares_every_few_frames() {
+        // 2 000 joints (one channel between them) over 5 000 frames: twenty million
+        // joint-frames, more than the budget.
+        let joints: Vec<Joint> = (0..2000usize)
+            .map(|index| Joint {
+                name: format!("J{index}"),
+                parent: index.checked_sub(1).map(|parent| JointId(parent as u32)),
+                offset: Vec3::Y,
+                channels: if index == 0 {
+                    vec![Channel::PositionX]
+                } else {
+                    Vec::new()
+                },
+                is_end_site: false,
+            })
+            .collect();
+        let skeleton = Skeleton::new(joints).expect("a chain");
+        let clip = Clip::new(
+            skeleton,
+            Motion::new(1.0 / 30.0, 1, (0..5000).map(|f| f as f32).collect()).expect("frames"),
+        )
+        .expect("a clip");
+        let comparison = compare_clips(&clip, &clip, &CompareSettings::default());
+        assert_eq!(comparison.frames, 5000);
+        assert_eq!(comparison.frame_stride, 2);
+        assert_eq!(comparison.max_per_frame.len(), 2500);
+        assert_eq!(comparison.errors_at(4999).len(), 2000);
+        assert_eq!(comparison.compared_index(4999), 2499);
+        assert!(comparison.errors_at(5000).is_empty());
+        assert_eq!(comparison.max, 0.0);
+    }
+
+    #[test]
+    fn frame_times_far_apart_give_an_overlap_without_overflow() {
+        let skeleton = chain(&["Root", "Arm"]);
+        let clip = |frame_time: f64, frames: usize| {
+            Clip::new(
+                skeleton.clone(),
+                Motion::new(frame_time, 2, vec![0.0; 2 * frames]).expect("frames"),
+            )
+            .expect("a clip")
+        };
+        let (tiny, huge) = (clip(1e-10, 4), clip(1e10, 3));
+        assert_eq!(
+            compare_clips(&tiny, &huge, &CompareSettings::default()).frames,
+            4
+        );
+        assert_eq!(
+            compare_clips(&huge, &tiny, &CompareSettings::default()).frames,
+            1
+        );
     }
 }

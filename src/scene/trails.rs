@@ -148,12 +148,14 @@ pub fn ghost_frames(span: GhostSpan, current: usize, frame_count: usize) -> Vec<
                 } else {
                     0.0
                 };
-                let reach = step * spacing;
+                let Some(reach) = step.checked_mul(spacing) else {
+                    break;
+                };
                 if let Some(before) = current.checked_sub(reach) {
                     frames.push((before, far));
                 }
-                if current + reach <= last {
-                    frames.push((current + reach, far));
+                if let Some(after) = current.checked_add(reach).filter(|&after| after <= last) {
+                    frames.push((after, far));
                 }
             }
         }
@@ -259,6 +261,12 @@ mod tests {
         assert!(over.len() <= MAX_GHOSTS && over.len() >= MAX_GHOSTS - 2);
         assert!(over.iter().all(|&(frame, _)| frame != 0));
         assert!(ghost_frames(GhostSpan::OverClip { spacing: 0 }, 0, 0).is_empty());
+        // Spacings past any clip give no ghost rather than wrapping round.
+        let far_apart = GhostSpan::Around {
+            count: 3,
+            spacing: usize::MAX,
+        };
+        assert!(ghost_frames(far_apart, 5, 10).is_empty());
         let near = ghost_color(Vec4::new(0.2, 0.3, 0.8, 1.0), 0.0);
         let far = ghost_color(Vec4::new(0.2, 0.3, 0.8, 1.0), 1.0);
         assert!(near.w > far.w && near.w < 1.0 && far.w > 0.0);

@@ -372,6 +372,7 @@ pub fn ghost_limbs(character: &Character<'_>, options: &DrawOptions, out: &mut V
         selected: None,
         ..*options
     };
+    // Joint spheres and the varying links' grey lines are left out: they would be solid.
     let (mut spheres, mut lines) = (Vec::new(), Vec::new());
     character_geometry(
         character,
@@ -382,7 +383,6 @@ pub fn ghost_limbs(character: &Character<'_>, options: &DrawOptions, out: &mut V
         &mut spheres,
         &mut lines,
     );
-    out.append(&mut lines);
 }
 
 impl SceneView {

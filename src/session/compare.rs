@@ -41,6 +41,8 @@ pub struct ComparisonState {
     sources: [(u64, u64); 2],
     /// What the second take's lengths were multiplied by.
     b_units_in_a: f32,
+    /// How each was stood up.
+    ups: [crate::scene::UpAxis; 2],
 }
 
 /// The share of a character's height at which a limb's error shows in full red.
@@ -70,9 +72,12 @@ pub fn error_color(error: f32, full: f32) -> Vec4 {
 pub const UNMATCHED_COLOR: Vec4 = Vec4::new(0.45, 0.45, 0.45, 1.0);
 
 impl Session {
-    /// The comparison shown, if any (its figures as of the last [`Session::update_poses`]).
+    /// The comparison shown, if any (its figures as of the last [`Session::update_poses`]);
+    /// none once what it compared has left the stage or the choice has changed.
     pub fn comparison(&self) -> Option<&ComparisonState> {
-        self.comparison.as_ref()
+        self.comparison
+            .as_ref()
+            .filter(|state| Some(state.choice) == self.valid_choice())
     }
 
     /// What is asked to be compared, if anything.
@@ -127,6 +132,7 @@ impl Session {
             && state.choice == choice
             && state.sources == sources
             && state.b_units_in_a.to_bits() == b_units_in_a.to_bits()
+            && state.ups == [a.up, b.up]
         {
             return;
         }
@@ -134,10 +140,14 @@ impl Session {
             return;
         }
         let a_clip = a.document.baked_clip();
+        // Each stood up as the view stands it.
         let settings = CompareSettings {
             align_roots: choice.align_roots,
             b_units_in_a,
+            a_turn: a.up.display_from_file().rotation,
+            b_turn: b.up.display_from_file().rotation,
         };
+        let ups = [a.up, b.up];
         let result = match choice.b {
             CompareWith::Character(_) => {
                 compare_clips(&a_clip, &b.document.baked_clip(), &settings)
@@ -149,17 +159,22 @@ impl Session {
             result,
             sources,
             b_units_in_a,
+            ups,
         });
     }
 
     /// Per joint of character `index`, the colour of its limb by its error at the current
     /// time, when the character is one of the two compared; `None` otherwise.
     pub(super) fn error_colors(&self, index: usize) -> Option<Vec<Vec4>> {
-        let state = self.comparison.as_ref()?;
+        let state = self.comparison()?;
         let frame = self
             .characters
             .get(state.choice.a)?
             .frame_at(self.clock.time_secs());
+        // Past the overlap there is nothing to compare with.
+        if frame >= state.result.frames {
+            return None;
+        }
         let side_a = state.choice.a == index;
         let side_b = state.choice.b == CompareWith::Character(index);
         if !side_a && !side_b {
@@ -258,8 +273,30 @@ mod tests {
         assert_eq!(state.result.max, 0.0, "the same walk, roots aligned");
         assert!(session.error_colors(1).is_some());
         session.apply(crate::session::CharactersCommand::RemoveCharacter(1));
+        assert!(
+            session.comparison().is_none(),
+            "gone at once, before an update"
+        );
         session.update_poses();
         assert!(session.comparison().is_none());
+        // A scene replaced under a comparison of its second character ends it at once.
+        session.apply(crate::session::CharactersCommand::AddCharacters {
+            replace: false,
+            characters: vec![NewCharacter::without_file("c", demo_clip())],
+        });
+        session.apply(DisplayCommand::SetComparison(Some(CompareChoice {
+            a: 1,
+            b: CompareWith::Character(0),
+            align_roots: false,
+        })));
+        session.update_poses();
+        assert!(session.comparison().is_some());
+        session.apply(crate::session::CharactersCommand::AddCharacters {
+            replace: true,
+            characters: vec![NewCharacter::without_file("d", demo_clip())],
+        });
+        assert!(session.comparison().is_none());
+        assert!(session.error_colors(0).is_none());
     }
 
     #[test]

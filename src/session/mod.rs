@@ -308,7 +308,10 @@ impl Session {
             DisplayCommand::SetTrails(trails) => self.trails = trails,
             DisplayCommand::SetTrailNames(names) => self.trail_names = names,
             DisplayCommand::SetGhosts(ghosts) => self.ghosts = ghosts,
-            DisplayCommand::SetComparison(choice) => self.compare_choice = choice,
+            DisplayCommand::SetComparison(choice) => {
+                self.compare_choice = choice;
+                self.comparison = None;
+            }
             DisplayCommand::SetSampling(sampling) => self.sampling = sampling,
             DisplayCommand::SetUpOverride(up_override) => {
                 if up_override != self.up_override {
@@ -573,6 +576,7 @@ impl Session {
                 ..choice
             })
         });
+        self.comparison = None;
         self.tweaks = None;
         let (followed, _) = self.camera.followed;
         if followed >= index && followed > 0 {
@@ -695,6 +699,7 @@ impl Session {
             self.active = 0;
             self.tweaks = None;
             self.compare_choice = None;
+            self.comparison = None;
         }
         let was_empty = self.characters.is_empty();
         for mut state in states {

@@ -33,11 +33,21 @@ pub fn hands_and_feet(skeleton: &Skeleton) -> Vec<JointId> {
                 .iter()
                 .any(|word| name.contains(word))
     };
-    skeleton
-        .ids()
-        .filter(|&joint| is_limb_end(joint) && !skeleton.ancestors(joint).any(is_limb_end))
-        .take(MAX_TRAIL_JOINTS)
-        .collect()
+    // One pass, parents before children: whether each joint is, or is below, a limb's end.
+    let mut at_or_below = vec![false; skeleton.joints().len()];
+    let mut found = Vec::new();
+    for joint in skeleton.ids() {
+        let below = skeleton
+            .joint(joint)
+            .parent
+            .is_some_and(|parent| at_or_below.get(parent.index()).copied().unwrap_or(false));
+        let end = is_limb_end(joint);
+        if end && !below && found.len() < MAX_TRAIL_JOINTS {
+            found.push(joint);
+        }
+        at_or_below[joint.index()] = below || end;
+    }
+    found
 }
 
 /// What a character's trail points were worked out for: the document and its revision, how
@@ -111,11 +121,17 @@ impl CharacterState {
         let mut cache = std::mem::take(&mut self.trails);
         if cache.key.as_ref() != Some(&key) {
             cache.points.clear();
-            cache.kinematics = Some(ForwardKinematics::for_joints(
-                self.document.skeleton(),
-                PositionChannels::Replace,
-                &joints,
-            ));
+            // In place moves a pose by its roots' anchors, which the joints followed may not
+            // be below: then every joint is worked out.
+            cache.kinematics = Some(if self.in_place {
+                ForwardKinematics::new(self.document.skeleton(), PositionChannels::Replace)
+            } else {
+                ForwardKinematics::for_joints(
+                    self.document.skeleton(),
+                    PositionChannels::Replace,
+                    &joints,
+                )
+            });
             cache.key = Some(key);
         }
         let frames = trail_frames(
@@ -124,11 +140,9 @@ impl CharacterState {
             self.document.frame_count(),
         );
         // Only the frames drawn are kept.
-        if let (Some(&first), Some(&last)) = (frames.first(), frames.last()) {
-            cache
-                .points
-                .retain(|frame, _| (first..=last).contains(frame));
-        }
+        cache
+            .points
+            .retain(|frame, _| frames.binary_search(frame).is_ok());
         let mut pose = Pose::default();
         cache.frames_worked_out = 0;
         for &shown in &frames {

@@ -24,7 +24,7 @@ use crate::session::{NewCharacter, Session};
 
 /// Width of an exported GIF, in pixels (its height follows the view's shape).
 const EXPORT_WIDTH: u32 = 640;
-/// The most frames an exported GIF has.
+/// The most frames an exported GIF has (a longer range is drawn at a lower rate).
 const EXPORT_MOST_FRAMES: usize = 3000;
 use crate::viewer::ViewerOptions;
 use crate::viewer::loading::{LoadJob, LoadOutcome};
@@ -180,12 +180,15 @@ impl App {
         let clock = self.session.clock();
         let frame_time_secs = self.session.frame_time_secs();
         let range = clock.played_frames();
-        let times = crate::viewer::export::animation_times(
+        let (first_secs, last_secs) = (
             range.first as f64 * frame_time_secs,
             range.last as f64 * frame_time_secs,
-            crate::render::gif_fps_for(1.0 / frame_time_secs),
-            EXPORT_MOST_FRAMES,
         );
+        // A long range plays at a lower rate rather than being cut short.
+        let fps = crate::render::gif_fps_for(1.0 / frame_time_secs)
+            .min((EXPORT_MOST_FRAMES - 1) as f64 / (last_secs - first_secs).max(1e-9));
+        let times =
+            crate::viewer::export::animation_times(first_secs, last_secs, fps, EXPORT_MOST_FRAMES);
         let aspect = if self.view_aspect.is_finite() && self.view_aspect > 0.0 {
             self.view_aspect.clamp(0.25, 4.0)
         } else {

@@ -88,6 +88,15 @@ pub fn section_ui(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
         });
 }
 
+/// A joint's name, or `?` for one the skeleton no longer has (an edit the comparison has not
+/// caught up with yet).
+fn joint_name(skeleton: &crate::motion::Skeleton, joint: crate::motion::JointId) -> &str {
+    skeleton
+        .joints()
+        .get(joint.index())
+        .map_or("?", |joint| joint.name.as_str())
+}
+
 /// The comparison's figures, the worst joints (a click selects one and shows its worst
 /// frame) and the joints only one take has.
 fn figures_ui(
@@ -121,7 +130,7 @@ fn figures_ui(
                 .take(WORST_LISTED)
                 .filter(|joint| joint.max > 0.0)
             {
-                let name = a.document.skeleton().joint(joint.a).name.clone();
+                let name = joint_name(a.document.skeleton(), joint.a).to_owned();
                 if ui.link(name).clicked() {
                     commands.push(
                         SelectionCommand::SelectJoint(Some((state.choice.a, joint.a))).into(),
@@ -159,7 +168,7 @@ fn figures_ui(
         let skeleton = session.characters()[owner].document.skeleton();
         let names: Vec<&str> = joints
             .iter()
-            .map(|&joint| skeleton.joint(joint).name.as_str())
+            .map(|&joint| joint_name(skeleton, joint))
             .collect();
         ui.add(
             egui::Label::new(
@@ -217,13 +226,14 @@ pub fn plot(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
         outline.y_range(),
         Stroke::new(1.5, Color32::from_rgb(255, 184, 13)),
     );
-    let frame_a = a
-        .frame_at(clock.time_secs())
-        .min(result.frames.saturating_sub(1));
-    let now = result.max_per_frame.get(frame_a).copied().unwrap_or(0.0);
+    let frame_a = a.frame_at(clock.time_secs());
+    let now = match result.max_per_frame.get(result.compared_index(frame_a)) {
+        Some(error) if frame_a < result.frames => format!("{error:.3}"),
+        _ => "none (past the overlap)".to_owned(),
+    };
     // The figures on a backing of their own, readable over the lines.
     let galley = painter.layout_no_wrap(
-        format!("error: largest {now:.3} now, {:.3} at most", result.max),
+        format!("error: largest {now} now, {:.3} at most", result.max),
         egui::FontId::proportional(11.0),
         ui.visuals().text_color(),
     );

@@ -17,8 +17,11 @@ pub fn animation_times(first_secs: f64, last_secs: f64, fps: f64, most: usize) -
     if !(fps.is_finite() && fps > 0.0 && ordered) {
         return vec![first_secs.max(0.0)];
     }
-    let count = ((last_secs - first_secs) * fps + 1e-6).floor() as usize + 1;
-    (0..count.min(most.max(1)))
+    let most = most.max(1);
+    let steps = ((last_secs - first_secs) * fps + 1e-6)
+        .floor()
+        .clamp(0.0, (most - 1) as f64) as usize;
+    (0..=steps)
         .map(|index| first_secs + index as f64 / fps)
         .collect()
 }
@@ -29,6 +32,9 @@ pub enum ExportError {
     /// Cancelled before the end; nothing was written.
     #[error("cancelled")]
     Cancelled,
+    /// No frames were asked for.
+    #[error("no frames to draw")]
+    NoFrames,
     /// The renderer failed.
     #[error(transparent)]
     Render(#[from] RenderError),
@@ -45,9 +51,10 @@ pub enum ExportError {
     },
 }
 
-/// Draws `session` at each of `times` with `renderer` into a GIF at `path`, written whole at
-/// the end (a cancelled or failed export leaves no file). `on_frame(done)` is told each
-/// picture written and stops the export by returning `false`.
+/// Draws `session` at each of `times` with `renderer` into a GIF at `path`, streamed into a
+/// file beside it that takes its name only when the GIF is whole (a cancelled or failed export
+/// leaves no file). `on_frame(done)` is told each picture written and stops the export by
+/// returning `false`.
 pub fn write_gif(
     session: &mut Session,
     renderer: &mut HeadlessRenderer,
@@ -56,30 +63,48 @@ pub fn write_gif(
     path: &Path,
     mut on_frame: impl FnMut(usize) -> bool,
 ) -> Result<(), ExportError> {
-    let aspect = width as f32 / height.max(1) as f32;
-    let mut writer = GifWriter::new(Vec::new(), width, height)?;
-    let start = times.first().copied().unwrap_or(0.0);
-    renderer.render_sequence(
-        times.len(),
-        |job| {
-            session.apply(PlaybackCommand::SeekTime(times[job]));
-            session.update_poses();
-            session.scene_view(aspect)
-        },
-        |job, picture: Picture| {
-            writer.push(&picture, times[job] - start)?;
-            if on_frame(job + 1) {
-                Ok(())
-            } else {
-                Err(ExportError::Cancelled)
-            }
-        },
-    )?;
-    let bytes = writer.finish()?.unwrap_or_default();
-    crate::bvh::save_atomically(path, &bytes).map_err(|source| ExportError::Write {
+    if times.is_empty() {
+        return Err(ExportError::NoFrames);
+    }
+    let write_error = |source| ExportError::Write {
         path: path.to_owned(),
         source,
-    })
+    };
+    let name = path.file_name().map_or_else(
+        || "export.gif".into(),
+        |name| name.to_string_lossy().into_owned(),
+    );
+    let partial = path.with_file_name(format!(".{name}.partial"));
+    let file = std::fs::File::create(&partial).map_err(write_error)?;
+    let aspect = width as f32 / height.max(1) as f32;
+    let start = times[0];
+    let written = (|| {
+        let mut writer = GifWriter::new(std::io::BufWriter::new(file), width, height)?;
+        renderer.render_sequence(
+            times.len(),
+            |job| {
+                session.apply(PlaybackCommand::SeekTime(times[job]));
+                session.update_poses();
+                session.scene_view(aspect)
+            },
+            |job, picture: Picture| {
+                writer.push(&picture, times[job] - start)?;
+                if on_frame(job + 1) {
+                    Ok(())
+                } else {
+                    Err(ExportError::Cancelled)
+                }
+            },
+        )?;
+        if let Some(mut output) = writer.finish()? {
+            std::io::Write::flush(&mut output).map_err(write_error)?;
+        }
+        std::fs::rename(&partial, path).map_err(write_error)
+    })();
+    if written.is_err() {
+        let _ = std::fs::remove_file(&partial);
+    }
+    written
 }
 
 /// A GIF being written on a worker thread.
@@ -168,5 +193,6 @@ mod tests {
         assert_eq!(animation_times(0.0, 10.0, 30.0, 50).len(), 50);
         assert_eq!(animation_times(2.0, 1.0, 30.0, 50), vec![2.0]);
         assert_eq!(animation_times(0.0, 1.0, f64::NAN, 50), vec![0.0]);
+        assert_eq!(animation_times(0.0, 1e300, 30.0, 50).len(), 50);
     }
 }
