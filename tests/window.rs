@@ -1261,7 +1261,8 @@ const EXPORT_GIF_BUTTON: (u32, u32) = (440, 11);
 /// The 3D view's area in that window (left, top, right, bottom).
 const VIEW_AREA: (u32, u32, u32, u32) = (300, 30, 1270, 700);
 
-/// Ticks `checkbox` in the View menu (which closes it); returns what the window shows then.
+/// Ticks `checkbox` in the View menu, which stays open until a click outside it; returns what
+/// the window shows then.
 fn tick_in_view_menu(
     viewer: &Viewer<'_>,
     checkbox: (u32, u32),
@@ -1270,7 +1271,10 @@ fn tick_in_view_menu(
     viewer.click(VIEW_MENU.0, VIEW_MENU.1, 1);
     let menu = viewer.wait_for_change(shown, 0.01);
     viewer.click(checkbox.0, checkbox.1, 1);
-    viewer.wait_for_change(&menu, 0.01);
+    let ticked = viewer.wait_for_change(&menu, 0.0002);
+    // Still open: a click on the status line closes it.
+    viewer.click(400, 790, 1);
+    viewer.wait_for_change(&ticked, 0.01);
     viewer.settled_screenshot(SETTLE)
 }
 

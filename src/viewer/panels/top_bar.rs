@@ -170,79 +170,85 @@ impl Interface {
         session: &Session,
         commands: &mut Vec<Command>,
     ) {
-        ui.menu_button("View", |ui| {
-            let draw = session.draw();
-            let mut figure = draw.figure;
-            ui.radio_value(&mut figure, FigureStyle::Boxes, "Limb boxes");
-            ui.radio_value(&mut figure, FigureStyle::Stick, "Stick figure");
-            if figure != draw.figure {
-                commands.push(DisplayCommand::SetFigure(figure).into());
-            }
-            ui.separator();
-            let mut joints = draw.joints;
-            if ui.checkbox(&mut joints, "Joints").changed() {
-                commands.push(DisplayCommand::SetShowJoints(joints).into());
-            }
-            let mut end_sites = draw.end_sites;
-            if ui.checkbox(&mut end_sites, "End Sites").changed() {
-                commands.push(DisplayCommand::SetShowEndSites(end_sites).into());
-            }
-            let mut axes = draw.axes;
-            if ui.checkbox(&mut axes, "Joint axes").changed() {
-                commands.push(DisplayCommand::SetShowAxes(axes).into());
-            }
-            let mut raw_frames = session.sampling() == Sampling::Nearest;
-            if ui
-                .checkbox(&mut raw_frames, "Raw frames")
-                .on_hover_text(
-                    "While playing, show each frame as captured until the next, instead of \
+        // The menu stays open while options are ticked, until a click outside it.
+        let config = egui::containers::menu::MenuConfig::new()
+            .close_behavior(egui::PopupCloseBehavior::CloseOnClickOutside);
+        egui::containers::menu::MenuButton::new("View")
+            .config(config)
+            .ui(ui, |ui| {
+                let draw = session.draw();
+                let mut figure = draw.figure;
+                ui.radio_value(&mut figure, FigureStyle::Boxes, "Limb boxes");
+                ui.radio_value(&mut figure, FigureStyle::Stick, "Stick figure");
+                if figure != draw.figure {
+                    commands.push(DisplayCommand::SetFigure(figure).into());
+                }
+                ui.separator();
+                let mut joints = draw.joints;
+                if ui.checkbox(&mut joints, "Joints").changed() {
+                    commands.push(DisplayCommand::SetShowJoints(joints).into());
+                }
+                let mut end_sites = draw.end_sites;
+                if ui.checkbox(&mut end_sites, "End Sites").changed() {
+                    commands.push(DisplayCommand::SetShowEndSites(end_sites).into());
+                }
+                let mut axes = draw.axes;
+                if ui.checkbox(&mut axes, "Joint axes").changed() {
+                    commands.push(DisplayCommand::SetShowAxes(axes).into());
+                }
+                let mut raw_frames = session.sampling() == Sampling::Nearest;
+                if ui
+                    .checkbox(&mut raw_frames, "Raw frames")
+                    .on_hover_text(
+                        "While playing, show each frame as captured until the next, instead of \
                      poses interpolated between frames",
-                )
-                .changed()
-            {
-                let sampling = if raw_frames {
-                    Sampling::Nearest
-                } else {
-                    Sampling::Linear
-                };
-                commands.push(DisplayCommand::SetSampling(sampling).into());
-            }
-            ui.separator();
-            ui.label("Up axis");
-            let mut up_override = session.up_override();
-            ui.radio_value(&mut up_override, None, "Guessed per file")
-                .on_hover_text(
-                    "Stand each file up by the axis guessed from its skeleton and motion",
-                );
-            ui.radio_value(&mut up_override, Some(UpAxis::Y), "Y up (all files)");
-            ui.radio_value(&mut up_override, Some(UpAxis::Z), "Z up (all files)");
-            if up_override != session.up_override() {
-                commands.push(DisplayCommand::SetUpOverride(up_override).into());
-            }
-            ui.separator();
-            super::characters::common_height_checkbox(ui, session, commands);
-            let mut in_place = session.in_place();
-            if ui
-                .checkbox(&mut in_place, "In place")
-                .on_hover_text(
-                    "Hide each root's travel across the floor, keeping its height and turning; \
+                    )
+                    .changed()
+                {
+                    let sampling = if raw_frames {
+                        Sampling::Nearest
+                    } else {
+                        Sampling::Linear
+                    };
+                    commands.push(DisplayCommand::SetSampling(sampling).into());
+                }
+                ui.separator();
+                ui.label("Up axis");
+                let mut up_override = session.up_override();
+                ui.radio_value(&mut up_override, None, "Guessed per file")
+                    .on_hover_text(
+                        "Stand each file up by the axis guessed from its skeleton and motion",
+                    );
+                ui.radio_value(&mut up_override, Some(UpAxis::Y), "Y up (all files)");
+                ui.radio_value(&mut up_override, Some(UpAxis::Z), "Z up (all files)");
+                if up_override != session.up_override() {
+                    commands.push(DisplayCommand::SetUpOverride(up_override).into());
+                }
+                ui.separator();
+                super::characters::common_height_checkbox(ui, session, commands);
+                let mut in_place = session.in_place();
+                if ui
+                    .checkbox(&mut in_place, "In place")
+                    .on_hover_text(
+                        "Hide each root's travel across the floor, keeping its height and turning; \
                      display only",
-                )
-                .changed()
-            {
-                commands.push(DisplayCommand::SetInPlace(in_place).into());
-            }
-            if ui.button("Frame all (F)").clicked() {
-                commands.push(CameraCommand::FrameAll.into());
-            }
-            ui.separator();
-            trails_ui(ui, session, commands);
-            ui.separator();
-            ghosts_ui(ui, session, commands);
-            ui.separator();
-            ui.checkbox(&mut self.graph_editor.shown, "Graph editor (C)")
-                .on_hover_text("The curves of the character edited, under the view");
-        });
+                    )
+                    .changed()
+                {
+                    commands.push(DisplayCommand::SetInPlace(in_place).into());
+                }
+                if ui.button("Frame all (F)").clicked() {
+                    commands.push(CameraCommand::FrameAll.into());
+                    ui.close();
+                }
+                ui.separator();
+                trails_ui(ui, session, commands);
+                ui.separator();
+                ghosts_ui(ui, session, commands);
+                ui.separator();
+                ui.checkbox(&mut self.graph_editor.shown, "Graph editor (C)")
+                    .on_hover_text("The curves of the character edited, under the view");
+            });
     }
 
     /// The list of the joints the camera can follow.
