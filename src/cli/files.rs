@@ -129,6 +129,54 @@ impl<T> EachFile<T> {
     }
 }
 
+/// What [`each_file`] did: one file, or a folder's files.
+pub enum Ran<T> {
+    /// `input` was a file, done.
+    One,
+    /// `input` was a folder: the reports of the files that worked, and how many failed.
+    Folder {
+        /// The reports, in the files' order.
+        reports: Vec<T>,
+        /// Files that failed (each error already printed).
+        failed: usize,
+    },
+}
+
+/// Runs `process(file, target)` on the file `input` into `output`, or on every `.bvh` below
+/// the folder `input` into its place under `output` (see [`each_into_folder`]), writing each
+/// report with `write_report` (after the file's name, for a folder) and each failure to
+/// standard error. A single file's failure is the error.
+pub fn each_file<T: Send, W: Write>(
+    input: &Path,
+    output: &Path,
+    out: &mut W,
+    process: impl Fn(&Path, &Path) -> Result<T, String> + Sync,
+    write_report: impl Fn(&mut W, &T) -> std::io::Result<()>,
+) -> anyhow::Result<Ran<T>> {
+    if !input.is_dir() {
+        let report = process(input, output).map_err(super::InputError)?;
+        write_report(out, &report)?;
+        out.flush()?;
+        return Ok(Ran::One);
+    }
+    let (files, results) = each_into_folder(input, output, process)?;
+    let (mut reports, mut failed) = (Vec::new(), 0);
+    for (file, result) in files.iter().zip(results) {
+        match result {
+            Ok(report) => {
+                write!(out, "{}: ", file.display())?;
+                write_report(out, &report)?;
+                reports.push(report);
+            }
+            Err(error) => {
+                failed += 1;
+                eprintln!("{error}");
+            }
+        }
+    }
+    Ok(Ran::Folder { reports, failed })
+}
+
 /// Flushes `out`; the exit status: 1 when any of the files failed.
 pub fn finish(out: &mut impl Write, failed: usize) -> anyhow::Result<ExitCode> {
     out.flush()?;

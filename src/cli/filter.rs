@@ -14,15 +14,28 @@ use crate::edit::Document;
 use crate::edit::filters::{FilterReport, FilterSettings, filter_document};
 use crate::motion::JointId;
 
+/// The curves `filter` and `simplify` reach: which joints, frames and kinds of channel.
+#[derive(Clone, Debug, PartialEq, clap::Args)]
+pub struct CurveSelection {
+    /// The joints, by name (`Hips,Spine`); by default every joint.
+    #[arg(long, value_delimiter = ',')]
+    pub joints: Vec<String>,
+    /// The frames: `100..200` (end excluded), `100..=199`, `100..`; by default all.
+    #[arg(long = "range", value_name = "RANGE", default_value = "..")]
+    pub frames: FrameSelection,
+    /// The kinds of channel: `all`, `rotations`, `positions` or names
+    /// (`Xrotation,Yrotation`); the chosen joints' other channels keep their text.
+    #[arg(long, default_value = "all", value_parser = crate::edit::ChannelChoice::parse)]
+    pub channels: crate::edit::ChannelChoice,
+}
+
 /// What `filter` is asked to do.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FilterRequest {
-    /// The filters.
+    /// The filters (their channel choice is the selection's).
     pub settings: FilterSettings,
-    /// The joints, by name; none: every joint.
-    pub joints: Vec<String>,
-    /// The frames.
-    pub frames: FrameSelection,
+    /// The curves.
+    pub selection: CurveSelection,
 }
 
 /// Runs `filter`: a file is read, filtered and `output` saved, with a line saying what
@@ -41,34 +54,22 @@ pub fn run(
         ))
         .into());
     }
-    if !input.is_dir() {
-        let report = filter_file(input, output, request).map_err(crate::cli::InputError)?;
-        write_report(out, &report)?;
-        out.flush()?;
+    let ran = super::files::each_file(
+        input,
+        output,
+        out,
+        |file, target| filter_file(file, target, request),
+        write_report,
+    )?;
+    let super::files::Ran::Folder { reports, failed } = ran else {
         return Ok(ExitCode::SUCCESS);
-    }
-    let (files, results) = super::files::each_into_folder(input, output, |file, target| {
-        filter_file(file, target, request)
-    })?;
-    let (mut done, mut failed, mut jumps_before, mut jumps_after) = (0, 0, 0, 0);
-    for (file, result) in files.iter().zip(results) {
-        match result {
-            Ok(report) => {
-                done += 1;
-                jumps_before += report.jumps_before;
-                jumps_after += report.jumps_after;
-                write!(out, "{}: ", file.display())?;
-                write_report(out, &report)?;
-            }
-            Err(error) => {
-                failed += 1;
-                eprintln!("{error}");
-            }
-        }
-    }
+    };
+    let jumps_before: usize = reports.iter().map(|report| report.jumps_before).sum();
+    let jumps_after: usize = reports.iter().map(|report| report.jumps_after).sum();
     writeln!(
         out,
-        "{done} files filtered, {failed} failed; jumps over 180 degrees {jumps_before} -> {jumps_after}"
+        "{} files filtered, {failed} failed; jumps over 180 degrees {jumps_before} -> {jumps_after}",
+        reports.len()
     )?;
     super::files::finish(out, failed)
 }
@@ -126,7 +127,7 @@ fn filter_file(
         mut document,
         joints,
         frames,
-    } = read_selection(input, &request.joints, &request.frames)?;
+    } = read_selection(input, &request.selection.joints, &request.selection.frames)?;
     let report = filter_document(&mut document, &joints, frames, &request.settings)
         .map_err(|error| format!("{}: error: {error}", input.display()))?;
     super::save_document(&document, &source, output)?;

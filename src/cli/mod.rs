@@ -149,16 +149,9 @@ enum Command {
         /// curves.
         #[arg(long, value_name = "SIGMA")]
         gaussian: Option<f64>,
-        /// The joints, by name (`Hips,Spine`); by default every joint.
-        #[arg(long, value_delimiter = ',')]
-        joints: Vec<String>,
-        /// The frames: `100..200` (end excluded), `100..=199`, `100..`; by default all.
-        #[arg(long, default_value = "..")]
-        range: FrameSelection,
-        /// The kinds of channel: `all`, `rotations`, `positions` or names
-        /// (`Xrotation,Yrotation`); the chosen joints' other channels keep their text.
-        #[arg(long, default_value = "all", value_parser = crate::edit::ChannelChoice::parse)]
-        channels: crate::edit::ChannelChoice,
+        /// The curves reached.
+        #[command(flatten)]
+        selection: filter::CurveSelection,
     },
     /// Simplify curves to keys: chosen joints' channels over a frame range turned into the
     /// fewest curve keys within a tolerance (to edit the move through them), saved through
@@ -178,16 +171,9 @@ enum Command {
         /// fifth of a percent of the character's height.
         #[arg(long, value_name = "UNITS")]
         position_tolerance: Option<f32>,
-        /// The joints, by name (`Hips,Spine`); by default every joint.
-        #[arg(long, value_delimiter = ',')]
-        joints: Vec<String>,
-        /// The frames: `100..200` (end excluded), `100..=199`, `100..`; by default all.
-        #[arg(long, default_value = "..")]
-        range: FrameSelection,
-        /// The kinds of channel: `all`, `rotations`, `positions` or names
-        /// (`Xrotation,Yrotation`); the chosen joints' other channels keep their text.
-        #[arg(long, default_value = "all", value_parser = crate::edit::ChannelChoice::parse)]
-        channels: crate::edit::ChannelChoice,
+        /// The curves reached.
+        #[command(flatten)]
+        selection: filter::CurveSelection,
     },
     /// Clean up foot sliding: every contact of each foot pinned where it rests by leg
     /// inverse kinematics (the root left alone unless --fix-ground needs it), saved through
@@ -494,9 +480,7 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             butterworth,
             order,
             gaussian,
-            joints,
-            range,
-            channels,
+            selection,
         }) => {
             use crate::edit::filters::{ButterworthOrder, MAX_GAUSSIAN_SIGMA_FRAMES, Smoothing};
             let smoothing = match (butterworth, gaussian) {
@@ -531,10 +515,9 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                     settings: crate::edit::filters::FilterSettings {
                         euler,
                         smoothing,
-                        channels,
+                        channels: selection.channels,
                     },
-                    joints,
-                    frames: range,
+                    selection,
                 },
                 &mut out,
             );
@@ -544,9 +527,7 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             output,
             tolerance,
             position_tolerance,
-            joints,
-            range,
-            channels,
+            selection,
         }) => {
             return simplify::run(
                 &input,
@@ -554,9 +535,7 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                 &simplify::SimplifyRequest {
                     degrees: tolerance,
                     units: position_tolerance,
-                    joints,
-                    frames: range,
-                    channels,
+                    selection,
                 },
                 &mut out,
             );

@@ -8,7 +8,6 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use super::filter::{Selection, read_selection};
-use super::frames::FrameSelection;
 use crate::edit::simplify::{
     DEFAULT_TOLERANCE_HEIGHT_SHARE, SimplifyReport, SimplifyTolerance, simplify_document,
 };
@@ -22,12 +21,8 @@ pub struct SimplifyRequest {
     /// The largest on position channels, in file units; `None`: a share of each file's
     /// character height ([`DEFAULT_TOLERANCE_HEIGHT_SHARE`]).
     pub units: Option<f32>,
-    /// The joints, by name; none: every joint.
-    pub joints: Vec<String>,
-    /// The frames.
-    pub frames: FrameSelection,
-    /// The kinds of channel.
-    pub channels: crate::edit::ChannelChoice,
+    /// The curves.
+    pub selection: super::filter::CurveSelection,
 }
 
 /// Runs `simplify` on a file (a line saying what it made) or a folder (a line per file and a
@@ -49,34 +44,25 @@ pub fn run(
         ))
         .into());
     }
-    if !input.is_dir() {
-        let report = simplify_file(input, output, request).map_err(crate::cli::InputError)?;
-        write_report(out, &report)?;
-        out.flush()?;
+    let ran = super::files::each_file(
+        input,
+        output,
+        out,
+        |file, target| simplify_file(file, target, request),
+        write_report,
+    )?;
+    let super::files::Ran::Folder { reports, failed } = ran else {
         return Ok(ExitCode::SUCCESS);
-    }
-    let (files, results) = super::files::each_into_folder(input, output, |file, target| {
-        simplify_file(file, target, request)
-    })?;
-    let (mut done, mut failed, mut before, mut made) = (0, 0, 0, 0);
-    for (file, result) in files.iter().zip(results) {
-        match result {
-            Ok(report) => {
-                done += 1;
-                before += report.frames.len() * report.channels;
-                made += report.keys_made;
-                write!(out, "{}: ", file.display())?;
-                write_report(out, &report)?;
-            }
-            Err(error) => {
-                failed += 1;
-                eprintln!("{error}");
-            }
-        }
-    }
+    };
+    let before: usize = reports
+        .iter()
+        .map(|report| report.frames.len() * report.channels)
+        .sum();
+    let made: usize = reports.iter().map(|report| report.keys_made).sum();
     writeln!(
         out,
-        "{done} files simplified, {failed} failed; {made} keys for {before} channel frames"
+        "{} files simplified, {failed} failed; {made} keys for {before} channel frames",
+        reports.len()
     )?;
     super::files::finish(out, failed)
 }
@@ -92,7 +78,7 @@ fn simplify_file(
         mut document,
         joints,
         frames,
-    } = read_selection(input, &request.joints, &request.frames)?;
+    } = read_selection(input, &request.selection.joints, &request.selection.frames)?;
     let units = request.units.unwrap_or_else(|| {
         let clip = document.captured();
         let up = crate::motion::up_axis::guess_up_axis(clip, PositionChannels::Replace).up;
@@ -102,8 +88,14 @@ fn simplify_file(
         degrees: request.degrees,
         units,
     };
-    let report = simplify_document(&mut document, &joints, frames, request.channels, tolerance)
-        .map_err(|error| format!("{}: error: {error}", input.display()))?;
+    let report = simplify_document(
+        &mut document,
+        &joints,
+        frames,
+        request.selection.channels,
+        tolerance,
+    )
+    .map_err(|error| format!("{}: error: {error}", input.display()))?;
     super::save_document(&document, &source, output)?;
     Ok(report)
 }

@@ -61,37 +61,66 @@ struct TrailKey {
     joints: Vec<JointId>,
 }
 
+/// Joints found by name: for which document, skeleton revision and rule, the names asked
+/// for, and the joints.
+type FoundJoints = ((u64, u64, TrailJoints), Vec<String>, Vec<JointId>);
+
 /// A character's trail points, by frame: each followed joint's position on stage.
 #[derive(Clone, Debug, Default)]
 pub struct TrailCache {
     key: Option<TrailKey>,
     kinematics: Option<ForwardKinematics>,
     points: BTreeMap<usize, Vec<Vec3>>,
+    /// The joints found by name, for the document, skeleton revision and rule (with the
+    /// names asked for) they were found with.
+    found: Option<FoundJoints>,
     /// How many frames the last call worked out (the others were kept).
     pub(super) frames_worked_out: usize,
 }
 
 impl CharacterState {
     /// The joints this character's trails follow under `settings`, with `selected` the joint
-    /// selected in it.
+    /// selected in it: those found by name are kept in `cache` for the skeleton they were
+    /// found in, so that a frame does not search the skeleton again.
     fn trail_joints(
         &self,
         settings: &TrailSettings,
         selected: Option<JointId>,
         names: &[String],
+        cache: &mut TrailCache,
     ) -> Vec<JointId> {
-        match settings.joints {
+        let skeleton = self.document.skeleton();
+        let by_name = match settings.joints {
+            TrailJoints::Selected => {
+                return selected
+                    .filter(|joint| joint.index() < skeleton.joints().len())
+                    .into_iter()
+                    .collect();
+            }
+            TrailJoints::Named => names,
+            TrailJoints::HandsAndFeet => &[],
+        };
+        let wanted = (
+            self.document.id(),
+            self.document.structure_revision(),
+            settings.joints,
+        );
+        if let Some((found_for, found_names, found)) = &cache.found
+            && *found_for == wanted
+            && found_names.as_slice() == by_name
+        {
+            return found.clone();
+        }
+        let found: Vec<JointId> = match settings.joints {
             TrailJoints::Named => names
                 .iter()
                 .filter_map(|name| self.document.find_joint(name))
                 .take(MAX_TRAIL_JOINTS)
                 .collect(),
-            TrailJoints::Selected => selected
-                .filter(|joint| joint.index() < self.document.skeleton().joints().len())
-                .into_iter()
-                .collect(),
-            TrailJoints::HandsAndFeet => hands_and_feet(self.document.skeleton()),
-        }
+            _ => hands_and_feet(skeleton),
+        };
+        cache.found = Some((wanted, by_name.to_vec(), found.clone()));
+        found
     }
 
     /// Adds this character's trails at `frame` to `out`.
@@ -103,8 +132,10 @@ impl CharacterState {
         row: &mut Vec<f32>,
         out: &mut Vec<LimbInstance>,
     ) {
-        let joints = self.trail_joints(settings, selected, names);
+        let mut cache = std::mem::take(&mut self.trails);
+        let joints = self.trail_joints(settings, selected, names, &mut cache);
         if joints.is_empty() {
+            self.trails = cache;
             return;
         }
         let key = TrailKey {
@@ -118,7 +149,6 @@ impl CharacterState {
             up: self.up,
             joints: joints.clone(),
         };
-        let mut cache = std::mem::take(&mut self.trails);
         if cache.key.as_ref() != Some(&key) {
             cache.points.clear();
             // In place moves a pose by its roots' anchors, which the joints followed may not

@@ -136,27 +136,10 @@ impl Document {
         reverting: &mut Vec<Change>,
     ) -> Result<(), EditError> {
         self.check_channel(channel)?;
-        // One pass for both checks, reported in this order: frames strictly increasing, the
-        // last one inside the clip, values finite.
-        let mut previous: Option<usize> = None;
-        let mut first_not_finite = None;
-        for &(frame, value) in keys {
-            if let Some(previous) = previous
-                && frame <= previous
-            {
-                return Err(EditError::KeysNotInOrder {
-                    channel,
-                    previous,
-                    frame,
-                });
-            }
-            if !value.is_finite() {
-                first_not_finite = first_not_finite.or(Some(frame));
-            }
-            previous = Some(frame);
-        }
-        // In increasing order: the last frame is the one that may be past the end.
-        let Some(last_frame) = previous else {
+        // Reported in this order: frames strictly increasing, the last one inside the clip,
+        // values finite.
+        let first_not_finite = keys_in_order(channel, keys)?;
+        let Some(&(last_frame, _)) = keys.last() else {
             return Ok(());
         };
         self.check_frame(last_frame)?;
@@ -218,17 +201,10 @@ impl Document {
         if let Some(last) = frames.end.checked_sub(1) {
             self.check_frame(last)?;
         }
-        let mut previous: Option<usize> = None;
-        for &(frame, value) in keys {
-            if let Some(previous) = previous
-                && frame <= previous
-            {
-                return Err(EditError::KeysNotInOrder {
-                    channel,
-                    previous,
-                    frame,
-                });
-            }
+        // Frames strictly increasing, inside `frames` (the first and the last, then), values
+        // finite.
+        let first_not_finite = keys_in_order(channel, keys)?;
+        for &(frame, _) in keys.first().into_iter().chain(keys.last()) {
             if !frames.contains(&frame) {
                 return Err(EditError::KeyOutsideFrames {
                     channel,
@@ -237,10 +213,9 @@ impl Document {
                     end: frames.end,
                 });
             }
-            if !value.is_finite() {
-                return Err(EditError::NotFinite { channel, frame });
-            }
-            previous = Some(frame);
+        }
+        if let Some(frame) = first_not_finite {
+            return Err(EditError::NotFinite { channel, frame });
         }
         let old = self
             .layer
@@ -656,6 +631,29 @@ impl Document {
         }
         Ok(())
     }
+}
+
+/// Checks that `keys` (new keys for `channel`) are in strictly increasing frames; the first
+/// frame whose value is not finite, if any.
+fn keys_in_order(channel: usize, keys: &[(usize, f32)]) -> Result<Option<usize>, EditError> {
+    let mut previous: Option<usize> = None;
+    let mut first_not_finite = None;
+    for &(frame, value) in keys {
+        if let Some(previous) = previous
+            && frame <= previous
+        {
+            return Err(EditError::KeysNotInOrder {
+                channel,
+                previous,
+                frame,
+            });
+        }
+        if !value.is_finite() {
+            first_not_finite = first_not_finite.or(Some(frame));
+        }
+        previous = Some(frame);
+    }
+    Ok(first_not_finite)
 }
 
 #[cfg(test)]
