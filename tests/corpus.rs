@@ -1054,3 +1054,69 @@ fn simplifying_capture_to_keys_stays_within_the_tolerance_with_a_fraction_of_the
         assert_eq!(document.baked_clip().motion.values(), clip.motion.values());
     }
 }
+
+#[test]
+fn takes_from_four_exporters_on_one_stage_each_rest_their_feet_on_the_floor() {
+    use bvh_studio::motion::contacts::{find_contacts, find_feet};
+    use bvh_studio::session::{NewCharacter, PlaybackCommand, Session};
+    // A CMU walk in its own units, an iClone take and a DAZ-style pose whose ground is 80 to
+    // 100 centimetres below zero, and a Mixamo walk: shown together at the common height.
+    let files = [
+        "assimp/cmu_cgspeed_mb_01_01.bvh",
+        "iclone-cmu/005_18.bvh",
+        "rgbdacquisition/DAZFriendlyCMU.bvh",
+        "ganimator-mixamo/Walk-In-Circle.bvh",
+    ];
+    let characters: Vec<NewCharacter> = files
+        .iter()
+        .map(|relpath| {
+            let loaded = read_file(&corpus_dir().join(relpath)).expect("loads");
+            NewCharacter::without_file(*relpath, loaded.clip)
+        })
+        .collect();
+    let mut session = Session::new(characters, 1.5);
+    assert!(session.common_height());
+    session.update_poses();
+    assert_eq!(session.scene_view(1.5).floor.height, 0.0);
+    for (index, relpath) in files.iter().enumerate() {
+        let character = &session.characters()[index];
+        let clip = character.clip().clone();
+        let feet = find_feet(&clip.skeleton);
+        let report = find_contacts(&clip, &feet, character.up, &Default::default());
+        let frame_time_secs = clip.motion.frame_time_secs();
+        let height = character.shown_height();
+        // Per foot joint its mean height as shown over (every fifth frame of) its contacts;
+        // the lowest of those is where the character's feet rest.
+        let mut resting = f32::INFINITY;
+        for foot in &report.feet {
+            // A still pose (DAZ's single frame) stands where it is.
+            let frames: Vec<usize> = if clip.motion.frame_count() < 3 {
+                (0..clip.motion.frame_count()).collect()
+            } else {
+                foot.spans
+                    .iter()
+                    .flat_map(|span| span.clone())
+                    .step_by(5)
+                    .collect()
+            };
+            if frames.is_empty() {
+                continue;
+            }
+            let mut sum = 0.0;
+            for &frame in &frames {
+                session.apply(PlaybackCommand::SeekTime(frame as f64 * frame_time_secs));
+                session.update_poses();
+                sum += session.characters()[index].pose().world_from_joint[foot.joint.index()]
+                    .translation
+                    .y;
+            }
+            resting = resting.min(sum / frames.len() as f32);
+        }
+        assert!(resting.is_finite(), "{relpath}: no resting foot");
+        assert!(
+            resting.abs() < 0.01 * height,
+            "{relpath}: the feet rest {:.2} % of the height off the floor",
+            100.0 * resting / height
+        );
+    }
+}

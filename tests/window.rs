@@ -251,15 +251,72 @@ fn a_bad_file_shows_its_error_and_keeps_the_scene() {
     assert_clean_exit(viewer);
 }
 
+/// Writes the demo walk into `folder` as `name`, its lengths times `scale` and its ground
+/// `drop` (in the file's units) below zero.
+fn write_walk(folder: &std::path::Path, name: &str, scale: f64, drop: f32) -> String {
+    let clip = bvh_studio::motion::operations::scale(&bvh_studio::demo::demo_clip(), scale)
+        .expect("a scale");
+    let mut clip = clip;
+    let root_y = clip
+        .skeleton
+        .channel_index(
+            bvh_studio::motion::JointId::ROOT,
+            bvh_studio::motion::Channel::PositionY,
+        )
+        .expect("a root height");
+    for frame in 0..clip.motion.frame_count() {
+        clip.motion.frame_mut(frame)[root_y] -= drop;
+    }
+    let path = folder.join(name);
+    let text = bvh_studio::bvh::write_bvh(&clip, None, bvh_studio::bvh::FrameOrigin::New);
+    std::fs::write(&path, text).expect("written");
+    path.display().to_string()
+}
+
 #[test]
-fn a_file_on_the_command_line_opens_paused_at_frame_zero() {
+fn files_on_the_command_line_open_each_on_its_own_paused_and_framed_as_shown() {
     let display = Display::start(1024, 768);
-    let file = data("z_up_figure.bvh");
-    let viewer = start_sized(&display, &[&file], 800, 600);
-    wait_for_name(&viewer, "bvh-studio — z_up_figure.bvh");
+    let folder = tempfile::tempdir().expect("temp");
+    // A walk in metres, a missing file, the walk in centimetres with its ground 95 cm below
+    // zero (as a Kinect take has it), and a bad file: the two walks open, side by side on the
+    // floor at the first one's height, and both errors are listed.
+    let metres = write_walk(folder.path(), "walk_m.bvh", 0.01, 0.0);
+    let missing = folder.path().join("missing.bvh").display().to_string();
+    let low = write_walk(folder.path(), "kinect_cm.bvh", 1.0, 95.0);
+    let bad = data("error_nan.bvh");
+    let viewer = start_sized(&display, &[&metres, &missing, &low, &bad], 800, 600);
+    wait_for_name(&viewer, "bvh-studio — walk_m.bvh, kinect_cm.bvh");
+    let with_errors = viewer.settled_screenshot(SETTLE);
+    viewer.keep(&with_errors, "command_line_errors");
+    let stderr = viewer.stderr();
+    assert!(
+        stderr.contains(&format!("{missing}: error: cannot read")),
+        "{stderr}"
+    );
+    assert!(stderr.contains(&format!("{bad}:")), "{stderr}");
+    viewer.key("Escape");
     let first = viewer.settled_screenshot(SETTLE);
+    viewer.keep(&first, "command_line_stage");
     std::thread::sleep(Duration::from_secs(1));
-    assert_eq!(changed_fraction(&first, &viewer.screenshot(), 0), 0.0);
+    assert_eq!(
+        changed_fraction(&first, &viewer.screenshot(), 0),
+        0.0,
+        "paused at frame 0"
+    );
+    // Framed as shown: the walks, a person's height at the common height, are drawn large
+    // from the start (the second, orange, over the first), not as the few pixels the metres
+    // make when framed by the centimetres' numbers.
+    let (width, height) = (first.width, first.height);
+    let mut orange = 0;
+    for y in 40..height - 160 {
+        for x in width / 4..width {
+            let [r, g, b, _] = first.pixel(x, y);
+            if r as i32 > g as i32 + 40 && r as i32 > b as i32 + 80 {
+                orange += 1;
+            }
+        }
+    }
+    assert!(orange > 300, "the walks cover only {orange} pixels");
     assert_clean_exit(viewer);
 }
 

@@ -7,7 +7,7 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use super::contacts::{ContactSettings, character_height, find_contacts, find_feet, vertical_axis};
+use super::contacts::{character_height, feet_ground_level, vertical_axis};
 use super::{Clip, ForwardKinematics, JointId, Pose, PositionChannels, UpAxis};
 
 /// A jump larger than this between two frames of a rotation channel, in degrees, is a flip.
@@ -118,12 +118,8 @@ pub fn analyze(clip: &Clip, up: UpAxis) -> ClipAnalysis {
         .iter()
         .map(|&(_, lowest)| lowest)
         .fold(f32::INFINITY, f32::min);
-    let feet = find_feet(skeleton);
-    let ground = if feet.is_empty() {
-        if lowest.is_finite() { lowest } else { 0.0 }
-    } else {
-        find_contacts(clip, &feet, up, &ContactSettings::default()).ground
-    };
+    let ground =
+        feet_ground_level(clip, up).unwrap_or(if lowest.is_finite() { lowest } else { 0.0 });
     let joints = skeleton
         .ids()
         .filter(|&id| !skeleton.joint(id).is_end_site)

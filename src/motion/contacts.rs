@@ -92,6 +92,15 @@ pub fn find_feet(skeleton: &Skeleton) -> Vec<JointId> {
         .collect()
 }
 
+/// Where `clip`'s feet rest over the clip, along `up` in file units: the
+/// [`ContactReport::ground`] of the joints [`find_feet`] finds, with the default settings;
+/// `None` when no joint is named like a foot. What `contacts` and `analyze` report, and what
+/// the viewer stands a character on.
+pub fn feet_ground_level(clip: &Clip, up: UpAxis) -> Option<f32> {
+    let feet = find_feet(&clip.skeleton);
+    (!feet.is_empty()).then(|| find_contacts(clip, &feet, up, &ContactSettings::default()).ground)
+}
+
 /// The contacts of `feet` over `clip`, standing it up by `up`. Linear in frames times joints.
 pub fn find_contacts(
     clip: &Clip,

@@ -57,17 +57,17 @@ pub struct FloorPlacement {
 }
 
 impl FloorPlacement {
-    /// A floor at the lowest point of the stage's bounds with checker squares half the
+    /// The floor at the stage's [`Stage::floor_height`], with checker squares half the
     /// characters' height, so that it looks the same in any unit, fading out
     /// [`FLOOR_FADE_REACHES`] past the camera's distance.
     pub fn under(stage: &Stage, camera: &OrbitCamera) -> FloorPlacement {
         let character_height = stage.character_height.max(f32::MIN_POSITIVE);
         let reach = stage.bounds.radius().max(character_height);
         FloorPlacement {
-            height: if stage.bounds.is_empty() {
-                0.0
+            height: if stage.floor_height.is_finite() {
+                stage.floor_height
             } else {
-                stage.bounds.min.y
+                0.0
             },
             square_size: character_height * 0.5,
             fade_distance: camera.distance + reach * FLOOR_FADE_REACHES,
@@ -83,6 +83,9 @@ pub struct Stage {
     pub bounds: Bounds,
     /// The tallest character's height as shown (sets the checker size).
     pub character_height: f32,
+    /// Where the floor lies (y): 0 in the viewer, which stands each character there by its
+    /// own ground; the lowest point of `bounds` for characters drawn as they are.
+    pub floor_height: f32,
 }
 
 /// A character to draw: its skeleton, its pose this frame, its size and colour.
@@ -387,7 +390,8 @@ pub fn ghost_limbs(character: &Character<'_>, options: &DrawOptions, out: &mut V
 
 impl SceneView {
     /// The view of `characters` from `camera` on a picture of `aspect` (width / height),
-    /// with the floor under `bounds` (the characters' bounds over the whole clip).
+    /// with the floor at the lowest point of `bounds` (the characters' bounds over the whole
+    /// clip), for characters drawn where their files put them.
     pub fn new(
         camera: &OrbitCamera,
         aspect: f32,
@@ -417,6 +421,7 @@ impl SceneView {
         let stage = Stage {
             bounds: *bounds,
             character_height: tallest(characters),
+            floor_height: if bounds.is_empty() { 0.0 } else { bounds.min.y },
         };
         Self::build(camera, aspect, &stage, characters, options, towards_sun)
     }

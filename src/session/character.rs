@@ -8,12 +8,13 @@ use glam::{Vec3, Vec4};
 
 use crate::bvh::{FrameOrigin, SourceText, write_bvh};
 use crate::edit::Document;
+use crate::motion::contacts::feet_ground_level;
 use crate::motion::{
     Clip, ForwardKinematics, Pose, PositionChannels, RigidTransform, UpGuess, guess_up_axis,
 };
 use crate::scene::{
-    Bounds, ClipFigure, FigureLinks, InPlace, UnitGuess, UpAxis, clip_figure,
-    framed_clip_bounds_in_place,
+    Bounds, ClipFigure, FigureLinks, InPlace, UnitGuess, UpAxis, clip_bounds_of_body_in_place,
+    clip_figure, framed_clip_bounds_in_place,
 };
 
 /// One file on stage.
@@ -35,6 +36,10 @@ pub struct CharacterState {
     pub visible: bool,
     /// Sideways shift in the view's units (after scaling), to compare overlapping takes.
     pub side_offset: f32,
+    /// Upward shift in the file's units (so that it scales with the character), shown Y up:
+    /// minus its ground level when it came on stage or was last dropped to the floor, so that
+    /// its feet rest on the floor at y = 0. See [`CharacterState::shown_vertical_offset`].
+    pub(super) vertical_offset: f32,
     /// Its height in motion, in file units.
     pub height: f32,
     /// The display scale the user gave it (1 shows the file's numbers as they are); display
@@ -115,12 +120,58 @@ impl CharacterState {
             color: Vec4::ONE,
             visible: true,
             side_offset: 0.0,
+            vertical_offset: 0.0,
             pose: Pose::default(),
             feet: None,
             trails: Default::default(),
         };
         state.refresh_figure(figure);
+        state.vertical_offset = -state.ground_level();
         state
+    }
+
+    /// Where it stands along the shown up axis, in file units, its edits included: where its
+    /// feet rest over the clip ([`feet_ground_level`], what `contacts` and `analyze` report),
+    /// or its body's lowest point when no joint is named like a foot; 0 when neither is a
+    /// number. Linear in frames (the lowest point from sampled frames).
+    pub(super) fn ground_level(&self) -> f32 {
+        let baked;
+        let clip = if self.document.key_count() == 0 && self.document.pins().is_empty() {
+            self.document.captured()
+        } else {
+            baked = self.document.baked_clip();
+            &baked
+        };
+        let ground = feet_ground_level(clip, self.up).unwrap_or_else(|| {
+            let body = clip_bounds_of_body_in_place(
+                clip,
+                PositionChannels::Replace,
+                self.up,
+                &self.links,
+                None,
+            );
+            if body.is_empty() { 0.0 } else { body.min.y }
+        });
+        if ground.is_finite() { ground } else { 0.0 }
+    }
+
+    /// Stands it on the floor: its vertical offset becomes minus its ground level.
+    pub(super) fn drop_to_floor(&mut self) {
+        self.vertical_offset = -self.ground_level();
+    }
+
+    /// Its upward shift as shown, in the view's units (after scaling): what stands it on the
+    /// floor, and what the characters panel shows and edits.
+    pub fn shown_vertical_offset(&self) -> f32 {
+        self.vertical_offset * self.display_scale
+    }
+
+    /// Shifts it up by `offset` in the view's units (after scaling); ignored when not a number.
+    pub(super) fn set_shown_vertical_offset(&mut self, offset: f32) {
+        let in_file_units = offset / self.display_scale;
+        if in_file_units.is_finite() {
+            self.vertical_offset = in_file_units;
+        }
     }
 
     /// Rebuilds what depends on the skeleton and the clip's length when the document's
@@ -170,6 +221,8 @@ impl CharacterState {
                 links: std::mem::take(&mut self.links),
             };
             self.refresh_figure(figure);
+            // Its ground lies along the new up axis.
+            self.drop_to_floor();
         }
     }
 
@@ -211,7 +264,8 @@ impl CharacterState {
         }
     }
 
-    /// Bounds over the whole clip as shown: in place or not, scaled, side offset included.
+    /// Bounds over the whole clip as shown: in place or not, scaled, raised by its vertical
+    /// offset, side offset included.
     pub fn bounds(&self) -> Bounds {
         self.bounds_without_offset()
             .scaled_and_moved(1.0, Vec3::X * self.side_offset)
@@ -224,7 +278,13 @@ impl CharacterState {
         } else {
             self.bounds
         };
-        unscaled.scaled_and_moved(self.display_scale, Vec3::ZERO)
+        unscaled.scaled_and_moved(self.display_scale, self.shift_after_scaling().with_x(0.0))
+    }
+
+    /// What moves it after scaling, in the view's units: its side offset along x and its
+    /// vertical offset (scaled) along y.
+    pub(super) fn shift_after_scaling(&self) -> Vec3 {
+        Vec3::new(self.side_offset, self.shown_vertical_offset(), 0.0)
     }
 
     /// The scale it is shown at: its Scale, times the common height's factor when that is on.
@@ -246,8 +306,8 @@ impl CharacterState {
     }
 
     /// Places a pose of this character (in the file's frame) on stage, display only: turned Y
-    /// up, in place when that is on, scaled about the origin, then moved sideways by the side
-    /// offset.
+    /// up, in place when that is on, scaled about the origin, then raised by its vertical
+    /// offset and moved sideways by the side offset.
     pub(super) fn place(&self, pose: &mut Pose) {
         if self.up != UpAxis::Y {
             pose.transform_world(&self.up.display_from_file());
@@ -258,9 +318,10 @@ impl CharacterState {
         if self.display_scale != 1.0 {
             pose.scale_world(self.display_scale);
         }
-        if self.side_offset != 0.0 {
+        let shift = self.shift_after_scaling();
+        if shift != Vec3::ZERO {
             let shift = RigidTransform {
-                translation: (Vec3::X * self.side_offset).into(),
+                translation: shift.into(),
                 ..RigidTransform::IDENTITY
             };
             pose.transform_world(&shift);

@@ -184,6 +184,12 @@ pub enum CharactersCommand {
     SetScale(usize, f32),
     /// A character's sideways shift in the view's units.
     SetSideOffset(usize, f32),
+    /// A character's upward shift in the view's units (after scaling; kept in its file's
+    /// units, so that it scales with the character); display only, never saved.
+    SetVerticalOffset(usize, f32),
+    /// Stand a character on the floor again: its vertical offset becomes what puts where its
+    /// feet rest (its edits included) at y = 0.
+    DropToFloor(usize),
     /// Put a document brought back from a recovery copy on stage, beside the characters
     /// there (in place of the demo when that is all there is, untouched).
     Restore(Box<recovery::RestoredDocument>),

@@ -76,11 +76,10 @@ pub struct CharacterFeet {
     pub settings: ContactSettings,
     /// The contact selected for trimming or deleting.
     pub selected: Option<ContactId>,
-    /// What the last clean-up did, per foot, while the document is as it left it.
-    pub last_cleanup: Option<CleanupReport>,
-    /// The length of the document's journal right after the last clean-up: any later change
-    /// (an undo included) makes its report stale.
-    cleanup_for: Option<usize>,
+    /// What the last clean-up did, per foot, and the document's undo step it made
+    /// ([`crate::edit::Document::current_step`]): shown while the document is at that step,
+    /// so an undo hides it and a redo brings it back. See [`Session::last_cleanup`].
+    cleanup: Option<(u64, CleanupReport)>,
     /// The footprints, one per contact, for the document as it was at `footprints_for`.
     footprints: Vec<Footprint>,
     /// The length of the document's journal the footprints were made for (every change of
@@ -139,6 +138,15 @@ impl Session {
         self.characters.get(character)?.feet.as_ref()
     }
 
+    /// What the last Fix foot sliding of `character` did, per foot, while its document is as
+    /// that clean-up left it: an undo (or any other change) hides it, and the redo that
+    /// returns to it shows it again.
+    pub fn last_cleanup(&self, character: usize) -> Option<&CleanupReport> {
+        let state = self.characters.get(character)?;
+        let (step, report) = state.feet.as_ref()?.cleanup.as_ref()?;
+        (state.document.current_step() == Some(*step)).then_some(report)
+    }
+
     /// Finds the contacts of `joints` of `character` (none: the joints named like a foot or
     /// an ankle) with `settings`, replacing those found or edited before.
     pub(super) fn find_contacts(
@@ -177,8 +185,7 @@ impl Session {
             contacts,
             settings,
             selected: None,
-            last_cleanup: None,
-            cleanup_for: None,
+            cleanup: None,
             footprints: Vec::new(),
             footprints_for: None,
         });
@@ -378,10 +385,9 @@ impl Session {
             Some(Ok(report)) => {
                 self.last_edit_error = None;
                 let state = &mut self.characters[character];
-                let journal_length = state.document.journal().entries.len();
+                let step = state.document.current_step();
                 if let Some(feet) = state.feet.as_mut() {
-                    feet.last_cleanup = Some(report);
-                    feet.cleanup_for = Some(journal_length);
+                    feet.cleanup = step.map(|step| (step, report));
                     feet.footprints_for = None;
                 }
             }
@@ -402,10 +408,6 @@ impl Session {
                 continue;
             }
             feet.footprints_for = Some(journal_length);
-            if feet.cleanup_for != Some(journal_length) {
-                feet.last_cleanup = None;
-                feet.cleanup_for = None;
-            }
             let mut pose = Pose::default();
             let mut row = Vec::new();
             let skeleton = state.document.skeleton();
@@ -580,7 +582,7 @@ impl CharacterState {
         }
         let turn = Mat4::from_quat(self.up.display_from_file().rotation);
         let scale = Mat4::from_scale(Vec3::splat(self.display_scale));
-        let shift = Mat4::from_translation(Vec3::X * self.side_offset);
+        let shift = Mat4::from_translation(self.shift_after_scaling());
         Some(shift * scale * turn)
     }
 }
@@ -698,10 +700,7 @@ mod tests {
             },
         });
         assert_eq!(session.last_edit_error(), None);
-        let report = session
-            .feet(0)
-            .and_then(|feet| feet.last_cleanup.clone())
-            .expect("a report");
+        let report = session.last_cleanup(0).cloned().expect("a report");
         assert_eq!(report.feet.len(), 1, "only the left foot");
         assert!(report.feet[0].sliding_after < report.feet[0].sliding_before);
         assert!(session.has_unsaved_edits());
@@ -711,6 +710,16 @@ mod tests {
         assert!(document.keys_of_joint(right_leg).next().is_none());
         session.apply(EditingCommand::Undo);
         assert!(!session.has_unsaved_edits(), "one undo step");
+        assert_eq!(session.characters[0].saved_bytes(), before);
+        assert_eq!(
+            session.last_cleanup(0),
+            None,
+            "undone: no figures after the fix"
+        );
+        // Redo shows the figures after the fix again.
+        session.apply(EditingCommand::Redo);
+        assert_eq!(session.last_cleanup(0), Some(&report));
+        session.apply(EditingCommand::Undo);
         assert_eq!(session.characters[0].saved_bytes(), before);
         // A frame range outside every contact fixes nothing and says so.
         let left = session.feet(0).expect("contacts").contacts.feet[0]
@@ -743,10 +752,7 @@ mod tests {
                 },
             },
         });
-        let report = session
-            .feet(0)
-            .and_then(|feet| feet.last_cleanup.clone())
-            .expect("a report");
+        let report = session.last_cleanup(0).cloned().expect("a report");
         let ground = report.ground.expect("the ground was looked at");
         assert!(ground.frames_below_after <= ground.frames_below_before);
         session.apply(EditingCommand::Undo);

@@ -364,6 +364,8 @@ impl Session {
             CharactersCommand::SetScale(index, scale) => {
                 if let Some(character) = self.characters.get_mut(index) {
                     character.scale = crate::scene::sane_display_scale(scale);
+                    self.refresh_placement();
+                    self.frame_all();
                 }
             }
             CharactersCommand::SetSideOffset(index, offset) => {
@@ -371,6 +373,16 @@ impl Session {
                     && offset.is_finite()
                 {
                     character.side_offset = offset;
+                }
+            }
+            CharactersCommand::SetVerticalOffset(index, offset) => {
+                if let Some(character) = self.characters.get_mut(index) {
+                    character.set_shown_vertical_offset(offset);
+                }
+            }
+            CharactersCommand::DropToFloor(index) => {
+                if let Some(character) = self.characters.get_mut(index) {
+                    character.drop_to_floor();
                 }
             }
             CharactersCommand::Restore(restored) => self.restore(*restored),
@@ -710,6 +722,8 @@ impl Session {
                 self.place_beside_the_others();
             }
         }
+        // Framed as shown: at the scales the common height gives.
+        self.refresh_placement();
         if replace || was_empty {
             let bounds = self.bounds();
             let aspect = self.camera.aspect;
@@ -1307,7 +1321,11 @@ mod tests {
         let view = session.scene_view(1.0);
         assert_eq!(view.limbs.len(), 1, "a marker");
         let centre = view.limbs[0].world_from_box.w_axis.truncate();
-        assert!((centre - Vec3::new(50.0, 80.0, 0.0)).length() < 1e-3);
+        // Stood on the floor by its lowest point (80 above the file's zero).
+        assert!(
+            (centre - Vec3::new(50.0, 0.0, 0.0)).length() < 1e-3,
+            "{centre}"
+        );
         let bounds = session.bounds();
         assert!(bounds.size().x >= 100.0, "the path is framed: {bounds:?}");
         let ndc = view.clip_from_world.project_point3(centre);
@@ -1556,6 +1574,179 @@ mod tests {
         session.apply(CharactersCommand::SetScale(0, 0.1));
         let smaller = session.scene_view(1.5).floor;
         assert!((smaller.square_size - floor.square_size * 0.1).abs() < 1e-3 * floor.square_size);
+    }
+
+    /// Per character, how far the lowest resting foot point is above the floor as shown,
+    /// over its height as shown: for each joint named like a foot, its mean height over the
+    /// frames of its contacts (found in the file), the lowest of those.
+    fn resting_feet_above_the_floor(session: &mut Session) -> Vec<f32> {
+        session.update_poses();
+        let floor = session.scene_view(1.5).floor.height;
+        let mut resting: Vec<(f32, usize)> = vec![(f32::INFINITY, 0); session.characters.len()];
+        for (index, character) in session.characters.iter().enumerate() {
+            let clip = character.clip();
+            let feet = crate::motion::contacts::find_feet(&clip.skeleton);
+            let report = crate::motion::contacts::find_contacts(
+                clip,
+                &feet,
+                character.up,
+                &Default::default(),
+            );
+            let mut kinematics =
+                crate::motion::ForwardKinematics::new(&clip.skeleton, PositionChannels::Replace);
+            let mut pose = crate::motion::Pose::default();
+            for foot in &report.feet {
+                let (mut sum, mut count) = (0.0f64, 0usize);
+                for frame in foot.spans.iter().flat_map(|span| span.clone()) {
+                    kinematics.evaluate_frame(&clip.motion, frame, &mut pose);
+                    character.place(&mut pose);
+                    sum += f64::from(pose.world_from_joint[foot.joint.index()].translation.y);
+                    count += 1;
+                }
+                if count > 0 {
+                    let level = (sum / count as f64) as f32 - floor;
+                    resting[index].0 = resting[index].0.min(level);
+                    resting[index].1 += 1;
+                }
+            }
+        }
+        resting
+            .iter()
+            .zip(&session.characters)
+            .map(|(&(level, feet), character)| {
+                assert!(feet > 0, "{} has resting feet", character.name);
+                level / character.shown_height()
+            })
+            .collect()
+    }
+
+    use crate::motion::PositionChannels;
+
+    #[test]
+    fn each_character_stands_on_the_floor_by_its_own_ground() {
+        // A walk, the same walk with its ground 95 cm below zero (as a Kinect take has it),
+        // one in metres 2 m above zero (shown at the common height), and one Z up.
+        let mut session = Session::new(
+            vec![
+                demo("walk"),
+                demo_moved_and_scaled("low", Vec3::new(0.0, -95.0, 0.0), 1.0),
+                demo_moved_and_scaled("metres", Vec3::new(0.0, 2.0, 0.0), 0.01),
+            ],
+            1.5,
+        );
+        session.apply(CharactersCommand::AddCharacters {
+            replace: false,
+            characters: vec![z_up_demo("z up")],
+        });
+        assert!(session.common_height());
+        for (index, above) in resting_feet_above_the_floor(&mut session)
+            .iter()
+            .enumerate()
+        {
+            assert!(
+                above.abs() < 0.01,
+                "{} rests {:.2} % of its height off the floor",
+                session.characters[index].name,
+                above * 100.0
+            );
+        }
+        assert_eq!(session.scene_view(1.5).floor.height, 0.0);
+        let low = &session.characters[1];
+        assert!(
+            (low.shown_vertical_offset() - session.characters[0].shown_vertical_offset() - 95.0)
+                .abs()
+                < 0.5,
+            "the low take is raised by its 95: {}",
+            low.shown_vertical_offset()
+        );
+        // The vertical offset is the character's own, edited in the view's units, and Drop
+        // to floor stands it on the floor again; none of it reaches the save.
+        let saved = session.characters[1].saved_bytes();
+        let standing = session.characters[1].shown_vertical_offset();
+        let bounds = session.characters[1].bounds();
+        session.apply(CharactersCommand::SetVerticalOffset(1, standing + 30.0));
+        let raised = session.characters[1].bounds();
+        assert!((raised.min.y - bounds.min.y - 30.0).abs() < 1e-3);
+        assert!(resting_feet_above_the_floor(&mut session)[1] > 0.1);
+        session.apply(CharactersCommand::SetVerticalOffset(1, f32::NAN));
+        assert_eq!(
+            session.characters[1].shown_vertical_offset(),
+            standing + 30.0
+        );
+        session.apply(CharactersCommand::DropToFloor(1));
+        assert!((session.characters[1].shown_vertical_offset() - standing).abs() < 1e-3);
+        assert_eq!(session.characters[1].saved_bytes(), saved, "display only");
+        // It scales with the character: a Scale keeps the feet on the floor.
+        session.apply(CharactersCommand::SetScale(1, 0.5));
+        assert!(resting_feet_above_the_floor(&mut session)[1].abs() < 0.01);
+        // An edit that lowers the whole take is stood on the floor by Drop to floor.
+        let skeleton = session.characters[1].clip().skeleton.clone();
+        let root_y = skeleton
+            .channel_index(
+                crate::motion::JointId::ROOT,
+                crate::motion::Channel::PositionY,
+            )
+            .expect("a root height");
+        let frames = session.characters[1].clip().motion.frame_count();
+        let lowered: Vec<(usize, f32)> = (0..frames)
+            .map(|frame| {
+                (
+                    frame,
+                    session.characters[1].clip().motion.frame(frame)[root_y] - 40.0,
+                )
+            })
+            .collect();
+        session.apply(EditingCommand::Edit {
+            character: 1,
+            command: EditCommand::SetKeys {
+                channel: root_y,
+                keys: lowered,
+                interpolation: crate::edit::Interpolation::Linear,
+            },
+        });
+        session.apply(CharactersCommand::DropToFloor(1));
+        assert!(
+            (session.characters[1].shown_vertical_offset() - (standing + 40.0) * 0.5).abs() < 0.5,
+            "{}",
+            session.characters[1].shown_vertical_offset()
+        );
+    }
+
+    #[test]
+    fn the_view_frames_the_characters_as_shown_on_start_after_adding_and_after_scaling() {
+        let framed_as_f_would = |session: &Session| {
+            let mut framed = session.camera.clone();
+            framed.frame(&session.bounds());
+            let camera = &session.camera;
+            assert!(
+                (camera.orbit.distance - framed.orbit.distance).abs()
+                    < 1e-4 * framed.orbit.distance
+                    && camera.aim.distance(framed.aim) < 1e-4 * framed.orbit.distance,
+                "the view is {camera:?}, F frames {framed:?}"
+            );
+        };
+        // A metre take and a centimetre one: the common height shows both as tall as the
+        // first, so the second is shown a hundred times smaller than its file's numbers.
+        let mut session = Session::new(
+            vec![demo_moved_and_scaled("m", Vec3::ZERO, 0.01), demo("cm")],
+            1.5,
+        );
+        assert!(session.common_height());
+        framed_as_f_would(&session);
+        session.apply(CharactersCommand::AddCharacters {
+            replace: false,
+            characters: vec![demo_moved_and_scaled("tiny", Vec3::ZERO, 0.001)],
+        });
+        framed_as_f_would(&session);
+        session.apply(CharactersCommand::SetScale(2, 3.0));
+        framed_as_f_would(&session);
+        session.apply(DisplayCommand::SetCommonHeight(false));
+        framed_as_f_would(&session);
+        session.apply(CharactersCommand::AddCharacters {
+            replace: true,
+            characters: vec![demo("a"), demo_moved_and_scaled("b", Vec3::ZERO, 0.01)],
+        });
+        framed_as_f_would(&session);
     }
 
     #[test]

@@ -85,7 +85,8 @@ impl Session {
     }
 
     /// What the floor is laid out by: every character's bounds and the tallest as shown,
-    /// hidden ones included, so that hiding one changes neither the checker nor the horizon.
+    /// hidden ones included, so that hiding one changes neither the checker nor the horizon;
+    /// the floor at y = 0, where each character's vertical offset stands its ground.
     pub fn stage(&self) -> Stage {
         Stage {
             bounds: self
@@ -98,6 +99,7 @@ impl Session {
                 .iter()
                 .map(CharacterState::shown_height)
                 .fold(0.0f32, f32::max),
+            floor_height: 0.0,
         }
     }
 }

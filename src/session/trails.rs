@@ -56,7 +56,7 @@ pub fn hands_and_feet(skeleton: &Skeleton) -> Vec<JointId> {
 struct TrailKey {
     document: u64,
     revision: u64,
-    placement: [u32; 3],
+    placement: [u32; 4],
     up: crate::scene::UpAxis,
     joints: Vec<JointId>,
 }
@@ -144,6 +144,7 @@ impl CharacterState {
             placement: [
                 self.display_scale.to_bits(),
                 self.side_offset.to_bits(),
+                self.vertical_offset.to_bits(),
                 u32::from(self.in_place),
             ],
             up: self.up,

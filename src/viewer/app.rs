@@ -296,32 +296,43 @@ impl App {
         let replace = job.replace;
         let paths = job.paths.clone();
         self.loading = None;
-        match outcome {
-            LoadOutcome::Loaded(characters) => {
-                for path in &paths {
-                    self.settings.remember(path);
-                }
-                for character in &characters {
-                    for warning in &character.warnings {
-                        eprintln!("{warning}");
-                    }
-                }
-                self.session
-                    .apply(crate::session::CharactersCommand::AddCharacters {
-                        replace,
-                        characters,
-                    });
-                self.save_settings();
-            }
-            LoadOutcome::Failed(message) => {
-                eprintln!("{message}");
-                self.interface.show_error(
-                    "Could not open the file",
-                    format!("{message}\nThe scene was left as it was."),
-                );
-            }
-            LoadOutcome::Cancelled => {}
+        let LoadOutcome::Loaded { characters, errors } = outcome else {
+            return;
+        };
+        for error in &errors {
+            eprintln!("{error}");
         }
+        if !errors.is_empty() {
+            let (title, outcome) = match (errors.len(), characters.len()) {
+                (1, 0) => ("Could not open the file", "The scene was left as it was."),
+                (_, 0) => ("Could not open the files", "The scene was left as it was."),
+                (1, _) => ("Could not open a file", "The other files were opened."),
+                (_, _) => ("Could not open some files", "The other files were opened."),
+            };
+            self.interface
+                .show_error(title, format!("{}\n{outcome}", errors.join("\n")));
+        }
+        if characters.is_empty() {
+            return;
+        }
+        // Only the files that opened go into Recent.
+        for path in paths
+            .iter()
+            .filter(|path| characters.iter().any(|c| c.path.as_ref() == Some(*path)))
+        {
+            self.settings.remember(path);
+        }
+        for character in &characters {
+            for warning in &character.warnings {
+                eprintln!("{warning}");
+            }
+        }
+        self.session
+            .apply(crate::session::CharactersCommand::AddCharacters {
+                replace,
+                characters,
+            });
+        self.save_settings();
     }
 
     /// The one place the interface's requests are carried out: the session's commands in
@@ -420,9 +431,11 @@ impl App {
             .unwrap_or_else(|message| Err(std::io::Error::other(message)));
         match saved {
             Ok(()) => {
-                self.settings.remember(&path);
                 self.interface
                     .show_notice(format!("Saved {} to {}", state.name, path.display()));
+                // Into Recent, kept at once (not only when the window closes).
+                self.settings.remember(&path);
+                self.save_settings();
                 self.session
                     .apply(crate::session::CharactersCommand::Saved { character, path });
             }

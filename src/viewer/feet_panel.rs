@@ -202,9 +202,8 @@ fn foot_table(
                     ui.label(document.joint_name(foot.joint).unwrap_or_default());
                 });
                 ui.label(foot.spans.len().to_string());
-                let fixed = feet
-                    .last_cleanup
-                    .as_ref()
+                let fixed = session
+                    .last_cleanup(character)
                     .and_then(|report| report.feet.iter().find(|fixed| fixed.joint == foot.joint));
                 let before = fixed.map_or(foot.sliding, |fixed| fixed.sliding_before);
                 ui.label(speed_text(before, height))
@@ -232,9 +231,8 @@ fn foot_table(
             }
         });
     ui.weak("Sliding: units per second (% of the height per second).");
-    if let Some(ground) = feet
-        .last_cleanup
-        .as_ref()
+    if let Some(ground) = session
+        .last_cleanup(character)
         .and_then(|report| report.ground.as_ref())
     {
         ui.label(format!(

@@ -1,7 +1,8 @@
 //! Opening files off the interface thread: a job reads each file in chunks (reporting the
-//! bytes read so far), parses it, and hands back characters or the first error. The window
-//! keeps drawing meanwhile, shows a progress bar, and can cancel the job. A job that panics
-//! reports an error instead ([`run_guarded`]), so the window and its scene stay.
+//! bytes read so far) and parses it, each file on its own: it hands back every character
+//! that loaded and the error of each file that did not. The window keeps drawing meanwhile,
+//! shows a progress bar, and can cancel the job. A file whose loading panics gives an error
+//! instead ([`run_guarded`]), so the window, its scene and the other files stay.
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -44,12 +45,26 @@ pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 /// What a finished job produced.
 #[derive(Debug)]
 pub enum LoadOutcome {
-    /// Every file loaded.
-    Loaded(Vec<NewCharacter>),
-    /// A file could not be loaded; the message reads `FILE:LINE:COL: error: ...`.
-    Failed(String),
+    /// Every file was read, well or not: the characters of those that loaded, in order, and
+    /// the error of each that did not (`FILE:LINE:COL: error: ...`), in order.
+    Loaded {
+        /// The files that loaded.
+        characters: Vec<NewCharacter>,
+        /// One message per file that did not.
+        errors: Vec<String>,
+    },
     /// The job was cancelled.
     Cancelled,
+}
+
+impl LoadOutcome {
+    /// A job that could not report: the one error `message`, no character.
+    fn failed(message: String) -> LoadOutcome {
+        LoadOutcome::Loaded {
+            characters: Vec::new(),
+            errors: vec![message],
+        }
+    }
 }
 
 /// A job loading files in the background.
@@ -79,14 +94,7 @@ impl LoadJob {
         let job_bytes = Arc::clone(&bytes_read);
         let job_cancel = Arc::clone(&cancel);
         std::thread::spawn(move || {
-            let names: Vec<String> = job_paths
-                .iter()
-                .map(|path| path.display().to_string())
-                .collect();
-            let result = run_guarded("loading", || load_all(&job_paths, &job_bytes, &job_cancel))
-                .unwrap_or_else(|message| {
-                    LoadOutcome::Failed(format!("{}: {message}", names.join(", ")))
-                });
+            let result = load_all(&job_paths, &job_bytes, &job_cancel);
             // The window may have gone; nobody is waiting then.
             let _ = sender.send(result);
         });
@@ -119,7 +127,7 @@ impl LoadJob {
             Ok(_) if self.cancel.load(Ordering::Relaxed) => Some(LoadOutcome::Cancelled),
             Ok(outcome) => Some(outcome),
             Err(mpsc::TryRecvError::Empty) => None,
-            Err(mpsc::TryRecvError::Disconnected) => Some(LoadOutcome::Failed(
+            Err(mpsc::TryRecvError::Disconnected) => Some(LoadOutcome::failed(
                 "error: the loading thread stopped unexpectedly".to_owned(),
             )),
         }
@@ -131,21 +139,26 @@ impl LoadJob {
         match self.outcome.recv() {
             Ok(_) if cancelled.load(Ordering::Relaxed) => LoadOutcome::Cancelled,
             Ok(outcome) => outcome,
-            Err(_) => LoadOutcome::Failed("error: the loading thread stopped".to_owned()),
+            Err(_) => LoadOutcome::failed("error: the loading thread stopped".to_owned()),
         }
     }
 }
 
+/// Loads each of `paths` on its own: a file that fails (or panics) is an error in the list and
+/// the next one is read all the same.
 fn load_all(paths: &[PathBuf], bytes_read: &AtomicU64, cancel: &AtomicBool) -> LoadOutcome {
     let mut characters = Vec::new();
+    let mut errors = Vec::new();
     for path in paths {
-        match load_one(path, bytes_read, cancel) {
-            Ok(Some(character)) => characters.push(character),
-            Ok(None) => return LoadOutcome::Cancelled,
-            Err(error) => return LoadOutcome::Failed(error.to_string()),
+        let loaded = run_guarded("loading", || load_one(path, bytes_read, cancel));
+        match loaded {
+            Ok(Ok(Some(character))) => characters.push(character),
+            Ok(Ok(None)) => return LoadOutcome::Cancelled,
+            Ok(Err(error)) => errors.push(error.to_string()),
+            Err(message) => errors.push(format!("{}: {message}", path.display())),
         }
     }
-    LoadOutcome::Loaded(characters)
+    LoadOutcome::Loaded { characters, errors }
 }
 
 fn load_one(
@@ -222,34 +235,47 @@ mod tests {
         let paths = vec![fixture("channel_orders.bvh"), fixture("z_up_figure.bvh")];
         let job = LoadJob::start(paths, false);
         match job.wait() {
-            LoadOutcome::Loaded(characters) => {
+            LoadOutcome::Loaded { characters, errors } => {
                 assert_eq!(characters.len(), 2);
                 assert_eq!(characters[0].name, "channel_orders.bvh");
+                assert!(errors.is_empty(), "{errors:?}");
             }
             other => panic!("{other:?}"),
         }
     }
 
     #[test]
-    fn a_bad_file_fails_with_file_line_and_column() {
+    fn every_good_file_loads_and_each_bad_or_missing_one_has_its_error() {
         let folder = tempfile::tempdir().expect("temp");
         let bad = folder.path().join("bad.bvh");
         std::fs::write(&bad, "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 zero 0\n").expect("written");
-        let job = LoadJob::start(vec![fixture("channel_orders.bvh"), bad.clone()], true);
-        match job.wait() {
-            LoadOutcome::Failed(message) => {
+        let missing = folder.path().join("missing.bvh");
+        let paths = vec![
+            missing.clone(),
+            fixture("channel_orders.bvh"),
+            bad.clone(),
+            fixture("z_up_figure.bvh"),
+        ];
+        match LoadJob::start(paths, true).wait() {
+            LoadOutcome::Loaded { characters, errors } => {
+                let names: Vec<&str> = characters.iter().map(|c| c.name.as_str()).collect();
+                assert_eq!(names, ["channel_orders.bvh", "z_up_figure.bvh"]);
+                assert_eq!(errors.len(), 2, "{errors:?}");
                 assert!(
-                    message.starts_with(&format!("{}:4:", bad.display())),
-                    "{message}"
+                    errors[0].starts_with(&missing.display().to_string())
+                        && errors[0].contains("cannot read"),
+                    "{}",
+                    errors[0]
                 );
-                assert!(message.contains("error"), "{message}");
+                assert!(
+                    errors[1].starts_with(&format!("{}:4:", bad.display()))
+                        && errors[1].contains("error"),
+                    "{}",
+                    errors[1]
+                );
             }
             other => panic!("{other:?}"),
         }
-        let missing = LoadJob::start(vec![folder.path().join("missing.bvh")], true);
-        assert!(
-            matches!(missing.wait(), LoadOutcome::Failed(message) if message.contains("cannot read"))
-        );
     }
 
     #[test]
@@ -277,8 +303,8 @@ mod tests {
         let bytes = std::fs::read(&path).expect("fixture");
         let character = character_from_bytes(&path, bytes).expect("reads");
         match LoadJob::start(vec![path.clone()], true).wait() {
-            LoadOutcome::Loaded(loaded) => {
-                let job = &loaded[0];
+            LoadOutcome::Loaded { characters, .. } => {
+                let job = &characters[0];
                 assert_eq!(
                     (&character.name, &character.path, &character.clip),
                     (&job.name, &job.path, &job.clip)

@@ -9,6 +9,8 @@ mod dialogs;
 #[cfg(test)]
 mod everyday_tests;
 mod keyboard;
+#[cfg(test)]
+mod stage_tests;
 mod top_bar;
 mod transport;
 mod view;

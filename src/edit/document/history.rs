@@ -48,9 +48,11 @@ pub struct Journal {
     pub entries: Vec<JournalEntry>,
 }
 
-/// One undo (or redo) step: reverting changes, performed last to first.
+/// One undo (or redo) step: reverting changes, performed last to first, and the step's
+/// number, which it keeps between the undo and redo stacks.
 #[derive(Clone, Debug, Default)]
 pub(super) struct Step {
+    pub(super) number: u64,
     pub(super) changes: Vec<Change>,
 }
 
@@ -123,7 +125,29 @@ impl Document {
                 }
             }
         } else {
-            self.undo_steps.push(Step { changes: reverting });
+            self.push_new_step(reverting);
+        }
+    }
+
+    /// Puts `changes` on the undo stack as a new step with a number of its own.
+    fn push_new_step(&mut self, changes: Vec<Change>) {
+        self.last_step_number += 1;
+        self.undo_steps.push(Step {
+            number: self.last_step_number,
+            changes,
+        });
+    }
+
+    /// The number of the undo step that made the document as it is now (the one
+    /// [`Document::undo`] would revert), or `None` before any step or while a group is being
+    /// recorded. A redo brings back the number the undo took away, so that what was worked out
+    /// for a state (a clean-up's report) can be shown again when redo returns to it; a new
+    /// change gets a number never given before.
+    pub fn current_step(&self) -> Option<u64> {
+        if self.group_changes.is_empty() {
+            self.undo_steps.last().map(|step| step.number)
+        } else {
+            None
         }
     }
 
@@ -226,7 +250,7 @@ impl Document {
         self.group_depth = 0;
         if !self.group_changes.is_empty() {
             let changes = std::mem::take(&mut self.group_changes);
-            self.undo_steps.push(Step { changes });
+            self.push_new_step(changes);
         }
     }
 
@@ -238,7 +262,10 @@ impl Document {
                 reverting.push(reverse);
             }
         }
-        Step { changes: reverting }
+        Step {
+            number: step.number,
+            changes: reverting,
+        }
     }
 
     /// Changes recorded in the last undo step (tests check that drags keep few).
@@ -298,6 +325,47 @@ mod tests {
             assert_eq!(&snapshot(&document), expected);
         }
         assert!(!document.redo());
+    }
+
+    #[test]
+    fn redo_brings_back_the_step_number_undo_took_and_a_new_change_gets_a_new_one() {
+        let mut document = Document::new(captured_clip());
+        assert_eq!(document.current_step(), None);
+        document
+            .apply(set_key(0, 10, 5.0, Interpolation::Smooth))
+            .expect("valid key");
+        let first = document.current_step().expect("a step");
+        document
+            .apply(set_key(0, 20, 6.0, Interpolation::Smooth))
+            .expect("valid key");
+        let second = document.current_step().expect("a step");
+        assert_ne!(first, second);
+        document.undo();
+        assert_eq!(document.current_step(), Some(first));
+        document.redo();
+        assert_eq!(document.current_step(), Some(second), "redo returns to it");
+        // Saving changes nothing the step says.
+        document.mark_saved();
+        assert_eq!(document.current_step(), Some(second));
+        // A group being recorded is no step yet, then one of its own.
+        document.begin_group();
+        document
+            .apply(set_key(0, 15, 7.0, Interpolation::Smooth))
+            .expect("valid key");
+        assert_eq!(document.current_step(), None);
+        document.end_group();
+        let grouped = document.current_step().expect("the group's step");
+        // Undone and replaced by another change: that change's number is new.
+        document.undo();
+        document
+            .apply(set_key(0, 5, 8.0, Interpolation::Smooth))
+            .expect("valid key");
+        let replaced = document.current_step().expect("a step");
+        assert!(![first, second, grouped].contains(&replaced));
+        document.undo();
+        document.undo();
+        document.undo();
+        assert_eq!(document.current_step(), None, "back to the start");
     }
 
     #[test]

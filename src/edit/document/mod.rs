@@ -81,6 +81,8 @@ pub struct Document {
     motion_revision: u64,
     undo_steps: Vec<Step>,
     redo_steps: Vec<Step>,
+    /// The last number given to an undo step.
+    last_step_number: u64,
     /// Open [`Document::begin_group`] calls not yet ended.
     group_depth: usize,
     /// Reverting changes collected while a group is open.
@@ -118,6 +120,7 @@ impl Document {
             motion_revision: 0,
             undo_steps: Vec::new(),
             redo_steps: Vec::new(),
+            last_step_number: 0,
             group_depth: 0,
             group_changes: Vec::new(),
             scratch_row: Vec::new(),

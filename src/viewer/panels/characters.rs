@@ -66,6 +66,7 @@ impl Interface {
                                 self.character_name_ui(ui, session, index, commands);
                             });
                             scale_ui(ui, session, index, commands);
+                            vertical_offset_ui(ui, session, index, commands);
                             ui.horizontal(|ui| {
                                 ui.label("Offset");
                                 let mut offset = character.side_offset;
@@ -202,4 +203,36 @@ fn scale_ui(ui: &mut Ui, session: &Session, index: usize, commands: &mut Vec<Com
             character.display_scale()
         ));
     }
+}
+
+/// A character's vertical offset, which stands it on the floor, and Drop to floor.
+fn vertical_offset_ui(ui: &mut Ui, session: &Session, index: usize, commands: &mut Vec<Command>) {
+    let character = &session.characters()[index];
+    ui.horizontal(|ui| {
+        ui.label("Up");
+        let mut offset = character.shown_vertical_offset();
+        let height = character.shown_height().max(f32::MIN_POSITIVE);
+        let drag = egui::DragValue::new(&mut offset)
+            .speed(height * 0.005)
+            .range(-10.0 * height..=10.0 * height);
+        if numbers::number_field(ui, drag, 2)
+            .on_hover_text(
+                "Vertical offset, in the view's units: what stands it on the floor (where its \
+                 feet rest over the clip at y = 0); display only, saving never moves anything",
+            )
+            .changed()
+        {
+            commands.push(CharactersCommand::SetVerticalOffset(index, offset).into());
+        }
+        if ui
+            .button("Drop to floor")
+            .on_hover_text(
+                "Stand it on the floor again: where its feet rest over the clip (its edits \
+                 included), or its lowest joint when it has no feet, goes to the floor",
+            )
+            .clicked()
+        {
+            commands.push(CharactersCommand::DropToFloor(index).into());
+        }
+    });
 }

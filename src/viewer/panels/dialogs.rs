@@ -46,8 +46,8 @@ impl DialogPurpose {
     /// The file dialog's title for this purpose.
     pub(super) fn title(self) -> &'static str {
         match self {
-            DialogPurpose::Open => "Open a BVH file (replaces the scene)",
-            DialogPurpose::Add => "Add a BVH file as another character",
+            DialogPurpose::Open => "Open BVH files (they replace the scene)",
+            DialogPurpose::Add => "Add BVH files as more characters",
         }
     }
 }
@@ -107,6 +107,26 @@ pub(super) fn file_dialog(initial_directory: Option<PathBuf>) -> FileDialog {
         Some(directory) if directory.is_dir() => dialog.initial_directory(directory),
         _ => dialog,
     }
+}
+
+/// The file whose path the user typed into `dialog`'s path field, when it picks several
+/// files: egui-file-dialog then takes any typed path for a folder to list, so the file is
+/// taken as the pick here and the dialog closed (made anew with its configuration and what it
+/// remembers, in the file's folder). `None` otherwise.
+fn typed_file_in_multiple_pick(dialog: &mut FileDialog) -> Option<PathBuf> {
+    let typed = dialog.storage_mut().last_visited_dir.clone()?;
+    let picking = *dialog.state() == egui_file_dialog::DialogState::Open
+        && dialog.mode() == egui_file_dialog::DialogMode::PickMultiple;
+    if !picking || !typed.is_file() {
+        return None;
+    }
+    let mut storage = dialog.storage_mut().clone();
+    storage.last_visited_dir = typed.parent().map(PathBuf::from);
+    storage.last_picked_dir = storage.last_visited_dir.clone();
+    let config = dialog.config_mut().clone();
+    *dialog = FileDialog::with_config(config);
+    *dialog.storage_mut() = storage;
+    Some(typed)
 }
 
 impl Interface {
@@ -177,7 +197,8 @@ impl Interface {
         let config = self.dialog.config_mut();
         start_in(config, starting_folder(session, recent_files));
         config.title = Some(purpose.title().to_owned());
-        self.dialog.pick_file();
+        // Several files at once (Ctrl or Shift click), each opening or failing on its own.
+        self.dialog.pick_multiple();
     }
 
     /// The New character window: a template, the frame count and rate, and whether the new
@@ -406,7 +427,12 @@ impl Interface {
                 .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
                 .open(&mut open)
                 .show(&ctx, |ui| {
-                    ui.label(RichText::new(&error).monospace());
+                    // Many files' errors scroll, leaving OK in reach.
+                    egui::ScrollArea::vertical()
+                        .max_height(ctx.content_rect().height() * 0.6)
+                        .show(ui, |ui| {
+                            ui.label(RichText::new(&error).monospace());
+                        });
                     if ui.button("OK").clicked() {
                         self.error = None;
                     }
@@ -489,9 +515,14 @@ impl Interface {
                 });
         }
         self.dialog.update(&ctx);
-        if let Some(path) = self.dialog.take_picked() {
+        let typed = typed_file_in_multiple_pick(&mut self.dialog);
+        if let Some(paths) = self
+            .dialog
+            .take_picked_multiple()
+            .or(typed.map(|file| vec![file]))
+        {
             app_requests.push(AppRequest::Load {
-                paths: vec![path],
+                paths,
                 replace: self.dialog_purpose == DialogPurpose::Open,
                 discard_edits: false,
             });

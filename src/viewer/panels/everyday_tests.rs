@@ -12,37 +12,37 @@ use crate::session::{
 };
 
 /// An interface on one egui context, run frame by frame on a screen of a given size.
-struct Screen {
+pub(super) struct Screen {
     context: egui::Context,
-    interface: Interface,
+    pub(super) interface: Interface,
     size: egui::Vec2,
     time_secs: f64,
 }
 
 /// What one frame painted: each text with its rectangle, each filled rectangle with its
 /// colour, and the view's rectangle.
-struct Painted {
-    texts: Vec<(String, egui::Rect)>,
-    filled: Vec<(egui::Color32, egui::Rect)>,
-    viewport: egui::Rect,
-    requests: Vec<Request>,
+pub(super) struct Painted {
+    pub(super) texts: Vec<(String, egui::Rect)>,
+    pub(super) filled: Vec<(egui::Color32, egui::Rect)>,
+    pub(super) viewport: egui::Rect,
+    pub(super) requests: Vec<Request>,
 }
 
 impl Painted {
-    fn find(&self, text: &str) -> Option<egui::Rect> {
+    pub(super) fn find(&self, text: &str) -> Option<egui::Rect> {
         self.texts
             .iter()
             .find(|(painted, _)| painted == text)
             .map(|(_, rect)| *rect)
     }
 
-    fn contains(&self, text: &str) -> bool {
+    pub(super) fn contains(&self, text: &str) -> bool {
         self.texts.iter().any(|(painted, _)| painted.contains(text))
     }
 }
 
 impl Screen {
-    fn new(width: f32, height: f32) -> Screen {
+    pub(super) fn new(width: f32, height: f32) -> Screen {
         Screen {
             context: egui::Context::default(),
             interface: Interface::new(None, true, 230.0),
@@ -52,7 +52,7 @@ impl Screen {
     }
 
     /// One frame a tenth of a second after the last, over `events`.
-    fn frame(&mut self, session: &Session, events: Vec<egui::Event>) -> Painted {
+    pub(super) fn frame(&mut self, session: &Session, events: Vec<egui::Event>) -> Painted {
         self.time_secs += 0.1;
         let input = egui::RawInput {
             time: Some(self.time_secs),
@@ -92,7 +92,7 @@ impl Screen {
     }
 
     /// A click at the middle of `rect`.
-    fn click(&mut self, session: &Session, rect: egui::Rect) -> Painted {
+    pub(super) fn click(&mut self, session: &Session, rect: egui::Rect) -> Painted {
         let at = rect.center();
         let button = |pressed| egui::Event::PointerButton {
             pos: at,
@@ -105,7 +105,7 @@ impl Screen {
     }
 }
 
-fn character(name: &str, path: Option<PathBuf>) -> NewCharacter {
+pub(super) fn character(name: &str, path: Option<PathBuf>) -> NewCharacter {
     NewCharacter {
         path,
         ..NewCharacter::without_file(name, demo_clip())
@@ -217,7 +217,7 @@ fn file_dialogs_start_in_the_files_folder_with_their_purpose_and_name() {
     let config = screen.interface.dialog.config_mut();
     assert_eq!(
         config.title.as_deref(),
-        Some("Add a BVH file as another character")
+        Some("Add BVH files as more characters")
     );
     assert_eq!(config.initial_directory, folder.path());
     // Save As of the new character (the one edited) suggests its name, in the folder of
@@ -462,7 +462,7 @@ fn dragging_the_ik_grip_reaches_the_foot_across_the_view_as_one_undo_step() {
 }
 
 /// The session commands among `requests`.
-fn session_commands(requests: Vec<Request>) -> Vec<Command> {
+pub(super) fn session_commands(requests: Vec<Request>) -> Vec<Command> {
     requests
         .into_iter()
         .filter_map(|request| match request {

@@ -38,14 +38,18 @@ impl Interface {
             ui.horizontal_wrapped(|ui| {
                 if ui
                     .button("Choose file…")
-                    .on_hover_text("Open a BVH file, replacing the scene")
+                    .on_hover_text(
+                        "Open BVH files, replacing the scene (Ctrl or Shift click picks several)",
+                    )
                     .clicked()
                 {
                     self.open_file_dialog(DialogPurpose::Open, session, recent_files);
                 }
                 if ui
                     .button("Add file…")
-                    .on_hover_text("Add a BVH file as another character")
+                    .on_hover_text(
+                        "Add BVH files as more characters (Ctrl or Shift click picks several)",
+                    )
                     .clicked()
                 {
                     self.open_file_dialog(DialogPurpose::Add, session, recent_files);

@@ -260,7 +260,7 @@ pub fn feet_summary(session: &Session) -> Option<String> {
         feet.contact_count(),
         mean_share(&mut feet.contacts.feet.iter().map(|foot| foot.sliding))
     );
-    if let Some(report) = &feet.last_cleanup {
+    if let Some(report) = session.last_cleanup(character) {
         text.push_str(&format!(
             ", {:.2} %/s after the fix",
             mean_share(&mut report.feet.iter().map(|foot| foot.sliding_after))
