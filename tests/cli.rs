@@ -118,6 +118,68 @@ fn check_reports_every_file_and_fails_if_any_has_an_error() {
 }
 
 #[test]
+fn check_prints_every_files_errors_and_warnings_before_its_summary() {
+    let folder = tempfile::tempdir().expect("temporary folder");
+    let log = folder.path().join("log.txt");
+    // Standard output and error into one file, as a terminal or `2>&1` shows them.
+    let file = std::fs::File::create(&log).expect("a log");
+    let files = [
+        data("error_nan.bvh"),
+        data("joint_site.bvh"),
+        data("two_roots.bvh"),
+        data("error_truncated.bvh"),
+    ];
+    let status = Command::new(env!("CARGO_BIN_EXE_bvh-studio"))
+        .arg("check")
+        .args(&files)
+        .stdout(file.try_clone().expect("a second handle"))
+        .stderr(file)
+        .status()
+        .expect("the program runs");
+    assert_eq!(status.code(), Some(1));
+    let text = std::fs::read_to_string(&log).expect("the log");
+    let lines: Vec<&str> = text.lines().collect();
+    let expected_starts = [
+        format!("{}:20:7: error:", files[0].display()),
+        format!("{}:10:10: warning:", files[1].display()),
+        format!("{}:20:10: warning:", files[1].display()),
+        format!("{}:30:10: warning:", files[1].display()),
+        format!("{}:10:11: error:", files[3].display()),
+        "4 files checked, 2 with errors".to_owned(),
+    ];
+    assert_eq!(lines.len(), expected_starts.len(), "{text}");
+    for (line, start) in lines.iter().zip(&expected_starts) {
+        assert!(
+            line.starts_with(start.as_str()),
+            "{line:?} for {start:?} in\n{text}"
+        );
+    }
+}
+
+#[test]
+fn render_help_names_every_kind_of_output() {
+    let help = run_str(&["render", "--help"]);
+    assert_eq!(help.status.code(), Some(0), "{}", stderr(&help));
+    let text = stdout(&help);
+    for kind in [
+        ".png",
+        "numbered sequence",
+        "frame_00000.png",
+        ".gif",
+        ".mp4",
+        ".mov",
+        ".mkv",
+        ".webm",
+        "ffmpeg",
+    ] {
+        assert!(
+            text.contains(kind),
+            "`render --help` does not name {kind}:\n{text}"
+        );
+    }
+}
+
+#[test]
 fn an_input_error_exits_one_and_bad_usage_exits_two() {
     let output = run_str(&["info", path_str(&data("error_bad_channel.bvh"))]);
     assert_eq!(output.status.code(), Some(1));
@@ -283,6 +345,50 @@ fn convert_scales_trims_and_resamples() {
     assert_eq!(result.clip.motion.frame_count(), 3);
     assert!((result.clip.motion.frame_time_secs() - 0.05).abs() < 1e-12);
     assert!((result.clip.motion.frame(1)[0] - 5.5).abs() < 1e-5);
+}
+
+#[test]
+fn convert_writes_only_bvh_and_refuses_another_extension_before_writing() {
+    let folder = tempfile::tempdir().expect("temporary folder");
+    let convert = |output: &Path| {
+        run(&[
+            "convert".as_ref(),
+            data("two_roots.bvh").as_os_str(),
+            "-o".as_ref(),
+            output.as_os_str(),
+        ])
+    };
+    for name in ["x.glb", "take.fbx", "take.bvh.txt", "no_extension"] {
+        let refused = convert(&folder.path().join(name));
+        assert_eq!(
+            refused.status.code(),
+            Some(2),
+            "{name}: {}",
+            stderr(&refused)
+        );
+        let message = stderr(&refused);
+        assert!(message.starts_with("error: "), "{message}");
+        assert!(message.contains("convert writes BVH text"), "{message}");
+        if let Some((_, extension)) = name.rsplit_once('.') {
+            assert!(
+                message.contains(&format!("does not write .{extension}")),
+                "{message}"
+            );
+        }
+    }
+    assert_eq!(
+        std::fs::read_dir(folder.path()).expect("list").count(),
+        0,
+        "nothing written"
+    );
+    // `.bvh` in any case is BVH.
+    let upper = folder.path().join("TAKE.BVH");
+    let written = convert(&upper);
+    assert_eq!(written.status.code(), Some(0), "{}", stderr(&written));
+    assert_eq!(
+        std::fs::read(&upper).expect("written"),
+        std::fs::read(data("two_roots.bvh")).expect("read")
+    );
 }
 
 #[test]
@@ -572,6 +678,172 @@ fn edit_reach_keys_a_leg_so_the_foot_is_at_the_point_and_leaves_the_rest() {
         "{}",
         stderr(&too_long)
     );
+}
+
+/// The frames whose row text differs between the BVH files at `a` and `b`.
+fn changed_rows(a: &Path, b: &Path) -> Vec<usize> {
+    let rows = |path: &Path| -> Vec<String> {
+        let text = std::fs::read_to_string(path).expect("a file");
+        let rows = text.split_once("Frame Time:").expect("motion").1.to_owned();
+        rows.lines().skip(1).map(str::to_owned).collect()
+    };
+    let (a, b) = (rows(a), rows(b));
+    assert_eq!(a.len(), b.len());
+    (0..a.len()).filter(|&frame| a[frame] != b[frame]).collect()
+}
+
+#[test]
+fn edit_falloff_is_a_time_in_seconds_a_number_of_frames_or_hold() {
+    let (folder, input) = demo_file();
+    let output = folder.path().join("edited.bvh");
+    let key_at_100 = |input: &Path, falloff: Option<&str>| {
+        let mut arguments = vec![
+            "edit",
+            path_str(input),
+            "-o",
+            path_str(&output),
+            "--key",
+            "LeftForeArm.Xrotation@100=-60",
+        ];
+        if let Some(falloff) = falloff {
+            arguments.extend(["--falloff", falloff]);
+        }
+        run_str(&arguments)
+    };
+    // Frames the change reaches on both sides of frame 100 over `reach` frames.
+    let reached = |reach: usize| -> Vec<usize> { (101 - reach..100 + reach).collect() };
+    // The demo plays at 60 fps: the default 0.2 s is 12 frames, 0.1 s is 6.
+    for (falloff, reach) in [
+        (None, 12),
+        (Some("0.2s"), 12),
+        (Some("0.1s"), 6),
+        (Some("9"), 9),
+    ] {
+        let edited = key_at_100(&input, falloff);
+        assert_eq!(
+            edited.status.code(),
+            Some(0),
+            "{falloff:?}: {}",
+            stderr(&edited)
+        );
+        assert_eq!(changed_rows(&input, &output), reached(reach), "{falloff:?}");
+    }
+    let held = key_at_100(&input, Some("hold"));
+    assert_eq!(held.status.code(), Some(0), "{}", stderr(&held));
+    let frame_count = read_file(&input).expect("reads").clip.motion.frame_count();
+    assert_eq!(changed_rows(&input, &output).len(), frame_count);
+    // At 30 fps the same 0.2 s is 6 frames; 9 frames stay 9.
+    let slower = folder.path().join("slower.bvh");
+    let converted = run_str(&[
+        "convert",
+        path_str(&input),
+        "-o",
+        path_str(&slower),
+        "--fps",
+        "30",
+    ]);
+    assert_eq!(converted.status.code(), Some(0), "{}", stderr(&converted));
+    for (falloff, reach) in [(None, 6), (Some("9"), 9)] {
+        let edited = key_at_100(&slower, falloff);
+        assert_eq!(edited.status.code(), Some(0), "{}", stderr(&edited));
+        assert_eq!(
+            changed_rows(&slower, &output),
+            reached(reach),
+            "{falloff:?}"
+        );
+    }
+    for refused in ["0.2", "soon", "-1s"] {
+        let bad = key_at_100(&input, Some(refused));
+        assert_eq!(bad.status.code(), Some(2), "{refused}");
+        assert!(
+            stderr(&bad).contains(&format!("`{refused}` is not a time")),
+            "{}",
+            stderr(&bad)
+        );
+    }
+}
+
+#[test]
+fn edit_reach_on_a_knee_turns_the_thigh_and_the_root_only_with_chain_root() {
+    let (folder, input) = demo_file();
+    let output = folder.path().join("reached.bvh");
+    // The thigh turned forward: a point the knee reaches by the thigh alone.
+    let (hip, knee) = (
+        joint_position(&input, "LeftUpLeg", 40),
+        joint_position(&input, "LeftLeg", 40),
+    );
+    let target = hip + glam::Quat::from_rotation_x(-0.4) * (knee - hip);
+    let reach = format!("LeftLeg@40={},{},{}", target.x, target.y, target.z);
+    let before = read_file(&input).expect("reads").clip;
+    let skeleton = &before.skeleton;
+    let root_channels = 0..skeleton.joints()[0].channels.len();
+    let thigh = skeleton.find("LeftUpLeg").expect("a thigh");
+    let thigh_x = skeleton
+        .channel_index(thigh, bvh_studio::motion::Channel::RotationX)
+        .expect("a channel");
+    let reached = |more: &[&str]| -> Vec<f32> {
+        let mut arguments = vec![
+            "edit",
+            path_str(&input),
+            "-o",
+            path_str(&output),
+            "--reach",
+            &reach,
+        ];
+        arguments.extend_from_slice(more);
+        let edited = run_str(&arguments);
+        assert_eq!(edited.status.code(), Some(0), "{}", stderr(&edited));
+        assert!(joint_position(&output, "LeftLeg", 40).distance(target) < 1e-2);
+        read_file(&output)
+            .expect("reads")
+            .clip
+            .motion
+            .frame(40)
+            .to_vec()
+    };
+    let row = reached(&[]);
+    let captured = before.motion.frame(40);
+    assert_ne!(row[thigh_x], captured[thigh_x]);
+    for channel in root_channels.clone() {
+        assert_eq!(
+            row[channel].to_bits(),
+            captured[channel].to_bits(),
+            "root channel {channel}"
+        );
+    }
+    let row = reached(&["--chain-root"]);
+    assert!(
+        root_channels
+            .into_iter()
+            .any(|channel| row[channel] != captured[channel]),
+        "the root did not turn"
+    );
+    // Right below the root, the chain has nothing else to turn.
+    let thigh_reach = edit_thigh(&input, &output, &[]);
+    assert_eq!(thigh_reach.status.code(), Some(1));
+    assert!(
+        stderr(&thigh_reach).contains("--chain-root"),
+        "{}",
+        stderr(&thigh_reach)
+    );
+    let with_root = edit_thigh(&input, &output, &["--chain-root"]);
+    assert_eq!(with_root.status.code(), Some(0), "{}", stderr(&with_root));
+}
+
+/// `edit` pinning the demo's left thigh over a few frames, with `more` arguments.
+fn edit_thigh(input: &Path, output: &Path, more: &[&str]) -> Output {
+    let mut arguments = vec![
+        "edit",
+        path_str(input),
+        "-o",
+        path_str(output),
+        "--pin",
+        "LeftUpLeg@40..46",
+        "--chain",
+        "1",
+    ];
+    arguments.extend_from_slice(more);
+    run_str(&arguments)
 }
 
 #[test]

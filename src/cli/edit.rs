@@ -9,7 +9,7 @@ use crate::bvh::{self, FrameOrigin, LoadedBvh};
 use crate::cli::frames::FrameSelection;
 use crate::edit::ik::{EndOrientation, IkGoal};
 use crate::edit::{Document, EditCommand, Falloff, Interpolation, Pin};
-use crate::motion::{Channel, ForwardKinematics, Pose, PositionChannels};
+use crate::motion::{Channel, ForwardKinematics, JointId, Pose, PositionChannels, Skeleton};
 
 /// One `--key JOINT.CHANNEL@FRAME=VALUE`.
 #[derive(Clone, Debug, PartialEq)]
@@ -141,17 +141,20 @@ pub struct EditRequest {
     pub reaches: Vec<ReachSpec>,
     /// Joints to hold where they are over frames.
     pub pins: Vec<PinSpec>,
-    /// Bones above each reaching or pinned joint that turn.
+    /// Bones above each reaching or pinned joint that turn (fewer where the chain would
+    /// reach the root without `chain_includes_root`).
     pub chain_bones: usize,
+    /// Whether the chain may turn the root.
+    pub chain_includes_root: bool,
     /// Frames a pin eases in and out over.
     pub pin_blend_frames: usize,
-    /// Frames over which a change fades back to the capture.
+    /// How a change fades back to the capture: over a time, over frames, or held.
     pub falloff: Falloff,
     /// How a change blends from one key to the next.
     pub interpolation: Interpolation,
 }
 
-/// `--falloff N` frames or `--falloff hold`.
+/// `--falloff 0.2s` (seconds), `--falloff 12` (frames) or `--falloff hold`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FalloffArg(pub Falloff);
 
@@ -159,12 +162,32 @@ impl FromStr for FalloffArg {
     type Err = String;
 
     fn from_str(text: &str) -> Result<FalloffArg, String> {
+        let text = text.trim();
         if text.eq_ignore_ascii_case("hold") {
             return Ok(FalloffArg(Falloff::Hold));
         }
+        if let Some(secs) = text.strip_suffix(['s', 'S']) {
+            return secs
+                .trim()
+                .parse::<f64>()
+                .ok()
+                .map(Falloff::Seconds)
+                .filter(|falloff| falloff.is_valid())
+                .map(FalloffArg)
+                .ok_or_else(|| {
+                    format!(
+                        "`{text}` is not a time from 0s to {}s",
+                        crate::edit::keys::MAX_FALLOFF_SECS
+                    )
+                });
+        }
         text.parse::<usize>()
             .map(|frames| FalloffArg(Falloff::Frames(frames)))
-            .map_err(|_| format!("`{text}` is not a number of frames or `hold`"))
+            .map_err(|_| {
+                format!(
+                    "`{text}` is not a time (`0.2s`), a whole number of frames (`12`) or `hold`"
+                )
+            })
     }
 }
 
@@ -249,7 +272,7 @@ fn apply_reach(
     ForwardKinematics::new(&skeleton, PositionChannels::Replace).evaluate_row(&row, &mut pose);
     let goal = IkGoal {
         end: joint,
-        bones: request.chain_bones,
+        bones: chain_bones(&skeleton, joint, &reach.joint, request)?,
         target: reach.target,
         pole: None,
         end_orientation: EndOrientation::Keep,
@@ -282,12 +305,42 @@ fn apply_reach(
     )
 }
 
+/// The bones of the request's chain above `joint` (called `name`) that turn: the chain asked
+/// for, stopping below the root unless it is included, or why there is none.
+fn chain_bones(
+    skeleton: &Skeleton,
+    joint: JointId,
+    name: &str,
+    request: &EditRequest,
+) -> Result<usize, String> {
+    let above = skeleton.ancestors(joint).take(request.chain_bones).count();
+    if above < request.chain_bones {
+        let error = crate::edit::ik::IkError::ChainTooLong {
+            bones: request.chain_bones,
+            above,
+        };
+        return Err(format!("`{name}`: {error}"));
+    }
+    match crate::edit::ik::chain_bones(
+        skeleton,
+        joint,
+        request.chain_bones,
+        request.chain_includes_root,
+    ) {
+        0 => Err(format!(
+            "`{name}` has only the root above it; --chain-root lets the chain turn the root"
+        )),
+        bones => Ok(bones),
+    }
+}
+
 /// Pins the joint where it is, in the document as edited so far, on the first of its frames.
 fn apply_pin(document: &mut Document, pin: &PinSpec, request: &EditRequest) -> Result<(), String> {
     let joint = document
         .skeleton()
         .find(&pin.joint)
         .ok_or_else(|| format!("there is no joint named `{}`", pin.joint))?;
+    let bones = chain_bones(document.skeleton(), joint, &pin.joint, request)?;
     let frames = match pin.frames {
         FrameSelection::Range { .. } => pin.frames.range(document.frame_count())?,
         FrameSelection::List(_) => return Err(format!("`{}` needs a range of frames", pin.joint)),
@@ -310,7 +363,7 @@ fn apply_pin(document: &mut Document, pin: &PinSpec, request: &EditRequest) -> R
             index,
             pin: Pin {
                 joint,
-                bones: request.chain_bones,
+                bones,
                 frames,
                 blend_in_frames: request.pin_blend_frames,
                 blend_out_frames: request.pin_blend_frames,
@@ -361,12 +414,35 @@ mod tests {
         assert!("Hips.Wrotation@10=1".parse::<KeySpec>().is_err());
         assert!("Hips.Yrotation@x=1".parse::<KeySpec>().is_err());
         assert!("Hips.Yrotation@1=nan".parse::<KeySpec>().is_err());
-        assert_eq!("hold".parse::<FalloffArg>(), Ok(FalloffArg(Falloff::Hold)));
+    }
+
+    #[test]
+    fn falloffs_are_a_time_in_seconds_a_number_of_frames_or_hold() {
+        let parsed = |text: &str| text.parse::<FalloffArg>().map(|falloff| falloff.0);
+        assert_eq!(parsed("hold"), Ok(Falloff::Hold));
+        assert_eq!(parsed("Hold"), Ok(Falloff::Hold));
+        assert_eq!(parsed("8"), Ok(Falloff::Frames(8)));
+        assert_eq!(parsed("0"), Ok(Falloff::Frames(0)));
+        assert_eq!(parsed("0.2s"), Ok(Falloff::Seconds(0.2)));
+        assert_eq!(parsed("1S"), Ok(Falloff::Seconds(1.0)));
+        assert_eq!(parsed("0.5 s"), Ok(Falloff::Seconds(0.5)));
+        assert_eq!(parsed("0s"), Ok(Falloff::Seconds(0.0)));
+        for refused in [
+            "soon", "", "0.2", "-3", "s", "-0.1s", "nans", "infs", "4000s", "2ms",
+        ] {
+            assert!(parsed(refused).is_err(), "{refused}");
+        }
         assert_eq!(
-            "8".parse::<FalloffArg>(),
-            Ok(FalloffArg(Falloff::Frames(8)))
+            parsed("0.2"),
+            Err(
+                "`0.2` is not a time (`0.2s`), a whole number of frames (`12`) or `hold`"
+                    .to_owned()
+            )
         );
-        assert!("soon".parse::<FalloffArg>().is_err());
+        assert_eq!(
+            parsed("-1s"),
+            Err("`-1s` is not a time from 0s to 3600s".to_owned())
+        );
     }
 
     #[test]

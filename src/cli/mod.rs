@@ -21,6 +21,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use clap::builder::TypedValueParser;
 use clap::{Parser, Subcommand, ValueEnum};
 use rayon::prelude::*;
 
@@ -204,8 +205,8 @@ enum Command {
     Convert {
         /// The BVH file to read.
         input: PathBuf,
-        /// Where to write.
-        #[arg(short, long)]
+        /// Where to write: a `.bvh` file (convert writes BVH text and nothing else).
+        #[arg(short, long, value_parser = clap::builder::PathBufValueParser::new().try_map(bvh_output))]
         output: PathBuf,
         /// Multiply every length (offsets and position channels) by this factor.
         #[arg(long)]
@@ -246,13 +247,18 @@ enum Command {
         /// 1000).
         #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(0..=crate::edit::MAX_BLEND_FRAMES as i64))]
         pin_blend: u32,
-        /// Bones above each reaching joint that turn: 2 for a limb (solved exactly), more for
-        /// spines, tails and chains.
+        /// Bones above each reaching or pinned joint that turn: 2 for a limb (solved exactly),
+        /// more for spines, tails and chains. The chain stops at the joint below the root (a
+        /// knee's 2 bones turn its thigh, not the hips) unless --chain-root.
         #[arg(long = "chain", default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=crate::edit::ik::MAX_CHAIN_BONES as i64))]
         chain: u32,
-        /// Frames over which a change fades back to the capture before the first and after
-        /// the last key of a channel, or `hold` to keep it.
-        #[arg(long, default_value = "10")]
+        /// Let the chain turn the root too (the hips: the whole body swings with it).
+        #[arg(long)]
+        chain_root: bool,
+        /// How a change fades back to the capture before the first and after the last key of
+        /// a channel: over a time (`0.2s`, the frames it covers at the file's frame rate),
+        /// over a number of frames (`12`), or `hold` to keep it.
+        #[arg(long, default_value = "0.2s", allow_hyphen_values = true)]
         falloff: edit::FalloffArg,
         /// How a change blends from one key to the next.
         #[arg(long, value_enum, default_value_t = InterpolationArg::Smooth)]
@@ -274,7 +280,9 @@ enum Command {
         #[arg(short, long)]
         output: PathBuf,
     },
-    /// Render files (or the demo clip) headless to a PNG, or frames to a numbered sequence.
+    /// Render files (or the demo clip) headless, as the output's extension says: one picture
+    /// to a `.png`, frames to a numbered sequence of PNGs in a folder (`--frames`), an
+    /// animated `.gif`, or a video (`.mp4`, `.mov`, `.mkv` or `.webm`) through ffmpeg.
     Render {
         /// BVH files, one character each (none: the demo clip).
         files: Vec<PathBuf>,
@@ -284,7 +292,8 @@ enum Command {
         /// Time in seconds to draw.
         #[arg(long, conflicts_with = "frames")]
         time: Option<f64>,
-        /// Frames to draw as `frame_NNNNN.png` into the output folder, e.g. `0..300`.
+        /// Frames to draw, e.g. `0..300`: as `frame_NNNNN.png` into the output folder, or as a
+        /// range the `.gif` or video plays (all of them by default).
         #[arg(long)]
         frames: Option<FrameSelection>,
         /// Picture size.
@@ -293,7 +302,10 @@ enum Command {
         /// Camera as AZIMUTH,ELEVATION,DISTANCE (degrees, degrees, file units).
         #[arg(long, allow_hyphen_values = true)]
         camera: Option<render::CameraPlacement>,
-        /// The PNG to write, or the folder for `--frames`.
+        /// What to write, by its extension: a `.png` picture; with `--frames`, a folder for the
+        /// numbered sequence (`frame_00000.png`, `frame_00001.png`...); an animated `.gif`; or
+        /// a video, `.mp4`, `.mov`, `.mkv` or `.webm`, written by ffmpeg (which must be
+        /// installed).
         #[arg(short, long)]
         output: PathBuf,
         /// How characters are drawn.
@@ -583,6 +595,8 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                 })
                 .collect();
             let mut failed = 0;
+            // Every file's errors and warnings first, in the order given (standard error is
+            // unbuffered), then the summary.
             for (file, result) in files.iter().zip(results) {
                 match result {
                     Ok(warnings) => print_warnings(file, &warnings),
@@ -645,6 +659,7 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             pins,
             pin_blend,
             chain,
+            chain_root,
             falloff,
             interpolation,
         }) => edit::run(
@@ -655,6 +670,7 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
                 reaches,
                 pins,
                 chain_bones: chain as usize,
+                chain_includes_root: chain_root,
                 pin_blend_frames: pin_blend as usize,
                 falloff: falloff.0,
                 interpolation: match interpolation {
@@ -728,6 +744,21 @@ pub(crate) fn load(path: &Path) -> anyhow::Result<LoadedBvh> {
 pub(crate) fn print_warnings(path: &Path, warnings: &[Warning]) {
     for warning in warnings {
         eprintln!("{}:{warning}", path.display());
+    }
+}
+
+/// `convert -o`'s path, when it names a `.bvh` file (in any case): BVH text is all `convert`
+/// writes, so another extension is refused before anything is read or written.
+fn bvh_output(path: PathBuf) -> Result<PathBuf, String> {
+    match path.extension() {
+        Some(extension) if extension.eq_ignore_ascii_case("bvh") => Ok(path),
+        Some(extension) => Err(format!(
+            "convert writes BVH text, to a .bvh file; it does not write .{}",
+            extension.to_string_lossy()
+        )),
+        None => {
+            Err("convert writes BVH text, to a .bvh file; name the output with .bvh".to_owned())
+        }
     }
 }
 

@@ -227,6 +227,18 @@ pub fn solve(
     })
 }
 
+/// The bones a chain of up to `bones` above `end` turns: as many as asked and as the skeleton
+/// has above `end`, stopping at the joint below a root unless `include_root`, so that a knee's
+/// two bones turn its thigh and leave the hips (and with them the whole body) alone. 0 for a
+/// root, and for a joint right below one without `include_root`: such a chain turns nothing.
+pub fn chain_bones(skeleton: &Skeleton, end: JointId, bones: usize, include_root: bool) -> usize {
+    skeleton
+        .ancestors(end)
+        .take(bones)
+        .take_while(|&above| include_root || skeleton.joint(above).parent.is_some())
+        .count()
+}
+
 /// The share of a chain's reach over which [`soften_reach`] eases a target in.
 pub const SOFT_REACH_SHARE: f32 = 0.01;
 
@@ -493,6 +505,27 @@ mod tests {
         [Channel::RotationZ, Channel::RotationX, Channel::RotationY],
         [Channel::RotationZ, Channel::RotationY, Channel::RotationX],
     ];
+
+    #[test]
+    fn a_chain_stops_below_the_root_unless_the_root_is_included() {
+        // Root, J1 (a thigh), J2 (a knee), J3 (a foot).
+        let offsets = [Vec3::new(0.0, -1.0, 0.0); 3];
+        let skeleton = chain(&offsets, &[ORDERS[0].to_vec()]);
+        let [root, thigh, knee, foot] = [0, 1, 2, 3].map(JointId);
+        // A knee's two bones would reach the root: without it, only the thigh turns.
+        assert_eq!(chain_bones(&skeleton, knee, 2, false), 1);
+        assert_eq!(chain_bones(&skeleton, knee, 2, true), 2);
+        // A foot's two bones end below the root either way.
+        assert_eq!(chain_bones(&skeleton, foot, 2, false), 2);
+        assert_eq!(chain_bones(&skeleton, foot, 2, true), 2);
+        assert_eq!(chain_bones(&skeleton, foot, 9, false), 2);
+        assert_eq!(chain_bones(&skeleton, foot, 9, true), 3);
+        // Right below the root there is nothing to turn but the root.
+        assert_eq!(chain_bones(&skeleton, thigh, 2, false), 0);
+        assert_eq!(chain_bones(&skeleton, thigh, 2, true), 1);
+        assert_eq!(chain_bones(&skeleton, root, 2, true), 0);
+        assert_eq!(chain_bones(&skeleton, JointId(40), 2, true), 0);
+    }
 
     /// A chain hanging down from a root with positions: each joint below offset by `bones`,
     /// each with the rotation channels `orders[i]`, the last one a foot.

@@ -11,13 +11,18 @@
 //!   keys' values themselves, its slopes set by the neighbouring keys, so the capture under it
 //!   no longer shows (what "simplify to keys" makes: moving such a key reshapes the move);
 //! - before the first and after the last key it fades back to the captured motion with a
-//!   smooth weight over the [`Falloff`] frames, or is held with [`Falloff::Hold`].
+//!   smooth weight over the [`Falloff`] (a time, or a number of frames), or is held with
+//!   [`Falloff::Hold`]. Sampling takes the falloff in the clip's frames, a [`FrameFalloff`].
 //!
 //! Frames that no key reaches keep their captured value bit for bit.
 #![forbid(unsafe_code)]
 
-/// Frames over which a key's change fades out when nothing else is chosen.
-pub const DEFAULT_FALLOFF_FRAMES: usize = 10;
+/// Seconds over which a key's change fades out when nothing else is chosen: long enough that a
+/// key eases in and out rather than snapping (24 frames at 120 fps, 6 at 30).
+pub const DEFAULT_FALLOFF_SECS: f64 = 0.2;
+
+/// The longest falloff in seconds a document takes: an hour.
+pub const MAX_FALLOFF_SECS: f64 = 3600.0;
 
 /// How the change is blended from a key to the next key of its channel.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -60,11 +65,18 @@ impl Interpolation {
     }
 }
 
-/// What happens to the change before the first and after the last key of a channel.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+/// What happens to the change before the first and after the last key of a channel: a
+/// document's setting, turned into the clip's frames ([`Falloff::in_frames`]) to sample keys.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Falloff {
+    /// The change fades back to the captured motion over this many seconds (finite, 0 to
+    /// [`MAX_FALLOFF_SECS`]). The frames it reaches follow the clip's frame time, so a
+    /// resampled or retimed clip fades over the same time: 0.2 s is 24 frames at 120 fps and 6
+    /// at 30.
+    Seconds(f64),
     /// The change fades back to the captured motion: full at the key, none this many frames
-    /// away, with a smooth weight in between. `Frames(0)` changes only the key frames.
+    /// away, with a smooth weight in between, whatever the frame time. `Frames(0)` changes
+    /// only the key frames.
     Frames(usize),
     /// The first key's change is kept before it and the last key's after it (on a rest-pose
     /// motion this is plain keyframe animation).
@@ -73,17 +85,57 @@ pub enum Falloff {
 
 impl Default for Falloff {
     fn default() -> Falloff {
-        Falloff::Frames(DEFAULT_FALLOFF_FRAMES)
+        Falloff::Seconds(DEFAULT_FALLOFF_SECS)
     }
 }
 
 impl Falloff {
+    /// The falloff in the frames of a clip `frame_time_secs` apart (a positive frame time): a
+    /// time becomes the nearest whole number of frames.
+    pub fn in_frames(self, frame_time_secs: f64) -> FrameFalloff {
+        match self {
+            Falloff::Seconds(secs) => FrameFalloff::Frames(frames_in_secs(secs, frame_time_secs)),
+            Falloff::Frames(frames) => FrameFalloff::Frames(frames),
+            Falloff::Hold => FrameFalloff::Hold,
+        }
+    }
+
+    /// Whether a document takes it: a time must be finite, from 0 to [`MAX_FALLOFF_SECS`].
+    pub fn is_valid(self) -> bool {
+        match self {
+            Falloff::Seconds(secs) => (0.0..=MAX_FALLOFF_SECS).contains(&secs),
+            Falloff::Frames(_) | Falloff::Hold => true,
+        }
+    }
+}
+
+/// The nearest whole number of frames `frame_time_secs` apart in `secs` (0 for a time or a
+/// frame time that is not a positive number), at most `u32::MAX`.
+pub fn frames_in_secs(secs: f64, frame_time_secs: f64) -> usize {
+    let frames = secs / frame_time_secs;
+    if frames > 0.0 {
+        frames.round().min(f64::from(u32::MAX)) as usize
+    } else {
+        0
+    }
+}
+
+/// A falloff in a clip's frames: what sampling keys uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FrameFalloff {
+    /// The change fades out over this many frames (`Frames(0)`: only the key frames change).
+    Frames(usize),
+    /// The outer keys' changes are held.
+    Hold,
+}
+
+impl FrameFalloff {
     /// How much of an outer key's change is left `distance_frames` before the first key or
     /// after the last: 1 at the key, falling smoothly to 0 at the falloff distance and beyond.
     pub fn weight(self, distance_frames: usize) -> f64 {
         match self {
-            Falloff::Hold => 1.0,
-            Falloff::Frames(falloff_frames) => {
+            FrameFalloff::Hold => 1.0,
+            FrameFalloff::Frames(falloff_frames) => {
                 if distance_frames >= falloff_frames {
                     if distance_frames == 0 { 1.0 } else { 0.0 }
                 } else {
@@ -230,20 +282,30 @@ impl ChannelKeys {
     /// The channel's value at `frame`: the key's value on a key frame, otherwise the captured
     /// value plus the blended change. `captured(frame)` gives the channel's captured value at
     /// any frame (it is read at `frame` and at key frames). Found by binary search.
-    pub fn value_at(&self, frame: usize, falloff: Falloff, captured: impl Fn(usize) -> f32) -> f32 {
+    pub fn value_at(
+        &self,
+        frame: usize,
+        falloff: FrameFalloff,
+        captured: impl Fn(usize) -> f32,
+    ) -> f32 {
         let keys_up_to_frame = self.keys.partition_point(|key| key.frame <= frame);
         sample(&self.keys, frame, keys_up_to_frame, falloff, &captured)
     }
 
     /// The change to the captured value at `frame` (target minus captured), in channel units.
-    pub fn delta_at(&self, frame: usize, falloff: Falloff, captured: impl Fn(usize) -> f32) -> f64 {
+    pub fn delta_at(
+        &self,
+        frame: usize,
+        falloff: FrameFalloff,
+        captured: impl Fn(usize) -> f32,
+    ) -> f64 {
         let value = self.value_at(frame, falloff, &captured);
         f64::from(value) - f64::from(captured(frame))
     }
 
     /// A sampler for frames visited in increasing order (baking): it walks the keys instead of
     /// searching them.
-    pub fn sampler(&self, falloff: Falloff) -> KeySampler<'_> {
+    pub fn sampler(&self, falloff: FrameFalloff) -> KeySampler<'_> {
         KeySampler {
             keys: &self.keys,
             falloff,
@@ -258,7 +320,7 @@ impl ChannelKeys {
 #[derive(Clone, Debug)]
 pub struct KeySampler<'a> {
     keys: &'a [Key],
-    falloff: Falloff,
+    falloff: FrameFalloff,
     /// Number of keys on or before the last sampled frame.
     keys_up_to_frame: usize,
     last_frame: Option<usize>,
@@ -294,7 +356,7 @@ fn sample(
     keys: &[Key],
     frame: usize,
     keys_up_to_frame: usize,
-    falloff: Falloff,
+    falloff: FrameFalloff,
     captured: &impl Fn(usize) -> f32,
 ) -> f32 {
     let delta_of = |key: &Key| f64::from(key.value) - f64::from(captured(key.frame));
@@ -359,7 +421,7 @@ pub(crate) fn curve_value(keys: &[Key], start: usize, frame: usize) -> f32 {
 fn outer_delta(
     key: &Key,
     distance_frames: usize,
-    falloff: Falloff,
+    falloff: FrameFalloff,
     delta_of: impl Fn(&Key) -> f64,
 ) -> f64 {
     let weight = falloff.weight(distance_frames);
@@ -479,15 +541,46 @@ mod tests {
 
     #[test]
     fn falloff_weight_falls_smoothly_from_one_at_the_key_to_zero_at_the_falloff() {
-        let falloff = Falloff::Frames(4);
+        let falloff = FrameFalloff::Frames(4);
         assert_eq!(falloff.weight(0), 1.0);
         assert!((falloff.weight(1) - smoothstep(0.75)).abs() < 1e-12);
         assert_eq!(falloff.weight(2), 0.5);
         assert_eq!(falloff.weight(4), 0.0);
         assert_eq!(falloff.weight(100), 0.0);
-        assert_eq!(Falloff::Frames(0).weight(0), 1.0);
-        assert_eq!(Falloff::Frames(0).weight(1), 0.0);
-        assert_eq!(Falloff::Hold.weight(1_000_000), 1.0);
+        assert_eq!(FrameFalloff::Frames(0).weight(0), 1.0);
+        assert_eq!(FrameFalloff::Frames(0).weight(1), 0.0);
+        assert_eq!(FrameFalloff::Hold.weight(1_000_000), 1.0);
+    }
+
+    #[test]
+    fn a_falloff_in_seconds_reaches_the_nearest_whole_number_of_frames() {
+        let default = Falloff::default();
+        assert_eq!(default, Falloff::Seconds(DEFAULT_FALLOFF_SECS));
+        assert_eq!(default.in_frames(1.0 / 120.0), FrameFalloff::Frames(24));
+        assert_eq!(default.in_frames(1.0 / 30.0), FrameFalloff::Frames(6));
+        // A Frame Time as files round it.
+        assert_eq!(default.in_frames(0.008333), FrameFalloff::Frames(24));
+        assert_eq!(default.in_frames(0.033333), FrameFalloff::Frames(6));
+        assert_eq!(
+            Falloff::Seconds(0.25).in_frames(0.1),
+            FrameFalloff::Frames(3),
+            "2.5 frames round up"
+        );
+        assert_eq!(
+            Falloff::Seconds(0.0).in_frames(0.1),
+            FrameFalloff::Frames(0)
+        );
+        // Frames and Hold do not depend on the frame time.
+        assert_eq!(Falloff::Frames(12).in_frames(0.5), FrameFalloff::Frames(12));
+        assert_eq!(Falloff::Hold.in_frames(0.5), FrameFalloff::Hold);
+        // A tiny frame time gives a bounded number, and nonsense gives none.
+        assert_eq!(frames_in_secs(MAX_FALLOFF_SECS, 1e-300), u32::MAX as usize);
+        assert_eq!(frames_in_secs(f64::NAN, 0.1), 0);
+        assert_eq!(frames_in_secs(1.0, 0.0 - 1.0), 0);
+        assert!(Falloff::Seconds(MAX_FALLOFF_SECS).is_valid());
+        for refused in [-0.1, MAX_FALLOFF_SECS * 2.0, f64::NAN, f64::INFINITY] {
+            assert!(!Falloff::Seconds(refused).is_valid(), "{refused}");
+        }
     }
 
     #[test]
@@ -499,19 +592,19 @@ mod tests {
         let wild = |frame: usize| ((frame * 7919) % 13) as f32 * 100.0;
         for frame in 0..=30 {
             assert_close(
-                line.value_at(frame, Falloff::Hold, wild),
+                line.value_at(frame, FrameFalloff::Hold, wild),
                 2.0 * frame as f64,
             );
         }
         // A peak: a cubic through three values, flat at the top, passing through each key.
         let peak = keys(&[(0, 0.0, curve), (10, 10.0, curve), (20, 0.0, curve)]);
-        assert_eq!(peak.value_at(10, Falloff::Hold, ramp), 10.0);
-        let near_top = peak.value_at(9, Falloff::Hold, ramp);
+        assert_eq!(peak.value_at(10, FrameFalloff::Hold, ramp), 10.0);
+        let near_top = peak.value_at(9, FrameFalloff::Hold, ramp);
         assert!(near_top > 9.0 && near_top < 10.0, "{near_top}");
         // The slope at the first key points at the second (1 per frame) and the top's is 0:
         // halfway, the Hermite weights are 1/2, 1/8, 1/2 and -1/8.
         let expected_5 = 0.5 * 0.0 + 0.125 * 10.0 * 1.0 + 0.5 * 10.0 - 0.125 * 10.0 * 0.0;
-        assert_close(peak.value_at(5, Falloff::Hold, ramp), expected_5);
+        assert_close(peak.value_at(5, FrameFalloff::Hold, ramp), expected_5);
         // A curve key followed by a smooth one: the segment after the smooth one blends the
         // change over the capture again.
         let mixed = keys(&[
@@ -519,7 +612,7 @@ mod tests {
             (10, 10.0, Interpolation::Linear),
             (20, 30.0, curve),
         ]);
-        assert_close(mixed.value_at(15, Falloff::Hold, ramp), 15.0 + 5.0);
+        assert_close(mixed.value_at(15, FrameFalloff::Hold, ramp), 15.0 + 5.0);
     }
 
     #[test]
@@ -529,16 +622,16 @@ mod tests {
         let after = keys(&[(0, 0.0, curve), (15, 10.0, curve), (20, 0.0, curve)]);
         let zero = |_| 0.0;
         // The top arrives later: frame 10 is lower, frame 15 is the top.
-        assert!(after.value_at(10, Falloff::Hold, zero) < 10.0);
-        assert_eq!(after.value_at(15, Falloff::Hold, zero), 10.0);
-        assert_eq!(before.value_at(10, Falloff::Hold, zero), 10.0);
+        assert!(after.value_at(10, FrameFalloff::Hold, zero) < 10.0);
+        assert_eq!(after.value_at(15, FrameFalloff::Hold, zero), 10.0);
+        assert_eq!(before.value_at(10, FrameFalloff::Hold, zero), 10.0);
     }
 
     #[test]
     fn a_key_frame_gives_the_key_value_exactly() {
         let list = keys(&[(3, 0.1, Interpolation::Smooth)]);
         // 0.1 - 3 + 3 in f32 arithmetic is not 0.1; the key itself must come back.
-        assert_eq!(list.value_at(3, Falloff::Frames(5), ramp), 0.1);
+        assert_eq!(list.value_at(3, FrameFalloff::Frames(5), ramp), 0.1);
     }
 
     #[test]
@@ -548,7 +641,7 @@ mod tests {
             (10, 20.0, Interpolation::Linear),
             (20, 50.0, Interpolation::Linear),
         ]);
-        let falloff = Falloff::Frames(0);
+        let falloff = FrameFalloff::Frames(0);
         assert_close(list.value_at(15, falloff, ramp), 15.0 + 20.0);
         assert_close(list.value_at(12, falloff, ramp), 12.0 + 14.0);
         assert_close(list.delta_at(18, falloff, ramp) as f32, 26.0);
@@ -561,9 +654,9 @@ mod tests {
             (8, 10.0, Interpolation::Smooth),
         ]);
         let captured = |_| 0.0;
-        assert_close(list.value_at(2, Falloff::Hold, captured), 1.5625);
-        assert_close(list.value_at(4, Falloff::Hold, captured), 5.0);
-        assert_close(list.value_at(6, Falloff::Hold, captured), 8.4375);
+        assert_close(list.value_at(2, FrameFalloff::Hold, captured), 1.5625);
+        assert_close(list.value_at(4, FrameFalloff::Hold, captured), 5.0);
+        assert_close(list.value_at(6, FrameFalloff::Hold, captured), 8.4375);
     }
 
     #[test]
@@ -574,9 +667,9 @@ mod tests {
             (8, 0.0, Interpolation::Linear),
         ]);
         let captured = |_| 0.0;
-        assert_close(list.value_at(1, Falloff::Hold, captured), 1.0);
+        assert_close(list.value_at(1, FrameFalloff::Hold, captured), 1.0);
         assert_close(
-            list.value_at(5, Falloff::Hold, captured),
+            list.value_at(5, FrameFalloff::Hold, captured),
             4.0 - 4.0 * 0.15625,
         );
     }
@@ -585,7 +678,7 @@ mod tests {
     fn the_change_fades_out_over_the_falloff_on_both_sides() {
         // Delta +8 at frame 10 over a ramp capture.
         let list = keys(&[(10, 18.0, Interpolation::Linear)]);
-        let falloff = Falloff::Frames(4);
+        let falloff = FrameFalloff::Frames(4);
         assert_close(
             list.value_at(9, falloff, ramp),
             9.0 + 8.0 * smoothstep(0.75),
@@ -603,19 +696,19 @@ mod tests {
             (10, 15.0, Interpolation::Linear),
             (20, 10.0, Interpolation::Linear),
         ]);
-        assert_close(list.value_at(0, Falloff::Hold, ramp), 5.0);
-        assert_close(list.value_at(30, Falloff::Hold, ramp), 30.0 - 10.0);
+        assert_close(list.value_at(0, FrameFalloff::Hold, ramp), 5.0);
+        assert_close(list.value_at(30, FrameFalloff::Hold, ramp), 30.0 - 10.0);
     }
 
     #[test]
     fn untouched_values_keep_their_bits() {
         let list = keys(&[(10, 1.0, Interpolation::Smooth)]);
         let captured = |_| -0.0f32;
-        let value = list.value_at(2, Falloff::Frames(3), captured);
+        let value = list.value_at(2, FrameFalloff::Frames(3), captured);
         assert_eq!(value.to_bits(), (-0.0f32).to_bits());
         // A key equal to the capture changes nothing either, even inside the falloff.
         let same = keys(&[(10, -0.0, Interpolation::Smooth)]);
-        let value = same.value_at(9, Falloff::Frames(3), captured);
+        let value = same.value_at(9, FrameFalloff::Frames(3), captured);
         assert_eq!(value.to_bits(), (-0.0f32).to_bits());
     }
 
@@ -623,7 +716,7 @@ mod tests {
     fn results_stay_finite_at_the_edge_of_the_f32_range() {
         let list = keys(&[(1, f32::MAX, Interpolation::Linear)]);
         let captured = |frame| if frame == 1 { -f32::MAX } else { f32::MAX };
-        let value = list.value_at(0, Falloff::Hold, captured);
+        let value = list.value_at(0, FrameFalloff::Hold, captured);
         assert_eq!(value, f32::MAX);
     }
 
@@ -643,8 +736,11 @@ mod tests {
         )
     }
 
-    fn falloff() -> impl Strategy<Value = Falloff> {
-        prop_oneof![(0..8usize).prop_map(Falloff::Frames), Just(Falloff::Hold)]
+    fn falloff() -> impl Strategy<Value = FrameFalloff> {
+        prop_oneof![
+            (0..8usize).prop_map(FrameFalloff::Frames),
+            Just(FrameFalloff::Hold)
+        ]
     }
 
     proptest! {
@@ -659,7 +755,7 @@ mod tests {
                 prop_assert_eq!(list.value_at(key.frame, falloff, captured).to_bits(),
                     key.value.to_bits());
             }
-            if let (Falloff::Frames(reach), Some(first), Some(last)) =
+            if let (FrameFalloff::Frames(reach), Some(first), Some(last)) =
                 (falloff, list.keys().first(), list.keys().last())
             {
                 for (frame, captured_value) in capture.iter().enumerate() {

@@ -26,6 +26,6 @@ pub use document::{
     Document, DocumentOrigin, EditCommand, EditError, Journal, JournalEntry, MAX_BLEND_FRAMES,
     MAX_MOTION_VALUES, MAX_PINS, Pin, RowsInOrder,
 };
-pub use keys::{ChannelKeys, Falloff, Interpolation, Key, KeyListError};
+pub use keys::{ChannelKeys, Falloff, FrameFalloff, Interpolation, Key, KeyListError};
 pub use mirror::{Mirror, opposite_name};
 pub use templates::{Template, Timing};

@@ -365,7 +365,7 @@ fn largest_joint_movement(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::edit::keys::Falloff;
+    use crate::edit::keys::FrameFalloff;
 
     fn wave(count: usize) -> Vec<f32> {
         (0..count)
@@ -388,7 +388,7 @@ mod tests {
             .collect();
         let keys = crate::edit::keys::ChannelKeys::new(list).expect("sorted");
         frames
-            .map(|frame| keys.value_at(frame, Falloff::Hold, |_| 0.0))
+            .map(|frame| keys.value_at(frame, FrameFalloff::Hold, |_| 0.0))
             .collect()
     }
 

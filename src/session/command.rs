@@ -288,6 +288,9 @@ pub enum EditingCommand {
     /// How many bones above the selected joint the inverse-kinematics handle turns (1 to
     /// [`crate::edit::ik::MAX_CHAIN_BONES`]).
     SetIkBones(usize),
+    /// Whether the inverse-kinematics handle's chain and new pins may turn a root (the hips,
+    /// swinging the whole body); off, they stop at the joint below it.
+    SetIkIncludesRoot(bool),
     /// With the inverse-kinematics handle on a selected joint, a chain `steps` bones longer
     /// (or shorter); otherwise the speed `steps` steps faster (or slower). What `[` and `]`
     /// do.

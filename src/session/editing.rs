@@ -361,9 +361,15 @@ impl Session {
         if joint.index() >= skeleton.joints().len() {
             return;
         }
-        let above = skeleton.ancestors(joint).count();
-        if above == 0 {
-            self.last_edit_error = Some("A root has no chain above it to pin it by".to_owned());
+        let bones = self.ik_chain_bones(character, joint);
+        if bones == 0 {
+            self.last_edit_error = Some(if skeleton.joint(joint).parent.is_none() {
+                "A root has no chain above it to pin it by".to_owned()
+            } else {
+                "Only the root is above this joint: tick Root beside the IK chain to pin it by \
+                 the root"
+                    .to_owned()
+            });
             return;
         }
         let frames = frames.unwrap_or_else(|| {
@@ -381,7 +387,7 @@ impl Session {
         };
         let pin = crate::edit::Pin {
             joint,
-            bones: self.ik_bones.min(above),
+            bones,
             frames,
             blend_in_frames: DEFAULT_PIN_BLEND_FRAMES,
             blend_out_frames: DEFAULT_PIN_BLEND_FRAMES,
@@ -520,14 +526,13 @@ impl Session {
     }
 
     /// The inverse-kinematics handle of the selected joint in the last view drawn, which is
-    /// `view_size_px` big: the joint and the chain of [`Session::ik_bones`] above it (fewer
-    /// when the skeleton has fewer); `None` unless the handle mode is [`HandleMode::Ik`] and a
-    /// joint below a root is selected.
+    /// `view_size_px` big: the joint and the chain of [`Session::ik_chain_bones`] above it
+    /// (stopping below the root unless it is included); `None` unless the handle mode is
+    /// [`HandleMode::Ik`] and a joint with a chain to turn is selected.
     pub fn ik_handle(&self, view_size_px: Vec2) -> Option<IkHandle> {
-        let (_, joint, state) = self.handle_target(HandleMode::Ik)?;
+        let (character, joint, state) = self.handle_target(HandleMode::Ik)?;
         let skeleton = state.document.skeleton();
-        // As many bones as asked, or as there are above the joint; a root has none to turn.
-        let bones = skeleton.ancestors(joint).take(self.ik_bones).count();
+        let bones = self.ik_chain_bones(character, joint);
         let chain = skeleton.chain_above(joint, bones).filter(|_| bones > 0)?;
         let positions: Vec<Vec3> = chain
             .iter()
@@ -708,6 +713,97 @@ mod tests {
                 .last_edit_error()
                 .is_some_and(|error| error.contains("a chain of 40 bones"))
         );
+    }
+
+    #[test]
+    fn a_knee_reach_turns_the_thigh_and_leaves_the_root_alone_unless_the_root_is_included() {
+        let mut session = demo_session();
+        let _ = session.scene_view(1.5);
+        let size = glam::Vec2::new(900.0, 600.0);
+        let skeleton = session.characters[0].document.skeleton().clone();
+        let knee = skeleton.find("LeftLeg").expect("a knee");
+        let root_columns = 0..skeleton.joint(crate::motion::JointId::ROOT).channels.len();
+        let thigh_x = column(&session, "LeftUpLeg", Channel::RotationX);
+        session.apply(SelectionCommand::SelectJoint(Some((0, knee))));
+        session.apply(EditingCommand::SetHandleMode(super::HandleMode::Ik));
+        assert_eq!(session.ik_bones(), 2);
+        assert!(!session.ik_includes_root());
+        // Drags the knee forward and up as the handle would, keys it, and gives the keyed
+        // channels.
+        let reach_knee = |session: &mut Session| -> Vec<usize> {
+            let handle = session.ik_handle(size).expect("a handle on the knee");
+            let at: Vec3 = session.characters[0].pose().world_from_joint[knee.index()]
+                .translation
+                .into();
+            session.apply(EditingCommand::Reach {
+                character: 0,
+                joint: knee,
+                target: at + Vec3::new(0.0, 6.0, 8.0),
+                bones: handle.bones(),
+            });
+            session.apply(EditingCommand::KeyTweaks);
+            let document = &session.characters[0].document;
+            (0..document.channel_count())
+                .filter(|&channel| document.key_at(channel, 0).is_some())
+                .collect()
+        };
+        assert_eq!(session.ik_handle(size).expect("a handle").bones(), 1);
+        let keyed = reach_knee(&mut session);
+        assert!(keyed.contains(&thigh_x), "{keyed:?}");
+        let document = &session.characters[0].document;
+        for channel in root_columns.clone() {
+            assert!(!keyed.contains(&channel), "root channel {channel} keyed");
+            assert_eq!(
+                document.value_at(channel, 0).map(f32::to_bits),
+                document.captured_value(channel, 0).map(f32::to_bits)
+            );
+        }
+        session.apply(EditingCommand::Undo);
+        // With the root included the chain's two bones turn the hips as well.
+        session.apply(EditingCommand::SetIkIncludesRoot(true));
+        session.update_poses();
+        assert_eq!(session.ik_handle(size).expect("a handle").bones(), 2);
+        let keyed = reach_knee(&mut session);
+        let document = &session.characters[0].document;
+        let moved = root_columns.filter(|channel| {
+            keyed.contains(channel)
+                && document.value_at(*channel, 0) != document.captured_value(*channel, 0)
+        });
+        assert!(moved.count() > 0, "the root did not turn: {keyed:?}");
+        // A hand's two bones do not reach the root: the same chain either way.
+        let hand = skeleton.find("LeftHand").expect("a hand");
+        assert_eq!(session.ik_chain_bones(0, hand), 2);
+        session.apply(EditingCommand::SetIkIncludesRoot(false));
+        assert_eq!(session.ik_chain_bones(0, hand), 2);
+    }
+
+    #[test]
+    fn a_pin_takes_the_handles_chain_and_stops_below_the_root_by_the_same_rule() {
+        let mut session = demo_session();
+        let skeleton = session.characters[0].document.skeleton().clone();
+        let pin_bones = |session: &mut Session, name: &str| -> Option<usize> {
+            let joint = skeleton.find(name).expect("the joint");
+            let pins_before = session.characters[0].document.pins().len();
+            session.apply(EditingCommand::PinJoint {
+                character: 0,
+                joint,
+                frames: Some(10..20),
+            });
+            let pins = session.characters[0].document.pins();
+            (pins.len() > pins_before).then(|| pins[pins.len() - 1].bones)
+        };
+        assert_eq!(pin_bones(&mut session, "LeftLeg"), Some(1));
+        assert_eq!(pin_bones(&mut session, "LeftUpLeg"), None);
+        assert!(
+            session
+                .last_edit_error()
+                .is_some_and(|error| error.contains("tick Root")),
+            "{:?}",
+            session.last_edit_error()
+        );
+        session.apply(EditingCommand::SetIkIncludesRoot(true));
+        assert_eq!(pin_bones(&mut session, "LeftLeg"), Some(2));
+        assert_eq!(pin_bones(&mut session, "LeftUpLeg"), Some(1));
     }
 
     #[test]

@@ -91,6 +91,8 @@ pub struct Session {
     handle_mode: HandleMode,
     /// Bones above the joint that the inverse-kinematics handle turns.
     ik_bones: usize,
+    /// Whether the inverse-kinematics chain may turn a root (else it stops below it).
+    ik_includes_root: bool,
     /// The keys being dragged along the timeline.
     key_drag: Option<KeyDrag>,
     /// Why the last edit was refused, for the interface to show.
@@ -131,6 +133,7 @@ impl Session {
             mirror: false,
             handle_mode: HandleMode::Rotate,
             ik_bones: DEFAULT_IK_BONES,
+            ik_includes_root: false,
             key_drag: None,
             last_edit_error: None,
             active: 0,
@@ -207,6 +210,26 @@ impl Session {
     /// limb).
     pub fn ik_bones(&self) -> usize {
         self.ik_bones
+    }
+
+    /// Whether the inverse-kinematics handle's chain and new pins may turn a root (the hips);
+    /// by default they stop at the joint below it.
+    pub fn ik_includes_root(&self) -> bool {
+        self.ik_includes_root
+    }
+
+    /// The bones above `joint` of `character` that the inverse-kinematics handle and a new pin
+    /// turn: [`Session::ik_bones`], fewer where the skeleton has fewer, stopping below the root
+    /// unless [`Session::ik_includes_root`]; 0 when there is nothing to turn.
+    pub fn ik_chain_bones(&self, character: usize, joint: JointId) -> usize {
+        self.characters.get(character).map_or(0, |state| {
+            crate::edit::ik::chain_bones(
+                state.document.skeleton(),
+                joint,
+                self.ik_bones,
+                self.ik_includes_root,
+            )
+        })
     }
 
     /// The keys being dragged along the timeline.
@@ -448,6 +471,9 @@ impl Session {
             EditingCommand::SetHandleMode(mode) => self.handle_mode = mode,
             EditingCommand::SetIkBones(bones) => {
                 self.ik_bones = bones.clamp(1, crate::edit::ik::MAX_CHAIN_BONES);
+            }
+            EditingCommand::SetIkIncludesRoot(include_root) => {
+                self.ik_includes_root = include_root;
             }
             EditingCommand::StepChainOrSpeed(steps) => {
                 if self.handle_mode == HandleMode::Ik && self.draw.selected.is_some() {

@@ -14,14 +14,19 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use crate::bvh::{SourceText, read_bvh};
+use crate::edit::keys::MAX_FALLOFF_SECS;
 use crate::edit::{
     Document, DocumentOrigin, EditCommand, Falloff, Interpolation, Journal, JournalEntry, Pin,
     Template, Timing,
 };
 use crate::motion::{ChannelLayout, JointId, RotationOrder};
 
-/// The format this program writes and reads; a copy with another is set aside.
-pub const FORMAT_VERSION: u32 = 1;
+/// The format this program writes; it reads this one and those back to
+/// [`OLDEST_FORMAT_VERSION`], and a copy with another is set aside.
+pub const FORMAT_VERSION: u32 = 2;
+/// The oldest format this program reads: version 1 has no falloff in seconds, and its copies
+/// come back with the falloff in frames they were made with.
+pub const OLDEST_FORMAT_VERSION: u32 = 1;
 /// The first field of every copy.
 const MAGIC: &str = "bvh-studio recovery copy";
 /// How a recovery copy's file name ends.
@@ -42,7 +47,7 @@ pub enum RecoveryError {
     Damaged(String),
     /// Written by a program with another format.
     #[error(
-        "the recovery copy has format version {found}; this program reads version {FORMAT_VERSION}"
+        "the recovery copy has format version {found}; this program reads versions {OLDEST_FORMAT_VERSION} to {FORMAT_VERSION}"
     )]
     WrongVersion {
         /// The copy's version.
@@ -192,7 +197,7 @@ impl RecoveryCopy {
                 header.magic
             )));
         }
-        if header.version != FORMAT_VERSION {
+        if !(OLDEST_FORMAT_VERSION..=FORMAT_VERSION).contains(&header.version) {
             return Err(RecoveryError::WrongVersion {
                 found: header.version,
             });
@@ -402,6 +407,10 @@ enum StoredTemplate {
 
 #[derive(Clone, Copy, Serialize, Deserialize)]
 enum StoredFalloff {
+    /// From format version 2 on.
+    Seconds {
+        secs_bits: u64,
+    },
     Frames(usize),
     Hold,
 }
@@ -571,6 +580,9 @@ fn vec3_of(bits: [u32; 3]) -> Vec3 {
 impl From<Falloff> for StoredFalloff {
     fn from(falloff: Falloff) -> StoredFalloff {
         match falloff {
+            Falloff::Seconds(secs) => StoredFalloff::Seconds {
+                secs_bits: secs.to_bits(),
+            },
             Falloff::Frames(frames) => StoredFalloff::Frames(frames),
             Falloff::Hold => StoredFalloff::Hold,
         }
@@ -580,6 +592,7 @@ impl From<Falloff> for StoredFalloff {
 impl From<StoredFalloff> for Falloff {
     fn from(falloff: StoredFalloff) -> Falloff {
         match falloff {
+            StoredFalloff::Seconds { secs_bits } => Falloff::Seconds(f64::from_bits(secs_bits)),
             StoredFalloff::Frames(frames) => Falloff::Frames(frames),
             StoredFalloff::Hold => Falloff::Hold,
         }
@@ -934,6 +947,14 @@ impl TryFrom<StoredCopy> for RecoveryCopy {
                 },
             },
         };
+        let initial_falloff = Falloff::from(stored.initial_falloff);
+        if let Falloff::Seconds(secs) = initial_falloff
+            && !initial_falloff.is_valid()
+        {
+            return Err(RecoveryError::Damaged(format!(
+                "its falloff of {secs} s is not a time from 0 to {MAX_FALLOFF_SECS} s"
+            )));
+        }
         let base = match stored.base {
             StoredBase::File { path, fingerprint } => RecoveryBase::File { path, fingerprint },
             StoredBase::Template => RecoveryBase::Template,
@@ -948,7 +969,7 @@ impl TryFrom<StoredCopy> for RecoveryCopy {
             redo_steps: stored.redo_steps,
             journal: Journal {
                 origin,
-                initial_falloff: stored.initial_falloff.into(),
+                initial_falloff,
                 entries: stored
                     .entries
                     .into_iter()
@@ -1067,6 +1088,9 @@ mod tests {
             })
             .expect("keys replaced");
         document
+            .apply(EditCommand::SetFalloff(Falloff::Seconds(0.35)))
+            .expect("a falloff in seconds");
+        document
             .apply(EditCommand::SetFrameTime(0.04))
             .expect("time");
         assert!(document.undo());
@@ -1131,7 +1155,7 @@ mod tests {
         copy.write(&copy_path).expect("written");
         let read = RecoveryCopy::read(&copy_path).expect("reads back");
         assert_eq!(read, copy);
-        assert_eq!((read.undo_steps, read.redo_steps), (9, 2));
+        assert_eq!((read.undo_steps, read.redo_steps), (10, 2));
         let mut restored = read.restore(None).expect("restores");
         assert_eq!(restored.name, "take.bvh");
         assert_eq!(restored.path, Some(folder.path().join("later.bvh")));
@@ -1230,6 +1254,40 @@ mod tests {
             miscounted.restore(None),
             Err(RecoveryError::Replay(_))
         ));
+    }
+
+    #[test]
+    fn a_version_one_copy_comes_back_with_its_falloff_in_frames_and_a_bad_time_is_refused() {
+        let mut document = Document::with_falloff(crate::demo::demo_clip(), Falloff::Frames(10));
+        document.apply(key(10, 40, 15.0)).expect("key");
+        document
+            .apply(EditCommand::SetFalloff(Falloff::Hold))
+            .expect("hold");
+        let mut json: serde_json::Value =
+            serde_json::from_slice(&copy_of(&document, RecoveryBase::Demo, None).to_bytes())
+                .expect("JSON");
+        assert_eq!(json["initial_falloff"], serde_json::json!({"Frames": 10}));
+        // What the program wrote before falloffs in seconds.
+        json["version"] = serde_json::json!(1);
+        let old = serde_json::to_vec(&json).expect("JSON");
+        let mut restored = RecoveryCopy::from_bytes(&old)
+            .expect("version 1 reads")
+            .restore(None)
+            .expect("restores");
+        assert_eq!(
+            restored.document.journal().initial_falloff,
+            Falloff::Frames(10)
+        );
+        assert_eq!(restored.document.falloff(), Falloff::Hold);
+        assert!(restored.document.undo());
+        assert_eq!(restored.document.falloff(), Falloff::Frames(10));
+        // A time that is no time is refused as damage, not replayed.
+        json["version"] = serde_json::json!(FORMAT_VERSION);
+        json["initial_falloff"] = serde_json::json!({"Seconds": {"secs_bits": f64::NAN.to_bits()}});
+        let error = RecoveryCopy::from_bytes(&serde_json::to_vec(&json).expect("JSON"))
+            .expect_err("not a time");
+        assert!(matches!(error, RecoveryError::Damaged(_)), "{error}");
+        assert!(error.to_string().contains("falloff of NaN s"), "{error}");
     }
 
     #[test]

@@ -5,7 +5,8 @@
 
 use egui::Ui;
 
-use crate::edit::{EditCommand, Falloff, Interpolation};
+use crate::edit::keys::{DEFAULT_FALLOFF_SECS, MAX_FALLOFF_SECS};
+use crate::edit::{EditCommand, Falloff, FrameFalloff, Interpolation};
 use crate::motion::{Channel, JointId};
 use crate::session::{Command, HandleMode, Session};
 use crate::session::{EditingCommand, PlaybackCommand, SelectionCommand};
@@ -104,6 +105,27 @@ pub fn show(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
             {
                 commands.push(EditingCommand::SetIkBones(bones).into());
             }
+            let mut include_root = session.ik_includes_root();
+            if ui
+                .checkbox(&mut include_root, "Root")
+                .on_hover_text(
+                    "Let the chain turn the root (the hips) too, so that the whole body swings; \
+                     off, it stops at the joint below the root (a knee's 2 bones turn the thigh)",
+                )
+                .changed()
+            {
+                commands.push(EditingCommand::SetIkIncludesRoot(include_root).into());
+            }
+            if let Some(joint) = selected
+                && session.ik_chain_bones(character, joint) == 0
+            {
+                let is_root = state.document.skeleton().joint(joint).parent.is_none();
+                ui.weak(if is_root {
+                    "A root has no chain above it"
+                } else {
+                    "Only the root is above it: tick Root to turn it"
+                });
+            }
         }
     });
     falloff(ui, session, character, commands);
@@ -194,34 +216,66 @@ pub fn character_label(session: &Session, character: usize, swatch: bool) -> egu
     job.into()
 }
 
+/// Decimals of the falloff's time in seconds: a frame at 120 fps is 0.008 s.
+const FALLOFF_DECIMALS: usize = 3;
+
+/// The document's falloff as a time in seconds, the frames it covers in this clip beside it, or
+/// Hold; a drag on the time is one undo step.
 fn falloff(ui: &mut Ui, session: &Session, character: usize, commands: &mut Vec<Command>) {
-    let current = session.characters()[character].document.falloff();
+    let document = &session.characters()[character].document;
+    let current = document.falloff();
+    let frame_time_secs = document.captured().motion.frame_time_secs();
     ui.horizontal(|ui| {
         ui.label("Falloff").on_hover_text(
-            "How a change fades back to the capture before the first and after the last key",
+            "How a change fades back to the capture before the first and after the last key: \
+             over a time (the frames it covers in this clip beside it; at another Frame Time \
+             it covers other frames, the same time), or held with Hold",
         );
         let mut hold = current == Falloff::Hold;
-        let mut frames = match current {
-            Falloff::Frames(frames) => frames,
-            Falloff::Hold => 10,
+        let mut secs = match current {
+            Falloff::Seconds(secs) => secs,
+            Falloff::Frames(frames) => frames as f64 * frame_time_secs,
+            Falloff::Hold => DEFAULT_FALLOFF_SECS,
         };
-        let mut changed = ui
+        let shown_secs = secs;
+        let response = ui
             .add_enabled_ui(!hold, |ui| {
-                numbers::whole_number_field(
+                numbers::number_field(
                     ui,
-                    egui::DragValue::new(&mut frames)
-                        .range(0..=100_000)
-                        .suffix(" frames"),
+                    egui::DragValue::new(&mut secs)
+                        .range(0.0..=MAX_FALLOFF_SECS)
+                        .speed(0.005)
+                        .suffix(" s")
+                        .update_while_editing(false),
+                    FALLOFF_DECIMALS,
                 )
             })
-            .inner
-            .changed();
+            .inner;
+        if !hold {
+            let frames = match document.falloff_frames() {
+                FrameFalloff::Frames(frames) => frames,
+                FrameFalloff::Hold => 0,
+            };
+            ui.weak(format!(
+                "{frames} {}",
+                if frames == 1 { "frame" } else { "frames" }
+            ))
+            .on_hover_text(format!(
+                "The frames the falloff reaches in this clip, at {}",
+                crate::motion::frame_rate_text(frame_time_secs)
+            ));
+        }
+        if response.drag_started() {
+            commands.push(EditingCommand::BeginEditGroup(character).into());
+        }
+        // Text typed into the field marks it changed before Enter sets the value.
+        let mut changed = response.changed() && secs.to_bits() != shown_secs.to_bits();
         changed |= ui.checkbox(&mut hold, "Hold").changed();
         if changed {
             let falloff = if hold {
                 Falloff::Hold
             } else {
-                Falloff::Frames(frames)
+                Falloff::Seconds(secs)
             };
             commands.push(
                 EditingCommand::Edit {
@@ -230,6 +284,9 @@ fn falloff(ui: &mut Ui, session: &Session, character: usize, commands: &mut Vec<
                 }
                 .into(),
             );
+        }
+        if response.drag_stopped() {
+            commands.push(EditingCommand::EndEditGroup(character).into());
         }
     });
 }

@@ -63,10 +63,7 @@ impl Document {
                 interpolation,
             } => self.set_key_interpolation(channel, frame, interpolation, reverting),
             // Renames and the falloff.
-            EditCommand::SetFalloff(falloff) => {
-                self.set_falloff(falloff, reverting);
-                Ok(())
-            }
+            EditCommand::SetFalloff(falloff) => self.set_falloff(falloff, reverting),
             EditCommand::RenameJoint { joint, ref name } => {
                 self.rename_joint(joint, name, reverting)
             }
@@ -314,9 +311,22 @@ impl Document {
 
 /// Renames and the falloff: the edit layer's other parts, which leave the captured clip alone.
 impl Document {
-    /// [`EditCommand::SetFalloff`]; any falloff is valid.
-    fn set_falloff(&mut self, falloff: Falloff, reverting: &mut Vec<Change>) {
+    /// [`EditCommand::SetFalloff`]: a time must be finite, from 0 to
+    /// [`crate::edit::keys::MAX_FALLOFF_SECS`].
+    fn set_falloff(
+        &mut self,
+        falloff: Falloff,
+        reverting: &mut Vec<Change>,
+    ) -> Result<(), EditError> {
+        if let Falloff::Seconds(secs) = falloff
+            && !falloff.is_valid()
+        {
+            return Err(EditError::BadFalloff {
+                secs: secs.to_string(),
+            });
+        }
         self.perform(Change::Falloff(falloff), reverting);
+        Ok(())
     }
 
     /// [`EditCommand::RenameJoint`]: going back to the captured name removes the rename.

@@ -50,7 +50,7 @@ impl Document {
                 .layer
                 .keys
                 .iter()
-                .map(|(&channel, keys)| (channel, keys.sampler(self.layer.falloff)))
+                .map(|(&channel, keys)| (channel, keys.sampler(self.falloff_frames())))
                 .collect();
             for frame in 0..motion.frame_count() {
                 let row = motion.frame_mut(frame);

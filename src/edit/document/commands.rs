@@ -59,7 +59,7 @@ pub enum EditCommand {
         interpolation: Interpolation,
     },
     /// Changes how the change fades out before the first and after the last key, for every
-    /// channel.
+    /// channel; a time must be finite, from 0 to [`crate::edit::keys::MAX_FALLOFF_SECS`].
     SetFalloff(Falloff),
     /// Renames a joint in the document (the loaded clip keeps its names until saved).
     RenameJoint {
@@ -362,6 +362,16 @@ pub enum EditError {
     /// A skeleton without channels holds no frames.
     #[error("the skeleton has no channels, so it holds no frames")]
     NoChannels,
+    /// A falloff time that is not a finite number of seconds from 0 to
+    /// [`crate::edit::keys::MAX_FALLOFF_SECS`].
+    #[error(
+        "a falloff of {secs} s is not a time from 0 to {max} s",
+        max = crate::edit::keys::MAX_FALLOFF_SECS
+    )]
+    BadFalloff {
+        /// The refused time in seconds, as Rust prints it.
+        secs: String,
+    },
     /// A frame time that is not a positive finite number of seconds.
     #[error("frame time {secs} s is not a positive finite number")]
     BadFrameTime {

@@ -57,7 +57,9 @@ impl Document {
     pub fn value_at(&self, channel: usize, frame: usize) -> Option<f32> {
         let captured = self.captured_value(channel, frame)?;
         Some(match self.layer.keys.get(&channel) {
-            Some(keys) => keys.value_at(frame, self.layer.falloff, self.captured_column(channel)),
+            Some(keys) => {
+                keys.value_at(frame, self.falloff_frames(), self.captured_column(channel))
+            }
             None => captured,
         })
     }
@@ -154,7 +156,8 @@ impl Document {
         let frame = frame.min(last_frame);
         row.extend_from_slice(self.clip.motion.frame(frame));
         for (&channel, keys) in &self.layer.keys {
-            row[channel] = keys.value_at(frame, self.layer.falloff, self.captured_column(channel));
+            row[channel] =
+                keys.value_at(frame, self.falloff_frames(), self.captured_column(channel));
         }
     }
 
@@ -167,7 +170,7 @@ impl Document {
                 .layer
                 .keys
                 .iter()
-                .map(|(&channel, keys)| (channel, keys.sampler(self.layer.falloff)))
+                .map(|(&channel, keys)| (channel, keys.sampler(self.falloff_frames())))
                 .collect(),
         }
     }
@@ -215,7 +218,7 @@ impl Document {
         let frames = 0..self.frame_count();
         match self.layer.keys.get(&channel).filter(|_| edited) {
             Some(keys) => {
-                let mut sampler = keys.sampler(self.layer.falloff);
+                let mut sampler = keys.sampler(self.falloff_frames());
                 values.extend(frames.map(|frame| sampler.value_at(frame, &captured)));
             }
             None => values.extend(frames.map(&captured)),
@@ -234,7 +237,9 @@ impl Document {
 mod tests {
     use super::super::fixtures::*;
     use crate::edit::document::{Document, EditCommand, EditError};
-    use crate::edit::keys::{Falloff, Interpolation, smoothstep};
+    use crate::edit::keys::{
+        DEFAULT_FALLOFF_SECS, Falloff, FrameFalloff, Interpolation, smoothstep,
+    };
     use crate::motion::pose::{ForwardKinematics, Pose, PositionChannels};
 
     #[test]
@@ -369,6 +374,71 @@ mod tests {
             .apply(EditCommand::SetFalloff(Falloff::Frames(8)))
             .expect("valid falloff");
         assert_close(value(&document, 4, 16), base(16) + 4.0);
+    }
+
+    /// Asserts that the key's change of +10 on channel 3 at frame 30 fades out over `reach`
+    /// frames on both sides, and that frames beyond it keep their captured bits.
+    fn assert_fades_over(document: &Document, reach: usize) {
+        for frame in 0..document.frame_count() {
+            let distance = frame.abs_diff(30);
+            let (edited, loaded) = (value(document, 3, frame), captured(document, 3, frame));
+            if distance >= reach {
+                assert_eq!(edited.to_bits(), loaded.to_bits(), "frame {frame}");
+            } else {
+                let weight = smoothstep(1.0 - distance as f64 / reach as f64);
+                assert_close(edited, f64::from(loaded) + 10.0 * weight);
+                assert!(edited > loaded, "frame {frame} is reached");
+            }
+        }
+    }
+
+    #[test]
+    fn a_falloff_in_seconds_fades_over_the_frames_its_time_covers_at_the_frame_time_now() {
+        // A new document's falloff is 0.2 s: 6 frames at 30 fps, 24 at 120.
+        let clip = clip_of(60, |frame, channel| frame as f32 + 100.0 * channel as f32);
+        let mut document = Document::new(clip);
+        assert_eq!(document.falloff(), Falloff::Seconds(DEFAULT_FALLOFF_SECS));
+        let key = (captured(&document, 3, 30) + 10.0, Interpolation::Linear);
+        document.apply(set_key(3, 30, key.0, key.1)).expect("a key");
+        assert_eq!(document.falloff_frames(), FrameFalloff::Frames(6));
+        assert_fades_over(&document, 6);
+        // The same frames played four times as fast (a Frame Time edit): the change still
+        // fades over 0.2 s, now 24 frames, and undo brings the 6 back.
+        document
+            .apply(EditCommand::SetFrameTime(1.0 / 120.0))
+            .expect("a frame time");
+        assert_eq!(document.falloff_frames(), FrameFalloff::Frames(24));
+        assert_fades_over(&document, 24);
+        assert!(document.undo());
+        assert_fades_over(&document, 6);
+        // A falloff in frames stays in frames whatever the frame time.
+        document
+            .apply(EditCommand::SetFalloff(Falloff::Frames(12)))
+            .expect("valid falloff");
+        document
+            .apply(EditCommand::SetFrameTime(1.0 / 120.0))
+            .expect("a frame time");
+        assert_fades_over(&document, 12);
+    }
+
+    #[test]
+    fn a_falloff_time_that_is_not_a_time_from_zero_to_an_hour_is_refused() {
+        let mut document = Document::new(captured_clip());
+        for secs in [-0.5, f64::NAN, f64::INFINITY, 3601.0] {
+            let refused = document.apply(EditCommand::SetFalloff(Falloff::Seconds(secs)));
+            assert_eq!(
+                refused,
+                Err(EditError::BadFalloff {
+                    secs: secs.to_string()
+                })
+            );
+        }
+        assert_eq!(document.falloff(), Falloff::default());
+        assert!(!document.can_undo());
+        document
+            .apply(EditCommand::SetFalloff(Falloff::Seconds(0.0)))
+            .expect("no fade is a time");
+        assert_eq!(document.falloff_frames(), FrameFalloff::Frames(0));
     }
 
     #[test]

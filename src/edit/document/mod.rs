@@ -41,7 +41,7 @@ mod pins;
 use std::collections::BTreeSet;
 use std::sync::Arc;
 
-use crate::edit::keys::{ChannelKeys, Falloff, Key};
+use crate::edit::keys::{ChannelKeys, Falloff, FrameFalloff, Key};
 use crate::edit::templates::{self, Template, Timing};
 use crate::motion::clip::Clip;
 use crate::motion::skeleton::{
@@ -274,9 +274,17 @@ impl Document {
         self.clip.motion.channel_count()
     }
 
-    /// How keys' changes fade out beyond the outer keys.
+    /// How keys' changes fade out beyond the outer keys: a time, frames or hold.
     pub fn falloff(&self) -> Falloff {
         self.layer.falloff
+    }
+
+    /// The falloff in the captured clip's frames: a falloff in seconds reaches the frames
+    /// that time covers at the clip's frame time now (another after a Frame Time change).
+    pub fn falloff_frames(&self) -> FrameFalloff {
+        self.layer
+            .falloff
+            .in_frames(self.clip.motion.frame_time_secs())
     }
 
     /// The joint's name in the document (renamed or as loaded); `None` past the skeleton.

@@ -10,7 +10,7 @@ use proptest::prelude::*;
 
 use super::fixtures::*;
 use crate::edit::document::{Document, EditCommand};
-use crate::edit::keys::{Falloff, Interpolation};
+use crate::edit::keys::{Falloff, FrameFalloff, Interpolation};
 use crate::motion::clip::{Clip, Motion};
 use crate::motion::skeleton::{ChannelLayout, JointId, RotationOrder, is_writable_name};
 
@@ -63,7 +63,11 @@ fn key_command() -> BoxedStrategy<EditCommand> {
                 interpolation,
             }
         }),
-        1 => prop_oneof![(0..6usize).prop_map(Falloff::Frames), Just(Falloff::Hold)]
+        1 => prop_oneof![
+            (0..6usize).prop_map(Falloff::Frames),
+            (0.0..0.3f64).prop_map(Falloff::Seconds),
+            Just(Falloff::Hold)
+        ]
             .prop_map(EditCommand::SetFalloff),
         1 => (
             0..4u32,
@@ -339,9 +343,9 @@ proptest! {
             let _ = document.apply(command);
         }
         let baked = document.baked_clip();
-        let reach = match document.falloff() {
-            Falloff::Frames(frames) => Some(frames),
-            Falloff::Hold => None,
+        let reach = match document.falloff_frames() {
+            FrameFalloff::Frames(frames) => Some(frames),
+            FrameFalloff::Hold => None,
         };
         let mut row = Vec::new();
         let mut kinematics = crate::motion::pose::ForwardKinematics::new(

@@ -461,6 +461,122 @@ fn dragging_the_ik_grip_reaches_the_foot_across_the_view_as_one_undo_step() {
     assert!(session.clock().speed() > 1.0);
 }
 
+/// The first text painted that starts with `start`, and its rectangle.
+fn text_starting(painted: &Painted, start: &str) -> Option<(String, egui::Rect)> {
+    painted
+        .texts
+        .iter()
+        .find(|(text, _)| text.starts_with(start))
+        .cloned()
+}
+
+/// The `SetFalloff` commands among `requests`.
+fn falloffs_set(requests: &[Request]) -> Vec<crate::edit::Falloff> {
+    requests
+        .iter()
+        .filter_map(|request| match request {
+            Request::Session(Command::Editing(EditingCommand::Edit {
+                command: EditCommand::SetFalloff(falloff),
+                ..
+            })) => Some(*falloff),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn the_falloff_is_edited_in_seconds_beside_the_frames_it_reaches_in_the_clip() {
+    use crate::edit::Falloff;
+    let mut session = Session::new(vec![character("walk.bvh", None)], 1.5);
+    let mut screen = Screen::new(1280.0, 800.0);
+    screen.frame(&session, Vec::new());
+    let painted = screen.frame(&session, Vec::new());
+    // A new document fades over 0.2 s: 12 frames of the demo's 60 fps.
+    let (_, field) = text_starting(&painted, "0.200").expect("the falloff's time");
+    assert!(painted.find("12 frames").is_some());
+    // A time typed into the field is set in seconds once, when Enter ends the typing.
+    screen.click(&session, field);
+    let typed = screen.frame(&session, vec![egui::Event::Text("0.5".to_owned())]);
+    assert!(
+        falloffs_set(&typed.requests).is_empty(),
+        "{:?}",
+        typed.requests
+    );
+    let enter = |pressed| egui::Event::Key {
+        key: egui::Key::Enter,
+        physical_key: None,
+        pressed,
+        repeat: false,
+        modifiers: egui::Modifiers::NONE,
+    };
+    let entered = screen.frame(&session, vec![enter(true), enter(false)]);
+    assert_eq!(falloffs_set(&entered.requests), [Falloff::Seconds(0.5)]);
+    for request in entered.requests {
+        if let Request::Session(command) = request {
+            session.apply(command);
+        }
+    }
+    let painted = screen.frame(&session, Vec::new());
+    assert!(text_starting(&painted, "0.500").is_some());
+    assert!(painted.find("30 frames").is_some());
+    // The same time at 120 fps (a Frame Time change) reaches twice the frames.
+    session.apply(EditingCommand::Edit {
+        character: 0,
+        command: EditCommand::SetFrameTime(1.0 / 120.0),
+    });
+    let painted = screen.frame(&session, Vec::new());
+    assert!(text_starting(&painted, "0.500").is_some());
+    assert!(painted.find("60 frames").is_some());
+    // Hold keeps the change, and the frames go.
+    let hold = painted.find("Hold").expect("the Hold box");
+    let clicked = screen.click(&session, hold);
+    assert_eq!(falloffs_set(&clicked.requests), [Falloff::Hold]);
+    session.apply(EditingCommand::Edit {
+        character: 0,
+        command: EditCommand::SetFalloff(Falloff::Hold),
+    });
+    let painted = screen.frame(&session, Vec::new());
+    assert!(painted.find("60 frames").is_none());
+}
+
+#[test]
+fn the_ik_chain_has_a_root_box_and_says_when_only_the_root_is_above() {
+    let mut session = Session::new(vec![character("walk.bvh", None)], 1.5);
+    let skeleton = session.characters()[0].clip().skeleton.clone();
+    let knee = skeleton.find("LeftLeg").expect("a knee");
+    session.apply(SelectionCommand::SelectJoint(Some((0, knee))));
+    session.apply(EditingCommand::SetHandleMode(
+        crate::session::HandleMode::Ik,
+    ));
+    let mut screen = Screen::new(1280.0, 800.0);
+    screen.frame(&session, Vec::new());
+    let painted = screen.frame(&session, Vec::new());
+    assert!(!painted.contains("tick Root"), "a knee has a thigh to turn");
+    let root_box = painted.find("Root").expect("the Root box");
+    let clicked = screen.click(&session, root_box);
+    assert!(
+        clicked.requests.contains(&Request::Session(
+            EditingCommand::SetIkIncludesRoot(true).into()
+        )),
+        "{:?}",
+        clicked.requests
+    );
+    // A thigh has only the root above it.
+    let thigh = skeleton.find("LeftUpLeg").expect("a thigh");
+    session.apply(SelectionCommand::SelectJoint(Some((0, thigh))));
+    let painted = screen.frame(&session, Vec::new());
+    assert!(
+        painted
+            .find("Only the root is above it: tick Root to turn it")
+            .is_some(),
+        "{:?}",
+        painted.texts
+    );
+    session.apply(EditingCommand::SetIkIncludesRoot(true));
+    let painted = screen.frame(&session, Vec::new());
+    assert!(!painted.contains("tick Root"));
+}
+
 /// The session commands among `requests`.
 fn session_commands(requests: Vec<Request>) -> Vec<Command> {
     requests

@@ -203,8 +203,10 @@ fn edit_command(input: &mut Input<'_>, session: &Session, depth: usize) -> EditC
             frame: input.below(extent.frames),
             interpolation: input.interpolation(),
         },
-        5 => EditCommand::SetFalloff(match input.byte() % 9 {
+        5 => EditCommand::SetFalloff(match input.byte() % 10 {
             8 => Falloff::Hold,
+            // Tenths of a second up to 25.5 s (past the clip), now and then a refused time.
+            9 => Falloff::Seconds(f64::from(input.byte()) / 10.0 - 0.5),
             frames => Falloff::Frames(usize::from(frames)),
         }),
         6 => EditCommand::RenameJoint {
