@@ -556,21 +556,90 @@ fn a_selected_joint_is_highlighted() {
         .render(&view_of_characters(&[(&clip, 0)], &options))
         .expect("renders");
     assert_matches_golden("selected_joint", &picture);
-    let yellow = |picture: &Picture| {
+    // The selection's light cyan: green and blue high and close, red well below them (the
+    // floor's greys have all three equal, the sky more blue than green).
+    let cyan = |picture: &Picture| {
         picture
             .rgba
             .chunks_exact(4)
             .filter(|p| {
-                p[0] > 120 && p[1] > 80 && (p[2] as u16) * 3 < (p[1] as u16) && p[0] >= p[1]
+                let (r, g, b) = (i32::from(p[0]), i32::from(p[1]), i32::from(p[2]));
+                g > 150 && (g - b).abs() < 30 && r + 40 < g
             })
             .count()
     };
+    if let Some(folder) = std::env::var_os("BVH_STUDIO_SCREENSHOTS") {
+        picture.write_png(&Path::new(&folder).join("selected.png")).expect("written");
+    }
     assert_eq!(
-        yellow(&plain),
+        cyan(&plain),
         0,
         "nothing is highlighted without a selection"
     );
-    assert!(yellow(&picture) > 20, "the selected forearm is highlighted");
+    assert!(cyan(&picture) > 20, "the selected forearm is highlighted");
+    assert_no_validation_messages(&renderer);
+}
+
+#[test]
+fn an_empty_stage_shows_a_lit_checker_floor_with_no_dark_patch() {
+    use bvh_studio::session::{CharactersCommand, NewCharacter, Session};
+    let mut renderer = renderer();
+    let aspect = WIDTH as f32 / HEIGHT as f32;
+    // Empty from the start, and empty once the demo is removed (the camera where it was).
+    let mut removed = Session::new(
+        vec![NewCharacter::without_file(
+            "demo",
+            bvh_studio::demo::demo_clip(),
+        )],
+        aspect,
+    );
+    removed.apply(CharactersCommand::RemoveCharacter(0));
+    for (name, mut session) in [
+        ("empty", Session::new(Vec::new(), aspect)),
+        ("removed", removed),
+    ] {
+        session.update_poses();
+        let picture = renderer
+            .render(&session.scene_view(aspect))
+            .expect("renders");
+        // Nothing dark anywhere: the floor's grey squares are the darkest thing in view.
+        let darkest = (1..HEIGHT - 1)
+            .flat_map(|y| (1..WIDTH - 1).map(move |x| (x, y)))
+            .map(|at| brightness(&picture, at))
+            .fold(f32::MAX, f32::min);
+        assert!(darkest > 100.0, "{name}: a pixel as dark as {darkest}");
+        // The floor near the camera is a checker of two clear shades, not one grey: the
+        // squares are laid out at a size that shows.
+        let bottom: Vec<f32> = (HEIGHT * 4 / 5..HEIGHT - 1)
+            .flat_map(|y| (1..WIDTH - 1).map(move |x| (x, y)))
+            .map(|at| brightness(&picture, at))
+            .collect();
+        let (low, high) = bottom
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(low, high), &value| {
+                (low.min(value), high.max(value))
+            });
+        let middle = 0.5 * (low + high);
+        let light = bottom
+            .iter()
+            .filter(|&&value| value > middle + 10.0)
+            .count();
+        let dark = bottom
+            .iter()
+            .filter(|&&value| value < middle - 10.0)
+            .count();
+        assert!(high - low > 40.0, "{name}: one shade, {low} to {high}");
+        assert!(
+            light * 10 > bottom.len() && dark * 10 > bottom.len(),
+            "{name}: {light} light and {dark} dark of {}",
+            bottom.len()
+        );
+        if let Some(folder) = std::env::var_os("BVH_STUDIO_SCREENSHOTS") {
+            picture
+                .write_png(&Path::new(&folder).join(format!("empty_stage_{name}.png")))
+                .expect("written");
+        }
+    }
     assert_no_validation_messages(&renderer);
 }
 

@@ -61,7 +61,7 @@ impl FloorPlacement {
     /// characters' height, so that it looks the same in any unit, fading out
     /// [`FLOOR_FADE_REACHES`] past the camera's distance.
     pub fn under(stage: &Stage, camera: &OrbitCamera) -> FloorPlacement {
-        let character_height = stage.character_height.max(f32::MIN_POSITIVE);
+        let character_height = stage.laid_out_height(camera);
         let reach = stage.bounds.radius().max(character_height);
         FloorPlacement {
             height: if stage.floor_height.is_finite() {
@@ -86,6 +86,27 @@ pub struct Stage {
     /// Where the floor lies (y): 0 in the viewer, which stands each character there by its
     /// own ground; the lowest point of `bounds` for characters drawn as they are.
     pub floor_height: f32,
+}
+
+/// The height an empty stage lays its floor out by, as a share of the camera's distance:
+/// about that of a character the camera frames.
+pub const EMPTY_STAGE_HEIGHT_PER_CAMERA_DISTANCE: f32 = 0.25;
+
+impl Stage {
+    /// The height the floor's checker and horizon are laid out by: the tallest character's,
+    /// or, on a stage with nothing of any height, that of a character `camera` would frame
+    /// (a checker sized by nothing would be too fine to draw).
+    pub fn laid_out_height(&self, camera: &OrbitCamera) -> f32 {
+        if self.character_height.is_finite() && self.character_height > f32::MIN_POSITIVE {
+            return self.character_height;
+        }
+        let distance = if camera.distance.is_finite() && camera.distance > 0.0 {
+            camera.distance
+        } else {
+            1.0
+        };
+        (distance * EMPTY_STAGE_HEIGHT_PER_CAMERA_DISTANCE).max(f32::MIN_POSITIVE)
+    }
 }
 
 /// A character to draw: its skeleton, its pose this frame, its size and colour.
@@ -162,7 +183,10 @@ pub fn fit_sun(sun_direction: Vec3, casters: &Bounds, floor_height: f32) -> (Mat
         low = low.min(in_light);
         high = high.max(in_light);
     }
-    let margin = ((high - low).max_element() * 0.02).max(f32::MIN_POSITIVE);
+    // A box around nothing (no casters) or one point still spans some depth and width, so
+    // that the transform stays finite.
+    let smallest = 1e-4 * (1.0 + center.abs().max_element());
+    let margin = ((high - low).max_element() * 0.02).max(smallest);
     let (low, high) = (low - Vec3::splat(margin), high + Vec3::splat(margin));
     // The view looks along -z: the nearest point to the sun has the largest z.
     let (near, far) = (-high.z, -low.z);
@@ -208,8 +232,9 @@ impl Default for DrawOptions {
     }
 }
 
-/// Colour of a selected joint and its bones (linear RGB): a warm yellow.
-pub const SELECTION_COLOR: Vec4 = Vec4::new(1.0, 0.72, 0.05, 1.0);
+/// Colour of a selected joint and its bones (linear RGB): a light cyan, apart from the IK
+/// chain's magenta, the comparison's green to red and every character's colour.
+pub const SELECTION_COLOR: Vec4 = Vec4::new(0.62, 1.0, 1.0, 1.0);
 
 /// Stick thickness and joint sphere size, as fractions of the character's height.
 const STICK_THICKNESS_FRACTION: f32 = 0.009;

@@ -48,23 +48,29 @@ pub struct ComparisonState {
 /// The share of a character's height at which a limb's error shows in full red.
 pub const FULL_ERROR_HEIGHT_SHARE: f32 = 0.05;
 
+/// The error scale's colours (linear RGB): green for no error, amber at half the error shown
+/// in full, red from there on. The amber is orange rather than yellow, apart from the
+/// selection's light cyan and the IK chain's magenta.
+pub const ERROR_SCALE: [Vec4; 3] = [
+    Vec4::new(0.10, 0.62, 0.20, 1.0),
+    Vec4::new(1.0, 0.26, 0.0, 1.0),
+    Vec4::new(0.85, 0.08, 0.05, 1.0),
+];
+
 /// The colour of a limb `error` away from the other take, with `full` the error shown in
-/// full red (linear RGB): green for none, yellow at half, red from `full` on.
+/// full red (linear RGB): along [`ERROR_SCALE`], green for none, amber at half, red from
+/// `full` on.
 pub fn error_color(error: f32, full: f32) -> Vec4 {
     let t = if full > 0.0 {
         (error / full).clamp(0.0, 1.0)
     } else {
         1.0
     };
-    let (green, yellow, red) = (
-        Vec4::new(0.10, 0.62, 0.20, 1.0),
-        Vec4::new(0.95, 0.75, 0.05, 1.0),
-        Vec4::new(0.85, 0.08, 0.05, 1.0),
-    );
+    let [green, amber, red] = ERROR_SCALE;
     if t < 0.5 {
-        green.lerp(yellow, t * 2.0)
+        green.lerp(amber, t * 2.0)
     } else {
-        yellow.lerp(red, (t - 0.5) * 2.0)
+        amber.lerp(red, (t - 0.5) * 2.0)
     }
 }
 
@@ -300,12 +306,104 @@ mod tests {
     }
 
     #[test]
-    fn the_error_colour_goes_from_green_through_yellow_to_red() {
+    fn the_error_colour_goes_from_green_through_amber_to_red() {
         let (none, half, full) = (
             error_color(0.0, 2.0),
             error_color(1.0, 2.0),
             error_color(5.0, 2.0),
         );
-        assert!(none.y > none.x && half.x > 0.9 && half.y > 0.7 && full.x > full.y * 5.0);
+        assert_eq!([none, half, full], ERROR_SCALE);
+        assert!(none.y > none.x && half.x > 0.9 && full.x > full.y * 5.0);
+        // The middle is orange: its hue well short of yellow's 60 degrees.
+        let hue = hue_degrees(srgb(half));
+        assert!((20.0..40.0).contains(&hue), "{hue}");
+    }
+
+    /// A linear colour in sRGB, 0 to 1.
+    fn srgb(linear: Vec4) -> glam::Vec3 {
+        let encode = |c: f32| {
+            if c <= 0.003_130_8 {
+                c * 12.92
+            } else {
+                1.055 * c.powf(1.0 / 2.4) - 0.055
+            }
+        };
+        glam::Vec3::new(encode(linear.x), encode(linear.y), encode(linear.z))
+    }
+
+    /// The hue of an sRGB colour, in degrees (red 0, yellow 60, green 120).
+    fn hue_degrees(rgb: glam::Vec3) -> f32 {
+        let (high, low) = (rgb.max_element(), rgb.min_element());
+        let chroma = (high - low).max(f32::MIN_POSITIVE);
+        let sector = if high == rgb.x {
+            ((rgb.y - rgb.z) / chroma).rem_euclid(6.0)
+        } else if high == rgb.y {
+            (rgb.z - rgb.x) / chroma + 2.0
+        } else {
+            (rgb.x - rgb.y) / chroma + 4.0
+        };
+        sector * 60.0
+    }
+
+    /// CIE L*a*b* of a linear colour (D65).
+    fn lab(linear: Vec4) -> glam::Vec3 {
+        let rgb = linear.truncate();
+        let xyz = glam::Mat3::from_cols(
+            glam::Vec3::new(0.4124, 0.2126, 0.0193),
+            glam::Vec3::new(0.3576, 0.7152, 0.1192),
+            glam::Vec3::new(0.1805, 0.0722, 0.9505),
+        ) * rgb;
+        let white = glam::Vec3::new(0.950_47, 1.0, 1.088_83);
+        let f = |t: f32| {
+            if t > 0.008_856 {
+                t.cbrt()
+            } else {
+                7.787 * t + 16.0 / 116.0
+            }
+        };
+        let (x, y, z) = (f(xyz.x / white.x), f(xyz.y / white.y), f(xyz.z / white.z));
+        glam::Vec3::new(116.0 * y - 16.0, 500.0 * (x - y), 200.0 * (y - z))
+    }
+
+    #[test]
+    fn the_selection_the_ik_chain_and_the_error_scale_differ_clearly_from_each_other_and_the_characters()
+     {
+        use crate::scene::handle::IK_CHAIN_SRGB;
+        use crate::scene::view::{CHARACTER_COLORS, SELECTION_COLOR, linear_from_srgb_byte};
+        let ik_chain = Vec4::new(
+            linear_from_srgb_byte(IK_CHAIN_SRGB[0]),
+            linear_from_srgb_byte(IK_CHAIN_SRGB[1]),
+            linear_from_srgb_byte(IK_CHAIN_SRGB[2]),
+            1.0,
+        );
+        let [no_error, half_error, full_error] = ERROR_SCALE;
+        let marks = [
+            ("selection", SELECTION_COLOR),
+            ("IK chain", ik_chain),
+            ("half error", half_error),
+        ];
+        let others = marks
+            .iter()
+            .copied()
+            .chain([("no error", no_error), ("full error", full_error)]);
+        let others: Vec<(String, Vec4)> = others
+            .map(|(name, color)| (name.to_owned(), color))
+            .chain(
+                CHARACTER_COLORS
+                    .iter()
+                    .enumerate()
+                    .map(|(index, color)| (format!("character {index}"), *color)),
+            )
+            .collect();
+        // CIE76 distances: 2.3 is just noticeable; the yellows these replace were 4 apart.
+        for (name, color) in marks {
+            for (other, other_color) in &others {
+                if name == other {
+                    continue;
+                }
+                let distance = lab(color).distance(lab(*other_color));
+                assert!(distance > 25.0, "{name} and {other}: {distance}");
+            }
+        }
     }
 }

@@ -6,6 +6,7 @@ use egui::{Color32, Sense, Stroke, Ui, pos2, vec2};
 
 use crate::session::compare::{CompareChoice, CompareWith};
 use crate::session::{Command, DisplayCommand, PlaybackCommand, SelectionCommand, Session};
+use crate::viewer::labels;
 use crate::viewer::timeline::TRACK_MARGIN;
 
 /// How many of the worst joints the section lists.
@@ -18,8 +19,9 @@ const MEAN_COLOR: Color32 = Color32::from_rgb(240, 200, 60);
 /// The most points a plotted line has (a long clip is drawn from every few frames' peaks).
 const MOST_POINTS: usize = 2000;
 
-/// The Compare section: which takes, and what the comparison found.
-pub fn section_ui(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
+/// The Compare section: which takes, and what the comparison found, its labels inside
+/// `room`.
+pub fn section_ui(ui: &mut Ui, session: &Session, room: labels::Room, commands: &mut Vec<Command>) {
     let characters = session.characters();
     egui::CollapsingHeader::new("Compare takes")
         .id_salt("compare takes")
@@ -46,33 +48,44 @@ pub fn section_ui(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
             );
             let name = |index: usize| characters[index].name.as_str();
             ui.add_enabled_ui(on, |ui| {
-                egui::ComboBox::from_id_salt("compare a")
-                    .selected_text(name(choice.a.min(characters.len() - 1)))
-                    .show_ui(ui, |ui| {
-                        for index in 0..characters.len() {
-                            ui.selectable_value(&mut choice.a, index, name(index));
-                        }
-                    });
+                let a_name = name(choice.a.min(characters.len() - 1));
+                room.within(ui, |ui| {
+                    egui::ComboBox::from_id_salt("compare a")
+                        .selected_text(a_name)
+                        .truncate()
+                        .show_ui(ui, |ui| {
+                            for index in 0..characters.len() {
+                                ui.selectable_value(&mut choice.a, index, name(index));
+                            }
+                        })
+                        .response
+                        .on_hover_text(a_name);
+                });
                 let b_text = |b: CompareWith| match b {
                     CompareWith::Character(index) if index < characters.len() => {
                         format!("against {}", name(index))
                     }
                     _ => "against itself as loaded".to_owned(),
                 };
-                egui::ComboBox::from_id_salt("compare b")
-                    .selected_text(b_text(choice.b))
-                    .show_ui(ui, |ui| {
-                        ui.selectable_value(
-                            &mut choice.b,
-                            CompareWith::AsLoaded,
-                            b_text(CompareWith::AsLoaded),
-                        )
-                        .on_hover_text("What its edits changed");
-                        for index in (0..characters.len()).filter(|&index| index != choice.a) {
-                            let b = CompareWith::Character(index);
-                            ui.selectable_value(&mut choice.b, b, b_text(b));
-                        }
-                    });
+                room.within(ui, |ui| {
+                    egui::ComboBox::from_id_salt("compare b")
+                        .selected_text(b_text(choice.b))
+                        .truncate()
+                        .show_ui(ui, |ui| {
+                            ui.selectable_value(
+                                &mut choice.b,
+                                CompareWith::AsLoaded,
+                                b_text(CompareWith::AsLoaded),
+                            )
+                            .on_hover_text("What its edits changed");
+                            for index in (0..characters.len()).filter(|&index| index != choice.a) {
+                                let b = CompareWith::Character(index);
+                                ui.selectable_value(&mut choice.b, b, b_text(b));
+                            }
+                        })
+                        .response
+                        .on_hover_text(b_text(choice.b));
+                });
                 if choice.b == CompareWith::Character(choice.a) {
                     choice.b = CompareWith::AsLoaded;
                 }
@@ -83,7 +96,7 @@ pub fn section_ui(ui: &mut Ui, session: &Session, commands: &mut Vec<Command>) {
                 commands.push(DisplayCommand::SetComparison(wanted).into());
             }
             if let Some(state) = session.comparison() {
-                figures_ui(ui, session, state, commands);
+                figures_ui(ui, session, state, room, commands);
             }
         });
 }
@@ -103,18 +116,23 @@ fn figures_ui(
     ui: &mut Ui,
     session: &Session,
     state: &crate::session::compare::ComparisonState,
+    room: labels::Room,
     commands: &mut Vec<Command>,
 ) {
     let result = &state.result;
     let a = &session.characters()[state.choice.a];
-    ui.label(format!(
-        "{} joints over {} frames: mean {:.3}, largest {:.3} (in {}'s units)",
-        result.matching.pairs.len(),
-        result.frames,
-        result.mean,
-        result.max,
-        a.name
-    ));
+    labels::line(
+        ui,
+        room,
+        format!(
+            "{} joints over {} frames: mean {:.3}, largest {:.3} (in {}'s units)",
+            result.matching.pairs.len(),
+            result.frames,
+            result.mean,
+            result.max,
+            a.name
+        ),
+    );
     let mut worst: Vec<&crate::motion::compare::JointError> = result.joints.iter().collect();
     worst.sort_by(|x, y| y.max.total_cmp(&x.max));
     egui::Grid::new("worst compared joints")

@@ -161,8 +161,9 @@ fn heading(ui: &mut Ui, session: &Session, character: usize, commands: &mut Vec<
         let characters = session.characters();
         if characters.len() > 1 {
             let mut chosen = character;
+            let room = crate::viewer::labels::combo_text_room(ui);
             egui::ComboBox::from_id_salt("edited character")
-                .selected_text(character_label(session, character, true))
+                .selected_text(fitted_character_label(ui, session, character, true, room))
                 .show_ui(ui, |ui| {
                     for index in 0..characters.len() {
                         ui.selectable_value(
@@ -173,12 +174,17 @@ fn heading(ui: &mut Ui, session: &Session, character: usize, commands: &mut Vec<
                     }
                 })
                 .response
-                .on_hover_text("The character the Edit panel, Save and Undo act on");
+                .on_hover_text(format!(
+                    "{}\nThe character the Edit panel, Save and Undo act on",
+                    characters[character].name
+                ));
             if chosen != character {
                 commands.push(SelectionCommand::SetActiveCharacter(chosen).into());
             }
         } else {
-            ui.label(character_label(session, character, true));
+            let room = ui.available_width();
+            ui.label(fitted_character_label(ui, session, character, true, room))
+                .on_hover_text(&characters[character].name);
         }
     });
 }
@@ -189,6 +195,54 @@ pub fn character_label(session: &Session, character: usize, swatch: bool) -> egu
     let Some(state) = session.characters().get(character) else {
         return egui::WidgetText::default();
     };
+    label_job(state, swatch, &state.name).into()
+}
+
+/// [`character_label`] in at most `max_width` points: a name too long loses its end to `…`,
+/// and the swatch and the unsaved mark stay.
+pub fn fitted_character_label(
+    ui: &Ui,
+    session: &Session,
+    character: usize,
+    swatch: bool,
+    max_width: f32,
+) -> egui::WidgetText {
+    let Some(state) = session.characters().get(character) else {
+        return egui::WidgetText::default();
+    };
+    let width = |job: egui::text::LayoutJob| ui.fonts_mut(|fonts| fonts.layout_job(job)).size().x;
+    let whole = label_job(state, swatch, &state.name);
+    if width(whole.clone()) <= max_width {
+        return whole.into();
+    }
+    // The longest start of the name that fits with the ellipsis (found by halving: a few
+    // layouts, however long the name).
+    let shortened = |count: usize| {
+        let end = state
+            .name
+            .char_indices()
+            .nth(count)
+            .map_or(state.name.len(), |(at, _)| at);
+        label_job(state, swatch, &format!("{}…", &state.name[..end]))
+    };
+    let (mut fits, mut too_long) = (0, state.name.chars().count());
+    while too_long - fits > 1 {
+        let middle = (fits + too_long) / 2;
+        if width(shortened(middle)) <= max_width {
+            fits = middle;
+        } else {
+            too_long = middle;
+        }
+    }
+    shortened(fits).into()
+}
+
+/// The label's text: the swatch in the character's colour, `name`, and the unsaved mark.
+fn label_job(
+    state: &crate::session::CharacterState,
+    swatch: bool,
+    name: &str,
+) -> egui::text::LayoutJob {
     let color = state.color;
     let own_color = egui::Color32::from(egui::Rgba::from_rgb(color.x, color.y, color.z));
     let mut job = egui::text::LayoutJob::default();
@@ -201,9 +255,9 @@ pub fn character_label(session: &Session, character: usize, swatch: bool) -> egu
         job.append("■ ", 0.0, style.clone());
     }
     let name = if state.document.is_dirty() {
-        format!("{} •", state.name)
+        format!("{name} •")
     } else {
-        state.name.clone()
+        name.to_owned()
     };
     job.append(
         &name,
@@ -213,7 +267,7 @@ pub fn character_label(session: &Session, character: usize, swatch: bool) -> egu
             ..style
         },
     );
-    job.into()
+    job
 }
 
 /// Decimals of the falloff's time in seconds: a frame at 120 fps is 0.008 s.

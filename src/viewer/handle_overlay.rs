@@ -9,7 +9,9 @@ use glam::Vec2;
 
 use crate::edit::EditCommand;
 use crate::motion::JointId;
-use crate::scene::handle::{IK_GRIP_RADIUS_PX, IkHandle, OffsetHandle, Ring, RotationHandle};
+use crate::scene::handle::{
+    IK_CHAIN_SRGB, IK_GRIP_RADIUS_PX, IkHandle, OffsetHandle, Ring, RotationHandle,
+};
 use crate::session::EditingCommand;
 use crate::session::{Command, Session};
 
@@ -174,7 +176,8 @@ impl IkDrag {
 pub fn paint_ik(painter: &Painter, rect: Rect, handle: &IkHandle, lit: bool) {
     let to_screen = |point: Vec2| pos2(rect.left() + point.x, rect.top() + point.y);
     let chain = handle.chain_px();
-    let chain_color = Color32::from_rgba_unmultiplied(255, 205, 60, 170);
+    let [r, g, b] = IK_CHAIN_SRGB;
+    let chain_color = Color32::from_rgba_unmultiplied(r, g, b, 200);
     for pair in chain.windows(2) {
         painter.line_segment(
             [to_screen(pair[0]), to_screen(pair[1])],

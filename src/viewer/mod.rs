@@ -13,6 +13,7 @@ pub mod graph_editor;
 pub mod handle_overlay;
 pub mod input;
 pub mod joint_tree;
+pub mod labels;
 pub mod loading;
 pub mod numbers;
 pub mod panels;

@@ -10,6 +10,8 @@ mod dialogs;
 mod everyday_tests;
 mod keyboard;
 #[cfg(test)]
+mod layout_tests;
+#[cfg(test)]
 mod stage_tests;
 mod top_bar;
 mod transport;

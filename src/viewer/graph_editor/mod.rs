@@ -40,6 +40,9 @@ const MIN_KEY_SPACING: f32 = 3.0;
 const MAX_DRAWN_KEYS: usize = 6_000;
 /// The fewest frames the view spans.
 const MIN_FRAMES_ACROSS: f64 = 4.0;
+/// How far inside the view's edge a playhead the view pans to lands, as a share of the
+/// frames across.
+const FOLLOW_MARGIN_SHARE: f64 = 0.05;
 
 /// Whose channels the graph shows.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -107,6 +110,53 @@ impl Curve {
 struct TimeView {
     first_frame: f64,
     frames_across: f64,
+}
+
+impl TimeView {
+    /// Whether `frame` is in view.
+    fn shows(&self, frame: f64) -> bool {
+        (self.first_frame..=self.first_frame + self.frames_across).contains(&frame)
+    }
+}
+
+/// The view `time` after the playhead moved from `before` (its frame, and whether it was in
+/// view) to `frame`, of a clip of `frame_count` frames. A jump out of view (Home or End, a
+/// click on the timeline, a step; any move back while playing, as a loop) and playing on
+/// past the view's edge pan the view to show the frame, just inside the edge it crossed (or
+/// within the clip, when the view is narrower than it). A playhead that did not move, or
+/// plays on outside a view the user panned away from it, leaves the view where it is.
+fn followed(
+    time: TimeView,
+    before: Option<(f64, bool)>,
+    frame: f64,
+    playing: bool,
+    frame_count: usize,
+) -> TimeView {
+    let Some((before_frame, was_in_view)) = before else {
+        return time;
+    };
+    if frame == before_frame || time.shows(frame) || !frame.is_finite() {
+        return time;
+    }
+    let jumped = !playing || frame < before_frame;
+    if !jumped && !was_in_view {
+        return time;
+    }
+    let across = time.frames_across;
+    let margin = FOLLOW_MARGIN_SHARE * across;
+    let mut first_frame = if frame > time.first_frame {
+        frame - margin
+    } else {
+        frame - across + margin
+    };
+    let last = frame_count.saturating_sub(1) as f64;
+    if across < last {
+        first_frame = first_frame.clamp(-margin, last - across + margin);
+    }
+    TimeView {
+        first_frame,
+        ..time
+    }
 }
 
 /// A lane's values from bottom to top, in lane units.
@@ -281,6 +331,9 @@ pub struct GraphEditor {
     lanes: [Option<LaneView>; 2],
     /// What the view was fitted to: the character, its structure revision and the channels.
     fitted_to: Option<(usize, u64, Vec<usize>, ValueScale)>,
+    /// The character frame the playhead was on when the panel last drew, and whether the
+    /// view showed it then (after any pan by hand).
+    playhead: Option<(f64, bool)>,
     /// The selected keys (of the character the graph shows).
     pub selection: BTreeSet<KeyRef>,
     selection_owner: Option<(u64, u64)>,
@@ -529,14 +582,13 @@ impl GraphEditor {
         }
         let per_timeline_frame = frames_per_timeline_frame(session, character);
         let current_frame = session.frame() as f64 * per_timeline_frame;
-        let mut time = self.time.unwrap_or_else(|| whole_clip(frame_count));
-        // While playing, the view pages along with the playhead.
-        if session.clock().is_playing() {
-            let end = time.first_frame + time.frames_across;
-            if current_frame < time.first_frame || current_frame > end {
-                time.first_frame = current_frame - 0.05 * time.frames_across;
-            }
-        }
+        let mut time = followed(
+            self.time.unwrap_or_else(|| whole_clip(frame_count)),
+            self.playhead,
+            current_frame,
+            session.clock().is_playing(),
+            frame_count,
+        );
         // Some of the clip stays in view, however far it is panned.
         time.first_frame = time
             .first_frame
@@ -575,6 +627,9 @@ impl GraphEditor {
         };
         let drawn_keys = self.drawn_keys(&frame);
         self.interact(ui, &response, &frame, &drawn_keys, commands);
+        // Whether the playhead is in view as the user left the view (panned by hand or not).
+        let in_view = self.time.is_some_and(|time| time.shows(current_frame));
+        self.playhead = Some((current_frame, in_view));
         let painter = ui.painter_at(outline);
         self.columns_made_last_frame = paint::plot(
             &painter,

@@ -361,6 +361,109 @@ fn the_wheel_zooms_time_about_the_pointer_and_the_timeline_follows() {
     assert!((under_pointer(&editor) - frame_under).abs() < 1.0);
 }
 
+/// The frames the graph editor drew last, first and last.
+fn drawn_span(editor: &GraphEditor) -> (f64, f64) {
+    let time = editor.last_drawn.as_ref().expect("drawn").time;
+    (time.first_frame, time.first_frame + time.frames_across)
+}
+
+#[test]
+fn the_view_pans_to_a_playhead_that_jumps_or_plays_out_of_it_but_not_back_from_a_hand_pan() {
+    let clip = wave_clip(2, 2_000);
+    let mut session = Session::new(vec![NewCharacter::without_file("waves", clip)], 1.5);
+    session.apply(SelectionCommand::SelectJoint(Some((0, JointId::ROOT))));
+    let context = egui::Context::default();
+    let mut editor = GraphEditor::new(true, DEFAULT_HEIGHT);
+    run(&context, &mut editor, &session, Vec::new());
+    // A hundred frames in view, the playhead on frame 0 among them.
+    editor.time = Some(TimeView {
+        first_frame: 0.0,
+        frames_across: 100.0,
+    });
+    run(&context, &mut editor, &session, Vec::new());
+    assert_eq!(drawn_span(&editor), (0.0, 100.0));
+    let shows = |editor: &GraphEditor, frame: f64| {
+        let (first, last) = drawn_span(editor);
+        (first..=last).contains(&frame)
+    };
+    // A jump past the view's right edge (a click on the timeline) pans it on, the frame just
+    // inside the edge it crossed; the width stays.
+    session.apply(PlaybackCommand::SeekFrame(500));
+    run(&context, &mut editor, &session, Vec::new());
+    let (first, last) = drawn_span(&editor);
+    assert!(shows(&editor, 500.0) && first > 400.0, "{first}..{last}");
+    assert!((last - first - 100.0).abs() < 1.0);
+    // A step that stays in view moves nothing.
+    session.apply(PlaybackCommand::StepFrames(1));
+    run(&context, &mut editor, &session, Vec::new());
+    assert_eq!(drawn_span(&editor), (first, last));
+    // Steps back past the left edge page back.
+    session.apply(PlaybackCommand::SeekFrame(480));
+    run(&context, &mut editor, &session, Vec::new());
+    assert!(shows(&editor, 480.0) && drawn_span(&editor).1 < 500.0);
+    // End: the last frame, inside the view, and no more than a margin past the clip's end.
+    session.apply(PlaybackCommand::SeekFrame(1_999));
+    run(&context, &mut editor, &session, Vec::new());
+    let (_, last) = drawn_span(&editor);
+    assert!(shows(&editor, 1_999.0) && last < 2_010.0, "..{last}");
+    // Home: back to the start.
+    session.apply(PlaybackCommand::SeekFrame(0));
+    run(&context, &mut editor, &session, Vec::new());
+    let (first, _) = drawn_span(&editor);
+    assert!(shows(&editor, 0.0) && first > -10.0, "{first}..");
+    // A pan by hand (a right drag leftwards) takes the view away from the playhead, and it
+    // stays there, frame after frame, while the playhead stays put.
+    let plot = editor.last_drawn.as_ref().expect("drawn").plot;
+    let (from, to) = (
+        pos2(plot.right() - 20.0, plot.center().y),
+        pos2(plot.left() + 20.0, plot.center().y),
+    );
+    let button = |pos, pressed| egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Secondary,
+        pressed,
+        modifiers: egui::Modifiers::NONE,
+    };
+    let mut drag = vec![
+        vec![egui::Event::PointerMoved(from)],
+        vec![button(from, true)],
+    ];
+    for step in 1..=8 {
+        drag.push(vec![egui::Event::PointerMoved(
+            from.lerp(to, step as f32 / 8.0),
+        )]);
+    }
+    drag.push(vec![button(to, false)]);
+    play(&context, &mut editor, &mut session, drag);
+    let panned = drawn_span(&editor);
+    assert!(!shows(&editor, 0.0) && panned.0 > 50.0, "{panned:?}");
+    for _ in 0..5 {
+        run(&context, &mut editor, &session, Vec::new());
+    }
+    assert_eq!(drawn_span(&editor), panned, "no snap back");
+    // Playing on from out of view leaves the panned view alone too.
+    session.apply(PlaybackCommand::TogglePlaying);
+    session.advance(5.0 / 120.0);
+    run(&context, &mut editor, &session, Vec::new());
+    assert_eq!(drawn_span(&editor), panned);
+    session.apply(PlaybackCommand::TogglePlaying);
+    // The next jump out of view brings the view to the playhead again.
+    session.apply(PlaybackCommand::SeekFrame(1_000));
+    run(&context, &mut editor, &session, Vec::new());
+    assert!(shows(&editor, 1_000.0));
+    // Playing past the view's right edge pages on with the playhead.
+    let (_, last) = drawn_span(&editor);
+    session.apply(PlaybackCommand::SeekFrame(last.floor() as usize - 1));
+    run(&context, &mut editor, &session, Vec::new());
+    assert_eq!(drawn_span(&editor).1, last, "still in view");
+    session.apply(PlaybackCommand::TogglePlaying);
+    session.advance(4.0 / 120.0);
+    run(&context, &mut editor, &session, Vec::new());
+    let frame = session.frame() as f64;
+    assert!(frame > last, "{frame} past {last}");
+    assert!(shows(&editor, frame) && drawn_span(&editor).0 > last - 10.0);
+}
+
 #[test]
 fn curves_of_the_branch_come_in_skeleton_order_in_their_lanes() {
     let mut session = demo_session();

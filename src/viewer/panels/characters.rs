@@ -7,7 +7,10 @@ use egui::Ui;
 use crate::scene::placement::{MAX_DISPLAY_SCALE, MIN_DISPLAY_SCALE};
 use crate::session::{CharactersCommand, Command, DisplayCommand, SelectionCommand, Session};
 use crate::viewer::panels::Interface;
-use crate::viewer::{editor_panel, numbers};
+use crate::viewer::{editor_panel, labels, numbers};
+
+/// Width of a character's colour swatch in the list, in points.
+const SWATCH_WIDTH: f32 = 26.0;
 
 impl Interface {
     /// The characters panel, at most `max_width` wide, remembering the width the user left
@@ -34,9 +37,13 @@ impl Interface {
                 }
                 common_height_checkbox(ui, session, commands);
                 egui::ScrollArea::vertical().show(ui, |ui| {
+                    // Labels stop at the panel's edge, whatever row runs past it.
+                    let room = labels::Room::of(ui);
                     for (index, character) in session.characters().iter().enumerate() {
                         ui.push_id(index, |ui| {
                             ui.horizontal(|ui| {
+                                // A narrow swatch leaves the name room in a narrow panel.
+                                ui.spacing_mut().interact_size.x = SWATCH_WIDTH;
                                 let mut visible = character.visible;
                                 if ui
                                     .checkbox(&mut visible, "")
@@ -63,9 +70,9 @@ impl Interface {
                                         .into(),
                                     );
                                 }
-                                self.character_name_ui(ui, session, index, commands);
+                                self.character_name_ui(ui, session, index, room, commands);
                             });
-                            scale_ui(ui, session, index, commands);
+                            scale_ui(ui, session, index, room, commands);
                             vertical_offset_ui(ui, session, index, commands);
                             ui.horizontal(|ui| {
                                 ui.label("Offset");
@@ -97,23 +104,28 @@ impl Interface {
                                 }
                             });
                             let motion = &character.clip().motion;
-                            ui.weak(format!(
-                                "{} joints · {} frames · {}",
-                                character
-                                    .clip()
-                                    .skeleton
-                                    .joints()
-                                    .iter()
-                                    .filter(|joint| !joint.is_end_site)
-                                    .count(),
-                                motion.frame_count(),
-                                crate::motion::frame_rate_text(motion.frame_time_secs())
-                            ));
-                            ui.weak(character.up_description(session.up_override()));
+                            labels::weak_line(
+                                ui,
+                                room,
+                                format!(
+                                    "{} joints · {} frames · {}",
+                                    character
+                                        .clip()
+                                        .skeleton
+                                        .joints()
+                                        .iter()
+                                        .filter(|joint| !joint.is_end_site)
+                                        .count(),
+                                    motion.frame_count(),
+                                    crate::motion::frame_rate_text(motion.frame_time_secs())
+                                ),
+                            );
+                            let up = character.up_description(session.up_override());
+                            labels::weak_line(ui, room, up);
                             ui.separator();
                         });
                     }
-                    crate::viewer::compare_panel::section_ui(ui, session, commands);
+                    crate::viewer::compare_panel::section_ui(ui, session, room, commands);
                 });
             });
         // A panel held narrow by a narrow window keeps the width the user chose for later.
@@ -131,13 +143,14 @@ impl Interface {
         ui: &mut Ui,
         session: &Session,
         index: usize,
+        room: labels::Room,
         commands: &mut Vec<Command>,
     ) {
         let character = &session.characters()[index];
         let active = session.active_character() == Some(index);
         let mut hover = match &character.path {
-            Some(path) => path.display().to_string(),
-            None => "Not saved to a file yet".to_owned(),
+            Some(path) => format!("{}\n{}", character.name, path.display()),
+            None => format!("{}\nNot saved to a file yet", character.name),
         };
         if character.document.is_dirty() {
             hover.push_str("\n• unsaved edits");
@@ -147,9 +160,10 @@ impl Interface {
         } else {
             "\nClick to edit this character"
         });
-        let label = editor_panel::character_label(session, index, false);
+        let width = room.width(ui) - 2.0 * ui.spacing().button_padding.x;
+        let label = editor_panel::fitted_character_label(ui, session, index, false, width);
         if ui
-            .selectable_label(active, label)
+            .add(egui::Button::selectable(active, label))
             .on_hover_text(hover)
             .clicked()
             && !active
@@ -176,7 +190,13 @@ pub(super) fn common_height_checkbox(ui: &mut Ui, session: &Session, commands: &
 
 /// A character's Scale, the unit its file seems to be in, and the scale it is shown at when
 /// the common height changes it.
-fn scale_ui(ui: &mut Ui, session: &Session, index: usize, commands: &mut Vec<Command>) {
+fn scale_ui(
+    ui: &mut Ui,
+    session: &Session,
+    index: usize,
+    room: labels::Room,
+    commands: &mut Vec<Command>,
+) {
     let character = &session.characters()[index];
     ui.horizontal(|ui| {
         ui.label("Scale");
@@ -191,17 +211,21 @@ fn scale_ui(ui: &mut Ui, session: &Session, index: usize, commands: &mut Vec<Com
         {
             commands.push(CharactersCommand::SetScale(index, scale).into());
         }
-        ui.weak(format!("units: {}", character.unit_guess.name()))
-            .on_hover_text(format!(
-                "Guessed from its height, {:.3} in the file's units",
-                character.height
-            ));
+        let units = format!("units: {}", character.unit_guess.name());
+        labels::weak_line(ui, room, units).on_hover_text(format!(
+            "Guessed from its height, {:.3} in the file's units",
+            character.height
+        ));
     });
     if session.common_height() && character.display_scale() != character.scale {
-        ui.weak(format!(
-            "shown ×{:.4} for the common height",
-            character.display_scale()
-        ));
+        labels::weak_line(
+            ui,
+            room,
+            format!(
+                "shown ×{:.4} for the common height",
+                character.display_scale()
+            ),
+        );
     }
 }
 

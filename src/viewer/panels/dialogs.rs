@@ -14,6 +14,13 @@ use crate::viewer::{numbers, shortcuts};
 /// How long a notice stays up, in seconds.
 const NOTICE_SECS: f64 = 4.0;
 
+/// The Controls window's width at first, in points (a narrower window gets less).
+const CONTROLS_WIDTH: f32 = 640.0;
+/// The share of the window's height the Controls window takes at first.
+const CONTROLS_HEIGHT_SHARE: f32 = 0.75;
+/// The room the Controls window keeps from the window's edges, in points.
+const CONTROLS_MARGIN: f32 = 8.0;
+
 /// What the New character window has chosen so far.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct NewCharacterForm {
@@ -391,6 +398,43 @@ impl Interface {
         ctx.request_repaint_after(std::time::Duration::from_secs_f64(left_secs));
     }
 
+    /// The Controls window, while it is open: every shortcut and gesture, in a window that
+    /// fits inside the program's window at any size and scrolls what does not fit. Its close
+    /// button and Esc close it.
+    fn controls_window_ui(&mut self, ctx: &egui::Context, info: &FrameInfo) {
+        if !self.show_controls {
+            return;
+        }
+        let screen = ctx.content_rect();
+        let room = (screen.size() - egui::Vec2::splat(2.0 * CONTROLS_MARGIN)).max(egui::Vec2::ZERO);
+        let size = egui::vec2(
+            CONTROLS_WIDTH.min(room.x),
+            (screen.height() * CONTROLS_HEIGHT_SHARE).min(room.y),
+        );
+        egui::Window::new("Controls")
+            .open(&mut self.show_controls)
+            .collapsible(false)
+            .vscroll(true)
+            .default_size(size)
+            .max_size(room)
+            .pivot(egui::Align2::CENTER_CENTER)
+            .default_pos(screen.center())
+            .constrain_to(screen.shrink(CONTROLS_MARGIN))
+            .show(ctx, |ui| {
+                egui::Grid::new("controls")
+                    .num_columns(2)
+                    .striped(true)
+                    .show(ui, |ui| {
+                        for row in shortcuts::control_rows() {
+                            ui.label(RichText::new(row.control).strong());
+                            ui.add(egui::Label::new(row.help).wrap());
+                            ui.end_row();
+                        }
+                    });
+                ui.weak(format!("Drawing on {}", info.device_name));
+            });
+    }
+
     /// What to do once unsaved edits are saved or given up.
     fn go_on(&self, question: &Question) -> AppRequest {
         match question {
@@ -500,20 +544,7 @@ impl Interface {
                     }
                 });
         }
-        if self.show_controls {
-            egui::Window::new("Controls")
-                .open(&mut self.show_controls)
-                .show(&ctx, |ui| {
-                    egui::Grid::new("controls").striped(true).show(ui, |ui| {
-                        for row in shortcuts::control_rows() {
-                            ui.label(RichText::new(row.control).strong());
-                            ui.label(row.help);
-                            ui.end_row();
-                        }
-                    });
-                    ui.weak(format!("Drawing on {}", info.device_name));
-                });
-        }
+        self.controls_window_ui(&ctx, info);
         self.dialog.update(&ctx);
         let typed = typed_file_in_multiple_pick(&mut self.dialog);
         if let Some(paths) = self

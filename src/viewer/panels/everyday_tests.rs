@@ -13,19 +13,41 @@ use crate::session::{
 
 /// An interface on one egui context, run frame by frame on a screen of a given size.
 pub(super) struct Screen {
-    context: egui::Context,
+    pub(super) context: egui::Context,
     pub(super) interface: Interface,
     size: egui::Vec2,
     time_secs: f64,
 }
 
 /// What one frame painted: each text with its rectangle, each filled rectangle with its
-/// colour, and the view's rectangle.
+/// colour, the lines' bounding rectangles, and the view's rectangle.
 pub(super) struct Painted {
+    /// Each text's whole (not elided) text and its rectangle.
     pub(super) texts: Vec<(String, egui::Rect)>,
+    /// Each text as it shows.
+    pub(super) shown: Vec<ShownText>,
     pub(super) filled: Vec<(egui::Color32, egui::Rect)>,
+    pub(super) lines: Vec<egui::Rect>,
     pub(super) viewport: egui::Rect,
     pub(super) requests: Vec<Request>,
+}
+
+/// A text as it shows: the characters drawn (a text cut short ends in `…`), where, and the
+/// rectangle it is clipped to.
+#[derive(Clone, Debug)]
+pub(super) struct ShownText {
+    /// The whole text, before any was cut.
+    pub(super) whole: String,
+    pub(super) text: String,
+    pub(super) rect: egui::Rect,
+    pub(super) clip: egui::Rect,
+}
+
+impl ShownText {
+    /// The part of it that can be seen.
+    pub(super) fn visible(&self) -> egui::Rect {
+        self.rect.intersect(self.clip)
+    }
 }
 
 impl Painted {
@@ -66,26 +88,42 @@ impl Screen {
         });
         output.textures_delta.clear();
         let mut texts = Vec::new();
+        let mut shown = Vec::new();
         let mut filled = Vec::new();
-        let mut shapes: Vec<egui::Shape> = output
+        let mut lines = Vec::new();
+        let mut shapes: Vec<(egui::Shape, egui::Rect)> = output
             .shapes
             .into_iter()
-            .map(|clipped| clipped.shape)
+            .map(|clipped| (clipped.shape, clipped.clip_rect))
             .collect();
-        while let Some(shape) = shapes.pop() {
+        while let Some((shape, clip)) = shapes.pop() {
             match shape {
-                egui::Shape::Vec(inner) => shapes.extend(inner),
+                egui::Shape::Vec(inner) => {
+                    shapes.extend(inner.into_iter().map(|shape| (shape, clip)));
+                }
                 egui::Shape::Text(text) => {
                     let rect = text.visual_bounding_rect();
                     texts.push((text.galley.text().to_owned(), rect));
+                    let rows: Vec<String> = text.galley.rows.iter().map(|row| row.text()).collect();
+                    shown.push(ShownText {
+                        whole: text.galley.text().to_owned(),
+                        text: rows.join("\n"),
+                        rect,
+                        clip,
+                    });
                 }
                 egui::Shape::Rect(rect) => filled.push((rect.fill, rect.rect)),
+                egui::Shape::LineSegment { points, .. } => {
+                    lines.push(egui::Rect::from_two_pos(points[0], points[1]));
+                }
                 _ => {}
             }
         }
         Painted {
             texts,
+            shown,
             filled,
+            lines,
             viewport,
             requests,
         }

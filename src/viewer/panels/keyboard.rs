@@ -73,6 +73,8 @@ impl Interface {
             );
         let error_shown = self.error.is_some();
         let mut dismiss_error = false;
+        let controls_shown = self.show_controls;
+        let mut close_controls = false;
         let mut toggle_graph_editor = false;
         let held_keys = &mut self.held_keys;
         ui.input_mut(|input| {
@@ -99,6 +101,11 @@ impl Interface {
                     dismiss_error = true;
                     return false;
                 }
+                // Escape closes the Controls window (after the error message, which is on top).
+                if *pressed && *key == egui::Key::Escape && controls_shown {
+                    close_controls = true;
+                    return false;
+                }
                 if shortcuts::view_action(*key) == Some(ShortcutAction::ToggleGraphEditor) {
                     toggle_graph_editor ^= *pressed && !*repeat;
                     return false;
@@ -121,6 +128,9 @@ impl Interface {
         });
         if dismiss_error {
             self.error = None;
+        }
+        if close_controls {
+            self.show_controls = false;
         }
         if toggle_graph_editor {
             self.graph_editor.shown = !self.graph_editor.shown;

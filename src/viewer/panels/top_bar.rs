@@ -273,51 +273,59 @@ impl Interface {
         } else {
             character.name.clone()
         };
-        egui::ComboBox::from_id_salt("followed joint")
-            .selected_text(selected)
-            .width(FOLLOW_LIST_WIDTH)
-            .show_ui(ui, |ui| {
-                // Character headings and their joints, as rows: only those in view are laid
-                // out, so a skeleton of 200 000 joints opens the list at once.
-                let rows: Vec<(usize, Option<JointId>)> = session
-                    .characters()
-                    .iter()
-                    .enumerate()
-                    .flat_map(|(index, state)| {
-                        let skeleton = &state.clip().skeleton;
-                        std::iter::once((index, None)).chain(
-                            skeleton
-                                .ids()
-                                .filter(|&id| !skeleton.joint(id).is_end_site)
-                                .map(move |id| (index, Some(id))),
-                        )
-                    })
-                    .collect();
-                let row_height = ui.spacing().interact_size.y;
-                egui::ScrollArea::vertical()
-                    .max_height(FOLLOW_LIST_HEIGHT)
-                    .show_rows(ui, row_height, rows.len(), |ui, visible| {
-                        for &(index, joint) in &rows[visible] {
-                            let state = &session.characters()[index];
-                            let Some(id) = joint else {
-                                ui.label(RichText::new(&state.name).strong());
-                                continue;
-                            };
-                            let chosen =
-                                (index, id) == (character_index, session.camera().followed.1);
-                            let name = &state.clip().skeleton.joint(id).name;
-                            if ui.selectable_label(chosen, format!("  {name}")).clicked() {
-                                commands.push(
-                                    CameraCommand::SetFollowJoint {
-                                        character: index,
-                                        joint: id,
-                                    }
-                                    .into(),
-                                );
+        // The list's button keeps its width, however long the names: a long one is cut short
+        // with `…` and shown whole on hover.
+        let size = egui::vec2(FOLLOW_LIST_WIDTH, ui.spacing().interact_size.y);
+        ui.allocate_ui(size, |ui| {
+            egui::ComboBox::from_id_salt("followed joint")
+                .selected_text(selected.as_str())
+                .width(FOLLOW_LIST_WIDTH)
+                .truncate()
+                .show_ui(ui, |ui| {
+                    // Character headings and their joints, as rows: only those in view are laid
+                    // out, so a skeleton of 200 000 joints opens the list at once.
+                    let rows: Vec<(usize, Option<JointId>)> = session
+                        .characters()
+                        .iter()
+                        .enumerate()
+                        .flat_map(|(index, state)| {
+                            let skeleton = &state.clip().skeleton;
+                            std::iter::once((index, None)).chain(
+                                skeleton
+                                    .ids()
+                                    .filter(|&id| !skeleton.joint(id).is_end_site)
+                                    .map(move |id| (index, Some(id))),
+                            )
+                        })
+                        .collect();
+                    let row_height = ui.spacing().interact_size.y;
+                    egui::ScrollArea::vertical()
+                        .max_height(FOLLOW_LIST_HEIGHT)
+                        .show_rows(ui, row_height, rows.len(), |ui, visible| {
+                            for &(index, joint) in &rows[visible] {
+                                let state = &session.characters()[index];
+                                let Some(id) = joint else {
+                                    ui.label(RichText::new(&state.name).strong());
+                                    continue;
+                                };
+                                let chosen =
+                                    (index, id) == (character_index, session.camera().followed.1);
+                                let name = &state.clip().skeleton.joint(id).name;
+                                if ui.selectable_label(chosen, format!("  {name}")).clicked() {
+                                    commands.push(
+                                        CameraCommand::SetFollowJoint {
+                                            character: index,
+                                            joint: id,
+                                        }
+                                        .into(),
+                                    );
+                                }
                             }
-                        }
-                    });
-            });
+                        });
+                })
+                .response
+                .on_hover_text(&selected);
+        });
     }
 }
 

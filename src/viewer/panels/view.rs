@@ -8,6 +8,41 @@ use crate::viewer::handle_overlay;
 use crate::viewer::input;
 use crate::viewer::panels::{AppRequest, Interface};
 
+/// The empty stage's hint: what to do first.
+pub(super) const EMPTY_STAGE_HINT: &str = "Choose a BVH file, or drop one here";
+/// Its text's colour, and the plate behind it that keeps it readable over the sky and the
+/// floor alike.
+pub(super) const HINT_TEXT_COLOR: egui::Color32 = egui::Color32::WHITE;
+pub(super) const HINT_PLATE_COLOR: egui::Color32 =
+    egui::Color32::from_rgba_premultiplied(16, 20, 28, 220);
+/// The hint's size in points.
+const HINT_FONT_SIZE: f32 = 20.0;
+
+/// The hint on its plate in the middle of the view `rect`, a little above the horizon where
+/// the floor is lightest; its text shrinks to fit a narrow view.
+fn empty_stage_hint(ui: &Ui, rect: egui::Rect) {
+    let padding = egui::vec2(18.0, 10.0);
+    let painter = ui.painter_at(rect);
+    let mut galley = painter.layout_no_wrap(
+        EMPTY_STAGE_HINT.to_owned(),
+        egui::FontId::proportional(HINT_FONT_SIZE),
+        HINT_TEXT_COLOR,
+    );
+    let room = rect.width() - 2.0 * padding.x - 8.0;
+    if galley.size().x > room && room > 0.0 {
+        galley = painter.layout(
+            EMPTY_STAGE_HINT.to_owned(),
+            egui::FontId::proportional(HINT_FONT_SIZE),
+            HINT_TEXT_COLOR,
+            room,
+        );
+    }
+    let centre = egui::pos2(rect.center().x, rect.top() + rect.height() * 0.4);
+    let plate = egui::Rect::from_center_size(centre, galley.size() + 2.0 * padding);
+    painter.rect_filled(plate, 8.0, HINT_PLATE_COLOR);
+    painter.galley(plate.min + padding, galley, HINT_TEXT_COLOR);
+}
+
 impl Interface {
     /// The 3D view's area: mouse orbit, pan and zoom.
     pub(super) fn viewport_ui(
@@ -65,13 +100,7 @@ impl Interface {
             commands.extend(input::wheel_zoom(scroll));
         }
         if session.characters().is_empty() {
-            ui.painter().text(
-                rect.center(),
-                egui::Align2::CENTER_CENTER,
-                "Choose a BVH file, or drop one here",
-                egui::FontId::proportional(18.0),
-                ui.visuals().strong_text_color(),
-            );
+            empty_stage_hint(ui, rect);
         }
         rect
     }
