@@ -11,6 +11,8 @@ use bvh_studio::motion::{Clip, ForwardKinematics, Pose, PositionChannels, operat
 use bvh_studio::render::{ContextOptions, HeadlessRenderer, Picture, RenderError, ValidationLog};
 use glam::Vec3;
 
+use bvh_studio::viewer::export::{Animation, AnimationFormat, Export, animation_times};
+
 use bvh_studio::scene::{
     Bounds, Character, DrawOptions, FigureLinks, LimbStyle, OrbitCamera, SceneView, UpAxis,
     character_color, clip_bounds, clip_height, skeleton_height,
@@ -345,10 +347,25 @@ fn the_render_command_writes_a_gif_at_the_motions_own_timing_with_trails_and_gho
         .expect("the program runs");
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("no file has a joint named `Tail`"));
-    let has_ffmpeg = std::process::Command::new("ffmpeg")
-        .arg("-version")
+    // Without ffmpeg on the path, a video is a clear error and no file.
+    let no_programs = tempfile::tempdir().expect("an empty folder");
+    let missing = directory.path().join("missing.mp4");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_bvh-studio"))
+        .env("BVH_STUDIO_GPU", test_device())
+        .env("PATH", no_programs.path())
+        .args(["render", "--size", "32x24", "--frames", "0..10", "-o"])
+        .arg(&missing)
         .output()
-        .is_ok_and(|run| run.status.success());
+        .expect("the program runs");
+    assert_eq!(run.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        stderr.contains("missing.mp4: error: cannot run ffmpeg")
+            && stderr.contains("install ffmpeg to write a video"),
+        "{stderr}"
+    );
+    assert!(!missing.exists());
+    let has_ffmpeg = has_ffmpeg();
     let video = directory.path().join("walk.mp4");
     let run = std::process::Command::new(env!("CARGO_BIN_EXE_bvh-studio"))
         .env("BVH_STUDIO_GPU", test_device())
@@ -371,6 +388,91 @@ fn the_render_command_writes_a_gif_at_the_motions_own_timing_with_trails_and_gho
             String::from_utf8_lossy(&run.stderr)
         );
     }
+}
+
+/// Whether `ffmpeg` runs.
+fn has_ffmpeg() -> bool {
+    std::process::Command::new("ffmpeg")
+        .arg("-version")
+        .output()
+        .is_ok_and(|run| run.status.success())
+}
+
+/// Waits for `export` to end, at most a minute.
+fn outcome_of(mut export: Export) -> Result<(), String> {
+    let started = std::time::Instant::now();
+    loop {
+        if let Some(outcome) = export.finished() {
+            return outcome;
+        }
+        assert!(
+            started.elapsed() < std::time::Duration::from_secs(60),
+            "the export did not end"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn the_windows_video_export_writes_an_mp4_when_ffmpeg_is_found() {
+    let directory = tempfile::tempdir().expect("temporary folder");
+    let session = demo_session(16.0 / 9.0);
+    // Half a second of the 60 fps walk at its own rate: 31 frames.
+    let animation = Animation {
+        path: directory.path().join("walk.mp4"),
+        format: AnimationFormat::Video,
+        size: (96, 54),
+        times_secs: animation_times(0.0, 0.5, 60.0, 100),
+        fps: 60.0,
+    };
+    assert_eq!(animation.times_secs.len(), 31);
+    let outcome = outcome_of(Export::start(
+        session.clone(),
+        test_options(),
+        animation.clone(),
+    ));
+    let left_in_folder = || {
+        std::fs::read_dir(directory.path())
+            .expect("the folder")
+            .map(|entry| entry.expect("an entry").file_name())
+            .collect::<Vec<_>>()
+    };
+    if !has_ffmpeg() {
+        let error = outcome.expect_err("no video without ffmpeg");
+        assert!(error.contains("cannot run ffmpeg"), "{error}");
+        assert!(left_in_folder().is_empty());
+        eprintln!(
+            "ffmpeg is not installed: checked only the missing-ffmpeg error, no video was written"
+        );
+        return;
+    }
+    outcome.expect("the video is written");
+    assert_eq!(left_in_folder(), vec![std::ffi::OsString::from("walk.mp4")]);
+    let probe = std::process::Command::new("ffprobe")
+        .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
+        .args([
+            "-show_entries",
+            "stream=codec_name,width,height,nb_read_frames",
+        ])
+        .args(["-of", "csv=p=0"])
+        .arg(&animation.path)
+        .output()
+        .expect("ffprobe runs beside ffmpeg");
+    assert_eq!(
+        String::from_utf8_lossy(&probe.stdout).trim(),
+        "h264,96,54,31",
+        "{}",
+        String::from_utf8_lossy(&probe.stderr)
+    );
+    // Cancelled, it writes nothing.
+    let cancelled = Animation {
+        path: directory.path().join("cancelled.mp4"),
+        ..animation
+    };
+    let export = Export::start(session, test_options(), cancelled);
+    export.cancel();
+    assert!(outcome_of(export).is_err());
+    assert_eq!(left_in_folder(), vec![std::ffi::OsString::from("walk.mp4")]);
 }
 
 #[test]
@@ -556,43 +658,39 @@ fn a_selected_joint_is_highlighted() {
         .render(&view_of_characters(&[(&clip, 0)], &options))
         .expect("renders");
     assert_matches_golden("selected_joint", &picture);
-    // The selection's light cyan: green and blue high and close, red well below them (the
-    // floor's greys have all three equal, the sky more blue than green).
-    let cyan = |picture: &Picture| {
+    // The selection's yellow: red and green high, blue well below them (the floor's greys
+    // have all three equal, the sky more blue than green, the IK chain's magenta more blue
+    // than green).
+    let yellow = |picture: &Picture| {
         picture
             .rgba
             .chunks_exact(4)
             .filter(|p| {
-                let (r, g, b) = (i32::from(p[0]), i32::from(p[1]), i32::from(p[2]));
-                g > 150 && (g - b).abs() < 30 && r + 40 < g
+                p[0] > 120 && p[1] > 80 && (p[2] as u16) * 3 < (p[1] as u16) && p[0] >= p[1]
             })
             .count()
     };
     if let Some(folder) = std::env::var_os("BVH_STUDIO_SCREENSHOTS") {
-        picture.write_png(&Path::new(&folder).join("selected.png")).expect("written");
+        picture
+            .write_png(&Path::new(&folder).join("selected.png"))
+            .expect("written");
     }
     assert_eq!(
-        cyan(&plain),
+        yellow(&plain),
         0,
         "nothing is highlighted without a selection"
     );
-    assert!(cyan(&picture) > 20, "the selected forearm is highlighted");
+    assert!(yellow(&picture) > 20, "the selected forearm is highlighted");
     assert_no_validation_messages(&renderer);
 }
 
 #[test]
 fn an_empty_stage_shows_a_lit_checker_floor_with_no_dark_patch() {
-    use bvh_studio::session::{CharactersCommand, NewCharacter, Session};
+    use bvh_studio::session::{CharactersCommand, Session};
     let mut renderer = renderer();
     let aspect = WIDTH as f32 / HEIGHT as f32;
     // Empty from the start, and empty once the demo is removed (the camera where it was).
-    let mut removed = Session::new(
-        vec![NewCharacter::without_file(
-            "demo",
-            bvh_studio::demo::demo_clip(),
-        )],
-        aspect,
-    );
+    let mut removed = demo_session(aspect);
     removed.apply(CharactersCommand::RemoveCharacter(0));
     for (name, mut session) in [
         ("empty", Session::new(Vec::new(), aspect)),
@@ -989,20 +1087,25 @@ fn zoomed_out_the_floor_reaches_the_horizon_and_fades_into_the_sky_without_an_ed
     assert_no_validation_messages(&renderer);
 }
 
+/// A session of the demo walk alone, as the window starts it.
+fn demo_session(aspect: f32) -> bvh_studio::session::Session {
+    bvh_studio::session::Session::new(
+        vec![bvh_studio::session::NewCharacter::without_file(
+            "demo",
+            bvh_studio::demo::demo_clip(),
+        )],
+        aspect,
+    )
+}
+
 /// The demo walk at frame 90 as the viewer's session draws it, with `trails` and `ghosts`.
 fn session_view(
     trails: bvh_studio::scene::trails::TrailSettings,
     ghosts: bvh_studio::scene::trails::GhostSettings,
 ) -> SceneView {
-    use bvh_studio::session::{DisplayCommand, NewCharacter, PlaybackCommand, Session};
+    use bvh_studio::session::{DisplayCommand, PlaybackCommand};
     let aspect = WIDTH as f32 / HEIGHT as f32;
-    let mut session = Session::new(
-        vec![NewCharacter::without_file(
-            "demo",
-            bvh_studio::demo::demo_clip(),
-        )],
-        aspect,
-    );
+    let mut session = demo_session(aspect);
     session.apply(DisplayCommand::SetTrails(trails));
     session.apply(DisplayCommand::SetGhosts(ghosts));
     session.apply(PlaybackCommand::SeekFrame(90));

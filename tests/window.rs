@@ -217,6 +217,7 @@ fn a_bad_file_shows_its_error_and_keeps_the_scene() {
     let viewer = start_sized(&display, &[], 800, 600);
     wait_for_name(&viewer, "bvh-studio — demo");
     let before = viewer.settled_screenshot(SETTLE);
+    viewer.keep(&before, "before_error");
     let bad = data("error_nan.bvh");
     choose_in_dialog(&viewer, CHOOSE_FILE_BUTTON, &bad);
     let started = std::time::Instant::now();
@@ -242,8 +243,8 @@ fn a_bad_file_shows_its_error_and_keeps_the_scene() {
     viewer.key("Escape");
     let after = viewer.settled_screenshot(SETTLE);
     viewer.keep(&after, "error_dismissed");
-    // The 3D view is as it was (the pointer left a tooltip on the button it clicked).
-    let view = (240, 40, 540, 460);
+    // The 3D view is as it was (below the tooltip the pointer left on the button it clicked).
+    let view = (240, 80, 540, 440);
     assert!(
         changed_fraction(&crop(&before, view), &crop(&after, view), 8) < 0.001,
         "the scene changed after a failed load"
@@ -406,7 +407,8 @@ fn the_characters_panel_hides_and_removes_a_character() {
     let shown = viewer.settled_screenshot(SETTLE);
     assert!(character_pixels(&shown, view) > 200);
     // The character's first row (under the common-height box): the visibility box, then
-    // (below the Scale) the Remove button, under a top bar of two rows at this width.
+    // (below the Scale and the Up rows) the Remove button, under a top bar of two rows at this
+    // width.
     viewer.click(15, 100, 1);
     let hidden = viewer.wait_for_change(&shown, 0.001);
     assert_eq!(
@@ -420,7 +422,7 @@ fn the_characters_panel_hides_and_removes_a_character() {
         character_pixels(&again, view) > 200,
         "not drawn when shown again"
     );
-    viewer.click(129, 142, 1);
+    viewer.click(129, 163, 1);
     wait_for_name(&viewer, "bvh-studio");
     let removed = viewer.settled_screenshot(SETTLE);
     assert_eq!(character_pixels(&removed, view), 0);
@@ -497,19 +499,28 @@ fn assert_thigh_keyed_at_frame_zero(saved: &std::path::Path) {
 /// How long a file dialog is given, once it shows, to focus its name field.
 const DIALOG_FOCUS_WAIT: Duration = Duration::from_millis(400);
 
-/// Saves the active character with Ctrl+Shift+S through the file dialog to `path`, from a
-/// window showing `shown`, and waits until the title names the new file.
-fn save_as(viewer: &Viewer<'_>, path: &std::path::Path, shown: &bvh_studio::render::Picture) {
-    viewer.key("ctrl+shift+s");
+/// Types `path` into the save dialog that a key or click has just opened over a window
+/// showing `shown`, once the dialog has drawn, read its folder and settled (a window that is
+/// slow with large files draws a few frames a second), and presses Return.
+fn name_in_save_dialog(
+    viewer: &Viewer<'_>,
+    path: &std::path::Path,
+    shown: &bvh_studio::render::Picture,
+) {
     viewer.wait_for_change(shown, 0.05);
-    // The dialog has drawn and focused its name field before the keys come (a loaded
-    // machine draws a few frames a second).
     std::thread::sleep(DIALOG_FOCUS_WAIT);
-    let dialog = viewer.screenshot();
+    let dialog = viewer.settled_screenshot(SETTLE);
     viewer.key("ctrl+a");
     viewer.type_text(&path.display().to_string());
     viewer.wait_for_change(&dialog, 0.0005);
     viewer.key("Return");
+}
+
+/// Saves the active character with Ctrl+Shift+S through the file dialog to `path`, from a
+/// window showing `shown`, and waits until the title names the new file.
+fn save_as(viewer: &Viewer<'_>, path: &std::path::Path, shown: &bvh_studio::render::Picture) {
+    viewer.key("ctrl+shift+s");
+    name_in_save_dialog(viewer, path, shown);
     let name = path.file_name().expect("a file name").to_string_lossy();
     wait_for_name(viewer, &format!("bvh-studio — {name}"));
 }
@@ -721,12 +732,26 @@ fn a_joint_is_edited_keyed_undone_redone_and_saved_as_a_new_file() {
     let saved = folder.path().join("edited.bvh");
     save_as(&viewer, &saved, &keyed);
     assert_thigh_keyed_at_frame_zero(&saved);
+    // The file saved is in Recent at once, while the window is still open.
+    let settings = viewer
+        .config
+        .path()
+        .join("state")
+        .join("bvh-studio")
+        .join("settings.json");
+    let remembered = std::fs::read_to_string(&settings).expect("the settings, written at once");
+    let saved_as_json = serde_json::to_string(&saved).expect("a path in JSON");
+    assert!(
+        remembered.contains(&saved_as_json),
+        "{} is not in Recent: {remembered}",
+        saved.display()
+    );
     assert_clean_exit(viewer);
 }
 
 /// Where the characters panel lists the second character's name, in an [`EDITOR_WINDOW`]:
 /// points right of the window's left edge and down from its top.
-const SECOND_CHARACTER_NAME: (u32, u32) = (105, 187);
+const SECOND_CHARACTER_NAME: (u32, u32) = (105, 208);
 
 #[test]
 fn a_click_on_nothing_keeps_the_second_characters_edits_in_reach() {
@@ -961,13 +986,7 @@ fn hostile_files_added_beside_unsaved_edits_leave_the_edits_intact() {
     viewer.click(width - TREE_LEFT_UP_LEG.0, TREE_LEFT_UP_LEG.1, 1);
     let reselected = viewer.settled_screenshot(SETTLE);
     viewer.key("ctrl+shift+s");
-    viewer.wait_for_change(&reselected, 0.05);
-    std::thread::sleep(DIALOG_FOCUS_WAIT);
-    let dialog = viewer.screenshot();
-    viewer.key("ctrl+a");
-    viewer.type_text(&saved.display().to_string());
-    viewer.wait_for_change(&dialog, 0.0005);
-    viewer.key("Return");
+    name_in_save_dialog(&viewer, &saved, &reselected);
     title_names[0] = "edited.bvh".to_owned();
     wait_for_name(&viewer, &format!("bvh-studio — {}", title_names.join(", ")));
     assert_thigh_keyed_at_frame_zero(&saved);
@@ -1308,12 +1327,12 @@ fn the_graph_editor_opens_with_c_and_a_dragged_key_is_undone() {
 
 /// Where the View menu opens and its Trails and Ghosts checkboxes, in a 1280-point window
 /// without the editor panel.
-const VIEW_MENU: (u32, u32) = (520, 11);
-const TRAILS_CHECKBOX: (u32, u32) = (517, 342);
-const GHOSTS_CHECKBOX: (u32, u32) = (517, 456);
+const VIEW_MENU: (u32, u32) = (624, 11);
+const TRAILS_CHECKBOX: (u32, u32) = (621, 342);
+const GHOSTS_CHECKBOX: (u32, u32) = (621, 456);
 /// The Characters panel's Compare section and its checkbox, with two characters.
-const COMPARE_HEADER: (u32, u32) = (60, 295);
-const COMPARE_CHECKBOX: (u32, u32) = (34, 316);
+const COMPARE_HEADER: (u32, u32) = (60, 337);
+const COMPARE_CHECKBOX: (u32, u32) = (34, 358);
 const EXPORT_GIF_BUTTON: (u32, u32) = (440, 11);
 /// The 3D view's area in that window (left, top, right, bottom).
 const VIEW_AREA: (u32, u32, u32, u32) = (300, 30, 1270, 700);
@@ -1419,14 +1438,8 @@ fn trails_ghosts_and_a_comparison_show_in_the_view_and_a_gif_is_exported() {
     viewer.key("o");
     let ranged = viewer.wait_for_change(&compared, 0.0005);
     viewer.click(EXPORT_GIF_BUTTON.0, EXPORT_GIF_BUTTON.1, 1);
-    viewer.wait_for_change(&ranged, 0.05);
-    std::thread::sleep(DIALOG_FOCUS_WAIT);
-    let dialog = viewer.screenshot();
     let gif = folder.path().join("walk.gif");
-    viewer.key("ctrl+a");
-    viewer.type_text(&gif.display().to_string());
-    viewer.wait_for_change(&dialog, 0.0005);
-    viewer.key("Return");
+    name_in_save_dialog(&viewer, &gif, &ranged);
     wait_until("the GIF is written", &viewer, || gif.is_file());
     let bytes = std::fs::read(&gif).expect("the GIF");
     let mut decoder = gif::DecodeOptions::new()

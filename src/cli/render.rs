@@ -15,6 +15,7 @@ use crate::session::compare::{CompareChoice, CompareWith};
 use crate::session::{
     CameraCommand, DisplayCommand, NewCharacter, PlaybackCommand, SelectionCommand, Session,
 };
+use crate::viewer::export::{Animation, AnimationFormat, write_animation};
 
 /// A picture size `WIDTHxHEIGHT`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -350,34 +351,24 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
                     .map_err(|error| anyhow::Error::from(cannot_write(&path, &error)))
             })?;
         }
-        Sink::Gif(path) => {
-            crate::viewer::export::write_gif(
-                &mut session,
-                &mut renderer,
-                (request.size.width, request.size.height),
-                &times,
-                path,
-                |_| true,
-            )
-            .map_err(|error| cannot_write(path, &error))?;
-        }
-        Sink::Video(path) => {
-            let fps = if times.len() > 1 {
-                1.0 / (times[1] - times[0])
-            } else {
-                1.0 / frame_time_secs
+        Sink::Gif(path) | Sink::Video(path) => {
+            let animation = Animation {
+                path: path.clone(),
+                format: if matches!(sink, Sink::Gif(_)) {
+                    AnimationFormat::Gif
+                } else {
+                    AnimationFormat::Video
+                },
+                size: (request.size.width, request.size.height),
+                fps: if times.len() > 1 {
+                    1.0 / (times[1] - times[0])
+                } else {
+                    1.0 / frame_time_secs
+                },
+                times_secs: times,
             };
-            let mut video = Video::start(path, request.size, fps)?;
-            let drawn = renderer.render_sequence(times.len(), view_at, |_, picture: Picture| {
-                video.push(&picture)
-            });
-            match drawn {
-                Ok(()) => video.finish()?,
-                Err(error) => {
-                    video.abandon();
-                    return Err(error);
-                }
-            }
+            write_animation(&mut session, &mut renderer, &animation, |_| true)
+                .map_err(|error| InputError(format!("{}: error: {error}", path.display())))?;
         }
     }
     crate::render::validation_failure(renderer.validation_messages())?;
@@ -386,86 +377,3 @@ pub fn run(request: &RenderRequest) -> anyhow::Result<()> {
 
 /// The most frames a GIF or video is drawn with.
 const MAX_ANIMATION_FRAMES: usize = 100_000;
-
-/// A video written by `ffmpeg` from raw pictures on its standard input.
-struct Video {
-    child: std::process::Child,
-    path: PathBuf,
-}
-
-impl Video {
-    /// Starts `ffmpeg` writing `path` at `fps`, or says clearly that it is not installed.
-    fn start(path: &std::path::Path, size: PictureSize, fps: f64) -> anyhow::Result<Video> {
-        let child = std::process::Command::new("ffmpeg")
-            .args([
-                "-y",
-                "-loglevel",
-                "error",
-                "-f",
-                "rawvideo",
-                "-pix_fmt",
-                "rgba",
-                "-s",
-            ])
-            .arg(format!("{}x{}", size.width, size.height))
-            .arg("-r")
-            .arg(format!("{fps}"))
-            .args([
-                "-i",
-                "-",
-                "-pix_fmt",
-                "yuv420p",
-                "-vf",
-                "pad=ceil(iw/2)*2:ceil(ih/2)*2",
-            ])
-            .arg(path)
-            .stdin(std::process::Stdio::piped())
-            .spawn()
-            .map_err(|error| {
-                InputError(format!(
-                    "{}: error: cannot run ffmpeg ({error}); install ffmpeg to write a video, \
-                     or write a .gif",
-                    path.display()
-                ))
-            })?;
-        Ok(Video {
-            child,
-            path: path.to_owned(),
-        })
-    }
-
-    fn push(&mut self, picture: &Picture) -> anyhow::Result<()> {
-        let stdin = self
-            .child
-            .stdin
-            .as_mut()
-            .context("ffmpeg's input is closed")?;
-        std::io::Write::write_all(stdin, &picture.rgba).map_err(|error| {
-            anyhow::Error::from(InputError(format!(
-                "{}: error: ffmpeg stopped: {error}",
-                self.path.display()
-            )))
-        })
-    }
-
-    /// Stops `ffmpeg` and removes what it wrote, after a failure.
-    fn abandon(mut self) {
-        drop(self.child.stdin.take());
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-        let _ = std::fs::remove_file(&self.path);
-    }
-
-    fn finish(mut self) -> anyhow::Result<()> {
-        drop(self.child.stdin.take());
-        let status = self.child.wait()?;
-        if !status.success() {
-            return Err(InputError(format!(
-                "{}: error: ffmpeg could not write the video ({status})",
-                self.path.display()
-            ))
-            .into());
-        }
-        Ok(())
-    }
-}

@@ -19,6 +19,7 @@ mod picture;
 mod pipelines;
 mod shadow;
 mod swapchain;
+mod video_writer;
 mod window;
 
 use ash::vk;
@@ -27,10 +28,13 @@ use glam::Vec3;
 pub use context::{
     ContextOptions, GpuContext, SurfaceSource, ValidationLog, validation_layer_installed,
 };
-pub use gif_writer::{GifError, GifWriter, MAX_GIF_FPS, gif_fps_for};
+pub use gif_writer::{
+    GifError, GifWriter, MAX_GIF_FPS, PaletteSamples, gif_fps_for, palette_sample_frames,
+};
 pub use headless::HeadlessRenderer;
 pub use overlay::OverlayFrame;
 pub use picture::{Picture, PictureError};
+pub use video_writer::{VideoError, VideoWriter};
 pub use window::{FrameOutcome, PixelRect, WindowRenderer};
 
 use crate::scene::SceneView;

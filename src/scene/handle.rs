@@ -448,7 +448,7 @@ fn closed_polyline_distance(points: &[Vec2], point: Vec2) -> f32 {
 /// Radius, in pixels, of the inverse-kinematics handle's grip on the dragged joint.
 pub const IK_GRIP_RADIUS_PX: f32 = 11.0;
 /// The colour the IK handle draws the chain that turns in (sRGB): magenta, apart from the
-/// selection's light cyan, the comparison's green to red and every character's colour.
+/// selection's yellow, the comparison's green to red and every character's colour.
 pub const IK_CHAIN_SRGB: [u8; 3] = [240, 50, 230];
 
 /// The inverse-kinematics handle of a joint: a grip on it that drags it across the view (in

@@ -232,9 +232,9 @@ impl Default for DrawOptions {
     }
 }
 
-/// Colour of a selected joint and its bones (linear RGB): a light cyan, apart from the IK
-/// chain's magenta, the comparison's green to red and every character's colour.
-pub const SELECTION_COLOR: Vec4 = Vec4::new(0.62, 1.0, 1.0, 1.0);
+/// Colour of a selected joint and its bones (linear RGB): a warm yellow, apart from the IK
+/// chain's magenta, the comparison's green, orange and red and every character's colour.
+pub const SELECTION_COLOR: Vec4 = Vec4::new(1.0, 0.72, 0.05, 1.0);
 
 /// Stick thickness and joint sphere size, as fractions of the character's height.
 const STICK_THICKNESS_FRACTION: f32 = 0.009;

@@ -50,7 +50,7 @@ pub const FULL_ERROR_HEIGHT_SHARE: f32 = 0.05;
 
 /// The error scale's colours (linear RGB): green for no error, amber at half the error shown
 /// in full, red from there on. The amber is orange rather than yellow, apart from the
-/// selection's light cyan and the IK chain's magenta.
+/// selection's yellow and the IK chain's magenta.
 pub const ERROR_SCALE: [Vec4; 3] = [
     Vec4::new(0.10, 0.62, 0.20, 1.0),
     Vec4::new(1.0, 0.26, 0.0, 1.0),

@@ -22,13 +22,14 @@ use crate::render::{
 };
 use crate::session::{NewCharacter, Session};
 
-/// Width of an exported GIF, in pixels (its height follows the view's shape).
+/// Width of an exported GIF or video, in pixels (its height follows the view's shape).
 const EXPORT_WIDTH: u32 = 640;
-/// The most frames an exported GIF has (a longer range is drawn at a lower rate).
+/// The most frames an exported GIF or video has (a longer range is drawn at a lower rate).
 const EXPORT_MOST_FRAMES: usize = 3000;
 use crate::viewer::ViewerOptions;
+use crate::viewer::export::{Animation, AnimationFormat, Export};
 use crate::viewer::loading::{LoadJob, LoadOutcome};
-use crate::viewer::panels::{AppRequest, FrameInfo, Interface, Question, Request};
+use crate::viewer::panels::{AppRequest, ExportProgress, FrameInfo, Interface, Question, Request};
 use crate::viewer::recovery::{Choice, RecoveryKeeper};
 use crate::viewer::redraw::{self, NextRedraw, RateMeter, RedrawState};
 use crate::viewer::settings::Settings;
@@ -52,8 +53,8 @@ pub struct App {
     session: Session,
     interface: Interface,
     loading: Option<LoadJob>,
-    /// The GIF being written, if any.
-    export: Option<crate::viewer::export::GifExport>,
+    /// The GIF or video being written, if any.
+    export: Option<Export>,
     /// The view's width over its height when last drawn.
     view_aspect: f32,
     last_frame: Option<Instant>,
@@ -160,9 +161,9 @@ impl App {
         }
     }
 
-    /// Starts writing a GIF of the playback range at `path`, as the view shows it now, on a
-    /// worker with a renderer of its own (the window goes on drawing).
-    fn start_export(&mut self, path: PathBuf) {
+    /// Starts writing a GIF or video of the playback range at `path`, as the view shows it
+    /// now, on a worker with a renderer of its own (the window goes on drawing).
+    fn start_export(&mut self, path: PathBuf, format: AnimationFormat) {
         if self.export.is_some() {
             return;
         }
@@ -172,7 +173,7 @@ impl App {
             && !folder.is_dir()
         {
             self.interface.show_error(
-                "Cannot export the GIF",
+                &format!("Cannot export the {}", format.noun()),
                 format!("{}: error: the folder does not exist", path.display()),
             );
             return;
@@ -184,10 +185,14 @@ impl App {
             range.first as f64 * frame_time_secs,
             range.last as f64 * frame_time_secs,
         );
+        let clip_fps = 1.0 / frame_time_secs;
+        let own_fps = match format {
+            AnimationFormat::Gif => crate::render::gif_fps_for(clip_fps),
+            AnimationFormat::Video => clip_fps,
+        };
         // A long range plays at a lower rate rather than being cut short.
-        let fps = crate::render::gif_fps_for(1.0 / frame_time_secs)
-            .min((EXPORT_MOST_FRAMES - 1) as f64 / (last_secs - first_secs).max(1e-9));
-        let times =
+        let fps = own_fps.min((EXPORT_MOST_FRAMES - 1) as f64 / (last_secs - first_secs).max(1e-9));
+        let times_secs =
             crate::viewer::export::animation_times(first_secs, last_secs, fps, EXPORT_MOST_FRAMES);
         let aspect = if self.view_aspect.is_finite() && self.view_aspect > 0.0 {
             self.view_aspect.clamp(0.25, 4.0)
@@ -199,16 +204,20 @@ impl App {
         options.fail_at_step = None;
         let mut session = self.session.clone();
         session.apply(crate::session::PlaybackCommand::SetLooping(false));
-        self.export = Some(crate::viewer::export::GifExport::start(
+        self.export = Some(Export::start(
             session,
             options,
-            (EXPORT_WIDTH, height),
-            times,
-            path,
+            Animation {
+                path,
+                format,
+                size: (EXPORT_WIDTH, height),
+                times_secs,
+                fps,
+            },
         ));
     }
 
-    /// Reports a GIF export that has ended: a notice when written, an error when it failed.
+    /// Reports an export that has ended: a notice when written, an error when it failed.
     fn poll_export(&mut self) {
         let Some(export) = self.export.as_mut() else {
             return;
@@ -216,18 +225,18 @@ impl App {
         let Some(outcome) = export.finished() else {
             return;
         };
-        let path = export.path.clone();
+        let (path, noun) = (export.path.clone(), export.format.noun());
         let cancelled = export.is_cancelling();
         self.export = None;
         match outcome {
             Ok(()) => self
                 .interface
-                .show_notice(format!("Wrote the GIF {}", path.display())),
+                .show_notice(format!("Wrote the {noun} {}", path.display())),
             Err(_) if cancelled => self
                 .interface
-                .show_notice("GIF export cancelled".to_owned()),
+                .show_notice(format!("Export of the {noun} cancelled")),
             Err(error) => self.interface.show_error(
-                "Cannot export the GIF",
+                &format!("Cannot export the {noun}"),
                 format!("{}: {error}", path.display()),
             ),
         }
@@ -404,7 +413,7 @@ impl App {
                 }
             }
             AppRequest::Save { character, path } => self.save(character, path),
-            AppRequest::ExportGif { path } => self.start_export(path),
+            AppRequest::Export { path, format } => self.start_export(path, format),
             AppRequest::CancelExport => {
                 if let Some(export) = &self.export {
                     export.cancel();
@@ -522,12 +531,14 @@ impl App {
                     .collect();
                 (job.fraction(), names.join("\n"))
             }),
-            export: self.export.as_ref().map(|export| {
-                let name = export
+            export: self.export.as_ref().map(|export| ExportProgress {
+                written: export.written(),
+                frames: export.frames,
+                name: export
                     .path
                     .file_name()
-                    .map_or_else(String::new, |name| name.to_string_lossy().into_owned());
-                (export.written(), export.frames, name)
+                    .map_or_else(String::new, |name| name.to_string_lossy().into_owned()),
+                format: export.format,
             }),
             device_name: self
                 .renderer

@@ -1,13 +1,16 @@
-//! Animated GIFs of the view: a session drawn headless at a list of times, the GIF written as
-//! the pictures come back, with progress and cancelling. The window runs it on a worker thread
-//! over a copy of its session (characters, edits, camera, trails, ghosts, comparison as they
-//! are); `bvh-studio render -o OUT.gif` runs it in place.
+//! Animations of the view, as a GIF or a video: a session drawn headless at a list of times,
+//! the file written as the pictures come back, with progress and cancelling. The window runs it
+//! on a worker thread over a copy of its session (characters, edits, camera, trails, ghosts,
+//! comparison as they are); `bvh-studio render -o OUT.gif` (or `OUT.mp4`) runs it in place.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use crate::render::{ContextOptions, GifWriter, HeadlessRenderer, Picture, RenderError};
+use crate::render::{
+    ContextOptions, GifWriter, HeadlessRenderer, PaletteSamples, Picture, RenderError, VideoWriter,
+    palette_sample_frames,
+};
 use crate::session::{PlaybackCommand, Session};
 
 /// The times of an animation from `first_secs` to `last_secs` (both drawn when they fall on
@@ -26,7 +29,41 @@ pub fn animation_times(first_secs: f64, last_secs: f64, fps: f64, most: usize) -
         .collect()
 }
 
-/// Why a GIF was not written.
+/// What an animation is written as.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AnimationFormat {
+    /// An animated GIF, each picture shown until the next one's time.
+    Gif,
+    /// A video through `ffmpeg`, of the kind the file's extension names (`.mp4`: H.264).
+    Video,
+}
+
+impl AnimationFormat {
+    /// What the window calls it: `GIF` or `video`.
+    pub fn noun(self) -> &'static str {
+        match self {
+            AnimationFormat::Gif => "GIF",
+            AnimationFormat::Video => "video",
+        }
+    }
+}
+
+/// An animation to draw and write.
+#[derive(Clone, Debug)]
+pub struct Animation {
+    /// The file to write.
+    pub path: PathBuf,
+    /// What it is written as.
+    pub format: AnimationFormat,
+    /// The pictures' width and height in pixels.
+    pub size: (u32, u32),
+    /// The session's times drawn, in seconds, increasing.
+    pub times_secs: Vec<f64>,
+    /// Frames a second the video plays at (a GIF's delays come from the times).
+    pub fps: f64,
+}
+
+/// Why an animation was not written.
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {
     /// Cancelled before the end; nothing was written.
@@ -38,11 +75,14 @@ pub enum ExportError {
     /// The renderer failed.
     #[error(transparent)]
     Render(#[from] RenderError),
-    /// Encoding failed.
+    /// Encoding the GIF failed.
     #[error(transparent)]
     Gif(#[from] crate::render::GifError),
+    /// `ffmpeg` is missing or failed.
+    #[error(transparent)]
+    Video(#[from] crate::render::VideoError),
     /// The file could not be written.
-    #[error("cannot write the GIF: {source}")]
+    #[error("cannot write the file: {source}")]
     Write {
         /// The file.
         path: PathBuf,
@@ -51,44 +91,85 @@ pub enum ExportError {
     },
 }
 
-/// Draws `session` at each of `times` with `renderer` into a GIF at `path`, streamed into a
-/// file beside it that takes its name only when the GIF is whole (a cancelled or failed export
-/// leaves no file). `on_frame(done)` is told each picture written and stops the export by
-/// returning `false`.
-pub fn write_gif(
+/// The file an animation for `path` is written into until it is whole: hidden beside it, with
+/// the same extension (which tells `ffmpeg` the kind of video).
+fn partial_path(path: &Path) -> PathBuf {
+    let stem = path.file_stem().map_or_else(
+        || "export".into(),
+        |stem| stem.to_string_lossy().into_owned(),
+    );
+    match path.extension() {
+        Some(extension) => {
+            path.with_file_name(format!(".{stem}.partial.{}", extension.to_string_lossy()))
+        }
+        None => path.with_file_name(format!(".{stem}.partial")),
+    }
+}
+
+/// The encoder an animation's pictures go to.
+enum Encoder {
+    /// Boxed: the GIF writer's tables are large beside a pipe to `ffmpeg`.
+    Gif(Box<GifWriter<std::io::BufWriter<std::fs::File>>>),
+    Video(VideoWriter),
+}
+
+/// Draws `session` at each of `animation`'s times with `renderer` and writes the pictures as
+/// they come back (a GIF's palette made first from a few pictures spread over the times), into
+/// a file beside the animation's that takes its name only when the animation is whole (a
+/// cancelled or failed export leaves no file). `on_frame(done)` is told each picture written
+/// and stops the export by returning `false`.
+pub fn write_animation(
     session: &mut Session,
     renderer: &mut HeadlessRenderer,
-    (width, height): (u32, u32),
-    times: &[f64],
-    path: &Path,
+    animation: &Animation,
     mut on_frame: impl FnMut(usize) -> bool,
 ) -> Result<(), ExportError> {
-    if times.is_empty() {
+    let times = &animation.times_secs;
+    let Some(&start) = times.first() else {
         return Err(ExportError::NoFrames);
-    }
+    };
+    let path = &animation.path;
     let write_error = |source| ExportError::Write {
         path: path.to_owned(),
         source,
     };
-    let name = path.file_name().map_or_else(
-        || "export.gif".into(),
-        |name| name.to_string_lossy().into_owned(),
-    );
-    let partial = path.with_file_name(format!(".{name}.partial"));
-    let file = std::fs::File::create(&partial).map_err(write_error)?;
+    let (width, height) = animation.size;
     let aspect = width as f32 / height.max(1) as f32;
-    let start = times[0];
+    let mut view_at = |time_secs: f64| {
+        session.apply(PlaybackCommand::SeekTime(time_secs));
+        session.update_poses();
+        session.scene_view(aspect)
+    };
+    let partial = partial_path(path);
     let written = (|| {
-        let mut writer = GifWriter::new(std::io::BufWriter::new(file), width, height)?;
+        let mut encoder = match animation.format {
+            AnimationFormat::Gif => {
+                let sampled = palette_sample_frames(times.len());
+                let mut samples = PaletteSamples::default();
+                renderer.render_sequence(
+                    sampled.len(),
+                    |job| view_at(times[sampled[job]]),
+                    |_, picture: Picture| {
+                        samples.add(&picture);
+                        Ok::<(), ExportError>(())
+                    },
+                )?;
+                let file = std::fs::File::create(&partial).map_err(write_error)?;
+                let output = std::io::BufWriter::new(file);
+                Encoder::Gif(Box::new(GifWriter::new(output, width, height, samples)?))
+            }
+            AnimationFormat::Video => {
+                Encoder::Video(VideoWriter::start(&partial, width, height, animation.fps)?)
+            }
+        };
         renderer.render_sequence(
             times.len(),
-            |job| {
-                session.apply(PlaybackCommand::SeekTime(times[job]));
-                session.update_poses();
-                session.scene_view(aspect)
-            },
+            |job| view_at(times[job]),
             |job, picture: Picture| {
-                writer.push(&picture, times[job] - start)?;
+                match &mut encoder {
+                    Encoder::Gif(writer) => writer.push(&picture, times[job] - start)?,
+                    Encoder::Video(writer) => writer.push(&picture)?,
+                }
                 if on_frame(job + 1) {
                     Ok(())
                 } else {
@@ -96,8 +177,13 @@ pub fn write_gif(
                 }
             },
         )?;
-        if let Some(mut output) = writer.finish()? {
-            std::io::Write::flush(&mut output).map_err(write_error)?;
+        match encoder {
+            Encoder::Gif(writer) => {
+                if let Some(mut output) = writer.finish()? {
+                    std::io::Write::flush(&mut output).map_err(write_error)?;
+                }
+            }
+            Encoder::Video(writer) => writer.finish()?,
         }
         std::fs::rename(&partial, path).map_err(write_error)
     })();
@@ -107,10 +193,12 @@ pub fn write_gif(
     written
 }
 
-/// A GIF being written on a worker thread.
-pub struct GifExport {
+/// An animation being written on a worker thread.
+pub struct Export {
     /// Where.
     pub path: PathBuf,
+    /// What it is written as.
+    pub format: AnimationFormat,
     /// How many frames it has.
     pub frames: usize,
     written: Arc<AtomicUsize>,
@@ -118,31 +206,31 @@ pub struct GifExport {
     worker: Option<std::thread::JoinHandle<Result<(), ExportError>>>,
 }
 
-impl GifExport {
-    /// Starts writing `session` (a copy of the window's) at `times` as a `width` by `height`
-    /// GIF at `path`, with a renderer of its own made with `options`.
-    pub fn start(
-        mut session: Session,
-        options: ContextOptions,
-        size: (u32, u32),
-        times: Vec<f64>,
-        path: PathBuf,
-    ) -> GifExport {
+impl Export {
+    /// Starts writing `session` (a copy of the window's) as `animation`, with a renderer of
+    /// its own made with `options`.
+    pub fn start(mut session: Session, options: ContextOptions, animation: Animation) -> Export {
         let written = Arc::new(AtomicUsize::new(0));
         let cancel = Arc::new(AtomicBool::new(false));
-        let frames = times.len();
+        let (path, format, frames) = (
+            animation.path.clone(),
+            animation.format,
+            animation.times_secs.len(),
+        );
         let worker = {
-            let (written, cancel, path) = (written.clone(), cancel.clone(), path.clone());
+            let (written, cancel) = (written.clone(), cancel.clone());
             std::thread::spawn(move || {
-                let mut renderer = HeadlessRenderer::new(&options, size.0, size.1)?;
-                write_gif(&mut session, &mut renderer, size, &times, &path, |done| {
+                let (width, height) = animation.size;
+                let mut renderer = HeadlessRenderer::new(&options, width, height)?;
+                write_animation(&mut session, &mut renderer, &animation, |done| {
                     written.store(done, Ordering::Relaxed);
                     !cancel.load(Ordering::Relaxed)
                 })
             })
         };
-        GifExport {
+        Export {
             path,
+            format,
             frames,
             written,
             cancel,
@@ -155,7 +243,7 @@ impl GifExport {
         self.written.load(Ordering::Relaxed)
     }
 
-    /// Asks the worker to stop; [`GifExport::finished`] then says it was cancelled.
+    /// Asks the worker to stop; [`Export::finished`] then says it was cancelled.
     pub fn cancel(&self) {
         self.cancel.store(true, Ordering::Relaxed);
     }
@@ -182,6 +270,19 @@ impl GifExport {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_animation_is_written_beside_its_file_under_a_hidden_name_with_its_extension() {
+        assert_eq!(
+            partial_path(Path::new("/takes/walk.mp4")),
+            Path::new("/takes/.walk.partial.mp4")
+        );
+        assert_eq!(
+            partial_path(Path::new("walk.gif")),
+            Path::new(".walk.partial.gif")
+        );
+        assert_eq!(partial_path(Path::new("walk")), Path::new(".walk.partial"));
+    }
 
     #[test]
     fn an_animation_has_a_picture_per_step_from_its_first_time_to_its_last() {

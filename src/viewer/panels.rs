@@ -24,6 +24,7 @@ use egui_file_dialog::FileDialog;
 
 use crate::edit::{Template, Timing};
 use crate::session::{Command, Session};
+use crate::viewer::export::AnimationFormat;
 use crate::viewer::graph_editor::GraphEditor;
 use crate::viewer::handle_overlay;
 use crate::viewer::input::HeldKeys;
@@ -74,12 +75,14 @@ pub enum AppRequest {
         /// Where to write.
         path: PathBuf,
     },
-    /// Write an animated GIF of the playback range as the view shows it.
-    ExportGif {
+    /// Write an animated GIF or a video of the playback range as the view shows it.
+    Export {
         /// Where to write.
         path: PathBuf,
+        /// As what.
+        format: AnimationFormat,
     },
-    /// Stop writing the GIF (nothing is written).
+    /// Stop writing the GIF or video (nothing is written).
     CancelExport,
     /// Close the window (the user agreed to lose unsaved edits, or there were none).
     Quit,
@@ -115,10 +118,23 @@ pub struct FrameInfo {
     pub render_fps: Option<f32>,
     /// The loading job: fraction read and the files' names.
     pub loading: Option<(f32, String)>,
-    /// The GIF being written: frames written, frames in all, and the file's name.
-    pub export: Option<(usize, usize, String)>,
+    /// The GIF or video being written.
+    pub export: Option<ExportProgress>,
     /// The device drawing the window.
     pub device_name: String,
+}
+
+/// How far an export has got, for its progress window.
+#[derive(Clone, Debug)]
+pub struct ExportProgress {
+    /// Frames written.
+    pub written: usize,
+    /// Frames in all.
+    pub frames: usize,
+    /// The file's name.
+    pub name: String,
+    /// What it is written as.
+    pub format: AnimationFormat,
 }
 
 /// Gives a resizable side panel the width the user chose, `preferred`, within `range`, and
@@ -217,7 +233,9 @@ pub struct Interface {
     save_dialog_character: usize,
     /// Asks where to write a GIF of the view.
     gif_dialog: FileDialog,
-    /// Whether a GIF is being written (one at a time).
+    /// Asks where to write a video of the view.
+    video_dialog: FileDialog,
+    /// Whether a GIF or video is being written (one at a time).
     exporting: bool,
     /// Characters whose source file the user agreed to save over.
     pub confirmed_overwrites: Vec<PathBuf>,
@@ -268,6 +286,10 @@ impl Interface {
             gif_dialog: FileDialog::new()
                 .add_save_extension("Animated GIF", "gif")
                 .default_save_extension("Animated GIF")
+                .default_size([720.0, 460.0]),
+            video_dialog: FileDialog::new()
+                .add_save_extension("MP4 video", "mp4")
+                .default_save_extension("MP4 video")
                 .default_size([720.0, 460.0]),
             exporting: false,
             confirmed_overwrites: Vec::new(),
@@ -386,6 +408,7 @@ impl Interface {
 
 #[cfg(test)]
 mod tests {
+    use super::everyday_tests::key;
     use super::*;
     use crate::demo::demo_clip;
     use crate::motion::JointId;
@@ -498,16 +521,6 @@ mod tests {
                 "{} shapes",
                 output.shapes.len()
             );
-        }
-    }
-
-    fn key(key: egui::Key, pressed: bool) -> egui::Event {
-        egui::Event::Key {
-            key,
-            physical_key: None,
-            pressed,
-            repeat: false,
-            modifiers: egui::Modifiers::NONE,
         }
     }
 

@@ -229,7 +229,7 @@ pub const KEY_ROWS: [(&[ShortcutAction], ControlRow); 15] = [
 ];
 
 /// The mouse and button rows of the controls, after the keys.
-pub const POINTER_ROWS: [ControlRow; 25] = [
+pub const POINTER_ROWS: [ControlRow; 26] = [
     row(
         "left click in the view",
         "select the joint whose limb is under the pointer (on nothing: let the joint go; the \
@@ -275,13 +275,13 @@ pub const POINTER_ROWS: [ControlRow; 25] = [
         "📌 Pin selected",
         "hold the selected joint where it is over the playback range (or to the next key)",
     ),
-    row("Choose file…", "open a file, replacing the scene"),
-    row("Add file…", "add a file as another character"),
+    row("Choose file…", "open files, replacing the scene"),
+    row("Add file…", "add files as more characters"),
     row(
         "New…",
         "build a new character from a root joint, a humanoid or a chain",
     ),
-    row("Recent", "reopen one of the last ten files"),
+    row("Recent", "reopen one of the last ten files opened or saved"),
     row(
         "drop files on the window",
         "open them (hold Shift to add them)",
@@ -295,13 +295,19 @@ pub const POINTER_ROWS: [ControlRow; 25] = [
         "an animated GIF of the playback range as the view shows it",
     ),
     row(
+        "Export video…",
+        "the same as an MP4 (H.264, 640 pixels wide, a frame for each of the clip's frames) \
+         through `ffmpeg` when it is installed",
+    ),
+    row(
         "View",
         "limb boxes or stick figure, joints, End Sites, joint axes, raw frames, up axis, \
          common height, in place, frame all, trails, ghosts, the graph editor",
     ),
     row(
         "Characters",
-        "the list: hide, recolour, scale, common height, offset sideways, warnings, remove",
+        "the list: hide, recolour, scale, common height, raise or lower (Up) and Drop to floor, \
+         offset sideways, warnings, remove",
     ),
     row(
         "a character's name",
@@ -312,7 +318,7 @@ pub const POINTER_ROWS: [ControlRow; 25] = [
         "keep a chosen joint as the centre of rotation while it moves",
     ),
     row("Reset view", "back to the starting view"),
-    row("Controls", "this table"),
+    row("Controls", "this table; Esc or its ✕ closes it"),
 ];
 
 const fn row(control: &'static str, help: &'static str) -> ControlRow {

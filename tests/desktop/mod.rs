@@ -22,25 +22,57 @@ pub fn test_device() -> String {
     std::env::var("BVH_STUDIO_GPU").unwrap_or_else(|_| "llvmpipe".to_owned())
 }
 
-/// Window tests take turns: each runs the program under lavapipe, which wants both cores.
-static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+/// How many window tests run at once: each runs the program under lavapipe, which wants
+/// both cores, but most of a test is waiting for the window to settle, so two share them.
+const WINDOWS_AT_ONCE: usize = 2;
+/// How many window tests hold a turn now, and the signal that one has ended.
+static WINDOWS_OPEN: std::sync::Mutex<usize> = std::sync::Mutex::new(0);
+static WINDOW_CLOSED: std::sync::Condvar = std::sync::Condvar::new();
+
+/// A window test's turn among the [`WINDOWS_AT_ONCE`], given back on drop.
+struct Turn;
+
+impl Turn {
+    /// Waits until fewer than [`WINDOWS_AT_ONCE`] tests hold a turn and takes one. A test that
+    /// failed while holding the lock poisons it; the next may go on.
+    fn take() -> Turn {
+        let mut open = WINDOWS_OPEN
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        while *open >= WINDOWS_AT_ONCE {
+            open = WINDOW_CLOSED
+                .wait(open)
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+        }
+        *open += 1;
+        Turn
+    }
+}
+
+impl Drop for Turn {
+    fn drop(&mut self) {
+        let mut open = WINDOWS_OPEN
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        *open -= 1;
+        WINDOW_CLOSED.notify_one();
+    }
+}
 /// Display numbers already tried by this process.
 static NEXT_DISPLAY: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
 
-/// A private X display, stopped on drop. Only one exists at a time in a test process.
+/// A private X display, stopped on drop. At most [`WINDOWS_AT_ONCE`] exist at a time in a
+/// test process.
 pub struct Display {
     pub number: u32,
     xvfb: Child,
-    _turn: std::sync::MutexGuard<'static, ()>,
+    _turn: Turn,
 }
 
 impl Display {
     /// Starts Xvfb on a free display number with a `width` x `height` screen.
     pub fn start(width: u32, height: u32) -> Display {
-        // A test that failed while holding the turn poisons the lock; the next may go on.
-        let turn = ONE_AT_A_TIME
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let turn = Turn::take();
         let base = 100 + (std::process::id() % 300) * 3;
         for _ in 0..200 {
             let offset = NEXT_DISPLAY.fetch_add(1, std::sync::atomic::Ordering::Relaxed);

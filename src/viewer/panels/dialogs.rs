@@ -8,6 +8,7 @@ use egui_file_dialog::FileDialog;
 
 use crate::edit::{Template, Timing};
 use crate::session::Session;
+use crate::viewer::export::AnimationFormat;
 use crate::viewer::panels::{AppRequest, FrameInfo, Interface, Question};
 use crate::viewer::{numbers, shortcuts};
 
@@ -159,9 +160,9 @@ impl Interface {
         }
     }
 
-    /// Asks where to write a GIF of the playback range as the view shows it, suggesting the
-    /// edited character's name.
-    pub(super) fn export_gif(&mut self, session: &Session) {
+    /// Asks where to write a GIF or video of the playback range as the view shows it,
+    /// suggesting the edited character's name.
+    pub(super) fn export_animation(&mut self, session: &Session, format: AnimationFormat) {
         let name = session
             .active_character()
             .map(|character| session.characters()[character].name.as_str())
@@ -170,11 +171,15 @@ impl Interface {
             || name.to_owned(),
             |stem| stem.to_string_lossy().into_owned(),
         );
-        start_in(self.gif_dialog.config_mut(), starting_folder(session, &[]));
-        let config = self.gif_dialog.config_mut();
-        config.default_file_name = format!("{stem}.gif");
-        config.title = Some("Export a GIF of the playback range".to_owned());
-        self.gif_dialog.save_file();
+        let (dialog, extension) = match format {
+            AnimationFormat::Gif => (&mut self.gif_dialog, "gif"),
+            AnimationFormat::Video => (&mut self.video_dialog, "mp4"),
+        };
+        start_in(dialog.config_mut(), starting_folder(session, &[]));
+        let config = dialog.config_mut();
+        config.default_file_name = format!("{stem}.{extension}");
+        config.title = Some(format!("Export a {} of the playback range", format.noun()));
+        dialog.save_file();
     }
 
     /// Asks where to save the active character, in its file's folder, suggesting its file's
@@ -523,15 +528,16 @@ impl Interface {
                     }
                 });
         }
-        if let Some((written, frames, name)) = &info.export {
-            egui::Window::new("Exporting a GIF")
+        if let Some(export) = &info.export {
+            let (written, frames) = (export.written, export.frames);
+            egui::Window::new(format!("Exporting a {}", export.format.noun()))
                 .collapsible(false)
                 .resizable(false)
                 .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
                 .show(&ctx, |ui| {
-                    ui.label(format!("{name}: frame {written} of {frames}"));
+                    ui.label(format!("{}: frame {written} of {frames}", export.name));
                     ui.add(
-                        egui::ProgressBar::new(*written as f32 / (*frames).max(1) as f32)
+                        egui::ProgressBar::new(written as f32 / frames.max(1) as f32)
                             .show_percentage()
                             .desired_width(280.0),
                     );
@@ -565,9 +571,14 @@ impl Interface {
                 path,
             });
         }
-        self.gif_dialog.update(&ctx);
-        if let Some(path) = self.gif_dialog.take_picked() {
-            app_requests.push(AppRequest::ExportGif { path });
+        for (dialog, format) in [
+            (&mut self.gif_dialog, AnimationFormat::Gif),
+            (&mut self.video_dialog, AnimationFormat::Video),
+        ] {
+            dialog.update(&ctx);
+            if let Some(path) = dialog.take_picked() {
+                app_requests.push(AppRequest::Export { path, format });
+            }
         }
     }
 }

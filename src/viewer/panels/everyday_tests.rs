@@ -10,6 +10,7 @@ use crate::motion::JointId;
 use crate::session::{
     CharactersCommand, EditingCommand, NewCharacter, PlaybackCommand, SelectionCommand,
 };
+use crate::viewer::export::AnimationFormat;
 
 /// An interface on one egui context, run frame by frame on a screen of a given size.
 pub(super) struct Screen {
@@ -143,6 +144,17 @@ impl Screen {
     }
 }
 
+/// A key pressed (or let go) with no modifiers.
+pub(super) fn key(key: egui::Key, pressed: bool) -> egui::Event {
+    egui::Event::Key {
+        key,
+        physical_key: None,
+        pressed,
+        repeat: false,
+        modifiers: egui::Modifiers::NONE,
+    }
+}
+
 pub(super) fn character(name: &str, path: Option<PathBuf>) -> NewCharacter {
     NewCharacter {
         path,
@@ -271,6 +283,44 @@ fn file_dialogs_start_in_the_files_folder_with_their_purpose_and_name() {
     assert_eq!(
         screen.interface.save_dialog.config_mut().default_file_name,
         "walk.bvh"
+    );
+}
+
+#[test]
+fn export_video_asks_where_beside_the_file_and_sends_a_video_request() {
+    let folder = tempfile::tempdir().expect("a folder");
+    let walk = folder.path().join("walk.bvh");
+    let session = Session::new(vec![character("walk.bvh", Some(walk))], 1.5);
+    let mut screen = Screen::new(1280.0, 800.0);
+    let painted = screen.frame(&session, Vec::new());
+    assert!(painted.find("Export GIF…").is_some());
+    let button = painted
+        .find("Export video…")
+        .expect("Export video… beside Export GIF…");
+    screen.click(&session, button);
+    let config = screen.interface.video_dialog.config_mut();
+    assert_eq!(
+        config.title.as_deref(),
+        Some("Export a video of the playback range")
+    );
+    assert_eq!(config.default_file_name, "walk.mp4");
+    assert_eq!(config.initial_directory, folder.path());
+    // The dialog's Save (once it has read the folder) asks for a video at the name suggested.
+    let mut save = None;
+    for _ in 0..50 {
+        save = screen.frame(&session, Vec::new()).find("📥  Save");
+        if save.is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let painted = screen.click(&session, save.expect("the dialog's Save button"));
+    assert_eq!(
+        painted.requests,
+        vec![Request::App(AppRequest::Export {
+            path: folder.path().join("walk.mp4"),
+            format: AnimationFormat::Video,
+        })]
     );
 }
 

@@ -2,7 +2,7 @@
 //! scrolling and closing; labels too long for a narrow panel cut short with `…` and whole on
 //! hover; and the empty stage's hint.
 
-use super::everyday_tests::{Painted, Screen, ShownText, character};
+use super::everyday_tests::{Painted, Screen, ShownText, character, key};
 use super::*;
 use crate::session::DisplayCommand;
 use crate::session::compare::{CompareChoice, CompareWith};
@@ -13,16 +13,6 @@ const LONG_NAME: &str = "walk_cycle_take_0042_performer_anna_marker_cleanup_fina
 
 fn demo_session() -> Session {
     Session::new(vec![character("walk.bvh", None)], 1.5)
-}
-
-fn key(key: egui::Key, pressed: bool) -> egui::Event {
-    egui::Event::Key {
-        key,
-        physical_key: None,
-        pressed,
-        repeat: false,
-        modifiers: egui::Modifiers::NONE,
-    }
 }
 
 /// Whether `inner` lies inside `outer`, to half a point.
@@ -66,6 +56,7 @@ fn visible(painted: &Painted, text: &str, area: egui::Rect) -> Option<egui::Rect
 #[test]
 fn the_controls_window_fits_inside_the_window_at_any_size_and_scrolls_to_its_last_row() {
     let session = demo_session();
+    let last_row = shortcuts::control_rows().last().expect("rows").help;
     for (width, height) in [(1200.0, 760.0), (640.0, 480.0)] {
         let mut screen = Screen::new(width, height);
         let painted = open_controls(&mut screen, &session);
@@ -83,7 +74,7 @@ fn the_controls_window_fits_inside_the_window_at_any_size_and_scrolls_to_its_las
         }
         assert!(visible(&painted, "play / pause", window).is_some());
         assert!(
-            visible(&painted, "this table", window).is_none(),
+            visible(&painted, last_row, window).is_none(),
             "at {width} x {height} the last row needs a scroll"
         );
         // The wheel over the window scrolls down to the last row, still inside the window.
@@ -100,7 +91,7 @@ fn the_controls_window_fits_inside_the_window_at_any_size_and_scrolls_to_its_las
         }
         let painted = screen.frame(&session, Vec::new());
         let window = controls_window(&screen, &painted).unwrap_or(window);
-        let last = visible(&painted, "this table", window).expect("the last row, scrolled to");
+        let last = visible(&painted, last_row, window).expect("the last row, scrolled to");
         assert!(inside(last, window) && inside(window, whole), "{last:?}");
         assert!(
             visible(&painted, "play / pause", window).is_none(),

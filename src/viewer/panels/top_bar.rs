@@ -10,6 +10,7 @@ use crate::motion::JointId;
 use crate::motion::Sampling;
 use crate::scene::{FigureStyle, UpAxis};
 use crate::session::{CameraCommand, Command, DisplayCommand, Session};
+use crate::viewer::export::AnimationFormat;
 use crate::viewer::panels::{AppRequest, Interface};
 
 /// The room, in points, the Follow checkbox and its list take in the bar.
@@ -105,18 +106,28 @@ impl Interface {
                 {
                     self.save_as(session);
                 }
-                if ui
-                    .add_enabled(
-                        !session.characters().is_empty() && !self.exporting,
-                        egui::Button::new("Export GIF…"),
-                    )
-                    .on_hover_text(
+                for (format, label, hover) in [
+                    (
+                        AnimationFormat::Gif,
+                        "Export GIF…",
                         "An animated GIF of the playback range as the view shows it, at the \
                          motion's own timing",
-                    )
-                    .clicked()
-                {
-                    self.export_gif(session);
+                    ),
+                    (
+                        AnimationFormat::Video,
+                        "Export video…",
+                        "An MP4 video of the playback range as the view shows it, at the \
+                         motion's own rate (through ffmpeg, when it is installed)",
+                    ),
+                ] {
+                    let can_export = !session.characters().is_empty() && !self.exporting;
+                    if ui
+                        .add_enabled(can_export, egui::Button::new(label))
+                        .on_hover_text(hover)
+                        .clicked()
+                    {
+                        self.export_animation(session, format);
+                    }
                 }
                 ui.separator();
                 self.view_menu_ui(ui, session, commands);
