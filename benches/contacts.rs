@@ -9,7 +9,7 @@ mod common;
 
 use bvh_studio::edit::Document;
 use bvh_studio::edit::cleanup::{CleanupSettings, feet_to_lock, lock_feet};
-use bvh_studio::motion::contacts::{ContactSettings, find_contacts, find_feet};
+use bvh_studio::motion::contacts::{ContactSettings, find_contacts, find_feet, find_foot_contacts};
 use bvh_studio::motion::{Clip, Motion, UpAxis};
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 
@@ -66,7 +66,7 @@ fn contacts(c: &mut Criterion) {
         format!("walk of {frames} frames, {} feet", locked_feet.len()),
         |b| {
             b.iter(|| {
-                std::hint::black_box(find_contacts(
+                std::hint::black_box(find_foot_contacts(
                     &clip,
                     &locked_feet,
                     UpAxis::Y,

@@ -945,6 +945,53 @@ fn contacts_lists_each_foots_spans_and_sliding_and_goes_through_folders() {
         left["contacts"].as_array().expect("contacts").len() >= 2,
         "the demo walk plants its left foot: {left}"
     );
+    // Each foot has its toe point, with contacts of its own; the toes are not feet.
+    assert_eq!(names, ["LeftFoot", "RightFoot"]);
+    let toe = &left["toe"];
+    assert_eq!(toe["joint"], "LeftToeBase", "{left}");
+    assert!(
+        toe["contacts"].as_array().expect("contacts").len() >= 2,
+        "{toe}"
+    );
+    assert!(toe["sliding"].as_f64().expect("sliding") >= 0.0);
+    // Toes named with their feet are the feet's toe points, and a toe named alone brings its
+    // foot; a joint that is neither a foot nor a toe is an error naming it.
+    let with_toes = run_str(&[
+        "contacts",
+        path_str(&walk),
+        "--json",
+        "--feet",
+        "LeftFoot,RightFoot,LeftToeBase,RightToeBase",
+    ]);
+    let report: serde_json::Value = serde_json::from_slice(&with_toes.stdout).expect("JSON");
+    let feet: Vec<(&str, &str)> = report["feet"]
+        .as_array()
+        .expect("feet")
+        .iter()
+        .map(|foot| {
+            (
+                foot["joint"].as_str().expect("a name"),
+                foot["toe"]["joint"].as_str().expect("a toe"),
+            )
+        })
+        .collect();
+    assert_eq!(
+        feet,
+        [("LeftFoot", "LeftToeBase"), ("RightFoot", "RightToeBase")]
+    );
+    let toe_alone = run_str(&["contacts", path_str(&walk), "--feet", "LeftToeBase"]);
+    let text = stdout(&toe_alone);
+    assert!(
+        text.contains("  LeftFoot: ") && text.contains("    toe LeftToeBase: "),
+        "{text}"
+    );
+    let knee = run_str(&["contacts", path_str(&walk), "--feet", "LeftFoot,LeftLeg"]);
+    assert_eq!(knee.status.code(), Some(1));
+    assert!(
+        stderr(&knee).contains("error: `LeftLeg` is neither a foot nor a toe"),
+        "{}",
+        stderr(&knee)
+    );
     // Named feet; a name that is not there is an error.
     let named = run_str(&["contacts", path_str(&walk), "--feet", "LeftFoot"]);
     assert_eq!(named.status.code(), Some(0), "{}", stderr(&named));
@@ -1225,6 +1272,48 @@ fn cleanup_locks_the_feet_and_says_how_much_each_slid_before_and_after() {
         );
     }
     assert!(read_file(&output).is_ok());
+    // Each foot's toe point is reported under it, before and after.
+    for toe in ["LeftToeBase", "RightToeBase"] {
+        assert!(
+            stdout(&locked).contains(&format!("\n  toe {toe}: ")),
+            "{}",
+            stdout(&locked)
+        );
+    }
+    assert_eq!(stdout(&locked).matches(" -> ").count(), 4 * 2);
+    // Toes named beside their feet are their toe points, not feet pinned against their own
+    // ankles: the same clean-up, byte for byte.
+    let named = folder.path().join("named.bvh");
+    let with_toes = run_str(&[
+        "cleanup",
+        path_str(&walk),
+        "-o",
+        path_str(&named),
+        "--lock-feet",
+        "--feet",
+        "LeftFoot,RightFoot,LeftToeBase,RightToeBase",
+    ]);
+    assert_eq!(with_toes.status.code(), Some(0), "{}", stderr(&with_toes));
+    assert_eq!(stdout(&with_toes), stdout(&locked));
+    assert_eq!(
+        std::fs::read(&named).expect("written"),
+        std::fs::read(&output).expect("written")
+    );
+    let knee = run_str(&[
+        "cleanup",
+        path_str(&walk),
+        "-o",
+        path_str(&named),
+        "--lock-feet",
+        "--feet",
+        "LeftLeg",
+    ]);
+    assert_eq!(knee.status.code(), Some(1));
+    assert!(
+        stderr(&knee).contains("`LeftLeg` is neither a foot nor a toe"),
+        "{}",
+        stderr(&knee)
+    );
     let nothing = run_str(&["cleanup", path_str(&walk), "-o", path_str(&output)]);
     assert_eq!(nothing.status.code(), Some(1));
     assert!(stderr(&nothing).contains("error: nothing to do: give --lock-feet"));

@@ -605,7 +605,7 @@ fn largest_local_turn_degrees(
 fn cleaning_up_sliding_corpus_takes_removes_nine_tenths_of_it_and_changes_nothing_else() {
     use bvh_studio::edit::Document;
     use bvh_studio::edit::cleanup::{CleanupSettings, LEG_BONES, feet_to_lock, lock_feet};
-    use bvh_studio::motion::contacts::find_contacts;
+    use bvh_studio::motion::contacts::find_foot_contacts;
     use bvh_studio::motion::{JointId, PositionChannels, guess_up_axis};
     // A walk and forward jumps (CMU, two releases) and a dance (the three.js pirouette).
     for relpath in [
@@ -637,9 +637,9 @@ fn cleaning_up_sliding_corpus_takes_removes_nine_tenths_of_it_and_changes_nothin
         // Only the legs' rotation channels change: never the root.
         let leg_columns: Vec<usize> = feet
             .iter()
-            .flat_map(|&foot| {
-                std::iter::once(foot)
-                    .chain(clip.skeleton.ancestors(foot))
+            .flat_map(|foot| {
+                std::iter::once(foot.heel)
+                    .chain(clip.skeleton.ancestors(foot.heel))
                     .take(LEG_BONES + 1)
                     .collect::<Vec<_>>()
             })
@@ -676,7 +676,7 @@ fn cleaning_up_sliding_corpus_takes_removes_nine_tenths_of_it_and_changes_nothin
                 .all(|(column, _)| !leg_columns.contains(&column))
         );
         // Frames out of every contact's reach keep their text byte for byte.
-        let contacts = find_contacts(&clip, &feet, up, &settings.contacts);
+        let contacts = find_foot_contacts(&clip, &feet, up, &settings.contacts);
         let blend = settings.blend_frames;
         let reached = |frame: usize| {
             contacts.feet.iter().any(|foot| {
@@ -721,8 +721,8 @@ fn cleaning_up_corpus_takes_pops_no_knee() {
         lock_feet(&mut document, &feet, up, &CleanupSettings::default()).expect("locks");
         let baked = document.baked_clip();
         // No frame-to-frame knee turn beyond the capture's largest and 5 degrees.
-        for &foot in &feet {
-            let knee = clip.skeleton.joint(foot).parent.expect("a knee");
+        for foot in &feet {
+            let knee = clip.skeleton.joint(foot.heel).parent.expect("a knee");
             let (was, now) = (
                 largest_local_turn_degrees(&clip, knee),
                 largest_local_turn_degrees(&baked, knee),

@@ -10,7 +10,8 @@ use std::process::ExitCode;
 use crate::bvh;
 use crate::edit::Document;
 use crate::edit::cleanup::{CleanupReport, CleanupSettings, feet_to_lock, lock_feet};
-use crate::motion::{JointId, PositionChannels, guess_up_axis};
+use crate::motion::contacts::{FootPoints, name_feet};
+use crate::motion::{PositionChannels, guess_up_axis};
 
 /// What `cleanup` is asked to do.
 #[derive(Clone, Debug, PartialEq)]
@@ -28,7 +29,8 @@ pub struct CleanupRequest {
 /// One file's clean-up: the report and the feet's names.
 struct Cleaned {
     report: CleanupReport,
-    names: Vec<String>,
+    /// Each foot's heel and toe point names.
+    names: Vec<(String, Option<String>)>,
 }
 
 /// Runs `cleanup`: a file is read, its feet locked and `output` saved, with a line per foot;
@@ -62,18 +64,10 @@ fn clean_file(input: &Path, output: &Path, request: &CleanupRequest) -> Result<C
     let loaded = bvh::read_file(input).map_err(|error| error.to_string())?;
     crate::cli::print_warnings(input, &loaded.warnings);
     let skeleton = &loaded.clip.skeleton;
-    let feet: Vec<JointId> = if request.feet.is_empty() {
+    let feet: Vec<FootPoints> = if request.feet.is_empty() {
         feet_to_lock(skeleton)
     } else {
-        request
-            .feet
-            .iter()
-            .map(|name| {
-                skeleton
-                    .find(name)
-                    .ok_or_else(|| fail(format!("there is no joint named `{name}`")))
-            })
-            .collect::<Result<_, _>>()?
+        name_feet(skeleton, &request.feet).map_err(|error| fail(error.to_string()))?
     };
     if feet.is_empty() {
         return Err(fail(
@@ -82,7 +76,10 @@ fn clean_file(input: &Path, output: &Path, request: &CleanupRequest) -> Result<C
     }
     let names = feet
         .iter()
-        .map(|&joint| skeleton.joint(joint).name.clone())
+        .map(|foot| {
+            let name_of = |joint| skeleton.joint(joint).name.clone();
+            (name_of(foot.heel), foot.toe.map(name_of))
+        })
         .collect();
     let up = guess_up_axis(&loaded.clip, PositionChannels::Replace).up;
     let mut document = Document::new(loaded.clip);
@@ -108,16 +105,32 @@ fn share(speed: f32, height: f32) -> f32 {
 
 fn write_file_report(out: &mut impl Write, cleaned: &Cleaned) -> std::io::Result<()> {
     let report = &cleaned.report;
-    for (foot, name) in report.feet.iter().zip(&cleaned.names) {
+    // One point's line: its contacts and its sliding before and after.
+    let line = |out: &mut dyn Write, label: &str, contacts: usize, before: f32, after: f32| {
         writeln!(
             out,
-            "{name}: {} contacts, sliding {:.3} -> {:.3} units/s ({:.2}% -> {:.2}% of the height per second)",
+            "{label}: {contacts} contacts, sliding {before:.3} -> {after:.3} units/s ({:.2}% -> {:.2}% of the height per second)",
+            share(before, report.height),
+            share(after, report.height),
+        )
+    };
+    for (foot, (name, toe_name)) in report.feet.iter().zip(&cleaned.names) {
+        line(
+            out,
+            name,
             foot.contacts,
             foot.sliding_before,
             foot.sliding_after,
-            share(foot.sliding_before, report.height),
-            share(foot.sliding_after, report.height),
         )?;
+        if let (Some(toe), Some(toe_name)) = (&foot.toe, toe_name) {
+            line(
+                out,
+                &format!("  toe {toe_name}"),
+                toe.contacts,
+                toe.sliding_before,
+                toe.sliding_after,
+            )?;
+        }
     }
     if let Some(ground) = &report.ground {
         writeln!(

@@ -7,8 +7,11 @@ use std::path::{Path, PathBuf};
 use super::files::{read_each, write_heading};
 use std::process::ExitCode;
 
-use crate::motion::contacts::{ContactReport, ContactSettings, find_contacts, find_feet};
-use crate::motion::{JointId, PositionChannels, guess_up_axis};
+use crate::motion::contacts::{
+    ContactReport, ContactSettings, FootContacts, FootPoints, find_foot_contacts, find_foot_points,
+    name_feet,
+};
+use crate::motion::{PositionChannels, guess_up_axis};
 
 /// One file's contacts, as `--json` writes them.
 #[derive(Debug, serde::Serialize)]
@@ -19,6 +22,7 @@ struct FileContacts {
     height: f32,
 }
 
+/// A foot: its heel point's contacts, and its toe point's (`null` without a toe point).
 #[derive(Debug, serde::Serialize)]
 struct FootSummary {
     joint: String,
@@ -26,40 +30,68 @@ struct FootSummary {
     contacts: Vec<[usize; 2]>,
     /// Mean speed across the floor over the contact frames, in file units per second.
     sliding: f32,
+    toe: Option<PointSummary>,
 }
 
+/// A foot's toe point.
+#[derive(Debug, serde::Serialize)]
+struct PointSummary {
+    joint: String,
+    /// `[start, end)` frame ranges.
+    contacts: Vec<[usize; 2]>,
+    /// Mean speed across the floor over the contact frames, in file units per second.
+    sliding: f32,
+}
+
+/// Spans as `[start, end)` pairs.
+fn pairs(spans: &[std::ops::Range<usize>]) -> Vec<[usize; 2]> {
+    spans.iter().map(|span| [span.start, span.end]).collect()
+}
+
+/// One file's report and the names of every joint it names (heels and toes).
+type Named = (ContactReport, Vec<String>);
+
 /// The contacts of one file, or its `FILE: error: ...`.
-fn contacts_of(path: &Path, feet: &[String]) -> Result<(ContactReport, Vec<String>), String> {
+fn contacts_of(path: &Path, feet: &[String]) -> Result<Named, String> {
     let loaded = crate::bvh::read_file(path).map_err(|error| error.to_string())?;
     let clip = &loaded.clip;
     let skeleton = &clip.skeleton;
-    let joints: Vec<JointId> = if feet.is_empty() {
-        find_feet(skeleton)
+    let points: Vec<FootPoints> = if feet.is_empty() {
+        find_foot_points(skeleton)
     } else {
-        feet.iter()
-            .map(|name| {
-                skeleton.find(name).ok_or_else(|| {
-                    format!(
-                        "{}: error: there is no joint named `{name}`",
-                        path.display()
-                    )
-                })
-            })
-            .collect::<Result<_, _>>()?
+        name_feet(skeleton, feet).map_err(|error| format!("{}: error: {error}", path.display()))?
     };
-    if joints.is_empty() {
+    if points.is_empty() {
         return Err(format!(
             "{}: error: no joint is named like a foot or a toe; name them with --feet",
             path.display()
         ));
     }
     let up = guess_up_axis(clip, PositionChannels::Replace).up;
-    let report = find_contacts(clip, &joints, up, &ContactSettings::default());
-    let names = joints
-        .iter()
-        .map(|&joint| skeleton.joint(joint).name.clone())
-        .collect();
+    let report = find_foot_contacts(clip, &points, up, &ContactSettings::default());
+    // Names by joint, for the joints the report names only.
+    let mut names = Vec::new();
+    for foot in &report.feet {
+        names.push(skeleton.joint(foot.joint).name.clone());
+        if let Some(toe) = &foot.toe {
+            names.push(skeleton.joint(toe.joint).name.clone());
+        }
+    }
     Ok((report, names))
+}
+
+/// Each foot of `report` with its heel's name and its toe's, from `names` (in the order
+/// [`contacts_of`] made them).
+fn named_feet<'a>(
+    report: &'a ContactReport,
+    names: &'a [String],
+) -> impl Iterator<Item = (&'a FootContacts, &'a str, Option<&'a str>)> {
+    let mut names = names.iter().map(String::as_str);
+    report.feet.iter().map(move |foot| {
+        let heel = names.next().unwrap_or_default();
+        let toe = foot.toe.as_ref().and_then(|_| names.next());
+        (foot, heel, toe)
+    })
 }
 
 /// Runs `contacts` over `inputs`: every file is read, bad ones reported and counted; exit 1
@@ -75,18 +107,16 @@ pub fn run(
         json,
         |file, (report, names)| FileContacts {
             file,
-            feet: report
-                .feet
-                .iter()
-                .zip(names)
-                .map(|(foot, name)| FootSummary {
-                    joint: name.clone(),
-                    contacts: foot
-                        .spans
-                        .iter()
-                        .map(|span| [span.start, span.end])
-                        .collect(),
+            feet: named_feet(report, names)
+                .map(|(foot, name, toe_name)| FootSummary {
+                    joint: name.to_owned(),
+                    contacts: pairs(&foot.spans),
                     sliding: foot.sliding,
+                    toe: foot.toe.as_ref().map(|toe| PointSummary {
+                        joint: toe_name.unwrap_or_default().to_owned(),
+                        contacts: pairs(&toe.spans),
+                        sliding: toe.sliding,
+                    }),
                 })
                 .collect(),
             height: report.height,
@@ -102,27 +132,48 @@ fn write_text(
     names: &[String],
 ) -> std::io::Result<()> {
     write_heading(out, file, report.height, report.ground)?;
-    for (foot, name) in report.feet.iter().zip(names) {
-        let share = if report.height > 0.0 {
-            100.0 * foot.sliding / report.height
-        } else {
-            0.0
-        };
-        writeln!(
-            out,
-            "  {name}: {} contacts over {} frames, sliding {:.3} units/s ({share:.2}% of the height per second)",
-            foot.spans.len(),
-            foot.contact_frames(),
-            foot.sliding,
-        )?;
-        if !foot.spans.is_empty() {
-            let spans: Vec<String> = foot
-                .spans
-                .iter()
-                .map(|span| format!("{}..{}", span.start, span.end))
-                .collect();
-            writeln!(out, "    frames {}", spans.join(", "))?;
+    for (foot, name, toe_name) in named_feet(report, names) {
+        write_point(out, name, &foot.spans, foot.sliding, report.height, "  ")?;
+        if let (Some(toe), Some(toe_name)) = (&foot.toe, toe_name) {
+            write_point(
+                out,
+                &format!("toe {toe_name}"),
+                &toe.spans,
+                toe.sliding,
+                report.height,
+                "    ",
+            )?;
         }
+    }
+    Ok(())
+}
+
+/// One point's line and its frames, indented by `indent`.
+fn write_point(
+    out: &mut impl Write,
+    name: &str,
+    spans: &[std::ops::Range<usize>],
+    sliding: f32,
+    height: f32,
+    indent: &str,
+) -> std::io::Result<()> {
+    let share = if height > 0.0 {
+        100.0 * sliding / height
+    } else {
+        0.0
+    };
+    let frames: usize = spans.iter().map(|span| span.len()).sum();
+    writeln!(
+        out,
+        "{indent}{name}: {} contacts over {frames} frames, sliding {sliding:.3} units/s ({share:.2}% of the height per second)",
+        spans.len(),
+    )?;
+    if !spans.is_empty() {
+        let spans: Vec<String> = spans
+            .iter()
+            .map(|span| format!("{}..{}", span.start, span.end))
+            .collect();
+        writeln!(out, "{indent}  frames {}", spans.join(", "))?;
     }
     Ok(())
 }

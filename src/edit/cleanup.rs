@@ -9,8 +9,9 @@ use rayon::prelude::*;
 use crate::edit::ik::{self, EndOrientation, IkGoal};
 use crate::edit::{Document, EditCommand, EditError, Interpolation};
 use crate::motion::contacts::{
-    ContactReport, ContactSettings, FootContacts, find_contacts_and_paths, find_feet,
-    mean_floor_speed, rest_level, vertical_axis,
+    ContactReport, ContactSettings, FootContacts, FootPoints, PointContacts,
+    find_contacts_and_paths, find_feet, find_foot_points, mean_floor_speed, rest_level,
+    vertical_axis,
 };
 use crate::motion::{ForwardKinematics, JointId, Pose, PositionChannels, Skeleton, UpAxis};
 
@@ -66,6 +67,23 @@ pub struct FootCleanup {
     pub sliding_before: f32,
     /// The same after.
     pub sliding_after: f32,
+    /// What it did to the foot's toe point, over the toe's own contacts (`None`: no toe
+    /// point).
+    pub toe: Option<ToeCleanup>,
+}
+
+/// What locking a foot did to its toe point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ToeCleanup {
+    /// The toe point (a toe joint or an End Site).
+    pub joint: JointId,
+    /// How many contacts it has.
+    pub contacts: usize,
+    /// Its mean speed across the floor over its contact frames before, in file units per
+    /// second.
+    pub sliding_before: f32,
+    /// The same after.
+    pub sliding_after: f32,
 }
 
 /// What locking did, per foot.
@@ -98,12 +116,10 @@ pub struct GroundFix {
 /// character's height (0.005: about 1 cm on a person).
 pub const BELOW_FLOOR_SHARE: f32 = 0.005;
 
-/// The joints to lock: the feet and ankles found by name (toes follow their foot).
-pub fn feet_to_lock(skeleton: &Skeleton) -> Vec<JointId> {
-    find_feet(skeleton)
-        .into_iter()
-        .filter(|&id| !skeleton.joint(id).name.to_ascii_lowercase().contains("toe"))
-        .collect()
+/// The feet to lock: those found by name, each with its heel and toe point (toes follow
+/// their foot, never locked as feet of their own).
+pub fn feet_to_lock(skeleton: &Skeleton) -> Vec<FootPoints> {
+    find_foot_points(skeleton)
 }
 
 /// One foot's pins: per frame, how much the pin holds (0 to 1) and where.
@@ -122,7 +138,7 @@ struct FootPins {
 /// values exactly.
 pub fn lock_feet(
     document: &mut Document,
-    feet: &[JointId],
+    feet: &[FootPoints],
     up: UpAxis,
     settings: &CleanupSettings,
 ) -> Result<CleanupReport, EditError> {
@@ -168,12 +184,15 @@ fn lock_spans(
             .iter()
             .filter(|foot| foot.joint.index() < skeleton.joints().len())
             .map(|foot| FootContacts {
-                spans: foot
-                    .spans
-                    .iter()
-                    .map(|span| span.start.min(frame_count)..span.end.min(frame_count))
-                    .filter(|span| !span.is_empty())
-                    .collect(),
+                spans: within_frames(&foot.spans, frame_count),
+                toe: foot
+                    .toe
+                    .as_ref()
+                    .filter(|toe| toe.joint.index() < skeleton.joints().len())
+                    .map(|toe| PointContacts {
+                        spans: within_frames(&toe.spans, frame_count),
+                        ..toe.clone()
+                    }),
                 ..foot.clone()
             })
             .collect(),
@@ -285,6 +304,12 @@ fn lock_spans(
 
     // The sliding after, posing only the contact frames and their neighbours.
     let vertical = vertical_axis(up);
+    let toes: Vec<JointId> = report
+        .feet
+        .iter()
+        .filter_map(|foot| foot.toe.as_ref().map(|toe| toe.joint))
+        .collect();
+    let toe_kinematics = ForwardKinematics::for_joints(&skeleton, PositionChannels::Replace, &toes);
     let frame_time_secs = document.captured().motion.frame_time_secs() as f32;
     let shared: &Document = document;
     let feet = report
@@ -316,6 +341,25 @@ fn lock_spans(
                     vertical,
                     frame_time_secs,
                 ),
+                toe: foot.toe.as_ref().map(|toe| {
+                    let mut kinematics = toe_kinematics.clone();
+                    ToeCleanup {
+                        joint: toe.joint,
+                        contacts: toe.spans.len(),
+                        sliding_before: toe.sliding,
+                        sliding_after: mean_floor_speed(
+                            |frame| {
+                                rows.fill(frame, &mut row);
+                                kinematics.evaluate_row(&row, &mut pose);
+                                pose.world_from_joint[toe.joint.index()].translation.into()
+                            },
+                            frame_count,
+                            &toe.spans,
+                            vertical,
+                            frame_time_secs,
+                        ),
+                    }
+                }),
             }
         })
         .collect();
@@ -324,6 +368,18 @@ fn lock_spans(
         feet,
         ground,
     })
+}
+
+/// `spans` kept to the first `frame_count` frames, the empty ones left out.
+fn within_frames(
+    spans: &[std::ops::Range<usize>],
+    frame_count: usize,
+) -> Vec<std::ops::Range<usize>> {
+    spans
+        .iter()
+        .map(|span| span.start.min(frame_count)..span.end.min(frame_count))
+        .filter(|span| !span.is_empty())
+        .collect()
 }
 
 /// The legs whose feet the ground fix lifts, and the floor, measured before the clean-up.
@@ -888,7 +944,7 @@ mod tests {
     use super::*;
     use crate::demo::demo_clip;
     use crate::motion::Clip;
-    use crate::motion::contacts::find_contacts;
+    use crate::motion::contacts::find_foot_contacts;
 
     #[test]
     fn locking_the_demos_feet_changes_only_the_legs_near_their_contacts() {
@@ -897,7 +953,7 @@ mod tests {
         let feet = feet_to_lock(&clip.skeleton);
         let names: Vec<&str> = feet
             .iter()
-            .map(|&id| clip.skeleton.joint(id).name.as_str())
+            .map(|foot| clip.skeleton.joint(foot.heel).name.as_str())
             .collect();
         assert_eq!(names, ["LeftFoot", "RightFoot"]);
         let settings = CleanupSettings::default();
@@ -913,7 +969,7 @@ mod tests {
             );
         }
         // Only the legs' rotation channels change, and only on frames a pin reaches.
-        let contacts = find_contacts(&clip, &feet, UpAxis::Y, &settings.contacts);
+        let contacts = find_foot_contacts(&clip, &feet, UpAxis::Y, &settings.contacts);
         let reached = |frame: usize| {
             contacts.feet.iter().any(|foot| {
                 foot.spans.iter().any(|span| {
@@ -990,7 +1046,7 @@ mod tests {
         }
         let before = document.baked_clip();
         let settings = CleanupSettings::default();
-        let contacts = find_contacts(&before, &feet, UpAxis::Y, &settings.contacts);
+        let contacts = find_foot_contacts(&before, &feet, UpAxis::Y, &settings.contacts);
         lock_feet(&mut document, &feet, UpAxis::Y, &settings).expect("locks");
         let after = document.baked_clip();
         let reached = |frame: usize| {

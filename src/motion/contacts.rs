@@ -1,7 +1,8 @@
 //! Foot contacts: the frames on which a foot (or a toe) rests on the ground, found from its
 //! height above the clip's ground level and its speed across the floor, with thresholds
 //! relative to the character's height and in seconds, so that one setting works at any frame
-//! rate; and how much each foot slides while it rests.
+//! rate; and how much each foot slides while it rests. A foot is a heel point (its ankle or
+//! foot joint) and a toe point (its toe joint, or its End Site), each with contacts of its own.
 
 use std::ops::Range;
 
@@ -42,16 +43,61 @@ impl Default for ContactSettings {
     }
 }
 
-/// One foot's (or toe's) contacts.
+/// One foot's contacts: its heel point's, and its toe point's when it has one.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FootContacts {
-    /// The joint.
+    /// The heel point: the ankle or foot joint.
     pub joint: JointId,
     /// The frames it rests on, each a half-open range, in order.
     pub spans: Vec<Range<usize>>,
     /// Its mean speed across the floor over its contact frames, in file units per second
     /// (0 without contacts).
     pub sliding: f32,
+    /// The toe point's contacts, found the same way (`None`: the foot has no toe point, or
+    /// its toe was not asked for).
+    pub toe: Option<PointContacts>,
+}
+
+/// The contacts of one point of a foot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointContacts {
+    /// The joint (a toe joint or an End Site).
+    pub joint: JointId,
+    /// The frames it rests on, each a half-open range, in order.
+    pub spans: Vec<Range<usize>>,
+    /// Its mean speed across the floor over its contact frames, in file units per second.
+    pub sliding: f32,
+}
+
+impl PointContacts {
+    /// How many frames it rests on.
+    pub fn contact_frames(&self) -> usize {
+        self.spans.iter().map(|span| span.len()).sum()
+    }
+}
+
+/// A foot as contacts see it: the point it rests on at the back, and the one in front.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FootPoints {
+    /// The heel point: the ankle or foot joint, the end of the leg.
+    pub heel: JointId,
+    /// The toe point: the foot's toe joint, or its End Site when it has no toe joint (as in
+    /// Perception Neuron exports); `None` when it has neither.
+    pub toe: Option<JointId>,
+}
+
+/// Why joints named as feet are not feet.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum FootNameError {
+    /// No joint has the name.
+    #[error("there is no joint named `{0}`")]
+    NoJoint(String),
+    /// The joint is not named like a foot, an ankle or a toe, nor below one.
+    #[error(
+        "`{0}` is neither a foot nor a toe (a foot's name holds `foot` or `ankle`, a toe's \
+         `toe`, or it lies below a foot)"
+    )]
+    NotAFoot(String),
 }
 
 impl FootContacts {
@@ -92,46 +138,216 @@ pub fn find_feet(skeleton: &Skeleton) -> Vec<JointId> {
         .collect()
 }
 
+/// The joints [`find_feet`] finds below the heels of `feet` that are none of their points.
+fn other_toes(skeleton: &Skeleton, feet: &[FootPoints]) -> Vec<JointId> {
+    let mut is_heel = vec![false; skeleton.joints().len()];
+    for foot in feet {
+        is_heel[foot.heel.index()] = true;
+    }
+    let heel_above = nearest_marked_ancestors(skeleton, &is_heel);
+    find_feet(skeleton)
+        .into_iter()
+        .filter(|&id| {
+            heel_above[id.index()].is_some() && !feet.iter().any(|foot| foot.toe == Some(id))
+        })
+        .collect()
+}
+
+/// For each joint of `skeleton`, the nearest of its ancestors for which `marked` is true, in
+/// one pass over the joints (depth-first order puts each parent first).
+fn nearest_marked_ancestors(skeleton: &Skeleton, marked: &[bool]) -> Vec<Option<JointId>> {
+    let mut nearest: Vec<Option<JointId>> = vec![None; skeleton.joints().len()];
+    for id in skeleton.ids() {
+        if let Some(parent) = skeleton.joint(id).parent {
+            nearest[id.index()] = if marked[parent.index()] {
+                Some(parent)
+            } else {
+                nearest[parent.index()]
+            };
+        }
+    }
+    nearest
+}
+
+/// The feet of `skeleton`, each with its heel and toe point, from the joints [`find_feet`]
+/// finds: a found joint with no found joint above it is a foot's heel (an ankle, or a foot
+/// with no ankle above it); the first found joint below it is its toe point (a toe, or the
+/// `Foot` below an `Ankle`), else its first End Site. Linear in joints.
+pub fn find_foot_points(skeleton: &Skeleton) -> Vec<FootPoints> {
+    let found = find_feet(skeleton);
+    let mut marked = vec![false; skeleton.joints().len()];
+    for id in &found {
+        marked[id.index()] = true;
+    }
+    let nearest = nearest_marked_ancestors(skeleton, &marked);
+    let heels: Vec<JointId> = found
+        .iter()
+        .copied()
+        .filter(|id| nearest[id.index()].is_none())
+        .collect();
+    toe_points(skeleton, &heels, &found, &nearest)
+}
+
+/// Each of `heels` (feet chosen by hand) with its toe point, found as [`find_foot_points`]
+/// finds it: the first joint named like a foot or a toe below it, else its first End Site.
+pub fn foot_points_of(skeleton: &Skeleton, heels: &[JointId]) -> Vec<FootPoints> {
+    let heels: Vec<JointId> = heels
+        .iter()
+        .copied()
+        .filter(|heel| heel.index() < skeleton.joints().len())
+        .collect();
+    let mut marked = vec![false; skeleton.joints().len()];
+    for id in &heels {
+        marked[id.index()] = true;
+    }
+    let nearest = nearest_marked_ancestors(skeleton, &marked);
+    toe_points(skeleton, &heels, &find_feet(skeleton), &nearest)
+}
+
+/// Each of `heels` with its toe point: the first of `toes` whose nearest marked ancestor (in
+/// `nearest`) it is, else the first End Site below it with no other marked joint between.
+fn toe_points(
+    skeleton: &Skeleton,
+    heels: &[JointId],
+    toes: &[JointId],
+    nearest: &[Option<JointId>],
+) -> Vec<FootPoints> {
+    let mut toe_of: std::collections::HashMap<JointId, JointId> = Default::default();
+    for &toe in toes {
+        if let Some(heel) = nearest[toe.index()] {
+            toe_of.entry(heel).or_insert(toe);
+        }
+    }
+    for id in skeleton.ids() {
+        if skeleton.joint(id).is_end_site
+            && let Some(heel) = nearest[id.index()]
+        {
+            toe_of.entry(heel).or_insert(id);
+        }
+    }
+    heels
+        .iter()
+        .map(|&heel| FootPoints {
+            heel,
+            toe: toe_of.get(&heel).copied(),
+        })
+        .collect()
+}
+
+/// The feet named by `names` (as `--feet` gives them), among those [`find_foot_points`]
+/// finds: a named heel is that foot with its toe point; a named joint below a heel (a toe, an
+/// End Site) is that foot's toe point, never a foot of its own. A name no joint has, or a
+/// joint that is neither a foot nor below one, is an error naming it. Feet come in the order
+/// first named.
+pub fn name_feet(skeleton: &Skeleton, names: &[String]) -> Result<Vec<FootPoints>, FootNameError> {
+    let found = find_foot_points(skeleton);
+    let mut is_heel = vec![false; skeleton.joints().len()];
+    for foot in &found {
+        is_heel[foot.heel.index()] = true;
+    }
+    let heel_above = nearest_marked_ancestors(skeleton, &is_heel);
+    // Each foot named, and whether its toe was named.
+    let mut feet: Vec<(FootPoints, bool)> = Vec::new();
+    for name in names {
+        let id = skeleton
+            .find(name)
+            .ok_or_else(|| FootNameError::NoJoint(name.clone()))?;
+        let (heel, toe) = if is_heel[id.index()] {
+            (id, None)
+        } else if let Some(heel) = heel_above[id.index()] {
+            (heel, Some(id))
+        } else {
+            return Err(FootNameError::NotAFoot(name.clone()));
+        };
+        let index = match feet.iter().position(|(foot, _)| foot.heel == heel) {
+            Some(index) => index,
+            None => {
+                let points = found.iter().copied().find(|foot| foot.heel == heel);
+                feet.push((points.unwrap_or(FootPoints { heel, toe: None }), false));
+                feet.len() - 1
+            }
+        };
+        let (foot, toe_named) = &mut feet[index];
+        if let Some(toe) = toe
+            && !*toe_named
+        {
+            foot.toe = Some(toe);
+            *toe_named = true;
+        }
+    }
+    Ok(feet.into_iter().map(|(foot, _)| foot).collect())
+}
+
 /// Where `clip`'s feet rest over the clip, along `up` in file units: the
 /// [`ContactReport::ground`] of the joints [`find_feet`] finds, with the default settings;
 /// `None` when no joint is named like a foot. What `contacts` and `analyze` report, and what
 /// the viewer stands a character on.
 pub fn feet_ground_level(clip: &Clip, up: UpAxis) -> Option<f32> {
-    let feet = find_feet(&clip.skeleton);
-    (!feet.is_empty()).then(|| find_contacts(clip, &feet, up, &ContactSettings::default()).ground)
+    let feet = find_foot_points(&clip.skeleton);
+    (!feet.is_empty())
+        .then(|| find_foot_contacts(clip, &feet, up, &ContactSettings::default()).ground)
 }
 
-/// The contacts of `feet` over `clip`, standing it up by `up`. Linear in frames times joints.
+/// The contacts of `feet` (heel points only) over `clip`, standing it up by `up`. Linear in
+/// frames times joints.
 pub fn find_contacts(
     clip: &Clip,
     feet: &[JointId],
     up: UpAxis,
     settings: &ContactSettings,
 ) -> ContactReport {
+    let feet: Vec<FootPoints> = feet
+        .iter()
+        .map(|&heel| FootPoints { heel, toe: None })
+        .collect();
+    find_foot_contacts(clip, &feet, up, settings)
+}
+
+/// The contacts of `feet` over `clip`, heel and toe point each, standing it up by `up`. Linear
+/// in frames times joints.
+pub fn find_foot_contacts(
+    clip: &Clip,
+    feet: &[FootPoints],
+    up: UpAxis,
+    settings: &ContactSettings,
+) -> ContactReport {
     find_contacts_and_paths(clip, feet, up, settings).0
 }
 
-/// [`find_contacts`], and the path of each foot of the report (its world position at every
-/// frame), for a clean-up that follows.
+/// [`find_foot_contacts`], and the path of each foot's heel point of the report (its world
+/// position at every frame), for a clean-up that follows.
 pub(crate) fn find_contacts_and_paths(
     clip: &Clip,
-    feet: &[JointId],
+    feet: &[FootPoints],
     up: UpAxis,
     settings: &ContactSettings,
 ) -> (ContactReport, Vec<Vec<Vec3>>) {
     let skeleton = &clip.skeleton;
     let motion = &clip.motion;
     let vertical = vertical_axis(up);
-    let feet: Vec<JointId> = feet
+    let joint_count = skeleton.joints().len();
+    let feet: Vec<FootPoints> = feet
         .iter()
-        .copied()
-        .filter(|joint| joint.index() < skeleton.joints().len())
+        .filter(|foot| foot.heel.index() < joint_count)
+        .map(|foot| FootPoints {
+            heel: foot.heel,
+            toe: foot.toe.filter(|toe| toe.index() < joint_count),
+        })
         .collect();
+    // The points followed: every heel, then every toe, then (for the ground only) every
+    // other joint below a heel named like a foot or a toe (the other toes of a foot).
+    let mut points: Vec<JointId> = feet
+        .iter()
+        .map(|foot| foot.heel)
+        .chain(feet.iter().filter_map(|foot| foot.toe))
+        .collect();
+    let contact_points = points.len();
+    points.extend(other_toes(skeleton, &feet));
     let height = character_height(skeleton, vertical);
     // Every foot's path: one pass of forward kinematics per frame, of the feet and the joints
     // above them only, in chunks of frames on all cores.
     let frames = motion.frame_count();
-    let kinematics = ForwardKinematics::for_joints(skeleton, PositionChannels::Replace, &feet);
+    let kinematics = ForwardKinematics::for_joints(skeleton, PositionChannels::Replace, &points);
     let chunk_starts: Vec<usize> = (0..frames).step_by(PATH_CHUNK_FRAMES).collect();
     let chunks: Vec<Vec<Vec<Vec3>>> = chunk_starts
         .par_iter()
@@ -139,20 +355,20 @@ pub(crate) fn find_contacts_and_paths(
             let end = (start + PATH_CHUNK_FRAMES).min(frames);
             let mut kinematics = kinematics.clone();
             let mut pose = Pose::default();
-            let mut paths: Vec<Vec<Vec3>> = feet
+            let mut paths: Vec<Vec<Vec3>> = points
                 .iter()
                 .map(|_| Vec::with_capacity(end - start))
                 .collect();
             for frame in start..end {
                 kinematics.evaluate_frame(motion, frame, &mut pose);
-                for (path, joint) in paths.iter_mut().zip(&feet) {
+                for (path, joint) in paths.iter_mut().zip(&points) {
                     path.push(pose.world_from_joint[joint.index()].translation.into());
                 }
             }
             paths
         })
         .collect();
-    let mut paths: Vec<Vec<Vec3>> = feet.iter().map(|_| Vec::with_capacity(frames)).collect();
+    let mut paths: Vec<Vec<Vec3>> = points.iter().map(|_| Vec::with_capacity(frames)).collect();
     for chunk in chunks {
         for (path, part) in paths.iter_mut().zip(chunk) {
             path.extend_from_slice(&part);
@@ -163,10 +379,17 @@ pub(crate) fn find_contacts_and_paths(
         .par_iter()
         .map(|path| rest_level(path, vertical))
         .collect();
-    let ground = rest_levels.iter().copied().fold(f32::INFINITY, f32::min);
+    // The ground is where the joints come down to; an End Site (a toe's tip) is left out,
+    // as it is of the joints named like feet.
+    let ground = rest_levels
+        .iter()
+        .zip(&points)
+        .filter(|(_, joint)| !skeleton.joint(**joint).is_end_site)
+        .map(|(level, _)| *level)
+        .fold(f32::INFINITY, f32::min);
     let ground = if ground.is_finite() { ground } else { 0.0 };
     let frame_time_secs = motion.frame_time_secs() as f32;
-    let feet = feet
+    let mut points: Vec<Option<PointContacts>> = points[..contact_points]
         .par_iter()
         .zip(&paths)
         .zip(&rest_levels)
@@ -182,10 +405,33 @@ pub(crate) fn find_contacts_and_paths(
                 settings,
             );
             let sliding = mean_over(&speeds, &spans);
-            FootContacts {
+            Some(PointContacts {
                 joint,
                 spans,
                 sliding,
+            })
+        })
+        .collect();
+    let mut toes = feet.len()..;
+    let feet = feet
+        .iter()
+        .enumerate()
+        .map(|(index, foot)| {
+            let heel = points[index].take();
+            let toe = foot
+                .toe
+                .and_then(|_| toes.next())
+                .and_then(|at| points[at].take());
+            let heel = heel.unwrap_or(PointContacts {
+                joint: foot.heel,
+                spans: Vec::new(),
+                sliding: 0.0,
+            });
+            FootContacts {
+                joint: heel.joint,
+                spans: heel.spans,
+                sliding: heel.sliding,
+                toe,
             }
         })
         .collect();
@@ -194,6 +440,7 @@ pub(crate) fn find_contacts_and_paths(
         ground,
         feet,
     };
+    paths.truncate(report.feet.len());
     (report, paths)
 }
 
@@ -549,5 +796,147 @@ mod tests {
                 "Foot.L"
             ]
         );
+    }
+
+    /// A skeleton of `(name, parent index)` joints, each with no channels; a name starting
+    /// with `End` is an End Site.
+    fn skeleton_of(joints: &[(&str, Option<u32>)]) -> Skeleton {
+        Skeleton::new(
+            joints
+                .iter()
+                .map(|&(name, parent)| Joint {
+                    name: name.to_owned(),
+                    parent: parent.map(JointId),
+                    offset: Vec3::new(0.0, -10.0, 0.0),
+                    channels: Vec::new(),
+                    is_end_site: name.starts_with("End"),
+                })
+                .collect(),
+        )
+        .expect("a skeleton")
+    }
+
+    /// Each foot's heel and toe names.
+    fn names(skeleton: &Skeleton, feet: &[FootPoints]) -> Vec<(String, Option<String>)> {
+        let name = |id: JointId| skeleton.joint(id).name.clone();
+        feet.iter()
+            .map(|foot| (name(foot.heel), foot.toe.map(name)))
+            .collect()
+    }
+
+    fn pair(heel: &str, toe: Option<&str>) -> (String, Option<String>) {
+        (heel.to_owned(), toe.map(str::to_owned))
+    }
+
+    /// A CMU-style leg (foot, toe, End Site), a Perception Neuron one (a foot with only its
+    /// End Site) and a Kinect one (an ankle with a foot below it).
+    fn three_styles() -> Skeleton {
+        skeleton_of(&[
+            ("Hips", None),
+            ("LeftUpLeg", Some(0)),
+            ("LeftLeg", Some(1)),
+            ("LeftFoot", Some(2)),
+            ("LeftToeBase", Some(3)),
+            ("EndLeftToe", Some(4)),
+            ("RightUpLeg", Some(0)),
+            ("RightLeg", Some(6)),
+            ("RightFoot", Some(7)),
+            ("EndRightFoot", Some(8)),
+            ("KneeLeft", Some(0)),
+            ("AnkleLeft", Some(10)),
+            ("FootLeft", Some(11)),
+            ("EndFootLeft", Some(12)),
+            ("Head", Some(0)),
+            ("EndHead", Some(14)),
+        ])
+    }
+
+    #[test]
+    fn each_foot_has_its_heel_and_its_toe_joint_or_end_site() {
+        let skeleton = three_styles();
+        assert_eq!(
+            names(&skeleton, &find_foot_points(&skeleton)),
+            [
+                pair("LeftFoot", Some("LeftToeBase")),
+                pair("RightFoot", Some("EndRightFoot")),
+                pair("AnkleLeft", Some("FootLeft")),
+            ]
+        );
+        // Feet chosen by hand get the same toe points; a foot with nothing below has none.
+        let heels = [JointId(8), JointId(3), JointId(14)];
+        assert_eq!(
+            names(&skeleton, &foot_points_of(&skeleton, &heels)),
+            [
+                pair("RightFoot", Some("EndRightFoot")),
+                pair("LeftFoot", Some("LeftToeBase")),
+                pair("Head", Some("EndHead")),
+            ]
+        );
+    }
+
+    #[test]
+    fn named_toes_are_their_feets_toe_points_and_a_knee_is_an_error() {
+        let skeleton = three_styles();
+        let named = |list: &[&str]| {
+            let list: Vec<String> = list.iter().map(|name| (*name).to_owned()).collect();
+            name_feet(&skeleton, &list).map(|feet| names(&skeleton, &feet))
+        };
+        assert_eq!(
+            named(&["LeftFoot", "RightFoot", "LeftToeBase", "EndRightFoot"]),
+            Ok(vec![
+                pair("LeftFoot", Some("LeftToeBase")),
+                pair("RightFoot", Some("EndRightFoot")),
+            ])
+        );
+        // A toe alone brings its foot; a foot alone brings its toe; the End Site below a toe
+        // can be named as the toe point instead.
+        assert_eq!(
+            named(&["FootLeft", "RightFoot", "EndLeftToe"]),
+            Ok(vec![
+                pair("AnkleLeft", Some("FootLeft")),
+                pair("RightFoot", Some("EndRightFoot")),
+                pair("LeftFoot", Some("EndLeftToe")),
+            ])
+        );
+        assert_eq!(
+            named(&["LeftFoot", "LeftLeg"]),
+            Err(FootNameError::NotAFoot("LeftLeg".to_owned()))
+        );
+        assert_eq!(
+            named(&["LeftPaw"]),
+            Err(FootNameError::NoJoint("LeftPaw".to_owned()))
+        );
+    }
+
+    #[test]
+    fn a_walks_toes_have_contacts_of_their_own_and_set_the_ground() {
+        let clip = crate::demo::demo_clip();
+        let feet = find_foot_points(&clip.skeleton);
+        let report = find_foot_contacts(&clip, &feet, UpAxis::Y, &ContactSettings::default());
+        assert_eq!(report.feet.len(), 2);
+        for foot in &report.feet {
+            let toe = foot.toe.as_ref().expect("a toe point");
+            assert!(toe.spans.len() >= 2, "{toe:?}");
+            assert!(toe.contact_frames() > 0 && toe.sliding.is_finite());
+        }
+        // Asked for the heels alone, the toes are not reported but still set the ground (the
+        // level the viewer stands the character on), and the heels' contacts are the same.
+        let heels = find_contacts(
+            &clip,
+            &[feet[0].heel, feet[1].heel],
+            UpAxis::Y,
+            &ContactSettings::default(),
+        );
+        assert!(heels.feet.iter().all(|foot| foot.toe.is_none()));
+        assert_eq!(report.ground, heels.ground);
+        let toe_level = find_contacts(
+            &clip,
+            &[feet[0].toe.expect("a toe")],
+            UpAxis::Y,
+            &ContactSettings::default(),
+        )
+        .ground;
+        assert_eq!(report.ground, toe_level.min(report.ground));
+        assert_eq!(heels.feet[0].spans, report.feet[0].spans);
     }
 }

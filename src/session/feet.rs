@@ -8,7 +8,9 @@ use std::ops::Range;
 use glam::{Mat4, Vec3};
 
 use crate::edit::cleanup::{CleanupReport, CleanupSettings, feet_to_lock, lock_contacts};
-use crate::motion::contacts::{ContactReport, ContactSettings, FootContacts, find_contacts};
+use crate::motion::contacts::{
+    ContactReport, ContactSettings, FootContacts, PointContacts, find_foot_contacts, foot_points_of,
+};
 use crate::motion::{JointId, Pose, UpAxis};
 use crate::scene::LimbInstance;
 use crate::session::{CharacterState, Session};
@@ -160,12 +162,7 @@ impl Session {
         };
         let skeleton = state.document.skeleton();
         let joints = joints
-            .map(|joints| {
-                joints
-                    .into_iter()
-                    .filter(|joint| joint.index() < skeleton.joints().len())
-                    .collect()
-            })
+            .map(|joints| foot_points_of(skeleton, &joints))
             .unwrap_or_else(|| feet_to_lock(skeleton));
         if joints.is_empty() {
             self.last_edit_error = Some(
@@ -177,9 +174,9 @@ impl Session {
         self.last_edit_error = None;
         // Without keys or pins the document is its capture: no copy to bake.
         let contacts = if state.document.key_count() == 0 && state.document.pins().is_empty() {
-            find_contacts(state.document.captured(), &joints, state.up, &settings)
+            find_foot_contacts(state.document.captured(), &joints, state.up, &settings)
         } else {
-            find_contacts(&state.document.baked_clip(), &joints, state.up, &settings)
+            find_foot_contacts(&state.document.baked_clip(), &joints, state.up, &settings)
         };
         state.feet = Some(CharacterFeet {
             contacts,
@@ -325,14 +322,22 @@ impl Session {
                 .iter()
                 .enumerate()
                 .filter(|&(index, _)| chosen(index))
-                .map(|(_, foot)| FootContacts {
-                    spans: foot
-                        .spans
-                        .iter()
-                        .map(inside)
-                        .filter(|span| !span.is_empty())
-                        .collect(),
-                    ..foot.clone()
+                .map(|(_, foot)| {
+                    let within = |spans: &[Range<usize>]| -> Vec<Range<usize>> {
+                        spans
+                            .iter()
+                            .map(inside)
+                            .filter(|span| !span.is_empty())
+                            .collect()
+                    };
+                    FootContacts {
+                        spans: within(&foot.spans),
+                        toe: foot.toe.as_ref().map(|toe| PointContacts {
+                            spans: within(&toe.spans),
+                            ..toe.clone()
+                        }),
+                        ..foot.clone()
+                    }
                 })
                 .collect(),
             ..feet.contacts.clone()

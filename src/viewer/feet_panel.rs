@@ -171,7 +171,8 @@ fn speed_text(speed: f32, height: f32) -> String {
     )
 }
 
-/// Per foot: its colour and name, contacts, sliding, and after a clean-up what it became.
+/// Per foot: its colour and name, contacts, sliding, and after a clean-up what it became;
+/// then the same of its toe point.
 fn foot_table(
     ui: &mut Ui,
     session: &Session,
@@ -228,6 +229,30 @@ fn foot_table(
                     );
                 }
                 ui.end_row();
+                // The foot's toe point: its own contacts, and its sliding before and after.
+                if let Some(toe) = &foot.toe {
+                    let toe_name = document.joint_name(toe.joint).unwrap_or_default();
+                    ui.horizontal(|ui| {
+                        ui.add_space(14.0);
+                        ui.label(format!("toe {toe_name}"));
+                    })
+                    .response
+                    .on_hover_text(
+                        "The foot's toe point (its toe joint, or its End Site): where it rests \
+                         and how much it slides then",
+                    );
+                    ui.label(toe.spans.len().to_string());
+                    let fixed_toe = fixed.and_then(|fixed| fixed.toe.as_ref());
+                    let before = fixed_toe.map_or(toe.sliding, |fixed| fixed.sliding_before);
+                    ui.label(speed_text(before, height))
+                        .on_hover_text(sliding_help);
+                    match fixed_toe {
+                        Some(fixed) => ui.label(speed_text(fixed.sliding_after, height)),
+                        None => ui.weak("–"),
+                    };
+                    ui.label("");
+                    ui.end_row();
+                }
             }
         });
     ui.weak("Sliding: units per second (% of the height per second).");

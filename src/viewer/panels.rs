@@ -746,7 +746,7 @@ mod tests {
 
     #[test]
     fn the_status_line_reports_the_feet_and_their_sliding_before_and_after_a_fix() {
-        use crate::session::{FeetCommand, FixSliding};
+        use crate::session::FeetCommand;
         let mut session = demo_session();
         assert!(!status_line(&session, &FrameInfo::default()).contains("feet:"));
         session.apply(FeetCommand::FindContacts {
@@ -757,14 +757,7 @@ mod tests {
         assert!(line.contains(" · feet: "), "{line}");
         assert!(line.contains(" contacts, sliding "), "{line}");
         assert!(!line.contains("after the fix"), "{line}");
-        session.apply(FeetCommand::FixSliding {
-            character: 0,
-            fix: FixSliding {
-                feet: None,
-                frames: None,
-                settings: Default::default(),
-            },
-        });
+        super::everyday_tests::fix_all_feet(&mut session);
         let line = status_line(&session, &FrameInfo::default());
         assert!(line.contains(" %/s after the fix"), "{line}");
     }

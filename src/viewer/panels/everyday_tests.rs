@@ -155,6 +155,28 @@ pub(super) fn key(key: egui::Key, pressed: bool) -> egui::Event {
     }
 }
 
+/// The demo walk as `walk.bvh`, its feet's contacts found.
+pub(super) fn walk_with_contacts() -> Session {
+    let mut session = Session::new(vec![character("walk.bvh", None)], 1.5);
+    session.apply(crate::session::FeetCommand::FindContacts {
+        character: 0,
+        settings: Default::default(),
+    });
+    session
+}
+
+/// Fixes the foot sliding of `session`'s first character, every foot over the whole clip.
+pub(super) fn fix_all_feet(session: &mut Session) {
+    session.apply(crate::session::FeetCommand::FixSliding {
+        character: 0,
+        fix: crate::session::FixSliding {
+            feet: None,
+            frames: None,
+            settings: Default::default(),
+        },
+    });
+}
+
 pub(super) fn character(name: &str, path: Option<PathBuf>) -> NewCharacter {
     NewCharacter {
         path,

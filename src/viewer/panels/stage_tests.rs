@@ -1,7 +1,10 @@
 //! Interface tests of several characters on one stage: each one's vertical offset and Drop
-//! to floor in the characters panel, and the clean-up's figures coming back with redo.
+//! to floor in the characters panel, the clean-up's figures coming back with redo, and the
+//! Feet section's rows per toe point.
 
-use super::everyday_tests::{Screen, character, session_commands};
+use super::everyday_tests::{
+    Screen, character, fix_all_feet, session_commands, walk_with_contacts,
+};
 use crate::session::{CharactersCommand, Command, EditingCommand, NewCharacter, Session};
 
 /// The demo walk with its ground `drop` units below the file's zero.
@@ -73,20 +76,8 @@ fn the_characters_panel_shows_each_vertical_offset_and_drops_a_character_to_the_
 
 #[test]
 fn the_status_line_shows_the_figures_after_a_fix_again_after_redo() {
-    use crate::session::{FeetCommand, FixSliding};
-    let mut session = Session::new(vec![character("walk.bvh", None)], 1.5);
-    session.apply(FeetCommand::FindContacts {
-        character: 0,
-        settings: Default::default(),
-    });
-    session.apply(FeetCommand::FixSliding {
-        character: 0,
-        fix: FixSliding {
-            feet: None,
-            frames: None,
-            settings: Default::default(),
-        },
-    });
+    let mut session = walk_with_contacts();
+    fix_all_feet(&mut session);
     let mut screen = Screen::new(1280.0, 800.0);
     let after_the_fix = |screen: &mut Screen, session: &Session| {
         screen.frame(session, Vec::new());
@@ -97,6 +88,59 @@ fn the_status_line_shows_the_figures_after_a_fix_again_after_redo() {
     assert!(!after_the_fix(&mut screen, &session), "undone");
     session.apply(EditingCommand::Redo);
     assert!(after_the_fix(&mut screen, &session), "redone");
+}
+
+#[test]
+fn the_feet_section_lists_each_feet_toe_with_its_sliding_before_and_after_a_fix() {
+    let mut session = walk_with_contacts();
+    let mut screen = Screen::new(1400.0, 900.0);
+    screen.frame(&session, Vec::new());
+    let painted = screen.frame(&session, Vec::new());
+    let header = painted
+        .find("Feet: contacts and sliding")
+        .expect("the Feet section");
+    screen.click(&session, header);
+    screen.frame(&session, Vec::new());
+    // The row of each text (the grid's texts at its height) in the table.
+    let row_of = |painted: &super::everyday_tests::Painted, name: &str| -> Vec<String> {
+        let rect = painted.find(name).unwrap_or_else(|| {
+            let texts: Vec<&String> = painted.texts.iter().map(|(text, _)| text).collect();
+            panic!("no {name} row: {texts:?}")
+        });
+        let mut row: Vec<(f32, String)> = painted
+            .texts
+            .iter()
+            .filter(|(_, other)| (other.center().y - rect.center().y).abs() < 2.0)
+            .map(|(text, other)| (other.left(), text.clone()))
+            .collect();
+        row.sort_by(|a, b| a.0.total_cmp(&b.0));
+        row.into_iter().map(|(_, text)| text).collect()
+    };
+    let painted = screen.frame(&session, Vec::new());
+    for toe in ["toe LeftToeBase", "toe RightToeBase"] {
+        let row = row_of(&painted, toe);
+        // Name, contacts, sliding, and no figure after a fix yet.
+        assert_eq!(row.len(), 4, "{row:?}");
+        assert!(row[1].parse::<usize>().expect("a count") >= 2, "{row:?}");
+        assert!(row[2].ends_with(" %)") && row[3] == "–", "{row:?}");
+    }
+    fix_all_feet(&mut session);
+    screen.frame(&session, Vec::new());
+    let painted = screen.frame(&session, Vec::new());
+    let report = session.last_cleanup(0).expect("a fix");
+    for (toe, fixed) in ["toe LeftToeBase", "toe RightToeBase"]
+        .into_iter()
+        .zip(&report.feet)
+    {
+        let row = row_of(&painted, toe);
+        let fixed = fixed.toe.as_ref().expect("the toe's figures");
+        let share = 100.0 * fixed.sliding_after / report.height;
+        assert_eq!(row.len(), 4, "{row:?}");
+        assert!(
+            row[3].contains(&format!("({share:.2} %)")),
+            "{row:?} after {fixed:?}"
+        );
+    }
 }
 
 /// The texts painted that end in `name` (the dialog puts an icon before a file's name).
