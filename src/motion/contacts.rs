@@ -105,6 +105,78 @@ impl FootContacts {
     pub fn contact_frames(&self) -> usize {
         self.spans.iter().map(|span| span.len()).sum()
     }
+
+    /// The foot's contacts as a whole (the frames its heel or its toe rests on), each with its
+    /// phases in order: heel down, flat (both down), toe down (the heel off). Without a toe
+    /// point every contact is one heel phase. Linear in the spans.
+    pub fn phases(&self) -> Vec<FootContact> {
+        let no_toe = Vec::new();
+        let toe = self.toe.as_ref().map_or(&no_toe, |toe| &toe.spans);
+        // Walk both sorted span lists at once, frame boundary by frame boundary.
+        let mut bounds: Vec<usize> = self
+            .spans
+            .iter()
+            .chain(toe)
+            .flat_map(|span| [span.start, span.end])
+            .collect();
+        bounds.sort_unstable();
+        bounds.dedup();
+        let (mut heel_at, mut toe_at) = (0, 0);
+        let mut contacts: Vec<FootContact> = Vec::new();
+        for pair in bounds.windows(2) {
+            let (start, end) = (pair[0], pair[1]);
+            let down = |spans: &[Range<usize>], at: &mut usize| {
+                while *at < spans.len() && spans[*at].end <= start {
+                    *at += 1;
+                }
+                spans.get(*at).is_some_and(|span| span.start <= start)
+            };
+            let phase = match (down(&self.spans, &mut heel_at), down(toe, &mut toe_at)) {
+                (true, true) => FootPhase::Flat,
+                (true, false) => FootPhase::Heel,
+                (false, true) => FootPhase::Toe,
+                (false, false) => continue,
+            };
+            let joins = contacts
+                .last()
+                .is_some_and(|contact| contact.frames.end == start);
+            if !joins {
+                contacts.push(FootContact {
+                    frames: start..start,
+                    phases: Vec::new(),
+                });
+            }
+            let Some(contact) = contacts.last_mut() else {
+                continue;
+            };
+            contact.frames.end = end;
+            match contact.phases.last_mut() {
+                Some((last, frames)) if *last == phase => frames.end = end,
+                _ => contact.phases.push((phase, start..end)),
+            }
+        }
+        contacts
+    }
+}
+
+/// Which points of a foot rest on the ground.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FootPhase {
+    /// The heel alone: the foot comes down heel first, or has no toe point.
+    Heel,
+    /// Heel and toe: the foot is flat.
+    Flat,
+    /// The toe alone: the heel is off, the foot rolls over its toe.
+    Toe,
+}
+
+/// One contact of a whole foot: the frames its heel or its toe rests on, and its phases.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FootContact {
+    /// The frames, a half-open range.
+    pub frames: Range<usize>,
+    /// Its phases in order, each with its frames; together they cover `frames`.
+    pub phases: Vec<(FootPhase, Range<usize>)>,
 }
 
 /// The contacts of a clip's feet.
@@ -938,5 +1010,77 @@ mod tests {
         .ground;
         assert_eq!(report.ground, toe_level.min(report.ground));
         assert_eq!(heels.feet[0].spans, report.feet[0].spans);
+    }
+
+    #[test]
+    fn a_step_rolls_from_heel_to_flat_to_toe_and_a_foot_without_toe_rests_on_its_heel() {
+        let point = |spans: Vec<Range<usize>>| PointContacts {
+            joint: JointId(1),
+            spans,
+            sliding: 0.0,
+        };
+        let foot = FootContacts {
+            joint: JointId(0),
+            // Heel down from 10 to 30, then from 60 to 70; the toe from 15 to 40, from 70 to
+            // 80 (the next step joins the heel's end), and alone from 90 to 95.
+            spans: vec![10..30, 60..70],
+            sliding: 0.0,
+            toe: Some(point(vec![15..40, 70..80, 90..95])),
+        };
+        use FootPhase::{Flat, Heel, Toe};
+        assert_eq!(
+            foot.phases(),
+            [
+                FootContact {
+                    frames: 10..40,
+                    phases: vec![(Heel, 10..15), (Flat, 15..30), (Toe, 30..40)],
+                },
+                FootContact {
+                    frames: 60..80,
+                    phases: vec![(Heel, 60..70), (Toe, 70..80)],
+                },
+                FootContact {
+                    frames: 90..95,
+                    phases: vec![(Toe, 90..95)],
+                },
+            ]
+        );
+        let heel_only = FootContacts {
+            toe: None,
+            ..foot.clone()
+        };
+        assert_eq!(
+            heel_only.phases(),
+            [
+                FootContact {
+                    frames: 10..30,
+                    phases: vec![(Heel, 10..30)],
+                },
+                FootContact {
+                    frames: 60..70,
+                    phases: vec![(Heel, 60..70)],
+                },
+            ]
+        );
+        // A real walk: each contact's phases cover it without gaps.
+        let clip = crate::demo::demo_clip();
+        let report = find_foot_contacts(
+            &clip,
+            &find_foot_points(&clip.skeleton),
+            UpAxis::Y,
+            &ContactSettings::default(),
+        );
+        for foot in &report.feet {
+            let contacts = foot.phases();
+            assert!(!contacts.is_empty());
+            for contact in &contacts {
+                let mut at = contact.frames.start;
+                for (_, frames) in &contact.phases {
+                    assert_eq!(frames.start, at, "{contact:?}");
+                    at = frames.end;
+                }
+                assert_eq!(at, contact.frames.end, "{contact:?}");
+            }
+        }
     }
 }
