@@ -954,6 +954,25 @@ fn contacts_lists_each_foots_spans_and_sliding_and_goes_through_folders() {
         "{toe}"
     );
     assert!(toe["sliding"].as_f64().expect("sliding") >= 0.0);
+    // The whole foot's steps, each in phases from heel to toe that cover it.
+    let steps = left["steps"].as_array().expect("steps");
+    assert!(steps.len() >= 2, "{left}");
+    let mut seen = std::collections::BTreeSet::new();
+    for step in steps {
+        let frames = &step["frames"];
+        let mut at = frames[0].as_u64().expect("a start");
+        for phase in step["phases"].as_array().expect("phases") {
+            seen.insert(phase[0].as_str().expect("a phase").to_owned());
+            assert_eq!(phase[1][0].as_u64(), Some(at), "{step}");
+            at = phase[1][1].as_u64().expect("an end");
+        }
+        assert_eq!(frames[1].as_u64(), Some(at), "{step}");
+    }
+    assert!(
+        seen.iter()
+            .all(|phase| ["heel", "flat", "toe"].contains(&phase.as_str()))
+    );
+    assert!(seen.contains("flat"), "a walk puts its feet flat: {seen:?}");
     // Toes named with their feet are the feet's toe points, and a toe named alone brings its
     // foot; a joint that is neither a foot nor a toe is an error naming it.
     let with_toes = run_str(&[

@@ -1152,18 +1152,16 @@ fn parse_rows_tolerant(
             break;
         }
         // A row that overflows an unfinished frame means that frame's row was short.
-        if let Some((_, location)) = pending {
-            if pending_count + count > channel_count {
-                warnings.push(
-                    location,
-                    format!(
-                        "a frame row has {pending_count} of {channel_count} values; it is ignored"
-                    ),
-                );
-                values.truncate(frame_starts.len() * channel_count);
-                pending = None;
-                pending_count = 0;
-            }
+        if let Some((_, location)) = pending
+            && pending_count + count > channel_count
+        {
+            warnings.push(
+                location,
+                format!("a frame row has {pending_count} of {channel_count} values; it is ignored"),
+            );
+            values.truncate(frame_starts.len() * channel_count);
+            pending = None;
+            pending_count = 0;
         }
         if pending.is_none() {
             pending = Some((line_start, line_location));

@@ -8,8 +8,8 @@ use super::files::{read_each, write_heading};
 use std::process::ExitCode;
 
 use crate::motion::contacts::{
-    ContactReport, ContactSettings, FootContacts, FootPoints, find_foot_contacts, find_foot_points,
-    name_feet,
+    ContactReport, ContactSettings, FootContacts, FootPhase, FootPoints, find_foot_contacts,
+    find_foot_points, name_feet,
 };
 use crate::motion::{PositionChannels, guess_up_axis};
 
@@ -31,6 +31,37 @@ struct FootSummary {
     /// Mean speed across the floor over the contact frames, in file units per second.
     sliding: f32,
     toe: Option<PointSummary>,
+    /// The whole foot's contacts (heel or toe down), each in its phases.
+    steps: Vec<StepSummary>,
+}
+
+/// One contact of a whole foot: its frames, and its phases (`heel`, `flat`, `toe`) in order.
+#[derive(Debug, serde::Serialize)]
+struct StepSummary {
+    frames: [usize; 2],
+    phases: Vec<(&'static str, [usize; 2])>,
+}
+
+/// `foot`'s steps as `--json` writes them.
+fn steps_of(foot: &FootContacts) -> Vec<StepSummary> {
+    foot.phases()
+        .into_iter()
+        .map(|step| StepSummary {
+            frames: [step.frames.start, step.frames.end],
+            phases: step
+                .phases
+                .iter()
+                .map(|(phase, frames)| {
+                    let name = match phase {
+                        FootPhase::Heel => "heel",
+                        FootPhase::Flat => "flat",
+                        FootPhase::Toe => "toe",
+                    };
+                    (name, [frames.start, frames.end])
+                })
+                .collect(),
+        })
+        .collect()
 }
 
 /// A foot's toe point.
@@ -117,6 +148,7 @@ pub fn run(
                         contacts: pairs(&toe.spans),
                         sliding: toe.sliding,
                     }),
+                    steps: steps_of(foot),
                 })
                 .collect(),
             height: report.height,

@@ -47,7 +47,7 @@ impl Motion {
         let partial = if channel_count == 0 {
             !values.is_empty()
         } else {
-            values.len() % channel_count != 0
+            !values.len().is_multiple_of(channel_count)
         };
         if partial {
             return Err(MotionError::PartialFrame {
